@@ -1,0 +1,234 @@
+//! A system's data file (`<id>.toml`): parameter sets, named runs, L1 sampling and tolerances.
+//!
+//! Every tolerance carries the reason for its value (`why`), which the reports print beside it.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+pub type ParamTable = toml::Table;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemConfig {
+    /// Unit of every parameter, by name.
+    pub units: BTreeMap<String, String>,
+    /// Named parameter sets (the system's Rust module parses each into its typed struct).
+    pub params: BTreeMap<String, ParamTable>,
+    pub runs: BTreeMap<String, RunConfig>,
+    pub sampling: Sampling,
+    pub tolerances: Tolerances,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Which parameter set the run uses.
+    pub params: String,
+    /// Initial coordinates and velocities, by coordinate name.
+    pub q0: BTreeMap<String, f64>,
+    pub qd0: BTreeMap<String, f64>,
+    /// Horizon [s].
+    pub horizon: f64,
+    /// The run's MuJoCo timestep [s] (same-h L2 is judged here).
+    pub timestep: f64,
+    /// Timesteps of the L3 ladder, coarsest first; default `[4h, 2h, h]`.
+    #[serde(default)]
+    pub ladder: Option<Vec<f64>>,
+    /// No input, no dissipation: L4 (energy) applies.
+    #[serde(default)]
+    pub conservative: bool,
+    /// Inputs by name; missing inputs are zero.
+    #[serde(default)]
+    pub inputs: BTreeMap<String, Waveform>,
+    /// Where the run comes from (the notes' table, or chosen for the suite).
+    pub source: String,
+    /// Per-run sampling box for L1 (replaces the system's).
+    #[serde(default)]
+    pub sampling: Option<Sampling>,
+    /// Per-run tolerances (replace the system's, each with its own reason).
+    #[serde(default)]
+    pub tolerances: TolOverrides,
+}
+
+/// Tolerances a run sets for itself.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TolOverrides {
+    pub l1_rel: Option<Tol>,
+    pub l1_abs: Option<Tol>,
+    pub l2_rel: Option<Tol>,
+    pub l2_abs: Option<Tol>,
+    pub l3_min_order: Option<Tol>,
+    pub l3_floor: Option<Tol>,
+    pub l4_rel: Option<Tol>,
+}
+
+/// An input law u(t), evaluated at every RK4 stage time on both sides.
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Waveform {
+    Constant { value: f64 },
+    Sine {
+        amplitude: f64,
+        omega: f64,
+        #[serde(default)]
+        phase: f64,
+    },
+}
+
+impl Waveform {
+    pub fn at(&self, t: f64) -> f64 {
+        match *self {
+            Waveform::Constant { value } => value,
+            Waveform::Sine { amplitude, omega, phase } => amplitude * (omega * t + phase).sin(),
+        }
+    }
+}
+
+/// The box L1 samples states from (coordinate and velocity ranges by coordinate name).
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sampling {
+    pub samples: usize,
+    pub seed: u64,
+    pub q: BTreeMap<String, [f64; 2]>,
+    pub qd: BTreeMap<String, [f64; 2]>,
+    pub why: String,
+}
+
+/// A tolerance and the reason for its value.
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tol {
+    pub value: f64,
+    pub why: String,
+}
+
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tolerances {
+    /// L1: |q''_stage - q''_engine| / scale of the engine's q'' component.
+    pub l1_rel: Tol,
+    /// L1: absolute floor [units of q''].
+    pub l1_abs: Tol,
+    /// L2 (same-h): max error relative to the signal's range over the run.
+    pub l2_rel: Tol,
+    /// L2: absolute floor.
+    pub l2_abs: Tol,
+    /// L3: the least fitted order of engine-versus-reference error in h.
+    pub l3_min_order: Tol,
+    /// L3: relative error below which a rung is at the round-off floor and no order is fitted.
+    pub l3_floor: Tol,
+    /// L4: energy drift of the hand trajectory in MuJoCo's energy, relative to the energy scale.
+    pub l4_rel: Tol,
+}
+
+impl SystemConfig {
+    /// Reads and checks a data file; the message names the file and the problem.
+    pub fn load(path: &Path) -> Result<SystemConfig, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        let cfg: SystemConfig = toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.to_string().trim_end()))?;
+        cfg.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(cfg)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        if self.runs.is_empty() {
+            return Err("no runs".into());
+        }
+        for (name, r) in &self.runs {
+            if !self.params.contains_key(&r.params) {
+                return Err(format!("run `{name}`: unknown parameter set `{}`", r.params));
+            }
+            let pos = |v: f64| v.is_finite() && v > 0.0;
+            if !pos(r.horizon) {
+                return Err(format!("run `{name}`: horizon must be a positive number of seconds, got {}", r.horizon));
+            }
+            if !pos(r.timestep) || r.timestep > r.horizon {
+                return Err(format!("run `{name}`: timestep must be positive and at most the horizon, got {}", r.timestep));
+            }
+            for h in r.ladder() {
+                if !pos(h) || h > r.horizon {
+                    return Err(format!("run `{name}`: ladder timestep {h} must be positive and at most the horizon"));
+                }
+            }
+            let lad = r.ladder();
+            if lad.len() < 2 || lad.windows(2).any(|w| w[1] >= w[0]) {
+                return Err(format!("run `{name}`: the ladder needs at least two decreasing timesteps"));
+            }
+        }
+        for (name, r) in &self.runs {
+            let t = r.tolerances(&self.tolerances);
+            check_tolerances(&t).map_err(|e| format!("run `{name}`: {e}"))?;
+        }
+        check_tolerances(&self.tolerances)
+    }
+}
+
+fn check_tolerances(t: &Tolerances) -> Result<(), String> {
+    {
+        for (k, v) in [
+            ("l1_rel", &t.l1_rel),
+            ("l1_abs", &t.l1_abs),
+            ("l2_rel", &t.l2_rel),
+            ("l2_abs", &t.l2_abs),
+            ("l3_floor", &t.l3_floor),
+            ("l4_rel", &t.l4_rel),
+            ("l3_min_order", &t.l3_min_order),
+        ] {
+            if !(v.value.is_finite() && v.value >= 0.0) {
+                return Err(format!("tolerance {k} must be a non-negative number"));
+            }
+            if v.why.trim().is_empty() {
+                return Err(format!("tolerance {k} has no `why`"));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl RunConfig {
+    pub fn ladder(&self) -> Vec<f64> {
+        self.ladder
+            .clone()
+            .unwrap_or_else(|| vec![4.0 * self.timestep, 2.0 * self.timestep, self.timestep])
+    }
+    /// The system's tolerances with this run's replacements.
+    pub fn tolerances(&self, base: &Tolerances) -> Tolerances {
+        let o = &self.tolerances;
+        let pick = |a: &Option<Tol>, b: &Tol| a.clone().unwrap_or_else(|| b.clone());
+        Tolerances {
+            l1_rel: pick(&o.l1_rel, &base.l1_rel),
+            l1_abs: pick(&o.l1_abs, &base.l1_abs),
+            l2_rel: pick(&o.l2_rel, &base.l2_rel),
+            l2_abs: pick(&o.l2_abs, &base.l2_abs),
+            l3_min_order: pick(&o.l3_min_order, &base.l3_min_order),
+            l3_floor: pick(&o.l3_floor, &base.l3_floor),
+            l4_rel: pick(&o.l4_rel, &base.l4_rel),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn waveforms() {
+        let s = Waveform::Sine { amplitude: 3.0, omega: 2.0, phase: 0.0 };
+        assert!((s.at(0.25) - 3.0 * 0.5f64.sin()).abs() < 1e-15);
+        assert_eq!(Waveform::Constant { value: 1.5 }.at(7.0), 1.5);
+    }
+
+    #[test]
+    fn waveform_parses_from_toml() {
+        #[derive(Deserialize)]
+        struct W {
+            f: Waveform,
+        }
+        let w: W = toml::from_str("f = { kind = \"sine\", amplitude = 3.0, omega = 2.0 }").unwrap();
+        assert_eq!(w.f, Waveform::Sine { amplitude: 3.0, omega: 2.0, phase: 0.0 });
+        assert!(toml::from_str::<W>("f = { kind = \"square\", amplitude = 3.0 }").is_err());
+    }
+}

@@ -1,0 +1,292 @@
+//! The MuJoCo side: loading a system's MJCF with a parameter set, mapping the notes' state to
+//! `qpos/qvel`, stepping with the inputs set at every RK4 stage, and the model facts (L0).
+
+use crate::config::Waveform;
+use crate::integrate::{inputs_at, StopFn};
+use crate::system::{BoundParams, DynSystem, JointKind, MAX_X};
+use crate::traj::{Failure, Grid, Side, Trajectory};
+use crate::HarnessError;
+use mujoco::{Data, JointType, Model};
+use serde::Serialize;
+use std::path::Path;
+
+/// Where each notes coordinate lives in `qpos`/`qvel`, and each input in `ctrl`.
+#[derive(Debug, Clone)]
+pub struct EngineMap {
+    pub qpos: Vec<usize>,
+    pub dof: Vec<usize>,
+    pub ctrl: Vec<usize>,
+}
+
+impl EngineMap {
+    /// Checks the model against the system's coordinates: every joint present, of the declared
+    /// type, and no degree of freedom the notes do not have.
+    pub fn new(sys: &dyn DynSystem, model: &Model) -> Result<EngineMap, String> {
+        let mut map = EngineMap { qpos: vec![], dof: vec![], ctrl: vec![] };
+        for c in sys.coords() {
+            let j = model
+                .joint_id(c.joint)
+                .ok_or_else(|| format!("no joint `{}` (the notes' coordinate `{}`)", c.joint, c.name))?;
+            let found = model.jnt_type(j);
+            let ok = matches!((c.kind, found), (JointKind::Slide, JointType::Slide) | (JointKind::Hinge, JointType::Hinge));
+            if !ok {
+                return Err(format!("joint `{}` is {:?}, the system expects {:?}", c.joint, found, c.kind));
+            }
+            map.qpos.push(model.jnt_qposadr(j));
+            map.dof.push(model.jnt_dofadr(j));
+        }
+        if model.nv() != sys.coords().len() {
+            return Err(format!(
+                "the model has {} degrees of freedom, the system's state map has {} coordinates",
+                model.nv(),
+                sys.coords().len()
+            ));
+        }
+        for i in sys.inputs() {
+            let a = model
+                .actuator_id(i.actuator)
+                .ok_or_else(|| format!("no actuator `{}` (the notes' input `{}`)", i.actuator, i.name))?;
+            map.ctrl.push(a);
+        }
+        Ok(map)
+    }
+
+    pub fn n(&self) -> usize {
+        self.qpos.len()
+    }
+
+    /// Writes `[q, q']` into the data's state (other joints keep their values).
+    pub fn write(&self, y: &[f64], data: &mut Data) {
+        let n = self.n();
+        let qpos = data.qpos_mut();
+        for i in 0..n {
+            qpos[self.qpos[i]] = y[i];
+        }
+        let qvel = data.qvel_mut();
+        for i in 0..n {
+            qvel[self.dof[i]] = y[n + i];
+        }
+    }
+
+    pub fn read(&self, data: &Data, y: &mut [f64]) {
+        let n = self.n();
+        for i in 0..n {
+            y[i] = data.qpos()[self.qpos[i]];
+            y[n + i] = data.qvel()[self.dof[i]];
+        }
+    }
+
+    pub fn read_acc(&self, data: &Data, qdd: &mut [f64]) {
+        for (i, d) in self.dof.iter().enumerate() {
+            qdd[i] = data.qacc()[*d];
+        }
+    }
+}
+
+/// A model loaded for one parameter set and timestep, with its map.
+pub struct Engine {
+    pub model: Model,
+    pub map: EngineMap,
+}
+
+impl Engine {
+    pub fn load(sys: &dyn DynSystem, bound: &dyn BoundParams, mjcf: &Path, h: f64) -> Result<Engine, HarnessError> {
+        let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message };
+        let mut model = Model::from_xml_file(mjcf).map_err(|e| bad(e.to_string()))?;
+        let map = EngineMap::new(sys, &model).map_err(bad)?;
+        bound.configure_model(&mut model).map_err(|e| bad(e.to_string()))?;
+        model.set_timestep(h);
+        model.set_const().map_err(|e| bad(e.to_string()))?;
+        Ok(Engine { model, map })
+    }
+
+    /// A data whose control callback writes the inputs at every RK4 stage time.
+    pub fn data<'m>(&'m self, waves: &[Waveform]) -> Result<Data<'m>, HarnessError> {
+        let mut data = Data::new(&self.model)?;
+        if !waves.is_empty() {
+            let waves = waves.to_vec();
+            let ctrl = self.map.ctrl.clone();
+            data.set_control(Box::new(move |hook| {
+                let mut u = [0.0; 8];
+                inputs_at(&waves, hook.time(), &mut u[..waves.len()]);
+                let c = hook.ctrl_mut();
+                for (k, a) in ctrl.iter().enumerate() {
+                    c[*a] = u[k];
+                }
+            }));
+        }
+        Ok(data)
+    }
+
+    /// Sets time and state and runs `mj_forward`.
+    pub fn forward_at(&self, data: &mut Data, t: f64, y: &[f64]) -> Result<(), mujoco::Error> {
+        data.set_time(t);
+        self.map.write(y, data);
+        data.forward()
+    }
+
+    /// Steps the model from `y0` over the grid at its timestep, recording states and energies.
+    pub fn simulate(&self, waves: &[Waveform], y0: &[f64], grid: &Grid, stop: StopFn) -> Result<Trajectory, HarnessError> {
+        let nx = y0.len();
+        let h = self.model.timestep();
+        let mut data = self.data(waves)?;
+        let mut traj = Trajectory::with_capacity(nx, grid.len());
+        traj.energy.reserve(grid.len());
+        let mut y = [0.0; MAX_X];
+        let fail = |time: f64, e: mujoco::Error| Failure { side: Side::Engine, time, message: e.to_string() };
+        if let Err(e) = self.forward_at(&mut data, 0.0, y0) {
+            traj.failure = Some(fail(0.0, e));
+            return Ok(traj);
+        }
+        traj.push(0.0, y0);
+        traj.energy.push(data.energy());
+        let per = grid.steps_per_point(h);
+        let nsteps = per * grid.n;
+        for step in 1..=nsteps {
+            if let Err(e) = data.step() {
+                let t = (step - 1) as f64 * h;
+                traj.failure = Some(fail(t, e));
+                return Ok(traj);
+            }
+            traj.steps += 1;
+            self.map.read(&data, &mut y[..nx]);
+            if step % per == 0 {
+                // mj_step leaves the energy of the state before the step; a forward at the
+                // recorded state gives its own (grid points only, so it costs little).
+                if let Err(e) = data.forward() {
+                    traj.failure = Some(fail(step as f64 * h, e));
+                    return Ok(traj);
+                }
+                traj.push(step as f64 * h, &y[..nx]);
+                traj.energy.push(data.energy());
+            }
+            if let Some(ev) = stop(&y[..nx]) {
+                traj.stop = Some((step as f64 * h, ev));
+                return Ok(traj);
+            }
+        }
+        Ok(traj)
+    }
+}
+
+/// L0: what the compiled model holds, read back from `mjModel`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelFacts {
+    pub timestep: f64,
+    pub integrator: String,
+    pub gravity: [f64; 3],
+    pub energy_enabled: bool,
+    pub contact_disabled: bool,
+    pub bodies: Vec<BodyFact>,
+    pub joints: Vec<JointFact>,
+    pub equalities: Vec<EqualityFact>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BodyFact {
+    pub name: String,
+    pub mass: f64,
+    pub inertia: [f64; 3],
+    pub ipos: [f64; 3],
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct JointFact {
+    pub name: String,
+    pub kind: String,
+    pub axis: [f64; 3],
+    pub stiffness: f64,
+    pub springref: f64,
+    pub damping: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct EqualityFact {
+    pub name: String,
+    pub solref: [f64; 2],
+    pub solimp: [f64; 5],
+}
+
+impl ModelFacts {
+    pub fn read(m: &Model) -> ModelFacts {
+        let bodies = (1..m.nbody())
+            .map(|b| BodyFact {
+                name: m.body_name(b).to_string(),
+                mass: m.body_mass()[b],
+                inertia: m.body_inertia()[b],
+                ipos: m.body_ipos()[b],
+            })
+            .collect();
+        let joints = (0..m.njnt())
+            .map(|j| JointFact {
+                name: m.joint_name(j).to_string(),
+                kind: format!("{:?}", m.jnt_type(j)).to_lowercase(),
+                axis: m.jnt_axis(j),
+                stiffness: m.jnt_stiffness()[j],
+                springref: m.qpos_spring()[m.jnt_qposadr(j)],
+                damping: m.dof_damping()[m.jnt_dofadr(j)],
+            })
+            .collect();
+        let equalities = (0..m.neq())
+            .map(|e| EqualityFact {
+                name: m.equality_name(e).to_string(),
+                solref: m.eq_solref()[e],
+                solimp: m.eq_solimp()[e],
+            })
+            .collect();
+        ModelFacts {
+            timestep: m.timestep(),
+            integrator: format!("{:?}", m.integrator()),
+            gravity: m.gravity(),
+            energy_enabled: m.energy_enabled(),
+            contact_disabled: m.contact_disabled(),
+            bodies,
+            joints,
+            equalities,
+        }
+    }
+}
+
+/// Helpers a system's `configure_model` uses to write a parameter set into the model.
+pub mod edit {
+    use crate::HarnessError;
+    use mujoco::Model;
+
+    fn missing(kind: &str, name: &str) -> HarnessError {
+        HarnessError::Model(format!("no {kind} `{name}` in the model"))
+    }
+    fn body(m: &Model, name: &str) -> Result<usize, HarnessError> {
+        m.body_id(name).ok_or_else(|| missing("body", name))
+    }
+    fn joint(m: &Model, name: &str) -> Result<usize, HarnessError> {
+        m.joint_id(name).ok_or_else(|| missing("joint", name))
+    }
+    pub fn body_mass(m: &mut Model, name: &str, mass: f64) -> Result<(), HarnessError> {
+        let b = body(m, name)?;
+        m.body_mass_mut()[b] = mass;
+        Ok(())
+    }
+    /// The body's centre of mass in its frame.
+    pub fn body_ipos(m: &mut Model, name: &str, pos: [f64; 3]) -> Result<(), HarnessError> {
+        let b = body(m, name)?;
+        m.body_ipos_mut()[b] = pos;
+        Ok(())
+    }
+    pub fn body_inertia(m: &mut Model, name: &str, diag: [f64; 3]) -> Result<(), HarnessError> {
+        let b = body(m, name)?;
+        m.body_inertia_mut()[b] = diag;
+        Ok(())
+    }
+    /// Joint spring: stiffness and the position where it is relaxed.
+    pub fn joint_spring(m: &mut Model, name: &str, stiffness: f64, springref: f64) -> Result<(), HarnessError> {
+        let j = joint(m, name)?;
+        let adr = m.jnt_qposadr(j);
+        m.jnt_stiffness_mut()[j] = stiffness;
+        m.qpos_spring_mut()[adr] = springref;
+        Ok(())
+    }
+    /// Gravity g acting along -z.
+    pub fn gravity(m: &mut Model, g: f64) {
+        m.set_gravity([0.0, 0.0, -g]);
+    }
+}

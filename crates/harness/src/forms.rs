@@ -1,0 +1,356 @@
+//! The forms a printed stage comes in, and how the harness turns each into `y' = f(t, y, u)`.
+//!
+//! Every form is reduced to the canonical first-order state `y = [q, q']`:
+//! - `Energy`: T, V and Q; Lagrange's equations are formed here by automatic differentiation
+//!   (hyper-dual numbers give exact second derivatives), never by hand.
+//! - `Coupled`: residuals linear in q''; the harness extracts the matrix and solves.
+//! - `Explicit`: q'' directly.
+//! - `State`: x' = F(t, x) in the notes' own state order, permuted to and from `y`.
+
+use crate::system::{Slot, MAX_DOF, MAX_X};
+use nalgebra::{SMatrix, SVector};
+use num_dual::{DualNum, HyperDual64};
+
+/// The point a stage is evaluated at: time, coordinates, velocities and inputs.
+#[derive(Debug, Clone, Copy)]
+pub struct At<'a> {
+    pub t: f64,
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    pub u: &'a [f64],
+}
+
+/// `q'' = f(t, q, q', u)`.
+pub type ExplicitFn<P> = fn(p: &P, at: &At, qdd: &mut [f64]);
+/// `r(t, q, q', q'', u) = 0`, linear in q'' (one residual per coordinate).
+pub type CoupledFn<P> = fn(p: &P, at: &At, qdd: &[f64], r: &mut [f64]);
+/// `x' = F(t, x, u)` in the notes' state order.
+pub type StateFn<P> = fn(p: &P, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
+
+/// A stage written as the notes' energies: T(t, q, q'), V(t, q) and generalized forces Q.
+///
+/// T and V are generic over the number type so the harness can differentiate them. Write
+/// constants on the right of a product (`qd * qd * (0.5 * p.m)`): `DualNum` offers `D * f64`.
+pub trait Energy<P>: Send + Sync + 'static {
+    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &P, t: D, q: &[D], qd: &[D]) -> D;
+    fn potential<D: DualNum<f64> + Copy>(&self, p: &P, t: D, q: &[D]) -> D;
+    /// Non-conservative generalized forces; zero by default.
+    fn generalized_force(&self, _p: &P, _at: &At, q_force: &mut [f64]) {
+        q_force.fill(0.0);
+    }
+}
+
+/// Why a stage could not be evaluated at a state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    #[error("the {what} matrix is singular at this state")]
+    Singular { what: &'static str },
+    #[error("non-finite value in component {component}")]
+    NonFinite { component: usize },
+}
+
+/// A bound stage: the right-hand side on the canonical state.
+pub trait StageFn: Send + Sync {
+    fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError>;
+    /// (T, V) at a state, for energy-form stages (compared with MuJoCo's own energy).
+    fn energy(&self, _t: f64, _y: &[f64]) -> Option<(f64, f64)> {
+        None
+    }
+}
+
+/// Object-safe face of an [`Energy`] implementation.
+pub trait LagrangeForm<P>: Send + Sync {
+    fn accel(&self, p: &P, at: &At, qdd: &mut [f64]) -> Result<(), EvalError>;
+    fn energies(&self, p: &P, t: f64, q: &[f64], qd: &[f64]) -> (f64, f64);
+}
+
+/// The form of a stage.
+pub enum Form<P> {
+    Energy(Box<dyn LagrangeForm<P>>),
+    Coupled(CoupledFn<P>),
+    Explicit(ExplicitFn<P>),
+    State(StateFn<P>),
+}
+
+impl<P: Send + Sync + 'static> Form<P> {
+    /// An energy-form stage from its T, V and Q.
+    pub fn energy<E: Energy<P>>(e: E) -> Self {
+        Form::Energy(Box::new(Lagrange(e)))
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Form::Energy(_) => "energy",
+            Form::Coupled(_) => "coupled",
+            Form::Explicit(_) => "explicit",
+            Form::State(_) => "state",
+        }
+    }
+    /// Binds the stage to a parameter set.
+    pub fn bind<'a>(self, p: &'a P, n: usize, order: &'static [Slot]) -> Box<dyn StageFn + 'a> {
+        Box::new(Bound { p, n, order, form: self })
+    }
+}
+
+struct Bound<'a, P> {
+    p: &'a P,
+    n: usize,
+    order: &'static [Slot],
+    form: Form<P>,
+}
+
+fn slot_index(n: usize, s: Slot) -> usize {
+    match s {
+        Slot::Pos(i) => i,
+        Slot::Vel(i) => n + i,
+    }
+}
+
+impl<P: Send + Sync> StageFn for Bound<'_, P> {
+    fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
+        let n = self.n;
+        let (q, qd) = y[..2 * n].split_at(n);
+        let at = At { t, q, qd, u };
+        match &self.form {
+            Form::State(f) => {
+                let mut x = [0.0; MAX_X];
+                let mut dx = [0.0; MAX_X];
+                for (k, s) in self.order.iter().enumerate() {
+                    x[k] = y[slot_index(n, *s)];
+                }
+                f(self.p, t, &x[..2 * n], u, &mut dx[..2 * n]);
+                for (k, s) in self.order.iter().enumerate() {
+                    dy[slot_index(n, *s)] = dx[k];
+                }
+            }
+            Form::Explicit(f) => {
+                dy[..n].copy_from_slice(qd);
+                f(self.p, &at, &mut dy[n..2 * n]);
+            }
+            Form::Coupled(f) => {
+                dy[..n].copy_from_slice(qd);
+                solve_coupled(*f, self.p, &at, &mut dy[n..2 * n])?;
+            }
+            Form::Energy(e) => {
+                dy[..n].copy_from_slice(qd);
+                e.accel(self.p, &at, &mut dy[n..2 * n])?;
+            }
+        }
+        match dy[..2 * n].iter().position(|v| !v.is_finite()) {
+            Some(component) => Err(EvalError::NonFinite { component }),
+            None => Ok(()),
+        }
+    }
+    fn energy(&self, t: f64, y: &[f64]) -> Option<(f64, f64)> {
+        match &self.form {
+            Form::Energy(e) => Some(e.energies(self.p, t, &y[..self.n], &y[self.n..2 * self.n])),
+            _ => None,
+        }
+    }
+}
+
+type Mat = SMatrix<f64, MAX_DOF, MAX_DOF>;
+type Vector = SVector<f64, MAX_DOF>;
+
+/// Solves `A x = b` for the leading `n` unknowns; the unused block is the identity, so a
+/// fixed-size LU serves every system without allocating.
+fn solve(mut a: Mat, b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), EvalError> {
+    for i in n..MAX_DOF {
+        a[(i, i)] = 1.0;
+    }
+    let lu = a.lu();
+    // A pivot below 1e-14 of the largest entry means the equations do not determine q''.
+    let scale = a.amax().max(f64::MIN_POSITIVE);
+    let u = lu.u();
+    let tiny = (0..n).any(|i| !(u[(i, i)].abs() > 1e-14 * scale));
+    let x = if tiny { None } else { lu.solve(&b) };
+    match x {
+        Some(x) => {
+            out[..n].copy_from_slice(&x.as_slice()[..n]);
+            Ok(())
+        }
+        None => Err(EvalError::Singular { what }),
+    }
+}
+
+/// Residuals linear in q'': `r(q'') = A q'' + r(0)`, so column j of A is `r(e_j) - r(0)`.
+fn solve_coupled<P>(f: CoupledFn<P>, p: &P, at: &At, qdd: &mut [f64]) -> Result<(), EvalError> {
+    let n = at.q.len();
+    let mut r0 = [0.0; MAX_DOF];
+    let mut rj = [0.0; MAX_DOF];
+    let mut e = [0.0; MAX_DOF];
+    f(p, at, &e[..n], &mut r0[..n]);
+    let mut a = Mat::zeros();
+    let mut b = Vector::zeros();
+    for j in 0..n {
+        e[j] = 1.0;
+        f(p, at, &e[..n], &mut rj[..n]);
+        e[j] = 0.0;
+        for i in 0..n {
+            a[(i, j)] = rj[i] - r0[i];
+        }
+    }
+    for i in 0..n {
+        b[i] = -r0[i];
+    }
+    solve(a, b, n, "coupled-residual", qdd)
+}
+
+struct Lagrange<E>(E);
+
+impl<E> Lagrange<E> {
+    fn lagrangian<P>(&self, p: &P, t: HyperDual64, q: &[HyperDual64], qd: &[HyperDual64]) -> HyperDual64
+    where
+        E: Energy<P>,
+    {
+        self.0.kinetic(p, t, q, qd) - self.0.potential(p, t, q)
+    }
+}
+
+fn hd(re: f64, e1: f64, e2: f64) -> HyperDual64 {
+    HyperDual64::new(re, e1, e2, 0.0)
+}
+
+impl<P: Send + Sync, E: Energy<P>> LagrangeForm<P> for Lagrange<E> {
+    /// d/dt(dL/dq') - dL/dq = Q, expanded as M q'' = Q + dL/dq - (d2L/dq'dq) q' - d2L/dq'dt with
+    /// M = d2L/dq'2. Each second derivative is the eps1*eps2 part of one hyper-dual evaluation.
+    fn accel(&self, p: &P, at: &At, qdd: &mut [f64]) -> Result<(), EvalError> {
+        let n = at.q.len();
+        let mut q = [HyperDual64::from(0.0); MAX_DOF];
+        let mut qd = [HyperDual64::from(0.0); MAX_DOF];
+        let reset = |q: &mut [HyperDual64], qd: &mut [HyperDual64]| {
+            for k in 0..n {
+                q[k] = hd(at.q[k], 0.0, 0.0);
+                qd[k] = hd(at.qd[k], 0.0, 0.0);
+            }
+        };
+        let t0 = hd(at.t, 0.0, 0.0);
+        let mut m = Mat::zeros();
+        for i in 0..n {
+            for j in i..n {
+                reset(&mut q, &mut qd);
+                qd[i].eps1 = 1.0;
+                qd[j].eps2 += 1.0;
+                let v = self.lagrangian(p, t0, &q[..n], &qd[..n]).eps1eps2;
+                m[(i, j)] = v;
+                m[(j, i)] = v;
+            }
+        }
+        let mut rhs = Vector::zeros();
+        let mut qf = [0.0; MAX_DOF];
+        self.0.generalized_force(p, at, &mut qf[..n]);
+        for i in 0..n {
+            // Mixed term along the motion: q -> q + q' eps2, t -> t + eps2.
+            reset(&mut q, &mut qd);
+            qd[i].eps1 = 1.0;
+            for k in 0..n {
+                q[k].eps2 = at.qd[k];
+            }
+            let mixed = self.lagrangian(p, hd(at.t, 0.0, 1.0), &q[..n], &qd[..n]).eps1eps2;
+            rhs[i] = qf[i] - mixed;
+        }
+        for i in (0..n).step_by(2) {
+            reset(&mut q, &mut qd);
+            q[i].eps1 = 1.0;
+            if i + 1 < n {
+                q[i + 1].eps2 = 1.0;
+            }
+            let l = self.lagrangian(p, t0, &q[..n], &qd[..n]);
+            rhs[i] += l.eps1;
+            if i + 1 < n {
+                rhs[i + 1] += l.eps2;
+            }
+        }
+        solve(m, rhs, n, "Lagrangian mass", qdd)
+    }
+
+    fn energies(&self, p: &P, t: f64, q: &[f64], qd: &[f64]) -> (f64, f64) {
+        (self.0.kinetic(p, t, q, qd), self.0.potential(p, t, q))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A pendulum whose T depends on q, with a time-dependent V: every AD term is exercised.
+    struct Pend;
+    struct PP {
+        m: f64,
+        l: f64,
+        g: f64,
+    }
+    impl Energy<PP> for Pend {
+        fn kinetic<D: DualNum<f64> + Copy>(&self, p: &PP, _t: D, q: &[D], qd: &[D]) -> D {
+            // A cart (mass 2) with a pendulum: T = 1/2 (M+m) x'^2 + m l x' th' cos th + 1/2 m l^2 th'^2
+            qd[0] * qd[0] * (0.5 * (2.0 + p.m))
+                + qd[0] * qd[1] * q[1].cos() * (p.m * p.l)
+                + qd[1] * qd[1] * (0.5 * p.m * p.l * p.l)
+        }
+        fn potential<D: DualNum<f64> + Copy>(&self, p: &PP, t: D, q: &[D]) -> D {
+            -(q[1].cos() * (p.m * p.g * p.l)) + q[0] * q[0] * t * 0.5
+        }
+    }
+
+    #[test]
+    fn lagrange_by_ad_matches_hand_derivation() {
+        let p = PP { m: 0.7, l: 1.3, g: 9.81 };
+        let form: Form<PP> = Form::energy(Pend);
+        let f = form.bind(&p, 2, &[Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)]);
+        let (t, x, th, xd, thd) = (0.4, 0.3, 0.9, -0.2, 1.7);
+        let mut dy = [0.0; 4];
+        f.eval(t, &[x, th, xd, thd], &[], &mut dy).unwrap();
+        // Hand: (M+m) x'' + m l cos th th'' - m l sin th th'^2 + t x = 0
+        //       m l cos th x'' + m l^2 th'' + m g l sin th = 0
+        let (mt, ml) = (2.7, 0.7 * 1.3);
+        let a = nalgebra::Matrix2::new(mt, ml * th.cos(), ml * th.cos(), 0.7 * 1.3 * 1.3);
+        let b = nalgebra::Vector2::new(ml * th.sin() * thd * thd - t * x, -0.7 * 9.81 * 1.3 * th.sin());
+        let s = a.lu().solve(&b).unwrap();
+        assert_eq!(dy[0], xd);
+        assert_eq!(dy[1], thd);
+        assert!((dy[2] - s[0]).abs() < 1e-13, "{} vs {}", dy[2], s[0]);
+        assert!((dy[3] - s[1]).abs() < 1e-13, "{} vs {}", dy[3], s[1]);
+    }
+
+    fn coupled(_: &(), at: &At, qdd: &[f64], r: &mut [f64]) {
+        r[0] = 2.0 * qdd[0] + qdd[1] - at.q[0];
+        r[1] = qdd[0] + 3.0 * qdd[1] - 1.0;
+    }
+
+    #[test]
+    fn coupled_residuals_are_solved() {
+        let f = Form::Coupled(coupled).bind(&(), 2, &[Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)]);
+        let mut dy = [0.0; 4];
+        f.eval(0.0, &[1.0, 0.0, 0.0, 0.0], &[], &mut dy).unwrap();
+        // 2a + b = 1, a + 3b = 1 -> a = 0.4, b = 0.2
+        assert!((dy[2] - 0.4).abs() < 1e-15 && (dy[3] - 0.2).abs() < 1e-15);
+    }
+
+    fn singular(_: &(), _at: &At, qdd: &[f64], r: &mut [f64]) {
+        r[0] = qdd[0] + qdd[1];
+        r[1] = 2.0 * qdd[0] + 2.0 * qdd[1] - 1.0;
+    }
+
+    #[test]
+    fn singular_coupled_system_is_an_error() {
+        let f = Form::Coupled(singular).bind(&(), 2, &[Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)]);
+        let mut dy = [0.0; 4];
+        assert!(matches!(f.eval(0.0, &[0.0; 4], &[], &mut dy), Err(EvalError::Singular { .. })));
+    }
+
+    fn state(_: &(), _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+        // x = [r, r', th, th']
+        dx[0] = x[1];
+        dx[1] = 10.0;
+        dx[2] = x[3];
+        dx[3] = 20.0;
+    }
+
+    #[test]
+    fn state_form_is_permuted_into_canonical_order() {
+        let order = &[Slot::Pos(0), Slot::Vel(0), Slot::Pos(1), Slot::Vel(1)];
+        let f = Form::State(state).bind(&(), 2, order);
+        let mut dy = [0.0; 4];
+        f.eval(0.0, &[1.0, 2.0, 3.0, 4.0], &[], &mut dy).unwrap();
+        assert_eq!(dy, [3.0, 4.0, 10.0, 20.0]);
+    }
+}

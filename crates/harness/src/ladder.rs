@@ -1,0 +1,387 @@
+//! The validation ladder for one (system, run): the engine is stepped once per timestep and shared
+//! by every stage; each stage then goes through L1 (accelerations at sampled states), L2 (same-h
+//! RK4 trajectory), L3 (timestep ladder against the stage's DOP853 reference, fitted order) and
+//! L4 (MuJoCo's energy on the hand trajectory, conservative runs only).
+
+use crate::config::{RunConfig, Sampling, SystemConfig, Tolerances, Waveform};
+use crate::engine::{Engine, ModelFacts};
+use crate::forms::StageFn;
+use crate::integrate::{inputs_at, reference, rk4};
+use crate::metrics::{fit_order, signal_scale, ComponentError, ErrorAcc};
+use crate::report::{Level, ResultRow, RunInfo, Verdict, L1, L2, L3, L4, Rung};
+use crate::system::{BoundStage, DynSystem, MAX_X};
+use crate::traj::{Failure, Grid, Side, Trajectory};
+use crate::HarnessError;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Output points per run: enough to locate a first exceedance to 0.1 % of the horizon.
+pub const GRID_POINTS: usize = 1000;
+
+/// What one run yields: its facts and one row per stage.
+pub struct RunOutcome {
+    pub info: RunInfo,
+    pub rows: Vec<ResultRow>,
+}
+
+/// Names of the canonical state's components: `q` then `q'`.
+pub fn state_names(sys: &dyn DynSystem) -> Vec<String> {
+    let c = sys.coords();
+    c.iter().map(|c| c.name.to_string()).chain(c.iter().map(|c| format!("{}'", c.name))).collect()
+}
+
+fn derivative_names(sys: &dyn DynSystem) -> Vec<String> {
+    state_names(sys).into_iter().map(|s| format!("{s}'")).collect()
+}
+
+fn initial_state(sys: &dyn DynSystem, run: &RunConfig) -> Result<Vec<f64>, String> {
+    let n = sys.coords().len();
+    let mut y = vec![0.0; 2 * n];
+    for (part, map, off) in [("q0", &run.q0, 0), ("qd0", &run.qd0, n)] {
+        for (k, c) in sys.coords().iter().enumerate() {
+            y[off + k] = *map.get(c.name).ok_or_else(|| format!("{part} has no value for `{}`", c.name))?;
+        }
+        if let Some(extra) = map.keys().find(|k| !sys.coords().iter().any(|c| c.name == k.as_str())) {
+            return Err(format!("{part} names `{extra}`, which is not a coordinate of this system"));
+        }
+    }
+    if y.iter().any(|v| !v.is_finite()) {
+        return Err("initial state is not finite".into());
+    }
+    Ok(y)
+}
+
+fn waveforms(sys: &dyn DynSystem, run: &RunConfig) -> Result<Vec<Waveform>, String> {
+    if let Some(extra) = run.inputs.keys().find(|k| !sys.inputs().iter().any(|i| i.name == k.as_str())) {
+        return Err(format!("input `{extra}` is not an input of this system"));
+    }
+    Ok(sys
+        .inputs()
+        .iter()
+        .map(|i| run.inputs.get(i.name).copied().unwrap_or(Waveform::Constant { value: 0.0 }))
+        .collect())
+}
+
+fn check_sampling(sys: &dyn DynSystem, s: &Sampling) -> Result<(), String> {
+    for c in sys.coords() {
+        for (part, m) in [("q", &s.q), ("qd", &s.qd)] {
+            let r = m.get(c.name).ok_or_else(|| format!("sampling.{part} has no range for `{}`", c.name))?;
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]) {
+                return Err(format!("sampling.{part}.{} must be [low, high] with low <= high", c.name));
+            }
+        }
+    }
+    if s.samples == 0 {
+        return Err("sampling.samples must be positive".into());
+    }
+    Ok(())
+}
+
+/// Runs every stage of a system on one named run.
+pub fn validate_run(
+    sys: &dyn DynSystem,
+    cfg: &SystemConfig,
+    toml: &Path,
+    mjcf: &Path,
+    run_name: &str,
+) -> Result<RunOutcome, HarnessError> {
+    let bad = |message: String| HarnessError::Input { file: toml.to_path_buf(), message: format!("run `{run_name}`: {message}") };
+    let run = cfg.runs.get(run_name).ok_or_else(|| bad("no such run".into()))?;
+    let tol = run.tolerances(&cfg.tolerances);
+    let bound = sys.bind(&run.params, &cfg.params[&run.params]).map_err(|m| bad(m))?;
+    let y0 = initial_state(sys, run).map_err(bad)?;
+    let waves = waveforms(sys, run).map_err(bad)?;
+    let sampling = run.sampling.as_ref().unwrap_or(&cfg.sampling);
+    check_sampling(sys, sampling).map_err(bad)?;
+    let ladder = run.ladder();
+    let mut hs = ladder.clone();
+    if !hs.contains(&run.timestep) {
+        hs.push(run.timestep);
+    }
+    let grid = Grid::new(run.horizon, &hs, GRID_POINTS).map_err(bad)?;
+    let engines = hs
+        .iter()
+        .map(|h| Engine::load(sys, &*bound, mjcf, *h))
+        .collect::<Result<Vec<_>, _>>()?;
+    let n = sys.coords().len();
+    let stop = |y: &[f64]| bound.stop_event(&y[..n], &y[n..]);
+    let trajs = engines
+        .par_iter()
+        .map(|e| e.simulate(&waves, &y0, &grid, &stop))
+        .collect::<Result<Vec<_>, _>>()?;
+    let i_run = hs.iter().position(|h| *h == run.timestep).expect("run timestep is in hs");
+    let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum();
+    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, waves: &waves, y0: &y0, engine: &engines[i_run], stop: &stop };
+    let stages = bound.stages();
+    let rows: Vec<ResultRow> = stages
+        .par_iter()
+        .map(|st| {
+            let mut row = judge(&ctx, st, &trajs[i_run], &ladder, &hs, &trajs);
+            row.run = run_name.to_string();
+            row.params = run.params.clone();
+            row.engine_steps = engine_steps;
+            row
+        })
+        .collect();
+    let energy_drift = hs
+        .iter()
+        .zip(&trajs)
+        .map(|(h, t)| (*h, energy_drift(&t.energy)))
+        .collect();
+    let info = RunInfo {
+        system: sys.id().to_string(),
+        run: run_name.to_string(),
+        params: run.params.clone(),
+        source: run.source.clone(),
+        horizon: run.horizon,
+        timestep: run.timestep,
+        ladder,
+        grid_dt: grid.dt,
+        conservative: run.conservative,
+        inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(waves.iter().copied()).collect(),
+        engine_steps,
+        facts: ModelFacts::read(&engines[i_run].model),
+        engine_energy_drift: if run.conservative { energy_drift } else { vec![] },
+        engine_stop: trajs[i_run].stop.map(|(t, e)| (t, e.to_string())),
+        engine_failure: trajs.iter().find_map(|t| t.failure.clone()),
+        tolerances: tol.clone(),
+    };
+    Ok(RunOutcome { info, rows })
+}
+
+/// Relative energy drift of a recorded engine trajectory: max |E - E0| over the energy scale.
+fn energy_drift(e: &[[f64; 2]]) -> f64 {
+    if e.is_empty() {
+        return 0.0;
+    }
+    let e0 = e[0][0] + e[0][1];
+    let drift = e.iter().map(|x| (x[0] + x[1] - e0).abs()).fold(0.0, f64::max);
+    drift / energy_scale(e)
+}
+
+/// Largest kinetic energy plus the range of the potential: the energy that moves in the run.
+fn energy_scale(e: &[[f64; 2]]) -> f64 {
+    let kmax = e.iter().map(|x| x[1]).fold(0.0, f64::max);
+    let (lo, hi) = e.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(x[0]), h.max(x[0])));
+    (kmax + (hi - lo)).max(f64::MIN_POSITIVE)
+}
+
+struct Ctx<'a> {
+    sys: &'a dyn DynSystem,
+    run: &'a RunConfig,
+    tol: &'a Tolerances,
+    sampling: &'a Sampling,
+    grid: Grid,
+    waves: &'a [Waveform],
+    y0: &'a [f64],
+    engine: &'a Engine,
+    stop: &'a (dyn Fn(&[f64]) -> Option<&'static str> + Sync),
+}
+
+fn judge(c: &Ctx, st: &BoundStage, eng: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Trajectory]) -> ResultRow {
+    let mut row = ResultRow::new(c.sys.id(), st);
+    let l1 = level1(c, &*st.f);
+    let hand = rk4(&*st.f, c.waves, c.y0, &c.grid, c.run.timestep, c.stop);
+    let l2 = level2(c, &hand, eng);
+    let refr = reference(&*st.f, c.waves, c.y0, &c.grid, c.stop);
+    let l3 = level3(c, &refr, ladder, hs, trajs);
+    let l4 = if c.run.conservative { Some(level4(c, &refr)) } else { None };
+    // The first level that fails decides; an engine failure makes the run not comparable.
+    if let Some(f) = l2.engine_failure.as_ref().or(l1.engine_error.as_ref()) {
+        row.verdict = Verdict::NotComparable;
+        row.reason = Some(format!("engine failed at t = {:.6} s: {}", f.time, f.message));
+    } else if !l1.pass {
+        row.fail(Level::L1, l1.failing_component(), l1.error.clone());
+    } else if !l2.pass {
+        row.fail(Level::L2, l2.failing_component(), l2.reason());
+    } else if !l3.pass {
+        row.fail(Level::L3, l3.component.clone(), Some(l3.note.clone()));
+    } else if let Some(l4) = l4.as_ref().filter(|l| !l.pass) {
+        row.fail(Level::L4, Some("energy".into()), Some(format!("energy drift {:.3e} of its scale", l4.rel)));
+    } else {
+        row.verdict = Verdict::Agrees;
+    }
+    row.l1 = Some(l1);
+    row.l2 = Some(l2);
+    row.l3 = Some(l3);
+    row.l4 = l4;
+    row
+}
+
+/// L1: the stage's y' against MuJoCo's at seeded states in the sampling box.
+fn level1(c: &Ctx, f: &dyn StageFn) -> L1 {
+    let sys = c.sys;
+    let n = sys.coords().len();
+    let nx = 2 * n;
+    let s = c.sampling;
+    let mut names = derivative_names(sys);
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let mut data = match c.engine.data(c.waves) {
+        Ok(d) => d,
+        Err(e) => return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: 0.0, message: e.to_string() }),
+    };
+    let with_energy = c.engine.model.energy_enabled() && f.energy(0.0, c.y0).is_some();
+    if with_energy {
+        names.push("T".into());
+        names.push("V".into());
+    }
+    let mut acc: Vec<ErrorAcc> = names.iter().map(|_| ErrorAcc::default()).collect();
+    let mut scale = vec![0.0f64; names.len()];
+    let (mut y, mut dy, mut eng) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
+    let mut u = [0.0; 8];
+    let mut v0: Option<(f64, f64)> = None;
+    let mut error = None;
+    for _ in 0..s.samples {
+        let t = rng.random_range(0.0..c.run.horizon);
+        for (i, co) in sys.coords().iter().enumerate() {
+            let [lo, hi] = s.q[co.name];
+            y[i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
+            let [lo, hi] = s.qd[co.name];
+            y[n + i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
+        }
+        if let Err(e) = c.engine.forward_at(&mut data, t, &y[..nx]) {
+            return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+        }
+        eng[..n].copy_from_slice(&y[n..nx]);
+        c.engine.map.read_acc(&data, &mut eng[n..nx]);
+        inputs_at(c.waves, t, &mut u[..c.waves.len()]);
+        if let Err(e) = f.eval(t, &y[..nx], &u[..c.waves.len()], &mut dy[..nx]) {
+            let at: Vec<String> = state_names(sys).iter().zip(&y[..nx]).map(|(k, v)| format!("{k} = {v:.6}")).collect();
+            error = Some(format!("stage cannot be evaluated at t = {t:.6}, {}: {e}", at.join(", ")));
+            dy[..nx].fill(f64::NAN);
+        }
+        for i in 0..nx {
+            acc[i].add(t, dy[i] - eng[i]);
+            scale[i] = scale[i].max(eng[i].abs());
+        }
+        if with_energy {
+            let (tk, vk) = f.energy(t, &y[..nx]).expect("energy stage");
+            let [pe, ke] = data.energy();
+            let (v_ref, pe_ref) = *v0.get_or_insert((vk, pe));
+            acc[nx].add(t, tk - ke);
+            acc[nx + 1].add(t, (vk - v_ref) - (pe - pe_ref));
+            scale[nx] = scale[nx].max(ke.abs());
+            scale[nx + 1] = scale[nx + 1].max((pe - pe_ref).abs());
+        }
+    }
+    let components: Vec<ComponentError> = names
+        .iter()
+        .zip(&acc)
+        .zip(&scale)
+        .map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value))
+        .collect();
+    let pass = error.is_none() && components.iter().all(|c| c.pass);
+    L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None }
+}
+
+/// Component errors between two trajectories over their common points; scales from `b`.
+fn compare(names: &[String], a: &Trajectory, b: &Trajectory, abs: f64, rel: f64, keep: bool) -> Vec<ComponentError> {
+    let m = a.len().min(b.len());
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let mut acc = ErrorAcc::with_capacity(if keep { m } else { 0 });
+            for k in 0..m {
+                acc.add(b.t[k], a.state(k)[i] - b.state(k)[i]);
+            }
+            let sc = signal_scale((0..m).map(|k| b.state(k)[i]), 0.0);
+            acc.finish(name, sc, abs, rel)
+        })
+        .collect()
+}
+
+/// L2: our RK4 and MuJoCo's at the same h over the run.
+fn level2(c: &Ctx, hand: &Trajectory, eng: &Trajectory) -> L2 {
+    let names = state_names(c.sys);
+    let components = compare(&names, hand, eng, c.tol.l2_abs.value, c.tol.l2_rel.value, true);
+    let stop_mismatch = hand.stop.map(|s| s.1) != eng.stop.map(|s| s.1);
+    let pass = hand.failure.is_none() && eng.failure.is_none() && !stop_mismatch && components.iter().all(|c| c.pass);
+    L2 {
+        timestep: c.run.timestep,
+        points: hand.len().min(eng.len()),
+        hand_steps: hand.steps,
+        components,
+        pass,
+        hand_stop: hand.stop.map(|(t, e)| (t, e.to_string())),
+        engine_stop: eng.stop.map(|(t, e)| (t, e.to_string())),
+        hand_failure: hand.failure.clone(),
+        engine_failure: eng.failure.clone(),
+    }
+}
+
+/// L3: MuJoCo at each ladder timestep against the stage's DOP853 reference; the fitted order.
+fn level3(c: &Ctx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Trajectory]) -> L3 {
+    let names = state_names(c.sys);
+    let floor = c.tol.l3_floor.value;
+    let min_order = c.tol.l3_min_order.value;
+    let rungs: Vec<Rung> = ladder
+        .iter()
+        .map(|h| {
+            let t = &trajs[hs.iter().position(|x| x == h).expect("rung simulated")];
+            let comps = compare(&names, t, refr, 0.0, 0.0, false);
+            let worst = comps.iter().max_by(|a, b| a.max_rel.total_cmp(&b.max_rel));
+            let complete = t.failure.is_none() && refr.failure.is_none() && t.len() == refr.len();
+            Rung {
+                h: *h,
+                max_rel_error: if complete { worst.map(|w| w.max_rel).unwrap_or(0.0) } else { f64::INFINITY },
+                component: worst.map(|w| w.component.clone()),
+                engine_steps: t.steps,
+            }
+        })
+        .collect();
+    let above: Vec<&Rung> = rungs.iter().filter(|r| !(r.max_rel_error <= floor)).collect();
+    let order = fit_order(
+        &above.iter().map(|r| r.h).collect::<Vec<_>>(),
+        &above.iter().map(|r| r.max_rel_error).collect::<Vec<_>>(),
+    );
+    let finest_component = rungs.last().and_then(|r| r.component.clone());
+    let (pass, note) = if let Some(f) = &refr.failure {
+        (false, format!("the reference could not be integrated: {} at t = {:.6} s", f.message, f.time))
+    } else if rungs.iter().any(|r| r.max_rel_error.is_infinite()) {
+        (false, "a rung did not complete".to_string())
+    } else if above.len() < 2 {
+        (true, format!("errors at the round-off floor ({floor:e}) on {} of {} rungs; no order fitted", rungs.len() - above.len(), rungs.len()))
+    } else {
+        let p = order.unwrap_or(0.0);
+        let ok = p >= min_order;
+        let what = if ok { "converges" } else { "plateau: the engine does not converge to this stage" };
+        (ok, format!("fitted order {p:.2} (least {min_order}): {what}"))
+    };
+    L3 {
+        rungs,
+        order,
+        min_order,
+        floor,
+        pass,
+        component: if pass { None } else { finest_component },
+        note,
+    }
+}
+
+/// L4: MuJoCo's own energy evaluated along the stage's reference trajectory.
+fn level4(c: &Ctx, refr: &Trajectory) -> L4 {
+    let mut data = match c.engine.data(&[]) {
+        Ok(d) => d,
+        Err(e) => return L4::failed(e.to_string()),
+    };
+    let mut e = Vec::with_capacity(refr.len());
+    for k in 0..refr.len() {
+        if let Err(err) = c.engine.forward_at(&mut data, refr.t[k], refr.state(k)) {
+            return L4::failed(err.to_string());
+        }
+        e.push(data.energy());
+    }
+    let scale = energy_scale(&e);
+    let rel = energy_drift(&e);
+    let pass = rel <= c.tol.l4_rel.value && refr.failure.is_none();
+    L4 { points: e.len(), rel, scale, tolerance: c.tol.l4_rel.value, pass, error: None }
+}
+
+/// Runs every run of a system, in the data file's order.
+pub fn validate_system(sys: &dyn DynSystem, cfg: &SystemConfig, toml: &Path, mjcf: &Path) -> Vec<Result<RunOutcome, HarnessError>> {
+    let names: Vec<&String> = cfg.runs.keys().collect();
+    names.par_iter().map(|r| validate_run(sys, cfg, toml, mjcf, r)).collect()
+}

@@ -1,0 +1,118 @@
+//! The eme121-xval harness: checks each printed stage of a course derivation against MuJoCo.
+//!
+//! A system (crate `xval-systems`) declares coordinates, parameters and stages; this crate
+//! loads its data file and MJCF, runs the validation ladder and assembles the reports.
+
+pub mod config;
+pub mod engine;
+pub mod forms;
+pub mod integrate;
+pub mod ladder;
+pub mod metrics;
+pub mod report;
+pub mod system;
+pub mod traj;
+
+pub use forms::{At, Energy, Form};
+pub use num_dual::DualNum;
+pub use system::{Coord, DynSystem, Input, JointKind, Slot, Stage, StageKind, System};
+
+use config::SystemConfig;
+use report::{InputError, ResultRow, RunInfo, Summary};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum HarnessError {
+    /// A file that cannot be used: the message names the problem.
+    #[error("{}: {message}", file.display())]
+    Input { file: PathBuf, message: String },
+    /// A model edit that failed (mapped to an `Input` error naming the MJCF file by the caller).
+    #[error("{0}")]
+    Model(String),
+    #[error("MuJoCo: {0}")]
+    Mujoco(#[from] mujoco::Error),
+}
+
+/// Where a system's files are: `<mjcf_dir>/<id>.xml` and `<data_dir>/<id>.toml`.
+#[derive(Debug, Clone)]
+pub struct Sources {
+    pub mjcf_dir: PathBuf,
+    pub data_dir: PathBuf,
+}
+
+impl Sources {
+    pub fn mjcf(&self, id: &str) -> PathBuf {
+        self.mjcf_dir.join(format!("{id}.xml"))
+    }
+    pub fn toml(&self, id: &str) -> PathBuf {
+        self.data_dir.join(format!("{id}.toml"))
+    }
+}
+
+/// Everything one system produced: rows, run facts, and the inputs that failed.
+#[derive(Default)]
+pub struct SystemOutcome {
+    pub rows: Vec<ResultRow>,
+    pub runs: Vec<RunInfo>,
+    pub errors: Vec<InputError>,
+}
+
+/// Validates one system; a bad input ends only the run (or system) it belongs to.
+pub fn validate_one(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
+    let mut out = SystemOutcome::default();
+    let toml = src.toml(sys.id());
+    let mjcf = src.mjcf(sys.id());
+    let err = |file: &Path, message: String| InputError { system: sys.id().into(), file: file.display().to_string(), message };
+    let cfg = match SystemConfig::load(&toml) {
+        Ok(c) => c,
+        Err(m) => {
+            out.errors.push(err(&toml, m));
+            return out;
+        }
+    };
+    if !mjcf.is_file() {
+        out.errors.push(err(&mjcf, "MJCF file not found".into()));
+        return out;
+    }
+    for r in ladder::validate_system(sys, &cfg, &toml, &mjcf) {
+        match r {
+            Ok(o) => {
+                out.rows.extend(o.rows);
+                out.runs.push(o.info);
+            }
+            Err(HarnessError::Input { file, message }) => out.errors.push(err(&file, message)),
+            Err(e) => out.errors.push(err(&mjcf, e.to_string())),
+        }
+    }
+    out
+}
+
+/// Validates systems in parallel, merging in the given order so the summary never depends on
+/// the thread count; `done` sees each system's outcome as it finishes.
+pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn DynSystem, &SystemOutcome) + Sync)) -> Summary {
+    use rayon::prelude::*;
+    let outcomes: Vec<SystemOutcome> = systems
+        .par_iter()
+        .map(|s| {
+            let o = validate_one(*s, src);
+            done(*s, &o);
+            o
+        })
+        .collect();
+    let mut summary = Summary {
+        schema_version: report::SCHEMA_VERSION,
+        mujoco_version: mujoco::version(),
+        wall_seconds: 0.0,
+        systems: vec![],
+        results: vec![],
+        runs: vec![],
+        errors: vec![],
+    };
+    for (s, o) in systems.iter().zip(outcomes) {
+        summary.systems.push(report::chain(s.id(), s.title(), &s.stage_names(), &o.rows));
+        summary.results.extend(o.rows);
+        summary.runs.extend(o.runs);
+        summary.errors.extend(o.errors);
+    }
+    summary
+}

@@ -1,0 +1,326 @@
+//! Result rows, per-system stage chains and `summary.json`, written atomically.
+
+use crate::config::{Tolerances, Waveform};
+use crate::engine::ModelFacts;
+use crate::metrics::{worst_failing, ComponentError};
+use crate::system::{BoundStage, StageKind};
+use crate::traj::Failure;
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+/// Bumped whenever a field of `summary.json` changes meaning or name.
+pub const SCHEMA_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Agrees,
+    Disagrees,
+    NotComparable,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+pub enum Level {
+    L0,
+    L1,
+    L2,
+    L3,
+    L4,
+    L5,
+}
+
+/// One (system, stage, run).
+#[derive(Debug, Clone, Serialize)]
+pub struct ResultRow {
+    pub system: String,
+    pub stage: String,
+    pub kind: StageKind,
+    pub form: String,
+    pub seed_lines: String,
+    pub run: String,
+    pub params: String,
+    pub verdict: Verdict,
+    /// First failing level, when the verdict is `disagrees`.
+    pub level: Option<Level>,
+    /// The state component (or signal) that fails first.
+    pub component: Option<String>,
+    pub reason: Option<String>,
+    /// MuJoCo steps taken for this run (all timesteps together; shared by the run's stages).
+    pub engine_steps: u64,
+    pub l1: Option<L1>,
+    pub l2: Option<L2>,
+    pub l3: Option<L3>,
+    pub l4: Option<L4>,
+}
+
+impl ResultRow {
+    pub fn new(system: &str, st: &BoundStage) -> Self {
+        ResultRow {
+            system: system.into(),
+            stage: st.name.into(),
+            kind: st.kind,
+            form: st.form_name.into(),
+            seed_lines: st.seed_lines.into(),
+            run: String::new(),
+            params: String::new(),
+            verdict: Verdict::NotComparable,
+            level: None,
+            component: None,
+            reason: None,
+            engine_steps: 0,
+            l1: None,
+            l2: None,
+            l3: None,
+            l4: None,
+        }
+    }
+    pub fn fail(&mut self, level: Level, component: Option<String>, reason: Option<String>) {
+        self.verdict = Verdict::Disagrees;
+        self.level = Some(level);
+        self.component = component;
+        self.reason = reason;
+    }
+}
+
+/// L1: acceleration residual at sampled states.
+#[derive(Debug, Clone, Serialize)]
+pub struct L1 {
+    pub samples: usize,
+    pub seed: u64,
+    pub components: Vec<ComponentError>,
+    pub pass: bool,
+    pub error: Option<String>,
+    #[serde(skip)]
+    pub engine_error: Option<Failure>,
+}
+
+impl L1 {
+    pub fn engine_failed(samples: usize, f: Failure) -> L1 {
+        L1 { samples, seed: 0, components: vec![], pass: false, error: Some(f.message.clone()), engine_error: Some(f) }
+    }
+    pub fn failing_component(&self) -> Option<String> {
+        worst_failing(&self.components).map(|c| c.component.clone())
+    }
+    /// Largest relative residual over the components.
+    pub fn max_rel(&self) -> f64 {
+        self.components.iter().map(|c| c.max_rel).fold(0.0, f64::max)
+    }
+}
+
+/// L2: same-h RK4 trajectories.
+#[derive(Debug, Clone, Serialize)]
+pub struct L2 {
+    pub timestep: f64,
+    pub points: usize,
+    pub hand_steps: u64,
+    pub components: Vec<ComponentError>,
+    pub pass: bool,
+    pub hand_stop: Option<(f64, String)>,
+    pub engine_stop: Option<(f64, String)>,
+    pub hand_failure: Option<Failure>,
+    pub engine_failure: Option<Failure>,
+}
+
+impl L2 {
+    pub fn failing_component(&self) -> Option<String> {
+        if let Some(f) = &self.hand_failure {
+            return Some(format!("hand side: {}", f.message));
+        }
+        if self.hand_stop.as_ref().map(|s| &s.1) != self.engine_stop.as_ref().map(|s| &s.1) {
+            return Some("stop event".into());
+        }
+        worst_failing(&self.components).map(|c| c.component.clone())
+    }
+    pub fn reason(&self) -> Option<String> {
+        if let Some(f) = &self.hand_failure {
+            return Some(format!("hand side blew up at t = {:.6} s: {}", f.time, f.message));
+        }
+        if let Some(c) = worst_failing(&self.components) {
+            return Some(format!(
+                "{}: max error {:.3e} > tolerance {:.3e}, first exceeded at t = {:.6} s",
+                c.component,
+                c.max_abs,
+                c.tolerance,
+                c.first_exceedance.unwrap_or(f64::NAN)
+            ));
+        }
+        Some(format!("stop events differ: hand {:?}, engine {:?}", self.hand_stop, self.engine_stop))
+    }
+}
+
+/// One rung of the L3 ladder.
+#[derive(Debug, Clone, Serialize)]
+pub struct Rung {
+    pub h: f64,
+    /// Largest error over the run relative to the signal's range, worst component.
+    pub max_rel_error: f64,
+    pub component: Option<String>,
+    pub engine_steps: u64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct L3 {
+    pub rungs: Vec<Rung>,
+    pub order: Option<f64>,
+    pub min_order: f64,
+    pub floor: f64,
+    pub pass: bool,
+    pub component: Option<String>,
+    pub note: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct L4 {
+    pub points: usize,
+    /// max |E(t) - E(0)| over the energy scale.
+    pub rel: f64,
+    pub scale: f64,
+    pub tolerance: f64,
+    pub pass: bool,
+    pub error: Option<String>,
+}
+
+impl L4 {
+    pub fn failed(msg: String) -> L4 {
+        L4 { points: 0, rel: f64::INFINITY, scale: 0.0, tolerance: 0.0, pass: false, error: Some(msg) }
+    }
+}
+
+/// Facts of one (system, run), shared by its stages.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunInfo {
+    pub system: String,
+    pub run: String,
+    pub params: String,
+    pub source: String,
+    pub horizon: f64,
+    pub timestep: f64,
+    pub ladder: Vec<f64>,
+    pub grid_dt: f64,
+    pub conservative: bool,
+    pub inputs: Vec<(String, Waveform)>,
+    pub engine_steps: u64,
+    /// L0: the model as MuJoCo compiled it for this run.
+    pub facts: ModelFacts,
+    /// The engine's own energy drift at each timestep (conservative runs): a check of the MJCF.
+    pub engine_energy_drift: Vec<(f64, f64)>,
+    pub engine_stop: Option<(f64, String)>,
+    pub engine_failure: Option<Failure>,
+    pub tolerances: Tolerances,
+}
+
+/// A stage's verdicts over the runs, in derivation order.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChainLink {
+    pub stage: String,
+    pub kind: StageKind,
+    pub seed_lines: String,
+    /// `agrees` only when every run agrees.
+    pub verdict: Verdict,
+    pub runs: Vec<(String, Verdict)>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Departure {
+    pub stage: String,
+    pub run: String,
+    pub level: Option<Level>,
+    pub component: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SystemSummary {
+    pub system: String,
+    pub title: String,
+    pub chain: Vec<ChainLink>,
+    /// The first stage in derivation order that departs from the engine.
+    pub first_departing: Option<Departure>,
+}
+
+/// An input that could not be validated: the file, the system and the problem.
+#[derive(Debug, Clone, Serialize)]
+pub struct InputError {
+    pub system: String,
+    pub file: String,
+    pub message: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub schema_version: u32,
+    pub mujoco_version: i32,
+    pub wall_seconds: f64,
+    pub systems: Vec<SystemSummary>,
+    pub results: Vec<ResultRow>,
+    pub runs: Vec<RunInfo>,
+    pub errors: Vec<InputError>,
+}
+
+/// The stage chain of a system from its rows (stages in derivation order).
+pub fn chain(system: &str, title: &str, stages: &[&str], rows: &[ResultRow]) -> SystemSummary {
+    let mut links = vec![];
+    let mut first = None;
+    for st in stages {
+        let mine: Vec<&ResultRow> = rows.iter().filter(|r| r.system == system && r.stage == *st).collect();
+        let verdict = if mine.iter().any(|r| r.verdict == Verdict::Disagrees) {
+            Verdict::Disagrees
+        } else if !mine.is_empty() && mine.iter().all(|r| r.verdict == Verdict::Agrees) {
+            Verdict::Agrees
+        } else {
+            Verdict::NotComparable
+        };
+        if first.is_none() {
+            if let Some(r) = mine.iter().find(|r| r.verdict == Verdict::Disagrees) {
+                first = Some(Departure { stage: st.to_string(), run: r.run.clone(), level: r.level, component: r.component.clone() });
+            }
+        }
+        let kind = mine.first().map(|r| r.kind).unwrap_or(StageKind::Project);
+        links.push(ChainLink {
+            stage: st.to_string(),
+            kind,
+            seed_lines: mine.first().map(|r| r.seed_lines.clone()).unwrap_or_default(),
+            verdict,
+            runs: mine.iter().map(|r| (r.run.clone(), r.verdict)).collect(),
+        });
+    }
+    SystemSummary { system: system.into(), title: title.into(), chain: links, first_departing: first }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so an
+/// interrupted run leaves the previous file whole.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("report");
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let res = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if res.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    res
+}
+
+/// Non-finite figures (an infinite error of a failed rung) become `null` in JSON.
+pub fn to_json(s: &Summary) -> String {
+    serde_json::to_string_pretty(s).expect("summary serialises")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_whole_file_and_leaves_no_temp() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("summary.json");
+        write_atomic(&p, b"old").unwrap();
+        write_atomic(&p, b"new").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"new");
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    }
+}

@@ -1,0 +1,217 @@
+//! What a course system provides: its coordinates, its MJCF map, its parameters and its stages.
+//!
+//! A system module implements [`System`] with its own typed parameter struct; the harness only sees
+//! the type-erased [`DynSystem`], so adding a system never touches the harness.
+
+use crate::config::{ParamTable, SystemConfig};
+use crate::forms::{Form, StageFn};
+use crate::HarnessError;
+use mujoco::Model;
+use serde::de::DeserializeOwned;
+
+/// Largest number of generalized coordinates a system may have; fixed-size scratch space keeps
+/// every evaluation allocation-free.
+pub const MAX_DOF: usize = 8;
+/// Largest first-order state (positions and velocities).
+pub const MAX_X: usize = 2 * MAX_DOF;
+
+/// The MuJoCo joint type a coordinate maps onto.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    Slide,
+    Hinge,
+}
+
+/// One generalized coordinate of the notes and the one-DOF MJCF joint that realises it.
+#[derive(Debug, Clone, Copy)]
+pub struct Coord {
+    /// The notes' name (`x`, `th`, `r`).
+    pub name: &'static str,
+    /// The joint's name in the MJCF file.
+    pub joint: &'static str,
+    pub kind: JointKind,
+    /// Unit of the coordinate (`m`, `rad`).
+    pub unit: &'static str,
+}
+
+/// One input of the notes (an applied force, a torque) and the MJCF actuator that applies it.
+#[derive(Debug, Clone, Copy)]
+pub struct Input {
+    pub name: &'static str,
+    pub actuator: &'static str,
+}
+
+/// Which slot of the canonical state `[q, q']` a component of the notes' state vector is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Slot {
+    Pos(usize),
+    Vel(usize),
+}
+
+/// The kind of a stage: what the notes print (or `Project`, the suite's own derivation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StageKind {
+    Energy,
+    Coupled,
+    Explicit,
+    State,
+    Code,
+    Project,
+}
+
+/// A printed stage of a derivation: its name (`newton.coupled`), kind, seed lines and dynamics.
+pub struct Stage<P> {
+    pub name: &'static str,
+    pub kind: StageKind,
+    /// Line ranges in `000_9f2a18086cddd9a3.txt` the stage transcribes.
+    pub seed_lines: &'static str,
+    /// One line on what the stage is (shown in reports).
+    pub note: &'static str,
+    pub form: Form<P>,
+}
+
+/// A system, written once per course problem in `xval-systems`, typed by its parameters.
+pub trait System: Send + Sync + 'static {
+    type Params: DeserializeOwned + Send + Sync + 'static;
+    /// The id, which is also the module name and the MJCF/TOML file stem.
+    fn id(&self) -> &'static str;
+    fn title(&self) -> &'static str;
+    /// The notes' generalized coordinates, in the harness's order.
+    fn coords(&self) -> &'static [Coord];
+    /// The notes' first-order state vector, as slots of `[q, q']`.
+    fn state_order(&self) -> &'static [Slot];
+    fn inputs(&self) -> &'static [Input] {
+        &[]
+    }
+    /// Checks a parameter set for values that would make a stage singular or the model unphysical.
+    fn check_params(&self, _p: &Self::Params) -> Result<(), String> {
+        Ok(())
+    }
+    /// Writes a parameter set into the compiled model (masses, stiffnesses, lengths, gravity).
+    fn configure_model(&self, p: &Self::Params, model: &mut Model) -> Result<(), HarnessError>;
+    /// A stop event checked after every step on both sides (the notes' own run termination).
+    fn stop_event(&self, _p: &Self::Params, _q: &[f64], _qd: &[f64]) -> Option<&'static str> {
+        None
+    }
+    /// The stages in derivation order.
+    fn stages(&self) -> Vec<Stage<Self::Params>>;
+}
+
+/// A stage with its parameters bound, ready to evaluate `y' = f(t, y, u)` on `y = [q, q']`.
+pub struct BoundStage<'a> {
+    pub name: &'static str,
+    pub kind: StageKind,
+    pub seed_lines: &'static str,
+    pub note: &'static str,
+    pub form_name: &'static str,
+    pub f: Box<dyn StageFn + 'a>,
+}
+
+/// The type-erased view of a [`System`] the harness works with.
+pub trait DynSystem: Send + Sync {
+    fn id(&self) -> &'static str;
+    fn title(&self) -> &'static str;
+    fn coords(&self) -> &'static [Coord];
+    fn state_order(&self) -> &'static [Slot];
+    fn inputs(&self) -> &'static [Input];
+    fn stage_names(&self) -> Vec<&'static str>;
+    /// Parses and checks one parameter set, returning a handle the other calls take.
+    fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
+}
+
+/// A system with one parameter set bound.
+pub trait BoundParams: Send + Sync {
+    fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError>;
+    fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
+    fn stages(&self) -> Vec<BoundStage<'_>>;
+}
+
+struct Bound<'s, S: System> {
+    sys: &'s S,
+    p: S::Params,
+}
+
+impl<S: System> BoundParams for Bound<'_, S> {
+    fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError> {
+        self.sys.configure_model(&self.p, model)
+    }
+    fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str> {
+        self.sys.stop_event(&self.p, q, qd)
+    }
+    fn stages(&self) -> Vec<BoundStage<'_>> {
+        let n = self.sys.coords().len();
+        let order = self.sys.state_order();
+        self.sys
+            .stages()
+            .into_iter()
+            .map(|s| BoundStage {
+                name: s.name,
+                kind: s.kind,
+                seed_lines: s.seed_lines,
+                note: s.note,
+                form_name: s.form.name(),
+                f: s.form.bind(&self.p, n, order),
+            })
+            .collect()
+    }
+}
+
+impl<S: System> DynSystem for S {
+    fn id(&self) -> &'static str {
+        System::id(self)
+    }
+    fn title(&self) -> &'static str {
+        System::title(self)
+    }
+    fn coords(&self) -> &'static [Coord] {
+        System::coords(self)
+    }
+    fn state_order(&self) -> &'static [Slot] {
+        System::state_order(self)
+    }
+    fn inputs(&self) -> &'static [Input] {
+        System::inputs(self)
+    }
+    fn stage_names(&self) -> Vec<&'static str> {
+        System::stages(self).iter().map(|s| s.name).collect()
+    }
+    fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String> {
+        let p: S::Params = table
+            .clone()
+            .try_into()
+            .map_err(|e| format!("parameter set `{set}`: {e}"))?;
+        self.check_params(&p)
+            .map_err(|e| format!("parameter set `{set}`: {e}"))?;
+        Ok(Box::new(Bound { sys: self, p }))
+    }
+}
+
+/// A registered system: the Rust side and the name of its data files.
+pub struct Registered {
+    pub system: &'static dyn DynSystem,
+}
+
+/// Checks that a system's declared layout is consistent (used by the registry test).
+pub fn check_layout(sys: &dyn DynSystem) -> Result<(), String> {
+    let n = sys.coords().len();
+    if n == 0 || n > MAX_DOF {
+        return Err(format!("{}: {} coordinates (1..={MAX_DOF} supported)", sys.id(), n));
+    }
+    let order = sys.state_order();
+    if order.len() != 2 * n {
+        return Err(format!("{}: state order has {} slots for {} coordinates", sys.id(), order.len(), n));
+    }
+    for i in 0..n {
+        for slot in [Slot::Pos(i), Slot::Vel(i)] {
+            if order.iter().filter(|s| **s == slot).count() != 1 {
+                return Err(format!("{}: state order must hold {slot:?} exactly once", sys.id()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Unused here but kept so `SystemConfig` is reachable from a system's own tests.
+pub type Config = SystemConfig;

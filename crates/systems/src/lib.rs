@@ -1,0 +1,25 @@
+//! The course systems. Each module is named by the system's id and holds its stages, each beside
+//! the seed lines it transcribes; its parameters, runs and tolerances are in `<id>.toml` beside
+//! it, and its MJCF model in `mjcf/<id>.xml` at the workspace root.
+//!
+//! To add a system: write the module and its TOML and MJCF, and list it in [`all`].
+
+pub mod hw_p1_cart_spring_pendulum;
+pub mod lab1_spring_pendulum;
+
+use xval::DynSystem;
+
+/// Every registered system, in report order.
+pub fn all() -> Vec<&'static dyn DynSystem> {
+    vec![&lab1_spring_pendulum::SYSTEM, &hw_p1_cart_spring_pendulum::SYSTEM]
+}
+
+/// The folder holding the systems' data files.
+pub fn data_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+/// The folder holding the MJCF models.
+pub fn mjcf_dir() -> std::path::PathBuf {
+    std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../mjcf")).canonicalize().unwrap_or_else(|_| "mjcf".into())
+}

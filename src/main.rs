@@ -1,0 +1,209 @@
+//! `validate`: runs the EME 121 course derivations against MuJoCo and writes the reports.
+
+use anyhow::{bail, Context, Result};
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+use xval::report::{write_atomic, InputError, Summary, Verdict};
+use xval::{DynSystem, Sources, SystemOutcome};
+
+/// Every verdict was produced (until a baseline exists, that is success).
+const EXIT_OK: i32 = 0;
+/// A verdict or figure regressed against the baseline (reserved for the baseline gate).
+#[allow(dead_code)]
+const EXIT_REGRESSED: i32 = 1;
+/// The validation could not be carried out: bad input, unreadable file, MuJoCo error, bad flags.
+const EXIT_INPUT: i32 = 2;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "validate",
+    version,
+    about = "Cross-validate the EME 121 notes' equations of motion against MuJoCo 2.2.2",
+    after_help = "Exit codes: 0 every run completed; 1 a verdict or figure regressed against the baseline; \
+                  2 the validation could not be carried out (bad input, unreadable file, MuJoCo error, bad flags). \
+                  Reports are written even when some systems fail: the others are still validated."
+)]
+struct Cli {
+    /// `all`, `list`, or system ids (a prefix selects every id that starts with it).
+    #[arg(required = true)]
+    systems: Vec<String>,
+    /// Folder for the reports.
+    #[arg(long, default_value = "reports")]
+    out: PathBuf,
+    /// Worker threads (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
+    /// Folder of the MJCF models (default: the workspace's `mjcf/`).
+    #[arg(long)]
+    mjcf_dir: Option<PathBuf>,
+    /// Folder of the systems' data files (default: the systems crate's sources).
+    #[arg(long)]
+    data_dir: Option<PathBuf>,
+}
+
+fn main() {
+    let code = match run() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("validate: error: {e:#}");
+            EXIT_INPUT
+        }
+    };
+    std::process::exit(code);
+}
+
+fn select(args: &[String]) -> (Vec<&'static dyn DynSystem>, Vec<String>) {
+    let all = xval_systems::all();
+    if args.iter().any(|a| a == "all") {
+        return (all, vec![]);
+    }
+    let mut chosen: Vec<&'static dyn DynSystem> = vec![];
+    let mut unknown = vec![];
+    for a in args {
+        let m: Vec<_> = all.iter().filter(|s| s.id().starts_with(a.as_str())).collect();
+        if m.is_empty() {
+            unknown.push(a.clone());
+        }
+        for s in m {
+            if !chosen.iter().any(|c| c.id() == s.id()) {
+                chosen.push(*s);
+            }
+        }
+    }
+    // Report order is registry order, whatever order the ids were given in.
+    chosen.sort_by_key(|c| all.iter().position(|s| s.id() == c.id()));
+    (chosen, unknown)
+}
+
+fn run() -> Result<i32> {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_INPUT } else { EXIT_OK };
+            let _ = e.print();
+            return Ok(code);
+        }
+    };
+    if cli.systems.len() == 1 && cli.systems[0] == "list" {
+        for s in xval_systems::all() {
+            println!("{}  {}", s.id(), s.title());
+        }
+        return Ok(EXIT_OK);
+    }
+    if cli.systems.iter().any(|s| s == "list") {
+        bail!("`list` takes no other arguments");
+    }
+    if cli.jobs == Some(0) {
+        bail!("--jobs must be at least 1");
+    }
+    mujoco::check_version().context("MuJoCo")?;
+    prepare_out(&cli.out)?;
+    if let Some(j) = cli.jobs {
+        rayon::ThreadPoolBuilder::new().num_threads(j).build_global().context("thread pool")?;
+    }
+    let (systems, unknown) = select(&cli.systems);
+    let src = Sources {
+        mjcf_dir: cli.mjcf_dir.clone().unwrap_or_else(xval_systems::mjcf_dir),
+        data_dir: cli.data_dir.clone().unwrap_or_else(xval_systems::data_dir),
+    };
+    let start = Instant::now();
+    let pb = ProgressBar::new(systems.len() as u64);
+    if cli.quiet || !std::io::stderr().is_terminal() {
+        pb.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    pb.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} systems {elapsed}").expect("template"));
+    let quiet = cli.quiet;
+    let done = |s: &dyn DynSystem, o: &SystemOutcome| {
+        if !quiet {
+            for r in &o.rows {
+                pb.println(format!(
+                    "{:<28} {:<22} {:<6} {:<14} {}",
+                    s.id(),
+                    r.stage,
+                    r.run,
+                    verdict_word(r.verdict),
+                    r.level.map(|l| format!("{l:?} {}", r.component.clone().unwrap_or_default())).unwrap_or_default()
+                ));
+            }
+        }
+        for e in &o.errors {
+            pb.println(format!("validate: {}: {}: {}", e.system, e.file, e.message));
+        }
+        pb.inc(1);
+    };
+    let mut summary = xval::validate(&systems, &src, &done);
+    pb.finish_and_clear();
+    for u in &unknown {
+        summary.errors.push(InputError {
+            system: u.clone(),
+            file: "(command line)".into(),
+            message: format!("no system id starts with `{u}` (see `validate list`)"),
+        });
+        eprintln!("validate: no system id starts with `{u}` (see `validate list`)");
+    }
+    summary.wall_seconds = start.elapsed().as_secs_f64();
+    write_reports(&cli.out, &summary)?;
+    if !quiet {
+        print_table(&summary);
+    }
+    Ok(if summary.errors.is_empty() { EXIT_OK } else { EXIT_INPUT })
+}
+
+fn verdict_word(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Agrees => "agrees",
+        Verdict::Disagrees => "disagrees",
+        Verdict::NotComparable => "not_comparable",
+    }
+}
+
+/// The output folder must exist (or be creatable) and be writable before any work starts.
+fn prepare_out(out: &PathBuf) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        bail!("--out {}: not a directory", out.display());
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("--out {}: cannot create", out.display()))?;
+    let probe = out.join(format!(".validate-probe{}", std::process::id()));
+    std::fs::write(&probe, b"").with_context(|| format!("--out {}: not writable", out.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+fn write_reports(out: &std::path::Path, s: &Summary) -> Result<()> {
+    let json = xval::report::to_json(s);
+    write_atomic(&out.join("summary.json"), json.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
+    Ok(())
+}
+
+fn print_table(s: &Summary) {
+    let (mut a, mut d, mut n) = (0, 0, 0);
+    for r in &s.results {
+        match r.verdict {
+            Verdict::Agrees => a += 1,
+            Verdict::Disagrees => d += 1,
+            Verdict::NotComparable => n += 1,
+        }
+    }
+    println!();
+    for sys in &s.systems {
+        let chain: Vec<String> = sys.chain.iter().map(|c| format!("{} [{}]", c.stage, verdict_word(c.verdict))).collect();
+        println!("{}: {}", sys.system, chain.join(" -> "));
+        match &sys.first_departing {
+            Some(dep) => println!(
+                "  first departing stage: {} (run {}, {:?}, {})",
+                dep.stage,
+                dep.run,
+                dep.level.unwrap_or(xval::report::Level::L0),
+                dep.component.clone().unwrap_or_default()
+            ),
+            None => println!("  every stage agrees"),
+        }
+    }
+    println!("{a} agree, {d} disagree, {n} not comparable; {} input errors; {:.1} s", s.errors.len(), s.wall_seconds);
+}
