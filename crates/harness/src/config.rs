@@ -35,6 +35,9 @@ pub struct RunConfig {
     /// Timesteps of the L3 ladder, coarsest first; default `[4h, 2h, h]`.
     #[serde(default)]
     pub ladder: Option<Vec<f64>>,
+    /// Output interval [s] (a whole number of every timestep); default: about 1000 points.
+    #[serde(default)]
+    pub output_dt: Option<f64>,
     /// No input, no dissipation: L4 (energy) applies.
     #[serde(default)]
     pub conservative: bool,

@@ -139,6 +139,7 @@ impl Engine {
             return Ok(traj);
         }
         traj.push(0.0, y0);
+        traj.track(y0);
         traj.energy.push(data.energy());
         let per = grid.steps_per_point(h);
         let nsteps = per * grid.n;
@@ -150,6 +151,7 @@ impl Engine {
             }
             traj.steps += 1;
             self.map.read(&data, &mut y[..nx]);
+            traj.track(&y[..nx]);
             if step % per == 0 {
                 // mj_step leaves the energy of the state before the step; a forward at the
                 // recorded state gives its own (grid points only, so it costs little).

@@ -210,6 +210,7 @@ fn hd(re: f64, e1: f64, e2: f64) -> HyperDual64 {
     HyperDual64::new(re, e1, e2, 0.0)
 }
 
+#[allow(clippy::needless_range_loop)] // q, qd and the seeds are indexed together
 impl<P: Send + Sync, E: Energy<P>> LagrangeForm<P> for Lagrange<E> {
     /// d/dt(dL/dq') - dL/dq = Q, expanded as M q'' = Q + dL/dq - (d2L/dq'dq) q' - d2L/dq'dt with
     /// M = d2L/dq'2. Each second derivative is the eps1*eps2 part of one hyper-dual evaluation.

@@ -77,7 +77,13 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
     traj
 }
 
-type V = SVector<f64, MAX_X>;
+/// The reference's state: `[y, t]`, padded to a fixed size so the solver never allocates.
+///
+/// Time is integrated as a state component (t' = 1) and the solver's own time argument is
+/// ignored: ode_solvers 0.6.2's DOP853 tableau has c12 = 0 where Hairer's has c12 = 1, so it
+/// evaluates stage 12 at the step's start time, and a time-dependent input converges to a wrong
+/// answer (a 3e-6 plateau on the forced cart). Integrated, t is exact at every stage.
+type V = SVector<f64, { MAX_X + 1 }>;
 
 struct Rhs<'a> {
     f: &'a dyn StageFn,
@@ -90,8 +96,9 @@ struct Rhs<'a> {
 struct RhsRef<'a, 'b>(&'b Rhs<'a>);
 
 impl ode_solvers::System<f64, V> for RhsRef<'_, '_> {
-    fn system(&self, t: f64, y: &V, dy: &mut V) {
+    fn system(&self, _t_solver: f64, y: &V, dy: &mut V) {
         let s = self.0;
+        let t = y[s.nx];
         let mut u = [0.0; 8];
         let u = &mut u[..s.w.len()];
         inputs_at(s.w, t, u);
@@ -100,6 +107,7 @@ impl ode_solvers::System<f64, V> for RhsRef<'_, '_> {
             s.err.set(Some(first));
             dy.fill(f64::NAN);
         }
+        dy[s.nx] = 1.0;
     }
 }
 
@@ -109,13 +117,17 @@ pub const REF_RTOL: f64 = 1e-12;
 pub const REF_ATOL: f64 = 1e-12;
 
 /// The DOP853 reference of a stage on `grid` (dense output, order 7 interpolation), stopped
-/// at the first grid point where the stop event holds.
-pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, stop: StopFn) -> Trajectory {
+/// at the first grid point where the stop event holds. `h0` is the first trial step (the run's
+/// timestep, which resolves the motion): the solver's own guess can land a stiff spring's first
+/// trial stages far off the trajectory, at states where a printed stage is singular.
+pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
     let nx = y0.len();
     let mut yv = V::zeros();
     yv.as_mut_slice()[..nx].copy_from_slice(y0);
     let rhs = Rhs { f, w, nx, err: Cell::new(None) };
-    let t_end = grid.t_end();
+    // ode_solvers 0.6 extrapolates its last dense point with stale coefficients, so integrate one
+    // output interval past the horizon and keep the points up to it.
+    let t_end = grid.t_end() + grid.dt;
     let mut solver = ode_solvers::Dop853::from_param(
         RhsRef(&rhs),
         0.0,
@@ -128,8 +140,8 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, stop:
         0.0,
         0.333,
         6.0,
-        t_end,
-        0.0,
+        grid.dt,
+        h0,
         u32::MAX,
         u32::MAX, // stiffness detection off: a stiff spring here is oscillatory, not stiff
         ode_solvers::dop_shared::OutputType::Dense,
@@ -170,4 +182,53 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, stop:
         });
     }
     traj
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forms::EvalError;
+
+    /// y'' = cos t (an input-like time dependence), y(0) = 0, y'(0) = 0: y = 1 - cos t.
+    struct Forced;
+    impl StageFn for Forced {
+        fn eval(&self, t: f64, y: &[f64], _u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
+            dy[0] = y[1];
+            dy[1] = t.cos();
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn reference_is_exact_for_time_dependent_right_hand_sides() {
+        let g = Grid::new(4.0, &[0.01], 100).unwrap();
+        let r = reference(&Forced, &[], &[0.0, 0.0], &g, 0.01, &|_| None);
+        assert_eq!(r.len(), g.len());
+        for k in 0..r.len() {
+            let t = g.time(k);
+            assert!((r.state(k)[0] - (1.0 - t.cos())).abs() < 1e-10, "t = {t}: {}", r.state(k)[0]);
+        }
+    }
+
+    #[test]
+    fn rk4_converges_at_fourth_order_with_stage_time_inputs() {
+        let g = Grid::new(4.0, &[0.08, 0.04, 0.02], 50).unwrap();
+        let err = |h: f64| {
+            let t = rk4(&Forced, &[], &[0.0, 0.0], &g, h, &|_| None);
+            (0..t.len()).map(|k| (t.state(k)[0] - (1.0 - g.time(k).cos())).abs()).fold(0.0, f64::max)
+        };
+        let e: Vec<f64> = [0.08, 0.04, 0.02].iter().map(|h| err(*h)).collect();
+        let p = crate::metrics::fit_order(&[0.08, 0.04, 0.02], &e).unwrap();
+        assert!((p - 4.0).abs() < 0.3, "order {p}, errors {e:?}");
+    }
+
+    #[test]
+    fn stop_event_ends_the_run() {
+        let g = Grid::new(4.0, &[0.01], 100).unwrap();
+        let t = rk4(&Forced, &[], &[0.0, 0.0], &g, 0.01, &|y| (y[0] > 1.0).then_some("y > 1"));
+        let (ts, ev) = t.stop.unwrap();
+        // 1 - cos t = 1 at t = pi/2; the step that crosses it ends the run.
+        assert!((ts - std::f64::consts::FRAC_PI_2).abs() <= 0.01, "{ts}");
+        assert_eq!(ev, "y > 1");
+    }
 }

@@ -7,7 +7,7 @@ use crate::config::{RunConfig, Sampling, SystemConfig, Tolerances, Waveform};
 use crate::engine::{Engine, ModelFacts};
 use crate::forms::StageFn;
 use crate::integrate::{inputs_at, reference, rk4};
-use crate::metrics::{fit_order, signal_scale, ComponentError, ErrorAcc};
+use crate::metrics::{fit_order, ComponentError, ErrorAcc};
 use crate::report::{Level, ResultRow, RunInfo, Verdict, L1, L2, L3, L4, Rung};
 use crate::system::{BoundStage, DynSystem, MAX_X};
 use crate::traj::{Failure, Grid, Side, Trajectory};
@@ -90,7 +90,7 @@ pub fn validate_run(
     let bad = |message: String| HarnessError::Input { file: toml.to_path_buf(), message: format!("run `{run_name}`: {message}") };
     let run = cfg.runs.get(run_name).ok_or_else(|| bad("no such run".into()))?;
     let tol = run.tolerances(&cfg.tolerances);
-    let bound = sys.bind(&run.params, &cfg.params[&run.params]).map_err(|m| bad(m))?;
+    let bound = sys.bind(&run.params, &cfg.params[&run.params]).map_err(&bad)?;
     let y0 = initial_state(sys, run).map_err(bad)?;
     let waves = waveforms(sys, run).map_err(bad)?;
     let sampling = run.sampling.as_ref().unwrap_or(&cfg.sampling);
@@ -100,7 +100,11 @@ pub fn validate_run(
     if !hs.contains(&run.timestep) {
         hs.push(run.timestep);
     }
-    let grid = Grid::new(run.horizon, &hs, GRID_POINTS).map_err(bad)?;
+    let grid = match run.output_dt {
+        Some(dt) => Grid::with_dt(run.horizon, &hs, dt),
+        None => Grid::new(run.horizon, &hs, GRID_POINTS),
+    }
+    .map_err(bad)?;
     let engines = hs
         .iter()
         .map(|h| Engine::load(sys, &*bound, mjcf, *h))
@@ -185,8 +189,8 @@ fn judge(c: &Ctx, st: &BoundStage, eng: &Trajectory, ladder: &[f64], hs: &[f64],
     let l1 = level1(c, &*st.f);
     let hand = rk4(&*st.f, c.waves, c.y0, &c.grid, c.run.timestep, c.stop);
     let l2 = level2(c, &hand, eng);
-    let refr = reference(&*st.f, c.waves, c.y0, &c.grid, c.stop);
-    let l3 = level3(c, &refr, ladder, hs, trajs);
+    let refr = reference(&*st.f, c.waves, c.y0, &c.grid, c.run.timestep, c.stop);
+    let l3 = level3(c, &refr, ladder, hs, trajs, &eng.scales());
     let l4 = if c.run.conservative { Some(level4(c, &refr)) } else { None };
     // The first level that fails decides; an engine failure makes the run not comparable.
     if let Some(f) = l2.engine_failure.as_ref().or(l1.engine_error.as_ref()) {
@@ -276,8 +280,8 @@ fn level1(c: &Ctx, f: &dyn StageFn) -> L1 {
     L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None }
 }
 
-/// Component errors between two trajectories over their common points; scales from `b`.
-fn compare(names: &[String], a: &Trajectory, b: &Trajectory, abs: f64, rel: f64, keep: bool) -> Vec<ComponentError> {
+/// Component errors between two trajectories over their common points, relative to `scales`.
+fn compare(names: &[String], a: &Trajectory, b: &Trajectory, scales: &[f64], abs: f64, rel: f64, keep: bool) -> Vec<ComponentError> {
     let m = a.len().min(b.len());
     names
         .iter()
@@ -287,8 +291,7 @@ fn compare(names: &[String], a: &Trajectory, b: &Trajectory, abs: f64, rel: f64,
             for k in 0..m {
                 acc.add(b.t[k], a.state(k)[i] - b.state(k)[i]);
             }
-            let sc = signal_scale((0..m).map(|k| b.state(k)[i]), 0.0);
-            acc.finish(name, sc, abs, rel)
+            acc.finish(name, scales[i], abs, rel)
         })
         .collect()
 }
@@ -296,7 +299,7 @@ fn compare(names: &[String], a: &Trajectory, b: &Trajectory, abs: f64, rel: f64,
 /// L2: our RK4 and MuJoCo's at the same h over the run.
 fn level2(c: &Ctx, hand: &Trajectory, eng: &Trajectory) -> L2 {
     let names = state_names(c.sys);
-    let components = compare(&names, hand, eng, c.tol.l2_abs.value, c.tol.l2_rel.value, true);
+    let components = compare(&names, hand, eng, &eng.scales(), c.tol.l2_abs.value, c.tol.l2_rel.value, true);
     let stop_mismatch = hand.stop.map(|s| s.1) != eng.stop.map(|s| s.1);
     let pass = hand.failure.is_none() && eng.failure.is_none() && !stop_mismatch && components.iter().all(|c| c.pass);
     L2 {
@@ -313,7 +316,9 @@ fn level2(c: &Ctx, hand: &Trajectory, eng: &Trajectory) -> L2 {
 }
 
 /// L3: MuJoCo at each ladder timestep against the stage's DOP853 reference; the fitted order.
-fn level3(c: &Ctx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Trajectory]) -> L3 {
+/// Every rung is measured against the same scales (the engine's ranges at the run's timestep), so
+/// the fitted slope is the order of the error itself.
+fn level3(c: &Ctx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Trajectory], scales: &[f64]) -> L3 {
     let names = state_names(c.sys);
     let floor = c.tol.l3_floor.value;
     let min_order = c.tol.l3_min_order.value;
@@ -321,7 +326,7 @@ fn level3(c: &Ctx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Traje
         .iter()
         .map(|h| {
             let t = &trajs[hs.iter().position(|x| x == h).expect("rung simulated")];
-            let comps = compare(&names, t, refr, 0.0, 0.0, false);
+            let comps = compare(&names, t, refr, scales, 0.0, 0.0, false);
             let worst = comps.iter().max_by(|a, b| a.max_rel.total_cmp(&b.max_rel));
             let complete = t.failure.is_none() && refr.failure.is_none() && t.len() == refr.len();
             Rung {

@@ -3,6 +3,9 @@
 //! A system (crate `xval-systems`) declares coordinates, parameters and stages; this crate
 //! loads its data file and MJCF, runs the validation ladder and assembles the reports.
 
+// `!(a <= b)` is deliberate throughout: it is true for NaN, so a non-finite error never passes.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod config;
 pub mod engine;
 pub mod forms;

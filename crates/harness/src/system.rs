@@ -3,7 +3,7 @@
 //! A system module implements [`System`] with its own typed parameter struct; the harness only sees
 //! the type-erased [`DynSystem`], so adding a system never touches the harness.
 
-use crate::config::{ParamTable, SystemConfig};
+use crate::config::ParamTable;
 use crate::forms::{Form, StageFn};
 use crate::HarnessError;
 use mujoco::Model;
@@ -188,11 +188,6 @@ impl<S: System> DynSystem for S {
     }
 }
 
-/// A registered system: the Rust side and the name of its data files.
-pub struct Registered {
-    pub system: &'static dyn DynSystem,
-}
-
 /// Checks that a system's declared layout is consistent (used by the registry test).
 pub fn check_layout(sys: &dyn DynSystem) -> Result<(), String> {
     let n = sys.coords().len();
@@ -212,6 +207,3 @@ pub fn check_layout(sys: &dyn DynSystem) -> Result<(), String> {
     }
     Ok(())
 }
-
-/// Unused here but kept so `SystemConfig` is reachable from a system's own tests.
-pub type Config = SystemConfig;

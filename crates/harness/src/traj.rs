@@ -15,14 +15,17 @@ impl Grid {
     /// is not a whole number of that spacing.
     pub fn new(horizon: f64, ladder: &[f64], target: usize) -> Result<Grid, String> {
         let coarse = ladder.iter().cloned().fold(0.0, f64::max);
-        for h in ladder {
-            let r = coarse / h;
-            if (r - r.round()).abs() > 1e-9 * r {
-                return Err(format!("ladder timestep {h} does not divide the coarsest one {coarse}"));
+        let per = ((horizon / coarse) / target as f64).ceil().max(1.0);
+        Grid::with_dt(horizon, ladder, per * coarse)
+    }
+    /// The grid with a given spacing, which every timestep must divide.
+    pub fn with_dt(horizon: f64, hs: &[f64], dt: f64) -> Result<Grid, String> {
+        for h in hs {
+            let r = dt / h;
+            if !(r >= 1.0) || (r - r.round()).abs() > 1e-9 * r {
+                return Err(format!("timestep {h} does not divide the output interval {dt}"));
             }
         }
-        let per = ((horizon / coarse) / target as f64).ceil().max(1.0);
-        let dt = per * coarse;
         let n = (horizon / dt).round();
         if n < 1.0 || (n * dt - horizon).abs() > 1e-9 * horizon {
             return Err(format!("horizon {horizon} s is not a whole number of output intervals of {dt} s"));
@@ -73,6 +76,10 @@ pub struct Trajectory {
     /// Constraint violation at each point, where the model has constraints.
     pub violation: Vec<f64>,
     pub steps: u64,
+    /// Smallest and largest value of each component over every step (not only grid points,
+    /// which can alias a fast oscillation), where the side tracks it.
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
     pub stop: Option<(f64, &'static str)>,
     pub failure: Option<Failure>,
 }
@@ -93,6 +100,30 @@ impl Trajectory {
     }
     pub fn state(&self, k: usize) -> &[f64] {
         &self.y[k * self.nx..(k + 1) * self.nx]
+    }
+    /// Widens the tracked range by one state.
+    pub fn track(&mut self, y: &[f64]) {
+        if self.lo.is_empty() {
+            self.lo = y.to_vec();
+            self.hi = y.to_vec();
+        }
+        for (i, v) in y.iter().enumerate() {
+            self.lo[i] = self.lo[i].min(*v);
+            self.hi[i] = self.hi[i].max(*v);
+        }
+    }
+    /// Each component's range over the run, or its magnitude where it hardly moves.
+    pub fn scales(&self) -> Vec<f64> {
+        (0..self.nx)
+            .map(|i| {
+                let (lo, hi) = if self.lo.is_empty() {
+                    (0..self.len()).map(|k| self.state(k)[i]).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)))
+                } else {
+                    (self.lo[i], self.hi[i])
+                };
+                crate::metrics::signal_scale([lo, hi].into_iter(), 0.0)
+            })
+            .collect()
     }
     pub fn last_time(&self) -> f64 {
         self.t.last().copied().unwrap_or(0.0)

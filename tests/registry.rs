@@ -1,0 +1,76 @@
+//! Every registered system, wired in from the registry: its files load, its layout is sound,
+//! and the full ladder yields a verdict for every stage and run.
+
+use std::collections::BTreeSet;
+use xval::config::SystemConfig;
+use xval::report::Verdict;
+use xval::{Sources, StageKind};
+
+fn sources() -> Sources {
+    Sources { mjcf_dir: xval_systems::mjcf_dir(), data_dir: xval_systems::data_dir() }
+}
+
+#[test]
+fn every_system_has_a_sound_layout_and_loadable_files() {
+    let src = sources();
+    for s in xval_systems::all() {
+        xval::system::check_layout(s).unwrap();
+        let cfg = SystemConfig::load(&src.toml(s.id())).unwrap();
+        let model = mujoco::Model::from_xml_file(src.mjcf(s.id())).unwrap();
+        xval::engine::EngineMap::new(s, &model).unwrap_or_else(|e| panic!("{}: {e}", s.id()));
+        assert_eq!(model.integrator(), mujoco::Integrator::RK4, "{}: validation models use RK4", s.id());
+        assert!(model.energy_enabled(), "{}: energy flag", s.id());
+        for (set, table) in &cfg.params {
+            s.bind(set, table).unwrap_or_else(|e| panic!("{}: {e}", s.id()));
+        }
+        let names = s.stage_names();
+        let unique: BTreeSet<_> = names.iter().collect();
+        assert_eq!(unique.len(), names.len(), "{}: stage names must be unique", s.id());
+    }
+}
+
+/// The full ladder on every system (this is `validate all` without the CLI).
+#[test]
+fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
+    let src = sources();
+    let systems = xval_systems::all();
+    let summary = xval::validate(&systems, &src, &|_, _| {});
+    assert!(summary.errors.is_empty(), "input errors: {:?}", summary.errors);
+    for s in &systems {
+        let cfg = SystemConfig::load(&src.toml(s.id())).unwrap();
+        for stage in s.stage_names() {
+            for run in cfg.runs.keys() {
+                let rows: Vec<_> = summary.results.iter().filter(|r| r.system == s.id() && r.stage == stage && &r.run == run).collect();
+                assert_eq!(rows.len(), 1, "{} {stage} {run}", s.id());
+                let r = rows[0];
+                assert!(r.l1.is_some() && r.l2.is_some() && r.l3.is_some(), "{} {stage} {run}: every level measured", s.id());
+                assert!(r.engine_steps > 0);
+                if r.verdict == Verdict::Disagrees {
+                    assert!(r.level.is_some() && r.component.is_some(), "{} {stage} {run}: a disagreement names level and component", s.id());
+                }
+                if r.kind == StageKind::Project {
+                    assert_eq!(r.verdict, Verdict::Agrees, "{} {stage} {run}: the project's own derivation must agree: {:?}", s.id(), r.reason);
+                }
+            }
+        }
+        let chain = summary.systems.iter().find(|c| c.system == s.id()).unwrap();
+        assert_eq!(chain.chain.iter().map(|c| c.stage.as_str()).collect::<Vec<_>>(), s.stage_names());
+    }
+    // What the ladder measures on the notes (a change here is a change of verdict, not noise):
+    let row = |sys: &str, st: &str, run: &str| {
+        summary.results.iter().find(|r| r.system.starts_with(sys) && r.stage == st && r.run == run).unwrap().clone()
+    };
+    let m = row("lab1", "state.matrix", "run_d");
+    assert_eq!((m.verdict, m.component.as_deref()), (Verdict::Disagrees, Some("th''")), "eq. (3)'s sign of (g/r) sin x3");
+    let c = row("lab1", "code", "run_d");
+    assert_eq!((c.verdict, c.component.as_deref()), (Verdict::Disagrees, Some("r''")), "the listing's abs(temp<2*eps)");
+    let n = row("hw_p1", "newton.state", "run_a");
+    assert_eq!((n.verdict, n.component.as_deref()), (Verdict::Disagrees, Some("x''")), "sin x1 in the x3' row");
+    for st in ["newton.explicit", "lagrange.energy", "lagrange.coupled"] {
+        assert_eq!(row("hw_p1", st, "run_b").verdict, Verdict::Agrees, "{st}");
+    }
+    let l3 = row("lab1", "explicit", "run_b").l3.unwrap();
+    assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
+    let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();
+    assert!(l3.order.unwrap().abs() < 0.5, "and plateaus against eq. (3): {l3:?}");
+}
