@@ -178,6 +178,8 @@ fn prepare_out(out: &PathBuf) -> Result<()> {
 fn write_reports(out: &std::path::Path, s: &Summary) -> Result<()> {
     let json = xval::report::to_json(s);
     write_atomic(&out.join("summary.json"), json.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
+    let md = xval::report::to_markdown(s);
+    write_atomic(&out.join("summary.md"), md.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
     Ok(())
 }
 

@@ -310,6 +310,70 @@ pub fn to_json(s: &Summary) -> String {
     serde_json::to_string_pretty(s).expect("summary serialises")
 }
 
+fn verdict_word(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Agrees => "agrees",
+        Verdict::Disagrees => "**disagrees**",
+        Verdict::NotComparable => "not comparable",
+    }
+}
+
+fn sci(x: Option<f64>) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.2e}"),
+        Some(_) => "inf".into(),
+        None => "-".into(),
+    }
+}
+
+/// `summary.md`: the stage chains and one table row per (system, stage, run).
+pub fn to_markdown(s: &Summary) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(o, "# eme121-xval summary\n\nMuJoCo {}.{}.{}, schema {}. Verdicts per (system, stage, run); the first failing level and state component name what departs.\n",
+        s.mujoco_version / 100, s.mujoco_version / 10 % 10, s.mujoco_version % 10, s.schema_version);
+    let _ = writeln!(o, "## Stage chains (derivation order)\n");
+    for sys in &s.systems {
+        let _ = writeln!(o, "### `{}`: {}\n", sys.system, sys.title);
+        match &sys.first_departing {
+            Some(d) => {
+                let _ = writeln!(o, "First departing stage: **{}** (run `{}`, {}, component `{}`).\n", d.stage, d.run,
+                    d.level.map(|l| format!("{l:?}")).unwrap_or_default(), d.component.clone().unwrap_or_default());
+            }
+            None => {
+                let _ = writeln!(o, "Every stage agrees with the engine.\n");
+            }
+        }
+        let _ = writeln!(o, "| stage | kind | seed lines | verdict | runs |\n|---|---|---|---|---|");
+        for c in &sys.chain {
+            let runs: Vec<String> = c.runs.iter().map(|(r, v)| format!("{r}: {}", verdict_word(*v))).collect();
+            let _ = writeln!(o, "| `{}` | {:?} | {} | {} | {} |", c.stage, c.kind, c.seed_lines, verdict_word(c.verdict), runs.join(", "));
+        }
+        let _ = writeln!(o);
+    }
+    let _ = writeln!(o, "## Results\n");
+    let _ = writeln!(o, "L1: largest acceleration residual relative to the engine's; L2: largest same-h trajectory error relative to the signal's range; L3: fitted order of the engine's error against the stage's reference; L4: energy drift of the stage's trajectory in MuJoCo's energy.\n");
+    let _ = writeln!(o, "| system | stage | run | verdict | level | component | L1 rel | L2 rel | L3 order | L4 drift | reason |\n|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &s.results {
+        let l2 = r.l2.as_ref().map(|l| l.components.iter().map(|c| c.max_rel).fold(0.0, f64::max));
+        let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.system, r.stage, r.run, verdict_word(r.verdict),
+            r.level.map(|l| format!("{l:?}")).unwrap_or_else(|| "-".into()),
+            r.component.clone().map(|c| format!("`{c}`")).unwrap_or_else(|| "-".into()),
+            sci(r.l1.as_ref().map(|l| l.max_rel())), sci(l2),
+            r.l3.as_ref().and_then(|l| l.order).map(|p| format!("{p:.2}")).unwrap_or_else(|| "floor".into()),
+            sci(r.l4.as_ref().map(|l| l.rel)),
+            r.reason.clone().unwrap_or_default().replace('|', "/"));
+    }
+    if !s.errors.is_empty() {
+        let _ = writeln!(o, "\n## Inputs that could not be validated\n\n| system | file | problem |\n|---|---|---|");
+        for e in &s.errors {
+            let _ = writeln!(o, "| {} | {} | {} |", e.system, e.file, e.message.replace('\n', " "));
+        }
+    }
+    o
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

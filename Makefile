@@ -1,0 +1,22 @@
+# Two commands do all set-up on a fresh Debian machine with a Rust toolchain:
+#   make validate   the main job: every system, stage and run; writes reports/
+#   make test       the test suite
+# Both first install the system packages that are missing (MuJoCo 2.2.2 and libclang for bindgen).
+
+PKGS := libmujoco-dev libclang-dev
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: deps validate test
+
+deps:
+	@missing=""; for p in $(PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+		echo "installing:$$missing"; \
+		$(SUDO) apt-get update && $(SUDO) apt-get install -y $$missing; \
+	fi
+
+validate: deps
+	cargo run --release --bin validate -- all --out reports
+
+test: deps
+	cargo test --workspace
