@@ -18,5 +18,7 @@ deps:
 validate: deps
 	cargo run --release --bin validate -- all --out reports
 
+# The tests, then the baseline gate on the committed baseline (exit 1 on any change of verdict or figure).
 test: deps
 	cargo test --workspace
+	cargo run --release --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json

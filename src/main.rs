@@ -11,8 +11,7 @@ use xval::{DynSystem, Sources, SystemOutcome};
 
 /// Every verdict was produced (until a baseline exists, that is success).
 const EXIT_OK: i32 = 0;
-/// A verdict or figure regressed against the baseline (reserved for the baseline gate).
-#[allow(dead_code)]
+/// A verdict or figure changed against the baseline (`--baseline`).
 const EXIT_REGRESSED: i32 = 1;
 /// The validation could not be carried out: bad input, unreadable file, MuJoCo error, bad flags.
 const EXIT_INPUT: i32 = 2;
@@ -22,7 +21,7 @@ const EXIT_INPUT: i32 = 2;
     name = "validate",
     version,
     about = "Cross-validate the EME 121 notes' equations of motion against MuJoCo 2.2.2",
-    after_help = "Exit codes: 0 every run completed; 1 a verdict or figure regressed against the baseline; \
+    after_help = "Exit codes: 0 every run completed (and, with --baseline, nothing changed); 1 a verdict or figure changed against the baseline; \
                   2 the validation could not be carried out (bad input, unreadable file, MuJoCo error, bad flags). \
                   Reports are written even when some systems fail: the others are still validated."
 )]
@@ -39,6 +38,12 @@ struct Cli {
     /// Print nothing but errors.
     #[arg(long)]
     quiet: bool,
+    /// Compare with a committed baseline: exit 1 when a verdict changes or an agreeing figure worsens.
+    #[arg(long, value_name = "FILE")]
+    baseline: Option<PathBuf>,
+    /// Rewrite the baseline (the --baseline file, default reports/baseline.json) from this run.
+    #[arg(long)]
+    update_baseline: bool,
     /// Folder of the MJCF models (default: the workspace's `mjcf/`).
     #[arg(long)]
     mjcf_dir: Option<PathBuf>,
@@ -152,7 +157,41 @@ fn run() -> Result<i32> {
     if !quiet {
         print_table(&summary);
     }
-    Ok(if summary.errors.is_empty() { EXIT_OK } else { EXIT_INPUT })
+    let gate = gate(&cli, &summary)?;
+    Ok(if !summary.errors.is_empty() { EXIT_INPUT } else { gate })
+}
+
+/// The baseline gate: rewrite it deliberately, or compare and print what changed.
+fn gate(cli: &Cli, s: &Summary) -> Result<i32> {
+    use xval::baseline::Baseline;
+    let path = cli.baseline.clone().unwrap_or_else(|| PathBuf::from("reports/baseline.json"));
+    let read = |p: &PathBuf| -> Result<Baseline> {
+        let text = std::fs::read_to_string(p).with_context(|| format!("baseline {}: cannot read", p.display()))?;
+        Baseline::from_json(&text).map_err(|e| anyhow::anyhow!("baseline {}: {e}", p.display()))
+    };
+    if cli.update_baseline {
+        let old = if path.exists() { Some(read(&path)?) } else { None };
+        let b = Baseline::merged(old, s);
+        write_atomic(&path, b.to_json().as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+        if !cli.quiet {
+            println!("baseline {} updated ({} comparisons)", path.display(), b.entries.len());
+        }
+        return Ok(EXIT_OK);
+    }
+    let Some(p) = &cli.baseline else { return Ok(EXIT_OK) };
+    let changes = read(p)?.changes(s);
+    for c in &changes {
+        eprintln!("changed: {c}");
+    }
+    if changes.is_empty() {
+        if !cli.quiet {
+            println!("baseline {}: no change", p.display());
+        }
+        Ok(EXIT_OK)
+    } else {
+        eprintln!("validate: {} change(s) against the baseline {}", changes.len(), p.display());
+        Ok(EXIT_REGRESSED)
+    }
 }
 
 fn verdict_word(v: Verdict) -> &'static str {
@@ -180,6 +219,14 @@ fn write_reports(out: &std::path::Path, s: &Summary) -> Result<()> {
     write_atomic(&out.join("summary.json"), json.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
     let md = xval::report::to_markdown(s);
     write_atomic(&out.join("summary.md"), md.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
+    write_atomic(&out.join("junit.xml"), xval::report::to_junit(s).as_bytes()).with_context(|| format!("writing {}", out.display()))?;
+    for r in &s.results {
+        let Some(series) = &r.series else { continue };
+        let dir = out.join("csv").join(&r.system);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let bytes = series.to_csv().with_context(|| format!("CSV of {} {} {}", r.system, r.stage, r.run))?;
+        write_atomic(&dir.join(r.csv_name()), &bytes).with_context(|| format!("writing {}", dir.display()))?;
+    }
     Ok(())
 }
 

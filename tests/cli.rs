@@ -66,3 +66,55 @@ fn bad_flags_exit_2() {
     assert_eq!(validate(&["all", "--no-such-flag"]).status.code(), Some(2));
     assert_eq!(validate(&["list", "all"]).status.code(), Some(2));
 }
+
+fn read(p: &std::path::Path) -> String {
+    std::fs::read_to_string(p).unwrap()
+}
+
+/// Same inputs, same bytes, whatever the thread count (wall time is the one field excluded).
+#[test]
+fn reports_are_identical_across_job_counts() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for (d, j) in [(&a, "1"), (&b, "2")] {
+        let o = validate(&["hw_p1", "--quiet", "--out", d.path().to_str().unwrap(), "--jobs", j]);
+        assert_eq!(o.status.code(), Some(0));
+    }
+    let strip = |s: String| s.lines().filter(|l| !l.trim_start().starts_with("\"wall_seconds\"")).collect::<Vec<_>>().join("\n");
+    assert_eq!(strip(read(&a.path().join("summary.json"))), strip(read(&b.path().join("summary.json"))));
+    for f in ["junit.xml", "csv/hw_p1_cart_spring_pendulum/newton.state__run_b.csv"] {
+        assert_eq!(read(&a.path().join(f)), read(&b.path().join(f)), "{f}");
+    }
+}
+
+/// The committed baseline passes; a deliberately altered one fails with exit 1 and says what changed.
+#[test]
+fn baseline_gate_fails_on_an_altered_baseline() {
+    let d = tempfile::tempdir().unwrap();
+    let committed = concat!(env!("CARGO_MANIFEST_DIR"), "/reports/baseline.json");
+    let out = d.path().join("out");
+    let o = validate(&["hw_p1", "--quiet", "--out", out.to_str().unwrap(), "--baseline", committed]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let mut b: serde_json::Value = serde_json::from_str(&read(std::path::Path::new(committed))).unwrap();
+    let e = b["entries"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|e| e["system"] == "hw_p1_cart_spring_pendulum" && e["stage"] == "newton.state" && e["run"] == "run_a")
+        .unwrap();
+    e["verdict"] = "agrees".into();
+    e["level"] = serde_json::Value::Null;
+    e["component"] = serde_json::Value::Null;
+    let altered = d.path().join("altered.json");
+    std::fs::write(&altered, serde_json::to_string(&b).unwrap()).unwrap();
+    let o = validate(&["hw_p1", "--quiet", "--out", out.to_str().unwrap(), "--baseline", altered.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("newton.state run_a: agrees -> disagrees (L1 x'')"), "{err}");
+
+    // --update-baseline rewrites it deliberately, after which the gate passes again.
+    let o = validate(&["hw_p1", "--quiet", "--out", out.to_str().unwrap(), "--baseline", altered.to_str().unwrap(), "--update-baseline"]);
+    assert_eq!(o.status.code(), Some(0));
+    let o = validate(&["hw_p1", "--quiet", "--out", out.to_str().unwrap(), "--baseline", altered.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+}

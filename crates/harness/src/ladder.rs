@@ -8,7 +8,7 @@ use crate::engine::{Engine, ModelFacts};
 use crate::forms::StageFn;
 use crate::integrate::{inputs_at, reference, rk4};
 use crate::metrics::{fit_order, ComponentError, ErrorAcc};
-use crate::report::{Level, ResultRow, RunInfo, Verdict, L1, L2, L3, L4, Rung};
+use crate::report::{Level, ResultRow, Rung, RunInfo, Series, Verdict, L1, L2, L3, L4};
 use crate::system::{BoundStage, DynSystem, MAX_X};
 use crate::traj::{Failure, Grid, Side, Trajectory};
 use crate::HarnessError;
@@ -189,6 +189,7 @@ fn judge(c: &Ctx, st: &BoundStage, eng: &Trajectory, ladder: &[f64], hs: &[f64],
     let l1 = level1(c, &*st.f);
     let hand = rk4(&*st.f, c.waves, c.y0, &c.grid, c.run.timestep, c.stop);
     let l2 = level2(c, &hand, eng);
+    row.series = Some(series(c, &hand, eng, &l2));
     let refr = reference(&*st.f, c.waves, c.y0, &c.grid, c.run.timestep, c.stop);
     let l3 = level3(c, &refr, ladder, hs, trajs, &eng.scales());
     let l4 = if c.run.conservative { Some(level4(c, &refr)) } else { None };
@@ -197,7 +198,7 @@ fn judge(c: &Ctx, st: &BoundStage, eng: &Trajectory, ladder: &[f64], hs: &[f64],
         row.verdict = Verdict::NotComparable;
         row.reason = Some(format!("engine failed at t = {:.6} s: {}", f.time, f.message));
     } else if !l1.pass {
-        row.fail(Level::L1, l1.failing_component(), l1.error.clone());
+        row.fail(Level::L1, l1.failing_component(), l1.reason());
     } else if !l2.pass {
         row.fail(Level::L2, l2.failing_component(), l2.reason());
     } else if !l3.pass {
@@ -312,6 +313,18 @@ fn level2(c: &Ctx, hand: &Trajectory, eng: &Trajectory) -> L2 {
         engine_stop: eng.stop.map(|(t, e)| (t, e.to_string())),
         hand_failure: hand.failure.clone(),
         engine_failure: eng.failure.clone(),
+    }
+}
+
+fn series(c: &Ctx, hand: &Trajectory, eng: &Trajectory, l2: &L2) -> Series {
+    let m = hand.len().min(eng.len());
+    let nx = hand.nx;
+    Series {
+        names: state_names(c.sys),
+        t: eng.t[..m].to_vec(),
+        hand: hand.y[..m * nx].to_vec(),
+        engine: eng.y[..m * nx].to_vec(),
+        tolerance: l2.components.iter().map(|c| c.tolerance).collect(),
     }
 }
 

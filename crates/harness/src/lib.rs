@@ -6,6 +6,7 @@
 // `!(a <= b)` is deliberate throughout: it is true for NaN, so a non-finite error never passes.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod baseline;
 pub mod config;
 pub mod engine;
 pub mod forms;

@@ -12,7 +12,7 @@ use std::path::Path;
 /// Bumped whenever a field of `summary.json` changes meaning or name.
 pub const SCHEMA_VERSION: u32 = 1;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     Agrees,
@@ -20,7 +20,7 @@ pub enum Verdict {
     NotComparable,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
 pub enum Level {
     L0,
     L1,
@@ -52,6 +52,43 @@ pub struct ResultRow {
     pub l2: Option<L2>,
     pub l3: Option<L3>,
     pub l4: Option<L4>,
+    /// The L2 time series (for CSV and plots; not part of `summary.json`).
+    #[serde(skip)]
+    pub series: Option<Series>,
+}
+
+/// Both sides' signals on the common grid of a same-h comparison.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    pub names: Vec<String>,
+    pub t: Vec<f64>,
+    /// Flat, `names.len()` per point.
+    pub hand: Vec<f64>,
+    pub engine: Vec<f64>,
+    /// Per signal.
+    pub tolerance: Vec<f64>,
+}
+
+impl Series {
+    /// CSV: time, then for each signal its hand and engine values, the error and the tolerance.
+    pub fn to_csv(&self) -> Result<Vec<u8>, csv::Error> {
+        let mut w = csv::Writer::from_writer(vec![]);
+        let mut head = vec!["t".to_string()];
+        for n in &self.names {
+            head.extend([format!("{n}_hand"), format!("{n}_engine"), format!("{n}_error"), format!("{n}_tolerance")]);
+        }
+        w.write_record(&head)?;
+        let m = self.names.len();
+        for k in 0..self.t.len() {
+            let mut rec = vec![format!("{:.9}", self.t[k])];
+            for i in 0..m {
+                let (a, b) = (self.hand[k * m + i], self.engine[k * m + i]);
+                rec.extend([format!("{a:.17e}"), format!("{b:.17e}"), format!("{:.6e}", a - b), format!("{:.6e}", self.tolerance[i])]);
+            }
+            w.write_record(&rec)?;
+        }
+        w.into_inner().map_err(|e| e.into_error().into())
+    }
 }
 
 impl ResultRow {
@@ -73,7 +110,12 @@ impl ResultRow {
             l2: None,
             l3: None,
             l4: None,
+            series: None,
         }
+    }
+    /// The file name of this comparison's CSV under `csv/<system>/`.
+    pub fn csv_name(&self) -> String {
+        format!("{}__{}.csv", self.stage, self.run)
     }
     pub fn fail(&mut self, level: Level, component: Option<String>, reason: Option<String>) {
         self.verdict = Verdict::Disagrees;
@@ -101,6 +143,16 @@ impl L1 {
     }
     pub fn failing_component(&self) -> Option<String> {
         worst_failing(&self.components).map(|c| c.component.clone())
+    }
+    pub fn reason(&self) -> Option<String> {
+        self.error.clone().or_else(|| {
+            worst_failing(&self.components).map(|c| {
+                format!(
+                    "{}: residual {:.3e} ({:.2e} of the engine's {:.3e}) > tolerance {:.3e} at {} sampled states",
+                    c.component, c.max_abs, c.max_rel, c.scale, c.tolerance, self.samples
+                )
+            })
+        })
     }
     /// Largest relative residual over the components.
     pub fn max_rel(&self) -> f64 {
@@ -372,6 +424,49 @@ pub fn to_markdown(s: &Summary) -> String {
         }
     }
     o
+}
+
+/// `junit.xml`: one test case per (system, stage, run); a disagreement is a failure carrying its
+/// level, component and figure, a run that could not be compared is an error.
+pub fn to_junit(s: &Summary) -> String {
+    use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
+    let mut report = Report::new("eme121-xval");
+    for sys in &s.systems {
+        let mut suite = TestSuite::new(sys.system.clone());
+        for r in s.results.iter().filter(|r| r.system == sys.system) {
+            let status = match r.verdict {
+                Verdict::Agrees => TestCaseStatus::success(),
+                Verdict::Disagrees => {
+                    let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
+                    st.set_message(format!(
+                        "{} {}: {}",
+                        r.level.map(|l| format!("{l:?}")).unwrap_or_default(),
+                        r.component.clone().unwrap_or_default(),
+                        r.reason.clone().unwrap_or_default()
+                    ));
+                    st.set_type(r.level.map(|l| format!("{l:?}")).unwrap_or_default());
+                    st
+                }
+                Verdict::NotComparable => {
+                    let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
+                    st.set_message(r.reason.clone().unwrap_or_default());
+                    st
+                }
+            };
+            let mut case = TestCase::new(format!("{}/{}", r.stage, r.run), status);
+            case.set_classname(r.system.clone());
+            suite.add_test_case(case);
+        }
+        for e in s.errors.iter().filter(|e| e.system == sys.system) {
+            let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
+            st.set_message(format!("{}: {}", e.file, e.message));
+            let mut case = TestCase::new("input", st);
+            case.set_classname(e.system.clone());
+            suite.add_test_case(case);
+        }
+        report.add_test_suite(suite);
+    }
+    report.to_string().unwrap_or_default()
 }
 
 #[cfg(test)]
