@@ -78,6 +78,15 @@ pub enum Waveform {
         #[serde(default)]
         phase: f64,
     },
+    /// A constant plus a sine, `offset + amplitude sin(omega t + phase)` (a drive about a
+    /// static load, e.g. a weight).
+    OffsetSine {
+        offset: f64,
+        amplitude: f64,
+        omega: f64,
+        #[serde(default)]
+        phase: f64,
+    },
 }
 
 impl Waveform {
@@ -85,6 +94,7 @@ impl Waveform {
         match *self {
             Waveform::Constant { value } => value,
             Waveform::Sine { amplitude, omega, phase } => amplitude * (omega * t + phase).sin(),
+            Waveform::OffsetSine { offset, amplitude, omega, phase } => offset + amplitude * (omega * t + phase).sin(),
         }
     }
 }

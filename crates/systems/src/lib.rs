@@ -5,13 +5,22 @@
 //! To add a system: write the module and its TOML and MJCF, and list it in [`all`].
 
 pub mod hw_p1_cart_spring_pendulum;
+pub mod hw_p2_cart_spring_bar;
+pub mod hw_p3_cart_elastic_pendulum;
+pub mod hw_p4_vertical_slider_pendulum;
 pub mod lab1_spring_pendulum;
 
 use xval::DynSystem;
 
 /// Every registered system, in report order.
 pub fn all() -> Vec<&'static dyn DynSystem> {
-    vec![&lab1_spring_pendulum::SYSTEM, &hw_p1_cart_spring_pendulum::SYSTEM]
+    vec![
+        &lab1_spring_pendulum::SYSTEM,
+        &hw_p1_cart_spring_pendulum::SYSTEM,
+        &hw_p2_cart_spring_bar::SYSTEM,
+        &hw_p3_cart_elastic_pendulum::SYSTEM,
+        &hw_p4_vertical_slider_pendulum::SYSTEM,
+    ]
 }
 
 /// The folder holding the systems' data files.
