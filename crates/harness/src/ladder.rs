@@ -96,15 +96,16 @@ pub fn validate_run(
     let sampling = run.sampling.as_ref().unwrap_or(&cfg.sampling);
     check_sampling(sys, sampling).map_err(bad)?;
     let ladder = run.ladder();
-    let mut hs = ladder.clone();
-    if !hs.contains(&run.timestep) {
-        hs.push(run.timestep);
-    }
+    // L2 is judged on a grid of the run's own timestep; the L3 rungs on a coarser grid that
+    // every rung lands on, a whole multiple of the L2 grid (so the reference serves both).
     let grid = match run.output_dt {
-        Some(dt) => Grid::with_dt(run.horizon, &hs, dt),
-        None => Grid::new(run.horizon, &hs, GRID_POINTS),
+        Some(dt) => Grid::with_dt(run.horizon, &[run.timestep], dt),
+        None => Grid::new(run.horizon, &[run.timestep], GRID_POINTS),
     }
-    .map_err(bad)?;
+    .map_err(&bad)?;
+    let coarse = grid.coarsen(&ladder).map_err(&bad)?;
+    let mut hs = vec![run.timestep];
+    hs.extend(ladder.iter().filter(|h| **h != run.timestep));
     let engines = hs
         .iter()
         .map(|h| Engine::load(sys, &*bound, mjcf, *h))
@@ -113,11 +114,12 @@ pub fn validate_run(
     let stop = |y: &[f64]| bound.stop_event(&y[..n], &y[n..]);
     let trajs = engines
         .par_iter()
-        .map(|e| e.simulate(&waves, &y0, &grid, &stop))
+        .enumerate()
+        .map(|(i, e)| e.simulate(&waves, &y0, if i == 0 { &grid } else { &coarse }, &stop))
         .collect::<Result<Vec<_>, _>>()?;
-    let i_run = hs.iter().position(|h| *h == run.timestep).expect("run timestep is in hs");
+    let i_run = 0;
     let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum();
-    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, waves: &waves, y0: &y0, engine: &engines[i_run], stop: &stop };
+    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run], stop: &stop };
     let stages = bound.stages();
     let rows: Vec<ResultRow> = stages
         .par_iter()
@@ -143,6 +145,7 @@ pub fn validate_run(
         timestep: run.timestep,
         ladder,
         grid_dt: grid.dt,
+        ladder_grid_dt: coarse.dt,
         conservative: run.conservative,
         inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(waves.iter().copied()).collect(),
         engine_steps,
@@ -178,6 +181,8 @@ struct Ctx<'a> {
     tol: &'a Tolerances,
     sampling: &'a Sampling,
     grid: Grid,
+    /// The L3 grid: a whole multiple of `grid`.
+    coarse: Grid,
     waves: &'a [Waveform],
     y0: &'a [f64],
     engine: &'a Engine,
@@ -335,11 +340,21 @@ fn level3(c: &Ctx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Traje
     let names = state_names(c.sys);
     let floor = c.tol.l3_floor.value;
     let min_order = c.tol.l3_min_order.value;
+    let every = (c.coarse.dt / c.grid.dt).round() as usize;
+    let refr = refr.subsample(every);
     let rungs: Vec<Rung> = ladder
         .iter()
         .map(|h| {
-            let t = &trajs[hs.iter().position(|x| x == h).expect("rung simulated")];
-            let comps = compare(&names, t, refr, scales, 0.0, 0.0, false);
+            let i = hs.iter().position(|x| x == h).expect("rung simulated");
+            // The run's own timestep was simulated on the fine grid: take every `every`-th point.
+            let sub;
+            let t = if i == 0 {
+                sub = trajs[0].subsample(every);
+                &sub
+            } else {
+                &trajs[i]
+            };
+            let comps = compare(&names, t, &refr, scales, 0.0, 0.0, false);
             let worst = comps.iter().max_by(|a, b| a.max_rel.total_cmp(&b.max_rel));
             let complete = t.failure.is_none() && refr.failure.is_none() && t.len() == refr.len();
             Rung {

@@ -249,7 +249,9 @@ pub struct RunInfo {
     pub horizon: f64,
     pub timestep: f64,
     pub ladder: Vec<f64>,
+    /// Output interval of L2 (the run's timestep) and of the L3 ladder.
     pub grid_dt: f64,
+    pub ladder_grid_dt: f64,
     pub conservative: bool,
     pub inputs: Vec<(String, Waveform)>,
     pub engine_steps: u64,

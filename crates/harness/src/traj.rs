@@ -48,6 +48,26 @@ impl Grid {
     pub fn steps_per_point(&self, h: f64) -> usize {
         (self.dt / h).round() as usize
     }
+    /// The coarsest-needed grid for a ladder: the smallest whole multiple of this grid's spacing
+    /// that every ladder timestep divides and that divides the horizon.
+    pub fn coarsen(&self, ladder: &[f64]) -> Result<Grid, String> {
+        let coarse = ladder.iter().cloned().fold(self.dt, f64::max);
+        let whole = |a: f64, b: f64| {
+            let r = a / b;
+            r >= 1.0 - 1e-9 && (r - r.round()).abs() <= 1e-9 * r
+        };
+        let base = (coarse / self.dt).ceil() as usize;
+        for m in base..=self.n.max(base) {
+            let dt = m as f64 * self.dt;
+            if self.n % m == 0 && ladder.iter().all(|h| whole(dt, *h)) {
+                return Ok(Grid { dt, n: self.n / m });
+            }
+        }
+        Err(format!(
+            "no output interval that is a multiple of {} s divides the horizon and is a whole number of every ladder timestep {ladder:?}",
+            self.dt
+        ))
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -101,6 +121,19 @@ impl Trajectory {
     pub fn state(&self, k: usize) -> &[f64] {
         &self.y[k * self.nx..(k + 1) * self.nx]
     }
+    /// Every `every`-th point (for a grid that is a multiple of this one's).
+    pub fn subsample(&self, every: usize) -> Trajectory {
+        let mut t = Trajectory::with_capacity(self.nx, self.len() / every.max(1) + 1);
+        for k in (0..self.len()).step_by(every.max(1)) {
+            t.push(self.t[k], self.state(k));
+        }
+        t.steps = self.steps;
+        t.stop = self.stop;
+        t.failure = self.failure.clone();
+        t.lo = self.lo.clone();
+        t.hi = self.hi.clone();
+        t
+    }
     /// Widens the tracked range by one state.
     pub fn track(&mut self, y: &[f64]) {
         if self.lo.is_empty() {
@@ -127,5 +160,22 @@ impl Trajectory {
     }
     pub fn last_time(&self) -> f64 {
         self.t.last().copied().unwrap_or(0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_for_l2_and_the_ladder() {
+        let g = Grid::new(3.0, &[1e-3], 1000).unwrap();
+        assert_eq!((g.dt, g.n), (3e-3, 1000));
+        let c = g.coarsen(&[0.02, 0.01, 0.005]).unwrap();
+        assert!((c.dt - 0.06).abs() < 1e-12 && c.n == 50, "{c:?}");
+        assert!(Grid::new(1.0, &[0.3], 10).is_err(), "0.3 s does not divide 1 s");
+        assert!(g.coarsen(&[0.007]).is_err());
+        let t = Trajectory { nx: 1, t: vec![0.0, 1.0, 2.0, 3.0, 4.0], y: vec![0.0, 1.0, 2.0, 3.0, 4.0], ..Default::default() };
+        assert_eq!(t.subsample(2).y, vec![0.0, 2.0, 4.0]);
     }
 }
