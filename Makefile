@@ -6,7 +6,7 @@
 PKGS := libmujoco-dev libclang-dev
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps validate test
+.PHONY: deps validate test bench
 
 deps:
 	@missing=""; for p in $(PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -22,3 +22,7 @@ validate: deps
 test: deps
 	cargo test --workspace
 	cargo run --release --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json
+
+# Suite time on 1 and 2 jobs against a bare mj_step loop over the same steps; ratios on the last lines.
+bench: deps
+	cargo bench --bench overhead
