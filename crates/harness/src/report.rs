@@ -141,12 +141,21 @@ impl L1 {
     pub fn engine_failed(samples: usize, f: Failure) -> L1 {
         L1 { samples, seed: 0, components: vec![], pass: false, error: Some(f.message.clone()), engine_error: Some(f) }
     }
+    /// The failing component; a failing energy (T, V) comes first, since a kinematic defect is
+    /// the cause of the acceleration errors that follow from it.
+    fn first_failing(&self) -> Option<&ComponentError> {
+        let energies: Vec<ComponentError> = self.components.iter().filter(|c| c.component == "T" || c.component == "V").cloned().collect();
+        match worst_failing(&energies) {
+            Some(e) => self.components.iter().find(|c| c.component == e.component),
+            None => worst_failing(&self.components),
+        }
+    }
     pub fn failing_component(&self) -> Option<String> {
-        worst_failing(&self.components).map(|c| c.component.clone())
+        self.first_failing().map(|c| c.component.clone())
     }
     pub fn reason(&self) -> Option<String> {
         self.error.clone().or_else(|| {
-            worst_failing(&self.components).map(|c| {
+            self.first_failing().map(|c| {
                 format!(
                     "{}: residual {:.3e} ({:.2e} of the engine's {:.3e}) > tolerance {:.3e} at {} sampled states",
                     c.component, c.max_abs, c.max_rel, c.scale, c.tolerance, self.samples
