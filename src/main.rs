@@ -95,18 +95,24 @@ fn run() -> Result<i32> {
             return Ok(code);
         }
     };
+    if cli.jobs == Some(0) {
+        bail!("--jobs must be at least 1");
+    }
+    if cli.systems.iter().any(|s| s == "list") && cli.systems.len() > 1 {
+        bail!("`list` takes no other arguments");
+    }
+    if cli.systems.iter().any(|s| s == "list")
+        && (cli.baseline.is_some() || cli.update_baseline || cli.jobs.is_some() || cli.mjcf_dir.is_some() || cli.data_dir.is_some())
+    {
+        bail!("`list` takes no run options (--baseline, --update-baseline, --jobs, --mjcf-dir, --data-dir)");
+    }
     if cli.systems.len() == 1 && cli.systems[0] == "list" {
         for s in xval_systems::all() {
             println!("{}  {}", s.id(), s.title());
         }
         return Ok(EXIT_OK);
     }
-    if cli.systems.iter().any(|s| s == "list") {
-        bail!("`list` takes no other arguments");
-    }
-    if cli.jobs == Some(0) {
-        bail!("--jobs must be at least 1");
-    }
+
     mujoco::check_version().context("MuJoCo")?;
     prepare_out(&cli.out)?;
     if let Some(j) = cli.jobs {
@@ -137,9 +143,12 @@ fn run() -> Result<i32> {
                 ));
             }
         }
-        for e in &o.errors {
-            pb.println(format!("validate: {}: {}: {}", e.system, e.file, e.message));
-        }
+        // Errors go to stderr whether or not the bar is drawn (a hidden bar prints nothing).
+        pb.suspend(|| {
+            for e in &o.errors {
+                eprintln!("validate: {}: {}: {}", e.system, e.file, e.message);
+            }
+        });
         pb.inc(1);
     };
     let mut summary = xval::validate(&systems, &src, &done);
@@ -243,7 +252,9 @@ fn print_table(s: &Summary) {
     for sys in &s.systems {
         let chain: Vec<String> = sys.chain.iter().map(|c| format!("{} [{}]", c.stage, verdict_word(c.verdict))).collect();
         println!("{}: {}", sys.system, chain.join(" -> "));
+        let all_agree = !sys.chain.is_empty() && sys.chain.iter().all(|c| c.verdict == Verdict::Agrees);
         match &sys.first_departing {
+            None if !all_agree => println!("  not every stage could be compared (see the errors and reasons)"),
             Some(dep) => println!(
                 "  first departing stage: {} (run {}, {:?}, {})",
                 dep.stage,

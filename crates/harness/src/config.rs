@@ -8,6 +8,13 @@ use std::path::Path;
 
 pub type ParamTable = toml::Table;
 
+/// Most MuJoCo steps one rung of a run may take (horizon / timestep); the largest run of the
+/// course systems takes 1e6.
+pub const MAX_STEPS: f64 = 1e8;
+
+/// Most L1 samples a sampling box may ask for (the course systems take 64).
+pub const MAX_SAMPLES: usize = 100_000;
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SystemConfig {
@@ -156,19 +163,42 @@ impl SystemConfig {
             }
             let pos = |v: f64| v.is_finite() && v > 0.0;
             if !pos(r.horizon) {
-                return Err(format!("run `{name}`: horizon must be a positive number of seconds, got {}", r.horizon));
+                return Err(format!("run `{name}`: horizon must be a positive number of seconds, got {}", num(r.horizon)));
             }
             if !pos(r.timestep) || r.timestep > r.horizon {
-                return Err(format!("run `{name}`: timestep must be positive and at most the horizon, got {}", r.timestep));
+                return Err(format!("run `{name}`: timestep must be positive and at most the horizon, got {}", num(r.timestep)));
             }
             for h in r.ladder() {
                 if !pos(h) || h > r.horizon {
-                    return Err(format!("run `{name}`: ladder timestep {h} must be positive and at most the horizon"));
+                    return Err(format!("run `{name}`: ladder timestep {} must be positive and at most the horizon", num(h)));
                 }
             }
             let lad = r.ladder();
             if lad.len() < 2 || lad.windows(2).any(|w| w[1] >= w[0]) {
                 return Err(format!("run `{name}`: the ladder needs at least two decreasing timesteps"));
+            }
+            // A horizon of 1e300 s (or one a timestep makes billions of steps) would overflow the
+            // step count or run for days: refuse it here, naming the numbers.
+            for h in lad.iter().chain([&r.timestep]) {
+                let steps = r.horizon / h;
+                if !(steps <= MAX_STEPS) {
+                    return Err(format!(
+                        "run `{name}`: horizon {} s at timestep {} s is {steps:.3e} steps, more than the {MAX_STEPS:e} a run may take",
+                        num(r.horizon),
+                        num(*h)
+                    ));
+                }
+            }
+            if let Some(dt) = r.output_dt {
+                if !(pos(dt) && dt <= r.horizon) {
+                    return Err(format!("run `{name}`: output_dt must be positive and at most the horizon, got {}", num(dt)));
+                }
+            }
+        }
+        check_samples(&self.sampling)?;
+        for (name, r) in &self.runs {
+            if let Some(sm) = &r.sampling {
+                check_samples(sm).map_err(|e| format!("run `{name}`: {e}"))?;
             }
         }
         for (name, r) in &self.runs {
@@ -177,6 +207,23 @@ impl SystemConfig {
         }
         check_tolerances(&self.tolerances)
     }
+}
+
+/// A number as a person reads it: plain, or in exponent form when it is very large or small
+/// (`{}` prints 1e300 with three hundred digits).
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+fn check_samples(s: &Sampling) -> Result<(), String> {
+    if s.samples > MAX_SAMPLES {
+        return Err(format!("sampling.samples = {} is more than the {MAX_SAMPLES} L1 may take", s.samples));
+    }
+    Ok(())
 }
 
 fn check_tolerances(t: &Tolerances) -> Result<(), String> {

@@ -24,13 +24,21 @@ impl EngineMap {
     pub fn new(sys: &dyn DynSystem, model: &Model) -> Result<EngineMap, String> {
         let mut map = EngineMap { qpos: vec![], dof: vec![], ctrl: vec![] };
         for c in sys.coords() {
-            let j = model
-                .joint_id(c.joint)
-                .ok_or_else(|| format!("no joint `{}` (the notes' coordinate `{}`)", c.joint, c.name))?;
+            let j = model.joint_id(c.joint).ok_or_else(|| {
+                let names: Vec<String> = (0..model.njnt()).map(|j| format!("`{}`", model.joint_name(j))).collect();
+                let have = if names.is_empty() { "none".to_string() } else { names.join(", ") };
+                format!("no joint `{}` (the notes' coordinate `{}`); the model's joints: {have}", c.joint, c.name)
+            })?;
             let found = model.jnt_type(j);
             let ok = matches!((c.kind, found), (JointKind::Slide, JointType::Slide) | (JointKind::Hinge, JointType::Hinge));
             if !ok {
-                return Err(format!("joint `{}` is {:?}, the system expects {:?}", c.joint, found, c.kind));
+                return Err(format!(
+                    "joint `{}` is a {} joint, the system's coordinate `{}` needs a {} joint",
+                    c.joint,
+                    format!("{found:?}").to_lowercase(),
+                    c.name,
+                    format!("{:?}", c.kind).to_lowercase()
+                ));
             }
             map.qpos.push(model.jnt_qposadr(j));
             map.dof.push(model.jnt_dofadr(j));

@@ -116,6 +116,13 @@ impl ode_solvers::System<f64, V> for RhsRef<'_, '_> {
 pub const REF_RTOL: f64 = 1e-12;
 pub const REF_ATOL: f64 = 1e-12;
 
+/// The reference may take ten times the steps of RK4 at the run's timestep `h0`: being of order
+/// 8 it needs far fewer where the motion is resolved, so a stage that needs more is stiffer than
+/// the run's timestep resolves (or blowing up), and is reported as such instead of crawling on.
+fn reference_budget(t_end: f64, h0: f64) -> u32 {
+    (10.0 * t_end / h0).clamp(1e4, u32::MAX as f64) as u32
+}
+
 /// The DOP853 reference of a stage on `grid` (dense output, order 7 interpolation), stopped
 /// at the first grid point where the stop event holds. `h0` is the first trial step (the run's
 /// timestep, which resolves the motion): the solver's own guess can land a stiff spring's first
@@ -142,7 +149,7 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f
         6.0,
         grid.dt,
         h0,
-        u32::MAX,
+        reference_budget(grid.t_end(), h0),
         u32::MAX, // stiffness detection off: a stiff spring here is oscillatory, not stiff
         ode_solvers::dop_shared::OutputType::Dense,
     );

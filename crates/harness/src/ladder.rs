@@ -192,6 +192,14 @@ struct Ctx<'a> {
 fn judge(c: &Ctx, st: &BoundStage, eng: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Trajectory]) -> ResultRow {
     let mut row = ResultRow::new(c.sys.id(), st);
     let l1 = level1(c, &*st.f);
+    if let Some(f) = &eng.failure {
+        // Nothing to compare a trajectory with: skip the integrations (a stiff blow-up would
+        // otherwise make the reference crawl over the whole horizon).
+        row.verdict = Verdict::NotComparable;
+        row.reason = Some(format!("engine failed at t = {:.6} s: {}", f.time, f.message));
+        row.l1 = Some(l1);
+        return row;
+    }
     let hand = rk4(&*st.f, c.waves, c.y0, &c.grid, c.run.timestep, c.stop);
     let l2 = level2(c, &hand, eng);
     row.series = Some(series(c, &hand, eng, &l2));

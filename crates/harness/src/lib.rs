@@ -61,8 +61,26 @@ pub struct SystemOutcome {
     pub errors: Vec<InputError>,
 }
 
-/// Validates one system; a bad input ends only the run (or system) it belongs to.
+/// Validates one system; a bad input ends only the run (or system) it belongs to, and a panic
+/// inside it (a bug) is reported as that system's error instead of losing every report.
 pub fn validate_one(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| validate_inner(sys, src))) {
+        Ok(o) => o,
+        Err(p) => {
+            let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+            SystemOutcome {
+                errors: vec![InputError {
+                    system: sys.id().into(),
+                    file: src.toml(sys.id()).display().to_string(),
+                    message: format!("internal error while validating this system (a bug, please report it): {msg}"),
+                }],
+                ..Default::default()
+            }
+        }
+    }
+}
+
+fn validate_inner(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
     let mut out = SystemOutcome::default();
     let toml = src.toml(sys.id());
     let mjcf = src.mjcf(sys.id());
@@ -88,6 +106,9 @@ pub fn validate_one(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
             Err(e) => out.errors.push(err(&mjcf, e.to_string())),
         }
     }
+    // A broken model fails every run the same way: say it once.
+    let mut seen = std::collections::BTreeSet::new();
+    out.errors.retain(|e| seen.insert((e.file.clone(), e.message.clone())));
     out
 }
 

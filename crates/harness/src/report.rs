@@ -277,7 +277,8 @@ pub struct RunInfo {
 #[derive(Debug, Clone, Serialize)]
 pub struct ChainLink {
     pub stage: String,
-    pub kind: StageKind,
+    /// Null when the stage produced no result (its system's inputs could not be used).
+    pub kind: Option<StageKind>,
     pub seed_lines: String,
     /// `agrees` only when every run agrees.
     pub verdict: Verdict,
@@ -338,11 +339,14 @@ pub fn chain(system: &str, title: &str, stages: &[&str], rows: &[ResultRow]) -> 
                 first = Some(Departure { stage: st.to_string(), run: r.run.clone(), level: r.level, component: r.component.clone() });
             }
         }
-        let kind = mine.first().map(|r| r.kind).unwrap_or(StageKind::Project);
+        let (kind, seed_lines) = match mine.first() {
+            Some(r) => (Some(r.kind), r.seed_lines.clone()),
+            None => (None, String::new()),
+        };
         links.push(ChainLink {
             stage: st.to_string(),
             kind,
-            seed_lines: mine.first().map(|r| r.seed_lines.clone()).unwrap_or_default(),
+            seed_lines,
             verdict,
             runs: mine.iter().map(|r| (r.run.clone(), r.verdict)).collect(),
         });
@@ -403,14 +407,18 @@ pub fn to_markdown(s: &Summary) -> String {
                 let _ = writeln!(o, "First departing stage: **{}** (run `{}`, {}, component `{}`).\n", d.stage, d.run,
                     d.level.map(|l| format!("{l:?}")).unwrap_or_default(), d.component.clone().unwrap_or_default());
             }
-            None => {
+            None if sys.chain.iter().all(|c| c.verdict == Verdict::Agrees) && !sys.chain.is_empty() => {
                 let _ = writeln!(o, "Every stage agrees with the engine.\n");
+            }
+            None => {
+                let _ = writeln!(o, "No stage departs, but not every stage could be compared: see the reasons and the input errors.\n");
             }
         }
         let _ = writeln!(o, "| stage | kind | seed lines | verdict | runs |\n|---|---|---|---|---|");
         for c in &sys.chain {
             let runs: Vec<String> = c.runs.iter().map(|(r, v)| format!("{r}: {}", verdict_word(*v))).collect();
-            let _ = writeln!(o, "| `{}` | {:?} | {} | {} | {} |", c.stage, c.kind, c.seed_lines, verdict_word(c.verdict), runs.join(", "));
+            let kind = c.kind.map(|k| format!("{k:?}")).unwrap_or_else(|| "-".into());
+            let _ = writeln!(o, "| `{}` | {} | {} | {} | {} |", c.stage, kind, c.seed_lines, verdict_word(c.verdict), runs.join(", "));
         }
         let _ = writeln!(o);
     }

@@ -181,11 +181,16 @@ impl<S: System> DynSystem for S {
         let p: S::Params = table
             .clone()
             .try_into()
-            .map_err(|e| format!("parameter set `{set}`: {e}"))?;
+            .map_err(|e| format!("parameter set `{set}`: {}", one_line(&e.to_string())))?;
         self.check_params(&p)
             .map_err(|e| format!("parameter set `{set}`: {e}"))?;
         Ok(Box::new(Bound { sys: self, p }))
     }
+}
+
+/// A deserializer's message on one line (toml ends it with a newline and puts "in `m`" on its own).
+fn one_line(m: &str) -> String {
+    m.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// Checks that a system's declared layout is consistent (used by the registry test).

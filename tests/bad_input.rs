@@ -1,0 +1,739 @@
+//! The bad-input corpus (issue 8). Every case runs the real `validate` binary on temporary copies
+//! of `mjcf/` and of the systems' data files (`crates/systems/src/*.toml`) with ONE file broken,
+//! and asserts:
+//!
+//! * the exit code (2 when an input could not be validated);
+//! * that the `summary.json` `errors[]` row names the file (`file`), the system (`system`) and the
+//!   problem (`message`);
+//! * that every other system, and every other run of the broken one where the defect is local to
+//!   a run, is still validated and present in `results`;
+//! * that nothing is left behind: no `MUJOCO_LOG.TXT` and no temporary file in the working
+//!   directory (a fresh empty folder per case), the report folder, the copied inputs or the
+//!   repository.
+//!
+//! Cost: a broken system fails before MuJoCo steps anything and the hw systems validate in well
+//! under a second each, so most cases break hw_p1 and run `validate hw_p1 hw_p4`, with hw_p4 as
+//! the system that must survive; lab1 (the expensive one, ~8 s) survives in two cases only
+//! (`validate hw_p1 lab1`, and a lab1 parameter set that ends one of its runs).
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use xval::DynSystem;
+
+const LAB1: &str = "lab1_spring_pendulum";
+const HW: &str = "hw_p1_cart_spring_pendulum";
+/// The cheapest system: the survivor of most cases.
+const HW4: &str = "hw_p4_vertical_slider_pendulum";
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn system(id: &str) -> &'static dyn DynSystem {
+    *xval_systems::all().iter().find(|s| s.id() == id).unwrap_or_else(|| panic!("{id} is not registered"))
+}
+
+/// The run names of a system's real data file (`[runs.<name>]` headers), in file order.
+fn real_runs(id: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(repo().join("crates/systems/src").join(format!("{id}.toml"))).unwrap();
+    text.lines()
+        .filter_map(|l| l.trim().strip_prefix("[runs.").and_then(|r| r.strip_suffix(']')))
+        .map(str::to_string)
+        .collect()
+}
+
+/// Names in a folder (empty if it does not exist).
+fn names(dir: &Path) -> Vec<String> {
+    match std::fs::read_dir(dir) {
+        Ok(rd) => {
+            let mut v: Vec<String> = rd.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+            v.sort();
+            v
+        }
+        Err(_) => vec![],
+    }
+}
+
+/// Every file under a folder, as paths relative to it.
+fn walk(dir: &Path) -> Vec<String> {
+    let mut v = vec![];
+    for n in names(dir) {
+        let p = dir.join(&n);
+        if p.is_dir() {
+            v.extend(walk(&p).into_iter().map(|x| format!("{n}/{x}")));
+        } else {
+            v.push(n);
+        }
+    }
+    v
+}
+
+/// A stray file: MuJoCo's log, or a temporary/probe file of the binary (all start with a dot).
+fn is_stray(name: &str) -> bool {
+    name == "MUJOCO_LOG.TXT" || name.starts_with('.') || name.contains(".tmp")
+}
+
+/// No MuJoCo log in the repository's folders that a run could write to, and no temporary or
+/// probe file of the run with process id `pid` (`.summary.json.tmp<pid>`, `.validate-probe<pid>`;
+/// matching the pid keeps a concurrent `make validate` in `reports/` from failing the check).
+fn assert_repo_clean(pid: u32) {
+    let r = repo();
+    for dir in [r.clone(), r.join("mjcf"), r.join("crates/systems/src"), r.join("reports")] {
+        for n in names(&dir) {
+            let ours = n.starts_with('.') && n.ends_with(&pid.to_string()) && (n.contains(".tmp") || n.contains("probe"));
+            assert!(n != "MUJOCO_LOG.TXT" && !ours, "stray file {} in the repository", dir.join(&n).display());
+        }
+    }
+}
+
+/// One case: temporary copies of the inputs, a report folder and an empty working directory.
+struct Case {
+    _root: tempfile::TempDir,
+    mjcf: PathBuf,
+    data: PathBuf,
+    out: PathBuf,
+    cwd: PathBuf,
+}
+
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+    summary: Option<Value>,
+    wall: Duration,
+}
+
+impl Case {
+    fn new() -> Case {
+        let root = tempfile::Builder::new().prefix("xval-bad-input-").tempdir().unwrap();
+        let (mjcf, data, out, cwd) = (root.path().join("mjcf"), root.path().join("data"), root.path().join("out"), root.path().join("cwd"));
+        for d in [&mjcf, &data, &cwd] {
+            std::fs::create_dir(d).unwrap();
+        }
+        let copy = |from: &Path, ext: &str, to: &Path| {
+            for n in names(from).into_iter().filter(|n| n.ends_with(ext)) {
+                std::fs::copy(from.join(&n), to.join(&n)).unwrap();
+            }
+        };
+        copy(&repo().join("mjcf"), ".xml", &mjcf);
+        copy(&repo().join("crates/systems/src"), ".toml", &data);
+        for s in xval_systems::all() {
+            assert!(mjcf.join(format!("{}.xml", s.id())).is_file(), "{}: no MJCF copied", s.id());
+            assert!(data.join(format!("{}.toml", s.id())).is_file(), "{}: no data file copied", s.id());
+        }
+        Case { _root: root, mjcf, data, out, cwd }
+    }
+
+    fn inputs(&self) -> Vec<String> {
+        let mut v = names(&self.mjcf);
+        v.extend(names(&self.data));
+        v
+    }
+
+    fn xml(&self, id: &str) -> PathBuf {
+        self.mjcf.join(format!("{id}.xml"))
+    }
+
+    fn toml(&self, id: &str) -> PathBuf {
+        self.data.join(format!("{id}.toml"))
+    }
+
+    /// Replaces the first `from` in a copied file (which must hold it) by `to`.
+    fn edit(&self, file: &Path, from: &str, to: &str) {
+        let s = std::fs::read_to_string(file).unwrap();
+        assert!(s.contains(from), "{} does not contain {from:?}", file.display());
+        std::fs::write(file, s.replacen(from, to, 1)).unwrap();
+    }
+
+    fn write(&self, file: &Path, text: &str) {
+        std::fs::write(file, text).unwrap();
+    }
+
+    /// Runs `validate ARGS --out OUT --mjcf-dir MJCF --data-dir DATA` in the empty working
+    /// directory, then checks that nothing stray was left anywhere.
+    fn run(&self, args: &[&str]) -> Run {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+        cmd.args(args).arg("--out").arg(&self.out);
+        self.run_cmd(cmd)
+    }
+
+    fn run_cmd(&self, mut cmd: Command) -> Run {
+        cmd.arg("--mjcf-dir").arg(&self.mjcf).arg("--data-dir").arg(&self.data).current_dir(&self.cwd);
+        let inputs = self.inputs();
+        let t0 = Instant::now();
+        let child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("validate starts");
+        let pid = child.id();
+        let o = child.wait_with_output().expect("validate runs");
+        let wall = t0.elapsed();
+        let run = Run {
+            code: o.status.code(),
+            stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+            stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+            summary: std::fs::read(self.out.join("summary.json")).ok().map(|b| serde_json::from_slice(&b).expect("summary.json is JSON")),
+            wall,
+        };
+        assert!(!run.stderr.contains("panicked"), "the binary panicked:\n{}", run.stderr);
+        assert_ne!(run.code, None, "killed by a signal:\n{}", run.stderr);
+        assert_eq!(names(&self.cwd), Vec::<String>::new(), "files left in the working directory");
+        for n in walk(&self.out) {
+            assert!(!is_stray(n.rsplit('/').next().unwrap()), "stray file {n} in the report folder");
+        }
+        assert_eq!(self.inputs(), inputs, "files appeared beside the inputs");
+        assert_repo_clean(pid);
+        run
+    }
+}
+
+impl Run {
+    fn summary(&self) -> &Value {
+        self.summary
+            .as_ref()
+            .unwrap_or_else(|| panic!("no summary.json (exit {:?}); stderr:\n{}", self.code, self.stderr))
+    }
+
+    fn errors(&self) -> &Vec<Value> {
+        self.summary()["errors"].as_array().expect("errors[]")
+    }
+
+    fn rows<'a>(&'a self, system: &'a str) -> impl Iterator<Item = &'a Value> + 'a {
+        self.summary()["results"].as_array().expect("results[]").iter().filter(move |r| r["system"] == system)
+    }
+
+    /// Exit 2, and every `errors[]` row is `system`'s and names `file`; one of them holds every
+    /// needle (the problem, and the run where it is local to one). Returns that message.
+    fn input_error(&self, system: &str, file: &Path, needles: &[&str]) -> String {
+        assert_eq!(self.code, Some(2), "exit code; stderr:\n{}", self.stderr);
+        let errs = self.errors();
+        assert!(!errs.is_empty(), "no errors[] row");
+        for e in errs {
+            assert_eq!(e["system"], system, "an error for another system: {e}");
+            assert_eq!(e["file"], file.display().to_string(), "the error does not name the broken file: {e}");
+        }
+        let hit = errs.iter().filter_map(|e| e["message"].as_str()).find(|m| needles.iter().all(|n| m.contains(n)));
+        let msg = hit.unwrap_or_else(|| panic!("no error message holds {needles:?}: {errs:#?}"));
+        assert!(!msg.trim().is_empty() && msg == msg.trim_end(), "message {msg:?}");
+        println!("exit {:?}; {system}: {}: {msg}", self.code, file.display());
+        msg.to_string()
+    }
+
+    /// `system` was validated on exactly `runs`: one row per (stage, run), each with a verdict.
+    fn validated(&self, system: &str, runs: &[String]) {
+        let stages = system_stages(system);
+        let rows: Vec<&Value> = self.rows(system).collect();
+        assert_eq!(rows.len(), stages.len() * runs.len(), "{system}: rows for {runs:?}");
+        for run in runs {
+            for st in &stages {
+                let r = rows
+                    .iter()
+                    .find(|r| r["run"] == run.as_str() && r["stage"] == *st)
+                    .unwrap_or_else(|| panic!("{system}: no result for stage {st}, run {run}"));
+                assert!(["agrees", "disagrees", "not_comparable"].contains(&r["verdict"].as_str().unwrap()), "{r}");
+            }
+        }
+        let info: Vec<&Value> = self.summary()["runs"].as_array().unwrap().iter().filter(|r| r["system"] == system).collect();
+        assert_eq!(info.len(), runs.len(), "{system}: runs[] entries");
+        assert!(self.summary()["systems"].as_array().unwrap().iter().any(|s| s["system"] == system), "{system}: no chain");
+    }
+
+    /// Each of `systems` was validated on all its runs.
+    fn survived(&self, systems: &[&str]) {
+        for s in systems {
+            self.validated(s, &real_runs(s));
+        }
+    }
+
+    fn not_validated(&self, system: &str) {
+        assert_eq!(self.rows(system).count(), 0, "{system} has results although its input is broken");
+    }
+
+    /// Exit 2 before any work: the message on stderr, no report written.
+    fn refused(&self, case: &Case, needle: &str) {
+        assert_eq!(self.code, Some(2), "exit code; stderr:\n{}", self.stderr);
+        assert!(self.stderr.contains(needle), "stderr does not say {needle:?}:\n{}", self.stderr);
+        println!("exit {:?}; stderr: {}", self.code, self.stderr.trim_end());
+        assert!(!case.out.join("summary.json").exists(), "a report was written");
+    }
+}
+
+fn system_stages(id: &str) -> Vec<&'static str> {
+    system(id).stage_names()
+}
+
+/// Breaks hw_p1's MJCF, runs `hw_p1 hw_p4`: hw_p1 fails with `needles`, hw_p4 is validated.
+fn broken_mjcf(break_it: impl FnOnce(&Case, &Path), needles: &[&str]) -> String {
+    let c = Case::new();
+    let f = c.xml(HW);
+    break_it(&c, &f);
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    let msg = r.input_error(HW, &f, needles);
+    r.not_validated(HW);
+    r.survived(&[HW4]);
+    msg
+}
+
+/// Breaks hw_p1's data file, runs `hw_p1 hw_p4`: hw_p1 fails with `needles`, hw_p4 is validated.
+fn broken_toml(from: &str, to: &str, needles: &[&str]) -> String {
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, from, to);
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    let msg = r.input_error(HW, &f, needles);
+    r.not_validated(HW);
+    r.survived(&[HW4]);
+    msg
+}
+
+// ---------------------------------------------------------------------------------------------
+// MJCF files
+
+#[test]
+fn mjcf_missing() {
+    broken_mjcf(|_, f| std::fs::remove_file(f).unwrap(), &["MJCF file not found"]);
+}
+
+#[test]
+fn mjcf_empty() {
+    broken_mjcf(|c, f| c.write(f, ""), &["cannot load model", "EMPTY_DOCUMENT"]);
+}
+
+#[test]
+fn mjcf_not_xml() {
+    broken_mjcf(|c, f| c.write(f, "this is { not XML\n"), &["cannot load model", "XML parse error"]);
+}
+
+#[test]
+fn mjcf_unknown_attribute() {
+    broken_mjcf(
+        |c, f| c.edit(f, r#"<joint name="x" type="slide""#, r#"<joint name="x" springiness="3" type="slide""#),
+        &["unrecognized attribute", "springiness", "joint"],
+    );
+}
+
+#[test]
+fn mjcf_negative_mass() {
+    broken_mjcf(
+        |c, f| c.edit(f, r#"mass="1.5""#, r#"mass="-1.5""#),
+        &["mass and inertia of moving bodies must be larger than mjMINVAL", "cart"],
+    );
+}
+
+#[test]
+fn mjcf_inertia_violates_triangle_inequality() {
+    broken_mjcf(
+        |c, f| c.edit(f, r#"diaginertia="1e-10 1e-10 1e-10""#, r#"diaginertia="1e-10 1e-10 1""#),
+        &["inertia must satisfy A + B >= C", "pendulum"],
+    );
+}
+
+#[test]
+fn mjcf_extra_joint() {
+    broken_mjcf(
+        |c, f| c.edit(f, r#"<joint name="th" "#, "<joint name=\"wobble\" type=\"hinge\" axis=\"1 0 0\"/>\n        <joint name=\"th\" "),
+        &["3 degrees of freedom", "state map has 2 coordinates"],
+    );
+}
+
+#[test]
+fn mjcf_wrong_joint_name() {
+    broken_mjcf(|c, f| c.edit(f, r#"<joint name="th" "#, r#"<joint name="theta" "#), &["no joint `th`", "`theta`"]);
+}
+
+#[test]
+fn mjcf_slide_made_hinge() {
+    broken_mjcf(
+        |c, f| c.edit(f, r#"<joint name="x" type="slide""#, r#"<joint name="x" type="hinge""#),
+        &["joint `x` is a hinge joint", "needs a slide joint"],
+    );
+}
+
+#[test]
+fn mjcf_hinge_made_slide() {
+    broken_mjcf(
+        |c, f| c.edit(f, r#"<joint name="th" type="hinge""#, r#"<joint name="th" type="slide""#),
+        &["joint `th` is a slide joint", "needs a hinge joint"],
+    );
+}
+
+#[test]
+fn mjcf_missing_actuator() {
+    broken_mjcf(|c, f| c.edit(f, r#"<motor name="F""#, r#"<motor name="push""#), &["no actuator `F`"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Data files
+
+#[test]
+fn toml_missing() {
+    let c = Case::new();
+    let f = c.toml(HW);
+    std::fs::remove_file(&f).unwrap();
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    r.input_error(HW, &f, &["cannot read"]);
+    r.not_validated(HW);
+    r.survived(&[HW4]);
+}
+
+#[test]
+fn toml_malformed() {
+    broken_toml("[params.nominal]", "[params.nominal", &["TOML parse error at line", "unclosed table"]);
+}
+
+#[test]
+fn toml_missing_field() {
+    broken_toml("horizon = 4.0\n", "", &["[runs.run_b]", "missing field `horizon`"]);
+}
+
+#[test]
+fn toml_mistyped_field() {
+    broken_toml("horizon = 3.0", "horizon = \"three\"", &["horizon = \"three\"", "invalid type: string \"three\", expected f64"]);
+}
+
+#[test]
+fn toml_unknown_parameter_set() {
+    broken_toml("params = \"nominal\"", "params = \"nominl\"", &["run `run_a`", "unknown parameter set `nominl`"]);
+}
+
+#[test]
+fn toml_negative_horizon() {
+    broken_toml("horizon = 3.0", "horizon = -3.0", &["run `run_a`", "horizon must be a positive number of seconds, got -3"]);
+}
+
+#[test]
+fn toml_negative_timestep() {
+    broken_toml("timestep = 1e-3", "timestep = -1e-3", &["run `run_a`", "timestep must be positive", "got -0.001"]);
+}
+
+#[test]
+fn toml_zero_timestep() {
+    broken_toml("timestep = 1e-3", "timestep = 0.0", &["run `run_a`", "timestep must be positive", "got 0"]);
+}
+
+#[test]
+fn toml_absurd_horizon_is_refused_not_a_panic() {
+    // 1e300 s overflowed the step count (a panic that lost every report); 3e6 s ran for hours.
+    broken_toml("horizon = 3.0", "horizon = 1e300", &["run `run_a`", "horizon 1e300 s at timestep", "steps, more than the 1e8 a run may take"]);
+}
+
+#[test]
+fn toml_absurd_sample_count_is_refused() {
+    broken_toml("samples = 64", "samples = 10000000000", &["sampling.samples = 10000000000 is more than the"]);
+}
+
+#[test]
+fn mjcf_renamed_body() {
+    // The joints match, but the parameter set cannot be written into the model.
+    broken_mjcf(|c, f| c.edit(f, r#"<body name="cart""#, r#"<body name="trolley""#), &["no body `cart` in the model"]);
+}
+
+#[test]
+fn toml_zero_output_interval() {
+    broken_toml("horizon = 3.0", "horizon = 3.0\noutput_dt = 0.0", &["run `run_a`", "output_dt must be positive"]);
+}
+
+#[test]
+fn toml_zero_mass() {
+    let msg = broken_toml("M = 1.5", "M = 0.0", &["run `run_a`", "parameter set `nominal`", "M must be positive, got 0"]);
+    assert!(!msg.contains('\n'), "{msg:?}");
+}
+
+#[test]
+fn toml_mistyped_parameter() {
+    // A string for a number inside a parameter set is found when the set is bound (per run).
+    let msg = broken_toml("k = 12.0", "k = \"12\"", &["parameter set `nominal`", "invalid type: string \"12\", expected f64", "`k`"]);
+    assert!(!msg.contains('\n'), "one line: {msg:?}");
+}
+
+#[test]
+fn toml_zero_length_and_lab1_survives() {
+    // One of the two cases that let lab1 (the expensive system) survive.
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "L = 0.6", "L = 0.0");
+    let r = c.run(&["hw_p1", "lab1"]);
+    r.input_error(HW, &f, &["run `run_a`", "parameter set `nominal`", "L must be positive, got 0"]);
+    r.input_error(HW, &f, &["run `run_b`", "L must be positive, got 0"]);
+    r.not_validated(HW);
+    r.survived(&[LAB1]);
+}
+
+#[test]
+fn toml_zero_mass_ends_only_its_runs() {
+    // `stiff` is used by run_a only: run_a fails, runs b to d and every other system go on.
+    let c = Case::new();
+    let f = c.toml(LAB1);
+    c.edit(&f, "[params.stiff]\nm = 5.0", "[params.stiff]\nm = 0.0");
+    let r = c.run(&["lab1", "hw_p4"]);
+    r.input_error(LAB1, &f, &["run `run_a`", "parameter set `stiff`", "m must be positive, got 0"]);
+    assert_eq!(r.errors().len(), 1, "only run_a fails");
+    let rest: Vec<String> = real_runs(LAB1).into_iter().filter(|n| n != "run_a").collect();
+    r.validated(LAB1, &rest);
+    r.survived(&[HW4]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Blow-ups: reported with time and side, never as agreement
+
+/// `reason` = "engine failed at t = T s: ..." with the time parsed out.
+fn engine_failure_time(reason: &str) -> f64 {
+    let rest = reason.strip_prefix("engine failed at t = ").unwrap_or_else(|| panic!("reason {reason:?} does not name the engine and the time"));
+    rest.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn engine_badqacc_from_a_huge_stiffness() {
+    // k = 1e12 N/m: q'' = k x / M = 2.6e10 > MuJoCo's 1e10 at the first mj_forward.
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "k = 12.0", "k = 1e12");
+    let r = c.run(&["hw_p1"]);
+    assert_eq!(r.code, Some(0), "a blow-up is a verdict, not an input error; stderr:\n{}", r.stderr);
+    r.validated(HW, &real_runs(HW));
+    for row in r.rows(HW) {
+        assert_eq!(row["verdict"], "not_comparable", "{}", row["stage"]);
+        let reason = row["reason"].as_str().expect("a reason");
+        assert_eq!(engine_failure_time(reason), 0.0, "{reason}");
+        assert!(reason.contains("BADQACC"), "{reason}");
+        println!("exit {:?}; {} {} {}: {reason}", r.code, row["stage"], row["run"], row["verdict"]);
+    }
+    for info in r.summary()["runs"].as_array().unwrap() {
+        assert_eq!(info["engine_failure"]["side"], "engine", "{info}");
+        assert_eq!(info["engine_failure"]["time"], 0.0);
+    }
+}
+
+#[test]
+fn engine_blow_up_mid_run_from_an_absurd_timestep() {
+    // run_a at h = 2 s: RK4 on the inverted pendulum (4.6 1/s) grows ~1e3 per step and MuJoCo
+    // stops it with a BADQ* warning a few steps in; run_b is untouched and still validated.
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "horizon = 3.0", "horizon = 100.0");
+    c.edit(&f, "timestep = 1e-3", "timestep = 2.0");
+    c.edit(&f, "ladder = [0.02, 0.01, 0.005]", "ladder = [4.0, 2.0]");
+    let r = c.run(&["hw_p1"]);
+    assert_eq!(r.code, Some(0), "stderr:\n{}", r.stderr);
+    r.validated(HW, &real_runs(HW));
+    let mut t_fail = None;
+    for row in r.rows(HW).filter(|r| r["run"] == "run_a") {
+        assert_eq!(row["verdict"], "not_comparable", "{}", row["stage"]);
+        let reason = row["reason"].as_str().expect("a reason");
+        let t = engine_failure_time(reason);
+        assert!(t > 0.0 && t < 100.0, "{reason}");
+        assert!(reason.contains("MuJoCo warning BADQ"), "{reason}");
+        println!("exit {:?}; {} {} {}: {reason}", r.code, row["stage"], row["run"], row["verdict"]);
+        assert!(*t_fail.get_or_insert(t) == t, "every stage reports the same engine failure");
+    }
+    assert!(t_fail.is_some());
+    let info = r.summary()["runs"].as_array().unwrap().iter().find(|i| i["system"] == HW && i["run"] == "run_a").unwrap();
+    assert_eq!(info["engine_failure"]["side"], "engine");
+    assert!(info["engine_failure"]["time"].as_f64().unwrap() > 0.0);
+    for row in r.rows(HW).filter(|r| r["run"] == "run_b") {
+        assert_ne!(row["verdict"], "not_comparable", "run_b is sound: {}", row["stage"]);
+    }
+}
+
+#[test]
+fn hand_side_non_finite_is_never_agreement() {
+    // L = 1e-300 m passes `L > 0` but the printed forms divide by it: their q'' overflows
+    // (the coupled and Lagrangian matrices are singular), while MuJoCo's point mass keeps its
+    // tiny inertia and steps on.
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "L = 0.6", "L = 1e-300");
+    let r = c.run(&["hw_p1"]);
+    assert_eq!(r.code, Some(0), "stderr:\n{}", r.stderr);
+    r.validated(HW, &real_runs(HW));
+    let mut hand_failures = 0;
+    for row in r.rows(HW) {
+        assert_ne!(row["verdict"], "agrees", "{} {}: {row}", row["stage"], row["run"]);
+        assert!(!row["level"].is_null() || row["verdict"] == "not_comparable", "{row}");
+        let hf = &row["l2"]["hand_failure"];
+        if !hf.is_null() {
+            hand_failures += 1;
+            assert_eq!(hf["side"], "hand", "{hf}");
+            assert!(hf["time"].as_f64().is_some(), "{hf}");
+            assert!(hf["message"].as_str().is_some_and(|m| m.contains("non-finite") || m.contains("singular")), "{hf}");
+            assert_eq!(row["l2"]["pass"], false);
+            println!("exit {:?}; {} {} {} {}: hand failure {hf}", r.code, row["stage"], row["run"], row["verdict"], row["level"]);
+        }
+    }
+    assert!(hand_failures > 0, "no hand-side failure recorded");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Command line
+
+#[test]
+fn unknown_system_id() {
+    let c = Case::new();
+    let r = c.run(&["hw_p1", "no_such_system"]);
+    assert_eq!(r.code, Some(2));
+    assert!(r.stderr.contains("no system id starts with `no_such_system`"), "{}", r.stderr);
+    println!("exit {:?}; stderr: {}; errors[0]: {}", r.code, r.stderr.trim_end(), r.errors()[0]);
+    let errs = r.errors();
+    assert_eq!(errs.len(), 1, "{errs:?}");
+    assert_eq!(errs[0]["system"], "no_such_system");
+    assert_eq!(errs[0]["file"], "(command line)");
+    assert!(errs[0]["message"].as_str().unwrap().contains("see `validate list`"));
+    r.validated(HW, &real_runs(HW));
+}
+
+#[test]
+fn jobs_zero() {
+    let c = Case::new();
+    c.run(&["hw_p1", "--jobs", "0"]).refused(&c, "--jobs must be at least 1");
+}
+
+#[test]
+fn list_with_other_ids() {
+    let c = Case::new();
+    c.run(&["list", "hw_p1"]).refused(&c, "`list` takes no other arguments");
+    c.run(&["hw_p1", "list"]).refused(&c, "`list` takes no other arguments");
+}
+
+#[test]
+fn unknown_and_malformed_flags() {
+    let c = Case::new();
+    c.run(&["hw_p1", "--no-such-flag"]).refused(&c, "unexpected argument '--no-such-flag'");
+    c.run(&["hw_p1", "--jobs", "many"]).refused(&c, "invalid value 'many' for '--jobs");
+    c.run(&["hw_p1", "--quiet", "--quiet"]).refused(&c, "cannot be used multiple times");
+    c.run(&[]).refused(&c, "required arguments were not provided");
+}
+
+#[test]
+fn out_is_a_file() {
+    let c = Case::new();
+    let root = c.out.parent().unwrap().to_path_buf();
+    let file = root.join("report.txt");
+    std::fs::write(&file, "keep me").unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+    cmd.args(["hw_p1", "--out"]).arg(&file);
+    let r = c.run_cmd(cmd);
+    assert_eq!(r.code, Some(2));
+    assert!(r.stderr.contains(&format!("--out {}: not a directory", file.display())), "{}", r.stderr);
+    println!("exit {:?}; stderr: {}", r.code, r.stderr.trim_end());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+}
+
+#[test]
+fn out_cannot_be_created_or_written() {
+    let c = Case::new();
+    let root = c.out.parent().unwrap().to_path_buf();
+    let file = root.join("plain-file");
+    std::fs::write(&file, "x").unwrap();
+    let mut targets = vec![(file.join("reports"), "cannot create")];
+    // A folder nobody can write to (as root, every folder is writable: use procfs instead).
+    let ro = root.join("read-only");
+    std::fs::create_dir(&ro).unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+        if std::fs::write(ro.join("probe"), "").is_err() {
+            targets.push((ro.clone(), "not writable"));
+        }
+    }
+    if cfg!(target_os = "linux") {
+        targets.push((PathBuf::from("/proc/self"), "not writable"));
+    }
+    for (out, why) in &targets {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+        cmd.args(["hw_p1", "--out"]).arg(out);
+        let r = c.run_cmd(cmd);
+        assert_eq!(r.code, Some(2), "--out {}: {}", out.display(), r.stderr);
+        assert!(r.stderr.contains(&format!("--out {}: {why}", out.display())), "{}", r.stderr);
+        println!("exit {:?}; stderr: {}", r.code, r.stderr.trim_end());
+        assert!(r.wall < Duration::from_secs(5), "refused before any work");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    assert!(names(&ro).iter().all(|n| n == "probe"), "{:?}", names(&ro));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Known defects outside the files this corpus may fix: each test states the fix it needs.
+
+#[test]
+
+fn input_errors_are_printed_on_stderr() {
+    for quiet in [false, true] {
+        let c = Case::new();
+        let f = c.xml(HW);
+        std::fs::remove_file(&f).unwrap();
+        let args: &[&str] = if quiet { &["hw_p1", "hw_p4", "--quiet"] } else { &["hw_p1", "hw_p4"] };
+        let r = c.run(args);
+        assert_eq!(r.code, Some(2));
+        assert!(
+            r.stderr.contains(HW) && r.stderr.contains(&f.display().to_string()) && r.stderr.contains("MJCF file not found"),
+            "quiet = {quiet}: stderr does not name the system, the file and the problem:\n{}",
+            r.stderr
+        );
+    }
+}
+
+#[test]
+fn a_system_without_agreement_is_not_summarised_as_agreeing() {
+    // Not validated at all (missing MJCF) ...
+    let c = Case::new();
+    std::fs::remove_file(c.xml(HW)).unwrap();
+    let r = c.run(&["hw_p1"]);
+    assert_eq!(r.code, Some(2));
+    let md = std::fs::read_to_string(c.out.join("summary.md")).unwrap();
+    assert!(!md.contains("Every stage agrees"), "summary.md:\n{md}");
+    assert!(!r.stdout.contains("every stage agrees"), "stdout:\n{}", r.stdout);
+    // ... and blown up on the engine side on every run.
+    let c = Case::new();
+    c.edit(&c.toml(HW), "k = 12.0", "k = 1e12");
+    let r = c.run(&["hw_p1"]);
+    assert!(r.rows(HW).all(|r| r["verdict"] == "not_comparable"));
+    let md = std::fs::read_to_string(c.out.join("summary.md")).unwrap();
+    assert!(!md.contains("Every stage agrees"), "summary.md:\n{md}");
+    assert!(!r.stdout.contains("every stage agrees"), "stdout:\n{}", r.stdout);
+}
+
+#[test]
+fn list_with_nonsensical_flags() {
+    let c = Case::new();
+    c.run(&["list", "--jobs", "0"]).refused(&c, "--jobs must be at least 1");
+}
+
+#[test]
+
+fn a_stiff_blow_up_is_reported_promptly() {
+    let c = Case::new();
+    c.edit(&c.toml(HW), "k = 12.0", "k = 1e8");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_validate"))
+        .args(["hw_p1", "--quiet", "--out"])
+        .arg(&c.out)
+        .arg("--mjcf-dir")
+        .arg(&c.mjcf)
+        .arg("--data-dir")
+        .arg(&c.data)
+        .current_dir(&c.cwd)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let limit = Duration::from_secs(30);
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if t0.elapsed() > limit {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            panic!("still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let s: Value = serde_json::from_slice(&std::fs::read(c.out.join("summary.json")).unwrap()).unwrap();
+    for row in s["results"].as_array().unwrap() {
+        assert_eq!(row["verdict"], "not_comparable");
+    }
+}
