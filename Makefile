@@ -4,6 +4,8 @@
 # Both first install the system packages that are missing (MuJoCo 2.2.2 and libclang for bindgen).
 
 PKGS := libmujoco-dev libclang-dev
+# `make test` only: headless Chromium for the screenshot test of reports/index.html (tests/html.rs).
+TEST_PKGS := chromium
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps validate test bench
@@ -19,6 +21,7 @@ validate: deps
 	cargo run --release --bin validate -- all --out reports
 
 # The tests, then the baseline gate on the committed baseline (exit 1 on any change of verdict or figure).
+test: PKGS += $(TEST_PKGS)
 test: deps
 	cargo test --workspace
 	cargo run --release --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json

@@ -228,6 +228,7 @@ fn write_reports(out: &std::path::Path, s: &Summary) -> Result<()> {
     write_atomic(&out.join("summary.json"), json.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
     let md = xval::report::to_markdown(s);
     write_atomic(&out.join("summary.md"), md.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
+    write_atomic(&out.join("index.html"), xval::html::index_html(s).as_bytes()).with_context(|| format!("writing {}", out.display()))?;
     write_atomic(&out.join("junit.xml"), xval::report::to_junit(s).as_bytes()).with_context(|| format!("writing {}", out.display()))?;
     for r in &s.results {
         let Some(series) = &r.series else { continue };

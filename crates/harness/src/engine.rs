@@ -10,44 +10,74 @@ use mujoco::{Data, JointType, Model};
 use serde::Serialize;
 use std::path::Path;
 
-/// Where each notes coordinate lives in `qpos`/`qvel`, and each input in `ctrl`.
+/// Where each notes coordinate (and each extra joint) lives in `qpos`/`qvel`, and each input
+/// in `ctrl`.
 #[derive(Debug, Clone)]
 pub struct EngineMap {
     pub qpos: Vec<usize>,
     pub dof: Vec<usize>,
+    /// `qpos`/`qvel` addresses of the system's extra joints, in its declared order.
+    pub extra_qpos: Vec<usize>,
+    pub extra_dof: Vec<usize>,
     pub ctrl: Vec<usize>,
 }
 
+/// Largest `nq`/`nv` the map's fixed scratch space holds (no allocation per step).
+pub const MAX_ENGINE_STATE: usize = 64;
+
+fn kind_of(t: JointType) -> JointKind {
+    match t {
+        JointType::Slide => JointKind::Slide,
+        JointType::Hinge => JointKind::Hinge,
+        JointType::Ball => JointKind::Ball,
+        JointType::Free => JointKind::Free,
+    }
+}
+
+fn find_joint(model: &Model, joint: &str, kind: JointKind, what: &str) -> Result<(usize, usize), String> {
+    let j = model.joint_id(joint).ok_or_else(|| {
+        let names: Vec<String> = (0..model.njnt()).map(|j| format!("`{}`", model.joint_name(j))).collect();
+        let have = if names.is_empty() { "none".to_string() } else { names.join(", ") };
+        format!("no joint `{joint}` ({what}); the model's joints: {have}")
+    })?;
+    let found = kind_of(model.jnt_type(j));
+    if found != kind {
+        return Err(format!(
+            "joint `{joint}` is a {} joint, {what} needs a {} joint",
+            format!("{found:?}").to_lowercase(),
+            format!("{kind:?}").to_lowercase()
+        ));
+    }
+    Ok((model.jnt_qposadr(j), model.jnt_dofadr(j)))
+}
+
 impl EngineMap {
-    /// Checks the model against the system's coordinates: every joint present, of the declared
-    /// type, and no degree of freedom the notes do not have.
+    /// Checks the model against the system's coordinates and extra joints: every joint
+    /// present, of the declared type, and no degree of freedom the system does not account for.
     pub fn new(sys: &dyn DynSystem, model: &Model) -> Result<EngineMap, String> {
-        let mut map = EngineMap { qpos: vec![], dof: vec![], ctrl: vec![] };
+        let mut map = EngineMap { qpos: vec![], dof: vec![], extra_qpos: vec![], extra_dof: vec![], ctrl: vec![] };
+        let mut dofs = 0;
         for c in sys.coords() {
-            let j = model.joint_id(c.joint).ok_or_else(|| {
-                let names: Vec<String> = (0..model.njnt()).map(|j| format!("`{}`", model.joint_name(j))).collect();
-                let have = if names.is_empty() { "none".to_string() } else { names.join(", ") };
-                format!("no joint `{}` (the notes' coordinate `{}`); the model's joints: {have}", c.joint, c.name)
-            })?;
-            let found = model.jnt_type(j);
-            let ok = matches!((c.kind, found), (JointKind::Slide, JointType::Slide) | (JointKind::Hinge, JointType::Hinge));
-            if !ok {
-                return Err(format!(
-                    "joint `{}` is a {} joint, the system's coordinate `{}` needs a {} joint",
-                    c.joint,
-                    format!("{found:?}").to_lowercase(),
-                    c.name,
-                    format!("{:?}", c.kind).to_lowercase()
-                ));
-            }
-            map.qpos.push(model.jnt_qposadr(j));
-            map.dof.push(model.jnt_dofadr(j));
+            let (q, d) = find_joint(model, c.joint, c.kind, &format!("the system's coordinate `{}`", c.name))?;
+            map.qpos.push(q);
+            map.dof.push(d);
+            dofs += c.kind.dofs();
         }
-        if model.nv() != sys.coords().len() {
+        for e in sys.extra_joints() {
+            let (q, d) = find_joint(model, e.joint, e.kind, "the system's extra joint")?;
+            map.extra_qpos.push(q);
+            map.extra_dof.push(d);
+            dofs += e.kind.dofs();
+        }
+        if model.nq() > MAX_ENGINE_STATE || model.nv() > MAX_ENGINE_STATE {
+            return Err(format!("the model has nq = {}, nv = {}: at most {MAX_ENGINE_STATE} are supported", model.nq(), model.nv()));
+        }
+        if model.nv() != dofs {
             return Err(format!(
-                "the model has {} degrees of freedom, the system's state map has {} coordinates",
+                "the model has {} degrees of freedom, the system's state map has {} coordinates and {} extra joints ({dofs} degrees of freedom)",
                 model.nv(),
-                sys.coords().len()
+                sys.coords().len(),
+                sys.extra_joints().len()
             ));
         }
         for i in sys.inputs() {
@@ -63,49 +93,47 @@ impl EngineMap {
         self.qpos.len()
     }
 
-    /// Writes `[q, q']` into the data's state (other joints keep their values).
-    pub fn write(&self, y: &[f64], data: &mut Data) {
+    /// Each coordinate into its joint (`y = [q, q']`).
+    pub fn write_coords(&self, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
         let n = self.n();
-        let qpos = data.qpos_mut();
         for i in 0..n {
             qpos[self.qpos[i]] = y[i];
-        }
-        let qvel = data.qvel_mut();
-        for i in 0..n {
             qvel[self.dof[i]] = y[n + i];
         }
     }
 
-    pub fn read(&self, data: &Data, y: &mut [f64]) {
+    pub fn read_coords(&self, qpos: &[f64], qvel: &[f64], y: &mut [f64]) {
         let n = self.n();
         for i in 0..n {
-            y[i] = data.qpos()[self.qpos[i]];
-            y[n + i] = data.qvel()[self.dof[i]];
+            y[i] = qpos[self.qpos[i]];
+            y[n + i] = qvel[self.dof[i]];
         }
     }
 
-    pub fn read_acc(&self, data: &Data, qdd: &mut [f64]) {
+    pub fn read_coords_acc(&self, qacc: &[f64], qdd: &mut [f64]) {
         for (i, d) in self.dof.iter().enumerate() {
-            qdd[i] = data.qacc()[*d];
+            qdd[i] = qacc[*d];
         }
     }
 }
 
-/// A model loaded for one parameter set and timestep, with its map.
-pub struct Engine {
+/// A model loaded for one parameter set and timestep, with its map and the bound system that
+/// translates between the notes' state and MuJoCo's.
+pub struct Engine<'b> {
     pub model: Model,
     pub map: EngineMap,
+    pub bound: &'b dyn BoundParams,
 }
 
-impl Engine {
-    pub fn load(sys: &dyn DynSystem, bound: &dyn BoundParams, mjcf: &Path, h: f64) -> Result<Engine, HarnessError> {
+impl<'b> Engine<'b> {
+    pub fn load(sys: &dyn DynSystem, bound: &'b dyn BoundParams, mjcf: &Path, h: f64) -> Result<Engine<'b>, HarnessError> {
         let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message };
         let mut model = Model::from_xml_file(mjcf).map_err(|e| bad(e.to_string()))?;
         let map = EngineMap::new(sys, &model).map_err(bad)?;
         bound.configure_model(&mut model).map_err(|e| bad(e.to_string()))?;
         model.set_timestep(h);
         model.set_const().map_err(|e| bad(e.to_string()))?;
-        Ok(Engine { model, map })
+        Ok(Engine { model, map, bound })
     }
 
     /// A data whose control callback writes the inputs at every RK4 stage time.
@@ -129,8 +157,32 @@ impl Engine {
     /// Sets time and state and runs `mj_forward`.
     pub fn forward_at(&self, data: &mut Data, t: f64, y: &[f64]) -> Result<(), mujoco::Error> {
         data.set_time(t);
-        self.map.write(y, data);
+        self.write(y, data);
         data.forward()
+    }
+
+    /// The notes' state into the data's `qpos`/`qvel` (through the system's map).
+    pub fn write(&self, y: &[f64], data: &mut Data) {
+        let mut qpos = [0.0; MAX_ENGINE_STATE];
+        let mut qvel = [0.0; MAX_ENGINE_STATE];
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        qpos[..nq].copy_from_slice(data.qpos());
+        qvel[..nv].copy_from_slice(data.qvel());
+        self.bound.to_engine(&self.map, y, &mut qpos[..nq], &mut qvel[..nv]);
+        data.qpos_mut().copy_from_slice(&qpos[..nq]);
+        data.qvel_mut().copy_from_slice(&qvel[..nv]);
+    }
+
+    pub fn read(&self, data: &Data, y: &mut [f64]) {
+        self.bound.from_engine(&self.map, data.qpos(), data.qvel(), y);
+    }
+
+    pub fn read_acc(&self, data: &Data, qdd: &mut [f64]) {
+        self.bound.acc_from_engine(&self.map, data.qpos(), data.qvel(), data.qacc(), qdd);
+    }
+
+    pub fn violation(&self, data: &Data) -> Option<f64> {
+        self.bound.violation(&self.map, data.qpos(), data.qvel())
     }
 
     /// Steps the model from `y0` over the grid at its timestep, recording states and energies.
@@ -149,6 +201,9 @@ impl Engine {
         traj.push(0.0, y0);
         traj.track(y0);
         traj.energy.push(data.energy());
+        if let Some(v) = self.violation(&data) {
+            traj.violation.push(v);
+        }
         let per = grid.steps_per_point(h);
         let nsteps = per * grid.n;
         for step in 1..=nsteps {
@@ -158,7 +213,7 @@ impl Engine {
                 return Ok(traj);
             }
             traj.steps += 1;
-            self.map.read(&data, &mut y[..nx]);
+            self.read(&data, &mut y[..nx]);
             traj.track(&y[..nx]);
             if step % per == 0 {
                 // mj_step leaves the energy of the state before the step; a forward at the
@@ -169,6 +224,9 @@ impl Engine {
                 }
                 traj.push(step as f64 * h, &y[..nx]);
                 traj.energy.push(data.energy());
+                if let Some(v) = self.violation(&data) {
+                    traj.violation.push(v);
+                }
             }
             if let Some(ev) = stop(&y[..nx]) {
                 traj.stop = Some((step as f64 * h, ev));

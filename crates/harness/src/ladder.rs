@@ -185,7 +185,7 @@ struct Ctx<'a> {
     coarse: Grid,
     waves: &'a [Waveform],
     y0: &'a [f64],
-    engine: &'a Engine,
+    engine: &'a Engine<'a>,
     stop: &'a (dyn Fn(&[f64]) -> Option<&'static str> + Sync),
 }
 
@@ -263,7 +263,7 @@ fn level1(c: &Ctx, f: &dyn StageFn) -> L1 {
             return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
         }
         eng[..n].copy_from_slice(&y[n..nx]);
-        c.engine.map.read_acc(&data, &mut eng[n..nx]);
+        c.engine.read_acc(&data, &mut eng[n..nx]);
         inputs_at(c.waves, t, &mut u[..c.waves.len()]);
         if let Err(e) = f.eval(t, &y[..nx], &u[..c.waves.len()], &mut dy[..nx]) {
             let at: Vec<String> = state_names(sys).iter().zip(&y[..nx]).map(|(k, v)| format!("{k} = {v:.6}")).collect();

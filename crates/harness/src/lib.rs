@@ -10,6 +10,7 @@ pub mod baseline;
 pub mod config;
 pub mod engine;
 pub mod forms;
+pub mod html;
 pub mod integrate;
 pub mod ladder;
 pub mod metrics;

@@ -4,6 +4,7 @@
 //! the type-erased [`DynSystem`], so adding a system never touches the harness.
 
 use crate::config::ParamTable;
+use crate::engine::EngineMap;
 use crate::forms::{Form, StageFn};
 use crate::HarnessError;
 use mujoco::Model;
@@ -21,6 +22,28 @@ pub const MAX_X: usize = 2 * MAX_DOF;
 pub enum JointKind {
     Slide,
     Hinge,
+    Ball,
+    Free,
+}
+
+impl JointKind {
+    /// Degrees of freedom (entries of `qvel`).
+    pub fn dofs(self) -> usize {
+        match self {
+            JointKind::Slide | JointKind::Hinge => 1,
+            JointKind::Ball => 3,
+            JointKind::Free => 6,
+        }
+    }
+}
+
+/// An MJCF joint that is not one of the notes' coordinates: a degree of freedom a constraint
+/// removes (rolling), or one the notes describe with other variables (a ball joint's
+/// quaternion for Euler angles). The system's `to_engine`/`from_engine` fill and read it.
+#[derive(Debug, Clone, Copy)]
+pub struct EngineJoint {
+    pub joint: &'static str,
+    pub kind: JointKind,
 }
 
 /// One generalized coordinate of the notes and the one-DOF MJCF joint that realises it.
@@ -97,6 +120,29 @@ pub trait System: Send + Sync + 'static {
     }
     /// The stages in derivation order.
     fn stages(&self) -> Vec<Stage<Self::Params>>;
+    /// MJCF joints beyond the coordinates' own (see [`EngineJoint`]).
+    fn extra_joints(&self) -> &'static [EngineJoint] {
+        &[]
+    }
+    /// Writes the notes' state `[q, q']` into `qpos`/`qvel`. By default each coordinate goes to
+    /// its joint; a system with extra joints sets them consistently with its constraints, at
+    /// position and velocity level.
+    fn to_engine(&self, _p: &Self::Params, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
+        map.write_coords(y, qpos, qvel);
+    }
+    /// Reads the notes' state back from `qpos`/`qvel`.
+    fn from_engine(&self, _p: &Self::Params, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]) {
+        map.read_coords(qpos, qvel, y);
+    }
+    /// Reads the notes' accelerations q'' from MuJoCo's `qacc`.
+    fn acc_from_engine(&self, _p: &Self::Params, map: &EngineMap, _qpos: &[f64], _qvel: &[f64], qacc: &[f64], qdd: &mut [f64]) {
+        map.read_coords_acc(qacc, qdd);
+    }
+    /// The constraint violation of an engine state, for models with constraints (reported as a
+    /// signal of its own, with the `violation` tolerance).
+    fn violation(&self, _p: &Self::Params, _map: &EngineMap, _qpos: &[f64], _qvel: &[f64]) -> Option<f64> {
+        None
+    }
 }
 
 /// A stage with its parameters bound, ready to evaluate `y' = f(t, y, u)` on `y = [q, q']`.
@@ -116,6 +162,7 @@ pub trait DynSystem: Send + Sync {
     fn coords(&self) -> &'static [Coord];
     fn state_order(&self) -> &'static [Slot];
     fn inputs(&self) -> &'static [Input];
+    fn extra_joints(&self) -> &'static [EngineJoint];
     fn stage_names(&self) -> Vec<&'static str>;
     /// Parses and checks one parameter set, returning a handle the other calls take.
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
@@ -124,6 +171,10 @@ pub trait DynSystem: Send + Sync {
 /// A system with one parameter set bound.
 pub trait BoundParams: Send + Sync {
     fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError>;
+    fn to_engine(&self, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]);
+    fn from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]);
+    fn acc_from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], qacc: &[f64], qdd: &mut [f64]);
+    fn violation(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64>;
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
     fn stages(&self) -> Vec<BoundStage<'_>>;
 }
@@ -136,6 +187,18 @@ struct Bound<'s, S: System> {
 impl<S: System> BoundParams for Bound<'_, S> {
     fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError> {
         self.sys.configure_model(&self.p, model)
+    }
+    fn to_engine(&self, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
+        self.sys.to_engine(&self.p, map, y, qpos, qvel)
+    }
+    fn from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]) {
+        self.sys.from_engine(&self.p, map, qpos, qvel, y)
+    }
+    fn acc_from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], qacc: &[f64], qdd: &mut [f64]) {
+        self.sys.acc_from_engine(&self.p, map, qpos, qvel, qacc, qdd)
+    }
+    fn violation(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64> {
+        self.sys.violation(&self.p, map, qpos, qvel)
     }
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str> {
         self.sys.stop_event(&self.p, q, qd)
@@ -173,6 +236,9 @@ impl<S: System> DynSystem for S {
     }
     fn inputs(&self) -> &'static [Input] {
         System::inputs(self)
+    }
+    fn extra_joints(&self) -> &'static [EngineJoint] {
+        System::extra_joints(self)
     }
     fn stage_names(&self) -> Vec<&'static str> {
         System::stages(self).iter().map(|s| s.name).collect()
