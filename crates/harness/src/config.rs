@@ -72,6 +72,7 @@ pub struct TolOverrides {
     pub l3_min_order: Option<Tol>,
     pub l3_floor: Option<Tol>,
     pub l4_rel: Option<Tol>,
+    pub violation: Option<Tol>,
 }
 
 /// An input law u(t), evaluated at every RK4 stage time on both sides.
@@ -142,6 +143,10 @@ pub struct Tolerances {
     pub l3_floor: Tol,
     /// L4: energy drift of the hand trajectory in MuJoCo's energy, relative to the energy scale.
     pub l4_rel: Tol,
+    /// Largest constraint violation the engine may show (models with constraints only; units of
+    /// the system's violation signal).
+    #[serde(default)]
+    pub violation: Option<Tol>,
 }
 
 impl SystemConfig {
@@ -244,6 +249,11 @@ fn check_tolerances(t: &Tolerances) -> Result<(), String> {
                 return Err(format!("tolerance {k} has no `why`"));
             }
         }
+        if let Some(v) = &t.violation {
+            if !(v.value.is_finite() && v.value >= 0.0) || v.why.trim().is_empty() {
+                return Err("tolerance violation must be a non-negative number with a `why`".into());
+            }
+        }
         Ok(())
     }
 }
@@ -266,6 +276,7 @@ impl RunConfig {
             l3_min_order: pick(&o.l3_min_order, &base.l3_min_order),
             l3_floor: pick(&o.l3_floor, &base.l3_floor),
             l4_rel: pick(&o.l4_rel, &base.l4_rel),
+            violation: o.violation.clone().or_else(|| base.violation.clone()),
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::engine::{Engine, ModelFacts};
 use crate::forms::StageFn;
 use crate::integrate::{inputs_at, reference, rk4};
 use crate::metrics::{fit_order, ComponentError, ErrorAcc};
-use crate::report::{Level, ResultRow, Rung, RunInfo, Series, Verdict, L1, L2, L3, L4};
+use crate::report::{Level, ResultRow, Rung, RunInfo, Series, Verdict, Violation, L1, L2, L3, L4};
 use crate::system::{BoundStage, DynSystem, MAX_X};
 use crate::traj::{Failure, Grid, Side, Trajectory};
 use crate::HarnessError;
@@ -315,7 +315,16 @@ fn level2(c: &Ctx, hand: &Trajectory, eng: &Trajectory) -> L2 {
     let names = state_names(c.sys);
     let components = compare(&names, hand, eng, &eng.scales(), c.tol.l2_abs.value, c.tol.l2_rel.value, true);
     let stop_mismatch = hand.stop.map(|s| s.1) != eng.stop.map(|s| s.1);
-    let pass = hand.failure.is_none() && eng.failure.is_none() && !stop_mismatch && components.iter().all(|c| c.pass);
+    let violation = (!eng.violation.is_empty()).then(|| {
+        let max_abs = eng.violation.iter().map(|v| v.abs()).fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) });
+        let tolerance = c.tol.violation.as_ref().map(|t| t.value);
+        Violation { max_abs, tolerance, pass: tolerance.is_some_and(|t| max_abs <= t) }
+    });
+    let pass = hand.failure.is_none()
+        && eng.failure.is_none()
+        && !stop_mismatch
+        && components.iter().all(|c| c.pass)
+        && violation.as_ref().is_none_or(|v| v.pass);
     L2 {
         timestep: c.run.timestep,
         points: hand.len().min(eng.len()),
@@ -326,6 +335,7 @@ fn level2(c: &Ctx, hand: &Trajectory, eng: &Trajectory) -> L2 {
         engine_stop: eng.stop.map(|(t, e)| (t, e.to_string())),
         hand_failure: hand.failure.clone(),
         engine_failure: eng.failure.clone(),
+        violation,
     }
 }
 

@@ -181,12 +181,26 @@ pub struct L2 {
     pub engine_stop: Option<(f64, String)>,
     pub hand_failure: Option<Failure>,
     pub engine_failure: Option<Failure>,
+    /// The engine's constraint violation over the run, for models with constraints.
+    pub violation: Option<Violation>,
+}
+
+/// The largest constraint violation on the engine side, against its tolerance.
+#[derive(Debug, Clone, Serialize)]
+pub struct Violation {
+    pub max_abs: f64,
+    /// None when the data file gives no `violation` tolerance (which fails the level).
+    pub tolerance: Option<f64>,
+    pub pass: bool,
 }
 
 impl L2 {
     pub fn failing_component(&self) -> Option<String> {
         if let Some(f) = &self.hand_failure {
             return Some(format!("hand side: {}", f.message));
+        }
+        if self.violation.as_ref().is_some_and(|v| !v.pass) {
+            return Some("violation".into());
         }
         if self.hand_stop.as_ref().map(|s| &s.1) != self.engine_stop.as_ref().map(|s| &s.1) {
             return Some("stop event".into());
@@ -196,6 +210,12 @@ impl L2 {
     pub fn reason(&self) -> Option<String> {
         if let Some(f) = &self.hand_failure {
             return Some(format!("hand side blew up at t = {:.6} s: {}", f.time, f.message));
+        }
+        if let Some(v) = self.violation.as_ref().filter(|v| !v.pass) {
+            return Some(match v.tolerance {
+                Some(t) => format!("constraint violation {:.3e} > tolerance {t:.3e}", v.max_abs),
+                None => "the model reports a constraint violation but the data file gives no `violation` tolerance".into(),
+            });
         }
         if let Some(c) = worst_failing(&self.components) {
             return Some(format!(
