@@ -15,6 +15,8 @@ const EXIT_OK: i32 = 0;
 const EXIT_REGRESSED: i32 = 1;
 /// The validation could not be carried out: bad input, unreadable file, MuJoCo error, bad flags.
 const EXIT_INPUT: i32 = 2;
+/// Interrupted by SIGINT or SIGTERM: the previous reports are left whole (the shell's 128 + 2).
+const EXIT_INTERRUPTED: i32 = 130;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -22,7 +24,8 @@ const EXIT_INPUT: i32 = 2;
     version,
     about = "Cross-validate the EME 121 notes' equations of motion against MuJoCo 2.2.2",
     after_help = "Exit codes: 0 every run completed (and, with --baseline, nothing changed); 1 a verdict or figure changed against the baseline; \
-                  2 the validation could not be carried out (bad input, unreadable file, MuJoCo error, bad flags). \
+                  2 the validation could not be carried out (bad input, unreadable file, MuJoCo error, bad flags); \
+                  130 interrupted by SIGINT or SIGTERM (the previous reports are left whole). \
                   Reports are written even when some systems fail: the others are still validated."
 )]
 struct Cli {
@@ -95,17 +98,7 @@ fn run() -> Result<i32> {
             return Ok(code);
         }
     };
-    if cli.jobs == Some(0) {
-        bail!("--jobs must be at least 1");
-    }
-    if cli.systems.iter().any(|s| s == "list") && cli.systems.len() > 1 {
-        bail!("`list` takes no other arguments");
-    }
-    if cli.systems.iter().any(|s| s == "list")
-        && (cli.baseline.is_some() || cli.update_baseline || cli.jobs.is_some() || cli.mjcf_dir.is_some() || cli.data_dir.is_some())
-    {
-        bail!("`list` takes no run options (--baseline, --update-baseline, --jobs, --mjcf-dir, --data-dir)");
-    }
+    check_flags(&cli)?;
     if cli.systems.len() == 1 && cli.systems[0] == "list" {
         for s in xval_systems::all() {
             println!("{}  {}", s.id(), s.title());
@@ -115,6 +108,7 @@ fn run() -> Result<i32> {
 
     mujoco::check_version().context("MuJoCo")?;
     prepare_out(&cli.out)?;
+    on_interrupt(&cli.out)?;
     if let Some(j) = cli.jobs {
         rayon::ThreadPoolBuilder::new().num_threads(j).build_global().context("thread pool")?;
     }
@@ -203,12 +197,51 @@ fn gate(cli: &Cli, s: &Summary) -> Result<i32> {
     }
 }
 
+/// Flag combinations that make no sense, refused before any work.
+fn check_flags(cli: &Cli) -> Result<()> {
+    if cli.jobs == Some(0) {
+        bail!("--jobs must be at least 1");
+    }
+    if cli.systems.iter().any(|s| s == "list") && cli.systems.len() > 1 {
+        bail!("`list` takes no other arguments");
+    }
+    if cli.systems.iter().any(|s| s == "list")
+        && (cli.baseline.is_some() || cli.update_baseline || cli.jobs.is_some() || cli.mjcf_dir.is_some() || cli.data_dir.is_some())
+    {
+        bail!("`list` takes no run options (--baseline, --update-baseline, --jobs, --mjcf-dir, --data-dir)");
+    }
+    Ok(())
+}
+
 fn verdict_word(v: Verdict) -> &'static str {
     match v {
         Verdict::Agrees => "agrees",
         Verdict::Disagrees => "disagrees",
         Verdict::NotComparable => "not_comparable",
     }
+}
+
+/// SIGINT/SIGTERM: every report is written to a temporary file and renamed, so the previous
+/// reports are whole at any instant; the handler removes this process's temporary files and
+/// exits with EXIT_INTERRUPTED.
+fn on_interrupt(out: &std::path::Path) -> Result<()> {
+    let out = out.to_path_buf();
+    let mine = format!(".tmp{}", std::process::id());
+    ctrlc::set_handler(move || {
+        let dirs = std::iter::once(out.clone()).chain(
+            std::fs::read_dir(out.join("csv")).into_iter().flatten().flatten().map(|e| e.path()),
+        );
+        for d in dirs {
+            for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+                if e.file_name().to_string_lossy().ends_with(&mine) {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
+        eprintln!("validate: interrupted; the previous reports in {} are unchanged", out.display());
+        std::process::exit(EXIT_INTERRUPTED);
+    })
+    .context("installing the interrupt handler")
 }
 
 /// The output folder must exist (or be creatable) and be writable before any work starts.
@@ -267,4 +300,34 @@ fn print_table(s: &Summary) {
         }
     }
     println!("{a} agree, {d} disagree, {n} not comparable; {} input errors; {:.1} s", s.errors.len(), s.wall_seconds);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const WORDS: &[&str] = &[
+        "all", "list", "lab1", "hw_p1", "hw", "no_such", "", "--out", "--jobs", "0", "1", "2", "-1", "99999999999999999999",
+        "--quiet", "--baseline", "--update-baseline", "--mjcf-dir", "--data-dir", "/nonexistent", "--", "-", "--help", "--version",
+        "--jobs=0", "--out=", "\u{0}", "é", "--format",
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 10_000, failure_persistence: None, ..ProptestConfig::default() })]
+        /// Any argument list parses to a clear error or a plan; nothing panics.
+        #[test]
+        fn argument_lists_never_panic(idx in proptest::collection::vec(0..WORDS.len(), 0..8)) {
+            let args: Vec<&str> = std::iter::once("validate").chain(idx.iter().map(|i| WORDS[*i])).collect();
+            if let Ok(cli) = Cli::try_parse_from(&args) {
+                let ok = check_flags(&cli).is_ok();
+                if cli.jobs == Some(0) {
+                    prop_assert!(!ok);
+                }
+                let (chosen, unknown) = select(&cli.systems);
+                prop_assert!(chosen.len() <= xval_systems::all().len());
+                prop_assert!(unknown.iter().all(|u| cli.systems.contains(u)));
+            }
+        }
+    }
 }

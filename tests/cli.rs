@@ -118,3 +118,24 @@ fn baseline_gate_fails_on_an_altered_baseline() {
     let o = validate(&["hw_p1", "--quiet", "--out", out.to_str().unwrap(), "--baseline", altered.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// SIGINT or SIGTERM mid-run: exit 130, the previous reports untouched, no temporary files.
+#[test]
+fn interrupted_run_leaves_previous_reports_whole() {
+    for sig in ["-INT", "-TERM"] {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join("summary.json"), "previous").unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_validate"))
+            .args(["all", "--quiet", "--out", d.path().to_str().unwrap()])
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let st = Command::new("kill").args([sig, &child.id().to_string()]).status().unwrap();
+        assert!(st.success());
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(130), "{sig}");
+        assert_eq!(read(&d.path().join("summary.json")), "previous", "{sig}");
+        let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+        assert_eq!(left, vec!["summary.json".to_string()], "{sig}");
+    }
+}

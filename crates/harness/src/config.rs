@@ -153,8 +153,13 @@ impl SystemConfig {
     /// Reads and checks a data file; the message names the file and the problem.
     pub fn load(path: &Path) -> Result<SystemConfig, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-        let cfg: SystemConfig = toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.to_string().trim_end()))?;
-        cfg.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        Self::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Parses and checks a data file's text.
+    pub fn parse(text: &str) -> Result<SystemConfig, String> {
+        let cfg: SystemConfig = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+        cfg.check()?;
         Ok(cfg)
     }
 

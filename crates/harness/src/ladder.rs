@@ -9,7 +9,7 @@ use crate::forms::StageFn;
 use crate::integrate::{inputs_at, reference, rk4};
 use crate::metrics::{fit_order, ComponentError, ErrorAcc};
 use crate::report::{Level, ResultRow, Rung, RunInfo, Series, Verdict, Violation, L1, L2, L3, L4};
-use crate::system::{BoundStage, DynSystem, MAX_X};
+use crate::system::{BoundParams, BoundStage, DynSystem, MAX_X};
 use crate::traj::{Failure, Grid, Side, Trajectory};
 use crate::HarnessError;
 use rand::{Rng, SeedableRng};
@@ -79,6 +79,46 @@ fn check_sampling(sys: &dyn DynSystem, s: &Sampling) -> Result<(), String> {
     Ok(())
 }
 
+/// Everything a run needs before any model is stepped, checked: a bad data file fails here with
+/// a message, never later.
+pub struct Prepared<'s> {
+    pub run: &'s RunConfig,
+    pub tol: Tolerances,
+    pub bound: Box<dyn BoundParams + 's>,
+    pub y0: Vec<f64>,
+    pub waves: Vec<Waveform>,
+    pub sampling: &'s Sampling,
+    pub ladder: Vec<f64>,
+    pub grid: Grid,
+    pub coarse: Grid,
+    /// The run's timestep first, then the other ladder rungs.
+    pub hs: Vec<f64>,
+}
+
+/// Checks a run of a data file against its system (the part of `validate_run` that needs no
+/// model); the error is the problem in words.
+pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &str) -> Result<Prepared<'s>, String> {
+    let run = cfg.runs.get(run_name).ok_or_else(|| "no such run".to_string())?;
+    let tol = run.tolerances(&cfg.tolerances);
+    let table = cfg.params.get(&run.params).ok_or_else(|| format!("unknown parameter set `{}`", run.params))?;
+    let bound = sys.bind(&run.params, table)?;
+    let y0 = initial_state(sys, run)?;
+    let waves = waveforms(sys, run)?;
+    let sampling = run.sampling.as_ref().unwrap_or(&cfg.sampling);
+    check_sampling(sys, sampling)?;
+    let ladder = run.ladder();
+    // L2 is judged on a grid of the run's own timestep; the L3 rungs on a coarser grid that
+    // every rung lands on, a whole multiple of the L2 grid (so the reference serves both).
+    let grid = match run.output_dt {
+        Some(dt) => Grid::with_dt(run.horizon, &[run.timestep], dt),
+        None => Grid::new(run.horizon, &[run.timestep], GRID_POINTS),
+    }?;
+    let coarse = grid.coarsen(&ladder)?;
+    let mut hs = vec![run.timestep];
+    hs.extend(ladder.iter().filter(|h| **h != run.timestep));
+    Ok(Prepared { run, tol, bound, y0, waves, sampling, ladder, grid, coarse, hs })
+}
+
 /// Runs every stage of a system on one named run.
 pub fn validate_run(
     sys: &dyn DynSystem,
@@ -88,24 +128,7 @@ pub fn validate_run(
     run_name: &str,
 ) -> Result<RunOutcome, HarnessError> {
     let bad = |message: String| HarnessError::Input { file: toml.to_path_buf(), message: format!("run `{run_name}`: {message}") };
-    let run = cfg.runs.get(run_name).ok_or_else(|| bad("no such run".into()))?;
-    let tol = run.tolerances(&cfg.tolerances);
-    let bound = sys.bind(&run.params, &cfg.params[&run.params]).map_err(&bad)?;
-    let y0 = initial_state(sys, run).map_err(bad)?;
-    let waves = waveforms(sys, run).map_err(bad)?;
-    let sampling = run.sampling.as_ref().unwrap_or(&cfg.sampling);
-    check_sampling(sys, sampling).map_err(bad)?;
-    let ladder = run.ladder();
-    // L2 is judged on a grid of the run's own timestep; the L3 rungs on a coarser grid that
-    // every rung lands on, a whole multiple of the L2 grid (so the reference serves both).
-    let grid = match run.output_dt {
-        Some(dt) => Grid::with_dt(run.horizon, &[run.timestep], dt),
-        None => Grid::new(run.horizon, &[run.timestep], GRID_POINTS),
-    }
-    .map_err(&bad)?;
-    let coarse = grid.coarsen(&ladder).map_err(&bad)?;
-    let mut hs = vec![run.timestep];
-    hs.extend(ladder.iter().filter(|h| **h != run.timestep));
+    let Prepared { run, tol, bound, y0, waves, sampling, ladder, grid, coarse, hs } = prepare(sys, cfg, run_name).map_err(bad)?;
     let engines = hs
         .iter()
         .map(|h| Engine::load(sys, &*bound, mjcf, *h))

@@ -131,6 +131,7 @@ pub trait System: Send + Sync + 'static {
         map.write_coords(y, qpos, qvel);
     }
     /// Reads the notes' state back from `qpos`/`qvel`.
+    #[allow(clippy::wrong_self_convention)] // "from the engine", not a constructor
     fn from_engine(&self, _p: &Self::Params, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]) {
         map.read_coords(qpos, qvel, y);
     }
@@ -172,6 +173,7 @@ pub trait DynSystem: Send + Sync {
 pub trait BoundParams: Send + Sync {
     fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError>;
     fn to_engine(&self, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]);
+    #[allow(clippy::wrong_self_convention)]
     fn from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]);
     fn acc_from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], qacc: &[f64], qdd: &mut [f64]);
     fn violation(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64>;

@@ -59,7 +59,7 @@ impl Grid {
         let base = (coarse / self.dt).ceil() as usize;
         for m in base..=self.n.max(base) {
             let dt = m as f64 * self.dt;
-            if self.n % m == 0 && ladder.iter().all(|h| whole(dt, *h)) {
+            if self.n.is_multiple_of(m) && ladder.iter().all(|h| whole(dt, *h)) {
                 return Ok(Grid { dt, n: self.n / m });
             }
         }
