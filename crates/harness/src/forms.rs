@@ -151,21 +151,42 @@ impl<P: Send + Sync> StageFn for Bound<'_, P> {
 type Mat = SMatrix<f64, MAX_DOF, MAX_DOF>;
 type Vector = SVector<f64, MAX_DOF>;
 
-/// Solves `A x = b` for the leading `n` unknowns; the unused block is the identity, so a
-/// fixed-size LU serves every system without allocating.
-fn solve(mut a: Mat, b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), EvalError> {
-    for i in n..MAX_DOF {
-        a[(i, i)] = 1.0;
+/// Solves `A x = b` for the leading `n` unknowns with an LU of exactly that size (the sizes the
+/// course systems have are dispatched to fixed-size matrices, so nothing allocates and a 2x2
+/// costs a 2x2); larger systems use the padded matrix with an identity block.
+fn solve(a: Mat, b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), EvalError> {
+    match n {
+        1 => solve_n::<1>(&a, &b, what, out),
+        2 => solve_n::<2>(&a, &b, what, out),
+        3 => solve_n::<3>(&a, &b, what, out),
+        4 => solve_n::<4>(&a, &b, what, out),
+        _ => {
+            let mut a = a;
+            for i in n..MAX_DOF {
+                a[(i, i)] = 1.0;
+            }
+            let mut x = [0.0; MAX_DOF];
+            solve_n::<MAX_DOF>(&a, &b, what, &mut x)?;
+            out[..n].copy_from_slice(&x[..n]);
+            Ok(())
+        }
     }
+}
+
+fn solve_n<const N: usize>(a: &Mat, b: &Vector, what: &'static str, out: &mut [f64]) -> Result<(), EvalError>
+where
+    nalgebra::Const<N>: nalgebra::DimMin<nalgebra::Const<N>, Output = nalgebra::Const<N>>,
+{
+    let a: SMatrix<f64, N, N> = a.fixed_view::<N, N>(0, 0).into_owned();
+    let b: SVector<f64, N> = b.fixed_rows::<N>(0).into_owned();
     let lu = a.lu();
     // A pivot below 1e-14 of the largest entry means the equations do not determine q''.
     let scale = a.amax().max(f64::MIN_POSITIVE);
     let u = lu.u();
-    let tiny = (0..n).any(|i| !(u[(i, i)].abs() > 1e-14 * scale));
-    let x = if tiny { None } else { lu.solve(&b) };
-    match x {
+    let tiny = (0..N).any(|i| !(u[(i, i)].abs() > 1e-14 * scale));
+    match if tiny { None } else { lu.solve(&b) } {
         Some(x) => {
-            out[..n].copy_from_slice(&x.as_slice()[..n]);
+            out[..N].copy_from_slice(x.as_slice());
             Ok(())
         }
         None => Err(EvalError::Singular { what }),

@@ -135,19 +135,39 @@ pub fn validate_run(
         .collect::<Result<Vec<_>, _>>()?;
     let n = sys.coords().len();
     let stop = |y: &[f64]| bound.stop_event(&y[..n], &y[n..]);
-    let trajs = engines
-        .par_iter()
-        .enumerate()
-        .map(|(i, e)| e.simulate(&waves, &y0, if i == 0 { &grid } else { &coarse }, &stop))
-        .collect::<Result<Vec<_>, _>>()?;
+    let stages = bound.stages();
+    // The hand integrations need nothing from the engine: run both sides at once, so the cores
+    // stay busy while the longest engine rung steps.
+    let (trajs, hands) = rayon::join(
+        || {
+            engines
+                .par_iter()
+                .enumerate()
+                .map(|(i, e)| e.simulate(&waves, &y0, if i == 0 { &grid } else { &coarse }, &stop))
+                .collect::<Result<Vec<_>, _>>()
+        },
+        || {
+            stages
+                .par_iter()
+                .map(|st| {
+                    let (hand, refr) = rayon::join(
+                        || rk4(&*st.f, &waves, &y0, &grid, run.timestep, &stop),
+                        || reference(&*st.f, &waves, &y0, &grid, run.timestep, &stop),
+                    );
+                    Hand { rk4: hand, reference: refr }
+                })
+                .collect::<Vec<_>>()
+        },
+    );
+    let trajs = trajs?;
     let i_run = 0;
     let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum();
-    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run], stop: &stop };
-    let stages = bound.stages();
+    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run] };
     let rows: Vec<ResultRow> = stages
         .par_iter()
-        .map(|st| {
-            let mut row = judge(&ctx, st, &trajs[i_run], &ladder, &hs, &trajs);
+        .zip(&hands)
+        .map(|(st, hand)| {
+            let mut row = judge(&ctx, st, hand, &trajs[i_run], &ladder, &hs, &trajs);
             row.run = run_name.to_string();
             row.params = run.params.clone();
             row.engine_steps = engine_steps;
@@ -209,26 +229,30 @@ struct Ctx<'a> {
     waves: &'a [Waveform],
     y0: &'a [f64],
     engine: &'a Engine<'a>,
-    stop: &'a (dyn Fn(&[f64]) -> Option<&'static str> + Sync),
 }
 
-fn judge(c: &Ctx, st: &BoundStage, eng: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Trajectory]) -> ResultRow {
+/// A stage's own integrations: RK4 at the run's timestep and the DOP853 reference.
+struct Hand {
+    rk4: Trajectory,
+    reference: Trajectory,
+}
+
+fn judge(c: &Ctx, st: &BoundStage, hand: &Hand, eng: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Trajectory]) -> ResultRow {
     let mut row = ResultRow::new(c.sys.id(), st);
     let l1 = level1(c, &*st.f);
     if let Some(f) = &eng.failure {
-        // Nothing to compare a trajectory with: skip the integrations (a stiff blow-up would
-        // otherwise make the reference crawl over the whole horizon).
+        // Nothing to compare a trajectory with.
         row.verdict = Verdict::NotComparable;
         row.reason = Some(format!("engine failed at t = {:.6} s: {}", f.time, f.message));
         row.l1 = Some(l1);
         return row;
     }
-    let hand = rk4(&*st.f, c.waves, c.y0, &c.grid, c.run.timestep, c.stop);
-    let l2 = level2(c, &hand, eng);
-    row.series = Some(series(c, &hand, eng, &l2));
-    let refr = reference(&*st.f, c.waves, c.y0, &c.grid, c.run.timestep, c.stop);
-    let l3 = level3(c, &refr, ladder, hs, trajs, &eng.scales());
-    let l4 = if c.run.conservative { Some(level4(c, &refr)) } else { None };
+    let refr = &hand.reference;
+    let hand = &hand.rk4;
+    let l2 = level2(c, hand, eng);
+    row.series = Some(series(c, hand, eng, &l2));
+    let l3 = level3(c, refr, ladder, hs, trajs, &eng.scales());
+    let l4 = if c.run.conservative { Some(level4(c, refr)) } else { None };
     // The first level that fails decides; an engine failure makes the run not comparable.
     if let Some(f) = l2.engine_failure.as_ref().or(l1.engine_error.as_ref()) {
         row.verdict = Verdict::NotComparable;
