@@ -1,0 +1,69 @@
+//! No allocation inside the step loops: MuJoCo stepping with callbacks, the hand RK4 and every
+//! stage form's evaluation allocate nothing per step. Counted by a global allocator on the
+//! calling thread; the same grid with 4x the steps must cost the same allocations.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use xval::config::SystemConfig;
+use xval::engine::Engine;
+use xval::integrate::rk4;
+use xval::traj::Grid;
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn allocations<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = COUNT.with(|c| c.get());
+    let r = f();
+    (COUNT.with(|c| c.get()) - before, r)
+}
+
+#[test]
+fn step_loops_do_not_allocate() {
+    // hw_p1 run_b: an input through the control callback at every RK4 stage, and an energy stage.
+    let sys = xval_systems::all().into_iter().find(|s| s.id() == "hw_p1_cart_spring_pendulum").unwrap();
+    let cfg = SystemConfig::load(&xval_systems::data_dir().join(format!("{}.toml", sys.id()))).unwrap();
+    let p = xval::ladder::prepare(sys, &cfg, "run_b").unwrap();
+    let mjcf = xval_systems::mjcf_dir().join(format!("{}.xml", sys.id()));
+    let grid = Grid::new(4.0, &[1e-3], 100).unwrap();
+    let stop = |_: &[f64]| None;
+    let mut counts = vec![];
+    for h in [1e-3, 2.5e-4] {
+        let engine = Engine::load(sys, &*p.bound, &mjcf, h).unwrap();
+        let (n, traj) = allocations(|| engine.simulate(&p.waves, &p.y0, &grid, &stop).unwrap());
+        assert_eq!(traj.steps as f64, (4.0 / h).round());
+        let stages = p.bound.stages();
+        let (m, _) = allocations(|| {
+            for st in &stages {
+                let t = rk4(&*st.f, &p.waves, &p.y0, &grid, h, &stop);
+                assert!(t.failure.is_none() || st.name.ends_with("state"));
+            }
+        });
+        counts.push((n, m));
+    }
+    assert_eq!(counts[0], counts[1], "allocations (engine, hand RK4) at 4000 and 16000 steps: {counts:?}");
+
+    // One evaluation of each form allocates nothing at all.
+    let stages = p.bound.stages();
+    let mut dy = [0.0; 4];
+    for st in &stages {
+        let (n, _) = allocations(|| st.f.eval(0.3, &[0.1, 0.4, -0.2, 1.1], &[1.5], &mut dy));
+        assert_eq!(n, 0, "{} allocates", st.name);
+    }
+}
