@@ -69,6 +69,13 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     for st in ["newton.explicit", "lagrange.energy", "lagrange.coupled"] {
         assert_eq!(row("hw_p1", st, "run_b").verdict, Verdict::Agrees, "{st}");
     }
+    let mid = row("mid_p1", "coupled.numbered", "run_a");
+    assert_eq!((mid.verdict, mid.component.as_deref()), (Verdict::Disagrees, Some("ph''")), "(2) as numbered ends in - L th''");
+    assert_eq!(row("mid_p1", "coupled", "run_a").verdict, Verdict::Agrees);
+    let p4 = row("hw_p4", "lagrange.energy", "run_a");
+    assert_eq!((p4.verdict, p4.component.as_deref()), (Verdict::Disagrees, Some("T")), "vertical velocity x' - L th' in T");
+    let p5 = row("hw_p5", "project", "run_a").l2.unwrap().violation.unwrap();
+    assert!(p5.pass && p5.max_abs > 0.0, "the soft rolling constraint's violation is measured: {p5:?}");
     let l3 = row("lab1", "explicit", "run_b").l3.unwrap();
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();

@@ -248,6 +248,15 @@ pub struct ModelFacts {
     pub bodies: Vec<BodyFact>,
     pub joints: Vec<JointFact>,
     pub equalities: Vec<EqualityFact>,
+    pub tendons: Vec<TendonFact>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TendonFact {
+    pub name: String,
+    pub stiffness: f64,
+    pub rest_length: f64,
+    pub damping: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -302,6 +311,14 @@ impl ModelFacts {
                 solimp: m.eq_solimp()[e],
             })
             .collect();
+        let tendons = (0..m.ntendon())
+            .map(|t| TendonFact {
+                name: m.tendon_name(t).to_string(),
+                stiffness: m.tendon_stiffness()[t],
+                rest_length: m.tendon_lengthspring()[t],
+                damping: m.tendon_damping()[t],
+            })
+            .collect();
         ModelFacts {
             timestep: m.timestep(),
             integrator: format!("{:?}", m.integrator()),
@@ -311,6 +328,7 @@ impl ModelFacts {
             bodies,
             joints,
             equalities,
+            tendons,
         }
     }
 }
@@ -351,6 +369,19 @@ pub mod edit {
         let adr = m.jnt_qposadr(j);
         m.jnt_stiffness_mut()[j] = stiffness;
         m.qpos_spring_mut()[adr] = springref;
+        Ok(())
+    }
+    /// A site's position in its body's frame.
+    pub fn site_pos(m: &mut Model, name: &str, pos: [f64; 3]) -> Result<(), HarnessError> {
+        let s = m.site_id(name).ok_or_else(|| missing("site", name))?;
+        m.site_pos_mut()[s] = pos;
+        Ok(())
+    }
+    /// A tendon spring: stiffness and rest length.
+    pub fn tendon_spring(m: &mut Model, name: &str, stiffness: f64, length: f64) -> Result<(), HarnessError> {
+        let t = m.tendon_id(name).ok_or_else(|| missing("tendon", name))?;
+        m.tendon_stiffness_mut()[t] = stiffness;
+        m.tendon_lengthspring_mut()[t] = length;
         Ok(())
     }
     /// Gravity g acting along -z.

@@ -395,6 +395,7 @@ fn series(c: &Ctx, hand: &Trajectory, eng: &Trajectory, l2: &L2) -> Series {
         hand: hand.y[..m * nx].to_vec(),
         engine: eng.y[..m * nx].to_vec(),
         tolerance: l2.components.iter().map(|c| c.tolerance).collect(),
+        violation: eng.violation.get(..m).map(|v| v.to_vec()).unwrap_or_default(),
     }
 }
 

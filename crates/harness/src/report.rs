@@ -67,6 +67,8 @@ pub struct Series {
     pub engine: Vec<f64>,
     /// Per signal.
     pub tolerance: Vec<f64>,
+    /// The engine's constraint violation at each point, for models with constraints.
+    pub violation: Vec<f64>,
 }
 
 impl Series {
@@ -77,6 +79,10 @@ impl Series {
         for n in &self.names {
             head.extend([format!("{n}_hand"), format!("{n}_engine"), format!("{n}_error"), format!("{n}_tolerance")]);
         }
+        let with_violation = self.violation.len() == self.t.len() && !self.t.is_empty();
+        if with_violation {
+            head.push("violation_engine".into());
+        }
         w.write_record(&head)?;
         let m = self.names.len();
         for k in 0..self.t.len() {
@@ -84,6 +90,9 @@ impl Series {
             for i in 0..m {
                 let (a, b) = (self.hand[k * m + i], self.engine[k * m + i]);
                 rec.extend([format!("{a:.17e}"), format!("{b:.17e}"), format!("{:.6e}", a - b), format!("{:.6e}", self.tolerance[i])]);
+            }
+            if with_violation {
+                rec.push(format!("{:.6e}", self.violation[k]));
             }
             w.write_record(&rec)?;
         }
@@ -444,14 +453,18 @@ pub fn to_markdown(s: &Summary) -> String {
     }
     let _ = writeln!(o, "## Results\n");
     let _ = writeln!(o, "L1: largest acceleration residual relative to the engine's; L2: largest same-h trajectory error relative to the signal's range; L3: fitted order of the engine's error against the stage's reference; L4: energy drift of the stage's trajectory in MuJoCo's energy.\n");
-    let _ = writeln!(o, "| system | stage | run | verdict | level | component | L1 rel | L2 rel | L3 order | L4 drift | reason |\n|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(o, "| system | stage | run | verdict | level | component | L1 rel | L2 rel | violation | L3 order | L4 drift | reason |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &s.results {
         let l2 = r.l2.as_ref().map(|l| l.components.iter().map(|c| c.max_rel).fold(0.0, f64::max));
-        let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        let violation = r.l2.as_ref().and_then(|l| l.violation.as_ref()).map(|v| match v.tolerance {
+            Some(t) => format!("{:.2e} (tol {t:.1e})", v.max_abs),
+            None => format!("{:.2e} (no tolerance)", v.max_abs),
+        });
+        let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.system, r.stage, r.run, verdict_word(r.verdict),
             r.level.map(|l| format!("{l:?}")).unwrap_or_else(|| "-".into()),
             r.component.clone().map(|c| format!("`{c}`")).unwrap_or_else(|| "-".into()),
-            sci(r.l1.as_ref().map(|l| l.max_rel())), sci(l2),
+            sci(r.l1.as_ref().map(|l| l.max_rel())), sci(l2), violation.unwrap_or_else(|| "-".into()),
             r.l3.as_ref().and_then(|l| l.order).map(|p| format!("{p:.2}")).unwrap_or_else(|| "floor".into()),
             sci(r.l4.as_ref().map(|l| l.rel)),
             r.reason.clone().unwrap_or_default().replace('|', "/"));

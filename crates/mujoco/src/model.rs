@@ -38,6 +38,7 @@ pub enum Obj {
     Actuator,
     Sensor,
     Equality,
+    Tendon,
 }
 
 impl Obj {
@@ -50,6 +51,7 @@ impl Obj {
             Obj::Actuator => sys::mjOBJ_ACTUATOR,
             Obj::Sensor => sys::mjOBJ_SENSOR,
             Obj::Equality => sys::mjOBJ_EQUALITY,
+            Obj::Tendon => sys::mjOBJ_TENDON,
         }) as c_int
     }
 
@@ -63,6 +65,7 @@ impl Obj {
             Obj::Actuator => "actuator",
             Obj::Sensor => "sensor",
             Obj::Equality => "equality",
+            Obj::Tendon => "tendon",
         }
     }
 }
@@ -241,7 +244,7 @@ impl Model {
         na,
         /// Bodies, including the world body 0.
         nbody,
-        njnt, ngeom, nsite, neq, nsensor,
+        njnt, ngeom, nsite, neq, nsensor, ntendon,
         /// Scalars in `Data::sensordata()`.
         nsensordata,
     }
@@ -313,6 +316,7 @@ impl Model {
             Obj::Actuator => self.nu(),
             Obj::Sensor => self.nsensor(),
             Obj::Equality => self.neq(),
+            Obj::Tendon => self.ntendon(),
         };
         assert!(i < n, "{} index {i} out of range (count {n})", kind.name());
         let p = unsafe { sys::mj_id2name(self.as_ptr(), kind.raw(), i as c_int) };
@@ -333,6 +337,7 @@ impl Model {
         site_id, site_name: Site;
         geom_id, geom_name: Geom;
         sensor_id, sensor_name: Sensor;
+        tendon_id, tendon_name: Tendon;
     }
 
     // ---- joint and sensor facts (panic if out of range, like slice indexing) -------------
@@ -410,5 +415,13 @@ impl Model {
         eq_data, eq_data_mut, eq_data: [f64; sys::mjNEQDATA as usize], neq;
         /// Geom size (ngeom x 3).
         geom_size, geom_size_mut, geom_size: [f64; 3], ngeom;
+        /// Site position in its body's frame (nsite x 3).
+        site_pos, site_pos_mut, site_pos: [f64; 3], nsite;
+        /// Tendon stiffness (ntendon).
+        tendon_stiffness, tendon_stiffness_mut, tendon_stiffness: f64, ntendon;
+        /// Tendon spring rest length (ntendon; 2.2.2 has a single value).
+        tendon_lengthspring, tendon_lengthspring_mut, tendon_lengthspring: f64, ntendon;
+        /// Tendon damping (ntendon).
+        tendon_damping, tendon_damping_mut, tendon_damping: f64, ntendon;
     }
 }

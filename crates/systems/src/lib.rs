@@ -9,6 +9,9 @@ pub mod hw_p2_cart_spring_bar;
 pub mod hw_p3_cart_elastic_pendulum;
 pub mod hw_p4_vertical_slider_pendulum;
 pub mod lab1_spring_pendulum;
+pub mod fin_p1_slider_pendulum_chord_spring;
+pub mod mid_p1_cart_on_circle_pendulum;
+pub mod hw_p5_cart_rolling_cylinder;
 
 use xval::DynSystem;
 
@@ -20,6 +23,9 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &hw_p2_cart_spring_bar::SYSTEM,
         &hw_p3_cart_elastic_pendulum::SYSTEM,
         &hw_p4_vertical_slider_pendulum::SYSTEM,
+        &hw_p5_cart_rolling_cylinder::SYSTEM,
+        &mid_p1_cart_on_circle_pendulum::SYSTEM,
+        &fin_p1_slider_pendulum_chord_spring::SYSTEM,
     ]
 }
 
