@@ -33,7 +33,7 @@
     </body>
   </worldbody>
   <sensor>
-    <!-- Reaction outputs for T and N (optional in the spec; the harness does not read sensors yet).
+    <!-- Reaction outputs for T and N (the harness reads N from world_on_cart as a monitor).
          Both trigger mj_rnePostConstraint in 2.2.2 and do not change the dynamics. -->
     <force name="world_on_cart" site="O"/>
     <force name="cart_on_pendulum" site="pivot"/>

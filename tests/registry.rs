@@ -72,6 +72,12 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     let mid = row("mid_p1", "coupled.numbered", "run_a");
     assert_eq!((mid.verdict, mid.component.as_deref()), (Verdict::Disagrees, Some("ph''")), "(2) as numbered ends in - L th''");
     assert_eq!(row("mid_p1", "coupled", "run_a").verdict, Verdict::Agrees);
+    let n = &row("mid_p1", "project", "run_a").l2.unwrap().monitors[0];
+    assert!(!n.engine_sign_changes.is_empty(), "the normal force changes sign in run_a: {n:?}");
+    assert_eq!(n.hand_sign_changes.len(), n.engine_sign_changes.len());
+    for (h, e) in n.hand_sign_changes.iter().zip(&n.engine_sign_changes) {
+        assert!((h - e).abs() < 1e-3, "hand and engine place N's sign changes alike: {n:?}");
+    }
     let p4 = row("hw_p4", "lagrange.energy", "run_a");
     assert_eq!((p4.verdict, p4.component.as_deref()), (Verdict::Disagrees, Some("T")), "vertical velocity x' - L th' in T");
     let p5 = row("hw_p5", "project", "run_a").l2.unwrap().violation.unwrap();

@@ -123,6 +123,8 @@ pub struct Engine<'b> {
     pub model: Model,
     pub map: EngineMap,
     pub bound: &'b dyn BoundParams,
+    /// How many monitors the system reports (at most 8).
+    pub monitors: usize,
 }
 
 impl<'b> Engine<'b> {
@@ -133,7 +135,10 @@ impl<'b> Engine<'b> {
         bound.configure_model(&mut model).map_err(|e| bad(e.to_string()))?;
         model.set_timestep(h);
         model.set_const().map_err(|e| bad(e.to_string()))?;
-        Ok(Engine { model, map, bound })
+        if sys.monitors().len() > 8 {
+            return Err(bad(format!("{} monitors: at most 8 are supported", sys.monitors().len())));
+        }
+        Ok(Engine { model, map, bound, monitors: sys.monitors().len() })
     }
 
     /// A data whose control callback writes the inputs at every RK4 stage time.
@@ -181,6 +186,14 @@ impl<'b> Engine<'b> {
         self.bound.acc_from_engine(&self.map, data.qpos(), data.qvel(), data.qacc(), qdd);
     }
 
+    fn record_monitors(&self, data: &Data, traj: &mut Trajectory) {
+        if self.monitors > 0 {
+            let mut out = [0.0; 8];
+            self.bound.monitor_engine(&self.model, data, &mut out[..self.monitors]);
+            traj.monitors.extend_from_slice(&out[..self.monitors]);
+        }
+    }
+
     pub fn violation(&self, data: &Data) -> Option<f64> {
         self.bound.violation(&self.map, data.qpos(), data.qvel())
     }
@@ -192,6 +205,8 @@ impl<'b> Engine<'b> {
         let mut data = self.data(waves)?;
         let mut traj = Trajectory::with_capacity(nx, grid.len());
         traj.energy.reserve(grid.len());
+        traj.violation.reserve(grid.len());
+        traj.monitors.reserve(grid.len() * self.monitors);
         let mut y = [0.0; MAX_X];
         let fail = |time: f64, e: mujoco::Error| Failure { side: Side::Engine, time, message: e.to_string() };
         if let Err(e) = self.forward_at(&mut data, 0.0, y0) {
@@ -204,6 +219,7 @@ impl<'b> Engine<'b> {
         if let Some(v) = self.violation(&data) {
             traj.violation.push(v);
         }
+        self.record_monitors(&data, &mut traj);
         let per = grid.steps_per_point(h);
         let nsteps = per * grid.n;
         for step in 1..=nsteps {
@@ -227,6 +243,7 @@ impl<'b> Engine<'b> {
                 if let Some(v) = self.violation(&data) {
                     traj.violation.push(v);
                 }
+                self.record_monitors(&data, &mut traj);
             }
             if let Some(ev) = stop(&y[..nx]) {
                 traj.stop = Some((step as f64 * h, ev));

@@ -8,7 +8,7 @@ use crate::engine::{Engine, ModelFacts};
 use crate::forms::StageFn;
 use crate::integrate::{inputs_at, reference, rk4};
 use crate::metrics::{fit_order, ComponentError, ErrorAcc};
-use crate::report::{Level, ResultRow, Rung, RunInfo, Series, Verdict, Violation, L1, L2, L3, L4};
+use crate::report::{Level, Monitor, ResultRow, Rung, RunInfo, Series, Verdict, Violation, L1, L2, L3, L4};
 use crate::system::{BoundParams, BoundStage, DynSystem, MAX_X};
 use crate::traj::{Failure, Grid, Side, Trajectory};
 use crate::HarnessError;
@@ -249,7 +249,8 @@ fn judge(c: &Ctx, st: &BoundStage, hand: &Hand, eng: &Trajectory, ladder: &[f64]
     }
     let refr = &hand.reference;
     let hand = &hand.rk4;
-    let l2 = level2(c, hand, eng);
+    let mut l2 = level2(c, hand, eng);
+    l2.monitors = monitors(c, &*st.f, hand, eng);
     row.series = Some(series(c, hand, eng, &l2));
     let l3 = level3(c, refr, ladder, hs, trajs, &eng.scales());
     let l4 = if c.run.conservative { Some(level4(c, refr)) } else { None };
@@ -383,7 +384,35 @@ fn level2(c: &Ctx, hand: &Trajectory, eng: &Trajectory) -> L2 {
         hand_failure: hand.failure.clone(),
         engine_failure: eng.failure.clone(),
         violation,
+        monitors: vec![],
     }
+}
+
+/// The system's monitors along the hand RK4 trajectory (with the stage's own accelerations)
+/// and the engine's, and when each changes sign.
+fn monitors(c: &Ctx, f: &dyn StageFn, hand: &Trajectory, eng: &Trajectory) -> Vec<Monitor> {
+    let names = c.sys.monitors();
+    let m = names.len();
+    if m == 0 {
+        return vec![];
+    }
+    let (n, nx) = (c.sys.coords().len(), hand.nx);
+    let points = hand.len().min(eng.len()).min(eng.monitors.len() / m);
+    let mut vals = Vec::with_capacity(points * m);
+    let (mut dy, mut u, mut out) = ([0.0; MAX_X], [0.0; 8], [0.0; 8]);
+    for k in 0..points {
+        inputs_at(c.waves, hand.t[k], &mut u[..c.waves.len()]);
+        if f.eval(hand.t[k], hand.state(k), &u[..c.waves.len()], &mut dy[..nx]).is_err() {
+            dy[..nx].fill(f64::NAN);
+        }
+        c.engine.bound.monitor_hand(hand.state(k), &dy[n..nx], &mut out[..m]);
+        vals.extend_from_slice(&out[..m]);
+    }
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| Monitor::new(name, &hand.t[..points], &vals, &eng.monitors[..points * m], m, i))
+        .collect()
 }
 
 fn series(c: &Ctx, hand: &Trajectory, eng: &Trajectory, l2: &L2) -> Series {

@@ -192,6 +192,41 @@ pub struct L2 {
     pub engine_failure: Option<Failure>,
     /// The engine's constraint violation over the run, for models with constraints.
     pub violation: Option<Violation>,
+    /// Watched quantities (a contact's normal force) and when each changes sign, on each side.
+    pub monitors: Vec<Monitor>,
+}
+
+/// A watched quantity along the run: its range and the times it changes sign on each side
+/// (linear interpolation between output points).
+#[derive(Debug, Clone, Serialize)]
+pub struct Monitor {
+    pub name: String,
+    pub hand_range: [f64; 2],
+    pub engine_range: [f64; 2],
+    pub hand_sign_changes: Vec<f64>,
+    pub engine_sign_changes: Vec<f64>,
+}
+
+impl Monitor {
+    /// Column `i` of flat rows of `m` values at times `t`.
+    pub fn new(name: &str, t: &[f64], hand: &[f64], engine: &[f64], m: usize, i: usize) -> Monitor {
+        let col = |v: &[f64]| -> Vec<f64> { v.chunks(m).map(|r| r[i]).collect() };
+        let (h, e) = (col(hand), col(engine));
+        let range = |v: &[f64]| [v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)];
+        Monitor { name: name.into(), hand_range: range(&h), engine_range: range(&e), hand_sign_changes: sign_changes(t, &h), engine_sign_changes: sign_changes(t, &e) }
+    }
+}
+
+/// Times where a sampled signal changes sign, by linear interpolation.
+pub fn sign_changes(t: &[f64], v: &[f64]) -> Vec<f64> {
+    let mut out = vec![];
+    for k in 1..v.len().min(t.len()) {
+        let (a, b) = (v[k - 1], v[k]);
+        if a != 0.0 && b != 0.0 && (a > 0.0) != (b > 0.0) {
+            out.push(t[k - 1] + (t[k] - t[k - 1]) * a / (a - b));
+        }
+    }
+    out
 }
 
 /// The largest constraint violation on the engine side, against its tolerance.
@@ -469,6 +504,18 @@ pub fn to_markdown(s: &Summary) -> String {
             sci(r.l4.as_ref().map(|l| l.rel)),
             r.reason.clone().unwrap_or_default().replace('|', "/"));
     }
+    let watched: Vec<&ResultRow> = s.results.iter().filter(|r| r.l2.as_ref().is_some_and(|l| !l.monitors.is_empty())).collect();
+    if !watched.is_empty() {
+        let _ = writeln!(o, "\n## Watched quantities: when they change sign\n\nA unilateral contact's normal force that changes sign means the real system would lift off there.\n");
+        let _ = writeln!(o, "| system | stage | run | quantity | engine range | engine sign changes [s] | hand sign changes [s] |\n|---|---|---|---|---|---|---|");
+        let times = |v: &[f64]| if v.is_empty() { "none".to_string() } else { v.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(", ") };
+        for r in watched {
+            for m in &r.l2.as_ref().expect("filtered").monitors {
+                let _ = writeln!(o, "| {} | `{}` | {} | {} | [{:.4}, {:.4}] | {} | {} |", r.system, r.stage, r.run, m.name,
+                    m.engine_range[0], m.engine_range[1], times(&m.engine_sign_changes), times(&m.hand_sign_changes));
+            }
+        }
+    }
     if !s.errors.is_empty() {
         let _ = writeln!(o, "\n## Inputs that could not be validated\n\n| system | file | problem |\n|---|---|---|");
         for e in &s.errors {
@@ -524,6 +571,13 @@ pub fn to_junit(s: &Summary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sign_changes_are_interpolated() {
+        let t = [0.0, 1.0, 2.0, 3.0];
+        assert_eq!(sign_changes(&t, &[1.0, -1.0, -2.0, 2.0]), vec![0.5, 2.5]);
+        assert!(sign_changes(&t, &[1.0, 2.0, 3.0, 0.5]).is_empty());
+    }
 
     #[test]
     fn atomic_write_replaces_whole_file_and_leaves_no_temp() {

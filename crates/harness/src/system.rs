@@ -144,6 +144,16 @@ pub trait System: Send + Sync + 'static {
     fn violation(&self, _p: &Self::Params, _map: &EngineMap, _qpos: &[f64], _qvel: &[f64]) -> Option<f64> {
         None
     }
+    /// Names of quantities watched along both sides' runs whose sign matters (a unilateral
+    /// contact's normal force): the times each changes sign are reported; they decide no verdict.
+    fn monitors(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// The monitors on the hand side, from the notes' state and a stage's accelerations q''.
+    fn monitor_hand(&self, _p: &Self::Params, _y: &[f64], _qdd: &[f64], _out: &mut [f64]) {}
+    /// The monitors on the engine side, read after `mj_forward` at a recorded state (sensors,
+    /// constraint forces). Must not call MuJoCo functions that can fail.
+    fn monitor_engine(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
 }
 
 /// A stage with its parameters bound, ready to evaluate `y' = f(t, y, u)` on `y = [q, q']`.
@@ -164,6 +174,7 @@ pub trait DynSystem: Send + Sync {
     fn state_order(&self) -> &'static [Slot];
     fn inputs(&self) -> &'static [Input];
     fn extra_joints(&self) -> &'static [EngineJoint];
+    fn monitors(&self) -> &'static [&'static str];
     fn stage_names(&self) -> Vec<&'static str>;
     /// Parses and checks one parameter set, returning a handle the other calls take.
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
@@ -177,6 +188,8 @@ pub trait BoundParams: Send + Sync {
     fn from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]);
     fn acc_from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], qacc: &[f64], qdd: &mut [f64]);
     fn violation(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64>;
+    fn monitor_hand(&self, y: &[f64], qdd: &[f64], out: &mut [f64]);
+    fn monitor_engine(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
     fn stages(&self) -> Vec<BoundStage<'_>>;
 }
@@ -201,6 +214,12 @@ impl<S: System> BoundParams for Bound<'_, S> {
     }
     fn violation(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64> {
         self.sys.violation(&self.p, map, qpos, qvel)
+    }
+    fn monitor_hand(&self, y: &[f64], qdd: &[f64], out: &mut [f64]) {
+        self.sys.monitor_hand(&self.p, y, qdd, out)
+    }
+    fn monitor_engine(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
+        self.sys.monitor_engine(&self.p, model, data, out)
     }
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str> {
         self.sys.stop_event(&self.p, q, qd)
@@ -241,6 +260,9 @@ impl<S: System> DynSystem for S {
     }
     fn extra_joints(&self) -> &'static [EngineJoint] {
         System::extra_joints(self)
+    }
+    fn monitors(&self) -> &'static [&'static str] {
+        System::monitors(self)
     }
     fn stage_names(&self) -> Vec<&'static str> {
         System::stages(self).iter().map(|s| s.name).collect()

@@ -95,6 +95,8 @@ pub struct Trajectory {
     pub energy: Vec<[f64; 2]>,
     /// Constraint violation at each point, where the model has constraints.
     pub violation: Vec<f64>,
+    /// The system's monitors at each point (flat, one row per point), where it has any.
+    pub monitors: Vec<f64>,
     pub steps: u64,
     /// Smallest and largest value of each component over every step (not only grid points,
     /// which can alias a fast oscillation), where the side tracks it.

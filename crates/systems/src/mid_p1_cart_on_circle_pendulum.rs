@@ -91,6 +91,19 @@ impl System for MidP1 {
         edit::gravity(m, p.g);
         Ok(())
     }
+    /// The circle's normal force on the cart, N > 0 pushing it outward: the contact is
+    /// unilateral in reality, so the report gives every time N changes sign on either side.
+    fn monitors(&self) -> &'static [&'static str] {
+        &["N"]
+    }
+    /// N from the printed (1) and (3) (see [`reactions`]) with the stage's own q''.
+    fn monitor_hand(&self, p: &Params, y: &[f64], qdd: &[f64], out: &mut [f64]) {
+        out[0] = reactions(p, &y[..2], &y[2..4], qdd).1;
+    }
+    /// N from the force sensor at O (world on cart, z along O->cart in the site frame).
+    fn monitor_engine(&self, _p: &Params, model: &mujoco::Model, data: &mujoco::Data, out: &mut [f64]) {
+        out[0] = model.sensor_id("world_on_cart").map(|s| data.sensordata()[model.sensor_adr(s) + 2]).unwrap_or(f64::NAN);
+    }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
             Stage {
