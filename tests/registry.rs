@@ -78,6 +78,9 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     for (h, e) in n.hand_sign_changes.iter().zip(&n.engine_sign_changes) {
         assert!((h - e).abs() < 1e-3, "hand and engine place N's sign changes alike: {n:?}");
     }
+    let m2 = row("mid_p2", "lagrange.coupled.th_eom", "run_a");
+    assert_eq!((m2.verdict, m2.component.as_deref()), (Verdict::Disagrees, Some("th''")), "827's + m g x sin th");
+    assert_eq!(row("mid_p2", "lagrange.explicit", "run_a").verdict, Verdict::Agrees);
     let p4 = row("hw_p4", "lagrange.energy", "run_a");
     assert_eq!((p4.verdict, p4.component.as_deref()), (Verdict::Disagrees, Some("T")), "vertical velocity x' - L th' in T");
     let p5 = row("hw_p5", "project", "run_a").l2.unwrap().violation.unwrap();

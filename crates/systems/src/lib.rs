@@ -12,6 +12,7 @@ pub mod lab1_spring_pendulum;
 pub mod fin_p1_slider_pendulum_chord_spring;
 pub mod mid_p1_cart_on_circle_pendulum;
 pub mod hw_p5_cart_rolling_cylinder;
+pub mod mid_p2_rolling_disk_slot_spring;
 
 use xval::DynSystem;
 
@@ -25,6 +26,7 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &hw_p4_vertical_slider_pendulum::SYSTEM,
         &hw_p5_cart_rolling_cylinder::SYSTEM,
         &mid_p1_cart_on_circle_pendulum::SYSTEM,
+        &mid_p2_rolling_disk_slot_spring::SYSTEM,
         &fin_p1_slider_pendulum_chord_spring::SYSTEM,
     ]
 }
