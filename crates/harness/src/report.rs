@@ -85,18 +85,39 @@ impl Series {
         }
         w.write_record(&head)?;
         let m = self.names.len();
+        // Every value in its shortest round-trip form (ryu): exact, and no String per field.
+        let mut buf = ryu::Buffer::new();
+        let mut t = String::with_capacity(16);
         for k in 0..self.t.len() {
-            let mut rec = vec![format!("{:.9}", self.t[k])];
+            use std::fmt::Write as _;
+            t.clear();
+            let _ = write!(t, "{:.9}", self.t[k]);
+            w.write_field(&t)?;
             for i in 0..m {
                 let (a, b) = (self.hand[k * m + i], self.engine[k * m + i]);
-                rec.extend([format!("{a:.17e}"), format!("{b:.17e}"), format!("{:.6e}", a - b), format!("{:.6e}", self.tolerance[i])]);
+                for v in [a, b, a - b, self.tolerance[i]] {
+                    w.write_field(float(&mut buf, v))?;
+                }
             }
             if with_violation {
-                rec.push(format!("{:.6e}", self.violation[k]));
+                w.write_field(float(&mut buf, self.violation[k]))?;
             }
-            w.write_record(&rec)?;
+            w.write_record(None::<&[u8]>)?;
         }
         w.into_inner().map_err(|e| e.into_error().into())
+    }
+}
+
+/// A CSV field for a float: ryu's shortest round-trip digits, `NaN`/`inf`/`-inf` spelled out.
+fn float(buf: &mut ryu::Buffer, v: f64) -> &str {
+    if v.is_finite() {
+        buf.format_finite(v)
+    } else if v.is_nan() {
+        "NaN"
+    } else if v > 0.0 {
+        "inf"
+    } else {
+        "-inf"
     }
 }
 
@@ -571,6 +592,27 @@ pub fn to_junit(s: &Summary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_values_read_back_bit_for_bit() {
+        let v = [0.1 + 0.2, -1.0e-300, 6.02214076e23, f64::NAN, f64::INFINITY, -0.0];
+        let s = Series {
+            names: vec!["x".into()],
+            t: (0..v.len()).map(|k| k as f64 * 0.25).collect(),
+            hand: v.to_vec(),
+            engine: v.iter().map(|x| x * 3.0).collect(),
+            tolerance: vec![1.5e-9],
+            violation: vec![],
+        };
+        let text = String::from_utf8(s.to_csv().unwrap()).unwrap();
+        let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), v.len());
+        for (k, row) in rows.iter().enumerate() {
+            let back: f64 = row[1].parse().unwrap();
+            assert!(back.to_bits() == v[k].to_bits() || (back.is_nan() && v[k].is_nan()), "{} -> {}", v[k], row[1]);
+            assert_eq!(row[4].parse::<f64>().unwrap(), 1.5e-9);
+        }
+    }
 
     #[test]
     fn sign_changes_are_interpolated() {
