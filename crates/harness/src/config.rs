@@ -32,9 +32,15 @@ pub struct SystemConfig {
 pub struct RunConfig {
     /// Which parameter set the run uses.
     pub params: String,
-    /// Initial coordinates and velocities, by coordinate name.
+    /// Initial coordinates and velocities, by coordinate name (systems with coordinates).
+    #[serde(default)]
     pub q0: BTreeMap<String, f64>,
+    #[serde(default)]
     pub qd0: BTreeMap<String, f64>,
+    /// Initial first-order state, by component name (systems that declare a first-order state,
+    /// such as body rates; see `System::first_order_state`).
+    #[serde(default)]
+    pub x0: BTreeMap<String, f64>,
     /// Horizon [s].
     pub horizon: f64,
     /// The run's MuJoCo timestep [s] (same-h L2 is judged here).
@@ -73,6 +79,9 @@ pub struct TolOverrides {
     pub l3_floor: Option<Tol>,
     pub l4_rel: Option<Tol>,
     pub violation: Option<Tol>,
+    /// Per-invariant L4 tolerances (replace the system's of the same name).
+    #[serde(default)]
+    pub invariants: BTreeMap<String, Tol>,
 }
 
 /// An input law u(t), evaluated at every RK4 stage time on both sides.
@@ -113,8 +122,13 @@ impl Waveform {
 pub struct Sampling {
     pub samples: usize,
     pub seed: u64,
+    #[serde(default)]
     pub q: BTreeMap<String, [f64; 2]>,
+    #[serde(default)]
     pub qd: BTreeMap<String, [f64; 2]>,
+    /// Ranges of a first-order state's components (systems that declare one).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub x: BTreeMap<String, [f64; 2]>,
     pub why: String,
 }
 
@@ -147,6 +161,11 @@ pub struct Tolerances {
     /// the system's violation signal).
     #[serde(default)]
     pub violation: Option<Tol>,
+    /// L4 on the system's declared invariants (angular momentum, ...), by invariant name: the
+    /// largest drift relative to the invariant's magnitude, on the engine run and on the hand
+    /// trajectory mapped into the engine.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub invariants: BTreeMap<String, Tol>,
 }
 
 impl SystemConfig {
@@ -259,6 +278,11 @@ fn check_tolerances(t: &Tolerances) -> Result<(), String> {
                 return Err("tolerance violation must be a non-negative number with a `why`".into());
             }
         }
+        for (k, v) in &t.invariants {
+            if !(v.value.is_finite() && v.value >= 0.0) || v.why.trim().is_empty() {
+                return Err(format!("tolerance invariants.{k} must be a non-negative number with a `why`"));
+            }
+        }
         Ok(())
     }
 }
@@ -282,6 +306,11 @@ impl RunConfig {
             l3_floor: pick(&o.l3_floor, &base.l3_floor),
             l4_rel: pick(&o.l4_rel, &base.l4_rel),
             violation: o.violation.clone().or_else(|| base.violation.clone()),
+            invariants: {
+                let mut m = base.invariants.clone();
+                m.extend(o.invariants.clone());
+                m
+            },
         }
     }
 }

@@ -125,6 +125,8 @@ pub struct Engine<'b> {
     pub bound: &'b dyn BoundParams,
     /// How many monitors the system reports (at most 8).
     pub monitors: usize,
+    /// Total components of the system's invariants (at most 16).
+    pub invariants: usize,
 }
 
 impl<'b> Engine<'b> {
@@ -138,7 +140,11 @@ impl<'b> Engine<'b> {
         if sys.monitors().len() > 8 {
             return Err(bad(format!("{} monitors: at most 8 are supported", sys.monitors().len())));
         }
-        Ok(Engine { model, map, bound, monitors: sys.monitors().len() })
+        let invariants = crate::first_order::invariant_width(sys.invariants());
+        if invariants > 16 {
+            return Err(bad(format!("{invariants} invariant components: at most 16 are supported")));
+        }
+        Ok(Engine { model, map, bound, monitors: sys.monitors().len(), invariants })
     }
 
     /// A data whose control callback writes the inputs at every RK4 stage time.
@@ -194,6 +200,14 @@ impl<'b> Engine<'b> {
         }
     }
 
+    fn record_invariants(&self, data: &Data, traj: &mut Trajectory) {
+        if self.invariants > 0 {
+            let mut out = [0.0; 16];
+            self.bound.invariant_values(&self.model, data, &mut out[..self.invariants]);
+            traj.invariants.extend_from_slice(&out[..self.invariants]);
+        }
+    }
+
     pub fn violation(&self, data: &Data) -> Option<f64> {
         self.bound.violation(&self.map, data.qpos(), data.qvel())
     }
@@ -207,6 +221,7 @@ impl<'b> Engine<'b> {
         traj.energy.reserve(grid.len());
         traj.violation.reserve(grid.len());
         traj.monitors.reserve(grid.len() * self.monitors);
+        traj.invariants.reserve(grid.len() * self.invariants);
         let mut y = [0.0; MAX_X];
         let fail = |time: f64, e: mujoco::Error| Failure { side: Side::Engine, time, message: e.to_string() };
         if let Err(e) = self.forward_at(&mut data, 0.0, y0) {
@@ -220,6 +235,7 @@ impl<'b> Engine<'b> {
             traj.violation.push(v);
         }
         self.record_monitors(&data, &mut traj);
+        self.record_invariants(&data, &mut traj);
         let per = grid.steps_per_point(h);
         let nsteps = per * grid.n;
         for step in 1..=nsteps {
@@ -244,6 +260,7 @@ impl<'b> Engine<'b> {
                     traj.violation.push(v);
                 }
                 self.record_monitors(&data, &mut traj);
+                self.record_invariants(&data, &mut traj);
             }
             if let Some(ev) = stop(&y[..nx]) {
                 traj.stop = Some((step as f64 * h, ev));

@@ -6,10 +6,19 @@
 //! - `Coupled`: residuals linear in q''; the harness extracts the matrix and solves.
 //! - `Explicit`: q'' directly.
 //! - `State`: x' = F(t, x) in the notes' own state order, permuted to and from `y`.
+//!
+//! A system whose state is first order (body rates x, no positions; `System::first_order_state`)
+//! has `y = x` and its own forms:
+//! - `Rates`: residuals r(t, x, x') = 0 linear in x' (a printed coupled first-order system).
+//! - `Rate`: x' = F(t, x) directly.
+//! - `SecondOrder`: x'' = f(t, x, x'), the printed equations differentiated once more; the stage
+//!   integrates `[x, x']` from x'(0) given by its own printed rule (`rates0`), and is compared on x.
+//! - `Closed`: a printed closed-form solution x(t) from x(0); the harness differentiates it in t
+//!   (dual numbers) for L1.
 
 use crate::system::{Slot, MAX_DOF, MAX_X};
 use nalgebra::{SMatrix, SVector};
-use num_dual::{DualNum, HyperDual64};
+use num_dual::{Dual64, DualNum, HyperDual64};
 
 /// The point a stage is evaluated at: time, coordinates, velocities and inputs.
 #[derive(Debug, Clone, Copy)]
@@ -26,6 +35,35 @@ pub type ExplicitFn<P> = fn(p: &P, at: &At, qdd: &mut [f64]);
 pub type CoupledFn<P> = fn(p: &P, at: &At, qdd: &[f64], r: &mut [f64]);
 /// `x' = F(t, x, u)` in the notes' state order.
 pub type StateFn<P> = fn(p: &P, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
+
+/// `r(t, x, x', u) = 0`, linear in x' (first-order state; one residual per component).
+pub type RatesFn<P> = fn(p: &P, t: f64, x: &[f64], dx: &[f64], u: &[f64], r: &mut [f64]);
+
+/// A printed closed-form solution x(t) of a first-order state, from its initial value x(0).
+///
+/// Generic over the number type so the harness can differentiate it in t (x'(t) for L1).
+pub trait ClosedForm<P>: Send + Sync + 'static {
+    fn solution<D: DualNum<f64> + Copy>(&self, p: &P, t: D, x0: &[f64], x: &mut [D]);
+}
+
+/// Object-safe face of a [`ClosedForm`]: x(t) and its exact time derivative.
+pub trait ClosedFormDyn<P>: Send + Sync {
+    fn eval(&self, p: &P, t: f64, x0: &[f64], x: &mut [f64], dx: &mut [f64]);
+}
+
+struct Closed<C>(C);
+
+impl<P, C: ClosedForm<P>> ClosedFormDyn<P> for Closed<C> {
+    fn eval(&self, p: &P, t: f64, x0: &[f64], x: &mut [f64], dx: &mut [f64]) {
+        let n = x.len();
+        let mut xd = [Dual64::from(0.0); MAX_DOF];
+        self.0.solution(p, Dual64::new(t, 1.0), x0, &mut xd[..n]);
+        for i in 0..n {
+            x[i] = xd[i].re;
+            dx[i] = xd[i].eps;
+        }
+    }
+}
 
 /// A stage written as the notes' energies: T(t, q, q'), V(t, q) and generalized forces Q.
 ///
@@ -47,6 +85,8 @@ pub enum EvalError {
     Singular { what: &'static str },
     #[error("non-finite value in component {component}")]
     NonFinite { component: usize },
+    #[error("a closed-form stage has no right-hand side to integrate")]
+    ClosedForm,
 }
 
 /// A bound stage: the right-hand side on the canonical state.
@@ -54,6 +94,15 @@ pub trait StageFn: Send + Sync {
     fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError>;
     /// (T, V) at a state, for energy-form stages (compared with MuJoCo's own energy).
     fn energy(&self, _t: f64, _y: &[f64]) -> Option<(f64, f64)> {
+        None
+    }
+    /// A second-order stage of a first-order state integrates `[x, x']`: its initial state from
+    /// the system's x(0) by the stage's own rule. `None`: the stage integrates the state as is.
+    fn augmented_initial(&self, _t0: f64, _x0: &[f64], _u: &[f64]) -> Option<Vec<f64>> {
+        None
+    }
+    /// A closed-form stage: x(t) and x'(t) from x(0). `None`: the stage is integrated.
+    fn closed_form(&self, _t: f64, _x0: &[f64], _x: &mut [f64], _dx: &mut [f64]) -> Option<Result<(), EvalError>> {
         None
     }
 }
@@ -70,6 +119,15 @@ pub enum Form<P> {
     Coupled(CoupledFn<P>),
     Explicit(ExplicitFn<P>),
     State(StateFn<P>),
+    /// First-order state: residuals linear in x'.
+    Rates(RatesFn<P>),
+    /// First-order state: x' directly.
+    Rate(StateFn<P>),
+    /// First-order state: x'' = f(t, x, x', u) (written with `At { q: x, qd: x' }`), integrated
+    /// from x'(0) = `rates0(x(0))`, the stage's own printed rule for the initial rates.
+    SecondOrder { f: ExplicitFn<P>, rates0: StateFn<P> },
+    /// First-order state: a closed-form solution.
+    Closed(Box<dyn ClosedFormDyn<P>>),
 }
 
 impl<P: Send + Sync + 'static> Form<P> {
@@ -77,12 +135,20 @@ impl<P: Send + Sync + 'static> Form<P> {
     pub fn energy<E: Energy<P>>(e: E) -> Self {
         Form::Energy(Box::new(Lagrange(e)))
     }
+    /// A closed-form stage from its solution.
+    pub fn closed<C: ClosedForm<P>>(c: C) -> Self {
+        Form::Closed(Box::new(Closed(c)))
+    }
     pub fn name(&self) -> &'static str {
         match self {
             Form::Energy(_) => "energy",
             Form::Coupled(_) => "coupled",
             Form::Explicit(_) => "explicit",
             Form::State(_) => "state",
+            Form::Rates(_) => "rates",
+            Form::Rate(_) => "rate",
+            Form::SecondOrder { .. } => "second_order",
+            Form::Closed(_) => "closed_form",
         }
     }
     /// Binds the stage to a parameter set.
@@ -108,9 +174,26 @@ fn slot_index(n: usize, s: Slot) -> usize {
 impl<P: Send + Sync> StageFn for Bound<'_, P> {
     fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
         let n = self.n;
+        match &self.form {
+            Form::Rates(f) => {
+                solve_rates(*f, self.p, t, &y[..n], u, &mut dy[..n])?;
+                return finite(&dy[..n]);
+            }
+            Form::Rate(f) => {
+                f(self.p, t, &y[..n], u, &mut dy[..n]);
+                return finite(&dy[..n]);
+            }
+            Form::Closed(_) => return Err(EvalError::ClosedForm),
+            _ => {}
+        }
         let (q, qd) = y[..2 * n].split_at(n);
         let at = At { t, q, qd, u };
         match &self.form {
+            Form::Rates(_) | Form::Rate(_) | Form::Closed(_) => unreachable!("handled above"),
+            Form::SecondOrder { f, .. } => {
+                dy[..n].copy_from_slice(qd);
+                f(self.p, &at, &mut dy[n..2 * n]);
+            }
             Form::State(f) => {
                 let mut x = [0.0; MAX_X];
                 let mut dx = [0.0; MAX_X];
@@ -135,10 +218,7 @@ impl<P: Send + Sync> StageFn for Bound<'_, P> {
                 e.accel(self.p, &at, &mut dy[n..2 * n])?;
             }
         }
-        match dy[..2 * n].iter().position(|v| !v.is_finite()) {
-            Some(component) => Err(EvalError::NonFinite { component }),
-            None => Ok(()),
-        }
+        finite(&dy[..2 * n])
     }
     fn energy(&self, t: f64, y: &[f64]) -> Option<(f64, f64)> {
         match &self.form {
@@ -146,6 +226,58 @@ impl<P: Send + Sync> StageFn for Bound<'_, P> {
             _ => None,
         }
     }
+    fn augmented_initial(&self, t0: f64, x0: &[f64], u: &[f64]) -> Option<Vec<f64>> {
+        match &self.form {
+            Form::SecondOrder { rates0, .. } => {
+                let n = self.n;
+                let mut y = vec![0.0; 2 * n];
+                y[..n].copy_from_slice(&x0[..n]);
+                rates0(self.p, t0, &x0[..n], u, &mut y[n..]);
+                Some(y)
+            }
+            _ => None,
+        }
+    }
+    fn closed_form(&self, t: f64, x0: &[f64], x: &mut [f64], dx: &mut [f64]) -> Option<Result<(), EvalError>> {
+        match &self.form {
+            Form::Closed(c) => {
+                let n = self.n;
+                c.eval(self.p, t, &x0[..n], &mut x[..n], &mut dx[..n]);
+                Some(finite(&x[..n]).and_then(|_| finite(&dx[..n])))
+            }
+            _ => None,
+        }
+    }
+}
+
+fn finite(v: &[f64]) -> Result<(), EvalError> {
+    match v.iter().position(|v| !v.is_finite()) {
+        Some(component) => Err(EvalError::NonFinite { component }),
+        None => Ok(()),
+    }
+}
+
+/// First-order residuals linear in x': `r(x') = A x' + r(0)`, solved as [`solve_coupled`] does.
+fn solve_rates<P>(f: RatesFn<P>, p: &P, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> Result<(), EvalError> {
+    let n = x.len();
+    let mut r0 = [0.0; MAX_DOF];
+    let mut rj = [0.0; MAX_DOF];
+    let mut e = [0.0; MAX_DOF];
+    f(p, t, x, &e[..n], u, &mut r0[..n]);
+    let mut a = Mat::zeros();
+    let mut b = Vector::zeros();
+    for j in 0..n {
+        e[j] = 1.0;
+        f(p, t, x, &e[..n], u, &mut rj[..n]);
+        e[j] = 0.0;
+        for i in 0..n {
+            a[(i, j)] = rj[i] - r0[i];
+        }
+    }
+    for i in 0..n {
+        b[i] = -r0[i];
+    }
+    solve(a, b, n, "first-order residual", dx)
 }
 
 type Mat = SMatrix<f64, MAX_DOF, MAX_DOF>;
@@ -365,6 +497,56 @@ mod tests {
         dx[1] = 10.0;
         dx[2] = x[3];
         dx[3] = 20.0;
+    }
+
+    fn rates(_: &(), _t: f64, x: &[f64], dx: &[f64], _u: &[f64], r: &mut [f64]) {
+        // x0' + 2 x1 = 0, 3 x1' - x0' - x0 = 0
+        r[0] = dx[0] + 2.0 * x[1];
+        r[1] = 3.0 * dx[1] - dx[0] - x[0];
+    }
+
+    #[test]
+    fn first_order_residuals_are_solved_on_x_alone() {
+        let f = Form::Rates(rates).bind(&(), 2, &[]);
+        let mut dx = [0.0; 2];
+        f.eval(0.0, &[1.0, 0.5], &[], &mut dx).unwrap();
+        // x0' = -1, x1' = (x0' + x0)/3 = 0
+        assert_eq!(dx, [-1.0, 0.0]);
+        assert!(f.augmented_initial(0.0, &[1.0, 0.5], &[]).is_none());
+    }
+
+    fn osc(_: &(), at: &At, xdd: &mut [f64]) {
+        xdd[0] = -4.0 * at.q[0];
+    }
+    fn osc_rate0(_: &(), _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+        dx[0] = 3.0 * x[0];
+    }
+
+    #[test]
+    fn second_order_stage_integrates_x_and_its_rate_from_its_own_rule() {
+        let f = Form::SecondOrder { f: osc, rates0: osc_rate0 }.bind(&(), 1, &[]);
+        assert_eq!(f.augmented_initial(0.0, &[2.0], &[]), Some(vec![2.0, 6.0]));
+        let mut dy = [0.0; 2];
+        f.eval(0.0, &[2.0, 6.0], &[], &mut dy).unwrap();
+        assert_eq!(dy, [6.0, -8.0]);
+    }
+
+    struct Cosine;
+    impl ClosedForm<f64> for Cosine {
+        fn solution<D: DualNum<f64> + Copy>(&self, w: &f64, t: D, x0: &[f64], x: &mut [D]) {
+            x[0] = (t * *w).cos() * x0[0];
+        }
+    }
+
+    #[test]
+    fn closed_form_is_differentiated_exactly() {
+        let w = 1.7;
+        let f = Form::closed(Cosine).bind(&w, 1, &[]);
+        let (mut x, mut dx) = ([0.0], [0.0]);
+        f.closed_form(0.3, &[2.0], &mut x, &mut dx).unwrap().unwrap();
+        assert!((x[0] - 2.0 * (0.51f64).cos()).abs() < 1e-15);
+        assert!((dx[0] + 2.0 * w * (0.51f64).sin()).abs() < 1e-15);
+        assert_eq!(f.eval(0.0, &[1.0], &[], &mut dx), Err(EvalError::ClosedForm));
     }
 
     #[test]

@@ -5,6 +5,7 @@
 
 use crate::config::{RunConfig, Sampling, SystemConfig, Tolerances, Waveform};
 use crate::engine::{Engine, ModelFacts};
+use crate::first_order::{self, is_first_order};
 use crate::forms::StageFn;
 use crate::integrate::{inputs_at, reference, rk4};
 use crate::metrics::{fit_order, ComponentError, ErrorAcc};
@@ -28,6 +29,9 @@ pub struct RunOutcome {
 
 /// Names of the canonical state's components: `q` then `q'`.
 pub fn state_names(sys: &dyn DynSystem) -> Vec<String> {
+    if is_first_order(sys) {
+        return first_order::state_names(sys);
+    }
     let c = sys.coords();
     c.iter().map(|c| c.name.to_string()).chain(c.iter().map(|c| format!("{}'", c.name))).collect()
 }
@@ -37,6 +41,12 @@ fn derivative_names(sys: &dyn DynSystem) -> Vec<String> {
 }
 
 fn initial_state(sys: &dyn DynSystem, run: &RunConfig) -> Result<Vec<f64>, String> {
+    if is_first_order(sys) {
+        return first_order::initial_state(sys, run);
+    }
+    if let Some(k) = run.x0.keys().next() {
+        return Err(format!("x0 names `{k}`, but this system's state is [q, q']: give q0 and qd0"));
+    }
     let n = sys.coords().len();
     let mut y = vec![0.0; 2 * n];
     for (part, map, off) in [("q0", &run.q0, 0), ("qd0", &run.qd0, n)] {
@@ -65,6 +75,9 @@ fn waveforms(sys: &dyn DynSystem, run: &RunConfig) -> Result<Vec<Waveform>, Stri
 }
 
 fn check_sampling(sys: &dyn DynSystem, s: &Sampling) -> Result<(), String> {
+    if is_first_order(sys) {
+        return first_order::check_sampling(sys, s);
+    }
     for c in sys.coords() {
         for (part, m) in [("q", &s.q), ("qd", &s.qd)] {
             let r = m.get(c.name).ok_or_else(|| format!("sampling.{part} has no range for `{}`", c.name))?;
@@ -134,7 +147,9 @@ pub fn validate_run(
         .map(|h| Engine::load(sys, &*bound, mjcf, *h))
         .collect::<Result<Vec<_>, _>>()?;
     let n = sys.coords().len();
-    let stop = |y: &[f64]| bound.stop_event(&y[..n], &y[n..]);
+    // A second-order stage of a first-order state integrates [x, x']: the stop event sees x.
+    let nx0 = y0.len();
+    let stop = |y: &[f64]| bound.stop_event(&y[..n], &y[n..nx0]);
     let stages = bound.stages();
     // The hand integrations need nothing from the engine: run both sides at once, so the cores
     // stay busy while the longest engine rung steps.
@@ -150,11 +165,20 @@ pub fn validate_run(
             stages
                 .par_iter()
                 .map(|st| {
+                    if st.f.closed_form(0.0, &y0, &mut vec![0.0; nx0], &mut vec![0.0; nx0]).is_some() {
+                        // A closed form is exact on the grid: its own RK4 and reference.
+                        let exact = first_order::closed_trajectory(&*st.f, &y0, &grid, &stop);
+                        return Hand { rk4: exact.clone(), reference: exact };
+                    }
+                    let mut u0 = [0.0; 8];
+                    inputs_at(&waves, 0.0, &mut u0[..waves.len()]);
+                    let ys = st.f.augmented_initial(0.0, &y0, &u0[..waves.len()]).unwrap_or_else(|| y0.clone());
                     let (hand, refr) = rayon::join(
-                        || rk4(&*st.f, &waves, &y0, &grid, run.timestep, &stop),
-                        || reference(&*st.f, &waves, &y0, &grid, run.timestep, &stop),
+                        || rk4(&*st.f, &waves, &ys, &grid, run.timestep, &stop),
+                        || reference(&*st.f, &waves, &ys, &grid, run.timestep, &stop),
                     );
-                    Hand { rk4: hand, reference: refr }
+                    // Compared on the system's state (x of a second-order stage's [x, x']).
+                    Hand { rk4: hand.head(nx0), reference: refr.head(nx0) }
                 })
                 .collect::<Vec<_>>()
         },
@@ -239,7 +263,21 @@ struct Hand {
 
 fn judge(c: &Ctx, st: &BoundStage, hand: &Hand, eng: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Trajectory]) -> ResultRow {
     let mut row = ResultRow::new(c.sys.id(), st);
-    let l1 = level1(c, &*st.f);
+    let l1 = if is_first_order(c.sys) {
+        let run = first_order::L1Run {
+            sys: c.sys,
+            engine: c.engine,
+            waves: c.waves,
+            sampling: c.sampling,
+            horizon: c.run.horizon,
+            timestep: c.run.timestep,
+            tol: c.tol,
+            x0: c.y0,
+        };
+        first_order::level1(&run, &*st.f)
+    } else {
+        level1(c, &*st.f)
+    };
     if let Some(f) = &eng.failure {
         // Nothing to compare a trajectory with.
         row.verdict = Verdict::NotComparable;
@@ -253,7 +291,14 @@ fn judge(c: &Ctx, st: &BoundStage, hand: &Hand, eng: &Trajectory, ladder: &[f64]
     l2.monitors = monitors(c, &*st.f, hand, eng);
     row.series = Some(series(c, hand, eng, &l2));
     let l3 = level3(c, refr, ladder, hs, trajs, &eng.scales());
-    let l4 = if c.run.conservative { Some(level4(c, refr)) } else { None };
+    let l4 = if c.run.conservative {
+        let mut l4 = level4(c, refr);
+        l4.invariants = first_order::invariant_drifts(c.sys, c.engine, c.tol, eng, refr);
+        Some(l4)
+    } else {
+        None
+    };
+    let failing_invariant = l4.as_ref().and_then(|l| l.invariants.iter().find(|i| !i.pass));
     // The first level that fails decides; an engine failure makes the run not comparable.
     if let Some(f) = l2.engine_failure.as_ref().or(l1.engine_error.as_ref()) {
         row.verdict = Verdict::NotComparable;
@@ -266,6 +311,18 @@ fn judge(c: &Ctx, st: &BoundStage, hand: &Hand, eng: &Trajectory, ladder: &[f64]
         row.fail(Level::L3, l3.component.clone(), Some(l3.note.clone()));
     } else if let Some(l4) = l4.as_ref().filter(|l| !l.pass) {
         row.fail(Level::L4, Some("energy".into()), Some(format!("energy drift {:.3e} of its scale", l4.rel)));
+    } else if let Some(i) = failing_invariant {
+        let reason = match (&i.error, i.tolerance) {
+            (Some(e), _) => e.clone(),
+            (None, None) => format!("the data file gives no tolerance for invariant `{}`", i.name),
+            (None, Some(t)) => format!(
+                "{} drift: engine {:.3e}, hand {} of its size > tolerance {t:.3e}",
+                i.name,
+                i.engine_rel,
+                i.hand_rel.map(|h| format!("{h:.3e}")).unwrap_or_else(|| "n/a".into())
+            ),
+        };
+        row.fail(Level::L4, Some(i.name.clone()), Some(reason));
     } else {
         row.verdict = Verdict::Agrees;
     }
@@ -505,7 +562,7 @@ fn level4(c: &Ctx, refr: &Trajectory) -> L4 {
     let scale = energy_scale(&e);
     let rel = energy_drift(&e);
     let pass = rel <= c.tol.l4_rel.value && refr.failure.is_none();
-    L4 { points: e.len(), rel, scale, tolerance: c.tol.l4_rel.value, pass, error: None }
+    L4 { points: e.len(), rel, scale, tolerance: c.tol.l4_rel.value, pass, error: None, invariants: vec![] }
 }
 
 /// Runs every run of a system, in the data file's order.

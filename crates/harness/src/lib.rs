@@ -9,6 +9,7 @@
 pub mod baseline;
 pub mod config;
 pub mod engine;
+pub mod first_order;
 pub mod forms;
 pub mod html;
 pub mod integrate;
@@ -18,9 +19,9 @@ pub mod report;
 pub mod system;
 pub mod traj;
 
-pub use forms::{At, Energy, Form};
+pub use forms::{At, ClosedForm, Energy, Form};
 pub use num_dual::DualNum;
-pub use system::{Coord, DynSystem, Input, JointKind, Slot, Stage, StageKind, System};
+pub use system::{Coord, DynSystem, Input, Invariant, JointKind, Slot, Stage, StageKind, System, Var};
 
 use config::SystemConfig;
 use report::{InputError, ResultRow, RunInfo, Summary};

@@ -304,11 +304,28 @@ pub struct L4 {
     pub tolerance: f64,
     pub pass: bool,
     pub error: Option<String>,
+    /// The system's declared invariants (angular momentum, ...), where it declares any.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub invariants: Vec<InvariantDrift>,
+}
+
+/// L4 on one declared invariant: its largest drift relative to its magnitude on the engine run
+/// (at the run's timestep) and on the stage's reference mapped into the engine.
+#[derive(Debug, Clone, Serialize)]
+pub struct InvariantDrift {
+    pub name: String,
+    pub engine_rel: f64,
+    /// None where the invariant is not determined by the notes' state (engine run only).
+    pub hand_rel: Option<f64>,
+    /// None when the data file gives no tolerance for it (which fails the level).
+    pub tolerance: Option<f64>,
+    pub pass: bool,
+    pub error: Option<String>,
 }
 
 impl L4 {
     pub fn failed(msg: String) -> L4 {
-        L4 { points: 0, rel: f64::INFINITY, scale: 0.0, tolerance: 0.0, pass: false, error: Some(msg) }
+        L4 { points: 0, rel: f64::INFINITY, scale: 0.0, tolerance: 0.0, pass: false, error: Some(msg), invariants: vec![] }
     }
 }
 

@@ -58,6 +58,26 @@ pub struct Coord {
     pub unit: &'static str,
 }
 
+/// One component of a first-order state (a body rate): the notes' name and its unit.
+#[derive(Debug, Clone, Copy)]
+pub struct Var {
+    pub name: &'static str,
+    pub unit: &'static str,
+}
+
+/// A quantity conserved by the system's dynamics (world-frame angular momentum of a
+/// torque-free body), computed from MuJoCo's state after `mj_forward`; L4 reports its drift.
+#[derive(Debug, Clone, Copy)]
+pub struct Invariant {
+    pub name: &'static str,
+    /// Number of components (3 for a vector); the drift is measured on the vector's norm.
+    pub dim: usize,
+    /// Whether it is determined by the notes' state alone, so that it is meaningful on a hand
+    /// trajectory mapped into the engine (`false`: the engine run only, e.g. a world-frame
+    /// vector that needs an orientation the notes' state does not hold).
+    pub on_hand: bool,
+}
+
 /// One input of the notes (an applied force, a torque) and the MJCF actuator that applies it.
 #[derive(Debug, Clone, Copy)]
 pub struct Input {
@@ -120,6 +140,22 @@ pub trait System: Send + Sync + 'static {
     }
     /// The stages in derivation order.
     fn stages(&self) -> Vec<Stage<Self::Params>>;
+    /// The notes' state when it is first order (body rates, no positions): its components in
+    /// order. A system that declares one has no `coords` and no `state_order`; its MJCF joints
+    /// are all `extra_joints`, its `to_engine`/`from_engine` write and read x itself (`y` is x),
+    /// and its `acc_from_engine` gives x' from `qacc` (the slice it fills has x's length).
+    /// Its runs give `x0`, its sampling box `x`; its stages are first-order forms
+    /// (`Form::Rates`, `Form::Rate`), second-order ones (`Form::SecondOrder`) or closed forms.
+    fn first_order_state(&self) -> &'static [Var] {
+        &[]
+    }
+    /// Conserved quantities L4 checks on conservative runs (see [`Invariant`]).
+    fn invariants(&self) -> &'static [Invariant] {
+        &[]
+    }
+    /// The invariants' values at an engine state after `mj_forward` (flat, in declared order).
+    /// Must not call MuJoCo functions that can fail.
+    fn invariant_values(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
     /// MJCF joints beyond the coordinates' own (see [`EngineJoint`]).
     fn extra_joints(&self) -> &'static [EngineJoint] {
         &[]
@@ -175,6 +211,8 @@ pub trait DynSystem: Send + Sync {
     fn inputs(&self) -> &'static [Input];
     fn extra_joints(&self) -> &'static [EngineJoint];
     fn monitors(&self) -> &'static [&'static str];
+    fn first_order_state(&self) -> &'static [Var];
+    fn invariants(&self) -> &'static [Invariant];
     fn stage_names(&self) -> Vec<&'static str>;
     /// Parses and checks one parameter set, returning a handle the other calls take.
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
@@ -192,6 +230,7 @@ pub trait BoundParams: Send + Sync {
     fn monitor_engine(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
     fn stages(&self) -> Vec<BoundStage<'_>>;
+    fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
 }
 
 struct Bound<'s, S: System> {
@@ -224,8 +263,12 @@ impl<S: System> BoundParams for Bound<'_, S> {
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str> {
         self.sys.stop_event(&self.p, q, qd)
     }
+    fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
+        self.sys.invariant_values(&self.p, model, data, out)
+    }
     fn stages(&self) -> Vec<BoundStage<'_>> {
-        let n = self.sys.coords().len();
+        // A first-order state of n components is bound as n "coordinates" of its own forms.
+        let n = self.sys.coords().len().max(self.sys.first_order_state().len());
         let order = self.sys.state_order();
         self.sys
             .stages()
@@ -264,6 +307,12 @@ impl<S: System> DynSystem for S {
     fn monitors(&self) -> &'static [&'static str] {
         System::monitors(self)
     }
+    fn first_order_state(&self) -> &'static [Var] {
+        System::first_order_state(self)
+    }
+    fn invariants(&self) -> &'static [Invariant] {
+        System::invariants(self)
+    }
     fn stage_names(&self) -> Vec<&'static str> {
         System::stages(self).iter().map(|s| s.name).collect()
     }
@@ -285,6 +334,21 @@ fn one_line(m: &str) -> String {
 
 /// Checks that a system's declared layout is consistent (used by the registry test).
 pub fn check_layout(sys: &dyn DynSystem) -> Result<(), String> {
+    let x = sys.first_order_state();
+    if !x.is_empty() {
+        if !sys.coords().is_empty() || !sys.state_order().is_empty() {
+            return Err(format!("{}: a first-order state excludes coordinates and a state order", sys.id()));
+        }
+        if x.len() > MAX_DOF {
+            return Err(format!("{}: {} first-order components (1..={MAX_DOF} supported)", sys.id(), x.len()));
+        }
+        for (i, v) in x.iter().enumerate() {
+            if x[..i].iter().any(|w| w.name == v.name) {
+                return Err(format!("{}: first-order component `{}` declared twice", sys.id(), v.name));
+            }
+        }
+        return Ok(());
+    }
     let n = sys.coords().len();
     if n == 0 || n > MAX_DOF {
         return Err(format!("{}: {} coordinates (1..={MAX_DOF} supported)", sys.id(), n));

@@ -97,6 +97,8 @@ pub struct Trajectory {
     pub violation: Vec<f64>,
     /// The system's monitors at each point (flat, one row per point), where it has any.
     pub monitors: Vec<f64>,
+    /// The system's invariants at each point (flat, one row per point), where it declares any.
+    pub invariants: Vec<f64>,
     pub steps: u64,
     /// Smallest and largest value of each component over every step (not only grid points,
     /// which can alias a fast oscillation), where the side tracks it.
@@ -134,6 +136,23 @@ impl Trajectory {
         t.failure = self.failure.clone();
         t.lo = self.lo.clone();
         t.hi = self.hi.clone();
+        t
+    }
+    /// The same trajectory restricted to its first `n` components (a second-order stage of a
+    /// first-order state integrates `[x, x']` and is compared on `x`).
+    pub fn head(&self, n: usize) -> Trajectory {
+        if n >= self.nx {
+            return self.clone();
+        }
+        let mut t = Trajectory::with_capacity(n, self.len());
+        for k in 0..self.len() {
+            t.push(self.t[k], &self.state(k)[..n]);
+        }
+        t.steps = self.steps;
+        t.stop = self.stop;
+        t.failure = self.failure.clone();
+        t.lo = self.lo.get(..n).map(|v| v.to_vec()).unwrap_or_default();
+        t.hi = self.hi.get(..n).map(|v| v.to_vec()).unwrap_or_default();
         t
     }
     /// Widens the tracked range by one state.
@@ -179,5 +198,13 @@ mod tests {
         assert!(g.coarsen(&[0.007]).is_err());
         let t = Trajectory { nx: 1, t: vec![0.0, 1.0, 2.0, 3.0, 4.0], y: vec![0.0, 1.0, 2.0, 3.0, 4.0], ..Default::default() };
         assert_eq!(t.subsample(2).y, vec![0.0, 2.0, 4.0]);
+    }
+
+    #[test]
+    fn head_keeps_the_leading_components() {
+        let t = Trajectory { nx: 2, t: vec![0.0, 1.0], y: vec![1.0, 10.0, 2.0, 20.0], ..Default::default() };
+        let h = t.head(1);
+        assert_eq!((h.nx, h.y.clone()), (1, vec![1.0, 2.0]));
+        assert_eq!(t.head(2).y, t.y);
     }
 }
