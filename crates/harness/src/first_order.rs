@@ -217,7 +217,7 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
         if closed {
             // Along the closed form's own curve: x(t), and its x'(t) as the stage's value.
             if let Some(Err(e)) = f.closed_form(t, c.x0, &mut y[..n], &mut dy[..n]) {
-                stage_err = Some(e.to_string());
+                stage_err = Some(name_component(&e, vars));
             }
         } else {
             for (i, v) in vars.iter().enumerate() {
@@ -240,7 +240,7 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
                 // The stage's x'' at (x, x'_engine); the engine's x'' along its flow.
                 y[n..2 * n].copy_from_slice(&eng[..n]);
                 if let Err(e) = f.eval(t, &y[..2 * n], u, &mut dy[..2 * n]) {
-                    stage_err = Some(e.to_string());
+                    stage_err = Some(name_component(&e, vars));
                 }
                 dy.copy_within(n..2 * n, 0);
                 if let Err(e) = engine_second_derivative(c.engine, &mut data, t, eps, n, &mut eng[..n]) {
@@ -248,7 +248,7 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
                 }
             } else if !closed {
                 if let Err(e) = f.eval(t, &y[..n], u, &mut dy[..n]) {
-                    stage_err = Some(e.to_string());
+                    stage_err = Some(name_component(&e, vars));
                 }
             }
         }
@@ -273,6 +273,23 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
         .collect();
     let pass = error.is_none() && components.iter().all(|c| c.pass);
     L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None }
+}
+
+/// An evaluation error in the notes' names (component k of x, or of x' for a second-order
+/// stage's `[x, x']`).
+fn name_component(e: &crate::forms::EvalError, vars: &[crate::system::Var]) -> String {
+    match e {
+        crate::forms::EvalError::NonFinite { component } => {
+            let n = vars.len();
+            let name = match vars.get(component % n.max(1)) {
+                Some(v) if *component >= n => format!("{}'", v.name),
+                Some(v) => v.name.to_string(),
+                None => format!("component {component}"),
+            };
+            format!("non-finite value of {name}")
+        }
+        other => other.to_string(),
+    }
 }
 
 /// Total number of invariant components a system declares.

@@ -102,6 +102,9 @@ pub enum StageKind {
     State,
     Code,
     Project,
+    /// A printed closed-form solution x(t) (first-order states; `Form::Closed`).
+    #[serde(rename = "closed_form")]
+    ClosedForm,
 }
 
 /// A printed stage of a derivation: its name (`newton.coupled`), kind, seed lines and dynamics.
