@@ -3,7 +3,7 @@
 
 use std::collections::BTreeSet;
 use xval::config::SystemConfig;
-use xval::report::Verdict;
+use xval::report::{Level, Verdict};
 use xval::{Sources, StageKind};
 
 fn sources() -> Sources {
@@ -89,4 +89,22 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();
     assert!(l3.order.unwrap().abs() < 0.5, "and plateaus against eq. (3): {l3:?}");
+    // 7.2 e: the printed k = (I1 - I3)(I2 - I2)/(I2 I3) Omega^2 is identically 0.
+    for run in ["run_a", "run_b", "run_c"] {
+        let e = row("text_p7", "explicit", run);
+        assert_eq!((e.verdict, e.level), (Verdict::Disagrees, Some(Level::L1)), "{run}: (3), (4) with the printed k = 0");
+        let c = row("text_p7", "closed_form", run);
+        assert_eq!((c.verdict, c.level), (Verdict::Disagrees, Some(Level::L1)), "{run}: D = .../(I3 sqrt(0))");
+        assert!(c.reason.as_deref().unwrap_or("").contains("non-finite value of r"), "{run}: {:?}", c.reason);
+        for st in ["coupled", "project.explicit", "project.closed_form"] {
+            assert_eq!(row("text_p7", st, run).verdict, Verdict::Agrees, "{st} {run}");
+        }
+    }
+    let l4 = row("text_p7", "coupled", "run_a").l4.unwrap();
+    let h = l4.invariants.iter().find(|i| i.name == "H_world").unwrap();
+    assert!(h.pass && h.engine_rel > 0.0 && h.hand_rel.is_none(), "the engine's world-frame angular momentum is measured: {h:?}");
+    let c = l4.invariants.iter().find(|i| i.name == "2I1T-|H|^2").unwrap();
+    assert!(c.pass && c.hand_rel.is_some(), "2 I1 T - |H|^2 on the hand trajectory: {c:?}");
+    let e = row("text_p7", "explicit", "run_a").l4.unwrap();
+    assert!(!e.invariants.iter().find(|i| i.name == "2I1T-|H|^2").unwrap().pass, "k = 0 lets r grow: {e:?}");
 }

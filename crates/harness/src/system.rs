@@ -138,6 +138,7 @@ pub trait System: Send + Sync + 'static {
     /// Writes a parameter set into the compiled model (masses, stiffnesses, lengths, gravity).
     fn configure_model(&self, p: &Self::Params, model: &mut Model) -> Result<(), HarnessError>;
     /// A stop event checked after every step on both sides (the notes' own run termination).
+    /// For a first-order system `q` is empty and `qd` is x.
     fn stop_event(&self, _p: &Self::Params, _q: &[f64], _qd: &[f64]) -> Option<&'static str> {
         None
     }
