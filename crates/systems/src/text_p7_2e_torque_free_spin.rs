@@ -137,10 +137,10 @@ impl System for TorqueFreeSpin {
         }
         // The notes' solution needs k > 0 ("for stability k > 0", 8721): a spin about the
         // intermediate axis makes sqrt(k) of the derived k imaginary.
-        if !(p.k_project() > 0.0) {
+        let k = p.k_project();
+        if !(k.is_finite() && k > 0.0) {
             return Err(format!(
-                "the spin axis 1 is the intermediate principal axis (derived k = {:.6} <= 0): the notes' solution (k > 0, 8721) does not apply",
-                p.k_project()
+                "the spin axis 1 is the intermediate principal axis (derived k = {k:.6} <= 0): the notes' solution (k > 0, 8721) does not apply"
             ));
         }
         Ok(())
@@ -310,7 +310,6 @@ impl ClosedForm<Params> for ClosedPrinted {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use xval::forms::StageFn;
 
     fn major() -> Params {
         Params { i1: 0.32, i2: 0.21, i3: 0.26, omega: 6.0, mass: 2.5 }
