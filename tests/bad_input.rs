@@ -472,6 +472,22 @@ fn toml_zero_mass_ends_only_its_runs() {
     r.survived(&[HW4]);
 }
 
+#[test]
+fn toml_first_order_state_missing_component_ends_only_its_run() {
+    // A first-order system (body rates (q, r)): run_b's x0 lacks r, run_c gives q0 instead.
+    const SPIN: &str = "text_p7_2e_torque_free_spin";
+    let c = Case::new();
+    let f = c.toml(SPIN);
+    c.edit(&f, "x0 = { q = 0.5714285714285714, r = 0.0 }", "x0 = { q = 0.5714285714285714 }");
+    c.edit(&f, "x0 = { q = 0.13043478260869565, r = 0.0 }", "q0 = { q = 0.13043478260869565, r = 0.0 }");
+    let r = c.run(&["text_p7", "hw_p4"]);
+    r.input_error(SPIN, &f, &["run `run_b`", "x0 has no value for `r`"]);
+    r.input_error(SPIN, &f, &["run `run_c`", "this system's state is first order: give `x0`"]);
+    assert_eq!(r.errors().len(), 2, "only run_b and run_c fail");
+    r.validated(SPIN, &["run_a".to_string()]);
+    r.survived(&[HW4]);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Blow-ups: reported with time and side, never as agreement
 
