@@ -25,6 +25,22 @@ pub struct SystemConfig {
     pub runs: BTreeMap<String, RunConfig>,
     pub sampling: Sampling,
     pub tolerances: Tolerances,
+    /// Tolerances of the quantity comparisons (see [`crate::quantities`]), by the key each
+    /// comparison names; systems without quantities leave it out.
+    #[serde(default)]
+    pub quantities: BTreeMap<String, QuantityTol>,
+}
+
+/// The tolerance of one quantity comparison: |printed - engine| <= abs + rel * scale, with the
+/// scale the engine reading's largest magnitude over the run; `runs` limits the comparison to
+/// the runs named (default: every run), e.g. the steady runs for a steady-motion formula.
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuantityTol {
+    pub rel: Tol,
+    pub abs: Tol,
+    #[serde(default)]
+    pub runs: Option<Vec<String>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -214,6 +230,16 @@ impl SystemConfig {
         for (name, r) in &self.runs {
             let t = r.tolerances(&self.tolerances);
             check_tolerances(&t).map_err(|e| format!("run `{name}`: {e}"))?;
+        }
+        for (key, q) in &self.quantities {
+            for (k, v) in [("rel", &q.rel), ("abs", &q.abs)] {
+                if !(v.value.is_finite() && v.value >= 0.0) || v.why.trim().is_empty() {
+                    return Err(format!("quantities.{key}.{k} must be a non-negative number with a `why`"));
+                }
+            }
+            if let Some(r) = q.runs.iter().flatten().find(|r| !self.runs.contains_key(r.as_str())) {
+                return Err(format!("quantities.{key}.runs names `{r}`, which is not a run of this file"));
+            }
         }
         check_tolerances(&self.tolerances)
     }

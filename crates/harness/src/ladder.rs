@@ -163,7 +163,7 @@ pub fn validate_run(
     let i_run = 0;
     let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum();
     let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run] };
-    let rows: Vec<ResultRow> = stages
+    let mut rows: Vec<ResultRow> = stages
         .par_iter()
         .zip(&hands)
         .map(|(st, hand)| {
@@ -174,6 +174,9 @@ pub fn validate_run(
             row
         })
         .collect();
+    // Printed quantities against the engine's readings (systems that declare any).
+    let channels = sys.quantity_channels().len();
+    rows.extend(crate::quantities::validate_run(&engines[i_run], sys.id(), channels, cfg, run_name, &run.params, &waves, &y0, &grid).map_err(bad)?);
     let energy_drift = hs
         .iter()
         .zip(&trajs)

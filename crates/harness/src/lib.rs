@@ -14,6 +14,7 @@ pub mod html;
 pub mod integrate;
 pub mod ladder;
 pub mod metrics;
+pub mod quantities;
 pub mod report;
 pub mod system;
 pub mod traj;
@@ -135,7 +136,8 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
         errors: vec![],
     };
     for (s, o) in systems.iter().zip(outcomes) {
-        summary.systems.push(report::chain(s.id(), s.title(), &s.stage_names(), &o.rows));
+        let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
+        summary.systems.push(report::chain(s.id(), s.title(), &stages, &o.rows));
         summary.results.extend(o.rows);
         summary.runs.extend(o.runs);
         summary.errors.extend(o.errors);

@@ -28,6 +28,9 @@ pub enum Level {
     L3,
     L4,
     L5,
+    /// A quantity comparison: a printed quantity against the engine's reading at the engine's
+    /// states (see [`crate::quantities`]).
+    Q,
 }
 
 /// One (system, stage, run).
@@ -52,6 +55,9 @@ pub struct ResultRow {
     pub l2: Option<L2>,
     pub l3: Option<L3>,
     pub l4: Option<L4>,
+    /// A quantity stage's comparisons (quantity stages only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<crate::quantities::QuantityResult>,
     /// The L2 time series (for CSV and plots; not part of `summary.json`).
     #[serde(skip)]
     pub series: Option<Series>,
@@ -119,6 +125,7 @@ impl ResultRow {
             l2: None,
             l3: None,
             l4: None,
+            quantity: None,
             series: None,
         }
     }
@@ -500,7 +507,7 @@ pub fn to_markdown(s: &Summary) -> String {
             r.level.map(|l| format!("{l:?}")).unwrap_or_else(|| "-".into()),
             r.component.clone().map(|c| format!("`{c}`")).unwrap_or_else(|| "-".into()),
             sci(r.l1.as_ref().map(|l| l.max_rel())), sci(l2), violation.unwrap_or_else(|| "-".into()),
-            r.l3.as_ref().and_then(|l| l.order).map(|p| format!("{p:.2}")).unwrap_or_else(|| "floor".into()),
+            r.l3.as_ref().map(|l| l.order.map(|p| format!("{p:.2}")).unwrap_or_else(|| "floor".into())).unwrap_or_else(|| "-".into()),
             sci(r.l4.as_ref().map(|l| l.rel)),
             r.reason.clone().unwrap_or_default().replace('|', "/"));
     }
@@ -516,6 +523,7 @@ pub fn to_markdown(s: &Summary) -> String {
             }
         }
     }
+    o.push_str(&crate::quantities::markdown(s));
     if !s.errors.is_empty() {
         let _ = writeln!(o, "\n## Inputs that could not be validated\n\n| system | file | problem |\n|---|---|---|");
         for e in &s.errors {

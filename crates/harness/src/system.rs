@@ -6,6 +6,7 @@
 use crate::config::ParamTable;
 use crate::engine::EngineMap;
 use crate::forms::{Form, StageFn};
+use crate::quantities::{BoundQuantity, QuantityStage};
 use crate::HarnessError;
 use mujoco::Model;
 use serde::de::DeserializeOwned;
@@ -82,6 +83,9 @@ pub enum StageKind {
     State,
     Code,
     Project,
+    /// A printed quantity (an inertia, an energy, a momentum) compared with the engine's own
+    /// reading at the engine's states (see [`crate::quantities`]).
+    Quantity,
 }
 
 /// A printed stage of a derivation: its name (`newton.coupled`), kind, seed lines and dynamics.
@@ -154,6 +158,20 @@ pub trait System: Send + Sync + 'static {
     /// The monitors on the engine side, read after `mj_forward` at a recorded state (sensors,
     /// constraint forces). Must not call MuJoCo functions that can fail.
     fn monitor_engine(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
+    /// Names of the raw engine readings a system's quantity comparisons use (see
+    /// [`crate::quantities`]): recorded at every output point of the run's own engine
+    /// trajectory.
+    fn quantity_channels(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// The raw readings after `mj_forward` at a state of the engine's run (sensors, energies,
+    /// `mj_fullM`, `mj_jac`, `qfrc_bias`). Must not call MuJoCo functions that can fail.
+    fn quantity_reading(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
+    /// Printed quantities compared with the engine's readings, in derivation order (after the
+    /// dynamics stages in the stage chain).
+    fn quantities(&self) -> Vec<QuantityStage<Self::Params>> {
+        vec![]
+    }
 }
 
 /// A stage with its parameters bound, ready to evaluate `y' = f(t, y, u)` on `y = [q, q']`.
@@ -176,6 +194,9 @@ pub trait DynSystem: Send + Sync {
     fn extra_joints(&self) -> &'static [EngineJoint];
     fn monitors(&self) -> &'static [&'static str];
     fn stage_names(&self) -> Vec<&'static str>;
+    /// The names of the system's quantity stages (none for most systems).
+    fn quantity_names(&self) -> Vec<&'static str>;
+    fn quantity_channels(&self) -> &'static [&'static str];
     /// Parses and checks one parameter set, returning a handle the other calls take.
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
 }
@@ -192,6 +213,8 @@ pub trait BoundParams: Send + Sync {
     fn monitor_engine(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
     fn stages(&self) -> Vec<BoundStage<'_>>;
+    fn quantity_reading(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
+    fn quantities(&self) -> Vec<BoundQuantity<'_>>;
 }
 
 struct Bound<'s, S: System> {
@@ -223,6 +246,12 @@ impl<S: System> BoundParams for Bound<'_, S> {
     }
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str> {
         self.sys.stop_event(&self.p, q, qd)
+    }
+    fn quantity_reading(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
+        self.sys.quantity_reading(&self.p, model, data, out)
+    }
+    fn quantities(&self) -> Vec<BoundQuantity<'_>> {
+        self.sys.quantities().into_iter().map(|q| q.bind(&self.p)).collect()
     }
     fn stages(&self) -> Vec<BoundStage<'_>> {
         let n = self.sys.coords().len();
@@ -266,6 +295,12 @@ impl<S: System> DynSystem for S {
     }
     fn stage_names(&self) -> Vec<&'static str> {
         System::stages(self).iter().map(|s| s.name).collect()
+    }
+    fn quantity_names(&self) -> Vec<&'static str> {
+        System::quantities(self).iter().map(|q| q.name).collect()
+    }
+    fn quantity_channels(&self) -> &'static [&'static str] {
+        System::quantity_channels(self)
     }
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String> {
         let p: S::Params = table

@@ -303,6 +303,9 @@ impl<'m> Data<'m> {
         ro qfrc_constraint: qfrc_constraint: f64, nv;
         /// Sensor outputs (nsensordata); see `Model::sensor_adr`.
         ro sensordata: sensordata: f64, nsensordata;
+        /// Bias forces C(q, q') q' + gravity (nv): the generalized force that gives zero
+        /// acceleration, from the last forward/step.
+        ro qfrc_bias: qfrc_bias: f64, nv;
     }
 
     pub fn time(&self) -> f64 {
@@ -330,6 +333,43 @@ impl<'m> Data<'m> {
     pub fn xmat(&self, body: usize) -> [f64; 9] {
         let r: &[[f64; 9]] = unsafe { rows(self.d().xmat, self.model.nbody()) };
         r[body]
+    }
+
+    /// The joint-space inertia matrix M (nv x nv, row-major) from the last forward, into `out`
+    /// (`mj_fullM` on `d->qM`, which only reads and raises no error). `Error::Size` unless
+    /// `out.len() == nv * nv` (nothing written).
+    pub fn full_inertia(&self, out: &mut [f64]) -> Result<()> {
+        let nv = self.model.nv();
+        if out.len() != nv * nv {
+            return Err(Error::Size { what: "full inertia", expected: nv * nv, got: out.len() });
+        }
+        if nv > 0 {
+            unsafe { sys::mj_fullM(self.model.as_ptr(), out.as_mut_ptr(), self.d().qM) };
+        }
+        Ok(())
+    }
+
+    /// `mj_jac` into `jacp`, `jacr` (3 x nv each, row-major): the translational and rotational
+    /// Jacobians of a point given in world coordinates and attached to `body`, at the kinematics
+    /// of the last forward. `Error::Size` for a wrong length, `Error::NotFound` for a body out of
+    /// range (MuJoCo would read out of bounds); `mj_jac` itself raises no error. Allocates
+    /// nothing.
+    pub fn jac_point(&self, body: usize, point: [f64; 3], jacp: &mut [f64], jacr: &mut [f64]) -> Result<()> {
+        let nv = self.model.nv();
+        if body >= self.model.nbody() {
+            return Err(Error::NotFound { kind: "body", name: format!("index {body}") });
+        }
+        for (what, j) in [("jacp", &*jacp), ("jacr", &*jacr)] {
+            if j.len() != 3 * nv {
+                return Err(Error::Size { what, expected: 3 * nv, got: j.len() });
+            }
+        }
+        if nv > 0 {
+            unsafe {
+                sys::mj_jac(self.model.as_ptr(), self.ptr.as_ptr(), jacp.as_mut_ptr(), jacr.as_mut_ptr(), point.as_ptr(), body as c_int)
+            };
+        }
+        Ok(())
     }
 
     /// Set qpos and qvel; lengths must be nq and nv (`Error::Size` otherwise, nothing written).

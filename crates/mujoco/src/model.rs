@@ -391,6 +391,8 @@ impl Model {
         body_mass, body_mass_mut, body_mass: f64, nbody;
         /// Principal inertias in the inertial frame (nbody).
         body_inertia, body_inertia_mut, body_inertia: [f64; 3], nbody;
+        /// Inertial frame orientation in the body frame, quaternion (w, x, y, z) (nbody).
+        body_iquat, body_iquat_mut, body_iquat: [f64; 4], nbody;
         /// Inertial frame (centre of mass) position in the body frame (nbody).
         body_ipos, body_ipos_mut, body_ipos: [f64; 3], nbody;
         /// Body frame position in the parent frame (nbody).

@@ -13,6 +13,7 @@ pub mod fin_p1_slider_pendulum_chord_spring;
 pub mod mid_p1_cart_on_circle_pendulum;
 pub mod hw_p5_cart_rolling_cylinder;
 pub mod mid_p2_rolling_disk_slot_spring;
+pub mod fin_p4_disk_rolling_around_post;
 
 use xval::DynSystem;
 
@@ -28,6 +29,7 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &mid_p1_cart_on_circle_pendulum::SYSTEM,
         &mid_p2_rolling_disk_slot_spring::SYSTEM,
         &fin_p1_slider_pendulum_chord_spring::SYSTEM,
+        &fin_p4_disk_rolling_around_post::SYSTEM,
     ]
 }
 
