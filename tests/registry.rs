@@ -23,7 +23,7 @@ fn every_system_has_a_sound_layout_and_loadable_files() {
         for (set, table) in &cfg.params {
             s.bind(set, table).unwrap_or_else(|e| panic!("{}: {e}", s.id()));
         }
-        let names = s.stage_names();
+        let names: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
         let unique: BTreeSet<_> = names.iter().collect();
         assert_eq!(unique.len(), names.len(), "{}: stage names must be unique", s.id());
     }
@@ -53,8 +53,26 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
                 }
             }
         }
+        // Quantity stages: one row per run in which the data file makes a comparison, judged at
+        // level Q; the project's own quantities agree.
+        for stage in s.quantity_names() {
+            let rows: Vec<_> = summary.results.iter().filter(|r| r.system == s.id() && r.stage == stage).collect();
+            assert!(!rows.is_empty(), "{} {stage}: no run compares it", s.id());
+            for r in rows {
+                let q = r.quantity.as_ref().unwrap_or_else(|| panic!("{} {stage} {}: no quantity result", s.id(), r.run));
+                assert!(q.points > 0 && !q.comparisons.is_empty());
+                if r.verdict == Verdict::Disagrees {
+                    assert_eq!(r.level, Some(xval::report::Level::Q), "{} {stage} {}", s.id(), r.run);
+                    assert!(r.component.is_some());
+                }
+                if r.kind == StageKind::Project {
+                    assert_eq!(r.verdict, Verdict::Agrees, "{} {stage} {}: the project's own quantity must agree: {:?}", s.id(), r.run, r.reason);
+                }
+            }
+        }
         let chain = summary.systems.iter().find(|c| c.system == s.id()).unwrap();
-        assert_eq!(chain.chain.iter().map(|c| c.stage.as_str()).collect::<Vec<_>>(), s.stage_names());
+        let names: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
+        assert_eq!(chain.chain.iter().map(|c| c.stage.as_str()).collect::<Vec<_>>(), names);
     }
     // What the ladder measures on the notes (a change here is a change of verdict, not noise):
     let row = |sys: &str, st: &str, run: &str| {
@@ -85,6 +103,21 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert_eq!((p4.verdict, p4.component.as_deref()), (Verdict::Disagrees, Some("T")), "vertical velocity x' - L th' in T");
     let p5 = row("hw_p5", "project", "run_a").l2.unwrap().violation.unwrap();
     assert!(p5.pass && p5.max_abs > 0.0, "the soft rolling constraint's violation is measured: {p5:?}");
+    // fin_p4: (a), (b), (d), (e) hold as printed; (c) from its second form on counts 1/2 M L^2 w0^2
+    // twice; (f) gives twice d/dt H0; (e), (f) are compared in the steady runs only.
+    for st in ["inertia.cg", "inertia.0", "kinematics.ratio", "energy.2494", "angular_momentum.2631", "angular_momentum.2809"] {
+        for run in ["run_a", "run_b", "run_c"] {
+            assert_eq!(row("fin_p4", st, run).verdict, Verdict::Agrees, "fin_p4 {st} {run}");
+        }
+    }
+    let t = row("fin_p4", "energy.2605", "run_c");
+    assert_eq!((t.verdict, t.component.as_deref()), (Verdict::Disagrees, Some("mj_energy.T")), "30 L^2 for 18 L^2");
+    assert_eq!(row("fin_p4", "rate_of_change.3056", "run_b").verdict, Verdict::Agrees);
+    let f = row("fin_p4", "torque.transport.3308", "run_b");
+    assert_eq!((f.verdict, f.level), (Verdict::Disagrees, Some(xval::report::Level::Q)), "M R L w0^2 is twice the rate");
+    assert!(!summary.results.iter().any(|r| r.system.starts_with("fin_p4") && r.stage.starts_with("torque") && r.run == "run_c"), "(f) only in the steady runs");
+    let p4 = row("fin_p4", "project", "run_c").l2.unwrap().violation.unwrap();
+    assert!(p4.pass && p4.max_abs > 0.0, "the rolling equality's violation is measured: {p4:?}");
     let l3 = row("lab1", "explicit", "run_b").l3.unwrap();
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();
