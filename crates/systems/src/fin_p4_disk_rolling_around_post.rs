@@ -73,6 +73,22 @@
 //!   about the contact height) and the transport theorem as applied (3176–3328: (e)'s rate added
 //!   to ω × H0, which is that same rate) both give M R L w0^2, twice d/dt H0 = M R L w0^2 / 2.
 //!
+//! # What the suite finds (measured, `validate fin_p4`)
+//!
+//! As derived above, at every sample of every run for (a)–(d) and in the steady runs for (e), (f):
+//! - agree: (a) all four forms (body_inertia to round-off, 3e-17; mj_fullM 7.7e-13 of Iz0, the
+//!   massless bodies' 2e-12 kg m^2), (b) both (2.6e-10 rad/s in run_c, the rolling equality's
+//!   velocity violation), (c) 2494 (2.3e-9 of T, the pitch lock's tilt), (d) all six forms (H0's x
+//!   component is the lock's Ix0 pitch', 3.4e-6 N m s; |H0| 1.8e-10), (e) all three forms against all
+//!   three readings (torque sensor 1.07e-3 of the rate in run_a, the lock's start-up leak, the
+//!   derived bound; differences of H0 9.0e-4; pitch bias 2.7e-8), and both project variants;
+//! - disagree at level Q: (c) 2516, 2552, 2585, 2605 by 0.64 of T (= 1/2 M L^2 w0^2 over T), and
+//!   every form of (f) by 1.0 of the rate (M R L w0^2 against M R L w0^2 / 2), on every reading;
+//! - the project EOM agrees on L1–L4 in every run (violation 2.1e-10 rad in run_c; L3 order 2.0, the
+//!   softness's O(tc^2) in the positions; in the steady runs psi' stays within 1.2e-8 rad/s of its
+//!   start and the spin within 2.5e-8 rad/s, the lock's coupling; the contact point's speed from
+//!   mj_jac peaks at 1.2e-6 m/s, the lock's pitch' times the contact's distance from 0).
+//!
 //! The project variants: `energy.project` (T after (b), from the first form, which is right) and
 //! `torque.project` (tau0 = (d/dt H0)_xyz + ω0 z × H0 with (d/dt H0)_xyz = 0 in steady motion),
 //! and the 1-DOF equation of motion [`ProjectEnergy`] for the ladder.
@@ -438,7 +454,7 @@ static CMP_SPIN: [Comparison; 1] = [Comparison { name: "spin", tolerance: "no_sl
 static CMP_T: [Comparison; 1] = [Comparison { name: "mj_energy", tolerance: "energy", components: &["T"] }];
 static CMP_T_NS: [Comparison; 1] = [Comparison { name: "mj_energy", tolerance: "energy_no_slip", components: &["T"] }];
 static CMP_H0: [Comparison; 1] = [Comparison { name: "subtree", tolerance: "h0", components: &XYZ }];
-static CMP_H0_NORM: [Comparison; 1] = [Comparison { name: "subtree", tolerance: "h0", components: &["norm"] }];
+static CMP_H0_NORM: [Comparison; 1] = [Comparison { name: "subtree", tolerance: "h0_norm", components: &["norm"] }];
 static CMP_H0_NORM_NS: [Comparison; 1] = [Comparison { name: "subtree", tolerance: "h0_no_slip", components: &["norm"] }];
 static CMP_RATE: [Comparison; 3] = [
     Comparison { name: "fd_H0", tolerance: "rate_fd", components: &XYZ },
