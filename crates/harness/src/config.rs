@@ -317,6 +317,42 @@ mod tests {
     use super::*;
 
     #[test]
+    fn quantity_tolerances_are_checked() {
+        let base = r#"
+units = {}
+[params.p]
+[runs.a]
+params = "p"
+source = "t"
+q0 = { x = 0.0 }
+qd0 = { x = 0.0 }
+horizon = 1.0
+timestep = 0.1
+[sampling]
+samples = 1
+seed = 1
+q = { x = [0.0, 0.0] }
+qd = { x = [0.0, 0.0] }
+why = "t"
+[tolerances]
+l1_rel = { value = 0.0, why = "t" }
+l1_abs = { value = 0.0, why = "t" }
+l2_rel = { value = 0.0, why = "t" }
+l2_abs = { value = 0.0, why = "t" }
+l3_min_order = { value = 0.0, why = "t" }
+l3_floor = { value = 0.0, why = "t" }
+l4_rel = { value = 0.0, why = "t" }
+"#;
+        let ok = format!("{base}[quantities.k]\nrel = {{ value = 1e-3, why = \"t\" }}\nabs = {{ value = 1e-9, why = \"t\" }}\nruns = [\"a\"]\n");
+        assert_eq!(SystemConfig::parse(&ok).unwrap().quantities["k"].runs.as_deref(), Some(&["a".to_string()][..]));
+        let bad_run = ok.replace("runs = [\"a\"]", "runs = [\"zz\"]");
+        assert!(SystemConfig::parse(&bad_run).unwrap_err().contains("quantities.k.runs names `zz`"));
+        let no_why = ok.replace("abs = { value = 1e-9, why = \"t\" }", "abs = { value = 1e-9, why = \" \" }");
+        assert!(SystemConfig::parse(&no_why).unwrap_err().contains("quantities.k.abs"));
+        assert!(SystemConfig::parse(base).unwrap().quantities.is_empty(), "systems without quantities leave the table out");
+    }
+
+    #[test]
     fn waveforms() {
         let s = Waveform::Sine { amplitude: 3.0, omega: 2.0, phase: 0.0 };
         assert!((s.at(0.25) - 3.0 * 0.5f64.sin()).abs() < 1e-15);

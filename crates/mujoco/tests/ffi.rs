@@ -397,3 +397,25 @@ fn threads_share_a_model_and_keep_their_own_callbacks() {
         }
     });
 }
+
+/// `mj_fullM`, `mj_jac` and `qfrc_bias` on the slider: M = [2], the point's Jacobian is the slide
+/// axis, the bias is zero without gravity or velocity-dependent forces; wrong sizes and bodies
+/// are errors, never out-of-bounds reads.
+#[test]
+fn full_inertia_jacobian_and_bias() {
+    let m = slider();
+    let mut d = Data::new(&m).unwrap();
+    d.forward().unwrap();
+    let mut full = [0.0; 1];
+    d.full_inertia(&mut full).unwrap();
+    assert!((full[0] - 2.0).abs() < 1e-12, "{full:?}");
+    assert!(matches!(d.full_inertia(&mut [0.0; 2]), Err(Error::Size { .. })));
+    let cart = m.body_id("cart").unwrap();
+    let (mut jp, mut jr) = ([0.0; 3], [0.0; 3]);
+    d.jac_point(cart, [0.3, 0.0, 0.2], &mut jp, &mut jr).unwrap();
+    assert_eq!((jp, jr), ([1.0, 0.0, 0.0], [0.0; 3]));
+    assert!(matches!(d.jac_point(99, [0.0; 3], &mut jp, &mut jr), Err(Error::NotFound { .. })));
+    assert!(matches!(d.jac_point(cart, [0.0; 3], &mut [0.0; 2], &mut jr), Err(Error::Size { .. })));
+    assert_eq!(d.qfrc_bias(), &[0.0]);
+    assert_eq!(m.body_iquat()[cart].len(), 4);
+}
