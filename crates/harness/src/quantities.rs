@@ -211,7 +211,7 @@ pub struct Readings {
 }
 
 /// Steps the engine from `y0` over the grid (as `Engine::simulate` does) and records the
-/// system's readings after `mj_forward` at every output point.
+/// system's readings after `mj_forward` at every output point, up to the system's stop event.
 pub fn record(engine: &Engine, n: usize, waves: &[Waveform], y0: &[f64], grid: &Grid) -> Readings {
     let mut r = Readings { t: Vec::with_capacity(grid.len()), rows: Vec::with_capacity(grid.len() * n), n, failure: None };
     let mut data = match engine.data(waves) {
@@ -234,9 +234,14 @@ pub fn record(engine: &Engine, n: usize, waves: &[Waveform], y0: &[f64], grid: &
     push(&mut r, 0.0, &data);
     let h = engine.model.timestep();
     let per = grid.steps_per_point(h);
+    let (nx, mut y) = (y0.len().min(crate::system::MAX_X), [0.0; crate::system::MAX_X]);
     for step in 1..=per * grid.n {
         if let Err(e) = data.step() {
             r.failure = Some(((step - 1) as f64 * h, e.to_string()));
+            return r;
+        }
+        engine.read(&data, &mut y[..nx]);
+        if engine.bound.stop_event(&y[..nx / 2], &y[nx / 2..nx]).is_some() {
             return r;
         }
         if step % per == 0 {
