@@ -25,6 +25,22 @@ pub struct SystemConfig {
     pub runs: BTreeMap<String, RunConfig>,
     pub sampling: Sampling,
     pub tolerances: Tolerances,
+    /// Tolerances of the quantity comparisons (see [`crate::quantities`]), by the key each
+    /// comparison names; systems without quantities leave it out.
+    #[serde(default)]
+    pub quantities: BTreeMap<String, QuantityTol>,
+}
+
+/// The tolerance of one quantity comparison: |printed - engine| <= abs + rel * scale, with the
+/// scale the engine reading's largest magnitude over the run; `runs` limits the comparison to
+/// the runs named (default: every run), e.g. the steady runs for a steady-motion formula.
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuantityTol {
+    pub rel: Tol,
+    pub abs: Tol,
+    #[serde(default)]
+    pub runs: Option<Vec<String>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -234,6 +250,16 @@ impl SystemConfig {
             let t = r.tolerances(&self.tolerances);
             check_tolerances(&t).map_err(|e| format!("run `{name}`: {e}"))?;
         }
+        for (key, q) in &self.quantities {
+            for (k, v) in [("rel", &q.rel), ("abs", &q.abs)] {
+                if !(v.value.is_finite() && v.value >= 0.0) || v.why.trim().is_empty() {
+                    return Err(format!("quantities.{key}.{k} must be a non-negative number with a `why`"));
+                }
+            }
+            if let Some(r) = q.runs.iter().flatten().find(|r| !self.runs.contains_key(r.as_str())) {
+                return Err(format!("quantities.{key}.runs names `{r}`, which is not a run of this file"));
+            }
+        }
         check_tolerances(&self.tolerances)
     }
 }
@@ -318,6 +344,42 @@ impl RunConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quantity_tolerances_are_checked() {
+        let base = r#"
+units = {}
+[params.p]
+[runs.a]
+params = "p"
+source = "t"
+q0 = { x = 0.0 }
+qd0 = { x = 0.0 }
+horizon = 1.0
+timestep = 0.1
+[sampling]
+samples = 1
+seed = 1
+q = { x = [0.0, 0.0] }
+qd = { x = [0.0, 0.0] }
+why = "t"
+[tolerances]
+l1_rel = { value = 0.0, why = "t" }
+l1_abs = { value = 0.0, why = "t" }
+l2_rel = { value = 0.0, why = "t" }
+l2_abs = { value = 0.0, why = "t" }
+l3_min_order = { value = 0.0, why = "t" }
+l3_floor = { value = 0.0, why = "t" }
+l4_rel = { value = 0.0, why = "t" }
+"#;
+        let ok = format!("{base}[quantities.k]\nrel = {{ value = 1e-3, why = \"t\" }}\nabs = {{ value = 1e-9, why = \"t\" }}\nruns = [\"a\"]\n");
+        assert_eq!(SystemConfig::parse(&ok).unwrap().quantities["k"].runs.as_deref(), Some(&["a".to_string()][..]));
+        let bad_run = ok.replace("runs = [\"a\"]", "runs = [\"zz\"]");
+        assert!(SystemConfig::parse(&bad_run).unwrap_err().contains("quantities.k.runs names `zz`"));
+        let no_why = ok.replace("abs = { value = 1e-9, why = \"t\" }", "abs = { value = 1e-9, why = \" \" }");
+        assert!(SystemConfig::parse(&no_why).unwrap_err().contains("quantities.k.abs"));
+        assert!(SystemConfig::parse(base).unwrap().quantities.is_empty(), "systems without quantities leave the table out");
+    }
 
     #[test]
     fn waveforms() {

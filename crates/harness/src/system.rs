@@ -6,6 +6,7 @@
 use crate::config::ParamTable;
 use crate::engine::EngineMap;
 use crate::forms::{Form, StageFn};
+use crate::quantities::{BoundQuantity, QuantityStage};
 use crate::HarnessError;
 use mujoco::Model;
 use serde::de::DeserializeOwned;
@@ -105,6 +106,9 @@ pub enum StageKind {
     /// A printed closed-form solution x(t) (first-order states; `Form::Closed`).
     #[serde(rename = "closed_form")]
     ClosedForm,
+    /// A printed quantity (an inertia, an energy, a momentum) compared with the engine's own
+    /// reading at the engine's states (see [`crate::quantities`]).
+    Quantity,
 }
 
 /// A printed stage of a derivation: its name (`newton.coupled`), kind, seed lines and dynamics.
@@ -194,6 +198,20 @@ pub trait System: Send + Sync + 'static {
     /// The monitors on the engine side, read after `mj_forward` at a recorded state (sensors,
     /// constraint forces). Must not call MuJoCo functions that can fail.
     fn monitor_engine(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
+    /// Names of the raw engine readings a system's quantity comparisons use (see
+    /// [`crate::quantities`]): recorded at every output point of the run's own engine
+    /// trajectory.
+    fn quantity_channels(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// The raw readings after `mj_forward` at a state of the engine's run (sensors, energies,
+    /// `mj_fullM`, `mj_jac`, `qfrc_bias`). Must not call MuJoCo functions that can fail.
+    fn quantity_reading(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
+    /// Printed quantities compared with the engine's readings, in derivation order (after the
+    /// dynamics stages in the stage chain).
+    fn quantities(&self) -> Vec<QuantityStage<Self::Params>> {
+        vec![]
+    }
 }
 
 /// A stage with its parameters bound, ready to evaluate `y' = f(t, y, u)` on `y = [q, q']`.
@@ -218,6 +236,9 @@ pub trait DynSystem: Send + Sync {
     fn first_order_state(&self) -> &'static [Var];
     fn invariants(&self) -> &'static [Invariant];
     fn stage_names(&self) -> Vec<&'static str>;
+    /// The names of the system's quantity stages (none for most systems).
+    fn quantity_names(&self) -> Vec<&'static str>;
+    fn quantity_channels(&self) -> &'static [&'static str];
     /// Parses and checks one parameter set, returning a handle the other calls take.
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
 }
@@ -235,6 +256,8 @@ pub trait BoundParams: Send + Sync {
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
     fn stages(&self) -> Vec<BoundStage<'_>>;
     fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
+    fn quantity_reading(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
+    fn quantities(&self) -> Vec<BoundQuantity<'_>>;
 }
 
 struct Bound<'s, S: System> {
@@ -269,6 +292,12 @@ impl<S: System> BoundParams for Bound<'_, S> {
     }
     fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
         self.sys.invariant_values(&self.p, model, data, out)
+    }
+    fn quantity_reading(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
+        self.sys.quantity_reading(&self.p, model, data, out)
+    }
+    fn quantities(&self) -> Vec<BoundQuantity<'_>> {
+        self.sys.quantities().into_iter().map(|q| q.bind(&self.p)).collect()
     }
     fn stages(&self) -> Vec<BoundStage<'_>> {
         // A first-order state of n components is bound as n "coordinates" of its own forms.
@@ -319,6 +348,12 @@ impl<S: System> DynSystem for S {
     }
     fn stage_names(&self) -> Vec<&'static str> {
         System::stages(self).iter().map(|s| s.name).collect()
+    }
+    fn quantity_names(&self) -> Vec<&'static str> {
+        System::quantities(self).iter().map(|q| q.name).collect()
+    }
+    fn quantity_channels(&self) -> &'static [&'static str] {
+        System::quantity_channels(self)
     }
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String> {
         let p: S::Params = table
