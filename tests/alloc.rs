@@ -42,7 +42,7 @@ fn step_loops_do_not_allocate() {
     let p = xval::ladder::prepare(sys, &cfg, "run_b").unwrap();
     let mjcf = xval_systems::mjcf_dir().join(format!("{}.xml", sys.id()));
     let grid = Grid::new(4.0, &[1e-3], 100).unwrap();
-    let stop = |_: &[f64]| None;
+    let stop = |_: &[f64]| -> Option<&'static str> { None };
     let mut counts = vec![];
     for h in [1e-3, 2.5e-4] {
         let engine = Engine::load(sys, &*p.bound, &mjcf, h).unwrap();

@@ -85,6 +85,23 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert_eq!((p4.verdict, p4.component.as_deref()), (Verdict::Disagrees, Some("T")), "vertical velocity x' - L th' in T");
     let p5 = row("hw_p5", "project", "run_a").l2.unwrap().violation.unwrap();
     assert!(p5.pass && p5.max_abs > 0.0, "the soft rolling constraint's violation is measured: {p5:?}");
+    // lab2: every printed F = ma stage agrees; the P-controlled n = 0.99 run leaves the disk, located on both
+    // sides (the event time is its own compared signal), and the printed results sit beside the suite's.
+    for st in ["coupled", "coupled.substituted", "explicit", "explicit.decoupled", "state.original", "state", "project"] {
+        for run in ["free_spin", "torque_sine", "stiff_sine", "pc_n050", "pc_n099"] {
+            assert_eq!(row("lab2", st, run).verdict, Verdict::Agrees, "lab2 {st} {run}");
+        }
+    }
+    let ev = row("lab2", "state", "pc_n099").l2.unwrap().event.expect("pc_n099 ends at the edge event");
+    assert!(ev.pass && ev.difference.unwrap() < 1e-9, "hand and engine locate the edge alike: {ev:?}");
+    assert!((ev.reference.unwrap() - ev.engine.unwrap()).abs() < 1e-6, "and the reference agrees: {ev:?}");
+    assert!(row("lab2", "state", "pc_n095").l2.unwrap().event.is_none(), "n = 0.95 stays on the disk");
+    let refs: Vec<_> = summary.references.iter().filter(|r| r.system.starts_with("lab2")).collect();
+    assert_eq!(refs.len(), 15, "six printed frequencies (two estimators), the edge row and two qualitative rows");
+    let fell = refs.iter().find(|r| r.run == "pc_n099").unwrap();
+    assert_eq!(fell.status, xval::reference::Status::Reproduced);
+    let f: Vec<f64> = refs.iter().filter(|r| r.quantity.contains("zero crossings")).map(|r| r.suite.unwrap()).collect();
+    assert!(f.windows(2).all(|w| w[1] < w[0]), "the frequency falls as w_des grows (10433-10437): {f:?}");
     let l3 = row("lab1", "explicit", "run_b").l3.unwrap();
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();

@@ -25,6 +25,10 @@ pub struct SystemConfig {
     pub runs: BTreeMap<String, RunConfig>,
     pub sampling: Sampling,
     pub tolerances: Tolerances,
+    /// Results the notes print (a frequency, "fell off the edge"), each with the run that
+    /// reproduces it and how the suite measures it (see [`crate::reference`]).
+    #[serde(default)]
+    pub reference: Vec<crate::reference::Claim>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -73,10 +77,13 @@ pub struct TolOverrides {
     pub l3_floor: Option<Tol>,
     pub l4_rel: Option<Tol>,
     pub violation: Option<Tol>,
+    pub event_time: Option<Tol>,
 }
 
-/// An input law u(t), evaluated at every RK4 stage time on both sides.
-#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
+/// An input law u(t) or u(t, state), evaluated at every RK4 stage (its time and its state) on
+/// both sides: on the hand side from the stage's state, on the engine side inside
+/// `mjcb_control` from the stage's `qpos/qvel`.
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Waveform {
     Constant { value: f64 },
@@ -95,15 +102,54 @@ pub enum Waveform {
         #[serde(default)]
         phase: f64,
     },
+    /// State feedback, `gain (setpoint - s)`, where `s` is the component of the state `[q, q']`
+    /// named `of` as the reports name it (`th` for a coordinate, `th'` for its rate): a
+    /// proportional controller (Lab 2's `tau = Kp (w_des - w)`).
+    Proportional {
+        gain: f64,
+        setpoint: f64,
+        of: String,
+        /// Index of `of` in `[q, q']`, set by [`Waveform::resolve`] when the run is prepared.
+        #[serde(skip)]
+        index: usize,
+    },
 }
 
 impl Waveform {
+    /// The law's value at time t for a law of time only; a state-dependent law needs
+    /// [`Waveform::at_state`].
     pub fn at(&self, t: f64) -> f64 {
         match *self {
             Waveform::Constant { value } => value,
             Waveform::Sine { amplitude, omega, phase } => amplitude * (omega * t + phase).sin(),
             Waveform::OffsetSine { offset, amplitude, omega, phase } => offset + amplitude * (omega * t + phase).sin(),
+            Waveform::Proportional { .. } => f64::NAN,
         }
+    }
+    /// The law's value at time t and state `y = [q, q']`.
+    pub fn at_state(&self, t: f64, y: &[f64]) -> f64 {
+        match *self {
+            Waveform::Proportional { gain, setpoint, index, .. } => gain * (setpoint - y[index]),
+            _ => self.at(t),
+        }
+    }
+    /// Whether the law reads the state (the engine then maps each RK4 stage's state back).
+    pub fn depends_on_state(&self) -> bool {
+        matches!(self, Waveform::Proportional { .. })
+    }
+    /// Binds a state-dependent law to the state's component names (`names[i]` is `[q, q']`'s
+    /// i-th); the error names the unknown component and the known ones.
+    pub fn resolve(&mut self, names: &[String]) -> Result<(), String> {
+        if let Waveform::Proportional { gain, setpoint, of, index } = self {
+            if !(gain.is_finite() && setpoint.is_finite()) {
+                return Err("proportional law: gain and setpoint must be finite".into());
+            }
+            *index = names
+                .iter()
+                .position(|n| n == of)
+                .ok_or_else(|| format!("proportional law: `of = \"{of}\"` is not a state component (the state: {})", names.join(", ")))?;
+        }
+        Ok(())
     }
 }
 
@@ -147,6 +193,10 @@ pub struct Tolerances {
     /// the system's violation signal).
     #[serde(default)]
     pub violation: Option<Tol>,
+    /// Largest difference between the two sides' located event times [s] (systems with
+    /// located events only, see [`crate::events`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub event_time: Option<Tol>,
 }
 
 impl SystemConfig {
@@ -206,6 +256,9 @@ impl SystemConfig {
             }
         }
         check_samples(&self.sampling)?;
+        for c in &self.reference {
+            c.check(&self.runs).map_err(|e| format!("reference `{}`: {e}", c.quantity))?;
+        }
         for (name, r) in &self.runs {
             if let Some(sm) = &r.sampling {
                 check_samples(sm).map_err(|e| format!("run `{name}`: {e}"))?;
@@ -259,6 +312,11 @@ fn check_tolerances(t: &Tolerances) -> Result<(), String> {
                 return Err("tolerance violation must be a non-negative number with a `why`".into());
             }
         }
+        if let Some(v) = &t.event_time {
+            if !(v.value.is_finite() && v.value >= 0.0) || v.why.trim().is_empty() {
+                return Err("tolerance event_time must be a non-negative number with a `why`".into());
+            }
+        }
         Ok(())
     }
 }
@@ -282,6 +340,7 @@ impl RunConfig {
             l3_floor: pick(&o.l3_floor, &base.l3_floor),
             l4_rel: pick(&o.l4_rel, &base.l4_rel),
             violation: o.violation.clone().or_else(|| base.violation.clone()),
+            event_time: o.event_time.clone().or_else(|| base.event_time.clone()),
         }
     }
 }

@@ -2,6 +2,7 @@
 //! `qpos/qvel`, stepping with the inputs set at every RK4 stage, and the model facts (L0).
 
 use crate::config::Waveform;
+use crate::events::{self, MAX_EVENTS};
 use crate::integrate::{inputs_at, StopFn};
 use crate::system::{BoundParams, DynSystem, JointKind, MAX_X};
 use crate::traj::{Failure, Grid, Side, Trajectory};
@@ -141,15 +142,30 @@ impl<'b> Engine<'b> {
         Ok(Engine { model, map, bound, monitors: sys.monitors().len() })
     }
 
-    /// A data whose control callback writes the inputs at every RK4 stage time.
+    /// A data whose control callback writes the inputs at every RK4 stage time (and, for a
+    /// state-dependent law, from the stage's own `qpos/qvel`, mapped to the notes' state).
     pub fn data<'m>(&'m self, waves: &[Waveform]) -> Result<Data<'m>, HarnessError> {
         let mut data = Data::new(&self.model)?;
-        if !waves.is_empty() {
+        if waves.iter().any(Waveform::depends_on_state) {
+            let waves = waves.to_vec();
+            let ctrl = self.map.ctrl.clone();
+            let nx = 2 * self.map.n();
+            data.set_control(Box::new(move |hook| {
+                let mut y = [0.0; MAX_X];
+                self.bound.from_engine(&self.map, hook.qpos(), hook.qvel(), &mut y[..nx]);
+                let mut u = [0.0; 8];
+                inputs_at(&waves, hook.time(), &y[..nx], &mut u[..waves.len()]);
+                let c = hook.ctrl_mut();
+                for (k, a) in ctrl.iter().enumerate() {
+                    c[*a] = u[k];
+                }
+            }));
+        } else if !waves.is_empty() {
             let waves = waves.to_vec();
             let ctrl = self.map.ctrl.clone();
             data.set_control(Box::new(move |hook| {
                 let mut u = [0.0; 8];
-                inputs_at(&waves, hook.time(), &mut u[..waves.len()]);
+                inputs_at(&waves, hook.time(), &[], &mut u[..waves.len()]);
                 let c = hook.ctrl_mut();
                 for (k, a) in ctrl.iter().enumerate() {
                     c[*a] = u[k];
@@ -222,6 +238,13 @@ impl<'b> Engine<'b> {
         self.record_monitors(&data, &mut traj);
         let per = grid.steps_per_point(h);
         let nsteps = per * grid.n;
+        let located = !stop.events().is_empty();
+        let (mut g0, mut g1) = ([0.0; MAX_EVENTS], [0.0; MAX_EVENTS]);
+        let mut y_prev = [0.0; MAX_X];
+        if located {
+            events::values(stop, y0, &mut g0);
+            y_prev[..nx].copy_from_slice(y0);
+        }
         for step in 1..=nsteps {
             if let Err(e) = data.step() {
                 let t = (step - 1) as f64 * h;
@@ -245,7 +268,29 @@ impl<'b> Engine<'b> {
                 }
                 self.record_monitors(&data, &mut traj);
             }
-            if let Some(ev) = stop(&y[..nx]) {
+            if located {
+                events::values(stop, &y[..nx], &mut g1);
+                if let Some(i) = events::crossed(stop, &g0, &g1) {
+                    let t0 = (step - 1) as f64 * h;
+                    let (mut f0, mut f1) = ([0.0; MAX_X], [0.0; MAX_X]);
+                    // MuJoCo's own derivatives at the step's ends (the run ends here, so the
+                    // data may be moved back to the step's start).
+                    for (t, ys, f) in [(t0, &y_prev, &mut f0), (step as f64 * h, &y, &mut f1)] {
+                        if let Err(e) = self.forward_at(&mut data, t, &ys[..nx]) {
+                            traj.failure = Some(fail(t, e));
+                            return Ok(traj);
+                        }
+                        f[..nx / 2].copy_from_slice(&ys[nx / 2..nx]);
+                        self.read_acc(&data, &mut f[nx / 2..nx]);
+                    }
+                    let s = events::locate(stop, i, &y_prev[..nx], &f0[..nx], &y[..nx], &f1[..nx], h);
+                    traj.stop = Some((t0 + s * h, stop.events()[i].name));
+                    return Ok(traj);
+                }
+                g0 = g1;
+                y_prev[..nx].copy_from_slice(&y[..nx]);
+            }
+            if let Some(ev) = stop.unlocated(&y[..nx]) {
                 traj.stop = Some((step as f64 * h, ev));
                 return Ok(traj);
             }

@@ -2,21 +2,23 @@
 //! inputs evaluated at the same stage times) and a DOP853 reference with dense output.
 
 use crate::config::Waveform;
+use crate::events::{self, StopCheck, MAX_EVENTS};
 use crate::forms::{EvalError, StageFn};
 use crate::system::MAX_X;
 use crate::traj::{Failure, Grid, Side, Trajectory};
 use nalgebra::SVector;
 use std::cell::Cell;
 
-/// Inputs by index, evaluated at time t into a fixed buffer.
-pub fn inputs_at(w: &[Waveform], t: f64, u: &mut [f64]) {
+/// Inputs by index, evaluated at time t and state `y = [q, q']` into a fixed buffer.
+pub fn inputs_at(w: &[Waveform], t: f64, y: &[f64], u: &mut [f64]) {
     for (ui, wi) in u.iter_mut().zip(w) {
-        *ui = wi.at(t);
+        *ui = wi.at_state(t, y);
     }
 }
 
-/// A stop event check on the canonical state `[q, q']`.
-pub type StopFn<'a> = &'a (dyn Fn(&[f64]) -> Option<&'static str> + Sync);
+/// The stop checks on the canonical state `[q, q']`: unlocated, and located events (a plain
+/// closure `|y: &[f64]| -> Option<&'static str>` is one with no located events).
+pub type StopFn<'a> = &'a dyn StopCheck;
 
 /// Classical RK4 at step h, recording on `grid`; the input is evaluated at each stage time, as
 /// MuJoCo's control callback is.
@@ -29,13 +31,19 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
     let mut u = [0.0; 8];
     let u = &mut u[..w.len()];
     traj.push(0.0, &y[..nx]);
+    let located = !stop.events().is_empty();
+    let (mut g0, mut g1) = ([0.0; MAX_EVENTS], [0.0; MAX_EVENTS]);
+    let mut y_prev = [0.0; MAX_X];
+    if located {
+        events::values(stop, &y[..nx], &mut g0);
+    }
     let per = grid.steps_per_point(h);
     let nsteps = per * (grid.len() - 1);
     let fail = |t: f64, e: EvalError| Failure { side: Side::Hand, time: t, message: e.to_string() };
     for step in 0..nsteps {
         let t = step as f64 * h;
         let mut stage = |ts: f64, ys: &[f64], k: &mut [f64]| -> Result<(), EvalError> {
-            inputs_at(w, ts, u);
+            inputs_at(w, ts, ys, u);
             f.eval(ts, ys, u, k)
         };
         let r = (|| {
@@ -57,6 +65,9 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
             traj.failure = Some(fail(t, e));
             return traj;
         }
+        if located {
+            y_prev[..nx].copy_from_slice(&y[..nx]);
+        }
         for i in 0..nx {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
@@ -69,7 +80,21 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
         if (step + 1) % per == 0 {
             traj.push(tn, &y[..nx]);
         }
-        if let Some(ev) = stop(&y[..nx]) {
+        if located {
+            events::values(stop, &y[..nx], &mut g1);
+            if let Some(i) = events::crossed(stop, &g0, &g1) {
+                // k1 is the derivative at the step's start; one more evaluation gives the end's.
+                if let Err(e) = stage(tn, &y[..nx], &mut k4[..nx]) {
+                    traj.failure = Some(fail(tn, e));
+                    return traj;
+                }
+                let s = events::locate(stop, i, &y_prev[..nx], &k1[..nx], &y[..nx], &k4[..nx], h);
+                traj.stop = Some((t + s * h, stop.events()[i].name));
+                return traj;
+            }
+            g0 = g1;
+        }
+        if let Some(ev) = stop.unlocated(&y[..nx]) {
             traj.stop = Some((tn, ev));
             return traj;
         }
@@ -101,7 +126,7 @@ impl ode_solvers::System<f64, V> for RhsRef<'_, '_> {
         let t = y[s.nx];
         let mut u = [0.0; 8];
         let u = &mut u[..s.w.len()];
-        inputs_at(s.w, t, u);
+        inputs_at(s.w, t, &y.as_slice()[..s.nx], u);
         if let Err(e) = s.f.eval(t, &y.as_slice()[..s.nx], u, &mut dy.as_mut_slice()[..s.nx]) {
             let first = s.err.take().unwrap_or((t, e));
             s.err.set(Some(first));
@@ -159,6 +184,18 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f
         traj.steps = stats.accepted_steps as u64;
     }
     let (ts, ys) = solver.results().get();
+    let located = !stop.events().is_empty();
+    let (mut g0, mut g1) = ([0.0; MAX_EVENTS], [0.0; MAX_EVENTS]);
+    let (mut f0, mut f1) = ([0.0; MAX_X], [0.0; MAX_X]);
+    let mut u = [0.0; 8];
+    let u = &mut u[..w.len()];
+    // The derivative at an output point (for the Hermite interpolant between output points).
+    let deriv = |t: f64, ys: &[f64], u: &mut [f64], out: &mut [f64]| {
+        inputs_at(w, t, ys, u);
+        if f.eval(t, ys, u, out).is_err() {
+            out.fill(f64::NAN);
+        }
+    };
     for (k, (t, y)) in ts.iter().zip(ys).enumerate() {
         if k >= grid.len() {
             break;
@@ -169,8 +206,26 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f
         }
         debug_assert!((t - grid.time(k)).abs() < 1e-9 * grid.t_end());
         traj.push(grid.time(k), ys);
+        if located {
+            events::values(stop, ys, &mut g1);
+            if k == 0 {
+                deriv(0.0, ys, u, &mut f1[..nx]);
+            } else if let Some(i) = events::crossed(stop, &g0, &g1) {
+                // Between output points the reference's own interpolant is replaced by the cubic
+                // Hermite one through the points and their derivatives (O(dt^4)).
+                deriv(grid.time(k), ys, u, &mut f1[..nx]);
+                let prev = traj.state(k - 1).to_vec();
+                let s = events::locate(stop, i, &prev, &f0[..nx], ys, &f1[..nx], grid.dt);
+                traj.stop = Some((grid.time(k - 1) + s * grid.dt, stop.events()[i].name));
+                break;
+            } else {
+                deriv(grid.time(k), ys, u, &mut f1[..nx]);
+            }
+            g0 = g1;
+            f0 = f1;
+        }
         if k > 0 {
-            if let Some(ev) = stop(ys) {
+            if let Some(ev) = stop.unlocated(ys) {
                 traj.stop = Some((grid.time(k), ev));
                 break;
             }
@@ -206,10 +261,76 @@ mod tests {
         }
     }
 
+    fn never(_: &[f64]) -> Option<&'static str> {
+        None
+    }
+
+    /// The located event y = 1 on y = 1 - cos t: it happens at t = pi/2.
+    struct ReachesOne;
+    static REACHES_ONE: [events::EventSpec; 1] = [events::EventSpec { name: "y reaches 1", action: events::EventAction::Stop }];
+    impl StopCheck for ReachesOne {
+        fn unlocated(&self, _y: &[f64]) -> Option<&'static str> {
+            None
+        }
+        fn events(&self) -> &[events::EventSpec] {
+            &REACHES_ONE
+        }
+        fn value(&self, _i: usize, y: &[f64]) -> f64 {
+            y[0] - 1.0
+        }
+    }
+
+    #[test]
+    fn located_events_find_the_analytic_crossing_time_on_both_integrators() {
+        // 1 - cos t = 1 at t = pi/2 = 1.5707963...; the step holding it (h = 0.01) is
+        // [1.57, 1.58]. RK4's state error at h = 0.01 is ~1e-10 and the Hermite interpolant's
+        // O(h^4) = 1e-8 / 384 of y'''' = cos t: the located time is within 1e-9 of pi/2.
+        let g = Grid::new(4.0, &[0.01], 100).unwrap();
+        let t = rk4(&Forced, &[], &[0.0, 0.0], &g, 0.01, &ReachesOne);
+        let (ts, ev) = t.stop.unwrap();
+        assert_eq!(ev, "y reaches 1");
+        assert!((ts - std::f64::consts::FRAC_PI_2).abs() < 1e-9, "rk4: {ts}");
+        // The reference locates between output points (dt = 0.04): O(dt^4) / 384 = 7e-9.
+        let r = reference(&Forced, &[], &[0.0, 0.0], &g, 0.01, &ReachesOne);
+        let (tr, _) = r.stop.unwrap();
+        assert!((tr - std::f64::consts::FRAC_PI_2).abs() < 2e-8, "reference: {tr}");
+        assert!(r.failure.is_none() && t.failure.is_none());
+        // Without a located event the run would end a step later, unlocated.
+        let u = rk4(&Forced, &[], &[0.0, 0.0], &g, 0.01, &|y: &[f64]| (y[0] >= 1.0).then_some("y > 1"));
+        assert!((u.stop.unwrap().0 - 1.58).abs() < 1e-12);
+    }
+
+    /// y'' = u with u = -2 (y' - 1): a proportional speed controller driving y' to 1 from rest,
+    /// y' = 1 - exp(-2 t), evaluated from each stage's state.
+    struct Driven;
+    impl StageFn for Driven {
+        fn eval(&self, _t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
+            dy[0] = y[1];
+            dy[1] = u[0];
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn state_feedback_inputs_are_evaluated_at_every_stage() {
+        let mut w = Waveform::Proportional { gain: 2.0, setpoint: 1.0, of: "x'".into(), index: 0 };
+        assert!(w.resolve(&["x".into()]).is_err(), "an unknown component is refused");
+        w.resolve(&["x".into(), "x'".into()]).unwrap();
+        let g = Grid::new(3.0, &[0.01], 100).unwrap();
+        let t = rk4(&Driven, std::slice::from_ref(&w), &[0.0, 0.0], &g, 0.01, &never);
+        let r = reference(&Driven, std::slice::from_ref(&w), &[0.0, 0.0], &g, 0.01, &never);
+        for k in 0..g.len() {
+            let exact = 1.0 - (-2.0 * g.time(k)).exp();
+            // RK4 at h = 0.01 on a rate of 2/s: (2h)^4 / 120 = 1.3e-9 per unit time at most.
+            assert!((t.state(k)[1] - exact).abs() < 1e-9, "rk4 at {}", g.time(k));
+            assert!((r.state(k)[1] - exact).abs() < 1e-10, "reference at {}", g.time(k));
+        }
+    }
+
     #[test]
     fn reference_is_exact_for_time_dependent_right_hand_sides() {
         let g = Grid::new(4.0, &[0.01], 100).unwrap();
-        let r = reference(&Forced, &[], &[0.0, 0.0], &g, 0.01, &|_| None);
+        let r = reference(&Forced, &[], &[0.0, 0.0], &g, 0.01, &never);
         assert_eq!(r.len(), g.len());
         for k in 0..r.len() {
             let t = g.time(k);
@@ -221,7 +342,7 @@ mod tests {
     fn rk4_converges_at_fourth_order_with_stage_time_inputs() {
         let g = Grid::new(4.0, &[0.08, 0.04, 0.02], 50).unwrap();
         let err = |h: f64| {
-            let t = rk4(&Forced, &[], &[0.0, 0.0], &g, h, &|_| None);
+            let t = rk4(&Forced, &[], &[0.0, 0.0], &g, h, &never);
             (0..t.len()).map(|k| (t.state(k)[0] - (1.0 - g.time(k).cos())).abs()).fold(0.0, f64::max)
         };
         let e: Vec<f64> = [0.08, 0.04, 0.02].iter().map(|h| err(*h)).collect();
@@ -232,7 +353,7 @@ mod tests {
     #[test]
     fn stop_event_ends_the_run() {
         let g = Grid::new(4.0, &[0.01], 100).unwrap();
-        let t = rk4(&Forced, &[], &[0.0, 0.0], &g, 0.01, &|y| (y[0] > 1.0).then_some("y > 1"));
+        let t = rk4(&Forced, &[], &[0.0, 0.0], &g, 0.01, &|y: &[f64]| (y[0] > 1.0).then_some("y > 1"));
         let (ts, ev) = t.stop.unwrap();
         // 1 - cos t = 1 at t = pi/2; the step that crosses it ends the run.
         assert!((ts - std::f64::consts::FRAC_PI_2).abs() <= 0.01, "{ts}");

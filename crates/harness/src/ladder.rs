@@ -24,6 +24,8 @@ pub const GRID_POINTS: usize = 1000;
 pub struct RunOutcome {
     pub info: RunInfo,
     pub rows: Vec<ResultRow>,
+    /// The printed results this run reproduces (see [`crate::reference`]).
+    pub references: Vec<crate::reference::ReferenceRow>,
 }
 
 /// Names of the canonical state's components: `q` then `q'`.
@@ -57,11 +59,15 @@ fn waveforms(sys: &dyn DynSystem, run: &RunConfig) -> Result<Vec<Waveform>, Stri
     if let Some(extra) = run.inputs.keys().find(|k| !sys.inputs().iter().any(|i| i.name == k.as_str())) {
         return Err(format!("input `{extra}` is not an input of this system"));
     }
-    Ok(sys
-        .inputs()
+    let names = state_names(sys);
+    sys.inputs()
         .iter()
-        .map(|i| run.inputs.get(i.name).copied().unwrap_or(Waveform::Constant { value: 0.0 }))
-        .collect())
+        .map(|i| {
+            let mut w = run.inputs.get(i.name).cloned().unwrap_or(Waveform::Constant { value: 0.0 });
+            w.resolve(&names).map_err(|e| format!("input `{}`: {e}", i.name))?;
+            Ok(w)
+        })
+        .collect()
 }
 
 fn check_sampling(sys: &dyn DynSystem, s: &Sampling) -> Result<(), String> {
@@ -134,7 +140,7 @@ pub fn validate_run(
         .map(|h| Engine::load(sys, &*bound, mjcf, *h))
         .collect::<Result<Vec<_>, _>>()?;
     let n = sys.coords().len();
-    let stop = |y: &[f64]| bound.stop_event(&y[..n], &y[n..]);
+    let stop = crate::events::SystemStops { bound: &*bound, events: sys.events(), n };
     let stages = bound.stages();
     // The hand integrations need nothing from the engine: run both sides at once, so the cores
     // stay busy while the longest engine rung steps.
@@ -163,6 +169,15 @@ pub fn validate_run(
     let i_run = 0;
     let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum();
     let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run] };
+    let names = state_names(sys);
+    let hand_trajs: Vec<(&str, &Trajectory)> = stages.iter().zip(&hands).map(|(st, h)| (st.name, &h.rk4)).collect();
+    let references = cfg
+        .reference
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.run == run_name)
+        .map(|(k, c)| crate::reference::evaluate(sys.id(), k, c, &names, run.horizon, &trajs[i_run], &hand_trajs))
+        .collect();
     let rows: Vec<ResultRow> = stages
         .par_iter()
         .zip(&hands)
@@ -190,7 +205,7 @@ pub fn validate_run(
         grid_dt: grid.dt,
         ladder_grid_dt: coarse.dt,
         conservative: run.conservative,
-        inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(waves.iter().copied()).collect(),
+        inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(waves.iter().cloned()).collect(),
         engine_steps,
         facts: ModelFacts::read(&engines[i_run].model),
         engine_energy_drift: if run.conservative { energy_drift } else { vec![] },
@@ -198,7 +213,7 @@ pub fn validate_run(
         engine_failure: trajs.iter().find_map(|t| t.failure.clone()),
         tolerances: tol.clone(),
     };
-    Ok(RunOutcome { info, rows })
+    Ok(RunOutcome { info, rows, references })
 }
 
 /// Relative energy drift of a recorded engine trajectory: max |E - E0| over the energy scale.
@@ -251,6 +266,10 @@ fn judge(c: &Ctx, st: &BoundStage, hand: &Hand, eng: &Trajectory, ladder: &[f64]
     let hand = &hand.rk4;
     let mut l2 = level2(c, hand, eng);
     l2.monitors = monitors(c, &*st.f, hand, eng);
+    l2.event = crate::events::compare(c.sys.events(), hand.stop, eng.stop, refr.stop, c.tol.event_time.as_ref().map(|t| t.value));
+    if l2.event.as_ref().is_some_and(|e| !e.pass) {
+        l2.pass = false;
+    }
     row.series = Some(series(c, hand, eng, &l2));
     let l3 = level3(c, refr, ladder, hs, trajs, &eng.scales());
     let l4 = if c.run.conservative { Some(level4(c, refr)) } else { None };
@@ -312,7 +331,7 @@ fn level1(c: &Ctx, f: &dyn StageFn) -> L1 {
         }
         eng[..n].copy_from_slice(&y[n..nx]);
         c.engine.read_acc(&data, &mut eng[n..nx]);
-        inputs_at(c.waves, t, &mut u[..c.waves.len()]);
+        inputs_at(c.waves, t, &y[..nx], &mut u[..c.waves.len()]);
         if let Err(e) = f.eval(t, &y[..nx], &u[..c.waves.len()], &mut dy[..nx]) {
             let at: Vec<String> = state_names(sys).iter().zip(&y[..nx]).map(|(k, v)| format!("{k} = {v:.6}")).collect();
             error = Some(format!("stage cannot be evaluated at t = {t:.6}, {}: {e}", at.join(", ")));
@@ -385,6 +404,7 @@ fn level2(c: &Ctx, hand: &Trajectory, eng: &Trajectory) -> L2 {
         engine_failure: eng.failure.clone(),
         violation,
         monitors: vec![],
+        event: None,
     }
 }
 
@@ -401,7 +421,7 @@ fn monitors(c: &Ctx, f: &dyn StageFn, hand: &Trajectory, eng: &Trajectory) -> Ve
     let mut vals = Vec::with_capacity(points * m);
     let (mut dy, mut u, mut out) = ([0.0; MAX_X], [0.0; 8], [0.0; 8]);
     for k in 0..points {
-        inputs_at(c.waves, hand.t[k], &mut u[..c.waves.len()]);
+        inputs_at(c.waves, hand.t[k], hand.state(k), &mut u[..c.waves.len()]);
         if f.eval(hand.t[k], hand.state(k), &u[..c.waves.len()], &mut dy[..nx]).is_err() {
             dy[..nx].fill(f64::NAN);
         }
@@ -451,7 +471,10 @@ fn level3(c: &Ctx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Traje
             };
             let comps = compare(&names, t, &refr, scales, 0.0, 0.0, false);
             let worst = comps.iter().max_by(|a, b| a.max_rel.total_cmp(&b.max_rel));
-            let complete = t.failure.is_none() && refr.failure.is_none() && t.len() == refr.len();
+            // A run both sides end at the same stop event may end on neighbouring output points
+            // (the event falls on either side of one): compare the points they share.
+            let same_stop = t.stop.is_some() && t.stop.map(|s| s.1) == refr.stop.map(|s| s.1) && t.len().abs_diff(refr.len()) <= 1;
+            let complete = t.failure.is_none() && refr.failure.is_none() && (t.len() == refr.len() || same_stop);
             Rung {
                 h: *h,
                 max_rel_error: if complete { worst.map(|w| w.max_rel).unwrap_or(0.0) } else { f64::INFINITY },

@@ -9,11 +9,13 @@
 pub mod baseline;
 pub mod config;
 pub mod engine;
+pub mod events;
 pub mod forms;
 pub mod html;
 pub mod integrate;
 pub mod ladder;
 pub mod metrics;
+pub mod reference;
 pub mod report;
 pub mod system;
 pub mod traj;
@@ -60,6 +62,8 @@ pub struct SystemOutcome {
     pub rows: Vec<ResultRow>,
     pub runs: Vec<RunInfo>,
     pub errors: Vec<InputError>,
+    /// The printed results the system declares, beside the suite's values.
+    pub references: Vec<reference::ReferenceRow>,
 }
 
 /// Validates one system; a bad input ends only the run (or system) it belongs to, and a panic
@@ -102,11 +106,13 @@ fn validate_inner(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
             Ok(o) => {
                 out.rows.extend(o.rows);
                 out.runs.push(o.info);
+                out.references.extend(o.references);
             }
             Err(HarnessError::Input { file, message }) => out.errors.push(err(&file, message)),
             Err(e) => out.errors.push(err(&mjcf, e.to_string())),
         }
     }
+    out.references.sort_by_key(|r| r.order);
     // A broken model fails every run the same way: say it once.
     let mut seen = std::collections::BTreeSet::new();
     out.errors.retain(|e| seen.insert((e.file.clone(), e.message.clone())));
@@ -133,12 +139,14 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
         results: vec![],
         runs: vec![],
         errors: vec![],
+        references: vec![],
     };
     for (s, o) in systems.iter().zip(outcomes) {
         summary.systems.push(report::chain(s.id(), s.title(), &s.stage_names(), &o.rows));
         summary.results.extend(o.rows);
         summary.runs.extend(o.runs);
         summary.errors.extend(o.errors);
+        summary.references.extend(o.references);
     }
     summary
 }

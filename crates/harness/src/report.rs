@@ -194,6 +194,9 @@ pub struct L2 {
     pub violation: Option<Violation>,
     /// Watched quantities (a contact's normal force) and when each changes sign, on each side.
     pub monitors: Vec<Monitor>,
+    /// A located event the run ended at, with both sides' times (systems with events only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub event: Option<crate::events::EventTimes>,
 }
 
 /// A watched quantity along the run: its range and the times it changes sign on each side
@@ -249,6 +252,9 @@ impl L2 {
         if self.hand_stop.as_ref().map(|s| &s.1) != self.engine_stop.as_ref().map(|s| &s.1) {
             return Some("stop event".into());
         }
+        if self.event.as_ref().is_some_and(|e| !e.pass) {
+            return Some("event time".into());
+        }
         worst_failing(&self.components).map(|c| c.component.clone())
     }
     pub fn reason(&self) -> Option<String> {
@@ -260,6 +266,12 @@ impl L2 {
                 Some(t) => format!("constraint violation {:.3e} > tolerance {t:.3e}", v.max_abs),
                 None => "the model reports a constraint violation but the data file gives no `violation` tolerance".into(),
             });
+        }
+        if let Some(e) = self.event.as_ref().filter(|e| !e.pass && self.hand_stop.as_ref().map(|s| &s.1) == self.engine_stop.as_ref().map(|s| &s.1)) {
+            return Some(format!(
+                "event \"{}\": hand t = {:?}, engine t = {:?}, difference {:?} s > tolerance {:?} s",
+                e.name, e.hand, e.engine, e.difference, e.tolerance
+            ));
         }
         if let Some(c) = worst_failing(&self.components) {
             return Some(format!(
@@ -383,6 +395,9 @@ pub struct Summary {
     pub results: Vec<ResultRow>,
     pub runs: Vec<RunInfo>,
     pub errors: Vec<InputError>,
+    /// The results the notes print beside the suite's (systems that declare them).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub references: Vec<crate::reference::ReferenceRow>,
 }
 
 /// The stage chain of a system from its rows (stages in derivation order).
@@ -516,6 +531,7 @@ pub fn to_markdown(s: &Summary) -> String {
             }
         }
     }
+    o.push_str(&crate::reference::markdown(&s.references));
     if !s.errors.is_empty() {
         let _ = writeln!(o, "\n## Inputs that could not be validated\n\n| system | file | problem |\n|---|---|---|");
         for e in &s.errors {

@@ -6,6 +6,7 @@
 use crate::config::ParamTable;
 use crate::engine::EngineMap;
 use crate::forms::{Form, StageFn};
+use crate::events::EventSpec;
 use crate::HarnessError;
 use mujoco::Model;
 use serde::de::DeserializeOwned;
@@ -118,6 +119,15 @@ pub trait System: Send + Sync + 'static {
     fn stop_event(&self, _p: &Self::Params, _q: &[f64], _qd: &[f64]) -> Option<&'static str> {
         None
     }
+    /// Located events (see [`crate::events`]): each happens where its `event_value` crosses
+    /// zero from below, found to within the step on both sides.
+    fn events(&self) -> &'static [EventSpec] {
+        &[]
+    }
+    /// g of located event `i` at the notes' state (negative before the event).
+    fn event_value(&self, _p: &Self::Params, _i: usize, _q: &[f64], _qd: &[f64]) -> f64 {
+        f64::NAN
+    }
     /// The stages in derivation order.
     fn stages(&self) -> Vec<Stage<Self::Params>>;
     /// MJCF joints beyond the coordinates' own (see [`EngineJoint`]).
@@ -175,6 +185,7 @@ pub trait DynSystem: Send + Sync {
     fn inputs(&self) -> &'static [Input];
     fn extra_joints(&self) -> &'static [EngineJoint];
     fn monitors(&self) -> &'static [&'static str];
+    fn events(&self) -> &'static [EventSpec];
     fn stage_names(&self) -> Vec<&'static str>;
     /// Parses and checks one parameter set, returning a handle the other calls take.
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
@@ -191,6 +202,7 @@ pub trait BoundParams: Send + Sync {
     fn monitor_hand(&self, y: &[f64], qdd: &[f64], out: &mut [f64]);
     fn monitor_engine(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
+    fn event_value(&self, i: usize, q: &[f64], qd: &[f64]) -> f64;
     fn stages(&self) -> Vec<BoundStage<'_>>;
 }
 
@@ -223,6 +235,9 @@ impl<S: System> BoundParams for Bound<'_, S> {
     }
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str> {
         self.sys.stop_event(&self.p, q, qd)
+    }
+    fn event_value(&self, i: usize, q: &[f64], qd: &[f64]) -> f64 {
+        self.sys.event_value(&self.p, i, q, qd)
     }
     fn stages(&self) -> Vec<BoundStage<'_>> {
         let n = self.sys.coords().len();
@@ -263,6 +278,9 @@ impl<S: System> DynSystem for S {
     }
     fn monitors(&self) -> &'static [&'static str] {
         System::monitors(self)
+    }
+    fn events(&self) -> &'static [EventSpec] {
+        System::events(self)
     }
     fn stage_names(&self) -> Vec<&'static str> {
         System::stages(self).iter().map(|s| s.name).collect()

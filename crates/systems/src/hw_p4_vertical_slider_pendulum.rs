@@ -297,7 +297,7 @@ mod tests {
         let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("hw_p4_vertical_slider_pendulum.toml")).unwrap();
         let run = &cfg.runs["run_b"];
         let p: Params = cfg.params[&run.params].clone().try_into().unwrap();
-        let w = run.inputs["F"];
+        let w = &run.inputs["F"];
         for t in [0.0, 0.3, 1.7, 2.9] {
             assert!((w.at(t) - ((p.M + p.m) * p.g + 4.0 * (3.0 * t).sin())).abs() < 1e-12, "t = {t}");
         }
