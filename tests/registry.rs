@@ -102,6 +102,18 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert_eq!(fell.status, xval::reference::Status::Reproduced);
     let f: Vec<f64> = refs.iter().filter(|r| r.quantity.contains("zero crossings")).map(|r| r.suite.unwrap()).collect();
     assert!(f.windows(2).all(|w| w[1] < w[0]), "the frequency falls as w_des grows (10433-10437): {f:?}");
+    // lab3: eq. (7) prints the spring factor as sqrt(..) - R sin th + x; the energies, eq. (4)/(8) and the listing agree.
+    for run in ["A_soft_spinup", "B_stiff_spinup", "C_coast"] {
+        for st in ["explicit", "state.original", "state"] {
+            let r = row("lab3", st, run);
+            assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::report::Level::L1), Some("th''")), "lab3 {st} {run}");
+        }
+        for st in ["energy", "coupled", "code", "project"] {
+            assert_eq!(row("lab3", st, run).verdict, Verdict::Agrees, "lab3 {st} {run}");
+        }
+    }
+    let ev = row("lab3", "code", "A_soft_spinup").l2.unwrap().event.expect("the spin-up ends at 5000 rpm");
+    assert!(ev.pass, "{ev:?}");
     let l3 = row("lab1", "explicit", "run_b").l3.unwrap();
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();

@@ -10,6 +10,7 @@ pub mod hw_p3_cart_elastic_pendulum;
 pub mod hw_p4_vertical_slider_pendulum;
 pub mod lab1_spring_pendulum;
 pub mod lab2_slotted_disk;
+pub mod lab3_crank_piston;
 pub mod fin_p1_slider_pendulum_chord_spring;
 pub mod mid_p1_cart_on_circle_pendulum;
 pub mod hw_p5_cart_rolling_cylinder;
@@ -30,6 +31,7 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &mid_p2_rolling_disk_slot_spring::SYSTEM,
         &fin_p1_slider_pendulum_chord_spring::SYSTEM,
         &lab2_slotted_disk::SYSTEM,
+        &lab3_crank_piston::SYSTEM,
     ]
 }
 

@@ -1,0 +1,396 @@
+//! `lab3_crank_piston`: an in-line slider-crank whose massless rod drives a piston through a
+//! Karnopp–Margolis spring/damper link (notes §4.3, lines 10473–12589; spec `lab3_crank_piston.md`).
+//!
+//! Coordinates: th, the flywheel angle (pin at (R sin th, R cos th), so th = 0 puts the crank
+//! perpendicular to the axis), and x, the piston's absolute position along the axis from O. The
+//! rod end is at f(th) = R sin th + sqrt(L^2 - R^2 cos^2 th) (10622–10627) and the link's
+//! extension is Delta = x - f(th). The notes' state is x = [th, x, th', x'] (11064–11085).
+//!
+//! Stages: the notes' energies (T, V, Q, 10622–10981), the coupled EQM (4) and (8) with (5) and
+//! (6) substituted, the explicit eqs. (7) and (9), the two state displays and the listing's `rhs`.
+//! Eq. (7) prints the spring term's factor as `( sqrt(L^2 - R^2 cos^2 th) - R sin th + x )`
+//! (10876–10926), which is x - R sin th + sqrt(..); the energy and eq. (4) give k (x - f(th)) f'
+//! with x - f(th) = x - R sin th - sqrt(..). The listing's `rhs` has `(-y-R*sin(x(1)) + x(2))`.
+//! The `project` stage is eq. (7) re-derived from eq. (4): I th'' = tau + k (x - f) f' + F_d f',
+//! with f' = R cos th (1 + R sin th / sqrt(..)) (eq. 5) and F_d = b (x' - f' th') (eq. 6), and
+//! eq. (9) for x'', which the suite re-derives the same way and finds as printed.
+//!
+//! The engine model carries an EPS = 1e-5 kg rod and slider and a stiff but soft `connect`
+//! (see the MJCF file): both perturb the accelerations at about 1e-4 relative, which the
+//! tolerances allow for. The torque cut-off at 5000 rpm (a latch: tau = 0 for the rest of the
+//! run) is not implemented: the spin-up runs end at the located event "5000 rpm reached", which
+//! is what the notes' "5000 RPM was reached at about 0.5 seconds" needs.
+
+use serde::Deserialize;
+use xval::engine::{edit, EngineMap};
+use xval::events::{EventAction, EventSpec};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::system::EngineJoint;
+
+pub struct Lab3;
+pub static SYSTEM: Lab3 = Lab3;
+
+/// Mass of the engine model's rod and of its slider (the notes' massless rod end) [kg].
+pub const EPS: f64 = 1e-5;
+
+/// One parameter set: the listing's inputs (11596–11628); everything else is derived as it does.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)] // the notes' symbols
+pub struct Params {
+    /// Cylinder volume [m^3] (`500*0.000001`).
+    pub V: f64,
+    /// Piston diameter [m] (`3*.0254`).
+    pub D_p: f64,
+    /// L / R (the listing's `data.L=3*data.R`; the handout's R/L = 0.75 gives 1/0.75).
+    pub L_over_R: f64,
+    /// Flywheel mass [kg] (GUI `mfwTag`).
+    pub M: f64,
+    /// Spring frequency [Hz] (GUI `fTag`).
+    pub f_n: f64,
+    /// Damping ratio (GUI `zetaTag`).
+    pub zeta: f64,
+    /// Cut-off speed [rpm] (GUI `rpmTag`).
+    pub max_rpm: f64,
+}
+
+/// The derived quantities, as the listing computes them (11602–11623).
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy)]
+pub struct Derived {
+    pub R: f64,
+    pub L: f64,
+    pub I: f64,
+    pub m: f64,
+    pub k: f64,
+    pub b: f64,
+}
+
+impl Params {
+    pub fn derived(&self) -> Derived {
+        let ap = std::f64::consts::PI / 4.0 * self.D_p.powi(2);
+        let stroke = self.V / ap;
+        let r = stroke / 2.0;
+        let l = self.L_over_R * r;
+        let i = self.M * r * r / 2.0;
+        let m = 0.25 * i / r.powi(2);
+        let omega = 2.0 * std::f64::consts::PI * self.f_n;
+        Derived { R: r, L: l, I: i, m, k: m * omega.powi(2), b: 2.0 * self.zeta * omega * m }
+    }
+}
+
+/// f(th) and f'(th) (10625–10627, eq. 5).
+fn f_and_df(d: &Derived, th: f64) -> (f64, f64) {
+    let y = (d.L.powi(2) - d.R.powi(2) * th.cos().powi(2)).sqrt();
+    (d.R * th.sin() + y, d.R * th.cos() + d.R.powi(2) * th.cos() * th.sin() / y)
+}
+
+static COORDS: [Coord; 2] = [
+    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" },
+    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m" },
+];
+
+/// x1 = th, x2 = x, x3 = th', x4 = x' (11064–11085).
+static STATE: [Slot; 4] = [Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)];
+
+static INPUTS: [Input; 1] = [Input { name: "tau", actuator: "tau" }];
+
+static EXTRA: [EngineJoint; 2] = [EngineJoint { joint: "phi", kind: JointKind::Hinge }, EngineJoint { joint: "xe", kind: JointKind::Slide }];
+
+static EVENTS: [EventSpec; 1] = [EventSpec { name: "5000 rpm reached", action: EventAction::Stop }];
+
+impl System for Lab3 {
+    type Params = Params;
+    fn id(&self) -> &'static str {
+        "lab3_crank_piston"
+    }
+    fn title(&self) -> &'static str {
+        "Slider-crank with a Karnopp-Margolis spring/damper piston link (Lab 3)"
+    }
+    fn coords(&self) -> &'static [Coord] {
+        &COORDS
+    }
+    fn state_order(&self) -> &'static [Slot] {
+        &STATE
+    }
+    fn inputs(&self) -> &'static [Input] {
+        &INPUTS
+    }
+    fn extra_joints(&self) -> &'static [EngineJoint] {
+        &EXTRA
+    }
+    fn check_params(&self, p: &Params) -> Result<(), String> {
+        for (name, v) in [("V", p.V), ("D_p", p.D_p), ("M", p.M), ("f_n", p.f_n), ("max_rpm", p.max_rpm)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be positive, got {v}"));
+            }
+        }
+        if !(p.L_over_R.is_finite() && p.L_over_R > 1.0) {
+            return Err(format!("L_over_R must exceed 1 (the rod must reach the axis at every angle), got {}", p.L_over_R));
+        }
+        if !(p.zeta.is_finite() && p.zeta >= 0.0) {
+            return Err(format!("zeta must be non-negative, got {}", p.zeta));
+        }
+        Ok(())
+    }
+    fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
+        let d = p.derived();
+        let s = (d.L.powi(2) - d.R.powi(2)).sqrt();
+        let missing = |what: &str| HarnessError::Model(format!("no {what} in the model"));
+        edit::body_mass(m, "flywheel", p.M)?;
+        edit::body_inertia(m, "flywheel", [d.I / 2.0, d.I / 2.0, d.I])?;
+        edit::body_mass(m, "rod", EPS)?;
+        edit::body_ipos(m, "rod", [s / 2.0, -d.R / 2.0, 0.0])?;
+        let ir = EPS * d.L.powi(2) / 12.0;
+        edit::body_inertia(m, "rod", [ir, ir, ir])?;
+        edit::body_mass(m, "slider", EPS)?;
+        edit::body_mass(m, "piston", d.m)?;
+        // The reference configuration th = phi = 0 for this geometry.
+        for (body, pos) in [("rod", [0.0, d.R, 0.0]), ("slider", [s, 0.0, 0.0]), ("piston", [s, 0.0, 0.0])] {
+            let b = m.body_id(body).ok_or_else(|| missing(&format!("body `{body}`")))?;
+            m.body_pos_mut()[b] = pos;
+        }
+        for j in ["xe", "x"] {
+            let id = m.joint_id(j).ok_or_else(|| missing(&format!("joint `{j}`")))?;
+            let adr = m.jnt_qposadr(id);
+            m.qpos0_mut()[adr] = s;
+        }
+        let e = m.equality_id("rod_end").ok_or_else(|| missing("equality `rod_end`"))?;
+        let data = &mut m.eq_data_mut()[e];
+        data[..6].copy_from_slice(&[s, -d.R, 0.0, 0.0, 0.0, 0.0]);
+        edit::tendon_spring(m, "link", d.k, 0.0)?;
+        let t = m.tendon_id("link").ok_or_else(|| missing("tendon `link`"))?;
+        m.tendon_damping_mut()[t] = d.b;
+        edit::gravity(m, 0.0);
+        Ok(())
+    }
+    /// The rod angle and rod end from th, at position and velocity level (spec "Initial state").
+    fn to_engine(&self, p: &Params, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
+        let d = p.derived();
+        map.write_coords(y, qpos, qvel);
+        let (th, thd) = (y[0], y[2]);
+        let root = (d.L.powi(2) - d.R.powi(2) * th.cos().powi(2)).sqrt();
+        let (f, df) = f_and_df(&d, th);
+        qpos[map.extra_qpos[0]] = (d.R * th.cos() / d.L).asin() - (d.R / d.L).asin() - th;
+        qvel[map.extra_dof[0]] = -(1.0 + d.R * th.sin() / root) * thd;
+        qpos[map.extra_qpos[1]] = f;
+        qvel[map.extra_dof[1]] = df * thd;
+    }
+    /// The linkage error x_e - f(th) [m].
+    fn violation(&self, p: &Params, map: &EngineMap, qpos: &[f64], _qvel: &[f64]) -> Option<f64> {
+        let (f, _) = f_and_df(&p.derived(), qpos[map.qpos[0]]);
+        Some(qpos[map.extra_qpos[1]] - f)
+    }
+    fn events(&self) -> &'static [EventSpec] {
+        &EVENTS
+    }
+    /// `x(3)/(2*pi)*60>data.maxRPM` (12004): g = th' 60 / (2 pi) - maxRPM.
+    fn event_value(&self, p: &Params, _i: usize, _q: &[f64], qd: &[f64]) -> f64 {
+        qd[0] / (2.0 * std::f64::consts::PI) * 60.0 - p.max_rpm
+    }
+    fn stages(&self) -> Vec<Stage<Params>> {
+        vec![
+            Stage {
+                name: "energy",
+                kind: StageKind::Energy,
+                seed_lines: "10622-10703 (T, V), 10755-10783 (Q_th), 10964-10981 (Q_x), eqs. 2, 5, 6",
+                note: "T = I th'^2/2 + m x'^2/2, V = k (x - f(th))^2/2, Q_th = tau + F_d f', Q_x = -F_d",
+                form: Form::energy(NotesEnergy),
+            },
+            Stage {
+                name: "coupled",
+                kind: StageKind::Coupled,
+                seed_lines: "10836-10875 (eq. 4 with 5, 6), 10995-11025 (eq. 8 with f, f')",
+                note: "the EQM for th and x with f and df/dth substituted",
+                form: Form::Coupled(coupled),
+            },
+            Stage {
+                name: "explicit",
+                kind: StageKind::Explicit,
+                seed_lines: "10876-10926 (eq. 7), 11026-11058 (eq. 9)",
+                note: "the final EQM (7) and (9) as printed",
+                form: Form::Explicit(explicit),
+            },
+            Stage {
+                name: "state.original",
+                kind: StageKind::State,
+                seed_lines: "11112-11182",
+                note: "the state form's first display, in th and x",
+                form: Form::State(state_original),
+            },
+            Stage {
+                name: "state",
+                kind: StageKind::State,
+                seed_lines: "11184-11249",
+                note: "the state form's second display, in x1..x4 (b R / I read as in eq. 7)",
+                form: Form::State(state),
+            },
+            Stage {
+                name: "code",
+                kind: StageKind::Code,
+                seed_lines: "11991-12022 (rhs), 12332-12337 (f), 11596-11628 (data)",
+                note: "the listing's `rhs`, with `tao` the run's torque",
+                form: Form::State(code),
+            },
+            Stage {
+                name: "project",
+                kind: StageKind::Project,
+                seed_lines: "10790-10796 (eq. 4), 10798-10834 (eqs. 5, 6); 11026-11058 (eq. 9)",
+                note: "eq. (7) re-derived from eq. (4): the spring factor is x - R sin th - sqrt(L^2 - R^2 cos^2 th)",
+                form: Form::Explicit(project),
+            },
+        ]
+    }
+}
+
+/// ```text
+/// f(th) = R sin(th) + sqrt(L^2 - R^2 cos^2(th))                           10625-10627
+/// T = 1/2 I th'^2 + 1/2 m x'^2                                            10667-10674
+/// V = 1/2 k (x - f(th))^2                                                 10678-10686
+/// F_d = b ( x' - (d f(th)/d th) th' )                                     (2), (6)
+/// d f(th)/dth = R cos(th) + R^2 cos(th) sin(th) / sqrt(L^2 - R^2 cos^2(th))   (5)
+/// Q_th = tau + F_d d f(th)/dth                                            10755-10783
+/// Q_x = -b ( x' - (d f(th)/dth) th' )                                     10971-10981
+/// ```
+struct NotesEnergy;
+
+impl Energy<Params> for NotesEnergy {
+    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, _q: &[D], qd: &[D]) -> D {
+        let d = p.derived();
+        qd[0] * qd[0] * (0.5 * d.I) + qd[1] * qd[1] * (0.5 * d.m)
+    }
+    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+        let d = p.derived();
+        let f = q[0].sin() * d.R + (q[0].cos() * q[0].cos() * (-d.R * d.R) + d.L * d.L).sqrt();
+        let delta = q[1] - f;
+        delta * delta * (0.5 * d.k)
+    }
+    fn generalized_force(&self, p: &Params, s: &At, qf: &mut [f64]) {
+        let d = p.derived();
+        let (_, df) = f_and_df(&d, s.q[0]);
+        let fd = d.b * (s.qd[1] - df * s.qd[0]);
+        qf[0] = s.u[0] + fd * df;
+        qf[1] = -fd;
+    }
+}
+
+/// ```text
+/// I th'' - k (x - f(th)) ( R cos(th) + R^2 cos(th) sin(th) / sqrt(L^2 - R^2 cos^2(th)) )
+///     = tau + ( b ( x' - ( R cos(th) + R^2 cos(th) sin(th) / sqrt(..) ) th' ) ) ( R cos(th) + R^2 cos(th) sin(th) / sqrt(..) )
+///                                                                           10836-10875
+/// m x'' + k ( x - ( R sin(th) + sqrt(L^2 - R^2 cos^2(th)) ) )
+///     = -b ( x' - ( R cos(th) + R^2 cos(th) sin(th) / sqrt(..) ) th' )     10995-11025
+/// ```
+fn coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+    let d = p.derived();
+    let (rr, l, i, m, k, b) = (d.R, d.L, d.I, d.m, d.k, d.b);
+    let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
+    let root = (l.powi(2) - rr.powi(2) * th.cos().powi(2)).sqrt();
+    let df = rr * th.cos() + rr.powi(2) * th.cos() * th.sin() / root;
+    let f = rr * th.sin() + root;
+    r[0] = i * qdd[0] - k * (x - f) * df - (tau + (b * (xd - df * thd)) * df);
+    r[1] = m * qdd[1] + k * (x - (rr * th.sin() + root)) + b * (xd - df * thd);
+}
+
+/// ```text
+/// th'' = tau/I
+///      + (k R / I) cos(th) ( 1 + R sin(th) / sqrt(..) ) ( sqrt(..) - R sin(th) + x )
+///      + (b R / I) cos(th) ( 1 + R sin(th) / sqrt(..) ) ( x' - R cos(th) ( 1 + R sin(th) / sqrt(..) ) th' )   (7)
+/// x'' = k sqrt(..) / m + k R sin(th) / m - k x / m - b x' / m + b R th' cos(th) / m
+///     + b th' R^2 cos(th) sin(th) / ( m sqrt(..) )                                                          (9)
+/// ```
+fn explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+    let d = p.derived();
+    let (rr, l, i, k, b) = (d.R, d.L, d.I, d.k, d.b);
+    let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
+    let root = (l.powi(2) - rr.powi(2) * th.cos().powi(2)).sqrt();
+    let g = 1.0 + rr * th.sin() / root;
+    qdd[0] = tau / i + (k * rr / i) * th.cos() * g * (root - rr * th.sin() + x) + (b * rr / i) * th.cos() * g * (xd - rr * th.cos() * g * thd);
+    qdd[1] = eq9(&d, th, x, thd, xd);
+}
+
+/// Eq. (9) as printed (11026–11058), shared by the stages that print it the same way.
+fn eq9(d: &Derived, th: f64, x: f64, thd: f64, xd: f64) -> f64 {
+    let (rr, l, m, k, b) = (d.R, d.L, d.m, d.k, d.b);
+    let root = (l.powi(2) - rr.powi(2) * th.cos().powi(2)).sqrt();
+    k * root / m + k * rr * th.sin() / m - k * x / m - b * xd / m + b * rr * thd * th.cos() / m
+        + b * thd * rr.powi(2) * th.cos() * th.sin() / (m * root)
+}
+
+/// ```text
+/// x3' = tau/I + (k R / I) cos(th) ( 1 + R sin(th) / sqrt(..) ) ( sqrt(..) - R sin(th) + x )
+///       + (b R / I) cos(th) ( 1 + R sin(th) / sqrt(..) ) ( x' - R cos(th) ( 1 + R sin(th) / sqrt(..) ) th' )
+/// x4' = (9)                                                                  11112-11182
+/// ```
+fn state_original(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
+    let d = p.derived();
+    let (rr, l, i, k, b) = (d.R, d.L, d.I, d.k, d.b);
+    let (th, x, thd, xd, tau) = (xs[0], xs[1], xs[2], xs[3], u[0]);
+    let root = (l.powi(2) - rr.powi(2) * th.cos().powi(2)).sqrt();
+    dx[0] = xs[2];
+    dx[1] = xs[3];
+    dx[2] = tau / i
+        + (k * rr / i) * th.cos() * (1.0 + rr * th.sin() / root) * (root - rr * th.sin() + x)
+        + (b * rr / i) * th.cos() * (1.0 + rr * th.sin() / root) * (xd - rr * th.cos() * (1.0 + rr * th.sin() / root) * thd);
+    dx[3] = eq9(&d, th, x, thd, xd);
+}
+
+/// ```text
+/// x3' = tau/I + (k R / I) cos(x1) ( 1 + R sin(x1) / sqrt(L^2 - R^2 cos^2(x1)) ) ( sqrt(..) - R sin(x1) + x2 )
+///       + (b R / I) cos(x1) ( 1 + R sin(x1) / sqrt(..) ) ( x4 - R cos(x1) ( 1 + R sin(x1) / sqrt(..) ) x3 )
+/// x4' = k sqrt(..) / m + k R sin(x1) / m - k x2 / m - b x4 / m + b R x3 cos(x1) / m
+///       + b x3 R^2 cos(x1) sin(x1) / ( m sqrt(..) )                          11184-11249
+/// ```
+fn state(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
+    let d = p.derived();
+    let (rr, l, i, m, k, b) = (d.R, d.L, d.I, d.m, d.k, d.b);
+    let tau = u[0];
+    let root = (l.powi(2) - rr.powi(2) * xs[0].cos().powi(2)).sqrt();
+    dx[0] = xs[2];
+    dx[1] = xs[3];
+    dx[2] = tau / i
+        + (k * rr / i) * xs[0].cos() * (1.0 + rr * xs[0].sin() / root) * (root - rr * xs[0].sin() + xs[1])
+        + (b * rr / i) * xs[0].cos() * (1.0 + rr * xs[0].sin() / root) * (xs[3] - rr * xs[0].cos() * (1.0 + rr * xs[0].sin() / root) * xs[2]);
+    dx[3] = k * root / m + k * rr * xs[0].sin() / m - k * xs[1] / m - b * xs[3] / m + b * rr * xs[2] * xs[0].cos() / m
+        + b * xs[2] * rr.powi(2) * xs[0].cos() * xs[0].sin() / (m * root);
+}
+
+/// ```matlab
+/// tao=data.torque;
+/// y=sqrt(L^2-R^2*(cos(x(1)))^2);
+/// dx=[x(3);
+/// x(4);
+/// tao/I + (k*R/I)*cos(x(1)) * ( 1+R*sin(x(1))/y )* ...
+/// (-y-R*sin(x(1)) + x(2) ) + ...
+/// b*R/I * cos(x(1)) * ( 1 + (R*sin(x(1))/y) ) *...
+/// ( x(4) - R*cos(x(1)) * (1 + (R*sin(x(1))/y) ) * x(3) );
+/// k*y/m + k*R*sin(x(1))/m - k*x(2)/m - b*x(4)/m ...
+/// + b*R*x(3)*cos(x(1))/m + b*x(3)*R^2*cos(x(1))*sin(x(1))/(m*y)
+/// ];                                                                          11991-12022
+/// ```
+/// The latch `if x(3)/(2*pi)*60>data.maxRPM, data.torque=0; end` is the run's event; the
+/// spin-up runs end there, so `tao` is the run's torque throughout.
+fn code(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+    let d = p.derived();
+    let (k, rr, l, i, b, m) = (d.k, d.R, d.L, d.I, d.b, d.m);
+    let tao = u[0];
+    let y = (l.powi(2) - rr.powi(2) * (x[0].cos()).powi(2)).sqrt();
+    dx[0] = x[2];
+    dx[1] = x[3];
+    dx[2] = tao / i + (k * rr / i) * x[0].cos() * (1.0 + rr * x[0].sin() / y) * (-y - rr * x[0].sin() + x[1])
+        + b * rr / i * x[0].cos() * (1.0 + (rr * x[0].sin() / y)) * (x[3] - rr * x[0].cos() * (1.0 + (rr * x[0].sin() / y)) * x[2]);
+    dx[3] = k * y / m + k * rr * x[0].sin() / m - k * x[1] / m - b * x[3] / m + b * rr * x[2] * x[0].cos() / m
+        + b * x[2] * rr.powi(2) * x[0].cos() * x[0].sin() / (m * y);
+}
+
+/// Eq. (7) re-derived from eq. (4): I th'' = tau + k (x - f) f' + F_d f' with f' = R cos th g,
+/// g = 1 + R sin th / sqrt(..), F_d = b (x' - f' th'); x - f = x - R sin th - sqrt(..).
+/// Eq. (9) re-derived from eq. (8), m x'' = -k (x - f) - F_d, is as printed.
+fn project(p: &Params, s: &At, qdd: &mut [f64]) {
+    let d = p.derived();
+    let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
+    let (f, df) = f_and_df(&d, th);
+    let fd = d.b * (xd - df * thd);
+    qdd[0] = (tau + d.k * (x - f) * df + fd * df) / d.I;
+    qdd[1] = (-d.k * (x - f) - fd) / d.m;
+}
