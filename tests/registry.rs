@@ -114,6 +114,15 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     }
     let ev = row("lab3", "code", "A_soft_spinup").l2.unwrap().event.expect("the spin-up ends at 5000 rpm");
     assert!(ev.pass, "{ev:?}");
+    // The full runs switch the torque off at 5000 rpm and coast to 1 s on both sides.
+    for run in ["A_soft", "B_stiff"] {
+        let r = row("lab3", "project", run);
+        assert_eq!(r.verdict, Verdict::Agrees, "lab3 project {run}: {:?}", r.reason);
+        let l2 = r.l2.unwrap();
+        let ev = l2.event.expect("the cut-off is a located switch");
+        assert!(ev.pass && l2.hand_stop.is_none() && l2.engine_stop.is_none(), "{run}: {ev:?}");
+        assert!((ev.reference.unwrap() - ev.hand.unwrap()).abs() < 1e-6, "{run}: the reference switches at the same time: {ev:?}");
+    }
     let l3 = row("lab1", "explicit", "run_b").l3.unwrap();
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();

@@ -63,6 +63,17 @@ pub struct RunConfig {
     /// Per-run tolerances (replace the system's, each with its own reason).
     #[serde(default)]
     pub tolerances: TolOverrides,
+    /// Inputs that replace the run's at a located switch event (see [`crate::events`]).
+    #[serde(default)]
+    pub switch: Option<SwitchConfig>,
+}
+
+/// `[runs.<name>.switch]`: at the event, the named inputs change (the others stay).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwitchConfig {
+    pub event: String,
+    pub inputs: BTreeMap<String, Waveform>,
 }
 
 /// Tolerances a run sets for itself.

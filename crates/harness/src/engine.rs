@@ -146,6 +146,12 @@ impl<'b> Engine<'b> {
     /// state-dependent law, from the stage's own `qpos/qvel`, mapped to the notes' state).
     pub fn data<'m>(&'m self, waves: &[Waveform]) -> Result<Data<'m>, HarnessError> {
         let mut data = Data::new(&self.model)?;
+        self.set_inputs(&mut data, waves);
+        Ok(data)
+    }
+
+    /// Installs the control callback that writes `waves` at every RK4 stage (replacing any).
+    pub fn set_inputs<'m>(&'m self, data: &mut Data<'m>, waves: &[Waveform]) {
         if waves.iter().any(Waveform::depends_on_state) {
             let waves = waves.to_vec();
             let ctrl = self.map.ctrl.clone();
@@ -172,7 +178,6 @@ impl<'b> Engine<'b> {
                 }
             }));
         }
-        Ok(data)
     }
 
     /// Sets time and state and runs `mj_forward`.
@@ -241,6 +246,7 @@ impl<'b> Engine<'b> {
         let located = !stop.events().is_empty();
         let (mut g0, mut g1) = ([0.0; MAX_EVENTS], [0.0; MAX_EVENTS]);
         let mut y_prev = [0.0; MAX_X];
+        let mut done = None;
         if located {
             events::values(stop, y0, &mut g0);
             y_prev[..nx].copy_from_slice(y0);
@@ -270,12 +276,17 @@ impl<'b> Engine<'b> {
             }
             if located {
                 events::values(stop, &y[..nx], &mut g1);
-                if let Some(i) = events::crossed(stop, &g0, &g1) {
+                if let Some(i) = events::crossed(stop, &g0, &g1, done) {
                     let t0 = (step - 1) as f64 * h;
+                    let t1 = step as f64 * h;
+                    let (nq, nv) = (self.model.nq(), self.model.nv());
+                    let (mut qpos_end, mut qvel_end) = ([0.0; MAX_ENGINE_STATE], [0.0; MAX_ENGINE_STATE]);
+                    qpos_end[..nq].copy_from_slice(data.qpos());
+                    qvel_end[..nv].copy_from_slice(data.qvel());
                     let (mut f0, mut f1) = ([0.0; MAX_X], [0.0; MAX_X]);
-                    // MuJoCo's own derivatives at the step's ends (the run ends here, so the
-                    // data may be moved back to the step's start).
-                    for (t, ys, f) in [(t0, &y_prev, &mut f0), (step as f64 * h, &y, &mut f1)] {
+                    // MuJoCo's own derivatives at the step's ends (the data goes back to the
+                    // step's end afterwards: a forward changes no state).
+                    for (t, ys, f) in [(t0, &y_prev, &mut f0), (t1, &y, &mut f1)] {
                         if let Err(e) = self.forward_at(&mut data, t, &ys[..nx]) {
                             traj.failure = Some(fail(t, e));
                             return Ok(traj);
@@ -284,8 +295,23 @@ impl<'b> Engine<'b> {
                         self.read_acc(&data, &mut f[nx / 2..nx]);
                     }
                     let s = events::locate(stop, i, &y_prev[..nx], &f0[..nx], &y[..nx], &f1[..nx], h);
-                    traj.stop = Some((t0 + s * h, stop.events()[i].name));
-                    return Ok(traj);
+                    let at = Some((t0 + s * h, stop.events()[i].name));
+                    match stop.after(i) {
+                        Some(next) => {
+                            // Back to the step's end exactly as MuJoCo left it (the notes' state
+                            // maps one to one onto this model's qpos/qvel only through the
+                            // system's map, so the full engine state is restored).
+                            data.set_state(&qpos_end[..nq], &qvel_end[..nv])?;
+                            data.set_time(t1);
+                            self.set_inputs(&mut data, next);
+                            done = Some(i);
+                            traj.switched = at;
+                        }
+                        None => {
+                            traj.stop = at;
+                            return Ok(traj);
+                        }
+                    }
                 }
                 g0 = g1;
                 y_prev[..nx].copy_from_slice(&y[..nx]);

@@ -22,6 +22,13 @@ use crate::system::{BoundParams, MAX_X};
 pub enum EventAction {
     /// The run ends at the located time.
     Stop,
+    /// The run goes on with other inputs (a latch: Lab 3's torque stays off after 5000 rpm).
+    /// The run says which (`[runs.<name>.switch]`); a run that does not, stops here instead.
+    /// The switch is resolved to the step on the fixed-step sides: the step in which the
+    /// crossing is located ends with the old inputs and every later step uses the new ones
+    /// (MuJoCo can only change its inputs between steps of its own size). The reference
+    /// switches at the located time itself.
+    Switch,
 }
 
 /// A located event a system declares.
@@ -45,6 +52,10 @@ pub trait StopCheck: Sync {
     fn value(&self, _i: usize, _y: &[f64]) -> f64 {
         f64::NAN
     }
+    /// The input laws after event `i`, where it switches the run's inputs (None: it stops it).
+    fn after(&self, _i: usize) -> Option<&[crate::config::Waveform]> {
+        None
+    }
 }
 
 impl<F: Fn(&[f64]) -> Option<&'static str> + Sync> StopCheck for F {
@@ -59,6 +70,8 @@ pub struct SystemStops<'a> {
     pub events: &'static [EventSpec],
     /// Number of coordinates (`y = [q, q']` splits at n).
     pub n: usize,
+    /// The run's switch: the event's index and the input laws after it.
+    pub switch: Option<(usize, Vec<crate::config::Waveform>)>,
 }
 
 impl StopCheck for SystemStops<'_> {
@@ -71,6 +84,35 @@ impl StopCheck for SystemStops<'_> {
     fn value(&self, i: usize, y: &[f64]) -> f64 {
         self.bound.event_value(i, &y[..self.n], &y[self.n..2 * self.n])
     }
+    fn after(&self, i: usize) -> Option<&[crate::config::Waveform]> {
+        match &self.switch {
+            Some((k, w)) if *k == i && self.events[i].action == EventAction::Switch => Some(w),
+            _ => None,
+        }
+    }
+}
+
+/// A run's switch, resolved against its system: the event's index and the input laws after it
+/// (the run's own, with the switch's named inputs replaced).
+pub fn run_switch(sys: &dyn crate::system::DynSystem, run: &crate::config::RunConfig, waves: &[crate::config::Waveform]) -> Result<Option<(usize, Vec<crate::config::Waveform>)>, String> {
+    let Some(sw) = &run.switch else { return Ok(None) };
+    let i = sys
+        .events()
+        .iter()
+        .position(|e| e.name == sw.event && e.action == EventAction::Switch)
+        .ok_or_else(|| {
+            let names: Vec<String> = sys.events().iter().filter(|e| e.action == EventAction::Switch).map(|e| format!("\"{}\"", e.name)).collect();
+            format!("switch: \"{}\" is not a switch event of this system (its switch events: {})", sw.event, if names.is_empty() { "none".into() } else { names.join(", ") })
+        })?;
+    let names = crate::ladder::state_names(sys);
+    let mut after = waves.to_vec();
+    for (name, w) in &sw.inputs {
+        let k = sys.inputs().iter().position(|x| x.name == name.as_str()).ok_or_else(|| format!("switch: input `{name}` is not an input of this system"))?;
+        let mut w = w.clone();
+        w.resolve(&names).map_err(|e| format!("switch: input `{name}`: {e}"))?;
+        after[k] = w;
+    }
+    Ok(Some((i, after)))
 }
 
 /// Most located events a system may declare (fixed scratch space, no allocation per step).
@@ -84,9 +126,9 @@ pub fn values(stop: &dyn StopCheck, y: &[f64], g: &mut [f64; MAX_EVENTS]) {
 }
 
 /// The first located event that crosses zero from below between `g0` (step start) and `g1`
-/// (step end), if any.
-pub fn crossed(stop: &dyn StopCheck, g0: &[f64; MAX_EVENTS], g1: &[f64; MAX_EVENTS]) -> Option<usize> {
-    (0..stop.events().len().min(MAX_EVENTS)).find(|&i| g0[i] < 0.0 && g1[i] >= 0.0)
+/// (step end), if any, skipping a switch event that already happened (`done`).
+pub fn crossed(stop: &dyn StopCheck, g0: &[f64; MAX_EVENTS], g1: &[f64; MAX_EVENTS], done: Option<usize>) -> Option<usize> {
+    (0..stop.events().len().min(MAX_EVENTS)).find(|&i| Some(i) != done && g0[i] < 0.0 && g1[i] >= 0.0)
 }
 
 /// The cubic Hermite interpolant of a step of length h at fraction `s` in [0, 1], from the end

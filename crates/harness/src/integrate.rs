@@ -40,10 +40,13 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
     let per = grid.steps_per_point(h);
     let nsteps = per * (grid.len() - 1);
     let fail = |t: f64, e: EvalError| Failure { side: Side::Hand, time: t, message: e.to_string() };
+    // The input laws in force (a switch event replaces them from the next step on).
+    let mut laws = w;
+    let mut done = None;
     for step in 0..nsteps {
         let t = step as f64 * h;
         let mut stage = |ts: f64, ys: &[f64], k: &mut [f64]| -> Result<(), EvalError> {
-            inputs_at(w, ts, ys, u);
+            inputs_at(laws, ts, ys, u);
             f.eval(ts, ys, u, k)
         };
         let r = (|| {
@@ -82,15 +85,25 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
         }
         if located {
             events::values(stop, &y[..nx], &mut g1);
-            if let Some(i) = events::crossed(stop, &g0, &g1) {
+            if let Some(i) = events::crossed(stop, &g0, &g1, done) {
                 // k1 is the derivative at the step's start; one more evaluation gives the end's.
                 if let Err(e) = stage(tn, &y[..nx], &mut k4[..nx]) {
                     traj.failure = Some(fail(tn, e));
                     return traj;
                 }
                 let s = events::locate(stop, i, &y_prev[..nx], &k1[..nx], &y[..nx], &k4[..nx], h);
-                traj.stop = Some((t + s * h, stop.events()[i].name));
-                return traj;
+                let at = Some((t + s * h, stop.events()[i].name));
+                match stop.after(i) {
+                    Some(next) => {
+                        laws = next;
+                        done = Some(i);
+                        traj.switched = at;
+                    }
+                    None => {
+                        traj.stop = at;
+                        return traj;
+                    }
+                }
             }
             g0 = g1;
         }
@@ -113,6 +126,8 @@ type V = SVector<f64, { MAX_X + 1 }>;
 struct Rhs<'a> {
     f: &'a dyn StageFn,
     w: &'a [Waveform],
+    /// A switch of the input laws at a time: from then on `.1` holds.
+    switch: Option<(f64, &'a [Waveform])>,
     nx: usize,
     err: Cell<Option<(f64, EvalError)>>,
 }
@@ -125,8 +140,12 @@ impl ode_solvers::System<f64, V> for RhsRef<'_, '_> {
         let s = self.0;
         let t = y[s.nx];
         let mut u = [0.0; 8];
-        let u = &mut u[..s.w.len()];
-        inputs_at(s.w, t, &y.as_slice()[..s.nx], u);
+        let laws = match s.switch {
+            Some((ts, after)) if t >= ts => after,
+            _ => s.w,
+        };
+        let u = &mut u[..laws.len()];
+        inputs_at(laws, t, &y.as_slice()[..s.nx], u);
         if let Err(e) = s.f.eval(t, &y.as_slice()[..s.nx], u, &mut dy.as_mut_slice()[..s.nx]) {
             let first = s.err.take().unwrap_or((t, e));
             s.err.set(Some(first));
@@ -152,11 +171,25 @@ fn reference_budget(t_end: f64, h0: f64) -> u32 {
 /// at the first grid point where the stop event holds. `h0` is the first trial step (the run's
 /// timestep, which resolves the motion): the solver's own guess can land a stiff spring's first
 /// trial stages far off the trajectory, at states where a printed stage is singular.
+///
+/// A switch event (see [`crate::events::EventAction::Switch`]) is located in a first pass, which
+/// stops there; a second pass then switches the input laws at the located time itself.
 pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
+    let first = reference_pass(f, w, None, y0, grid, h0, stop);
+    let Some((ts, name)) = first.switched else { return first };
+    let i = stop.events().iter().position(|e| e.name == name).expect("a declared event");
+    let after = stop.after(i).expect("a switch event");
+    let mut second = reference_pass(f, w, Some((ts, i, after)), y0, grid, h0, stop);
+    second.switched = Some((ts, name));
+    second
+}
+
+fn reference_pass(f: &dyn StageFn, w: &[Waveform], switch: Option<(f64, usize, &[Waveform])>, y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
     let nx = y0.len();
     let mut yv = V::zeros();
     yv.as_mut_slice()[..nx].copy_from_slice(y0);
-    let rhs = Rhs { f, w, nx, err: Cell::new(None) };
+    let rhs = Rhs { f, w, switch: switch.map(|(t, _, a)| (t, a)), nx, err: Cell::new(None) };
+    let done = switch.map(|(_, i, _)| i);
     // ode_solvers 0.6 extrapolates its last dense point with stale coefficients, so integrate one
     // output interval past the horizon and keep the points up to it.
     let t_end = grid.t_end() + grid.dt;
@@ -191,7 +224,11 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f
     let u = &mut u[..w.len()];
     // The derivative at an output point (for the Hermite interpolant between output points).
     let deriv = |t: f64, ys: &[f64], u: &mut [f64], out: &mut [f64]| {
-        inputs_at(w, t, ys, u);
+        let laws = match switch {
+            Some((ts, _, after)) if t >= ts => after,
+            _ => w,
+        };
+        inputs_at(laws, t, ys, u);
         if f.eval(t, ys, u, out).is_err() {
             out.fill(f64::NAN);
         }
@@ -210,13 +247,19 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f
             events::values(stop, ys, &mut g1);
             if k == 0 {
                 deriv(0.0, ys, u, &mut f1[..nx]);
-            } else if let Some(i) = events::crossed(stop, &g0, &g1) {
+            } else if let Some(i) = events::crossed(stop, &g0, &g1, done) {
                 // Between output points the reference's own interpolant is replaced by the cubic
                 // Hermite one through the points and their derivatives (O(dt^4)).
                 deriv(grid.time(k), ys, u, &mut f1[..nx]);
                 let prev = traj.state(k - 1).to_vec();
                 let s = events::locate(stop, i, &prev, &f0[..nx], ys, &f1[..nx], grid.dt);
-                traj.stop = Some((grid.time(k - 1) + s * grid.dt, stop.events()[i].name));
+                let at = Some((grid.time(k - 1) + s * grid.dt, stop.events()[i].name));
+                // A switch event ends this pass; `reference` goes on with a second.
+                if stop.after(i).is_some() {
+                    traj.switched = at;
+                } else {
+                    traj.stop = at;
+                }
                 break;
             } else {
                 deriv(grid.time(k), ys, u, &mut f1[..nx]);
@@ -236,7 +279,7 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f
         traj.failure = Some(Failure { side: Side::Hand, time: t, message: e.to_string() });
     } else if let Err(e) = res {
         traj.failure = Some(Failure { side: Side::Hand, time: traj.last_time(), message: format!("DOP853: {e}") });
-    } else if traj.stop.is_none() && traj.len() < grid.len() {
+    } else if traj.stop.is_none() && traj.switched.is_none() && traj.len() < grid.len() {
         traj.failure = Some(Failure {
             side: Side::Hand,
             time: traj.last_time(),
@@ -325,6 +368,44 @@ mod tests {
             assert!((t.state(k)[1] - exact).abs() < 1e-9, "rk4 at {}", g.time(k));
             assert!((r.state(k)[1] - exact).abs() < 1e-10, "reference at {}", g.time(k));
         }
+    }
+
+    /// y'' = u with u = 1 until y' reaches 1 (at t = 1), then u = 0: a latch.
+    struct Latch(Vec<Waveform>);
+    static LATCH: [events::EventSpec; 1] = [events::EventSpec { name: "y' reaches 1", action: events::EventAction::Switch }];
+    impl StopCheck for Latch {
+        fn unlocated(&self, _y: &[f64]) -> Option<&'static str> {
+            None
+        }
+        fn events(&self) -> &[events::EventSpec] {
+            &LATCH
+        }
+        fn value(&self, _i: usize, y: &[f64]) -> f64 {
+            y[1] - 1.0
+        }
+        fn after(&self, _i: usize) -> Option<&[Waveform]> {
+            Some(&self.0)
+        }
+    }
+
+    #[test]
+    fn switch_events_change_the_inputs_and_the_run_goes_on() {
+        let latch = Latch(vec![Waveform::Constant { value: 0.0 }]);
+        let on = [Waveform::Constant { value: 1.0 }];
+        // h = 0.03: the crossing t = 1 lies inside the step [0.99, 1.02].
+        let g = Grid::new(3.0, &[0.03], 100).unwrap();
+        let t = rk4(&Driven, &on, &[0.0, 0.0], &g, 0.03, &latch);
+        let (ts, name) = t.switched.unwrap();
+        assert_eq!(name, "y' reaches 1");
+        assert!((ts - 1.0).abs() < 1e-12, "located: {ts}");
+        assert!(t.stop.is_none() && t.len() == g.len(), "the run goes on to the horizon");
+        // The step holding the crossing ends with the old input: y' = 1.02 from then on.
+        assert!((t.state(g.len() - 1)[1] - 1.02).abs() < 1e-12, "{}", t.state(g.len() - 1)[1]);
+        // The reference switches at the located time itself: y' = 1, y = 0.5 + (t - 1).
+        let r = reference(&Driven, &on, &[0.0, 0.0], &g, 0.03, &latch);
+        assert!((r.switched.unwrap().0 - 1.0).abs() < 1e-9);
+        let end = r.state(g.len() - 1);
+        assert!((end[1] - 1.0).abs() < 1e-9 && (end[0] - 2.5).abs() < 1e-8, "{end:?}");
     }
 
     #[test]

@@ -140,7 +140,8 @@ pub fn validate_run(
         .map(|h| Engine::load(sys, &*bound, mjcf, *h))
         .collect::<Result<Vec<_>, _>>()?;
     let n = sys.coords().len();
-    let stop = crate::events::SystemStops { bound: &*bound, events: sys.events(), n };
+    let switch = crate::events::run_switch(sys, run, &waves).map_err(bad)?;
+    let stop = crate::events::SystemStops { bound: &*bound, events: sys.events(), n, switch };
     let stages = bound.stages();
     // The hand integrations need nothing from the engine: run both sides at once, so the cores
     // stay busy while the longest engine rung steps.
@@ -266,7 +267,13 @@ fn judge(c: &Ctx, st: &BoundStage, hand: &Hand, eng: &Trajectory, ladder: &[f64]
     let hand = &hand.rk4;
     let mut l2 = level2(c, hand, eng);
     l2.monitors = monitors(c, &*st.f, hand, eng);
-    l2.event = crate::events::compare(c.sys.events(), hand.stop, eng.stop, refr.stop, c.tol.event_time.as_ref().map(|t| t.value));
+    l2.event = crate::events::compare(
+        c.sys.events(),
+        hand.switched.or(hand.stop),
+        eng.switched.or(eng.stop),
+        refr.switched.or(refr.stop),
+        c.tol.event_time.as_ref().map(|t| t.value),
+    );
     if l2.event.as_ref().is_some_and(|e| !e.pass) {
         l2.pass = false;
     }

@@ -166,7 +166,7 @@ pub fn measure(m: &Measure, names: &[String], traj: &Trajectory, horizon: f64) -
             let t_run = traj.stop.map(|s| s.0).unwrap_or(horizon);
             (t_run > 0.0).then(|| c.len() as f64 / (2.0 * t_run))
         }
-        Measure::EventTime { event } => traj.stop.filter(|s| s.1 == event).map(|s| s.0),
+        Measure::EventTime { event } => traj.switched.filter(|s| s.1 == event).or(traj.stop.filter(|s| s.1 == event)).map(|s| s.0),
         Measure::Amplitude { signal } => Some(column(signal)?.iter().fold(0.0, |a: f64, v| a.max(v.abs()))),
     }
 }

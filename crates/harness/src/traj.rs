@@ -103,6 +103,8 @@ pub struct Trajectory {
     pub lo: Vec<f64>,
     pub hi: Vec<f64>,
     pub stop: Option<(f64, &'static str)>,
+    /// A located switch event the run went through (its inputs changed there), if any.
+    pub switched: Option<(f64, &'static str)>,
     pub failure: Option<Failure>,
 }
 
@@ -131,6 +133,7 @@ impl Trajectory {
         }
         t.steps = self.steps;
         t.stop = self.stop;
+        t.switched = self.switched;
         t.failure = self.failure.clone();
         t.lo = self.lo.clone();
         t.hi = self.hi.clone();

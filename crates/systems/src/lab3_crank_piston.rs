@@ -17,9 +17,12 @@
 //!
 //! The engine model carries an EPS = 1e-5 kg rod and slider and a stiff but soft `connect`
 //! (see the MJCF file): both perturb the accelerations at about 1e-4 relative, which the
-//! tolerances allow for. The torque cut-off at 5000 rpm (a latch: tau = 0 for the rest of the
-//! run) is not implemented: the spin-up runs end at the located event "5000 rpm reached", which
-//! is what the notes' "5000 RPM was reached at about 0.5 seconds" needs.
+//! tolerances allow for. The torque cut-off at 5000 rpm is a located switch event (see
+//! `xval::events`): `A_soft` and `B_stiff` switch tau to 0 there and run the full second, on
+//! the fixed-step sides from the step after the one holding the crossing (MuJoCo changes its
+//! inputs between steps only), in the reference at the located time. The `*_spinup` runs have
+//! no switch and end at the event, which is what the notes' "5000 RPM was reached at about 0.5
+//! seconds" needs.
 
 use serde::Deserialize;
 use xval::engine::{edit, EngineMap};
@@ -97,7 +100,8 @@ static INPUTS: [Input; 1] = [Input { name: "tau", actuator: "tau" }];
 
 static EXTRA: [EngineJoint; 2] = [EngineJoint { joint: "phi", kind: JointKind::Hinge }, EngineJoint { joint: "xe", kind: JointKind::Slide }];
 
-static EVENTS: [EventSpec; 1] = [EventSpec { name: "5000 rpm reached", action: EventAction::Stop }];
+/// The cut-off: a switch (the run's `switch` turns the torque off); a run without one stops here.
+static EVENTS: [EventSpec; 1] = [EventSpec { name: "5000 rpm reached", action: EventAction::Switch }];
 
 impl System for Lab3 {
     type Params = Params;
@@ -368,8 +372,8 @@ fn state(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
 /// + b*R*x(3)*cos(x(1))/m + b*x(3)*R^2*cos(x(1))*sin(x(1))/(m*y)
 /// ];                                                                          11991-12022
 /// ```
-/// The latch `if x(3)/(2*pi)*60>data.maxRPM, data.torque=0; end` is the run's event; the
-/// spin-up runs end there, so `tao` is the run's torque throughout.
+/// The latch `if x(3)/(2*pi)*60>data.maxRPM, data.torque=0; end` is the run's switch event,
+/// applied by the harness to every stage alike, so `tao` is the run's current torque.
 fn code(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
     let d = p.derived();
     let (k, rr, l, i, b, m) = (d.k, d.R, d.L, d.I, d.b, d.m);
