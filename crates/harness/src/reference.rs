@@ -43,8 +43,8 @@ pub enum Measure {
     CrossingFrequency { signal: String },
     /// The raw count: f = N_c / (2 T_run), T_run the run's length (to its stop, if it stopped).
     CrossingCount { signal: String },
-    /// The time of the run's stop event `event` (located where the system locates it); a printed
-    /// text claim is that the run ends at this event.
+    /// The time of the run's event `event` (a stop or a switch, located where the system locates
+    /// it); a printed text claim is that the run reaches this event.
     EventTime { event: String },
     /// Largest |signal| over the run (for a qualitative claim about the size of a motion).
     Amplitude { signal: String },
@@ -58,7 +58,7 @@ impl Measure {
                 "sign changes of `{signal}` (linear interpolation between output samples), f = (N_c - 1) / (2 (t_last - t_first))"
             ),
             Measure::CrossingCount { signal } => format!("sign changes of `{signal}`, f = N_c / (2 T_run)"),
-            Measure::EventTime { event } => format!("time of the stop event \"{event}\""),
+            Measure::EventTime { event } => format!("time of the event \"{event}\""),
             Measure::Amplitude { signal } => format!("max abs({signal}) over the run"),
         }
     }
@@ -259,7 +259,7 @@ fn num(v: f64) -> String {
 
 impl ReferenceRow {
     fn measure_is_event(&self) -> bool {
-        self.estimator.starts_with("time of the stop event")
+        self.estimator.starts_with("time of the event")
     }
 }
 
