@@ -737,3 +737,45 @@ fn a_stiff_blow_up_is_reported_promptly() {
         assert_eq!(row["verdict"], "not_comparable");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// State-feedback inputs, switch events and printed results in the data file
+
+/// Breaks hw_p1's run_b only: run_b fails with `needles`, run_a and hw_p4 are validated.
+fn broken_run_b(from: &str, to: &str, needles: &[&str]) {
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, from, to);
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    r.input_error(HW, &f, needles);
+    assert_eq!(r.errors().len(), 1, "only run_b fails");
+    r.validated(HW, &["run_a".to_string()]);
+    r.survived(&[HW4]);
+}
+
+#[test]
+fn toml_feedback_on_an_unknown_state_component() {
+    broken_run_b(
+        "inputs = { F = { kind = \"sine\", amplitude = 3.0, omega = 2.0 } }",
+        "inputs = { F = { kind = \"proportional\", gain = 1.0, setpoint = 0.0, of = \"z'\" } }",
+        &["run `run_b`", "input `F`", "`of = \"z'\"` is not a state component (the state: x, th, x', th')"],
+    );
+}
+
+#[test]
+fn toml_switch_on_a_system_without_switch_events() {
+    broken_run_b(
+        "inputs = { F = { kind = \"sine\", amplitude = 3.0, omega = 2.0 } }",
+        "inputs = { F = { kind = \"sine\", amplitude = 3.0, omega = 2.0 } }\nswitch = { event = \"lift-off\", inputs = {} }",
+        &["run `run_b`", "\"lift-off\" is not a switch event of this system (its switch events: none)"],
+    );
+}
+
+#[test]
+fn toml_reference_result_naming_an_unknown_run() {
+    broken_toml(
+        "\n[sampling]",
+        "\n[[reference]]\nquantity = \"period\"\nseed_lines = \"1\"\nprinted = 1.0\nrun = \"run_z\"\nmeasure = { kind = \"crossing_frequency\", signal = \"x\" }\ntolerance = { value = 0.01, why = \"test\" }\n\n[sampling]",
+        &["reference `period`", "unknown run `run_z`"],
+    );
+}
