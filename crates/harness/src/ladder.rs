@@ -177,7 +177,7 @@ pub fn validate_run(
         .iter()
         .enumerate()
         .filter(|(_, c)| c.run == run_name)
-        .map(|(k, c)| crate::reference::evaluate(sys.id(), k, c, &names, run.horizon, &trajs[i_run], &hand_trajs))
+        .map(|(k, c)| crate::reference::evaluate(sys.id(), k, c, &names, sys.monitors(), run.horizon, &trajs[i_run], &hand_trajs))
         .collect();
     let rows: Vec<ResultRow> = stages
         .par_iter()

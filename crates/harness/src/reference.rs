@@ -48,6 +48,21 @@ pub enum Measure {
     EventTime { event: String },
     /// Largest |signal| over the run (for a qualitative claim about the size of a motion).
     Amplitude { signal: String },
+    /// Largest |value| of one of the system's monitors (a force, an acceleration) over the
+    /// engine's recorded points; on the hand side it has no value here.
+    PeakMonitor { monitor: String },
+}
+
+/// How a printed number is read.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Relation {
+    /// The printed value itself, within the claim's relative tolerance.
+    #[default]
+    Equals,
+    /// An upper bound ("remained below half a millimetre"): reproduced when the suite's value
+    /// is at most the printed one.
+    AtMost,
 }
 
 impl Measure {
@@ -60,6 +75,7 @@ impl Measure {
             Measure::CrossingCount { signal } => format!("sign changes of `{signal}`, f = N_c / (2 T_run)"),
             Measure::EventTime { event } => format!("time of the event \"{event}\""),
             Measure::Amplitude { signal } => format!("max abs({signal}) over the run"),
+            Measure::PeakMonitor { monitor } => format!("max abs({monitor}) over the engine's output points"),
         }
     }
 }
@@ -82,6 +98,8 @@ pub struct Claim {
     /// Where the run's inputs depart from what the notes used (placeholder parameters).
     #[serde(default)]
     pub note: String,
+    #[serde(default)]
+    pub relation: Relation,
 }
 
 impl Claim {
@@ -94,7 +112,7 @@ impl Claim {
                 if !v.is_finite() {
                     return Err("printed value must be finite".into());
                 }
-                if !matches!(m, Measure::Amplitude { .. }) {
+                if !matches!(m, Measure::Amplitude { .. }) && self.relation == Relation::Equals {
                     let t = self.tolerance.as_ref().ok_or("a printed number needs a `tolerance` (relative, with `why`)")?;
                     if !(t.value.is_finite() && t.value >= 0.0) || t.why.trim().is_empty() {
                         return Err("tolerance must be a non-negative number with a `why`".into());
@@ -145,13 +163,15 @@ pub struct ReferenceRow {
     pub engine_stop: Option<(f64, String)>,
     pub hand: Vec<HandValue>,
     pub note: String,
+    pub relation: Relation,
     /// The claim's place in the data file (rows are reported in that order).
     #[serde(skip)]
     pub order: usize,
 }
 
-/// The measure on a trajectory whose components are named `names`; None where it has no value.
-pub fn measure(m: &Measure, names: &[String], traj: &Trajectory, horizon: f64) -> Option<f64> {
+/// The measure on a trajectory whose components are named `names` (and whose monitors, where
+/// recorded, are named `monitors`); None where it has no value.
+pub fn measure(m: &Measure, names: &[String], monitors: &[&str], traj: &Trajectory, horizon: f64) -> Option<f64> {
     let column = |signal: &str| -> Option<Vec<f64>> {
         let i = names.iter().position(|n| n == signal)?;
         Some((0..traj.len()).map(|k| traj.state(k)[i]).collect())
@@ -168,18 +188,30 @@ pub fn measure(m: &Measure, names: &[String], traj: &Trajectory, horizon: f64) -
         }
         Measure::EventTime { event } => traj.switched.filter(|s| s.1 == event).or(traj.stop.filter(|s| s.1 == event)).map(|s| s.0),
         Measure::Amplitude { signal } => Some(column(signal)?.iter().fold(0.0, |a: f64, v| a.max(v.abs()))),
+        Measure::PeakMonitor { monitor } => {
+            let i = monitors.iter().position(|n| n == monitor)?;
+            let m = monitors.len();
+            if traj.monitors.is_empty() {
+                return None;
+            }
+            Some(traj.monitors.chunks(m).map(|r| r[i].abs()).fold(0.0, f64::max))
+        }
     }
 }
 
 /// A claim measured on the engine's trajectory and each stage's hand trajectory.
-pub fn evaluate(system: &str, order: usize, c: &Claim, names: &[String], horizon: f64, engine: &Trajectory, hands: &[(&str, &Trajectory)]) -> ReferenceRow {
-    let suite = if engine.failure.is_some() { None } else { measure(&c.measure, names, engine, horizon) };
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(system: &str, order: usize, c: &Claim, names: &[String], monitors: &[&str], horizon: f64, engine: &Trajectory, hands: &[(&str, &Trajectory)]) -> ReferenceRow {
+    let suite = if engine.failure.is_some() { None } else { measure(&c.measure, names, monitors, engine, horizon) };
     let tolerance = c.tolerance.as_ref().map(|t| t.value);
     let (rel_diff, status) = match (&c.printed, &c.measure) {
         (Printed::Number(_), Measure::Amplitude { .. }) | (Printed::Text(_), Measure::Amplitude { .. }) => (None, Status::Measured),
         (Printed::Number(p), _) => {
             let rel = suite.map(|s| (s - p) / p.abs());
-            let ok = rel.is_some_and(|r| r.abs() <= tolerance.unwrap_or(0.0));
+            let ok = match c.relation {
+                Relation::Equals => rel.is_some_and(|r| r.abs() <= tolerance.unwrap_or(0.0)),
+                Relation::AtMost => suite.is_some_and(|s| s <= *p),
+            };
             (rel, if ok { Status::Reproduced } else { Status::NotReproduced })
         }
         (Printed::Text(_), _) => (None, if suite.is_some() { Status::Reproduced } else { Status::NotReproduced }),
@@ -199,9 +231,10 @@ pub fn evaluate(system: &str, order: usize, c: &Claim, names: &[String], horizon
         engine_stop: engine.stop.map(|(t, e)| (t, e.to_string())),
         hand: hands
             .iter()
-            .map(|(stage, t)| HandValue { stage: stage.to_string(), value: if t.failure.is_some() { None } else { measure(&c.measure, names, t, horizon) } })
+            .map(|(stage, t)| HandValue { stage: stage.to_string(), value: if t.failure.is_some() { None } else { measure(&c.measure, names, monitors, t, horizon) } })
             .collect(),
         note: c.note.clone(),
+        relation: c.relation,
         order,
     }
 }
@@ -229,7 +262,11 @@ pub fn markdown(rows: &[ReferenceRow]) -> String {
                 None => "none".into(),
             },
         };
-        let rel = r.rel_diff.map(|d| format!("{:+.2}% (tol {:.2}%)", 100.0 * d, 100.0 * r.tolerance.unwrap_or(0.0))).unwrap_or_else(|| "-".into());
+        let rel = match (r.rel_diff, r.relation) {
+            (Some(d), Relation::AtMost) => format!("{:+.2}% (printed is an upper bound)", 100.0 * d),
+            (Some(d), Relation::Equals) => format!("{:+.2}% (tol {:.2}%)", 100.0 * d, 100.0 * r.tolerance.unwrap_or(0.0)),
+            (None, _) => "-".into(),
+        };
         let status = match r.status {
             Status::Reproduced => "reproduced",
             Status::NotReproduced => "**not reproduced**",
@@ -282,12 +319,12 @@ mod tests {
     fn crossing_frequency_of_a_sine() {
         let names = vec!["y".to_string()];
         let t = sine(0.8, 10.0, 1e-3);
-        let f = measure(&Measure::CrossingFrequency { signal: "y".into() }, &names, &t, 10.0).unwrap();
+        let f = measure(&Measure::CrossingFrequency { signal: "y".into() }, &names, &[], &t, 10.0).unwrap();
         assert!((f - 0.8).abs() < 1e-6, "{f}");
         // 16 sign changes in 10 s: the raw count reads 0.8 too.
-        let c = measure(&Measure::CrossingCount { signal: "y".into() }, &names, &t, 10.0).unwrap();
+        let c = measure(&Measure::CrossingCount { signal: "y".into() }, &names, &[], &t, 10.0).unwrap();
         assert!((c - 0.8).abs() < 1e-12, "{c}");
-        assert!(measure(&Measure::CrossingFrequency { signal: "x".into() }, &names, &t, 10.0).is_none());
+        assert!(measure(&Measure::CrossingFrequency { signal: "x".into() }, &names, &[], &t, 10.0).is_none());
     }
 
     #[test]
@@ -295,16 +332,16 @@ mod tests {
         let names = vec!["y".to_string()];
         let mut t = sine(0.8, 10.0, 1e-3);
         let tol = Some(Tol { value: 0.01, why: "test".into() });
-        let c = Claim { quantity: "f".into(), seed_lines: "1".into(), printed: Printed::Number(0.805), unit: "Hz".into(), run: "r".into(), measure: Measure::CrossingFrequency { signal: "y".into() }, tolerance: tol.clone(), note: String::new() };
-        assert_eq!(evaluate("s", 0, &c, &names, 10.0, &t, &[]).status, Status::Reproduced);
+        let c = Claim { quantity: "f".into(), seed_lines: "1".into(), printed: Printed::Number(0.805), unit: "Hz".into(), run: "r".into(), measure: Measure::CrossingFrequency { signal: "y".into() }, tolerance: tol.clone(), note: String::new(), relation: Relation::Equals };
+        assert_eq!(evaluate("s", 0, &c, &names, &[], 10.0, &t, &[]).status, Status::Reproduced);
         let far = Claim { printed: Printed::Number(0.9), ..c.clone() };
-        let r = evaluate("s", 0, &far, &names, 10.0, &t, &[("st", &t)]);
+        let r = evaluate("s", 0, &far, &names, &[], 10.0, &t, &[("st", &t)]);
         assert_eq!(r.status, Status::NotReproduced);
         assert!((r.rel_diff.unwrap() + 0.1 / 0.9).abs() < 1e-5 && r.hand[0].value.is_some());
         let fell = Claim { printed: Printed::Text("fell".into()), measure: Measure::EventTime { event: "fell".into() }, tolerance: None, ..c };
-        assert_eq!(evaluate("s", 0, &fell, &names, 10.0, &t, &[]).status, Status::NotReproduced);
+        assert_eq!(evaluate("s", 0, &fell, &names, &[], 10.0, &t, &[]).status, Status::NotReproduced);
         t.stop = Some((4.5, "fell"));
-        let r = evaluate("s", 0, &fell, &names, 10.0, &t, &[]);
+        let r = evaluate("s", 0, &fell, &names, &[], 10.0, &t, &[]);
         assert_eq!((r.status, r.suite), (Status::Reproduced, Some(4.5)));
     }
 }

@@ -101,6 +101,11 @@ static INPUTS: [Input; 1] = [Input { name: "tau", actuator: "tau" }];
 static EXTRA: [EngineJoint; 2] = [EngineJoint { joint: "phi", kind: JointKind::Hinge }, EngineJoint { joint: "xe", kind: JointKind::Slide }];
 
 /// The cut-off: a switch (the run's `switch` turns the torque off); a run without one stops here.
+/// The listing's g for the acceleration in g (12140).
+const G_LISTING: f64 = 9.8;
+
+static MONITORS: [&str; 3] = ["Delta [mm]", "piston force [N]", "piston acceleration [g]"];
+
 static EVENTS: [EventSpec; 1] = [EventSpec { name: "5000 rpm reached", action: EventAction::Switch }];
 
 impl System for Lab3 {
@@ -187,6 +192,31 @@ impl System for Lab3 {
     }
     fn events(&self) -> &'static [EventSpec] {
         &EVENTS
+    }
+    /// The listing's outputs (12053-12140): the link's extension in mm, the force on the piston
+    /// and its acceleration in g.
+    fn monitors(&self) -> &'static [&'static str] {
+        &MONITORS
+    }
+    /// `1000*(x(2)-D)`, `-(currentFs + currentFd)` and the piston's x'' / 9.8 from the stage.
+    fn monitor_hand(&self, p: &Params, y: &[f64], qdd: &[f64], out: &mut [f64]) {
+        let d = p.derived();
+        let (f, df) = f_and_df(&d, y[0]);
+        out[0] = 1000.0 * (y[1] - f);
+        out[1] = -(d.k * (y[1] - f) + d.b * (y[3] - df * y[2]));
+        out[2] = qdd[1] / G_LISTING;
+    }
+    /// Delta from MuJoCo's th, the tendon's passive force on the piston's dof, and qacc / 9.8.
+    fn monitor_engine(&self, p: &Params, model: &mujoco::Model, data: &mujoco::Data, out: &mut [f64]) {
+        let at = |j: &str| model.joint_id(j).map(|j| (model.jnt_qposadr(j), model.jnt_dofadr(j)));
+        let (Some((th, _)), Some((x, xdof))) = (at("th"), at("x")) else {
+            out[..3].fill(f64::NAN);
+            return;
+        };
+        let (f, _) = f_and_df(&p.derived(), data.qpos()[th]);
+        out[0] = 1000.0 * (data.qpos()[x] - f);
+        out[1] = data.qfrc_passive()[xdof];
+        out[2] = data.qacc()[xdof] / G_LISTING;
     }
     /// `x(3)/(2*pi)*60>data.maxRPM` (12004): g = th' 60 / (2 pi) - maxRPM.
     fn event_value(&self, p: &Params, _i: usize, _q: &[f64], qd: &[f64]) -> f64 {
