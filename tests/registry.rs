@@ -118,6 +118,44 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert!(!summary.results.iter().any(|r| r.system.starts_with("fin_p4") && r.stage.starts_with("torque") && r.run == "run_c"), "(f) only in the steady runs");
     let p4 = row("fin_p4", "project", "run_c").l2.unwrap().violation.unwrap();
     assert!(p4.pass && p4.max_abs > 0.0, "the rolling equality's violation is measured: {p4:?}");
+    // lab2: every printed F = ma stage agrees; the P-controlled n = 0.99 run leaves the disk, located on both
+    // sides (the event time is its own compared signal), and the printed results sit beside the suite's.
+    for st in ["coupled", "coupled.substituted", "explicit", "explicit.decoupled", "state.original", "state", "project"] {
+        for run in ["free_spin", "torque_sine", "stiff_sine", "pc_n050", "pc_n099"] {
+            assert_eq!(row("lab2", st, run).verdict, Verdict::Agrees, "lab2 {st} {run}");
+        }
+    }
+    let ev = row("lab2", "state", "pc_n099").l2.unwrap().event.expect("pc_n099 ends at the edge event");
+    assert!(ev.pass && ev.difference.unwrap() < 1e-9, "hand and engine locate the edge alike: {ev:?}");
+    assert!((ev.reference.unwrap() - ev.engine.unwrap()).abs() < 1e-6, "and the reference agrees: {ev:?}");
+    assert!(row("lab2", "state", "pc_n095").l2.unwrap().event.is_none(), "n = 0.95 stays on the disk");
+    let refs: Vec<_> = summary.references.iter().filter(|r| r.system.starts_with("lab2")).collect();
+    assert_eq!(refs.len(), 15, "six printed frequencies (two estimators), the edge row and two qualitative rows");
+    let fell = refs.iter().find(|r| r.run == "pc_n099").unwrap();
+    assert_eq!(fell.status, xval::reference::Status::Reproduced);
+    let f: Vec<f64> = refs.iter().filter(|r| r.quantity.contains("zero crossings")).map(|r| r.suite.unwrap()).collect();
+    assert!(f.windows(2).all(|w| w[1] < w[0]), "the frequency falls as w_des grows (10433-10437): {f:?}");
+    // lab3: eq. (7) prints the spring factor as sqrt(..) - R sin th + x; the energies, eq. (4)/(8) and the listing agree.
+    for run in ["A_soft_spinup", "B_stiff_spinup", "C_coast"] {
+        for st in ["explicit", "state.original", "state"] {
+            let r = row("lab3", st, run);
+            assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::report::Level::L1), Some("th''")), "lab3 {st} {run}");
+        }
+        for st in ["energy", "coupled", "code", "project"] {
+            assert_eq!(row("lab3", st, run).verdict, Verdict::Agrees, "lab3 {st} {run}");
+        }
+    }
+    let ev = row("lab3", "code", "A_soft_spinup").l2.unwrap().event.expect("the spin-up ends at 5000 rpm");
+    assert!(ev.pass, "{ev:?}");
+    // The full runs switch the torque off at 5000 rpm and coast to 1 s on both sides.
+    for run in ["A_soft", "B_stiff"] {
+        let r = row("lab3", "project", run);
+        assert_eq!(r.verdict, Verdict::Agrees, "lab3 project {run}: {:?}", r.reason);
+        let l2 = r.l2.unwrap();
+        let ev = l2.event.expect("the cut-off is a located switch");
+        assert!(ev.pass && l2.hand_stop.is_none() && l2.engine_stop.is_none(), "{run}: {ev:?}");
+        assert!((ev.reference.unwrap() - ev.hand.unwrap()).abs() < 1e-6, "{run}: the reference switches at the same time: {ev:?}");
+    }
     let l3 = row("lab1", "explicit", "run_b").l3.unwrap();
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();

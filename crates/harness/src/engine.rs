@@ -2,6 +2,7 @@
 //! `qpos/qvel`, stepping with the inputs set at every RK4 stage, and the model facts (L0).
 
 use crate::config::Waveform;
+use crate::events::{self, MAX_EVENTS};
 use crate::integrate::{inputs_at, StopFn};
 use crate::system::{BoundParams, DynSystem, JointKind, MAX_X};
 use crate::traj::{Failure, Grid, Side, Trajectory};
@@ -147,22 +148,42 @@ impl<'b> Engine<'b> {
         Ok(Engine { model, map, bound, monitors: sys.monitors().len(), invariants })
     }
 
-    /// A data whose control callback writes the inputs at every RK4 stage time.
+    /// A data whose control callback writes the inputs at every RK4 stage time (and, for a
+    /// state-dependent law, from the stage's own `qpos/qvel`, mapped to the notes' state).
     pub fn data<'m>(&'m self, waves: &[Waveform]) -> Result<Data<'m>, HarnessError> {
         let mut data = Data::new(&self.model)?;
-        if !waves.is_empty() {
+        self.set_inputs(&mut data, waves);
+        Ok(data)
+    }
+
+    /// Installs the control callback that writes `waves` at every RK4 stage (replacing any).
+    pub fn set_inputs<'m>(&'m self, data: &mut Data<'m>, waves: &[Waveform]) {
+        if waves.iter().any(Waveform::depends_on_state) {
+            let waves = waves.to_vec();
+            let ctrl = self.map.ctrl.clone();
+            let nx = 2 * self.map.n();
+            data.set_control(Box::new(move |hook| {
+                let mut y = [0.0; MAX_X];
+                self.bound.from_engine(&self.map, hook.qpos(), hook.qvel(), &mut y[..nx]);
+                let mut u = [0.0; 8];
+                inputs_at(&waves, hook.time(), &y[..nx], &mut u[..waves.len()]);
+                let c = hook.ctrl_mut();
+                for (k, a) in ctrl.iter().enumerate() {
+                    c[*a] = u[k];
+                }
+            }));
+        } else if !waves.is_empty() {
             let waves = waves.to_vec();
             let ctrl = self.map.ctrl.clone();
             data.set_control(Box::new(move |hook| {
                 let mut u = [0.0; 8];
-                inputs_at(&waves, hook.time(), &mut u[..waves.len()]);
+                inputs_at(&waves, hook.time(), &[], &mut u[..waves.len()]);
                 let c = hook.ctrl_mut();
                 for (k, a) in ctrl.iter().enumerate() {
                     c[*a] = u[k];
                 }
             }));
         }
-        Ok(data)
     }
 
     /// Sets time and state and runs `mj_forward`.
@@ -238,6 +259,14 @@ impl<'b> Engine<'b> {
         self.record_invariants(&data, &mut traj);
         let per = grid.steps_per_point(h);
         let nsteps = per * grid.n;
+        let located = !stop.events().is_empty();
+        let (mut g0, mut g1) = ([0.0; MAX_EVENTS], [0.0; MAX_EVENTS]);
+        let mut y_prev = [0.0; MAX_X];
+        let mut done = None;
+        if located {
+            events::values(stop, y0, &mut g0);
+            y_prev[..nx].copy_from_slice(y0);
+        }
         for step in 1..=nsteps {
             if let Err(e) = data.step() {
                 let t = (step - 1) as f64 * h;
@@ -262,7 +291,49 @@ impl<'b> Engine<'b> {
                 self.record_monitors(&data, &mut traj);
                 self.record_invariants(&data, &mut traj);
             }
-            if let Some(ev) = stop(&y[..nx]) {
+            if located {
+                events::values(stop, &y[..nx], &mut g1);
+                if let Some(i) = events::crossed(stop, &g0, &g1, done) {
+                    let t0 = (step - 1) as f64 * h;
+                    let t1 = step as f64 * h;
+                    let (nq, nv) = (self.model.nq(), self.model.nv());
+                    let (mut qpos_end, mut qvel_end) = ([0.0; MAX_ENGINE_STATE], [0.0; MAX_ENGINE_STATE]);
+                    qpos_end[..nq].copy_from_slice(data.qpos());
+                    qvel_end[..nv].copy_from_slice(data.qvel());
+                    let (mut f0, mut f1) = ([0.0; MAX_X], [0.0; MAX_X]);
+                    // MuJoCo's own derivatives at the step's ends (the data goes back to the
+                    // step's end afterwards: a forward changes no state).
+                    for (t, ys, f) in [(t0, &y_prev, &mut f0), (t1, &y, &mut f1)] {
+                        if let Err(e) = self.forward_at(&mut data, t, &ys[..nx]) {
+                            traj.failure = Some(fail(t, e));
+                            return Ok(traj);
+                        }
+                        f[..nx / 2].copy_from_slice(&ys[nx / 2..nx]);
+                        self.read_acc(&data, &mut f[nx / 2..nx]);
+                    }
+                    let s = events::locate(stop, i, &y_prev[..nx], &f0[..nx], &y[..nx], &f1[..nx], h);
+                    let at = Some((t0 + s * h, stop.events()[i].name));
+                    match stop.after(i) {
+                        Some(next) => {
+                            // Back to the step's end exactly as MuJoCo left it (the notes' state
+                            // maps one to one onto this model's qpos/qvel only through the
+                            // system's map, so the full engine state is restored).
+                            data.set_state(&qpos_end[..nq], &qvel_end[..nv])?;
+                            data.set_time(t1);
+                            self.set_inputs(&mut data, next);
+                            done = Some(i);
+                            traj.switched = at;
+                        }
+                        None => {
+                            traj.stop = at;
+                            return Ok(traj);
+                        }
+                    }
+                }
+                g0 = g1;
+                y_prev[..nx].copy_from_slice(&y[..nx]);
+            }
+            if let Some(ev) = stop.unlocated(&y[..nx]) {
                 traj.stop = Some((step as f64 * h, ev));
                 return Ok(traj);
             }

@@ -99,7 +99,7 @@ pub fn closed_trajectory(f: &dyn StageFn, x0: &[f64], grid: &Grid, stop: StopFn)
         }
         traj.push(t, &x[..n]);
         if k > 0 {
-            if let Some(ev) = stop(&x[..n]) {
+            if let Some(ev) = stop.unlocated(&x[..n]) {
                 traj.stop = Some((t, ev));
                 return traj;
             }
@@ -235,7 +235,7 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
             }
             // The engine's x' at x.
             c.engine.read_acc(&data, &mut eng[..n]);
-            inputs_at(c.waves, t, u);
+            inputs_at(c.waves, t, &y[..n], u);
             if second {
                 // The stage's x'' at (x, x'_engine); the engine's x'' along its flow.
                 y[n..2 * n].copy_from_slice(&eng[..n]);

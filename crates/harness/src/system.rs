@@ -7,6 +7,7 @@ use crate::config::ParamTable;
 use crate::engine::EngineMap;
 use crate::forms::{Form, StageFn};
 use crate::quantities::{BoundQuantity, QuantityStage};
+use crate::events::EventSpec;
 use crate::HarnessError;
 use mujoco::Model;
 use serde::de::DeserializeOwned;
@@ -146,6 +147,15 @@ pub trait System: Send + Sync + 'static {
     fn stop_event(&self, _p: &Self::Params, _q: &[f64], _qd: &[f64]) -> Option<&'static str> {
         None
     }
+    /// Located events (see [`crate::events`]): each happens where its `event_value` crosses
+    /// zero from below, found to within the step on both sides.
+    fn events(&self) -> &'static [EventSpec] {
+        &[]
+    }
+    /// g of located event `i` at the notes' state (negative before the event).
+    fn event_value(&self, _p: &Self::Params, _i: usize, _q: &[f64], _qd: &[f64]) -> f64 {
+        f64::NAN
+    }
     /// The stages in derivation order.
     fn stages(&self) -> Vec<Stage<Self::Params>>;
     /// The notes' state when it is first order (body rates, no positions): its components in
@@ -235,6 +245,7 @@ pub trait DynSystem: Send + Sync {
     fn monitors(&self) -> &'static [&'static str];
     fn first_order_state(&self) -> &'static [Var];
     fn invariants(&self) -> &'static [Invariant];
+    fn events(&self) -> &'static [EventSpec];
     fn stage_names(&self) -> Vec<&'static str>;
     /// The names of the system's quantity stages (none for most systems).
     fn quantity_names(&self) -> Vec<&'static str>;
@@ -254,6 +265,7 @@ pub trait BoundParams: Send + Sync {
     fn monitor_hand(&self, y: &[f64], qdd: &[f64], out: &mut [f64]);
     fn monitor_engine(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
+    fn event_value(&self, i: usize, q: &[f64], qd: &[f64]) -> f64;
     fn stages(&self) -> Vec<BoundStage<'_>>;
     fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
     fn quantity_reading(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
@@ -298,6 +310,9 @@ impl<S: System> BoundParams for Bound<'_, S> {
     }
     fn quantities(&self) -> Vec<BoundQuantity<'_>> {
         self.sys.quantities().into_iter().map(|q| q.bind(&self.p)).collect()
+    }
+    fn event_value(&self, i: usize, q: &[f64], qd: &[f64]) -> f64 {
+        self.sys.event_value(&self.p, i, q, qd)
     }
     fn stages(&self) -> Vec<BoundStage<'_>> {
         // A first-order state of n components is bound as n "coordinates" of its own forms.
@@ -345,6 +360,9 @@ impl<S: System> DynSystem for S {
     }
     fn invariants(&self) -> &'static [Invariant] {
         System::invariants(self)
+    }
+    fn events(&self) -> &'static [EventSpec] {
+        System::events(self)
     }
     fn stage_names(&self) -> Vec<&'static str> {
         System::stages(self).iter().map(|s| s.name).collect()

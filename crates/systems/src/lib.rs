@@ -9,6 +9,8 @@ pub mod hw_p2_cart_spring_bar;
 pub mod hw_p3_cart_elastic_pendulum;
 pub mod hw_p4_vertical_slider_pendulum;
 pub mod lab1_spring_pendulum;
+pub mod lab2_slotted_disk;
+pub mod lab3_crank_piston;
 pub mod fin_p1_slider_pendulum_chord_spring;
 pub mod mid_p1_cart_on_circle_pendulum;
 pub mod hw_p5_cart_rolling_cylinder;
@@ -32,6 +34,8 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &fin_p1_slider_pendulum_chord_spring::SYSTEM,
         &text_p7_2e_torque_free_spin::SYSTEM,
         &fin_p4_disk_rolling_around_post::SYSTEM,
+        &lab2_slotted_disk::SYSTEM,
+        &lab3_crank_piston::SYSTEM,
     ]
 }
 
