@@ -65,6 +65,60 @@ pub struct RunConfig {
     /// Per-run tolerances (replace the system's, each with its own reason).
     #[serde(default)]
     pub tolerances: TolOverrides,
+    /// A ladder in a penalty parameter (models where a stiff force stands in for a constraint
+    /// the MJCF cannot express); see [`crate::penalty`].
+    #[serde(default)]
+    pub penalty: Option<PenaltyLadder>,
+    /// L5: eigenvalues at an operating point and the trajectory's growth rate; see
+    /// [`crate::linearise`].
+    #[serde(default)]
+    pub linearise: Option<Linearise>,
+}
+
+/// A ladder in a penalty parameter: the engine run repeated with `params` set to each value, its
+/// distance to the stage's (constrained) reference measured, and the order fitted in 1/value.
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PenaltyLadder {
+    /// Parameters of the run's set that take each rung's value (all the same value).
+    pub params: Vec<String>,
+    /// Rung values, increasing (a geometric ladder).
+    pub values: Vec<f64>,
+    /// MuJoCo timestep of each rung (each inside RK4's stability bound for its penalty; each
+    /// must divide the run's output interval).
+    pub timesteps: Vec<f64>,
+    /// Least fitted order of the distance in 1/value.
+    pub min_order: Tol,
+    /// Why the ladder has these values and timesteps.
+    pub why: String,
+}
+
+/// L5: the stage's linearisation and the engine's `mjd_transitionFD` at an operating point, and
+/// the growth rate of a trajectory component.
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Linearise {
+    /// The operating point in the notes' state, by component name (`q`, `q'` names for
+    /// `[q, q']` systems, the first-order components otherwise).
+    pub x_op: BTreeMap<String, f64>,
+    /// Finite-difference step of both sides' Jacobians.
+    pub eps: f64,
+    /// Relative tolerance on each matched eigenvalue (|lambda_hand - lambda_engine| / |lambda_hand|)
+    /// and on the printed eigenvalues against the engine's.
+    pub tolerance: Tol,
+    /// The exponential growth rate of one component along the trajectories (optional).
+    #[serde(default)]
+    pub growth: Option<GrowthFit>,
+}
+
+/// Least-squares slope of ln|x_k(t)| over t in [t_from, horizon].
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GrowthFit {
+    pub component: String,
+    pub t_from: f64,
+    /// Relative tolerance of the engine's rate against the printed eigenvalue (and the stage's).
+    pub tolerance: Tol,
 }
 
 /// Tolerances a run sets for itself.
@@ -130,6 +184,12 @@ pub struct Sampling {
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub x: BTreeMap<String, [f64; 2]>,
     pub why: String,
+    /// First-order systems with a penalty constraint: the engine runs this long [s] from each
+    /// sampled state before the comparison, so that the penalty's fast mode has decayed and the
+    /// state lies on the penalty model's slow manifold (a state exactly on the constraint carries
+    /// no penalty force); the stage is then evaluated at the settled state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle: Option<Tol>,
 }
 
 /// A tolerance and the reason for its value.

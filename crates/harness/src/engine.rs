@@ -150,6 +150,17 @@ impl<'b> Engine<'b> {
     /// A data whose control callback writes the inputs at every RK4 stage time.
     pub fn data<'m>(&'m self, waves: &[Waveform]) -> Result<Data<'m>, HarnessError> {
         let mut data = Data::new(&self.model)?;
+        if self.bound.has_passive() {
+            // The system's state-dependent forces, at every force evaluation (RK4 stage).
+            let (bound, map, nv) = (self.bound, self.map.clone(), self.model.nv());
+            data.set_passive(Box::new(move |hook| {
+                let mut q = [0.0; MAX_ENGINE_STATE];
+                bound.passive(&map, hook, &mut q[..nv]);
+                for (f, add) in hook.qfrc_passive_mut().iter_mut().zip(&q[..nv]) {
+                    *f += add;
+                }
+            }));
+        }
         if !waves.is_empty() {
             let waves = waves.to_vec();
             let ctrl = self.map.ctrl.clone();

@@ -17,6 +17,10 @@
 //!   samples are seeded times t in [0, T): x(t) is written into the engine and the closed form's
 //!   exact x'(t) (dual numbers) is compared with the engine's x' there. A closed form that
 //!   satisfies the dynamics passes at every t; one that does not fails where it departs.
+//! - L1 with `sampling.settle` (penalty models of a constraint): the engine runs from each
+//!   sampled state for the settle time, and both sides are compared at the settled state (and
+//!   time); a state exactly on the constraint carries no penalty force, the settled one lies on
+//!   the penalty model's slow manifold.
 //! - L2/L3: a second-order stage integrates `[x, x']` from its own printed x'(0) and is compared
 //!   on x; a closed form is evaluated exactly on the grid and serves as its own reference (L3
 //!   then measures the engine's convergence to the closed form).
@@ -177,6 +181,17 @@ fn engine_second_derivative(e: &Engine, data: &mut Data, t: f64, eps: f64, n: us
     Ok(())
 }
 
+/// Steps the engine for `settle` seconds (whole steps at its timestep) from the data's state,
+/// reads the notes' state there into `x` and runs `mj_forward` (see `Sampling::settle`).
+fn settle_state(e: &Engine, data: &mut Data, settle: f64, x: &mut [f64]) -> Result<(), mujoco::Error> {
+    let steps = (settle / e.model.timestep()).round() as usize;
+    for _ in 0..steps {
+        data.step()?;
+    }
+    e.read(data, x);
+    data.forward()
+}
+
 /// What L1 needs of a run, for a first-order system.
 pub struct L1Run<'a> {
     pub sys: &'a dyn DynSystem,
@@ -212,7 +227,7 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
     let eps = c.timestep / 100.0;
     let mut error = None;
     for _ in 0..s.samples {
-        let t = rng.random_range(0.0..c.horizon);
+        let mut t = rng.random_range(0.0..c.horizon);
         let mut stage_err = None;
         if closed {
             // Along the closed form's own curve: x(t), and its x'(t) as the stage's value.
@@ -232,6 +247,13 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
         } else {
             if let Err(e) = c.engine.forward_at(&mut data, t, &y[..n]) {
                 return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+            }
+            if let Some(settle) = s.settle.as_ref().filter(|_| !closed) {
+                // A penalty model: let the fast mode decay, then judge at the settled state.
+                if let Err(e) = settle_state(c.engine, &mut data, settle.value, &mut y[..n]) {
+                    return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+                }
+                t = data.time();
             }
             // The engine's x' at x.
             c.engine.read_acc(&data, &mut eng[..n]);

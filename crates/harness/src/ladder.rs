@@ -127,6 +127,12 @@ pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &str
         None => Grid::new(run.horizon, &[run.timestep], GRID_POINTS),
     }?;
     let coarse = grid.coarsen(&ladder)?;
+    if let Some(l) = &run.penalty {
+        crate::penalty::check(l, &grid)?;
+    }
+    if let Some(l) = &run.linearise {
+        crate::linearise::operating_point(l, &state_names(sys))?;
+    }
     let mut hs = vec![run.timestep];
     hs.extend(ladder.iter().filter(|h| **h != run.timestep));
     Ok(Prepared { run, tol, bound, y0, waves, sampling, ladder, grid, coarse, hs })
@@ -185,6 +191,18 @@ pub fn validate_run(
     );
     let trajs = trajs?;
     let i_run = 0;
+    // The penalty ladder's engine runs and the engine side of L5, shared by the stages.
+    let penalty_trajs = match &run.penalty {
+        Some(l) => Some(crate::penalty::simulate(sys, run, &cfg.params[&run.params], l, mjcf, &waves, &y0, &grid, &stop)?),
+        None => None,
+    };
+    let names = state_names(sys);
+    let l5_engine = run.linearise.as_ref().map(|l| {
+        let x_op = crate::linearise::operating_point(l, &names).expect("checked in prepare");
+        let e = crate::linearise::engine_side(&engines[i_run], &x_op, l.eps);
+        (x_op, e)
+    });
+    let printed = bound.printed_eigenvalues();
     let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum();
     let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run] };
     let rows: Vec<ResultRow> = stages
@@ -192,6 +210,23 @@ pub fn validate_run(
         .zip(&hands)
         .map(|(st, hand)| {
             let mut row = judge(&ctx, st, hand, &trajs[i_run], &ladder, &hs, &trajs);
+            if let (Some(l), Some(pt)) = (&run.penalty, &penalty_trajs) {
+                row.penalty = Some(crate::penalty::judge(l, &names, &hand.reference, pt, &trajs[i_run].scales()));
+            }
+            if let (Some(l), Some((x_op, e))) = (&run.linearise, &l5_engine) {
+                let c5 = crate::linearise::L5Inputs { cfg: l, names: &names, x_op, engine: e, printed: &printed, eng_traj: &trajs[i_run] };
+                row.l5 = Some(crate::linearise::judge(&c5, &*st.f, &hand.reference));
+            }
+            // The penalty ladder is judged with L3 (a ladder of the model), L5 after every level.
+            if row.verdict == Verdict::Agrees {
+                if let Some(p) = row.penalty.as_ref().filter(|p| !p.pass) {
+                    let (c, n) = (p.component.clone(), Some(p.note.clone()));
+                    row.fail(Level::L3, c, n);
+                } else if let Some(l5) = row.l5.as_ref().filter(|l| !l.pass) {
+                    let (c, n) = (l5.growth.as_ref().map(|g| g.component.clone()).or_else(|| Some("eigenvalues".into())), Some(l5.note.clone()));
+                    row.fail(Level::L5, c, n);
+                }
+            }
             row.run = run_name.to_string();
             row.params = run.params.clone();
             row.engine_steps = engine_steps;

@@ -52,6 +52,12 @@ pub struct ResultRow {
     pub l2: Option<L2>,
     pub l3: Option<L3>,
     pub l4: Option<L4>,
+    /// The penalty-stiffness ladder (runs with a `penalty` section only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub penalty: Option<crate::penalty::PenaltyL>,
+    /// L5: eigenvalues and growth rate (runs with a `linearise` section only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub l5: Option<crate::linearise::L5>,
     /// The L2 time series (for CSV and plots; not part of `summary.json`).
     #[serde(skip)]
     pub series: Option<Series>,
@@ -119,6 +125,8 @@ impl ResultRow {
             l2: None,
             l3: None,
             l4: None,
+            penalty: None,
+            l5: None,
             series: None,
         }
     }

@@ -193,6 +193,23 @@ pub trait System: Send + Sync + 'static {
     /// The monitors on the engine side, read after `mj_forward` at a recorded state (sensors,
     /// constraint forces). Must not call MuJoCo functions that can fail.
     fn monitor_engine(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
+    /// Whether the system adds state-dependent engine forces through [`System::passive`]
+    /// (penalty constraints, tire forces). When true, the engine's `Data` installs a passive
+    /// callback that calls `passive` at every force evaluation (each RK4 stage).
+    fn has_passive(&self) -> bool {
+        false
+    }
+    /// State-dependent generalized forces the MJCF cannot express (a no-side-slip penalty, tire
+    /// slip forces), computed from the callback's stage state (`hook`: `qpos`, `qvel`, time,
+    /// body poses and velocities) and written into `qfrc` (nv entries, zeroed before the call),
+    /// which the harness adds to `qfrc_passive`. Runs inside `mjcb_passive` at every RK4 stage,
+    /// so it must not allocate, and must not call MuJoCo functions that can fail; a panic is
+    /// caught and fails the step.
+    fn passive(&self, _p: &Self::Params, _map: &EngineMap, _hook: &mujoco::Hook<'_>, _qfrc: &mut [f64]) {}
+    /// Eigenvalues the notes print (L5): name and value (re, im) for this parameter set.
+    fn printed_eigenvalues(&self, _p: &Self::Params) -> Vec<(&'static str, [f64; 2])> {
+        vec![]
+    }
 }
 
 /// A stage with its parameters bound, ready to evaluate `y' = f(t, y, u)` on `y = [q, q']`.
@@ -234,6 +251,9 @@ pub trait BoundParams: Send + Sync {
     fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
     fn stages(&self) -> Vec<BoundStage<'_>>;
     fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
+    fn has_passive(&self) -> bool;
+    fn passive(&self, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]);
+    fn printed_eigenvalues(&self) -> Vec<(&'static str, [f64; 2])>;
 }
 
 struct Bound<'s, S: System> {
@@ -268,6 +288,15 @@ impl<S: System> BoundParams for Bound<'_, S> {
     }
     fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
         self.sys.invariant_values(&self.p, model, data, out)
+    }
+    fn has_passive(&self) -> bool {
+        self.sys.has_passive()
+    }
+    fn passive(&self, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]) {
+        self.sys.passive(&self.p, map, hook, qfrc)
+    }
+    fn printed_eigenvalues(&self) -> Vec<(&'static str, [f64; 2])> {
+        self.sys.printed_eigenvalues(&self.p)
     }
     fn stages(&self) -> Vec<BoundStage<'_>> {
         // A first-order state of n components is bound as n "coordinates" of its own forms.

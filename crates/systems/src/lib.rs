@@ -14,6 +14,7 @@ pub mod mid_p1_cart_on_circle_pendulum;
 pub mod hw_p5_cart_rolling_cylinder;
 pub mod mid_p2_rolling_disk_slot_spring;
 pub mod text_p7_2e_torque_free_spin;
+pub mod fin_p3_shopping_cart_reverse;
 
 use xval::DynSystem;
 
@@ -30,6 +31,7 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &mid_p2_rolling_disk_slot_spring::SYSTEM,
         &fin_p1_slider_pendulum_chord_spring::SYSTEM,
         &text_p7_2e_torque_free_spin::SYSTEM,
+        &fin_p3_shopping_cart_reverse::SYSTEM,
     ]
 }
 

@@ -1,0 +1,373 @@
+//! L5, linearisation: eigenvalues of the hand stage's linearisation against the engine's, at an
+//! operating point, and the growth rate along the trajectories.
+//!
+//! - Engine: `mjd_transitionFD` (centred differences, the wrapper restores `d->time`, which 2.2.2
+//!   does not) at the operating point mapped into `qpos/qvel` gives the discrete transition matrix
+//!   A_d of one step h (the whole engine state, 2 nv + na); each eigenvalue is mapped to continuous
+//!   time by lambda_c = ln(lambda_d) / h (principal complex logarithm). The engine has modes the
+//!   notes' state does not hold (positions the notes drop, a penalty's fast mode, symmetry modes
+//!   at 0): they are reported, unmatched.
+//! - Hand: the stage's Jacobian dF/dx at the operating point by central differences (first- and
+//!   second-order forms, on the state the stage integrates); for a closed form, its flow map over
+//!   one step h, differentiated in x(0) and mapped as the engine's (ln(.)/h).
+//! - Matching, one to one: repeatedly the (hand, engine) pair with the smallest |lambda_h -
+//!   lambda_e| among the unmatched is taken (greedy on the global nearest pair; deterministic,
+//!   ties broken by order). Each match is judged on |lambda_h - lambda_e| / |lambda_h| against
+//!   the run's tolerance; the largest real part of the hand set and of its matched engine set
+//!   must have the same sign (stable or unstable).
+//! - Printed eigenvalues (the notes' s): each is matched to the engine's nearest the same way
+//!   and judged with the same tolerance.
+//! - Growth: the least-squares slope of ln|x_k(t)| over t in [t_from, T] on the engine's run
+//!   and on the stage's reference. For a motion dominated by one real mode x_k ~ A e^{s t} + fast
+//!   decaying terms, the slope is s once the fast terms have decayed (t_from after the initial
+//!   layer); it is compared with the printed eigenvalue (or the hand's largest real part when
+//!   the notes print none).
+
+use crate::config::Linearise;
+use crate::engine::Engine;
+use crate::forms::StageFn;
+use crate::system::MAX_X;
+use crate::traj::Trajectory;
+use nalgebra::{Complex, DMatrix};
+use serde::Serialize;
+
+/// A complex eigenvalue [re, im] (serialized as a pair for plotting).
+pub type Eig = [f64; 2];
+
+#[derive(Debug, Clone, Serialize)]
+pub struct EigMatch {
+    pub hand: Eig,
+    pub engine: Eig,
+    pub rel_error: f64,
+    pub pass: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct PrintedMatch {
+    pub name: String,
+    pub printed: Eig,
+    pub engine: Eig,
+    pub rel_error: f64,
+    pub pass: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Growth {
+    pub component: String,
+    pub t_from: f64,
+    /// Slope of ln|x_k| on the engine's run at the run's timestep.
+    pub engine_rate: f64,
+    /// The same on the stage's reference trajectory.
+    pub hand_rate: f64,
+    /// What the engine's rate is compared with (the printed eigenvalue, else the hand's
+    /// largest real part).
+    pub expected: f64,
+    pub rel_error: f64,
+    pub tolerance: f64,
+    pub pass: bool,
+}
+
+/// The engine side of L5, shared by a run's stages.
+#[derive(Debug, Clone, Serialize)]
+pub struct EngineL5 {
+    pub timestep: f64,
+    /// Continuous-time eigenvalues ln(lambda_d)/h of `mjd_transitionFD`, sorted by real part
+    /// (largest first).
+    pub eigenvalues: Vec<Eig>,
+    pub error: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct L5 {
+    pub x_op: Vec<(String, f64)>,
+    pub tolerance: f64,
+    pub hand: Vec<Eig>,
+    pub engine: EngineL5,
+    pub matches: Vec<EigMatch>,
+    pub hand_max_re: Option<f64>,
+    pub engine_matched_max_re: Option<f64>,
+    pub sign_agrees: bool,
+    pub printed: Vec<PrintedMatch>,
+    pub growth: Option<Growth>,
+    pub pass: bool,
+    pub note: String,
+}
+
+fn c(e: Eig) -> Complex<f64> {
+    Complex::new(e[0], e[1])
+}
+
+/// Eigenvalues of a row-major n x n real matrix, sorted by real part (largest first), then
+/// imaginary part.
+pub fn eigenvalues(a: &[f64], n: usize) -> Vec<Eig> {
+    if n == 0 {
+        return vec![];
+    }
+    let m = DMatrix::from_row_slice(n, n, a);
+    let mut v: Vec<Eig> = m.complex_eigenvalues().iter().map(|z| [z.re, z.im]).collect();
+    sort(&mut v);
+    v
+}
+
+fn sort(v: &mut [Eig]) {
+    v.sort_by(|a, b| b[0].total_cmp(&a[0]).then(b[1].total_cmp(&a[1])));
+}
+
+/// lambda_c = ln(lambda_d) / h for each discrete eigenvalue.
+pub fn to_continuous(d: &[Eig], h: f64) -> Vec<Eig> {
+    let mut v: Vec<Eig> = d
+        .iter()
+        .map(|z| {
+            let l = c(*z).ln() / h;
+            [l.re, l.im]
+        })
+        .collect();
+    sort(&mut v);
+    v
+}
+
+/// One-to-one matching of `hand` to `engine` (module doc): pairs (index into hand, index into
+/// engine), in hand order. Unmatched hand eigenvalues (more hand than engine) are left out.
+pub fn match_eigenvalues(hand: &[Eig], engine: &[Eig]) -> Vec<(usize, usize)> {
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(hand.len() * engine.len());
+    for (i, h) in hand.iter().enumerate() {
+        for (j, e) in engine.iter().enumerate() {
+            pairs.push(((c(*h) - c(*e)).norm(), i, j));
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let (mut hu, mut eu) = (vec![false; hand.len()], vec![false; engine.len()]);
+    let mut out = vec![];
+    for (_, i, j) in pairs {
+        if !hu[i] && !eu[j] {
+            hu[i] = true;
+            eu[j] = true;
+            out.push((i, j));
+        }
+    }
+    out.sort();
+    out
+}
+
+fn rel(a: Eig, b: Eig) -> f64 {
+    let d = (c(a) - c(b)).norm();
+    let s = c(a).norm();
+    if s > 0.0 {
+        d / s
+    } else {
+        d
+    }
+}
+
+/// Least-squares slope of ln|x| against t over the points with t >= t_from and x != 0.
+pub fn growth_rate(t: &[f64], x: &[f64], t_from: f64) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = t.iter().zip(x).filter(|(t, x)| **t >= t_from && **x != 0.0 && x.is_finite()).map(|(t, x)| (*t, x.abs().ln())).collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let mt = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let stt: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let sty: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
+    (stt > 0.0).then(|| sty / stt)
+}
+
+/// The engine's eigenvalues at the operating point `x_op` (the notes' state).
+pub fn engine_side(engine: &Engine, x_op: &[f64], eps: f64) -> EngineL5 {
+    let h = engine.model.timestep();
+    let run = || -> Result<Vec<Eig>, String> {
+        let mut data = engine.data(&[]).map_err(|e| e.to_string())?;
+        engine.forward_at(&mut data, 0.0, x_op).map_err(|e| e.to_string())?;
+        let (a, _) = data.transition_fd(eps, true).map_err(|e| e.to_string())?;
+        let n = 2 * engine.model.nv() + engine.model.na();
+        Ok(to_continuous(&eigenvalues(&a, n), h))
+    };
+    match run() {
+        Ok(eigenvalues) => EngineL5 { timestep: h, eigenvalues, error: None },
+        Err(e) => EngineL5 { timestep: h, eigenvalues: vec![], error: Some(e) },
+    }
+}
+
+/// The stage's eigenvalues at `x_op` (module doc): None when the stage cannot be evaluated there.
+pub fn hand_side(f: &dyn StageFn, x_op: &[f64], eps: f64, h: f64) -> Result<Vec<Eig>, String> {
+    let n = x_op.len();
+    let mut probe = [0.0; MAX_X];
+    if f.closed_form(0.0, x_op, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some() {
+        // The flow map over one step, differentiated in x(0).
+        let mut j = vec![0.0; n * n];
+        for k in 0..n {
+            let (mut xp, mut xm) = (x_op.to_vec(), x_op.to_vec());
+            xp[k] += eps;
+            xm[k] -= eps;
+            let (mut a, mut b, mut d) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
+            f.closed_form(h, &xp, &mut a[..n], &mut d[..n]).expect("closed form").map_err(|e| e.to_string())?;
+            f.closed_form(h, &xm, &mut b[..n], &mut d[..n]).expect("closed form").map_err(|e| e.to_string())?;
+            for i in 0..n {
+                j[i * n + k] = (a[i] - b[i]) / (2.0 * eps);
+            }
+        }
+        return Ok(to_continuous(&eigenvalues(&j, n), h));
+    }
+    let y = f.augmented_initial(0.0, x_op, &[]).unwrap_or_else(|| x_op.to_vec());
+    let m = y.len();
+    let mut j = vec![0.0; m * m];
+    for k in 0..m {
+        let (mut yp, mut ym) = (y.clone(), y.clone());
+        yp[k] += eps;
+        ym[k] -= eps;
+        let (mut a, mut b) = ([0.0; MAX_X], [0.0; MAX_X]);
+        f.eval(0.0, &yp, &[], &mut a[..m]).map_err(|e| e.to_string())?;
+        f.eval(0.0, &ym, &[], &mut b[..m]).map_err(|e| e.to_string())?;
+        for i in 0..m {
+            j[i * m + k] = (a[i] - b[i]) / (2.0 * eps);
+        }
+    }
+    Ok(eigenvalues(&j, m))
+}
+
+/// What the judgement of one stage needs.
+pub struct L5Inputs<'a> {
+    pub cfg: &'a Linearise,
+    pub names: &'a [String],
+    pub x_op: &'a [f64],
+    pub engine: &'a EngineL5,
+    pub printed: &'a [(&'static str, [f64; 2])],
+    pub eng_traj: &'a Trajectory,
+}
+
+/// L5 of one stage (module doc).
+pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
+    let tol = c5.cfg.tolerance.value;
+    let mut notes = vec![];
+    let hand = match hand_side(f, c5.x_op, c5.cfg.eps, c5.engine.timestep) {
+        Ok(h) => h,
+        Err(e) => {
+            notes.push(format!("the stage cannot be linearised at the operating point: {e}"));
+            vec![]
+        }
+    };
+    let eng = &c5.engine.eigenvalues;
+    let matches: Vec<EigMatch> = match_eigenvalues(&hand, eng)
+        .into_iter()
+        .map(|(i, j)| {
+            let r = rel(hand[i], eng[j]);
+            EigMatch { hand: hand[i], engine: eng[j], rel_error: r, pass: r <= tol }
+        })
+        .collect();
+    let maxre = |v: &mut dyn Iterator<Item = f64>| v.fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+    let hand_max_re = maxre(&mut hand.iter().map(|e| e[0]));
+    let engine_matched_max_re = maxre(&mut matches.iter().map(|m| m.engine[0]));
+    let sign_agrees = match (hand_max_re, engine_matched_max_re) {
+        (Some(a), Some(b)) => a.signum() == b.signum(),
+        _ => true,
+    };
+    let printed_eigs: Vec<Eig> = c5.printed.iter().map(|p| p.1).collect();
+    let printed: Vec<PrintedMatch> = match_eigenvalues(&printed_eigs, eng)
+        .into_iter()
+        .map(|(i, j)| {
+            let r = rel(printed_eigs[i], eng[j]);
+            PrintedMatch { name: c5.printed[i].0.to_string(), printed: printed_eigs[i], engine: eng[j], rel_error: r, pass: r <= tol }
+        })
+        .collect();
+    let growth = c5.cfg.growth.as_ref().and_then(|g| {
+        let k = c5.names.iter().position(|n| *n == g.component)?;
+        let col = |t: &Trajectory| (0..t.len()).map(|i| t.state(i)[k]).collect::<Vec<f64>>();
+        let engine_rate = growth_rate(&c5.eng_traj.t, &col(c5.eng_traj), g.t_from).unwrap_or(f64::NAN);
+        let hand_rate = growth_rate(&refr.t, &col(refr), g.t_from).unwrap_or(f64::NAN);
+        let expected = printed_eigs.first().map(|e| e[0]).or(hand_max_re).unwrap_or(f64::NAN);
+        let rel_error = ((engine_rate - expected) / expected).abs();
+        let tolerance = g.tolerance.value;
+        Some(Growth { component: g.component.clone(), t_from: g.t_from, engine_rate, hand_rate, expected, rel_error, tolerance, pass: rel_error <= tolerance })
+    });
+    if let Some(e) = &c5.engine.error {
+        notes.push(format!("mjd_transitionFD failed: {e}"));
+    }
+    if let Some(m) = matches.iter().find(|m| !m.pass) {
+        notes.push(format!("eigenvalue {:.6}{:+.6}i of the stage against the engine's {:.6}{:+.6}i: {:.3e} > {tol:.1e}", m.hand[0], m.hand[1], m.engine[0], m.engine[1], m.rel_error));
+    }
+    if !sign_agrees {
+        notes.push("the largest real part has the other sign in the engine".into());
+    }
+    if let Some(p) = printed.iter().find(|p| !p.pass) {
+        notes.push(format!("printed {} = {:.6} against the engine's {:.6}: {:.3e} > {tol:.1e}", p.name, p.printed[0], p.engine[0], p.rel_error));
+    }
+    if let Some(g) = growth.as_ref().filter(|g| !g.pass) {
+        notes.push(format!("growth rate of {} on the engine run {:.6} against {:.6}: {:.3e} > {:.1e}", g.component, g.engine_rate, g.expected, g.rel_error, g.tolerance));
+    }
+    let pass = notes.is_empty();
+    if pass {
+        notes.push(format!("{} eigenvalue(s) matched, largest real part {}", matches.len(), hand_max_re.map(|x| format!("{x:.6}")).unwrap_or_else(|| "-".into())));
+    }
+    L5 {
+        x_op: c5.names.iter().cloned().zip(c5.x_op.iter().copied()).collect(),
+        tolerance: tol,
+        hand,
+        engine: c5.engine.clone(),
+        matches,
+        hand_max_re,
+        engine_matched_max_re,
+        sign_agrees,
+        printed,
+        growth,
+        pass,
+        note: notes.join("; "),
+    }
+}
+
+/// The operating point from the data file, in the state's order.
+pub fn operating_point(cfg: &Linearise, names: &[String]) -> Result<Vec<f64>, String> {
+    let x: Vec<f64> = names
+        .iter()
+        .map(|n| cfg.x_op.get(n).copied().ok_or_else(|| format!("linearise.x_op has no value for `{n}`")))
+        .collect::<Result<_, _>>()?;
+    if let Some(k) = cfg.x_op.keys().find(|k| !names.contains(k)) {
+        return Err(format!("linearise.x_op names `{k}`, which is not a component of the state"));
+    }
+    if !(cfg.eps.is_finite() && cfg.eps > 0.0) {
+        return Err("linearise.eps must be positive".into());
+    }
+    Ok(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eigenvalues_of_a_rotation_and_a_growth() {
+        // [[0, -w], [w, 0]] has +-iw; diag(s, -k).
+        let e = eigenvalues(&[0.0, -2.0, 2.0, 0.0], 2);
+        assert!((e[0][0]).abs() < 1e-14 && (e[0][1] - 2.0).abs() < 1e-14 && (e[1][1] + 2.0).abs() < 1e-14, "{e:?}");
+        let e = eigenvalues(&[0.8, 0.0, 0.0, -5.0], 2);
+        assert_eq!(e, vec![[0.8, 0.0], [-5.0, 0.0]]);
+    }
+
+    #[test]
+    fn discrete_to_continuous() {
+        let h = 1e-3;
+        let d = [[(0.8f64 * h).exp(), 0.0], [(-5.0f64 * h).exp() * (3.0 * h).cos(), (-5.0f64 * h).exp() * (3.0 * h).sin()]];
+        let c = to_continuous(&d, h);
+        assert!((c[0][0] - 0.8).abs() < 1e-9 && (c[1][0] + 5.0).abs() < 1e-9 && (c[1][1] - 3.0).abs() < 1e-9, "{c:?}");
+    }
+
+    #[test]
+    fn matching_is_one_to_one_and_nearest() {
+        let hand = [[0.84, 0.0], [-1.0, 0.0]];
+        let engine = [[0.0, 0.0], [0.0, 0.0], [0.839, 0.0], [-10880.0, 0.0], [-0.9, 0.0]];
+        assert_eq!(match_eigenvalues(&hand, &engine), vec![(0, 2), (1, 4)]);
+        // Two hand eigenvalues near one engine eigenvalue: the nearer takes it.
+        let m = match_eigenvalues(&[[1.0, 0.0], [1.01, 0.0]], &[[1.009, 0.0], [5.0, 0.0]]);
+        assert_eq!(m, vec![(0, 1), (1, 0)]);
+    }
+
+    #[test]
+    fn growth_of_an_exponential_after_a_layer() {
+        let t: Vec<f64> = (0..=300).map(|k| k as f64 * 0.01).collect();
+        let x: Vec<f64> = t.iter().map(|t| 0.05 * (0.839 * t).exp() - 0.01 * (-1000.0 * t).exp()).collect();
+        let s = growth_rate(&t, &x, 0.05).unwrap();
+        assert!((s - 0.839).abs() < 1e-12, "{s}");
+        let x: Vec<f64> = t.iter().map(|t| -0.25 * (-0.839 * t).exp()).collect();
+        assert!((growth_rate(&t, &x, 0.0).unwrap() + 0.839).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,205 @@
+//! The ladder in a penalty parameter (DESIGN "L3 ... and, for penalty models, of penalty
+//! stiffness").
+//!
+//! Where the MJCF cannot express a constraint (a nonholonomic no-side-slip axle), a stiff force
+//! stands in for it: a damper of coefficient c on the constraint's velocity. The penalty model
+//! tends to the constrained one as c grows, with a distance that shrinks like (1/c)^p. The ladder
+//! repeats the engine run with the penalty parameters set to each rung value (at a timestep of
+//! the rung's own, inside RK4's stability bound for its fast mode), measures each run's largest
+//! distance to the stage's reference (the constrained model the notes derive), relative to the
+//! run's own signal ranges as L3 does, and fits p by least squares on (ln 1/c, ln distance). A
+//! stage that describes the constrained dynamics shows the penalty's order; one that does not
+//! shows a plateau (p near 0) at its own error.
+
+use crate::config::{ParamTable, PenaltyLadder, RunConfig, Waveform};
+use crate::engine::Engine;
+use crate::integrate::StopFn;
+use crate::metrics::{fit_order, ErrorAcc};
+use crate::system::DynSystem;
+use crate::traj::{Grid, Trajectory};
+use crate::HarnessError;
+use serde::Serialize;
+use std::path::Path;
+
+/// One rung: the penalty value, its timestep, and its distance to the stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct PenaltyRung {
+    pub value: f64,
+    pub timestep: f64,
+    /// Largest error over the run relative to the signal's range, worst component.
+    pub max_rel_error: f64,
+    pub component: Option<String>,
+    pub engine_steps: u64,
+}
+
+/// The penalty ladder of one (stage, run).
+#[derive(Debug, Clone, Serialize)]
+pub struct PenaltyL {
+    pub params: Vec<String>,
+    pub rungs: Vec<PenaltyRung>,
+    /// Fitted order of the distance in 1/value (None: fewer than two finite rungs).
+    pub order: Option<f64>,
+    pub min_order: f64,
+    pub pass: bool,
+    pub component: Option<String>,
+    pub note: String,
+}
+
+/// The run's parameter table with every penalty parameter set to `value`.
+pub fn rung_table(table: &ParamTable, params: &[String], value: f64) -> Result<ParamTable, String> {
+    let mut t = table.clone();
+    for p in params {
+        if !t.contains_key(p) {
+            return Err(format!("penalty parameter `{p}` is not in the run's parameter set"));
+        }
+        t.insert(p.clone(), toml::Value::Float(value));
+    }
+    Ok(t)
+}
+
+/// Checks a ladder's shape against its run's grid (the part that needs no model).
+pub fn check(l: &PenaltyLadder, grid: &Grid) -> Result<(), String> {
+    if l.params.is_empty() {
+        return Err("penalty.params is empty".into());
+    }
+    if l.values.len() < 2 || l.values.len() != l.timesteps.len() {
+        return Err("penalty needs at least two values and one timestep per value".into());
+    }
+    if l.values.iter().any(|v| !(v.is_finite() && *v > 0.0)) || l.values.windows(2).any(|w| w[1] <= w[0]) {
+        return Err("penalty.values must be positive and increasing".into());
+    }
+    if l.timesteps.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
+        return Err("penalty.timesteps must be positive".into());
+    }
+    Grid::with_dt(grid.t_end(), &l.timesteps, grid.dt).map(|_| ()).map_err(|e| format!("penalty: {e}"))
+}
+
+/// Simulates the engine at every rung (one model per rung, loaded with the rung's parameters).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate(
+    sys: &dyn DynSystem,
+    run: &RunConfig,
+    table: &ParamTable,
+    l: &PenaltyLadder,
+    mjcf: &Path,
+    waves: &[Waveform],
+    y0: &[f64],
+    grid: &Grid,
+    stop: StopFn,
+) -> Result<Vec<Trajectory>, HarnessError> {
+    use rayon::prelude::*;
+    let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message: format!("run penalty ladder: {message}") };
+    l.values
+        .par_iter()
+        .zip(&l.timesteps)
+        .map(|(v, h)| {
+            let t = rung_table(table, &l.params, *v).map_err(bad)?;
+            let bound = sys.bind(&run.params, &t).map_err(bad)?;
+            let e = Engine::load(sys, &*bound, mjcf, *h)?;
+            e.simulate(waves, y0, grid, stop)
+        })
+        .collect()
+}
+
+/// Judges a stage's reference against the rungs' engine runs.
+pub fn judge(l: &PenaltyLadder, names: &[String], refr: &Trajectory, trajs: &[Trajectory], scales: &[f64]) -> PenaltyL {
+    let rungs: Vec<PenaltyRung> = l
+        .values
+        .iter()
+        .zip(&l.timesteps)
+        .zip(trajs)
+        .map(|((v, h), t)| {
+            let m = t.len().min(refr.len());
+            let complete = t.failure.is_none() && refr.failure.is_none() && t.len() == refr.len();
+            let mut worst: Option<(f64, &String)> = None;
+            for (i, name) in names.iter().enumerate() {
+                let mut acc = ErrorAcc::with_capacity(0);
+                for k in 0..m {
+                    acc.add(t.t[k], t.state(k)[i] - refr.state(k)[i]);
+                }
+                let e = acc.finish(name, scales[i], 0.0, 0.0).max_rel;
+                if worst.is_none_or(|w| e > w.0) {
+                    worst = Some((e, name));
+                }
+            }
+            PenaltyRung {
+                value: *v,
+                timestep: *h,
+                max_rel_error: if complete { worst.map(|w| w.0).unwrap_or(0.0) } else { f64::INFINITY },
+                component: worst.map(|w| w.1.clone()),
+                engine_steps: t.steps,
+            }
+        })
+        .collect();
+    let inv: Vec<f64> = rungs.iter().map(|r| 1.0 / r.value).collect();
+    let errs: Vec<f64> = rungs.iter().map(|r| r.max_rel_error).collect();
+    let order = fit_order(&inv, &errs);
+    let min_order = l.min_order.value;
+    let (pass, note) = if rungs.iter().any(|r| !r.max_rel_error.is_finite()) {
+        (false, "a penalty rung did not complete".to_string())
+    } else {
+        match order {
+            None => (false, "no order could be fitted (fewer than two nonzero distances)".to_string()),
+            Some(p) if p >= min_order => (true, format!("distance to the stage shrinks at order {p:.3} in 1/{} (least {min_order})", l.params.join(","))),
+            Some(p) => (false, format!("penalty plateau: order {p:.3} in 1/{} (least {min_order}): the penalty limit is not this stage", l.params.join(","))),
+        }
+    };
+    let component = if pass { None } else { rungs.last().and_then(|r| r.component.clone()) };
+    PenaltyL { params: l.params.clone(), rungs, order, min_order, pass, component, note }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Tol;
+
+    fn traj(f: impl Fn(f64) -> f64) -> Trajectory {
+        let mut t = Trajectory::with_capacity(1, 101);
+        for k in 0..=100 {
+            let x = k as f64 * 0.01;
+            t.push(x, &[f(x)]);
+        }
+        t
+    }
+
+    fn ladder() -> PenaltyLadder {
+        PenaltyLadder {
+            params: vec!["c".into()],
+            values: vec![1e3, 1e4, 1e5],
+            timesteps: vec![1e-3; 3],
+            min_order: Tol { value: 0.9, why: "test".into() },
+            why: "test".into(),
+        }
+    }
+
+    /// A synthetic penalty model: x_c(t) = exp(s_c t) with s_c = s (1 - k/c), the constrained
+    /// model exp(s t). The distance is ~ s t k/c: order 1 in 1/c.
+    #[test]
+    fn first_order_penalty_bias_fits_order_one() {
+        let s = 0.8;
+        let refr = traj(|t| (s * t).exp());
+        let l = ladder();
+        let trajs: Vec<Trajectory> = l.values.iter().map(|c| traj(move |t| (s * (1.0 - 7.7 / c) * t).exp())).collect();
+        let r = judge(&l, &["r".into()], &refr, &trajs, &[1.0]);
+        let p = r.order.unwrap();
+        assert!((p - 1.0).abs() < 0.01, "{p}");
+        assert!(r.pass);
+    }
+
+    /// A stage with other dynamics: the distance plateaus at the stage's own error.
+    #[test]
+    fn plateau_fails() {
+        let refr = traj(|t| (0.5 * t).exp());
+        let l = ladder();
+        let trajs: Vec<Trajectory> = l.values.iter().map(|c| traj(move |t| (0.8 * (1.0 - 7.7 / c) * t).exp())).collect();
+        let r = judge(&l, &["r".into()], &refr, &trajs, &[1.0]);
+        assert!(r.order.unwrap().abs() < 0.05 && !r.pass && r.component.as_deref() == Some("r"));
+    }
+
+    #[test]
+    fn rung_table_names_a_missing_parameter() {
+        let t: ParamTable = toml::from_str("c = 1.0\nm = 2.0").unwrap();
+        assert_eq!(rung_table(&t, &["c".into()], 5.0).unwrap()["c"].as_float(), Some(5.0));
+        assert!(rung_table(&t, &["kv".into()], 5.0).unwrap_err().contains("kv"));
+    }
+}
