@@ -20,7 +20,8 @@
 //! - L1 with `sampling.settle` (penalty models of a constraint): the engine runs from each
 //!   sampled state for the settle time, and both sides are compared at the settled state (and
 //!   time); a state exactly on the constraint carries no penalty force, the settled one lies on
-//!   the penalty model's slow manifold.
+//!   the penalty model's slow manifold. A closed form is then judged by its rate at the settled
+//!   state, x'(0) of the closed form started there (time-invariant closed forms).
 //! - L2/L3: a second-order stage integrates `[x, x']` from its own printed x'(0) and is compared
 //!   on x; a closed form is evaluated exactly on the grid and serves as its own reference (L3
 //!   then measures the engine's convergence to the closed form).
@@ -248,12 +249,19 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
             if let Err(e) = c.engine.forward_at(&mut data, t, &y[..n]) {
                 return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
             }
-            if let Some(settle) = s.settle.as_ref().filter(|_| !closed) {
+            if let Some(settle) = &s.settle {
                 // A penalty model: let the fast mode decay, then judge at the settled state.
                 if let Err(e) = settle_state(c.engine, &mut data, settle.value, &mut y[..n]) {
                     return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
                 }
                 t = data.time();
+                if closed {
+                    // The closed form's rate at the settled state: its x'(0) from x(0) = that state.
+                    let mut x = [0.0; MAX_X];
+                    if let Some(Err(e)) = f.closed_form(0.0, &y[..n], &mut x[..n], &mut dy[..n]) {
+                        stage_err = Some(name_component(&e, vars));
+                    }
+                }
             }
             // The engine's x' at x.
             c.engine.read_acc(&data, &mut eng[..n]);

@@ -341,3 +341,40 @@ mod tests {
         assert!(SYSTEM.check_params(&p).unwrap_err().contains("c must be positive"));
     }
 }
+
+#[cfg(test)]
+mod diag {
+    use super::*;
+    use xval::DynSystem;
+    #[test]
+    #[ignore]
+    fn settle_diag() {
+        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("fin_p3_shopping_cart_reverse.toml")).unwrap();
+        let mjcf = crate::mjcf_dir().join("fin_p3_shopping_cart_reverse.xml");
+        for set in ["run_a", "run_b"] {
+            let bound = SYSTEM.bind(set, &cfg.params[set]).unwrap();
+            for h in [1e-4, 2.5e-5] {
+                let e = xval::engine::Engine::load(&SYSTEM, &*bound, &mjcf, h).unwrap();
+                let mut d = e.data(&[]).unwrap();
+                let p: Params = cfg.params[set].clone().try_into().unwrap();
+                let kappa = 1.0 / p.m + p.b * p.b / p.i3;
+                let sc = p.s_printed() * (1.0 - p.b * p.u0 / (p.c * kappa * kappa * p.i3));
+                for r in [0.6, 3.0] {
+                    e.forward_at(&mut d, 0.0, &[r]).unwrap();
+                    for k in 0..=80 {
+                        if k % 20 == 0 {
+                            let mut x = [0.0];
+                            e.read(&d, &mut x);
+                            d.forward().unwrap();
+                            let mut a = [0.0];
+                            e.read_acc(&d, &mut a);
+                            let (u, _, _, _) = body_velocity(&e.map, d.qpos(), d.qvel());
+                            println!("{set} h={h:e} r0={r} steps={k} r={:.6} ratio-1={:.4e} U-U0={:.3e}", x[0], a[0] / (sc * x[0]) - 1.0, u - p.u0);
+                        }
+                        d.step().unwrap();
+                    }
+                }
+            }
+        }
+    }
+}
