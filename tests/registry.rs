@@ -89,4 +89,16 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();
     assert!(l3.order.unwrap().abs() < 0.5, "and plateaus against eq. (3): {l3:?}");
+    // fin_p3: every printed form holds; the penalty distance falls at order 1 in 1/c; the engine's
+    // slow eigenvalue and r(t)'s growth rate have the printed s's sign in both directions.
+    for run in ["run_a", "run_b", "run_c"] {
+        let r = row("fin_p3", "eom.5", run);
+        assert_eq!(r.verdict, Verdict::Agrees, "{run}: {:?}", r.reason);
+        let p = r.penalty.unwrap().order.unwrap();
+        assert!((p - 1.0).abs() < 0.1, "{run}: penalty order {p}");
+        let l5 = r.l5.unwrap();
+        let g = l5.growth.unwrap();
+        assert_eq!(g.engine_rate.signum(), if run == "run_c" { -1.0 } else { 1.0 }, "{run}: {g:?}");
+        assert!(l5.sign_agrees && l5.printed[0].pass);
+    }
 }

@@ -541,6 +541,33 @@ pub fn to_markdown(s: &Summary) -> String {
             }
         }
     }
+    let laddered: Vec<&ResultRow> = s.results.iter().filter(|r| r.penalty.is_some()).collect();
+    if !laddered.is_empty() {
+        let _ = writeln!(o, "\n## Penalty ladders\n\nThe engine run repeated over a ladder of the penalty parameter; its largest distance to the stage (relative to the signal's range) and the order fitted in 1/value.\n");
+        let _ = writeln!(o, "| system | stage | run | parameter | distance per rung | order | least | note |\n|---|---|---|---|---|---|---|---|");
+        for r in laddered {
+            let p = r.penalty.as_ref().expect("filtered");
+            let rungs: Vec<String> = p.rungs.iter().map(|g| format!("{:.0e}: {:.3e}", g.value, g.max_rel_error)).collect();
+            let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, p.params.join(", "), rungs.join("; "),
+                p.order.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into()), p.min_order, p.note.replace('|', "/"));
+        }
+    }
+    let linearised: Vec<&ResultRow> = s.results.iter().filter(|r| r.l5.is_some()).collect();
+    if !linearised.is_empty() {
+        let _ = writeln!(o, "\n## L5: linearisation\n\nEigenvalues [1/s] of the stage's linearisation, the engine's matched one (`mjd_transitionFD`, ln(lambda_d)/h), the notes' printed ones, and the growth rate of the trajectories.\n");
+        let _ = writeln!(o, "| system | stage | run | stage eigenvalues | engine (matched) | engine (all) | printed vs engine | growth engine / stage | pass |\n|---|---|---|---|---|---|---|---|---|");
+        let z = |e: &[f64; 2]| if e[1] == 0.0 { format!("{:.7}", e[0]) } else { format!("{:.6}{:+.6}i", e[0], e[1]) };
+        for r in linearised {
+            let l = r.l5.as_ref().expect("filtered");
+            let hand: Vec<String> = l.hand.iter().map(z).collect();
+            let matched: Vec<String> = l.matches.iter().map(|m| format!("{} ({:.2e})", z(&m.engine), m.rel_error)).collect();
+            let all: Vec<String> = l.engine.eigenvalues.iter().map(z).collect();
+            let printed: Vec<String> = l.printed.iter().map(|p| format!("{} = {} vs {} ({:.2e})", p.name, z(&p.printed), z(&p.engine), p.rel_error)).collect();
+            let growth = l.growth.as_ref().map(|g| format!("{:.7} / {:.7} ({:.2e})", g.engine_rate, g.hand_rate, g.rel_error)).unwrap_or_else(|| "-".into());
+            let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, hand.join(", "), matched.join(", "),
+                all.join(", "), printed.join("; "), growth, if l.pass { "yes" } else { "no" });
+        }
+    }
     if !s.errors.is_empty() {
         let _ = writeln!(o, "\n## Inputs that could not be validated\n\n| system | file | problem |\n|---|---|---|");
         for e in &s.errors {

@@ -310,7 +310,6 @@ impl ClosedForm<Params> for ClosedPrinted {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use xval::forms::StageFn;
 
     fn major() -> Params {
         Params { i1: 0.32, i2: 0.21, i3: 0.26, omega: 6.0, mass: 2.5 }
