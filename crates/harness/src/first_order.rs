@@ -334,7 +334,7 @@ fn drifts(inv: &[Invariant], rows: &[f64], width: usize) -> Vec<f64> {
     inv.iter()
         .map(|i| {
             let comp = |k: usize| &rows[k * width + off..k * width + off + i.dim];
-            let points = if width == 0 { 0 } else { rows.len() / width };
+            let points = rows.len().checked_div(width).unwrap_or(0);
             let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
             let mut worst = 0.0f64;
             let mut size = 0.0f64;

@@ -131,7 +131,7 @@ impl System for ShoppingCartReverse {
                 return Err(format!("{name} must be positive, got {v}"));
             }
         }
-        if !(p.u0.is_finite() && p.u0 != 0.0) || !p.psi0.is_finite() {
+        if !(p.u0.is_finite() && p.u0 != 0.0 && p.psi0.is_finite()) {
             return Err(format!("U0 must be finite and nonzero and psi0 finite, got U0 = {}, psi0 = {}", p.u0, p.psi0));
         }
         let (a, b, c) = (p.i1, p.i2, p.i3);

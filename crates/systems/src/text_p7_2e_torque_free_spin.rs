@@ -137,7 +137,7 @@ impl System for TorqueFreeSpin {
         }
         // The notes' solution needs k > 0 ("for stability k > 0", 8721): a spin about the
         // intermediate axis makes sqrt(k) of the derived k imaginary.
-        if !(p.k_project() > 0.0) {
+        if p.k_project().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(format!(
                 "the spin axis 1 is the intermediate principal axis (derived k = {:.6} <= 0): the notes' solution (k > 0, 8721) does not apply",
                 p.k_project()
