@@ -351,6 +351,20 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
     } else if let Some(l3) = &r.l3 {
         let _ = writeln!(o, "<p class=\"meta\"><b>L3</b>: {} (nothing to plot).</p>", esc(&l3.note));
     }
+    if let Some(l5) = &r.l5 {
+        let caption = format!(
+            "L5 ({}): eigenvalues in the complex plane, real axis as sign(re) log10(1 + |re|). Stage: {}; engine (mjd_transitionFD, ln(lambda_d)/h): {}. {}",
+            if l5.pass { "passes" } else { "fails" },
+            l5.hand.iter().map(|e| format!("{:.7}{:+.4}i", e[0], e[1])).collect::<Vec<_>>().join(", "),
+            l5.engine.eigenvalues.iter().map(|e| format!("{:.7}{:+.4}i", e[0], e[1])).collect::<Vec<_>>().join(", "),
+            l5.note
+        );
+        figure(o, "l5", l5_svg(l5), &caption);
+    }
+    if let Some(p) = &r.penalty {
+        let rungs: Vec<String> = p.rungs.iter().map(|g| format!("{:.0e}: {}", g.value, sci(g.max_rel_error))).collect();
+        let _ = writeln!(o, "<p class=\"meta\"><b>Penalty ladder</b> in {}: {}. Distance per rung: {}.</p>", esc(&p.params.join(", ")), esc(&p.note), esc(&rungs.join(", ")));
+    }
     o.push_str("</div>\n");
     if let Some(l4) = &r.l4 {
         let _ = writeln!(
@@ -774,9 +788,98 @@ fn l3_svg(l3: &L3) -> Result<String, String> {
     Ok(compact(buf))
 }
 
+/// sign(x) log10(1 + |x|): eigenvalues from 0.8 to -1e4 on one readable axis.
+fn symlog(x: f64) -> f64 {
+    x.signum() * x.abs().ln_1p() / std::f64::consts::LN_10
+}
+
+/// L5: the stage's, the engine's and the printed eigenvalues in the complex plane.
+fn l5_svg(l5: &crate::linearise::L5) -> Result<String, String> {
+    let (w, h) = (720u32, 330u32);
+    let pt = |e: &[f64; 2]| (symlog(e[0]), symlog(e[1]));
+    let all: Vec<(f64, f64)> = l5.hand.iter().chain(&l5.engine.eigenvalues).chain(l5.printed.iter().map(|p| &p.printed)).map(pt).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    let (mut x0, mut x1) = all.iter().fold((-0.5f64, 0.5f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut y0, mut y1) = all.iter().fold((-0.5f64, 0.5f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (px, py) = (0.08 * (x1 - x0), 0.08 * (y1 - y0));
+    x0 -= px;
+    x1 += px;
+    y0 -= py;
+    y1 += py;
+    let mut buf = String::new();
+    let res: PlotResult = (|| {
+        let root = SVGBackend::with_string(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut c = ChartBuilder::on(&root)
+            .margin(10)
+            .margin_right(20)
+            .caption(
+                format!("L5 eigenvalues: largest real part {}", l5.hand_max_re.map(|x| format!("{x:.6}")).unwrap_or_else(|| "-".into())),
+                (FONT, 16).into_font().color(if l5.pass { &BLACK } else { &TOL }),
+            )
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        let inv = |v: f64| v.signum() * (10f64.powf(v.abs()) - 1.0);
+        c.configure_mesh()
+            .max_light_lines(0)
+            .x_labels(8)
+            .y_labels(6)
+            .x_desc("re [1/s] (symmetric log)")
+            .y_desc("im [1/s]")
+            .x_label_formatter(&|v| format!("{:.2e}", inv(*v)))
+            .y_label_formatter(&|v| format!("{:.2e}", inv(*v)))
+            .label_style((FONT, 12))
+            .axis_desc_style((FONT, 13))
+            .bold_line_style(RGBColor(225, 225, 225))
+            .draw()?;
+        c.draw_series(LineSeries::new(vec![(0.0, y0), (0.0, y1)], FLOOR.stroke_width(1)))?;
+        c.draw_series(l5.engine.eigenvalues.iter().map(|e| Cross::new(pt(e), 6, ENGINE.stroke_width(2))))?
+            .label("engine (mjd_transitionFD)")
+            .legend(|(x, y)| Cross::new((x + 12, y), 5, ENGINE.stroke_width(2)));
+        c.draw_series(l5.hand.iter().map(|e| Circle::new(pt(e), 6, HAND.stroke_width(2))))?
+            .label("stage linearisation")
+            .legend(|(x, y)| Circle::new((x + 12, y), 5, HAND.stroke_width(2)));
+        c.draw_series(l5.printed.iter().map(|p| TriangleMarker::new(pt(&p.printed), 5, REF.filled())))?
+            .label("printed")
+            .legend(|(x, y)| TriangleMarker::new((x + 12, y), 5, REF.filled()));
+        c.configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font((FONT, 13))
+            .draw()?;
+        root.present()?;
+        Ok(())
+    })();
+    res.map_err(|e| e.to_string())?;
+    Ok(compact(buf))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn l5_plot_draws_every_eigenvalue() {
+        use crate::linearise::{EngineL5, L5};
+        let l5 = L5 {
+            x_op: vec![("r".into(), 0.0)],
+            tolerance: 8e-5,
+            hand: vec![[0.839, 0.0]],
+            engine: EngineL5 { timestep: 2.5e-5, eigenvalues: vec![[0.839, 0.0], [0.0, 0.0], [-555.6, 0.0], [-10881.0, 0.0], [-3.0, 2.0], [-3.0, -2.0]], error: None },
+            matches: vec![],
+            hand_max_re: Some(0.839),
+            engine_matched_max_re: Some(0.839),
+            sign_agrees: true,
+            printed: vec![],
+            growth: None,
+            pass: true,
+            note: String::new(),
+        };
+        let svg = l5_svg(&l5).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("L5 eigenvalues: largest real part 0.839000"));
+        assert!((symlog(-9999.0) + 4.0).abs() < 1e-12 && symlog(0.0) == 0.0);
+    }
 
     #[test]
     fn escapes_markup() {
