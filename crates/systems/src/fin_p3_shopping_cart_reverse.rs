@@ -342,13 +342,16 @@ mod tests {
     }
 }
 
+/// The measurement behind the TOML header's choice of h: from a state on the constraint, the
+/// engine's r'/(s_c r) - 1 after 0..80 steps at h = 1e-4 and 2.5e-5, for r = 0.6 and 3 rad/s (the
+/// offset of RK4's own slow manifold from the continuous one). Run with `--ignored --nocapture`.
 #[cfg(test)]
 mod diag {
     use super::*;
     use xval::DynSystem;
     #[test]
     #[ignore]
-    fn settle_diag() {
+    fn rk4_slow_manifold_offset() {
         let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("fin_p3_shopping_cart_reverse.toml")).unwrap();
         let mjcf = crate::mjcf_dir().join("fin_p3_shopping_cart_reverse.xml");
         for set in ["run_a", "run_b"] {
