@@ -178,4 +178,16 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert!(c.pass && c.hand_rel.is_some(), "2 I1 T - |H|^2 on the hand trajectory: {c:?}");
     let e = row("text_p7", "explicit", "run_a").l4.unwrap();
     assert!(!e.invariants.iter().find(|i| i.name == "2I1T-|H|^2").unwrap().pass, "k = 0 lets r grow: {e:?}");
+    // fin_p3: every printed form holds; the penalty distance falls at order 1 in 1/c; the engine's
+    // slow eigenvalue and r(t)'s growth rate have the printed s's sign in both directions.
+    for run in ["run_a", "run_b", "run_c"] {
+        let r = row("fin_p3", "eom.5", run);
+        assert_eq!(r.verdict, Verdict::Agrees, "{run}: {:?}", r.reason);
+        let p = r.penalty.unwrap().order.unwrap();
+        assert!((p - 1.0).abs() < 0.1, "{run}: penalty order {p}");
+        let l5 = r.l5.unwrap();
+        let g = l5.growth.unwrap();
+        assert_eq!(g.engine_rate.signum(), if run == "run_c" { -1.0 } else { 1.0 }, "{run}: {g:?}");
+        assert!(l5.sign_agrees && l5.printed[0].pass);
+    }
 }

@@ -274,6 +274,8 @@ fn row_for(system: &str, st: &BoundQuantity, run: &str, params: &str) -> ResultR
         l3: None,
         l4: None,
         quantity: None,
+        penalty: None,
+        l5: None,
         series: None,
     }
 }

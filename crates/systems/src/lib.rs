@@ -17,6 +17,7 @@ pub mod hw_p5_cart_rolling_cylinder;
 pub mod mid_p2_rolling_disk_slot_spring;
 pub mod text_p7_2e_torque_free_spin;
 pub mod fin_p4_disk_rolling_around_post;
+pub mod fin_p3_shopping_cart_reverse;
 
 use xval::DynSystem;
 
@@ -36,6 +37,7 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &fin_p4_disk_rolling_around_post::SYSTEM,
         &lab2_slotted_disk::SYSTEM,
         &lab3_crank_piston::SYSTEM,
+        &fin_p3_shopping_cart_reverse::SYSTEM,
     ]
 }
 
