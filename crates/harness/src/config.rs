@@ -109,6 +109,23 @@ pub struct Linearise {
     /// The exponential growth rate of one component along the trajectories (optional).
     #[serde(default)]
     pub growth: Option<GrowthFit>,
+    /// Components whose block of the hand Jacobian is compared (optional; default: the whole
+    /// state). For a state whose other components do not feed back into the block (positions
+    /// and a heading the lateral dynamics do not depend on), the block's eigenvalues are the
+    /// dynamics' own, without the zero modes that would decide the largest real part.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block: Option<Vec<String>>,
+    /// Parameter values replaced for L5 only, on both sides (optional): the operating point's
+    /// own parameters, e.g. a time-dependent input's amplitude set to 0 for a linearisation
+    /// about the unforced motion (MuJoCo 2.2.2's `mjd_transitionFD` lets `d->time` advance over
+    /// its perturbed steps, so a force that depends on time enters its differences).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub params: Option<BTreeMap<String, f64>>,
+    /// Absolute floor on |lambda_hand - lambda_engine| (optional): a match within it passes, and
+    /// a largest real part within it counts as zero for the sign check (a marginal eigenvalue,
+    /// whose relative error and sign are rounding).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub abs: Option<Tol>,
 }
 
 /// Least-squares slope of ln|x_k(t)| over t in [t_from, horizon].

@@ -197,9 +197,28 @@ pub fn validate_run(
         None => None,
     };
     let names = state_names(sys);
+    // L5 with its own parameter values (`linearise.params`): a model and stages bound to them.
+    let l5_bound = match run.linearise.as_ref().and_then(|l| l.params.as_ref()) {
+        Some(over) => {
+            let mut t = cfg.params[&run.params].clone();
+            for (k, v) in over {
+                if !t.contains_key(k) {
+                    return Err(bad(format!("linearise.params names `{k}`, which is not in the run's parameter set")));
+                }
+                t.insert(k.clone(), toml::Value::Float(*v));
+            }
+            Some(sys.bind(&run.params, &t).map_err(|m| bad(format!("linearise.params: {m}")))?)
+        }
+        None => None,
+    };
+    let l5_engine_model = match &l5_bound {
+        Some(b) => Some(Engine::load(sys, &**b, mjcf, run.timestep)?),
+        None => None,
+    };
+    let l5_stages = l5_bound.as_ref().map(|b| b.stages());
     let l5_engine = run.linearise.as_ref().map(|l| {
         let x_op = crate::linearise::operating_point(l, &names).expect("checked in prepare");
-        let e = crate::linearise::engine_side(&engines[i_run], &x_op, l.eps);
+        let e = crate::linearise::engine_side(l5_engine_model.as_ref().unwrap_or(&engines[i_run]), &x_op, l.eps);
         (x_op, e)
     });
     let printed = bound.printed_eigenvalues();
@@ -208,14 +227,16 @@ pub fn validate_run(
     let rows: Vec<ResultRow> = stages
         .par_iter()
         .zip(&hands)
-        .map(|(st, hand)| {
+        .enumerate()
+        .map(|(i_stage, (st, hand))| {
             let mut row = judge(&ctx, st, hand, &trajs[i_run], &ladder, &hs, &trajs);
             if let (Some(l), Some(pt)) = (&run.penalty, &penalty_trajs) {
                 row.penalty = Some(crate::penalty::judge(l, &names, &hand.reference, pt, &trajs[i_run].scales()));
             }
             if let (Some(l), Some((x_op, e))) = (&run.linearise, &l5_engine) {
                 let c5 = crate::linearise::L5Inputs { cfg: l, names: &names, x_op, engine: e, printed: &printed, eng_traj: &trajs[i_run] };
-                row.l5 = Some(crate::linearise::judge(&c5, &*st.f, &hand.reference));
+                let f5 = l5_stages.as_ref().map(|s| &*s[i_stage].f).unwrap_or(&*st.f);
+                row.l5 = Some(crate::linearise::judge(&c5, f5, &hand.reference));
             }
             // The penalty ladder is judged with L3 (a ladder of the model), L5 after every level.
             if row.verdict == Verdict::Agrees {

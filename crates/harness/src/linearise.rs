@@ -226,6 +226,40 @@ pub fn hand_side(f: &dyn StageFn, x_op: &[f64], eps: f64, h: f64) -> Result<Vec<
     Ok(eigenvalues(&j, m))
 }
 
+/// The stage's eigenvalues at `x_op` on the block of state components `block` (indices into the
+/// state; a first- or second-order form's state): the Jacobian's rows and columns of the block
+/// only, the other components held at `x_op`. None of `hand_side`'s closed-form handling: a
+/// closed form is linearised whole.
+pub fn hand_side_block(f: &dyn StageFn, x_op: &[f64], eps: f64, block: &[usize]) -> Result<Vec<Eig>, String> {
+    let y = f.augmented_initial(0.0, x_op, &[]).unwrap_or_else(|| x_op.to_vec());
+    let m = y.len();
+    let nb = block.len();
+    if let Some(k) = block.iter().find(|k| **k >= m) {
+        return Err(format!("block component {k} is outside the state ({m} components)"));
+    }
+    let mut j = vec![0.0; nb * nb];
+    for (col, &k) in block.iter().enumerate() {
+        let (mut yp, mut ym) = (y.clone(), y.clone());
+        yp[k] += eps;
+        ym[k] -= eps;
+        let (mut a, mut b) = ([0.0; MAX_X], [0.0; MAX_X]);
+        f.eval(0.0, &yp, &[], &mut a[..m]).map_err(|e| e.to_string())?;
+        f.eval(0.0, &ym, &[], &mut b[..m]).map_err(|e| e.to_string())?;
+        for (row, &i) in block.iter().enumerate() {
+            j[row * nb + col] = (a[i] - b[i]) / (2.0 * eps);
+        }
+    }
+    Ok(eigenvalues(&j, nb))
+}
+
+/// Indices of a `block`'s components in the state's names.
+pub fn block_indices(block: &[String], names: &[String]) -> Result<Vec<usize>, String> {
+    block
+        .iter()
+        .map(|b| names.iter().position(|n| n == b).ok_or_else(|| format!("linearise.block names `{b}`, which is not a component of the state")))
+        .collect()
+}
+
 /// What the judgement of one stage needs.
 pub struct L5Inputs<'a> {
     pub cfg: &'a Linearise,
@@ -239,8 +273,13 @@ pub struct L5Inputs<'a> {
 /// L5 of one stage (module doc).
 pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
     let tol = c5.cfg.tolerance.value;
+    let abs_floor = c5.cfg.abs.as_ref().map(|t| t.value);
     let mut notes = vec![];
-    let hand = match hand_side(f, c5.x_op, c5.cfg.eps, c5.engine.timestep) {
+    let hand = match &c5.cfg.block {
+        Some(b) => block_indices(b, c5.names).and_then(|k| hand_side_block(f, c5.x_op, c5.cfg.eps, &k)),
+        None => hand_side(f, c5.x_op, c5.cfg.eps, c5.engine.timestep),
+    };
+    let hand = match hand {
         Ok(h) => h,
         Err(e) => {
             notes.push(format!("the stage cannot be linearised at the operating point: {e}"));
@@ -252,13 +291,15 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
         .into_iter()
         .map(|(i, j)| {
             let r = rel(hand[i], eng[j]);
-            EigMatch { hand: hand[i], engine: eng[j], rel_error: r, pass: r <= tol }
+            let near = abs_floor.is_some_and(|a| (c(hand[i]) - c(eng[j])).norm() <= a);
+            EigMatch { hand: hand[i], engine: eng[j], rel_error: r, pass: r <= tol || near }
         })
         .collect();
     let maxre = |v: &mut dyn Iterator<Item = f64>| v.fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
     let hand_max_re = maxre(&mut hand.iter().map(|e| e[0]));
     let engine_matched_max_re = maxre(&mut matches.iter().map(|m| m.engine[0]));
     let sign_agrees = match (hand_max_re, engine_matched_max_re) {
+        (Some(a), Some(b)) if abs_floor.is_some_and(|f| a.abs() <= f && b.abs() <= f) => true,
         (Some(a), Some(b)) => a.signum() == b.signum(),
         _ => true,
     };
@@ -323,6 +364,12 @@ pub fn operating_point(cfg: &Linearise, names: &[String]) -> Result<Vec<f64>, St
         .collect::<Result<_, _>>()?;
     if let Some(k) = cfg.x_op.keys().find(|k| !names.contains(k)) {
         return Err(format!("linearise.x_op names `{k}`, which is not a component of the state"));
+    }
+    if let Some(b) = &cfg.block {
+        if b.is_empty() {
+            return Err("linearise.block is empty".into());
+        }
+        block_indices(b, names)?;
     }
     if !(cfg.eps.is_finite() && cfg.eps > 0.0) {
         return Err("linearise.eps must be positive".into());

@@ -15,6 +15,7 @@ pub mod hw_p5_cart_rolling_cylinder;
 pub mod mid_p2_rolling_disk_slot_spring;
 pub mod text_p7_2e_torque_free_spin;
 pub mod fin_p3_shopping_cart_reverse;
+pub mod lab4_half_car;
 
 use xval::DynSystem;
 
@@ -32,6 +33,7 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &fin_p1_slider_pendulum_chord_spring::SYSTEM,
         &text_p7_2e_torque_free_spin::SYSTEM,
         &fin_p3_shopping_cart_reverse::SYSTEM,
+        &lab4_half_car::SYSTEM,
     ]
 }
 
