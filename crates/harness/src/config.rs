@@ -25,6 +25,9 @@ pub struct SystemConfig {
     pub runs: BTreeMap<String, RunConfig>,
     pub sampling: Sampling,
     pub tolerances: Tolerances,
+    /// Threshold sweeps (module `sweep`), by name.
+    #[serde(default)]
+    pub sweeps: BTreeMap<String, crate::sweep::SweepConfig>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -18,6 +18,7 @@ pub mod linearise;
 pub mod metrics;
 pub mod penalty;
 pub mod report;
+pub mod sweep;
 pub mod system;
 pub mod traj;
 
@@ -63,6 +64,7 @@ pub struct SystemOutcome {
     pub rows: Vec<ResultRow>,
     pub runs: Vec<RunInfo>,
     pub errors: Vec<InputError>,
+    pub sweeps: Vec<sweep::SweepResult>,
 }
 
 /// Validates one system; a bad input ends only the run (or system) it belongs to, and a panic
@@ -110,6 +112,7 @@ fn validate_inner(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
             Err(e) => out.errors.push(err(&mjcf, e.to_string())),
         }
     }
+    out.sweeps = sweep::run_all(sys, &cfg, &mjcf);
     // A broken model fails every run the same way: say it once.
     let mut seen = std::collections::BTreeSet::new();
     out.errors.retain(|e| seen.insert((e.file.clone(), e.message.clone())));
@@ -136,12 +139,14 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
         results: vec![],
         runs: vec![],
         errors: vec![],
+        sweeps: vec![],
     };
     for (s, o) in systems.iter().zip(outcomes) {
         summary.systems.push(report::chain(s.id(), s.title(), &s.stage_names(), &o.rows));
         summary.results.extend(o.rows);
         summary.runs.extend(o.runs);
         summary.errors.extend(o.errors);
+        summary.sweeps.extend(o.sweeps);
     }
     summary
 }

@@ -408,6 +408,9 @@ pub struct Summary {
     pub results: Vec<ResultRow>,
     pub runs: Vec<RunInfo>,
     pub errors: Vec<InputError>,
+    /// Threshold sweeps (module `sweep`); absent when no system has one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sweeps: Vec<crate::sweep::SweepResult>,
 }
 
 /// The stage chain of a system from its rows (stages in derivation order).
@@ -541,6 +544,7 @@ pub fn to_markdown(s: &Summary) -> String {
             }
         }
     }
+    o.push_str(&crate::sweep::to_markdown(&s.sweeps));
     if !s.errors.is_empty() {
         let _ = writeln!(o, "\n## Inputs that could not be validated\n\n| system | file | problem |\n|---|---|---|");
         for e in &s.errors {

@@ -1,0 +1,272 @@
+//! Threshold sweeps: where the notes state a stability threshold (a critical speed, a stability
+//! claim for a parameter range), sweep one parameter across it and report, per point, the sign
+//! of the largest real eigenvalue of a hand stage's linearisation and of the engine's
+//! (`mjd_transitionFD`), then locate the threshold on each side by bisection between adjacent
+//! points whose signs differ, beside the notes' printed value.
+//!
+//! A sweep is data (`[sweeps.<name>]` in the system's TOML, [`SweepConfig`]); it reuses the L5
+//! machinery of [`crate::linearise`] (block Jacobian, engine eigenvalues, one-to-one matching)
+//! with the parameter set rebound at each point. The engine's largest real part is that of the
+//! eigenvalues matched to the hand's (its other modes, positions and the speed hold's, are not
+//! the dynamics the notes linearise). Sweeps are reported (summary.json `sweeps`, summary.md
+//! "Threshold sweeps"); they decide no verdict of a stage.
+
+use crate::config::{ParamTable, SystemConfig, Tol};
+use crate::engine::Engine;
+use crate::linearise::{block_indices, engine_side, hand_side_block, match_eigenvalues, Eig};
+use crate::system::DynSystem;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A printed threshold the sweep is read against.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrintedThreshold {
+    pub value: f64,
+    /// Absolute tolerance on |threshold - printed| (how many digits the notes print).
+    pub tolerance: Tol,
+    pub source: String,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepConfig {
+    /// The base parameter set.
+    pub params: String,
+    /// The swept parameter (a key of the set).
+    pub param: String,
+    /// Its unit, for the report.
+    pub unit: String,
+    /// Sweep points, increasing.
+    pub values: Vec<f64>,
+    /// Other parameter values replaced at every point (e.g. an input amplitude set to 0).
+    #[serde(default)]
+    pub set: BTreeMap<String, f64>,
+    /// The hand stage whose Jacobian is taken.
+    pub stage: String,
+    pub x_op: BTreeMap<String, f64>,
+    /// Components of the Jacobian block (see `Linearise::block`).
+    pub block: Vec<String>,
+    pub eps: f64,
+    /// The engine's timestep for `mjd_transitionFD`.
+    pub timestep: f64,
+    /// Bisection width at which a threshold is located.
+    pub bisect_tol: f64,
+    /// The notes' printed threshold (optional: a claim without a number has none).
+    #[serde(default)]
+    pub printed: Option<PrintedThreshold>,
+    /// The notes' claim, quoted, with its lines.
+    pub claim: String,
+    pub why: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepPoint {
+    pub value: f64,
+    pub hand_max_re: f64,
+    pub engine_max_re: f64,
+    /// Largest real part > 0.
+    pub hand_unstable: bool,
+    pub engine_unstable: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Threshold {
+    /// "hand" or "engine".
+    pub side: String,
+    /// Bracket after bisection (stable/unstable sides) and its midpoint.
+    pub lo: f64,
+    pub hi: f64,
+    pub value: f64,
+    pub iterations: usize,
+    /// |value - printed| within the printed tolerance (None without a printed value).
+    pub matches_printed: Option<bool>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepResult {
+    pub system: String,
+    pub name: String,
+    pub params: String,
+    pub param: String,
+    pub unit: String,
+    pub stage: String,
+    pub points: Vec<SweepPoint>,
+    pub thresholds: Vec<Threshold>,
+    pub printed: Option<PrintedThreshold>,
+    pub claim: String,
+    /// Every point's hand and engine signs agree, and every threshold matches the printed value.
+    pub pass: bool,
+    pub error: Option<String>,
+}
+
+/// Bisection of a predicate's switch on [lo, hi] (f(lo) != f(hi)) down to width `tol`:
+/// returns the final bracket and the number of halvings; errors propagate.
+pub fn bisect<E>(mut f: impl FnMut(f64) -> Result<bool, E>, mut lo: f64, mut hi: f64, tol: f64) -> Result<(f64, f64, usize), E> {
+    let flo = f(lo)?;
+    let mut k = 0;
+    while (hi - lo).abs() > tol && k < 200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid)? == flo {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        k += 1;
+    }
+    Ok((lo, hi, k))
+}
+
+/// Indices i where the sign switches between point i and i + 1.
+pub fn switches(unstable: &[bool]) -> Vec<usize> {
+    unstable.windows(2).enumerate().filter(|(_, w)| w[0] != w[1]).map(|(i, _)| i).collect()
+}
+
+fn point_table(base: &ParamTable, cfg: &SweepConfig, value: f64) -> ParamTable {
+    let mut t = base.clone();
+    for (k, v) in &cfg.set {
+        t.insert(k.clone(), toml::Value::Float(*v));
+    }
+    t.insert(cfg.param.clone(), toml::Value::Float(value));
+    t
+}
+
+fn max_re(v: &[Eig]) -> f64 {
+    v.iter().map(|e| e[0]).fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Largest real parts (hand, engine-matched) at one point.
+fn evaluate(sys: &dyn DynSystem, sc: &SystemConfig, cfg: &SweepConfig, mjcf: &Path, value: f64) -> Result<(f64, f64), String> {
+    let base = sc.params.get(&cfg.params).ok_or_else(|| format!("no parameter set `{}`", cfg.params))?;
+    let table = point_table(base, cfg, value);
+    let bound = sys.bind(&cfg.params, &table).map_err(|m| format!("{} = {value}: {m}", cfg.param))?;
+    let names: Vec<String> = sys.first_order_state().iter().map(|v| v.name.to_string()).collect();
+    let x_op: Vec<f64> = names.iter().map(|n| cfg.x_op.get(n).copied().ok_or_else(|| format!("x_op has no value for `{n}`"))).collect::<Result<_, _>>()?;
+    let block = block_indices(&cfg.block, &names)?;
+    let stages = bound.stages();
+    let st = stages.iter().find(|s| s.name == cfg.stage).ok_or_else(|| format!("no stage `{}`", cfg.stage))?;
+    let hand = hand_side_block(&*st.f, &x_op, cfg.eps, &block)?;
+    let engine = Engine::load(sys, &*bound, mjcf, cfg.timestep).map_err(|e| e.to_string())?;
+    let e5 = engine_side(&engine, &x_op, cfg.eps);
+    if let Some(e) = e5.error {
+        return Err(format!("mjd_transitionFD: {e}"));
+    }
+    let matched: Vec<Eig> = match_eigenvalues(&hand, &e5.eigenvalues).into_iter().map(|(_, j)| e5.eigenvalues[j]).collect();
+    Ok((max_re(&hand), max_re(&matched)))
+}
+
+/// Runs one sweep (module doc).
+pub fn run(sys: &dyn DynSystem, sc: &SystemConfig, name: &str, cfg: &SweepConfig, mjcf: &Path) -> SweepResult {
+    let mut out = SweepResult {
+        system: sys.id().into(),
+        name: name.into(),
+        params: cfg.params.clone(),
+        param: cfg.param.clone(),
+        unit: cfg.unit.clone(),
+        stage: cfg.stage.clone(),
+        points: vec![],
+        thresholds: vec![],
+        printed: cfg.printed.clone(),
+        claim: cfg.claim.clone(),
+        pass: false,
+        error: None,
+    };
+    let res = (|| -> Result<(), String> {
+        if cfg.values.len() < 2 || cfg.values.windows(2).any(|w| !(w[1] > w[0])) {
+            return Err("values must be at least two, increasing".into());
+        }
+        if !(cfg.bisect_tol > 0.0) {
+            return Err("bisect_tol must be positive".into());
+        }
+        for v in &cfg.values {
+            let (h, e) = evaluate(sys, sc, cfg, mjcf, *v)?;
+            out.points.push(SweepPoint { value: *v, hand_max_re: h, engine_max_re: e, hand_unstable: h > 0.0, engine_unstable: e > 0.0 });
+        }
+        for side in ["hand", "engine"] {
+            let signs: Vec<bool> = out.points.iter().map(|p| if side == "hand" { p.hand_unstable } else { p.engine_unstable }).collect();
+            for i in switches(&signs) {
+                let f = |v: f64| evaluate(sys, sc, cfg, mjcf, v).map(|(h, e)| if side == "hand" { h > 0.0 } else { e > 0.0 });
+                let (lo, hi, iterations) = bisect(f, cfg.values[i], cfg.values[i + 1], cfg.bisect_tol)?;
+                let value = 0.5 * (lo + hi);
+                let matches_printed = cfg.printed.as_ref().map(|p| (value - p.value).abs() <= p.tolerance.value);
+                out.thresholds.push(Threshold { side: side.into(), lo, hi, value, iterations, matches_printed });
+            }
+        }
+        Ok(())
+    })();
+    match res {
+        Ok(()) => {
+            let signs = out.points.iter().all(|p| p.hand_unstable == p.engine_unstable);
+            out.pass = signs && out.thresholds.iter().all(|t| t.matches_printed != Some(false));
+        }
+        Err(e) => out.error = Some(e),
+    }
+    out
+}
+
+/// Every sweep of a system, in name order.
+pub fn run_all(sys: &dyn DynSystem, sc: &SystemConfig, mjcf: &Path) -> Vec<SweepResult> {
+    sc.sweeps.iter().map(|(n, c)| run(sys, sc, n, c, mjcf)).collect()
+}
+
+/// The summary.md section (empty when there are no sweeps).
+pub fn to_markdown(sweeps: &[SweepResult]) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    if sweeps.is_empty() {
+        return o;
+    }
+    let _ = writeln!(o, "\n## Threshold sweeps\n\nPer point the largest real eigenvalue of the stage's linearisation (hand) and of the engine's `mjd_transitionFD` (matched to the hand's), and the threshold located by bisection on each side, beside the notes' claim.\n");
+    for s in sweeps {
+        let _ = writeln!(o, "### `{}` / `{}`: `{}` swept, stage `{}`, set `{}`\n", s.system, s.name, s.param, s.stage, s.params);
+        let _ = writeln!(o, "Notes: {}\n", s.claim.replace('\n', " "));
+        let _ = writeln!(o, "| {} [{}] | hand max Re | engine max Re | hand | engine |\n|---|---|---|---|---|", s.param, s.unit);
+        let word = |u: bool| if u { "unstable" } else { "stable" };
+        for p in &s.points {
+            let _ = writeln!(o, "| {} | {:.6e} | {:.6e} | {} | {} |", p.value, p.hand_max_re, p.engine_max_re, word(p.hand_unstable), word(p.engine_unstable));
+        }
+        if s.thresholds.is_empty() {
+            let _ = writeln!(o, "\nNo sign change over the sweep on either side.");
+        }
+        for t in &s.thresholds {
+            let printed = match (&s.printed, t.matches_printed) {
+                (Some(p), Some(m)) => format!(" against the printed {} ({}, tolerance {}): {}", p.value, p.source, p.tolerance.value, if m { "matches" } else { "**differs**" }),
+                _ => String::new(),
+            };
+            let _ = writeln!(o, "\nThreshold ({}): {} = {:.9} {} (bracket [{:.9}, {:.9}], {} halvings){printed}.", t.side, s.param, t.value, s.unit, t.lo, t.hi, t.iterations);
+        }
+        if let Some(e) = &s.error {
+            let _ = writeln!(o, "\nSweep could not be completed: {e}");
+        }
+        let _ = writeln!(o, "\nResult: {}\n", if s.pass { "hand and engine agree at every point" } else { "**hand and engine differ, or a threshold differs from the printed value**" });
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bisection_finds_a_known_threshold() {
+        let x_star = 0.373_105_2;
+        let (lo, hi, k) = bisect::<()>(|x| Ok(x > x_star), 0.0, 1.0, 1e-9).unwrap();
+        assert!(lo <= x_star && x_star <= hi && hi - lo <= 1e-9, "[{lo}, {hi}]");
+        assert_eq!(k, 30);
+        // Decreasing switch (unstable below): the bracket still holds the threshold.
+        let (lo, hi, _) = bisect::<()>(|x| Ok(x < x_star), 0.0, 1.0, 1e-9).unwrap();
+        assert!(lo <= x_star && x_star <= hi);
+        // The critical speed of a linear bicycle model, U* = sqrt(K): sign of the largest real
+        // part of det-driven instability, unstable iff U^2 > K.
+        let k_crit = 389.52;
+        let (lo, hi, _) = bisect::<()>(|u| Ok(u * u > k_crit), 1.0, 40.0, 1e-10).unwrap();
+        assert!((0.5 * (lo + hi) - k_crit.sqrt()).abs() < 1e-10);
+    }
+
+    #[test]
+    fn sign_switches_are_found_between_points() {
+        assert_eq!(switches(&[false, false, true, true, false]), vec![1, 3]);
+        assert!(switches(&[false, false]).is_empty());
+    }
+}
