@@ -89,4 +89,25 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert!(l3.order.unwrap() > 3.5, "the engine converges to eq. (1)-(2) at RK4's order: {l3:?}");
     let l3 = row("lab1", "state.matrix", "run_b").l3.unwrap();
     assert!(l3.order.unwrap().abs() < 0.5, "and plateaus against eq. (3): {l3:?}");
+    // lab4_half_car: the printed moment equation without the lever arm a (12745, 12759-12765).
+    for st in ["coupled", "explicit"] {
+        let r = row("lab4", st, "run_a");
+        assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::report::Level::L1), Some("r'")), "{st}: Iz r' = Yf cos(delta) - b Yr");
+    }
+    for run in ["run_a", "run_b", "run_c", "run_d", "run_e", "notes_ku09_m09", "notes_ku09_m10", "notes_ku09_m11", "notes_ku10_60mph", "notes_ku11_60mph"] {
+        for st in ["state_nonlinear", "code.rhsNONLINEAR", "project"] {
+            assert_eq!(row("lab4", st, run).verdict, Verdict::Agrees, "lab4 {st} {run}");
+        }
+    }
+    assert_eq!(row("lab4", "state_linear", "run_a").verdict, Verdict::Agrees, "small amplitude: the linear model within its amplitude-scaled tolerance");
+    let e = row("lab4", "state_linear", "run_e");
+    assert_eq!((e.verdict, e.component.as_deref()), (Verdict::Disagrees, Some("r'")), "run_e grows out of the linear model's range");
+    let l5 = e.l5.unwrap();
+    assert!(l5.pass && l5.hand_max_re.unwrap() > 0.0 && l5.engine_matched_max_re.unwrap() > 0.0, "1.15 Ucrit is unstable on both sides: {l5:?}");
+    let sw = summary.sweeps.iter().find(|s| s.name == "critical_speed_notes_gui_linear").unwrap();
+    assert!(sw.pass && sw.thresholds.len() == 2, "{sw:?}");
+    for t in &sw.thresholds {
+        assert!((t.value - 13.457).abs() < 1e-3 && t.matches_printed == Some(true), "the printed 13.46 mph: {t:?}");
+    }
+
 }

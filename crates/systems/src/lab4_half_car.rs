@@ -674,4 +674,93 @@ mod tests {
         p.u = Some(0.0);
         assert!(SYSTEM.check_params(&p).unwrap_err().contains("positive"));
     }
+
+    /// Required check (1): forces written once per `mj_step` (into `qfrc_applied`, held over the
+    /// four RK4 stages, as MuJoCo holds it) integrate a different system from forces evaluated at
+    /// every RK4 stage (the passive hook). Both engines start from run_b's state with run_b's
+    /// set (delta0 = 0.09 rad, f = 0.3 Hz, U = 20 m/s) and are compared at T = 2 s with the printed
+    /// non-linear model (`state_nonlinear`, which L1 shows to be the engine's dynamics to 1e-14)
+    /// integrated by RK4 at h/16 as the reference; the measured errors and their orders over
+    /// h = 4e-3 .. 2.5e-4 s are printed (`--nocapture`) and checked: per stage at RK4's order
+    /// (about 4), once per step at first order, and the latter larger by orders of magnitude.
+    #[test]
+    fn forces_once_per_step_integrate_a_different_system() {
+        use xval::engine::Engine;
+        use xval::DynSystem;
+        let p = Params { f: 0.3, delta_zero: 0.09, u: Some(20.0), ..si(1.1, Mode::Understeer) };
+        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("lab4_half_car.toml")).unwrap();
+        let table = cfg.params["run_b"].clone();
+        let bound = SYSTEM.bind("run_b", &table).unwrap();
+        let mjcf = crate::mjcf_dir().join("lab4_half_car.xml");
+        let x0 = [-0.4, 0.12, -0.45, 0.0, 0.0];
+        let t_end: f64 = 2.0;
+        // Reference: the printed non-linear model, RK4 at h/16 of the finest rung.
+        let st = SYSTEM.stages().into_iter().find(|s| s.name == "state_nonlinear").unwrap();
+        let f = st.form.bind(&p, 5, &[]);
+        let href = 2.5e-4 / 16.0;
+        let mut x = x0;
+        let n = (t_end / href).round() as usize;
+        let rhs = |t: f64, x: &[f64; 5]| {
+            let mut d = [0.0; 5];
+            f.eval(t, x, &[], &mut d).unwrap();
+            d
+        };
+        for k in 0..n {
+            let t = k as f64 * href;
+            let k1 = rhs(t, &x);
+            let a = |k: &[f64; 5], c: f64| std::array::from_fn::<f64, 5, _>(|i| x[i] + c * k[i]);
+            let k2 = rhs(t + href / 2.0, &a(&k1, href / 2.0));
+            let k3 = rhs(t + href / 2.0, &a(&k2, href / 2.0));
+            let k4 = rhs(t + href, &a(&k3, href));
+            for i in 0..5 {
+                x[i] += href / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        let reference = x;
+        let d = p.data();
+        let err = |y: &[f64]| (0..5).map(|i| (y[i] - reference[i]).abs()).fold(0.0, f64::max);
+        let (mut per_stage, mut per_step) = (vec![], vec![]);
+        let hs = [4.0e-3, 2.0e-3, 1.0e-3, 5.0e-4, 2.5e-4];
+        for h in hs {
+            let e = Engine::load(&SYSTEM as &dyn DynSystem, &*bound, &mjcf, h).unwrap();
+            let steps = (t_end / h).round() as usize;
+            let mut y = [0.0; 5];
+            // Every RK4 stage: the engine's own data with the passive hook.
+            let mut data = e.data(&[]).unwrap();
+            e.forward_at(&mut data, 0.0, &x0).unwrap();
+            for _ in 0..steps {
+                data.step().unwrap();
+            }
+            e.read(&data, &mut y);
+            per_stage.push(err(&y));
+            // Once per step: no hook; the same forces from the state at the step's start.
+            let mut data = mujoco::Data::new(&e.model).unwrap();
+            e.forward_at(&mut data, 0.0, &x0).unwrap();
+            for _ in 0..steps {
+                let q = tire_qfrc(&d, p.k_u, &e.map, data.qpos(), data.qvel(), data.time());
+                for (k, v) in q.iter().enumerate() {
+                    data.qfrc_applied_mut()[e.map.extra_dof[k]] = *v;
+                }
+                data.step().unwrap();
+            }
+            e.read(&data, &mut y);
+            per_step.push(err(&y));
+        }
+        let order = |v: &[f64]| (0..v.len() - 1).map(|i| (v[i] / v[i + 1]).log2()).collect::<Vec<_>>();
+        let sci = |v: &[f64]| v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(", ");
+        eprintln!(
+            "h = {hs:?}\nper RK4 stage: max |x - x_ref| = [{}], orders {:.3?}\nonce per step: max |x - x_ref| = [{}], orders {:.3?}",
+            sci(&per_stage),
+            order(&per_stage),
+            sci(&per_step),
+            order(&per_step)
+        );
+        for o in order(&per_step) {
+            assert!((0.8..1.3).contains(&o), "once per step converges at first order: {per_step:?}");
+        }
+        // Per stage: RK4's order until the error reaches rounding (~4e-13 on |X| ~ 40 m).
+        assert!(order(&per_stage)[0] > 3.5, "per stage converges at RK4's order: {per_stage:?}");
+        assert!(per_step[3] > 1e6 * per_stage[3], "at h = 5e-4 s: {per_step:?} vs {per_stage:?}");
+    }
+
 }
