@@ -279,7 +279,8 @@ impl System for HalfCar {
             _ => {}
         }
         let d = p.data();
-        if p.mode == Mode::Oversteer && !(d.a * d.cf - d.b * d.cr > 0.0) {
+        let margin = d.a * d.cf - d.b * d.cr;
+        if p.mode == Mode::Oversteer && (margin.is_nan() || margin <= 0.0) {
             return Err(format!("oversteer mode needs a Cf > b Cr (ku < 1) for Ucrit to be real, got ku = {}", p.ku));
         }
         if !(d.u.is_finite() && d.u > 0.0) {
