@@ -21,6 +21,7 @@ pub mod quantities;
 pub mod reference;
 pub mod penalty;
 pub mod report;
+pub mod sweep;
 pub mod system;
 pub mod traj;
 
@@ -68,6 +69,7 @@ pub struct SystemOutcome {
     pub errors: Vec<InputError>,
     /// The printed results the system declares, beside the suite's values.
     pub references: Vec<reference::ReferenceRow>,
+    pub sweeps: Vec<sweep::SweepResult>,
 }
 
 /// Validates one system; a bad input ends only the run (or system) it belongs to, and a panic
@@ -117,6 +119,7 @@ fn validate_inner(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
         }
     }
     out.references.sort_by_key(|r| r.order);
+    out.sweeps = sweep::run_all(sys, &cfg, &mjcf);
     // A broken model fails every run the same way: say it once.
     let mut seen = std::collections::BTreeSet::new();
     out.errors.retain(|e| seen.insert((e.file.clone(), e.message.clone())));
@@ -144,6 +147,7 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
         runs: vec![],
         errors: vec![],
         references: vec![],
+        sweeps: vec![],
     };
     for (s, o) in systems.iter().zip(outcomes) {
         let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
@@ -152,6 +156,7 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
         summary.runs.extend(o.runs);
         summary.errors.extend(o.errors);
         summary.references.extend(o.references);
+        summary.sweeps.extend(o.sweeps);
     }
     summary
 }

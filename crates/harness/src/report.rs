@@ -451,6 +451,9 @@ pub struct Summary {
     /// The results the notes print beside the suite's (systems that declare them).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub references: Vec<crate::reference::ReferenceRow>,
+    /// Threshold sweeps (module `sweep`); absent when no system has one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sweeps: Vec<crate::sweep::SweepResult>,
 }
 
 /// The stage chain of a system from its rows (stages in derivation order).
@@ -613,6 +616,7 @@ pub fn to_markdown(s: &Summary) -> String {
                 all.join(", "), printed.join("; "), growth, if l.pass { "yes" } else { "no" });
         }
     }
+    o.push_str(&crate::sweep::to_markdown(&s.sweeps));
     if !s.errors.is_empty() {
         let _ = writeln!(o, "\n## Inputs that could not be validated\n\n| system | file | problem |\n|---|---|---|");
         for e in &s.errors {

@@ -18,6 +18,7 @@ pub mod mid_p2_rolling_disk_slot_spring;
 pub mod text_p7_2e_torque_free_spin;
 pub mod fin_p4_disk_rolling_around_post;
 pub mod fin_p3_shopping_cart_reverse;
+pub mod lab4_half_car;
 
 use xval::DynSystem;
 
@@ -38,6 +39,7 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &lab2_slotted_disk::SYSTEM,
         &lab3_crank_piston::SYSTEM,
         &fin_p3_shopping_cart_reverse::SYSTEM,
+        &lab4_half_car::SYSTEM,
     ]
 }
 
