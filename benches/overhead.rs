@@ -18,30 +18,30 @@ fn suite(jobs: &str, out: &std::path::Path) -> f64 {
     t.elapsed().as_secs_f64()
 }
 
-/// Steps every (system, run, timestep) of the suite with raw `mj_step`, no callbacks, no checks.
-fn bare(src: &Sources) -> (f64, u64) {
+/// Steps each run's own model with raw `mj_step` (no callbacks, no checks) for exactly the
+/// number of steps the suite took on that run (`runs[].engine_steps`: its timestep ladder and
+/// penalty rungs, which stop early at a run's stop event), so both sides count the same steps.
+fn bare(src: &Sources, summary: &serde_json::Value) -> (f64, u64) {
     let mut steps = 0u64;
     let mut secs = 0.0;
-    for sys in xval_systems::all() {
-        let cfg = SystemConfig::load(&src.toml(sys.id())).expect("data file");
-        for run in cfg.runs.values() {
-            let bound = sys.bind(&run.params, &cfg.params[&run.params]).expect("params");
-            let mut hs = vec![run.timestep];
-            hs.extend(run.ladder().into_iter().filter(|h| *h != run.timestep));
-            for h in hs {
-                let engine = Engine::load(sys, &*bound, &src.mjcf(sys.id()), h).expect("model");
-                let mut data = mujoco::Data::new(&engine.model).expect("data");
-                let n = (run.horizon / h).round() as u64;
-                let (m, d) = (engine.model.as_ptr(), data.as_mut_ptr());
-                let t = Instant::now();
-                for _ in 0..n {
-                    // SAFETY: m and d are valid for the loop; a well-posed model does not error.
-                    unsafe { mujoco::sys::mj_step(m, d) };
-                }
-                secs += t.elapsed().as_secs_f64();
-                steps += n;
-            }
+    let systems = xval_systems::all();
+    for r in summary["runs"].as_array().expect("runs[]") {
+        let (id, name) = (r["system"].as_str().unwrap(), r["run"].as_str().unwrap());
+        let n = r["engine_steps"].as_u64().unwrap();
+        let sys = *systems.iter().find(|s| s.id() == id).expect("a registered system");
+        let cfg = SystemConfig::load(&src.toml(id)).expect("data file");
+        let run = &cfg.runs[name];
+        let bound = sys.bind(&run.params, &cfg.params[&run.params]).expect("params");
+        let engine = Engine::load(sys, &*bound, &src.mjcf(id), run.timestep).expect("model");
+        let mut data = mujoco::Data::new(&engine.model).expect("data");
+        let (m, d) = (engine.model.as_ptr(), data.as_mut_ptr());
+        let t = Instant::now();
+        for _ in 0..n {
+            // SAFETY: m and d are valid for the loop; a well-posed model does not error.
+            unsafe { mujoco::sys::mj_step(m, d) };
         }
+        secs += t.elapsed().as_secs_f64();
+        steps += n;
     }
     (secs, steps)
 }
@@ -55,7 +55,7 @@ fn main() {
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("j1/summary.json")).expect("summary")).expect("json");
     let suite_steps: u64 = summary["runs"].as_array().unwrap().iter().map(|r| r["engine_steps"].as_u64().unwrap()).sum();
-    let (tb, bare_steps) = bare(&src);
+    let (tb, bare_steps) = bare(&src, &summary);
     println!("machine: {} cores", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     println!("validate all --jobs 1: {t1:.2} s");
     println!("validate all --jobs 2: {t2:.2} s");

@@ -229,7 +229,8 @@ pub fn validate_run(
         (x_op, e)
     });
     let printed = bound.printed_eigenvalues();
-    let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum();
+    // Every MuJoCo step the run took: its timestep ladder and its penalty ladder.
+    let engine_steps: u64 = trajs.iter().chain(penalty_trajs.iter().flatten()).map(|t| t.steps).sum();
     let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run] };
     let names = state_names(sys);
     let hand_trajs: Vec<(&str, &Trajectory)> = stages.iter().zip(&hands).map(|(st, h)| (st.name, &h.rk4)).collect();
