@@ -205,6 +205,11 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert_eq!((e.verdict, e.component.as_deref()), (Verdict::Disagrees, Some("r'")), "run_e grows out of the linear model's range");
     let l5 = e.l5.unwrap();
     assert!(l5.pass && l5.hand_max_re.unwrap() > 0.0 && l5.engine_matched_max_re.unwrap() > 0.0, "1.15 Ucrit is unstable on both sides: {l5:?}");
+    // index.html carries the printed results and the sweeps beside the suite's values.
+    let page = xval::html::index_html(&summary);
+    let printed = &page[page.find("<h2 id=\"printed\">").expect("a printed-results section")..page.find("<h2 id=\"comparisons\">").unwrap()];
+    assert!(printed.contains("mass fell off the edge") && printed.contains("critical_speed_notes_gui_linear"), "printed results and sweeps in index.html");
+    assert_eq!(printed.matches("<tr>").count(), 2 + summary.references.len() + summary.sweeps.len(), "one row per printed result and sweep");
     let sw = summary.sweeps.iter().find(|s| s.name == "critical_speed_notes_gui_linear").unwrap();
     assert!(sw.pass && sw.thresholds.len() == 2, "{sw:?}");
     for t in &sw.thresholds {

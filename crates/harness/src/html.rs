@@ -180,10 +180,12 @@ pub fn index_html(s: &Summary) -> String {
          L3: the engine over a timestep ladder against the stage's DOP853 reference (fitted order about 4 when both describe the same dynamics, \
          a plateau when not); L4: MuJoCo's energy along the stage's reference. The first level that fails decides the verdict.</p>\n",
     );
-    o.push_str("<p><a href=\"#chains\">Stage chains</a> · <a href=\"#results\">Results</a> · <a href=\"#comparisons\">Comparisons</a></p>\n");
+    let printed = if s.references.is_empty() && s.sweeps.is_empty() { "" } else { " · <a href=\"#printed\">Printed results</a>" };
+    let _ = writeln!(o, "<p><a href=\"#chains\">Stage chains</a> · <a href=\"#results\">Results</a>{printed} · <a href=\"#comparisons\">Comparisons</a></p>");
 
     chains(&mut o, s);
     table(&mut o, s);
+    printed_results(&mut o, s);
     if !s.errors.is_empty() {
         o.push_str("<h2 id=\"errors\">Inputs that could not be validated</h2>\n<table><tr><th>system</th><th>file</th><th>problem</th></tr>\n");
         for e in &s.errors {
@@ -203,6 +205,66 @@ pub fn index_html(s: &Summary) -> String {
     }
     o.push_str("</body>\n</html>\n");
     o
+}
+
+/// The notes' printed results beside the suite's values, and the threshold sweeps (the same
+/// rows as summary.md's sections), so the page answers "does the printed number hold?" too.
+fn printed_results(o: &mut String, s: &Summary) {
+    use crate::reference::{Printed, Status};
+    if s.references.is_empty() && s.sweeps.is_empty() {
+        return;
+    }
+    o.push_str("<h2 id=\"printed\">Printed results beside the suite's</h2>\n");
+    if !s.references.is_empty() {
+        o.push_str("<table><tr><th>system</th><th>what the notes print</th><th>seed lines</th><th>run</th><th>printed</th><th>suite</th><th>rel. difference</th><th>status</th></tr>\n");
+        for r in &s.references {
+            let printed = match &r.printed {
+                Printed::Number(x) => format!("{x} {}", r.unit),
+                Printed::Text(t) => format!("\u{201c}{t}\u{201d}"),
+            };
+            let suite = r.suite.map(|x| format!("{x:.6} {}", r.unit)).unwrap_or_else(|| "-".into());
+            let rel = r.rel_diff.map(|x| format!("{:+.2}%", 100.0 * x)).unwrap_or_else(|| "-".into());
+            let (class, status) = match r.status {
+                Status::Reproduced => ("agrees", "reproduced"),
+                Status::NotReproduced => ("disagrees", "not reproduced"),
+                Status::Measured => ("nc", "measured"),
+            };
+            let _ = writeln!(
+                o,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><span class=\"v {class}\">{status}</span></td></tr>",
+                esc(&r.system),
+                esc(&r.quantity),
+                esc(&r.seed_lines),
+                esc(&r.run),
+                esc(&printed),
+                esc(&suite),
+                rel
+            );
+        }
+        o.push_str("</table>\n");
+    }
+    if !s.sweeps.is_empty() {
+        o.push_str("<h3>Threshold sweeps</h3>\n<table><tr><th>system</th><th>sweep</th><th>stage</th><th>hand threshold</th><th>engine threshold</th><th>printed</th><th>result</th></tr>\n");
+        for w in &s.sweeps {
+            let side = |name: &str| {
+                w.thresholds.iter().filter(|t| t.side == name).map(|t| format!("{} = {:.9} {}", w.param, t.value, w.unit)).collect::<Vec<_>>().join(", ")
+            };
+            let printed = w.printed.as_ref().map(|p| format!("{} {}", p.value, w.unit)).unwrap_or_else(|| w.claim.clone());
+            // pass: hand and engine signs agree at every point and each threshold matches a printed value.
+            let (class, verdict) = if w.pass { ("agrees", "agrees") } else { ("disagrees", "differs") };
+            let _ = writeln!(
+                o,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><span class=\"v {class}\">{verdict}</span></td></tr>",
+                esc(&w.system),
+                esc(&w.name),
+                esc(&w.stage),
+                esc(&side("hand")),
+                esc(&side("engine")),
+                esc(&printed),
+            );
+        }
+        o.push_str("</table>\n");
+    }
 }
 
 fn chains(o: &mut String, s: &Summary) {
