@@ -256,28 +256,10 @@ pub fn record(engine: &Engine, n: usize, waves: &[Waveform], y0: &[f64], grid: &
 }
 
 fn row_for(system: &str, st: &BoundQuantity, run: &str, params: &str) -> ResultRow {
-    ResultRow {
-        system: system.into(),
-        stage: st.name.into(),
-        kind: st.kind,
-        form: "quantity".into(),
-        seed_lines: st.seed_lines.into(),
-        run: run.into(),
-        params: params.into(),
-        verdict: Verdict::NotComparable,
-        level: None,
-        component: None,
-        reason: None,
-        engine_steps: 0,
-        l1: None,
-        l2: None,
-        l3: None,
-        l4: None,
-        quantity: None,
-        penalty: None,
-        l5: None,
-        series: None,
-    }
+    let mut row = ResultRow::blank(system, st.name, st.kind, "quantity", st.seed_lines);
+    row.run = run.into();
+    row.params = params.into();
+    row
 }
 
 /// Judges every quantity stage on one run's readings: one row per stage that has a comparison

@@ -135,12 +135,18 @@ fn float(buf: &mut ryu::Buffer, v: f64) -> &str {
 
 impl ResultRow {
     pub fn new(system: &str, st: &BoundStage) -> Self {
+        Self::blank(system, st.name, st.kind, st.form_name, st.seed_lines)
+    }
+
+    /// A row with no levels measured yet (`not_comparable` until judged): the one place every
+    /// result field is listed, for dynamics stages and quantity stages alike.
+    pub fn blank(system: &str, stage: &str, kind: StageKind, form: &str, seed_lines: &str) -> Self {
         ResultRow {
             system: system.into(),
-            stage: st.name.into(),
-            kind: st.kind,
-            form: st.form_name.into(),
-            seed_lines: st.seed_lines.into(),
+            stage: stage.into(),
+            kind,
+            form: form.into(),
+            seed_lines: seed_lines.into(),
             run: String::new(),
             params: String::new(),
             verdict: Verdict::NotComparable,
