@@ -1,5 +1,6 @@
 //! `make bench`: the suite's wall time on one and two jobs against a bare `mj_step` loop over the
-//! same models for the same number of steps, measured in one run. The last two lines are the
+//! same models for the same number of steps (the same runs: initial states, inputs, force
+//! callbacks), measured in one run. The last two lines are the
 //! harness overhead ratio (suite on one job / bare stepping) and the parallel speed-up.
 
 use std::process::Command;
@@ -18,11 +19,60 @@ fn suite(jobs: &str, out: &std::path::Path) -> f64 {
     t.elapsed().as_secs_f64()
 }
 
-/// Steps each run's own model with raw `mj_step` (no callbacks, no checks) for exactly the
-/// number of steps the suite took on that run (`runs[].engine_steps`: its timestep ladder and
-/// penalty rungs, which stop early at a run's stop event), so both sides count the same steps.
-fn bare(src: &Sources, summary: &serde_json::Value) -> (f64, u64) {
+/// The engine's own stepping of the suite's runs: for every engine run the suite made (each
+/// timestep rung and penalty rung of `runs[].engine_rungs`), the same model at the same
+/// timestep, from the run's initial state, with the run's inputs and the system's force
+/// callbacks installed (they are the model's physics: lab 4's tire forces), stepped exactly as
+/// many steps with plain `mj_step` under one error guard (`Data::step_n`): no recording, no
+/// checks, no hand side. A run's input switch is not replayed (it changes ctrl, not the work
+/// per step). Returns seconds, steps and seconds per system.
+fn bare(src: &Sources, summary: &serde_json::Value) -> (f64, u64, Vec<(String, f64, u64)>) {
     let mut steps = 0u64;
+    let mut secs = 0.0;
+    let mut per: Vec<(String, f64, u64)> = Vec::new();
+    let systems = xval_systems::all();
+    for r in summary["runs"].as_array().expect("runs[]") {
+        let (id, name) = (r["system"].as_str().unwrap(), r["run"].as_str().unwrap());
+        let sys = *systems.iter().find(|s| s.id() == id).expect("a registered system");
+        let cfg = SystemConfig::load(&src.toml(id)).expect("data file");
+        let p = xval::ladder::prepare(sys, &cfg, name).expect("the suite ran this run");
+        let table = &cfg.params[&p.run.params];
+        for rung in r["engine_rungs"].as_array().expect("engine_rungs[]") {
+            let (h, n) = (rung["timestep"].as_f64().unwrap(), rung["steps"].as_u64().unwrap());
+            let bound = match rung["penalty"].as_f64() {
+                None => sys.bind(&p.run.params, table).expect("params"),
+                Some(v) => {
+                    let l = p.run.penalty.as_ref().expect("a penalty rung has a ladder");
+                    let t = xval::penalty::rung_table(table, &l.params, v).expect("rung params");
+                    sys.bind(&p.run.params, &t).expect("rung params")
+                }
+            };
+            let engine = Engine::load(sys, &*bound, &src.mjcf(id), h).expect("model");
+            let mut data = engine.data(&p.waves).expect("data");
+            engine.forward_at(&mut data, 0.0, &p.y0).expect("initial state");
+            let t = Instant::now();
+            // A blow-up ends the suite's run at the same step, so none happens within n steps.
+            data.step_n(n).expect("the suite stepped this run as far without error");
+            let dt = t.elapsed().as_secs_f64();
+            secs += dt;
+            steps += n;
+            match per.last_mut() {
+                Some(e) if e.0 == id => {
+                    e.1 += dt;
+                    e.2 += n;
+                }
+                _ => per.push((id.to_string(), dt, n)),
+            }
+        }
+    }
+    (secs, steps, per)
+}
+
+/// The figure earlier benches used: each run's model stepped from `qpos0` at rest, with no
+/// inputs and no callbacks, for the run's total steps at its own timestep. It understates the
+/// engine's work (a resting linkage's constraint solve is cheaper; lab 4 loses its tire forces),
+/// so it is printed for comparison only.
+fn at_rest(src: &Sources, summary: &serde_json::Value) -> f64 {
     let mut secs = 0.0;
     let systems = xval_systems::all();
     for r in summary["runs"].as_array().expect("runs[]") {
@@ -34,16 +84,11 @@ fn bare(src: &Sources, summary: &serde_json::Value) -> (f64, u64) {
         let bound = sys.bind(&run.params, &cfg.params[&run.params]).expect("params");
         let engine = Engine::load(sys, &*bound, &src.mjcf(id), run.timestep).expect("model");
         let mut data = mujoco::Data::new(&engine.model).expect("data");
-        let (m, d) = (engine.model.as_ptr(), data.as_mut_ptr());
         let t = Instant::now();
-        for _ in 0..n {
-            // SAFETY: m and d are valid for the loop; a well-posed model does not error.
-            unsafe { mujoco::sys::mj_step(m, d) };
-        }
+        data.step_n(n).expect("a resting model steps");
         secs += t.elapsed().as_secs_f64();
-        steps += n;
     }
-    (secs, steps)
+    secs
 }
 
 fn main() {
@@ -55,8 +100,14 @@ fn main() {
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("j1/summary.json")).expect("summary")).expect("json");
     let suite_steps: u64 = summary["runs"].as_array().unwrap().iter().map(|r| r["engine_steps"].as_u64().unwrap()).sum();
-    let (tb, bare_steps) = bare(&src, &summary);
+    let (tb, bare_steps, per) = bare(&src, &summary);
+    let tr = at_rest(&src, &summary);
     println!("machine: {} cores", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    println!("bare stepping per system (s, steps, us/step):");
+    for (id, t, n) in &per {
+        println!("  {id:40} {t:7.2} {n:9} {:6.2}", t / *n as f64 * 1e6);
+    }
+    println!("bare stepping from rest, no inputs or callbacks (earlier benches' figure): {tr:.2} s, ratio {:.2}", t1 / tr);
     println!("validate all --jobs 1: {t1:.2} s");
     println!("validate all --jobs 2: {t2:.2} s");
     println!("engine steps: suite {suite_steps}, bare loop {bare_steps}");

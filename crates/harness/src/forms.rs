@@ -283,25 +283,20 @@ fn solve_rates<P>(f: RatesFn<P>, p: &P, t: f64, x: &[f64], u: &[f64], dx: &mut [
 type Mat = SMatrix<f64, MAX_DOF, MAX_DOF>;
 type Vector = SVector<f64, MAX_DOF>;
 
-/// Solves `A x = b` for the leading `n` unknowns with an LU of exactly that size (the sizes the
-/// course systems have are dispatched to fixed-size matrices, so nothing allocates and a 2x2
-/// costs a 2x2); larger systems use the padded matrix with an identity block.
+/// Solves `A x = b` for the leading `n` unknowns with an LU of exactly that size (every size up
+/// to `MAX_DOF` is dispatched to its fixed-size matrix, so nothing allocates and a 5x5 costs a
+/// 5x5, not the padded 8x8).
 fn solve(a: Mat, b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), EvalError> {
+    const _: () = assert!(MAX_DOF == 8, "the dispatch below lists every size up to MAX_DOF");
     match n {
         1 => solve_n::<1>(&a, &b, what, out),
         2 => solve_n::<2>(&a, &b, what, out),
         3 => solve_n::<3>(&a, &b, what, out),
         4 => solve_n::<4>(&a, &b, what, out),
-        _ => {
-            let mut a = a;
-            for i in n..MAX_DOF {
-                a[(i, i)] = 1.0;
-            }
-            let mut x = [0.0; MAX_DOF];
-            solve_n::<MAX_DOF>(&a, &b, what, &mut x)?;
-            out[..n].copy_from_slice(&x[..n]);
-            Ok(())
-        }
+        5 => solve_n::<5>(&a, &b, what, out),
+        6 => solve_n::<6>(&a, &b, what, out),
+        7 => solve_n::<7>(&a, &b, what, out),
+        _ => solve_n::<MAX_DOF>(&a, &b, what, out),
     }
 }
 

@@ -115,13 +115,15 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
     traj
 }
 
-/// The reference's state: `[y, t]`, padded to a fixed size so the solver never allocates.
+/// The reference's state: `[y, t]`, of exactly the stage's size (`N = nx + 1`, dispatched in
+/// [`reference_pass`]), so the solver never allocates and its RMS error norm is over the stage's
+/// own components: padding would dilute the norm by sqrt(N_pad / N) and loosen the tolerance.
 ///
 /// Time is integrated as a state component (t' = 1) and the solver's own time argument is
 /// ignored: ode_solvers 0.6.2's DOP853 tableau has c12 = 0 where Hairer's has c12 = 1, so it
 /// evaluates stage 12 at the step's start time, and a time-dependent input converges to a wrong
 /// answer (a 3e-6 plateau on the forced cart). Integrated, t is exact at every stage.
-type V = SVector<f64, { MAX_X + 1 }>;
+type V<const N: usize> = SVector<f64, N>;
 
 struct Rhs<'a> {
     f: &'a dyn StageFn,
@@ -135,8 +137,8 @@ struct Rhs<'a> {
 /// The solver owns its system, so it gets a reference and the error stays readable here.
 struct RhsRef<'a, 'b>(&'b Rhs<'a>);
 
-impl ode_solvers::System<f64, V> for RhsRef<'_, '_> {
-    fn system(&self, _t_solver: f64, y: &V, dy: &mut V) {
+impl<const N: usize> ode_solvers::System<f64, V<N>> for RhsRef<'_, '_> {
+    fn system(&self, _t_solver: f64, y: &V<N>, dy: &mut V<N>) {
         let s = self.0;
         let t = y[s.nx];
         let mut u = [0.0; 8];
@@ -184,9 +186,33 @@ pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f
     second
 }
 
+/// One reference pass, on a solver state of the stage's own size (see [`V`]).
 fn reference_pass(f: &dyn StageFn, w: &[Waveform], switch: Option<(f64, usize, &[Waveform])>, y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
+    const _: () = assert!(MAX_X == 16, "the dispatch below lists every state size up to MAX_X");
+    match y0.len() {
+        1 => reference_sized::<2>(f, w, switch, y0, grid, h0, stop),
+        2 => reference_sized::<3>(f, w, switch, y0, grid, h0, stop),
+        3 => reference_sized::<4>(f, w, switch, y0, grid, h0, stop),
+        4 => reference_sized::<5>(f, w, switch, y0, grid, h0, stop),
+        5 => reference_sized::<6>(f, w, switch, y0, grid, h0, stop),
+        6 => reference_sized::<7>(f, w, switch, y0, grid, h0, stop),
+        7 => reference_sized::<8>(f, w, switch, y0, grid, h0, stop),
+        8 => reference_sized::<9>(f, w, switch, y0, grid, h0, stop),
+        9 => reference_sized::<10>(f, w, switch, y0, grid, h0, stop),
+        10 => reference_sized::<11>(f, w, switch, y0, grid, h0, stop),
+        11 => reference_sized::<12>(f, w, switch, y0, grid, h0, stop),
+        12 => reference_sized::<13>(f, w, switch, y0, grid, h0, stop),
+        13 => reference_sized::<14>(f, w, switch, y0, grid, h0, stop),
+        14 => reference_sized::<15>(f, w, switch, y0, grid, h0, stop),
+        15 => reference_sized::<16>(f, w, switch, y0, grid, h0, stop),
+        _ => reference_sized::<{ MAX_X + 1 }>(f, w, switch, y0, grid, h0, stop),
+    }
+}
+
+fn reference_sized<const N: usize>(f: &dyn StageFn, w: &[Waveform], switch: Option<(f64, usize, &[Waveform])>, y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
     let nx = y0.len();
-    let mut yv = V::zeros();
+    debug_assert_eq!(nx + 1, N);
+    let mut yv = V::<N>::zeros();
     yv.as_mut_slice()[..nx].copy_from_slice(y0);
     let rhs = Rhs { f, w, switch: switch.map(|(t, _, a)| (t, a)), nx, err: Cell::new(None) };
     let done = switch.map(|(_, i, _)| i);

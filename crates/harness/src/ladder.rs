@@ -9,7 +9,7 @@ use crate::first_order::{self, is_first_order};
 use crate::forms::StageFn;
 use crate::integrate::{inputs_at, reference, rk4};
 use crate::metrics::{fit_order, ComponentError, ErrorAcc};
-use crate::report::{Level, Monitor, ResultRow, Rung, RunInfo, Series, Verdict, Violation, L1, L2, L3, L4};
+use crate::report::{Level, EngineRung, Monitor, ResultRow, Rung, RunInfo, Series, Verdict, Violation, L1, L2, L3, L4};
 use crate::system::{BoundParams, BoundStage, DynSystem, MAX_X};
 use crate::traj::{Failure, Grid, Side, Trajectory};
 use crate::HarnessError;
@@ -292,6 +292,14 @@ pub fn validate_run(
         conservative: run.conservative,
         inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(waves.iter().cloned()).collect(),
         engine_steps,
+        engine_rungs: hs
+            .iter()
+            .zip(&trajs)
+            .map(|(h, t)| EngineRung { timestep: *h, steps: t.steps, penalty: None })
+            .chain(run.penalty.iter().zip(&penalty_trajs).flat_map(|(l, pt)| {
+                l.values.iter().zip(&l.timesteps).zip(pt).map(|((v, h), t)| EngineRung { timestep: *h, steps: t.steps, penalty: Some(*v) })
+            }))
+            .collect(),
         facts: ModelFacts::read(&engines[i_run].model),
         engine_energy_drift: if run.conservative { energy_drift } else { vec![] },
         engine_stop: trajs[i_run].stop.map(|(t, e)| (t, e.to_string())),

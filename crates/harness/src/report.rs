@@ -383,6 +383,15 @@ impl L4 {
     }
 }
 
+/// One engine run of a run's ladders: its timestep, the steps it took (fewer than the horizon
+/// needs where a stop event or a failure ended it), and the penalty value of a penalty rung.
+#[derive(Debug, Clone, Serialize)]
+pub struct EngineRung {
+    pub timestep: f64,
+    pub steps: u64,
+    pub penalty: Option<f64>,
+}
+
 /// Facts of one (system, run), shared by its stages.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunInfo {
@@ -399,6 +408,8 @@ pub struct RunInfo {
     pub conservative: bool,
     pub inputs: Vec<(String, Waveform)>,
     pub engine_steps: u64,
+    /// Where `engine_steps` went: one entry per engine run (timestep rungs, then penalty rungs).
+    pub engine_rungs: Vec<EngineRung>,
     /// L0: the model as MuJoCo compiled it for this run.
     pub facts: ModelFacts,
     /// The engine's own energy drift at each timestep (conservative runs): a check of the MJCF.

@@ -157,6 +157,23 @@ int xval_step(const mjModel* m, mjData* d, char* err, int errsz) {
   return guarded(do_step, &c, err, errsz);
 }
 
+typedef struct {
+  const mjModel* m;
+  mjData* d;
+  unsigned long long n;
+} step_n_ctx;
+
+static void do_step_n(void* p) {
+  step_n_ctx* c = (step_n_ctx*)p;
+  for (unsigned long long i = 0; i < c->n; i++) mj_step(c->m, c->d);
+}
+
+// n plain mj_step calls under one guard: the engine's own stepping cost, for the benchmark.
+int xval_step_n(const mjModel* m, mjData* d, unsigned long long n, char* err, int errsz) {
+  step_n_ctx c = {m, d, n};
+  return guarded(do_step_n, &c, err, errsz);
+}
+
 int xval_forward(const mjModel* m, mjData* d, char* err, int errsz) {
   md_ctx c = {m, d};
   return guarded(do_forward, &c, err, errsz);

@@ -47,6 +47,7 @@ extern "C" {
         errsz: c_int,
     ) -> c_int;
     pub fn xval_step(m: *const mjModel, d: *mut mjData, err: *mut c_char, errsz: c_int) -> c_int;
+    pub fn xval_step_n(m: *const mjModel, d: *mut mjData, n: u64, err: *mut c_char, errsz: c_int) -> c_int;
     pub fn xval_forward(m: *const mjModel, d: *mut mjData, err: *mut c_char, errsz: c_int)
         -> c_int;
     pub fn xval_reset_data(

@@ -422,6 +422,14 @@ impl<'m> Data<'m> {
         self.guarded(|m, d, e, n| unsafe { sys::xval_step(m, d, e, n) })
     }
 
+    /// `n` plain `mj_step` calls under one guard, with this `Data`'s callbacks active: the
+    /// engine's own stepping and nothing else (the benchmark's bare loop). An engine error ends
+    /// the loop; a warning anywhere in it is reported once, at the end (its time is the loop's
+    /// start), and after a BADQACC MuJoCo has reset the state and stepped on.
+    pub fn step_n(&mut self, n: u64) -> Result<()> {
+        self.guarded(|m, d, e, k| unsafe { sys::xval_step_n(m, d, n, e, k) })
+    }
+
     /// `mj_forward` (guarded), with the same failure rules as `step`.
     pub fn forward(&mut self) -> Result<()> {
         self.guarded(|m, d, e, n| unsafe { sys::xval_forward(m, d, e, n) })

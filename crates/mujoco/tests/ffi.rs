@@ -419,3 +419,29 @@ fn full_inertia_jacobian_and_bias() {
     assert_eq!(d.qfrc_bias(), &[0.0]);
     assert_eq!(m.body_iquat()[cart].len(), 4);
 }
+
+/// `step_n` is n plain steps with the callbacks active: bit-identical to n guarded steps, the
+/// control callback runs at all 4 n RK4 stages, and an engine error still comes back as Err.
+#[test]
+fn step_n_is_n_steps_with_callbacks() {
+    let m = slider();
+    let calls = Arc::new(Mutex::new(0usize));
+    let (mut a, mut b) = (Data::new(&m).unwrap(), Data::new(&m).unwrap());
+    let c = calls.clone();
+    a.set_control(Box::new(move |hook| {
+        *c.lock().unwrap() += 1;
+        hook.ctrl_mut()[0] = hook.time().sin();
+    }));
+    b.set_control(Box::new(|hook| hook.ctrl_mut()[0] = hook.time().sin()));
+    a.step_n(25).unwrap();
+    for _ in 0..25 {
+        b.step().unwrap();
+    }
+    assert_eq!(*calls.lock().unwrap(), 100);
+    assert_eq!(a.qpos()[0].to_bits(), b.qpos()[0].to_bits());
+    assert_eq!(a.qvel()[0].to_bits(), b.qvel()[0].to_bits());
+    assert!(a.qpos()[0] != 0.0);
+    let mut huge = Data::new(&m).unwrap();
+    huge.set_control(Box::new(|hook| hook.ctrl_mut()[0] = 1e300));
+    assert!(huge.step_n(10).is_err(), "a blow-up inside the loop is reported");
+}
