@@ -361,7 +361,8 @@ fn hd(re: f64, e1: f64, e2: f64) -> HyperDual64 {
 #[allow(clippy::needless_range_loop)] // q, qd and the seeds are indexed together
 impl<P: Send + Sync, E: Energy<P>> LagrangeForm<P> for Lagrange<E> {
     /// d/dt(dL/dq') - dL/dq = Q, expanded as M q'' = Q + dL/dq - (d2L/dq'dq) q' - d2L/dq'dt with
-    /// M = d2L/dq'2. Each second derivative is the eps1*eps2 part of one hyper-dual evaluation.
+    /// M = d2L/dq'2. Each second derivative is the eps1*eps2 part of one hyper-dual evaluation
+    /// (of T alone where the eps1 seed is on q', which V cannot see).
     fn accel(&self, p: &P, at: &At, qdd: &mut [f64]) -> Result<(), EvalError> {
         let n = at.q.len();
         let mut q = [HyperDual64::from(0.0); MAX_DOF];
@@ -379,7 +380,8 @@ impl<P: Send + Sync, E: Energy<P>> LagrangeForm<P> for Lagrange<E> {
                 reset(&mut q, &mut qd);
                 qd[i].eps1 = 1.0;
                 qd[j].eps2 += 1.0;
-                let v = self.lagrangian(p, t0, &q[..n], &qd[..n]).eps1eps2;
+                // V has no q' dependence: d2L/dq'2 is d2T/dq'2 exactly (V's eps1 part is 0).
+                let v = self.0.kinetic(p, t0, &q[..n], &qd[..n]).eps1eps2;
                 m[(i, j)] = v;
                 m[(j, i)] = v;
             }
@@ -394,7 +396,8 @@ impl<P: Send + Sync, E: Energy<P>> LagrangeForm<P> for Lagrange<E> {
             for k in 0..n {
                 q[k].eps2 = at.qd[k];
             }
-            let mixed = self.lagrangian(p, hd(at.t, 0.0, 1.0), &q[..n], &qd[..n]).eps1eps2;
+            // As for M: the eps1 (q') part of V is 0, so L's mixed term is T's.
+            let mixed = self.0.kinetic(p, hd(at.t, 0.0, 1.0), &q[..n], &qd[..n]).eps1eps2;
             rhs[i] = qf[i] - mixed;
         }
         for i in (0..n).step_by(2) {
