@@ -145,6 +145,27 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
             assert_eq!(row("lab3", st, run).verdict, Verdict::Agrees, "lab3 {st} {run}");
         }
     }
+    // lab3's model ladder (EPS and the connect's tc divided by `refine`, h = tc/2): the stages that
+    // agree converge to the notes' rigid massless linkage, eq. (7) as printed plateaus.
+    for (run, lo, hi) in [("A_soft_spinup", 1.0, 1.3), ("B_stiff_spinup", 1.0, 1.5), ("B_stiff", 2.0, 3.2), ("C_coast", 0.9, 1.1)] {
+        for st in ["energy", "coupled", "code", "project"] {
+            let p = row("lab3", st, run).penalty.unwrap_or_else(|| panic!("lab3 {st} {run}: a model ladder"));
+            let o = p.order.unwrap();
+            assert!(p.pass && o > lo && o < hi, "lab3 {st} {run}: model-ladder order {o} (measured 1.12, 1.18, 2.64, 0.93): {p:?}");
+        }
+        let r = row("lab3", "project", run);
+        let v = r.l2.unwrap().violation.unwrap();
+        assert!(v.pass, "lab3 {run}: the linkage error within the soft connect's derived bound: {v:?}");
+    }
+    // The peak-force and peak-acceleration claims carry the hand side's value (each stage's L2 monitor range).
+    for q in ["largest force on the piston", "acceleration of almost 1000g"] {
+        let r = summary.references.iter().find(|r| r.system.starts_with("lab3") && r.quantity.contains(q)).unwrap();
+        let hand = r.hand.iter().find(|h| h.stage == "project").and_then(|h| h.value).unwrap_or_else(|| panic!("{q}: no hand value: {r:?}"));
+        let suite = r.suite.unwrap();
+        assert!((hand / suite - 1.0).abs() < 0.01, "{q}: hand {hand}, engine {suite} (the connect's 1e-2 model difference)");
+    }
+    let p = row("lab3", "explicit", "B_stiff").penalty.unwrap();
+    assert!(!p.pass && p.order.unwrap().abs() < 0.1, "eq. (7) is not the limit of the engine model: {p:?}");
     let ev = row("lab3", "code", "A_soft_spinup").l2.unwrap().event.expect("the spin-up ends at 5000 rpm");
     assert!(ev.pass, "{ev:?}");
     // The full runs switch the torque off at 5000 rpm and coast to 1 s on both sides.
@@ -210,6 +231,8 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     let printed = &page[page.find("<h2 id=\"printed\">").expect("a printed-results section")..page.find("<h2 id=\"comparisons\">").unwrap()];
     assert!(printed.contains("mass fell off the edge") && printed.contains("critical_speed_notes_gui_linear"), "printed results and sweeps in index.html");
     assert_eq!(printed.matches("<tr>").count(), 2 + summary.references.len() + summary.sweeps.len(), "one row per printed result and sweep");
+    // Each printed result carries the hand side's value too (lab3's cut-off time: the project stage's located event).
+    assert!(printed.contains("hand (stages)") && printed.contains("project: 0.1"), "hand values beside the suite's in index.html");
     let sw = summary.sweeps.iter().find(|s| s.name == "critical_speed_notes_gui_linear").unwrap();
     assert!(sw.pass && sw.thresholds.len() == 2, "{sw:?}");
     for t in &sw.thresholds {

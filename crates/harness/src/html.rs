@@ -207,6 +207,25 @@ pub fn index_html(s: &Summary) -> String {
     o
 }
 
+/// The claim's measure on the hand side: each project stage's value (the suite's own
+/// derivation), then the range over every stage that has one, as summary.md gives it.
+fn hand_values(r: &crate::reference::ReferenceRow) -> String {
+    let unit = if r.unit.is_empty() { String::new() } else { format!(" {}", r.unit) };
+    let vals: Vec<f64> = r.hand.iter().filter_map(|h| h.value).collect();
+    if vals.is_empty() {
+        return "none".into();
+    }
+    let mut parts: Vec<String> = r
+        .hand
+        .iter()
+        .filter(|h| h.stage.starts_with("project"))
+        .filter_map(|h| h.value.map(|v| format!("{}: {v:.6}{unit}", h.stage)))
+        .collect();
+    let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    parts.push(format!("all stages {lo:.6}..{hi:.6}{unit} ({} of {})", vals.len(), r.hand.len()));
+    parts.join("; ")
+}
+
 /// The notes' printed results beside the suite's values, and the threshold sweeps (the same
 /// rows as summary.md's sections), so the page answers "does the printed number hold?" too.
 fn printed_results(o: &mut String, s: &Summary) {
@@ -216,7 +235,7 @@ fn printed_results(o: &mut String, s: &Summary) {
     }
     o.push_str("<h2 id=\"printed\">Printed results beside the suite's</h2>\n");
     if !s.references.is_empty() {
-        o.push_str("<table><tr><th>system</th><th>what the notes print</th><th>seed lines</th><th>run</th><th>printed</th><th>suite</th><th>rel. difference</th><th>status</th></tr>\n");
+        o.push_str("<table><tr><th>system</th><th>what the notes print</th><th>seed lines</th><th>run</th><th>printed</th><th>suite</th><th>rel. difference</th><th>status</th><th>hand (stages)</th></tr>\n");
         for r in &s.references {
             let printed = match &r.printed {
                 Printed::Number(x) => format!("{x} {}", r.unit),
@@ -231,14 +250,15 @@ fn printed_results(o: &mut String, s: &Summary) {
             };
             let _ = writeln!(
                 o,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><span class=\"v {class}\">{status}</span></td></tr>",
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><span class=\"v {class}\">{status}</span></td><td>{}</td></tr>",
                 esc(&r.system),
                 esc(&r.quantity),
                 esc(&r.seed_lines),
                 esc(&r.run),
                 esc(&printed),
                 esc(&suite),
-                rel
+                rel,
+                esc(&hand_values(r))
             );
         }
         o.push_str("</table>\n");
@@ -425,7 +445,15 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
     }
     if let Some(p) = &r.penalty {
         let rungs: Vec<String> = p.rungs.iter().map(|g| format!("{:.0e}: {}", g.value, sci(g.max_rel_error))).collect();
-        let _ = writeln!(o, "<p class=\"meta\"><b>Penalty ladder</b> in {}: {}. Distance per rung: {}.</p>", esc(&p.params.join(", ")), esc(&p.note), esc(&rungs.join(", ")));
+        let _ = writeln!(
+            o,
+            "<p class=\"meta\"><b>Penalty ladder</b> in {}: {}. Distance per rung: {}. Least order {}: {}</p>",
+            esc(&p.params.join(", ")),
+            esc(&p.note),
+            esc(&rungs.join(", ")),
+            p.min_order,
+            esc(&p.prediction)
+        );
     }
     o.push_str("</div>\n");
     if let Some(l4) = &r.l4 {

@@ -119,6 +119,7 @@ fn validate_inner(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
         }
     }
     out.references.sort_by_key(|r| r.order);
+    reference::fill_hand_peaks(&mut out.references, &out.rows);
     out.sweeps = sweep::run_all(sys, &cfg, &mjcf);
     // A broken model fails every run the same way: say it once.
     let mut seen = std::collections::BTreeSet::new();

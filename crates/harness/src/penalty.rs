@@ -40,6 +40,8 @@ pub struct PenaltyL {
     /// Fitted order of the distance in 1/value (None: fewer than two finite rungs).
     pub order: Option<f64>,
     pub min_order: f64,
+    /// The data file's reason for `min_order`: the order predicted from the physics.
+    pub prediction: String,
     pub pass: bool,
     pub component: Option<String>,
     pub note: String,
@@ -110,7 +112,10 @@ pub fn judge(l: &PenaltyLadder, names: &[String], refr: &Trajectory, trajs: &[Tr
         .zip(trajs)
         .map(|((v, h), t)| {
             let m = t.len().min(refr.len());
-            let complete = t.failure.is_none() && refr.failure.is_none() && t.len() == refr.len();
+            // A run both sides end at the same stop event may end on neighbouring output points
+            // (the event falls on either side of one): compare the points they share, as L3 does.
+            let same_stop = t.stop.is_some() && t.stop.map(|s| s.1) == refr.stop.map(|s| s.1) && t.len().abs_diff(refr.len()) <= 1;
+            let complete = t.failure.is_none() && refr.failure.is_none() && (t.len() == refr.len() || same_stop);
             let mut worst: Option<(f64, &String)> = None;
             for (i, name) in names.iter().enumerate() {
                 let mut acc = ErrorAcc::with_capacity(0);
@@ -145,7 +150,7 @@ pub fn judge(l: &PenaltyLadder, names: &[String], refr: &Trajectory, trajs: &[Tr
         }
     };
     let component = if pass { None } else { rungs.last().and_then(|r| r.component.clone()) };
-    PenaltyL { params: l.params.clone(), rungs, order, min_order, pass, component, note }
+    PenaltyL { params: l.params.clone(), rungs, order, min_order, prediction: l.min_order.why.clone(), pass, component, note }
 }
 
 #[cfg(test)]
@@ -183,7 +188,7 @@ mod tests {
         let r = judge(&l, &["r".into()], &refr, &trajs, &[1.0]);
         let p = r.order.unwrap();
         assert!((p - 1.0).abs() < 0.01, "{p}");
-        assert!(r.pass);
+        assert!(r.pass && r.prediction == "test");
     }
 
     /// A stage with other dynamics: the distance plateaus at the stage's own error.
@@ -194,6 +199,35 @@ mod tests {
         let trajs: Vec<Trajectory> = l.values.iter().map(|c| traj(move |t| (0.8 * (1.0 - 7.7 / c) * t).exp())).collect();
         let r = judge(&l, &["r".into()], &refr, &trajs, &[1.0]);
         assert!(r.order.unwrap().abs() < 0.05 && !r.pass && r.component.as_deref() == Some("r"));
+    }
+
+    /// A run that ends at a stop event: a rung that stops one output point before the reference
+    /// (the event between two points, on either side) is compared on the points both have; a
+    /// rung that stops at another event, or none, did not complete.
+    #[test]
+    fn a_shared_stop_event_compares_the_common_points() {
+        let s = 0.8;
+        let mut refr = traj(|t| (s * t).exp());
+        refr.stop = Some((1.0, "ev"));
+        let l = ladder();
+        let mut trajs: Vec<Trajectory> = l
+            .values
+            .iter()
+            .map(|c| {
+                let full = traj(move |t| (s * (1.0 - 7.7 / c) * t).exp());
+                let mut t = Trajectory::with_capacity(1, 100);
+                for k in 0..100 {
+                    t.push(full.t[k], full.state(k));
+                }
+                t.stop = Some((0.995, "ev"));
+                t
+            })
+            .collect();
+        let r = judge(&l, &["r".into()], &refr, &trajs, &[1.0]);
+        assert!(r.pass && (r.order.unwrap() - 1.0).abs() < 0.01, "{r:?}");
+        trajs[1].stop = Some((0.995, "other"));
+        let r = judge(&l, &["r".into()], &refr, &trajs, &[1.0]);
+        assert!(!r.pass && r.rungs[1].max_rel_error.is_infinite(), "{r:?}");
     }
 
     #[test]

@@ -49,7 +49,8 @@ pub enum Measure {
     /// Largest |signal| over the run (for a qualitative claim about the size of a motion).
     Amplitude { signal: String },
     /// Largest |value| of one of the system's monitors (a force, an acceleration) over the
-    /// engine's recorded points; on the hand side it has no value here.
+    /// engine's recorded points; on the hand side, over the same points of each stage's same-h
+    /// RK4 (the stage's L2 monitor range, filled in by [`fill_hand_peaks`]).
     PeakMonitor { monitor: String },
 }
 
@@ -167,6 +168,23 @@ pub struct ReferenceRow {
     /// The claim's place in the data file (rows are reported in that order).
     #[serde(skip)]
     pub order: usize,
+    /// The monitor a `peak_monitor` claim reads (its hand values come from the stages' L2).
+    #[serde(skip)]
+    pub monitor: Option<String>,
+}
+
+/// The hand side of `peak_monitor` claims: each stage's largest |monitor| over the run's output
+/// points, from that stage's L2 monitor range on the same run (the hand trajectories carry no
+/// monitors; L2 evaluates them along each stage's RK4).
+pub fn fill_hand_peaks(refs: &mut [ReferenceRow], rows: &[crate::report::ResultRow]) {
+    for r in refs.iter_mut() {
+        let Some(monitor) = r.monitor.clone() else { continue };
+        for h in r.hand.iter_mut().filter(|h| h.value.is_none()) {
+            let row = rows.iter().find(|x| x.system == r.system && x.run == r.run && x.stage == h.stage);
+            let m = row.and_then(|x| x.l2.as_ref()).and_then(|l2| l2.monitors.iter().find(|m| m.name == monitor));
+            h.value = m.map(|m| m.hand_range[0].abs().max(m.hand_range[1].abs())).filter(|v| v.is_finite());
+        }
+    }
 }
 
 /// The measure on a trajectory whose components are named `names` (and whose monitors, where
@@ -236,6 +254,10 @@ pub fn evaluate(system: &str, order: usize, c: &Claim, names: &[String], monitor
         note: c.note.clone(),
         relation: c.relation,
         order,
+        monitor: match &c.measure {
+            Measure::PeakMonitor { monitor } => Some(monitor.clone()),
+            _ => None,
+        },
     }
 }
 

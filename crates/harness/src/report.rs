@@ -597,13 +597,22 @@ pub fn to_markdown(s: &Summary) -> String {
     o.push_str(&crate::reference::markdown(&s.references));
     let laddered: Vec<&ResultRow> = s.results.iter().filter(|r| r.penalty.is_some()).collect();
     if !laddered.is_empty() {
-        let _ = writeln!(o, "\n## Penalty ladders\n\nThe engine run repeated over a ladder of the penalty parameter; its largest distance to the stage (relative to the signal's range) and the order fitted in 1/value.\n");
+        let _ = writeln!(o, "\n## Penalty ladders\n\nThe engine run repeated over a ladder of the penalty parameter (or of the engine model's own approximation parameter, e.g. lab 3's `refine`, which shrinks the EPS masses and the connect's time constant together); its largest distance to the stage (relative to the signal's range) and the order fitted in 1/value.\n");
         let _ = writeln!(o, "| system | stage | run | parameter | distance per rung | order | least | note |\n|---|---|---|---|---|---|---|---|");
         for r in laddered {
             let p = r.penalty.as_ref().expect("filtered");
             let rungs: Vec<String> = p.rungs.iter().map(|g| format!("{:.0e}: {:.3e}", g.value, g.max_rel_error)).collect();
             let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, p.params.join(", "), rungs.join("; "),
                 p.order.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into()), p.min_order, p.note.replace('|', "/"));
+        }
+        // The order each run's ladder was predicted to show (the data file's reason for `least`).
+        let mut seen = std::collections::BTreeSet::new();
+        let _ = writeln!(o, "\nPredicted orders (the data file's reason for each run's least order):\n");
+        for r in s.results.iter().filter(|r| r.penalty.is_some()) {
+            if seen.insert((r.system.as_str(), r.run.as_str())) {
+                let p = r.penalty.as_ref().expect("filtered");
+                let _ = writeln!(o, "- {} {}: {}", r.system, r.run, p.prediction.split_whitespace().collect::<Vec<_>>().join(" "));
+            }
         }
     }
     let linearised: Vec<&ResultRow> = s.results.iter().filter(|r| r.l5.is_some()).collect();

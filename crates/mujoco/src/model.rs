@@ -397,6 +397,10 @@ impl Model {
         body_ipos, body_ipos_mut, body_ipos: [f64; 3], nbody;
         /// Body frame position in the parent frame (nbody).
         body_pos, body_pos_mut, body_pos: [f64; 3], nbody;
+        /// Mean inverse inertia at qpos0, translational and rotational (nbody; `set_const`
+        /// recomputes it): MuJoCo 2.2.2's `diagApprox` of a connect row is the sum of its two
+        /// bodies' translational values.
+        body_invweight0, body_invweight0_mut, body_invweight0: [f64; 2], nbody;
         /// Joint stiffness (njnt).
         jnt_stiffness, jnt_stiffness_mut, jnt_stiffness: f64, njnt;
         /// Spring reference configuration (nq).

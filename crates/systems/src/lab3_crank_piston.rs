@@ -16,8 +16,14 @@
 //! eq. (9) for x'', which the suite re-derives the same way and finds as printed.
 //!
 //! The engine model carries an EPS = 1e-5 kg rod and slider and a stiff but soft `connect`
-//! (see the MJCF file): both perturb the accelerations at about 1e-4 relative, which the
-//! tolerances allow for. The torque cut-off at 5000 rpm is a located switch event (see
+//! (see the MJCF file). Its difference from the notes' rigid massless linkage has three parts
+//! (TOML header): the EPS inertia (order EPS), the connect's compliance
+//! C = (1 - d) diagApprox tc^2 in series with the link spring (order tc^2/EPS, since MuJoCo's
+//! diagApprox is 7/(12 EPS); 1e-2 of the link force at 1000 Hz) and its lag d tc^2 J'q' (order
+//! tc^2). [`violation_model`] is the linkage error they give; the `refine` parameter divides
+//! EPS and tc together, so that the model ladder (`[runs.X.penalty]`, rungs at h = tc/2) shows
+//! the engine converging to the notes' dynamics, which the timestep ladder alone cannot (it
+//! refines RK4 on a fixed model, and plateaus at the model difference). The torque cut-off at 5000 rpm is a located switch event (see
 //! `xval::events`): `A_soft` and `B_stiff` switch tau to 0 there and run the full second, on
 //! the fixed-step sides from the step after the one holding the crossing (MuJoCo changes its
 //! inputs between steps only), in the reference at the located time. The `*_spinup` runs have
@@ -33,8 +39,16 @@ use xval::system::EngineJoint;
 pub struct Lab3;
 pub static SYSTEM: Lab3 = Lab3;
 
-/// Mass of the engine model's rod and of its slider (the notes' massless rod end) [kg].
+/// Mass of the engine model's rod and of its slider (the notes' massless rod end) [kg], at
+/// `refine` = 1.
 pub const EPS: f64 = 1e-5;
+
+/// The connect's solref time constant at `refine` = 1 [s]: 2 x the runs' timestep 1e-5 s,
+/// MuJoCo 2.2.2's refsafe floor (the MJCF writes the same value).
+pub const TC: f64 = 2e-5;
+
+/// The connect's solimp impedance d (d0 = dmax = 0.9999, MuJoCo's largest; the MJCF's).
+pub const D_IMP: f64 = 0.9999;
 
 /// One parameter set: the listing's inputs (11596–11628); everything else is derived as it does.
 #[derive(Debug, Clone, Deserialize)]
@@ -55,6 +69,16 @@ pub struct Params {
     pub zeta: f64,
     /// Cut-off speed [rpm] (GUI `rpmTag`).
     pub max_rpm: f64,
+    /// The engine model's refinement (not the notes'): the rod and slider masses are
+    /// `EPS / refine` and the connect's solref time constant `TC / refine`. 1 in every
+    /// run; the model ladder (`[runs.X.penalty]`, params = ["refine"]) raises it, each rung at
+    /// h = 1e-5 / refine so that tc = 2 h, refsafe's floor. The hand stages do not read it.
+    #[serde(default = "one")]
+    pub refine: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The derived quantities, as the listing computes them (11602–11623).
@@ -80,6 +104,51 @@ impl Params {
         let omega = 2.0 * std::f64::consts::PI * self.f_n;
         Derived { R: r, L: l, I: i, m, k: m * omega.powi(2), b: 2.0 * self.zeta * omega * m }
     }
+}
+
+/// MuJoCo 2.2.2's `diagApprox` of each connect row, body_invweight0(rod) + body_invweight0(slider)
+/// (translational, at qpos0: th = phi = 0), for rod and slider masses `eps`: the trace of
+/// J_c M^-1 J_c^T over 3 at the rod's centre of mass (dofs th, phi; the z row is zero), plus
+/// 1/(3 eps) for the slider (one x dof). 58333.8 for the `code` sets with eps = 1e-5 (MuJoCo
+/// reports 25000.5 + 33333.3).
+pub fn connect_diag_approx(d: &Derived, eps: f64) -> f64 {
+    let s = (d.L.powi(2) - d.R.powi(2)).sqrt();
+    // Rod centre of mass at qpos0: pin (0, R) + (s/2, -R/2); about -z, dp/dq = (r_y, -r_x).
+    let (cx, cy) = (s / 2.0, d.R / 2.0);
+    let j = [[cy, cy - d.R], [-cx, -(cx - 0.0)]];
+    let ir = eps * d.L.powi(2) / 12.0;
+    let col = |a: usize, b: usize| j[0][a] * j[0][b] + j[1][a] * j[1][b];
+    let m = [[d.I + eps * col(0, 0) + ir, eps * col(0, 1) + ir], [eps * col(0, 1) + ir, eps * col(1, 1) + ir]];
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let mi = [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]];
+    let mut tr = 0.0;
+    for row in j {
+        for a in 0..2 {
+            for b in 0..2 {
+                tr += row[a] * mi[a][b] * row[b];
+            }
+        }
+    }
+    tr / 3.0 + 1.0 / (3.0 * eps)
+}
+
+/// The connect's linkage error x_e - f(th) [m] as MuJoCo 2.2.2's soft constraint sets it
+/// (TOML `violation`). The solver gives J q'' = a_ref - R f with a_ref = -B e' - K d e,
+/// K = 1/(d^2 tc^2), B = 2/(d tc), R = (1 - d)/d diagApprox; the error's own acceleration is
+/// e'' = J q'' + J' q', so (critically damped, time constant tc) e settles at
+/// e = d tc^2 J'q' - C f, with C = (1 - d) diagApprox tc^2 [m/N]. Only e along the rod, u,
+/// moves the slider off f(th), by -(u.e)/cos(alpha) (sin alpha = R cos th / L). With a
+/// near-massless rod and slider, f = -P/cos(alpha) along u (P the tendon's force on the piston,
+/// the slider's inertia neglected), and u.J'q' = -th'^2 (R sin(th - alpha) + R^2 sin^2 th /
+/// (L cos^2 alpha)) (the pin's centripetal acceleration and the rod's own rotation). Hence
+/// x_e - f(th) = d tc^2 th'^2 g(th) - C P / cos^2(alpha), g = (R sin(th - alpha) +
+/// R^2 sin^2 th/(L cos^2 alpha)) / cos(alpha).
+pub fn violation_model(d: &Derived, diag_a: f64, tc: f64, th: f64, thd: f64, piston_force: f64) -> f64 {
+    let sa = d.R * th.cos() / d.L;
+    let ca2 = 1.0 - sa * sa;
+    let g = (d.R * (th - sa.asin()).sin() + d.R.powi(2) * th.sin().powi(2) / (d.L * ca2)) / ca2.sqrt();
+    let c = (1.0 - D_IMP) * diag_a * tc * tc;
+    D_IMP * tc * tc * thd * thd * g - c * piston_force / ca2
 }
 
 /// f(th) and f'(th) (10625–10627, eq. 5).
@@ -140,6 +209,9 @@ impl System for Lab3 {
         if !(p.zeta.is_finite() && p.zeta >= 0.0) {
             return Err(format!("zeta must be non-negative, got {}", p.zeta));
         }
+        if !(p.refine.is_finite() && p.refine >= 1.0) {
+            return Err(format!("refine must be at least 1 (it only shrinks EPS and the connect's time constant), got {}", p.refine));
+        }
         Ok(())
     }
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
@@ -148,11 +220,12 @@ impl System for Lab3 {
         let missing = |what: &str| HarnessError::Model(format!("no {what} in the model"));
         edit::body_mass(m, "flywheel", p.M)?;
         edit::body_inertia(m, "flywheel", [d.I / 2.0, d.I / 2.0, d.I])?;
-        edit::body_mass(m, "rod", EPS)?;
+        let eps = EPS / p.refine;
+        edit::body_mass(m, "rod", eps)?;
         edit::body_ipos(m, "rod", [s / 2.0, -d.R / 2.0, 0.0])?;
-        let ir = EPS * d.L.powi(2) / 12.0;
+        let ir = eps * d.L.powi(2) / 12.0;
         edit::body_inertia(m, "rod", [ir, ir, ir])?;
-        edit::body_mass(m, "slider", EPS)?;
+        edit::body_mass(m, "slider", eps)?;
         edit::body_mass(m, "piston", d.m)?;
         // The reference configuration th = phi = 0 for this geometry.
         for (body, pos) in [("rod", [0.0, d.R, 0.0]), ("slider", [s, 0.0, 0.0]), ("piston", [s, 0.0, 0.0])] {
@@ -167,6 +240,8 @@ impl System for Lab3 {
         let e = m.equality_id("rod_end").ok_or_else(|| missing("equality `rod_end`"))?;
         let data = &mut m.eq_data_mut()[e];
         data[..6].copy_from_slice(&[s, -d.R, 0.0, 0.0, 0.0, 0.0]);
+        // Critically damped, time constant TC / refine (= 2 h on the model ladder's rungs).
+        m.eq_solref_mut()[e][..2].copy_from_slice(&[TC / p.refine, 1.0]);
         edit::tendon_spring(m, "link", d.k, 0.0)?;
         let t = m.tendon_id("link").ok_or_else(|| missing("tendon `link`"))?;
         m.tendon_damping_mut()[t] = d.b;
@@ -427,4 +502,82 @@ fn project(p: &Params, s: &At, qdd: &mut [f64]) {
     let fd = d.b * (xd - df * thd);
     qdd[0] = (tau + d.k * (x - f) * df + fd * df) / d.I;
     qdd[1] = (-d.k * (x - f) - fd) / d.m;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use xval::config::{SystemConfig, Waveform};
+    use xval::engine::Engine;
+    use xval::DynSystem;
+
+    fn cfg() -> SystemConfig {
+        SystemConfig::load(&crate::data_dir().join("lab3_crank_piston.toml")).unwrap()
+    }
+
+    fn mjcf() -> std::path::PathBuf {
+        crate::mjcf_dir().join("lab3_crank_piston.xml")
+    }
+
+    /// The model ladder's parameter: `refine` divides the rod's and slider's masses and the
+    /// connect's time constant, and MuJoCo's diagApprox (from body_invweight0 after set_const)
+    /// is the one `connect_diag_approx` computes.
+    #[test]
+    fn refine_scales_eps_and_the_connect_time_constant() {
+        let c = cfg();
+        for (set, refine) in [("code_B", 1.0), ("code_B", 4.0), ("handout_A", 2.0), ("code_numeral_A", 1.0)] {
+            let t = xval::penalty::rung_table(&c.params[set], &["refine".into()], refine).unwrap();
+            let p: Params = t.clone().try_into().unwrap();
+            let bound = SYSTEM.bind(set, &t).unwrap();
+            let e = Engine::load(&SYSTEM, &*bound, &mjcf(), 1e-5 / refine).unwrap();
+            let m = &e.model;
+            let (rod, slider) = (m.body_id("rod").unwrap(), m.body_id("slider").unwrap());
+            assert_eq!(m.body_mass()[rod], EPS / refine);
+            assert_eq!(m.body_mass()[slider], EPS / refine);
+            let eq = m.equality_id("rod_end").unwrap();
+            assert_eq!(m.eq_solref()[eq][..2], [TC / refine, 1.0]);
+            assert_eq!(m.eq_solimp()[eq][..2], [D_IMP, D_IMP]);
+            let mj = m.body_invweight0()[rod][0] + m.body_invweight0()[slider][0];
+            let ours = connect_diag_approx(&p.derived(), EPS / refine);
+            assert!((mj / ours - 1.0).abs() < 1e-4, "{set} refine {refine}: MuJoCo {mj}, formula {ours}");
+        }
+        let t = xval::penalty::rung_table(&c.params["code_A"], &["refine".into()], 0.5).unwrap();
+        match SYSTEM.bind("code_A", &t) {
+            Err(e) => assert!(e.contains("refine"), "{e}"),
+            Ok(_) => panic!("refine < 1 accepted"),
+        }
+    }
+
+    /// The linkage error the engine produces is the soft connect's quasi-static error
+    /// (`violation_model`, the TOML's `violation` derivation), step by step along B_stiff's
+    /// spin-up (the stiff link: both the lag term and the compliance term matter), read from
+    /// the engine's own th, th' and tendon force.
+    #[test]
+    fn violation_follows_the_soft_connect_model() {
+        let c = cfg();
+        for (set, steps) in [("code_B", 11_000), ("code_A", 12_800)] {
+            let p: Params = c.params[set].clone().try_into().unwrap();
+            let bound = SYSTEM.bind(set, &c.params[set]).unwrap();
+            let e = Engine::load(&SYSTEM, &*bound, &mjcf(), 1e-5).unwrap();
+            let d = p.derived();
+            let diag_a = connect_diag_approx(&d, EPS);
+            let mut data = e.data(&[Waveform::Constant { value: 7.0 }]).unwrap();
+            let y0 = [0.008726646259971648, 0.15553391471321784, 0.0, 0.0];
+            e.forward_at(&mut data, 0.0, &y0).unwrap();
+            let xdof = e.model.jnt_dofadr(e.model.joint_id("x").unwrap());
+            let (mut vmax, mut dmax) = (0.0f64, 0.0f64);
+            for _ in 0..steps {
+                data.step().unwrap();
+                data.forward().unwrap();
+                let (th, thd) = (data.qpos()[e.map.qpos[0]], data.qvel()[e.map.dof[0]]);
+                let v = e.violation(&data).unwrap();
+                let pred = violation_model(&d, diag_a, TC, th, thd, data.qfrc_passive()[xdof]);
+                vmax = vmax.max(v.abs());
+                dmax = dmax.max((v - pred).abs());
+            }
+            println!("{set}: max |x_e - f| = {vmax:e} m, model off by at most {dmax:e} m");
+            assert!(vmax > 5e-6, "{set}: a linkage error to explain ({vmax:e} m)");
+            assert!(dmax < 0.05 * vmax, "{set}: model off by {dmax:e} m of {vmax:e} m");
+        }
+    }
 }
