@@ -19,6 +19,8 @@ pub mod text_p7_2e_torque_free_spin;
 pub mod fin_p4_disk_rolling_around_post;
 pub mod fin_p3_shopping_cart_reverse;
 pub mod lab4_half_car;
+pub mod lab5_trailer;
+pub mod lab5_trailer_noslip;
 
 use xval::DynSystem;
 
@@ -40,6 +42,8 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &lab3_crank_piston::SYSTEM,
         &fin_p3_shopping_cart_reverse::SYSTEM,
         &lab4_half_car::SYSTEM,
+        &lab5_trailer::SYSTEM,
+        &lab5_trailer_noslip::SYSTEM,
     ]
 }
 

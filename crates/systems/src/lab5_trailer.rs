@@ -1,0 +1,612 @@
+//! `lab5_trailer`: 2-DOF car trailer with a lateral hitch spring, **slip** rear tire (notes §4.5
+//! "Lab 5, simulation of motion of a 2 degree of freedom car trailer", lines 14862–15515; spec
+//! `lab5_trailer.md`). The no-slip model has another state (V is not one) and another engine force
+//! (a penalty), so it is its own system, [`crate::lab5_trailer_noslip`], which shares this module's
+//! parameters, MJCF layout and engine map.
+//!
+//! State (15210: "V , r , θ, δs"; Mathematica unknowns 15461): x = (V, r, th, delta_s), V the
+//! lateral velocity of the c.g. along trailer body y over the ground, r = th', th the trailer's
+//! heading from X, delta_s = Y_carhitch - Y_trailerhitch the spring's extension.
+//!
+//! Engine (spec "MuJoCo model notes"): the car's frame (inertial, origin at the car's hitch; the
+//! ground moves at (-U, 0)). One body `trailer` with its frame at the trailer's hitch, on a slide
+//! `hitch_y` (world Y, stiffness k, springref 0: the lateral spring, force -k y = +k delta_s) and a
+//! hinge `yaw` about Z through the hitch. No X joint: the tree supplies the hitch force Fh. The
+//! inertial sits at (-a, 0, 0) (mass m, Izz = Ig), site `axle` at (-L, 0, 0). The tire force goes
+//! through [`System::passive`] (mjcb_passive, every RK4 stage), from the axle's velocity over the
+//! ground at the stage's state ([`tire_qfrc`]):
+//! `v_lat = -U sin th + y' cos th - L r`, `u_ax = U cos th + y' sin th`,
+//! `alpha_t = atan2(-v_lat, u_ax)`, `Ft = Ct alpha_t` along (-sin th, cos th) at the axle, i.e. the
+//! generalized forces (Ft cos th, -L Ft) on (hitch_y, yaw) (the axle's Jacobian columns (0, 1) and
+//! (L sin th, -L cos th)). The constant forward speed is the ground's velocity in this frame.
+//! Map: th = qpos[yaw], r = qvel[yaw], delta_s = -qpos[hitch_y], V = -U sin th + y' cos th - a r;
+//! back: qvel[hitch_y] = (V + U sin th + a r)/cos th.
+//!
+//! Parameters (spec "Parameters"): a set is either the handout's Matlab lines (`set = "handout"`,
+//! 14892–14903: b = L/(1+ab), a = L - b, I = gain m a b, k = m (2 pi 2)^2) or the Mathematica
+//! panel's entries (`set = "code"`, converted by `process` 15437–15450: u0 = uu0 1000/3600,
+//! b = 1./(1 + abRatio), a = L - b, k = m (2 pi f)^2, Ig = IgGain m a b). [`Params::data`] gives the
+//! set's own values, which the engine and every stage but `code.process` use; the code stage
+//! always computes its data with `process` ([`Params::process`]), from the set's entries in the
+//! panel's units (the handout's U in m/s is entered as U x 3.6 km/hr; `f` is the spring frequency
+//! both use). `process`'s b = 1./(1 + abRatio) lacks the factor L of the handout's b =
+//! L/(1+ab): on the handout runs the code integrates another trailer (the suite shows it); on the
+//! code_default runs it is the set's own geometry (the spec takes the set from `process`).
+//!
+//! Stages, in derivation order:
+//! - `coupled` (15096–15115, the numbered set (1)–(5), = the first statement 15053–15094), with
+//!   U' = 0 (15159) in (2), which gives Fh, and the tire law of 15160–15167 (atan).
+//! - `coupled.small_th` (15117–15135): the set after "θ is small", Fh from its (2).
+//! - `coupled.products_dropped` (15137–15167): the set with Fh θ and δs θ dropped, tire by atan.
+//! - `state_slip` (15180–15208): the final first-order equations (1A)–(5A), Ft linear.
+//! - `code.process` (15437–15474, `noslip == False` branch) with `process`'s data.
+//! - `project`: the suite's derivation (the printed stages linearise the geometry, take the
+//!   trailer's forward speed as U and drop Fh θ): Lagrange's equations for q = (y, th), y the
+//!   hitch's Y (= -delta_s), in the car's inertial frame where the hitch's X is fixed: the c.g. at
+//!   (-a cos th, y - a sin th) gives T = m/2 (y'^2 - 2 a cos th y' th' + a^2 th'^2) + Ig/2 th'^2,
+//!   hence M = [[m, -m a c], [-m a c, m a^2 + Ig]], velocity terms (m a s th'^2, 0); the spring
+//!   -k y on y; the tire force Ft (-s, c) at the axle (-L c, y - L s) gives (Ft c, -L Ft), with Ft
+//!   from the axle's velocity over the ground by atan2 (no small angle). Then V = -U s + y' c - a r
+//!   is differentiated: V' = -U c r - y' s r + y'' c - a r', and delta_s' = -y'. It is the
+//!   engine's model written in the notes' state.
+//!
+//! L5: every stage's Jacobian at straight towing (x = 0) against `mjd_transitionFD` (4 engine
+//! modes, all the notes' dynamics); the gain sweeps (`[sweeps]` in the TOML, module `xval::sweep`)
+//! locate the threshold in Ig/(m a b) on each side.
+
+use serde::Deserialize;
+use std::f64::consts::PI;
+use xval::engine::{edit, EngineMap};
+use xval::system::EngineJoint;
+use xval::{Form, HarnessError, JointKind, Stage, StageKind, System, Var};
+
+pub struct TrailerSlip;
+pub static SYSTEM: TrailerSlip = TrailerSlip;
+
+/// Which printed parameter computation a set follows.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Set {
+    /// The handout's Matlab lines (14892–14903); `U` in m/s.
+    Handout,
+    /// The Mathematica panel's entries, converted by `process` (15437–15450); `U` in km/hr.
+    Code,
+}
+
+/// One parameter set, as entered (spec "Parameters").
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    pub set: Set,
+    /// Forward speed: m/s (`handout`, `U=50*.45`) or km/hr (`code`, control `u`).
+    #[serde(rename = "U")]
+    pub u: f64,
+    /// Trailer mass [kg].
+    pub m: f64,
+    /// Trailer length [m].
+    #[serde(rename = "L")]
+    pub l: f64,
+    /// a/b ratio (`ab` / `abRatio`).
+    pub ab: f64,
+    /// Inertia gain (`gain` / `IgGain`).
+    pub gain: f64,
+    /// Cornering stiffness of the rear tire [N/rad].
+    #[serde(rename = "Ct")]
+    pub ct: f64,
+    /// Spring frequency [Hz]: k = m (2 pi f)^2 (handout: 2, 14902; code: control `f`).
+    pub f: f64,
+    /// No-slip penalty factor N (used by `lab5_trailer_noslip` only: the lateral damper at the
+    /// axle is N Ct / U). Absent in the slip runs.
+    #[serde(rename = "N", default)]
+    pub n: Option<f64>,
+}
+
+/// The values the stages and the engine use.
+#[derive(Debug, Clone, Copy)]
+pub struct Data {
+    pub u: f64,
+    pub m: f64,
+    pub a: f64,
+    pub b: f64,
+    pub l: f64,
+    pub ig: f64,
+    pub ct: f64,
+    pub k: f64,
+}
+
+impl Params {
+    /// The set's own computation (module doc).
+    pub fn data(&self) -> Data {
+        match self.set {
+            Set::Handout => self.handout(),
+            Set::Code => self.process(),
+        }
+    }
+    /// ```matlab
+    /// U=50*.45;  m=1800/2.2;  L=7*.3048;  ab=.85;      (14893-14896)
+    /// b=L/(1+ab);  a=L-b;  I=gain*m*a*b;               (14897-14899)
+    /// C_t=210.*4.448*180/pi;  k=m*(2*pi*2)^2;          (14901-14902)
+    /// ```
+    /// (the entries are the set's; `f` = 2 gives the printed `(2*pi*2)`).
+    pub fn handout(&self) -> Data {
+        let (u, m, l, ab, gain, c_t) = (self.u, self.m, self.l, self.ab, self.gain, self.ct);
+        let b = l / (1.0 + ab);
+        let a = l - b;
+        let i = gain * m * a * b;
+        let k = m * (2.0 * PI * self.f).powi(2);
+        Data { u, m, a, b, l: a + b, ig: i, ct: c_t, k }
+    }
+    /// ```mathematica
+    /// Module[{b = 1./(1 + abRatio), a, k = m*(2.*Pi*f)^2, u0 = uu0*1000/3600., ...},
+    /// a = L - b;
+    /// Ig = IgGain m a b;                               (15437-15450)
+    /// ```
+    /// `uu0` in km/hr: the code set's `U`, the handout's U x 3.6 (the same speed entered in the
+    /// panel's unit).
+    pub fn process(&self) -> Data {
+        let uu0 = match self.set {
+            Set::Code => self.u,
+            Set::Handout => self.u * 3.6,
+        };
+        let (m, l, ab_ratio, ig_gain, c, f) = (self.m, self.l, self.ab, self.gain, self.ct, self.f);
+        let b = 1. / (1. + ab_ratio);
+        let k = m * (2. * PI * f).powi(2);
+        let u0 = uu0 * 1000. / 3600.;
+        let a = l - b;
+        let ig = ig_gain * m * a * b;
+        Data { u: u0, m, a, b, l: a + b, ig, ct: c, k }
+    }
+    /// Checks shared by both trailer systems.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [("U", self.u), ("m", self.m), ("L", self.l), ("ab", self.ab), ("gain", self.gain), ("Ct", self.ct), ("f", self.f)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be positive, got {v}"));
+            }
+        }
+        for (which, d) in [("the set's", self.data()), ("process's", self.process())] {
+            if !(d.a > 0.0 && d.b > 0.0) {
+                return Err(format!("{which} geometry needs a = L - b > 0 and b > 0 (the hitch ahead of the c.g.), got a = {}, b = {}", d.a, d.b));
+            }
+        }
+        Ok(())
+    }
+}
+
+static STATE: [Var; 4] = [
+    Var { name: "V", unit: "m/s" },
+    Var { name: "r", unit: "rad/s" },
+    Var { name: "th", unit: "rad" },
+    Var { name: "delta_s", unit: "m" },
+];
+
+/// The engine's joints, in the MJCF's order (qpos = (y, th), qvel = (y', r)).
+pub static JOINTS: [EngineJoint; 2] = [
+    EngineJoint { joint: "hitch_y", kind: JointKind::Slide },
+    EngineJoint { joint: "yaw", kind: JointKind::Hinge },
+];
+
+/// (y, th, y', r) of an engine state.
+pub fn engine_state(map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> (f64, f64, f64, f64) {
+    (qpos[map.extra_qpos[0]], qpos[map.extra_qpos[1]], qvel[map.extra_dof[0]], qvel[map.extra_dof[1]])
+}
+
+/// The axle's velocity over the ground along the trailer's body y and x (spec).
+pub fn axle_velocity(d: &Data, th: f64, yd: f64, r: f64) -> (f64, f64) {
+    let (s, c) = th.sin_cos();
+    (-d.u * s + yd * c - d.l * r, d.u * c + yd * s)
+}
+
+/// Generalized forces (on hitch_y, yaw) of a lateral force `ft` along body +y at the axle.
+pub fn axle_qfrc(d: &Data, th: f64, ft: f64) -> [f64; 2] {
+    [ft * th.cos(), -d.l * ft]
+}
+
+/// The slip tire's generalized forces at an engine state (module doc).
+pub fn tire_qfrc(d: &Data, th: f64, yd: f64, r: f64) -> [f64; 2] {
+    let (v_lat, u_ax) = axle_velocity(d, th, yd, r);
+    axle_qfrc(d, th, d.ct * (-v_lat).atan2(u_ax))
+}
+
+/// Configures the shared MJCF for a set's data.
+pub fn configure(d: &Data, m: &mut mujoco::Model) -> Result<(), HarnessError> {
+    edit::body_mass(m, "trailer", d.m)?;
+    edit::body_ipos(m, "trailer", [-d.a, 0.0, 0.0])?;
+    edit::body_inertia(m, "trailer", [d.ig, d.ig, d.ig])?;
+    edit::joint_spring(m, "hitch_y", d.k, 0.0)?;
+    edit::site_pos(m, "axle", [-d.l, 0.0, 0.0])?;
+    Ok(())
+}
+
+/// The exact model (`project`) in engine coordinates: (y'', th'') from (y, th, r) (the velocity
+/// terms cancel but m a sin th r^2; y' does not enter), with the
+/// lateral force at the axle `ft`, for a state and the hitch spring (module doc).
+pub fn lagrange_acc(d: &Data, y: f64, th: f64, r: f64, ft: f64) -> (f64, f64) {
+    let (s, c) = th.sin_cos();
+    let (m, a) = (d.m, d.a);
+    let m11 = m;
+    let m12 = -m * a * c;
+    let m22 = m * a * a + d.ig;
+    let q = axle_qfrc(d, th, ft);
+    let rhs1 = -d.k * y + q[0] - m * a * s * r * r;
+    let rhs2 = q[1];
+    let det = m11 * m22 - m12 * m12;
+    ((m22 * rhs1 - m12 * rhs2) / det, (m11 * rhs2 - m12 * rhs1) / det)
+}
+
+impl System for TrailerSlip {
+    type Params = Params;
+    fn id(&self) -> &'static str {
+        "lab5_trailer"
+    }
+    fn title(&self) -> &'static str {
+        "Car trailer with a lateral hitch spring, slip rear tire (2 DOF)"
+    }
+    fn coords(&self) -> &'static [xval::Coord] {
+        &[]
+    }
+    fn state_order(&self) -> &'static [xval::Slot] {
+        &[]
+    }
+    fn first_order_state(&self) -> &'static [Var] {
+        &STATE
+    }
+    fn extra_joints(&self) -> &'static [EngineJoint] {
+        &JOINTS
+    }
+    fn check_params(&self, p: &Params) -> Result<(), String> {
+        p.check()?;
+        if p.n.is_some() {
+            return Err("N is the no-slip penalty factor (lab5_trailer_noslip); the slip model has none".into());
+        }
+        Ok(())
+    }
+    fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
+        configure(&p.data(), m)
+    }
+    fn to_engine(&self, p: &Params, map: &EngineMap, x: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
+        let d = p.data();
+        let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
+        qpos[map.extra_qpos[0]] = -ds;
+        qpos[map.extra_qpos[1]] = th;
+        qvel[map.extra_dof[0]] = (v + d.u * th.sin() + d.a * r) / th.cos();
+        qvel[map.extra_dof[1]] = r;
+    }
+    fn from_engine(&self, p: &Params, map: &EngineMap, qpos: &[f64], qvel: &[f64], x: &mut [f64]) {
+        let d = p.data();
+        let (y, th, yd, r) = engine_state(map, qpos, qvel);
+        x[0] = -d.u * th.sin() + yd * th.cos() - d.a * r;
+        x[1] = r;
+        x[2] = th;
+        x[3] = -y;
+    }
+    fn acc_from_engine(&self, p: &Params, map: &EngineMap, qpos: &[f64], qvel: &[f64], qacc: &[f64], dx: &mut [f64]) {
+        let d = p.data();
+        let (_, th, yd, r) = engine_state(map, qpos, qvel);
+        let (ydd, rd) = (qacc[map.extra_dof[0]], qacc[map.extra_dof[1]]);
+        let (s, c) = th.sin_cos();
+        dx[0] = -d.u * c * r - yd * s * r + ydd * c - d.a * rd;
+        dx[1] = rd;
+        dx[2] = r;
+        dx[3] = -yd;
+    }
+    fn has_passive(&self) -> bool {
+        true
+    }
+    fn passive(&self, p: &Params, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]) {
+        let (_, th, yd, r) = engine_state(map, hook.qpos(), hook.qvel());
+        let f = tire_qfrc(&p.data(), th, yd, r);
+        qfrc[map.extra_dof[0]] = f[0];
+        qfrc[map.extra_dof[1]] = f[1];
+    }
+    fn stages(&self) -> Vec<Stage<Params>> {
+        vec![
+            Stage {
+                name: "coupled",
+                kind: StageKind::Coupled,
+                seed_lines: "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)",
+                note: "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U",
+                form: Form::Rates(coupled),
+            },
+            Stage {
+                name: "coupled.small_th",
+                kind: StageKind::Coupled,
+                seed_lines: "15117-15135, 15159-15167",
+                note: "th small: Fh th and k delta_s th kept, Fh from (2)",
+                form: Form::Rates(coupled_small_th),
+            },
+            Stage {
+                name: "coupled.products_dropped",
+                kind: StageKind::Coupled,
+                seed_lines: "15137-15157, 15160-15167",
+                note: "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)",
+                form: Form::Rates(coupled_products_dropped),
+            },
+            Stage {
+                name: "state_slip",
+                kind: StageKind::State,
+                seed_lines: "15180-15208 (1A)-(5A)",
+                note: "the final linear equations; judged where the linearisation holds",
+                form: Form::Rate(state_slip),
+            },
+            Stage {
+                name: "code.process",
+                kind: StageKind::Code,
+                seed_lines: "15437-15461 (process, noslip == False), 15383-15431 (controls)",
+                note: "Mathematica slip branch with process's b = 1./(1 + abRatio)",
+                form: Form::Rate(code_process),
+            },
+            Stage {
+                name: "project",
+                kind: StageKind::Project,
+                seed_lines: "derived (module doc comment); physical description 14964-15051",
+                note: "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)",
+                form: Form::Rate(project),
+            },
+        ]
+    }
+}
+
+/// `Ft = Ct alpha_t , alpha_t = atan( (b r - V) / U )` (15160-15167).
+fn ft_atan(d: &Data, v: f64, r: f64) -> f64 {
+    d.ct * ((d.b * r - v) / d.u).atan()
+}
+
+/// ```text
+/// (1) Ft + k delta_s cos(th) - Fh sin(th) = m (V' + r U)           (15098-15103)
+/// (2) k delta_s sin(th) + Fh cos(th) = m (U' - r V)                (15105-15110)
+/// (3) (k delta_s cos(th)) a - Ft b - Fh sin(th) a = Ig r'          (15112)
+/// (4) r = th'                                                      (15114)
+/// (5) delta_s' = -(V cos(th) + U sin(th) + a r)                    (15115)
+/// "U is constant, hence U' = 0" (15159); Ft = Ct atan((b r - V)/U) (15160-15167)
+/// ```
+/// (2) with U' = 0 is solved for Fh, which (1) and (3) then use.
+fn coupled(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+    let d = p.data();
+    let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
+    let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
+    let (s, c) = th.sin_cos();
+    let ft = ft_atan(&d, v, r);
+    let u_dot = 0.0;
+    let fh = (m * (u_dot - r * v) - k * ds * s) / c;
+    res[0] = ft + k * ds * c - fh * s - m * (dx[0] + r * u);
+    res[1] = (k * ds * c) * a - ft * b - fh * s * a - ig * dx[1];
+    res[2] = r - dx[2];
+    res[3] = dx[3] + (v * c + u * s + a * r);
+}
+
+/// ```text
+/// (1) Ft + k delta_s - Fh th = m (V' + r U)                        (15118-15123)
+/// (2) k delta_s th + Fh = m (U' - r V)                             (15125-15130)
+/// (3) k delta_s a - Ft b - Fh th a = Ig r'                         (15132)
+/// (4) r = th'                                                      (15134)
+/// (5) delta_s' = -(V + U th + a r)                                 (15135)
+/// U' = 0 (15159); Ft = Ct atan((b r - V)/U) (15160-15167)
+/// ```
+fn coupled_small_th(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+    let d = p.data();
+    let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
+    let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
+    let ft = ft_atan(&d, v, r);
+    let u_dot = 0.0;
+    let fh = m * (u_dot - r * v) - k * ds * th;
+    res[0] = ft + k * ds - fh * th - m * (dx[0] + r * u);
+    res[1] = k * ds * a - ft * b - fh * th * a - ig * dx[1];
+    res[2] = r - dx[2];
+    res[3] = dx[3] + (v + u * th + a * r);
+}
+
+/// ```text
+/// (1) Ft + k delta_s = m (V' + r U)                                (15140-15145)
+/// (2) Fh = m (U' - r V)                                            (15147-15152; removed, 15159)
+/// (3) k delta_s a - Ft b = Ig r'                                   (15154)
+/// (4) r = th'                                                      (15156)
+/// (5) delta_s' = -(V + U th + a r)                                 (15157)
+/// Ft = Ct alpha_t , alpha_t = atan( (b r - V) / U )                (15160-15167)
+/// ```
+fn coupled_products_dropped(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+    let d = p.data();
+    let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
+    let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
+    let ft = ft_atan(&d, v, r);
+    res[0] = ft + k * ds - m * (dx[0] + r * u);
+    res[1] = k * ds * a - ft * b - ig * dx[1];
+    res[2] = r - dx[2];
+    res[3] = dx[3] + (v + u * th + a * r);
+}
+
+/// ```text
+/// (1A) Ft = Ct (b r - V) / U                                       (15182-15186)
+/// (2A) V' = Ft/m + k delta_s/m - r U                               (15188-15195)
+/// (3A) r' = - Ft b / Ig + k delta_s a / Ig                         (15197-15205)
+/// (4A) th' = r                                                     (15207)
+/// (5A) delta_s' = -(V + U th + a r)                                (15208)
+/// ```
+fn state_slip(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+    let d = p.data();
+    let (m, a, b, ig, k, u, ct) = (d.m, d.a, d.b, d.ig, d.k, d.u, d.ct);
+    let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
+    let ft = ct * (b * r - v) / u;
+    dx[0] = ft / m + k * ds / m - r * u;
+    dx[1] = -ft * b / ig + k * ds * a / ig;
+    dx[2] = r;
+    dx[3] = -(v + u * th + a * r);
+}
+
+/// ```mathematica
+/// a = L - b;
+/// F = c (b r[t] - v[t])/u0;
+/// Ig = IgGain m a b;
+/// If[noslip == False, {
+/// eq1 = v'[t] == F/m + (k \[Delta][t])/m - r[t] u0;
+///  eq2 = r'[t] == (k \[Delta][t] a )/Ig - (F b)/Ig;
+/// eq3 = \[Theta]'[t] == r[t];
+/// eq4 = \[Delta]'[t] == -(v[t] + u0 \[Theta][t] + a r[t]);
+/// sol = First@DSolve[{eq1, eq2, eq3, eq4, v[0] == v0, r[0] == r0, \[Theta][0] == \[Theta]0,
+///   \[Delta][0] == \[Delta]0}, {v[t], r[t], \[Theta][t], \[Delta][t]}, t]   (15448-15461)
+/// ```
+/// with `process`'s b, k, u0 (15437-15444). DSolve is the exact solution of these linear
+/// equations; the harness's reference integrator (DOP853, tight tolerance) stands in for it.
+fn code_process(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+    let Data { u: u0, m, a, b, ig, ct: c, k, .. } = p.process();
+    let (v, r, theta, delta) = (x[0], x[1], x[2], x[3]);
+    let f = c * (b * r - v) / u0;
+    dx[0] = f / m + (k * delta) / m - r * u0;
+    dx[1] = (k * delta * a) / ig - (f * b) / ig;
+    dx[2] = r;
+    dx[3] = -(v + u0 * theta + a * r);
+}
+
+/// The suite's derivation (module doc comment).
+fn project(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+    let d = p.data();
+    let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
+    let (s, c) = th.sin_cos();
+    let y = -ds;
+    let yd = (v + d.u * s + d.a * r) / c;
+    let (v_lat, u_ax) = axle_velocity(&d, th, yd, r);
+    let ft = d.ct * (-v_lat).atan2(u_ax);
+    let (ydd, rd) = lagrange_acc(&d, y, th, r, ft);
+    dx[0] = -d.u * c * r - yd * s * r + ydd * c - d.a * rd;
+    dx[1] = rd;
+    dx[2] = r;
+    dx[3] = -yd;
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    pub fn handout(gain: f64) -> Params {
+        Params { set: Set::Handout, u: 22.5, m: 1800.0 / 2.2, l: 7.0 * 0.3048, ab: 0.85, gain, ct: 210.0 * 4.448 * 180.0 / PI, f: 2.0, n: None }
+    }
+    pub fn code(gain: f64) -> Params {
+        Params { set: Set::Code, u: 79.2, f: 1.0, ..handout(gain) }
+    }
+
+    #[test]
+    fn the_sets_follow_their_printed_computations() {
+        let d = handout(1.0).data();
+        assert!((d.b - 1.153297).abs() < 1e-6 && (d.a - 0.980303).abs() < 1e-6, "{d:?}");
+        assert!((d.ct - 53518.84).abs() < 0.01 && (d.k - 129202.09).abs() < 0.01, "{d:?}");
+        assert!((d.ig - d.m * d.a * d.b).abs() < 1e-9);
+        let c = code(0.8).data();
+        assert!((c.u - 22.0).abs() < 1e-12 && (c.b - 0.540541).abs() < 1e-6 && (c.a - 1.593059).abs() < 1e-6, "{c:?}");
+        assert!((c.k - 32300.52).abs() < 0.01, "{c:?}");
+        // process on the handout's entries: the same speed, process's b.
+        let ph = handout(1.0).process();
+        assert!((ph.u - 22.5).abs() < 1e-12 && (ph.b - 0.540541).abs() < 1e-6 && (ph.k - d.k).abs() < 1e-9);
+    }
+
+    fn eval(name: &str, p: &Params, x: &[f64; 4]) -> [f64; 4] {
+        let st = SYSTEM.stages().into_iter().find(|s| s.name == name).unwrap();
+        let f = st.form.bind(p, 4, &[]);
+        let mut dx = [0.0; 4];
+        f.eval(0.0, x, &[], &mut dx).unwrap();
+        dx
+    }
+
+    /// Every stage has the same Jacobian at straight towing (the printed steps drop only terms of
+    /// second order there), except the code on the handout set (process's b).
+    #[test]
+    fn linearisations_agree_at_straight_towing() {
+        let eps = 1e-7;
+        for p in [handout(0.9), code(1.2)] {
+            let jac = |name: &str| {
+                let mut j = [[0.0; 4]; 4];
+                for k in 0..4 {
+                    let (mut xp, mut xm) = ([0.0; 4], [0.0; 4]);
+                    xp[k] = eps;
+                    xm[k] = -eps;
+                    let (a, b) = (eval(name, &p, &xp), eval(name, &p, &xm));
+                    for i in 0..4 {
+                        j[i][k] = (a[i] - b[i]) / (2.0 * eps);
+                    }
+                }
+                j
+            };
+            let reference = jac("state_slip");
+            for name in ["coupled", "coupled.small_th", "coupled.products_dropped", "project", "code.process"] {
+                let j = jac(name);
+                let diff = (0..16).map(|i| (j[i / 4][i % 4] - reference[i / 4][i % 4]).abs() / (1.0 + reference[i / 4][i % 4].abs())).fold(0.0, f64::max);
+                if name == "code.process" && p.set == Set::Handout {
+                    assert!(diff > 1e-2, "process's b on the handout set differs: {diff}");
+                } else {
+                    assert!(diff < 1e-6, "{name} {:?}: {diff}", p.set);
+                }
+            }
+        }
+    }
+
+    /// The project's rates are the engine's (map and forces): the generalized forces written by
+    /// the hook, the Lagrange accelerations and the map of V' agree with MuJoCo's qacc at a state
+    /// far from straight towing.
+    #[test]
+    fn project_is_the_engine_model() {
+        use xval::engine::Engine;
+        use xval::DynSystem;
+        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
+        let bound = SYSTEM.bind("handout_g110", &cfg.params["handout_g110"]).unwrap();
+        let e = Engine::load(&SYSTEM as &dyn DynSystem, &*bound, &crate::mjcf_dir().join("lab5_trailer.xml"), 1e-3).unwrap();
+        let x = [0.4, -0.3, 0.5, 0.02];
+        let mut data = e.data(&[]).unwrap();
+        e.forward_at(&mut data, 0.0, &x).unwrap();
+        let mut dx_e = [0.0; 4];
+        e.read_acc(&data, &mut dx_e);
+        let dx_p = eval("project", &handout(1.1), &x);
+        for i in 0..4 {
+            assert!((dx_e[i] - dx_p[i]).abs() < 1e-9 * (1.0 + dx_p[i].abs()), "{i}: {dx_e:?} vs {dx_p:?}");
+        }
+        let mut back = [0.0; 4];
+        e.read(&data, &mut back);
+        for i in 0..4 {
+            assert!((back[i] - x[i]).abs() < 1e-14, "map round trip {back:?}");
+        }
+    }
+}
+
+/// Numbers for the TOML headers (`cargo test --release -p xval-systems lab5_derivation --
+/// --ignored --nocapture`): eigenvalues of the printed linear models per run, the thresholds.
+#[cfg(test)]
+mod derivation {
+    use super::tests::{code, handout};
+    use super::*;
+
+    fn jac(f: &dyn Fn(&[f64], &mut [f64]), n: usize) -> Vec<f64> {
+        let eps = 1e-7;
+        let mut j = vec![0.0; n * n];
+        for k in 0..n {
+            let (mut xp, mut xm) = (vec![0.0; n], vec![0.0; n]);
+            xp[k] = eps;
+            xm[k] = -eps;
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            f(&xp, &mut a);
+            f(&xm, &mut b);
+            for i in 0..n {
+                j[i * n + k] = (a[i] - b[i]) / (2.0 * eps);
+            }
+        }
+        j
+    }
+
+    #[test]
+    #[ignore]
+    fn lab5_derivation_eigenvalues() {
+        for (name, mk) in [("handout", handout as fn(f64) -> Params), ("code", code as fn(f64) -> Params)] {
+            for g in [0.5, 0.8, 0.9, 1.0, 1.1, 1.15, 1.2, 1.3, 1.5, 2.0, 3.0] {
+                let p = mk(g);
+                let slip = jac(&|x, dx| state_slip(&p, 0.0, x, &[], dx), 4);
+                let ns = jac(&|x, dx| {
+                    let d = p.data();
+                    dx[0] = (-x[0] * (d.m * d.b * d.u) + (d.b + d.a) * d.k * x[2]) / (d.ig + d.m * d.b * d.b);
+                    dx[1] = x[0];
+                    dx[2] = -(d.b * x[0] + d.u * x[1] + d.a * x[0]);
+                }, 3);
+                let es = xval::linearise::eigenvalues(&slip, 4);
+                let en = xval::linearise::eigenvalues(&ns, 3);
+                let d = p.data();
+                let meff = d.m * d.ig / (d.ig + d.m * d.b * d.b);
+                eprintln!("{name} g={g}: slip {es:.5?}\n      noslip {en:.5?}  fast/N = {:.4}", d.ct / d.u / meff);
+            }
+        }
+    }
+}
