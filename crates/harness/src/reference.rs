@@ -48,6 +48,12 @@ pub enum Measure {
     EventTime { event: String },
     /// Largest |signal| over the run (for a qualitative claim about the size of a motion).
     Amplitude { signal: String },
+    /// Growth rate of an oscillation: the least-squares slope of ln(peak |signal|) against the
+    /// peak times, one peak (largest |signal| at an output point) per half-cycle between
+    /// successive sign changes (the first and last, partial half-cycles left out). Positive for a
+    /// growing (unstable) motion, negative for a decaying one; reported, not judged, for a
+    /// printed stability claim (qualitative: "stable", "unstable").
+    PeakGrowth { signal: String },
     /// Largest |value| of one of the system's monitors (a force, an acceleration) over the
     /// engine's recorded points; on the hand side it has no value here.
     PeakMonitor { monitor: String },
@@ -75,6 +81,7 @@ impl Measure {
             Measure::CrossingCount { signal } => format!("sign changes of `{signal}`, f = N_c / (2 T_run)"),
             Measure::EventTime { event } => format!("time of the event \"{event}\""),
             Measure::Amplitude { signal } => format!("max abs({signal}) over the run"),
+            Measure::PeakGrowth { signal } => format!("slope of ln(peak abs({signal})) per half-cycle between sign changes [1/s]"),
             Measure::PeakMonitor { monitor } => format!("max abs({monitor}) over the engine's output points"),
         }
     }
@@ -112,15 +119,15 @@ impl Claim {
                 if !v.is_finite() {
                     return Err("printed value must be finite".into());
                 }
-                if !matches!(m, Measure::Amplitude { .. }) && self.relation == Relation::Equals {
+                if !matches!(m, Measure::Amplitude { .. } | Measure::PeakGrowth { .. }) && self.relation == Relation::Equals {
                     let t = self.tolerance.as_ref().ok_or("a printed number needs a `tolerance` (relative, with `why`)")?;
                     if !(t.value.is_finite() && t.value >= 0.0) || t.why.trim().is_empty() {
                         return Err("tolerance must be a non-negative number with a `why`".into());
                     }
                 }
             }
-            (Printed::Text(_), Measure::EventTime { .. } | Measure::Amplitude { .. }) => {}
-            (Printed::Text(_), _) => return Err("a printed text is an event (`event_time`) or a qualitative size (`amplitude`)".into()),
+            (Printed::Text(_), Measure::EventTime { .. } | Measure::Amplitude { .. } | Measure::PeakGrowth { .. }) => {}
+            (Printed::Text(_), _) => return Err("a printed text is an event (`event_time`), a qualitative size (`amplitude`) or a stability claim (`peak_growth`)".into()),
         }
         Ok(())
     }
@@ -188,6 +195,7 @@ pub fn measure(m: &Measure, names: &[String], monitors: &[&str], traj: &Trajecto
         }
         Measure::EventTime { event } => traj.switched.filter(|s| s.1 == event).or(traj.stop.filter(|s| s.1 == event)).map(|s| s.0),
         Measure::Amplitude { signal } => Some(column(signal)?.iter().fold(0.0, |a: f64, v| a.max(v.abs()))),
+        Measure::PeakGrowth { signal } => peak_growth(&traj.t, &column(signal)?),
         Measure::PeakMonitor { monitor } => {
             let i = monitors.iter().position(|n| n == monitor)?;
             let m = monitors.len();
@@ -199,13 +207,37 @@ pub fn measure(m: &Measure, names: &[String], monitors: &[&str], traj: &Trajecto
     }
 }
 
+/// [`Measure::PeakGrowth`] on samples (t, x): None with fewer than two whole half-cycles.
+pub fn peak_growth(t: &[f64], x: &[f64]) -> Option<f64> {
+    let mut peaks: Vec<(f64, f64)> = vec![];
+    let mut cur: Option<(f64, f64)> = None;
+    let mut started = false;
+    for k in 0..x.len() {
+        if k > 0 && (x[k] > 0.0) != (x[k - 1] > 0.0) {
+            if started {
+                if let Some(p) = cur {
+                    peaks.push(p);
+                }
+            }
+            started = true;
+            cur = None;
+        }
+        if started && x[k].is_finite() && x[k] != 0.0 && cur.is_none_or(|c| x[k].abs() > c.1) {
+            cur = Some((t[k], x[k].abs()));
+        }
+    }
+    let lt: Vec<f64> = peaks.iter().map(|p| p.0).collect();
+    let lx: Vec<f64> = peaks.iter().map(|p| p.1).collect();
+    (peaks.len() >= 2).then(|| crate::linearise::growth_rate(&lt, &lx, f64::NEG_INFINITY)).flatten()
+}
+
 /// A claim measured on the engine's trajectory and each stage's hand trajectory.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(system: &str, order: usize, c: &Claim, names: &[String], monitors: &[&str], horizon: f64, engine: &Trajectory, hands: &[(&str, &Trajectory)]) -> ReferenceRow {
     let suite = if engine.failure.is_some() { None } else { measure(&c.measure, names, monitors, engine, horizon) };
     let tolerance = c.tolerance.as_ref().map(|t| t.value);
     let (rel_diff, status) = match (&c.printed, &c.measure) {
-        (Printed::Number(_), Measure::Amplitude { .. }) | (Printed::Text(_), Measure::Amplitude { .. }) => (None, Status::Measured),
+        (Printed::Number(_) | Printed::Text(_), Measure::Amplitude { .. } | Measure::PeakGrowth { .. }) => (None, Status::Measured),
         (Printed::Number(p), _) => {
             let rel = suite.map(|s| (s - p) / p.abs());
             let ok = match c.relation {
@@ -325,6 +357,21 @@ mod tests {
         let c = measure(&Measure::CrossingCount { signal: "y".into() }, &names, &[], &t, 10.0).unwrap();
         assert!((c - 0.8).abs() < 1e-12, "{c}");
         assert!(measure(&Measure::CrossingFrequency { signal: "x".into() }, &names, &[], &t, 10.0).is_none());
+    }
+
+    #[test]
+    fn peak_growth_of_growing_and_decaying_oscillations() {
+        let t: Vec<f64> = (0..=20000).map(|k| k as f64 * 1e-3).collect();
+        for s in [0.15, -0.3] {
+            let x: Vec<f64> = t.iter().map(|t| 0.03 * (s * t).exp() * (7.0 * t + 0.2).cos()).collect();
+            let g = peak_growth(&t, &x).unwrap();
+            assert!((g - s).abs() < 2e-3, "{s}: {g}");
+        }
+        assert!(peak_growth(&t[..100], &vec![1.0; 100]).is_none(), "no sign change: no value");
+        let c = Claim { quantity: "q".into(), seed_lines: "1".into(), printed: Printed::Text("unstable".into()), unit: "1/s".into(), run: "r".into(), measure: Measure::PeakGrowth { signal: "y".into() }, tolerance: None, note: String::new(), relation: Relation::Equals };
+        let mut runs = BTreeMap::new();
+        runs.insert("r".to_string(), toml::from_str::<RunConfig>("params = \"p\"\nsource = \"s\"\nhorizon = 1.0\ntimestep = 0.1").unwrap());
+        assert!(c.check(&runs).is_ok());
     }
 
     #[test]

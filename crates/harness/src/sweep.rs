@@ -45,6 +45,14 @@ pub struct SweepConfig {
     pub set: BTreeMap<String, f64>,
     /// The hand stage whose Jacobian is taken.
     pub stage: String,
+    /// The stage whose eigenvalues select the engine's modes (optional; default `stage`). The
+    /// engine's largest real part is taken over its eigenvalues matched one to one to this
+    /// stage's, so that a swept printed stage that is wrong does not pick the engine's modes by
+    /// its own wrong eigenvalues (the project's derivation, which L5 checks against the engine,
+    /// picks them instead); the engine's modes outside the notes' dynamics (positions, a
+    /// penalty's fast mode) stay out either way.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engine_modes: Option<String>,
     pub x_op: BTreeMap<String, f64>,
     /// Components of the Jacobian block (see `Linearise::block`).
     pub block: Vec<String>,
@@ -147,13 +155,25 @@ fn evaluate(sys: &dyn DynSystem, sc: &SystemConfig, cfg: &SweepConfig, mjcf: &Pa
     let stages = bound.stages();
     let st = stages.iter().find(|s| s.name == cfg.stage).ok_or_else(|| format!("no stage `{}`", cfg.stage))?;
     let hand = hand_side_block(&*st.f, &x_op, cfg.eps, &block)?;
+    let selector = match &cfg.engine_modes {
+        Some(name) => {
+            let sel = stages.iter().find(|s| &s.name == name).ok_or_else(|| format!("engine_modes: no stage `{name}`"))?;
+            hand_side_block(&*sel.f, &x_op, cfg.eps, &block)?
+        }
+        None => hand.clone(),
+    };
     let engine = Engine::load(sys, &*bound, mjcf, cfg.timestep).map_err(|e| e.to_string())?;
     let e5 = engine_side(&engine, &x_op, cfg.eps);
     if let Some(e) = e5.error {
         return Err(format!("mjd_transitionFD: {e}"));
     }
-    let matched: Vec<Eig> = match_eigenvalues(&hand, &e5.eigenvalues).into_iter().map(|(_, j)| e5.eigenvalues[j]).collect();
-    Ok((max_re(&hand), max_re(&matched)))
+    Ok((max_re(&hand), max_re(&engine_modes(&selector, &e5.eigenvalues))))
+}
+
+/// The engine's eigenvalues matched one to one to the selecting stage's (see
+/// `SweepConfig::engine_modes`).
+pub fn engine_modes(selector: &[Eig], engine: &[Eig]) -> Vec<Eig> {
+    match_eigenvalues(selector, engine).into_iter().map(|(_, j)| engine[j]).collect()
 }
 
 /// Runs one sweep (module doc).
@@ -262,6 +282,21 @@ mod tests {
         let k_crit = 389.52;
         let (lo, hi, _) = bisect::<()>(|u| Ok(u * u > k_crit), 1.0, 40.0, 1e-10).unwrap();
         assert!((0.5 * (lo + hi) - k_crit.sqrt()).abs() < 1e-10);
+    }
+
+    /// The engine has a mode at +0.45 that is not the notes' dynamics and its pair at -0.2 +- 2.9i
+    /// and a fast mode at -6000. A wrong swept stage (+0.5 +- 3i and a real +0.4) picks the +0.45
+    /// mode by its own +0.4: the engine would read unstable. Picked by the correct stage's
+    /// eigenvalues (-0.21 +- 2.9i, -5000), the engine's pair and fast mode are read: stable.
+    #[test]
+    fn engine_modes_are_picked_by_the_selecting_stage() {
+        let engine = [[0.45, 0.0], [-0.2, 2.9], [-0.2, -2.9], [-6000.0, 0.0]];
+        let wrong = [[0.5, 3.0], [0.5, -3.0], [0.4, 0.0]];
+        let right = [[-0.21, 2.9], [-0.21, -2.9], [-5000.0, 0.0]];
+        assert!(max_re(&engine_modes(&wrong, &engine)) > 0.0);
+        let picked = engine_modes(&right, &engine);
+        assert_eq!(picked.len(), 3);
+        assert!((max_re(&picked) + 0.2).abs() < 1e-15, "{picked:?}");
     }
 
     #[test]

@@ -552,9 +552,10 @@ pub(crate) mod tests {
         e.forward_at(&mut data, 0.0, &x).unwrap();
         let mut dx_e = [0.0; 4];
         e.read_acc(&data, &mut dx_e);
-        let dx_p = eval("project", &handout(1.1), &x);
+        let p: Params = cfg.params["handout_g110"].clone().try_into().unwrap();
+        let dx_p = eval("project", &p, &x);
         for i in 0..4 {
-            assert!((dx_e[i] - dx_p[i]).abs() < 1e-9 * (1.0 + dx_p[i].abs()), "{i}: {dx_e:?} vs {dx_p:?}");
+            assert!((dx_e[i] - dx_p[i]).abs() < 1e-12 * (1.0 + dx_p[i].abs()), "{i}: {dx_e:?} vs {dx_p:?}");
         }
         let mut back = [0.0; 4];
         e.read(&data, &mut back);

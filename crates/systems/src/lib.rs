@@ -21,6 +21,8 @@ pub mod fin_p3_shopping_cart_reverse;
 pub mod lab4_half_car;
 pub mod lab5_trailer;
 pub mod lab5_trailer_noslip;
+#[cfg(test)]
+mod lab5_derivation;
 
 use xval::DynSystem;
 
