@@ -205,6 +205,55 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert_eq!((e.verdict, e.component.as_deref()), (Verdict::Disagrees, Some("r'")), "run_e grows out of the linear model's range");
     let l5 = e.l5.unwrap();
     assert!(l5.pass && l5.hand_max_re.unwrap() > 0.0 && l5.engine_matched_max_re.unwrap() > 0.0, "1.15 Ucrit is unstable on both sides: {l5:?}");
+    let row5 = |sys: &str, st: &str, run: &str| summary.results.iter().find(|r| r.system == sys && r.stage == st && r.run == run).unwrap().clone();
+    // lab5_trailer (slip): every printed stage holds at the notes' amplitudes (within the
+    // linearisation's amplitude-scaled tolerances) except the small-th set (15117-15135), which
+    // departs further than the fully linear one, and the code's process on the handout set
+    // (b = 1./(1 + abRatio), 15440); on run_b (th0 = 0.15 rad, unstable) the linear stages leave
+    // their validity while the project's exact model agrees.
+    let gain_runs = ["code_g080", "code_g090", "code_g100", "code_g110", "code_g120", "code_g130", "handout_g080", "handout_g090", "handout_g100", "handout_g110", "handout_g120", "handout_g130"];
+    for run in gain_runs.iter().chain(&["run_a"]) {
+        for st in ["coupled", "coupled.products_dropped", "state_slip"] {
+            assert_eq!(row5("lab5_trailer", st, run).verdict, Verdict::Agrees, "lab5 {st} {run}");
+        }
+        let c = row5("lab5_trailer", "code.process", run);
+        if run.starts_with("code") {
+            assert_eq!(c.verdict, Verdict::Agrees, "lab5 code.process {run}");
+        } else {
+            assert_eq!((c.verdict, c.level, c.component.as_deref()), (Verdict::Disagrees, Some(Level::L1), Some("r'")), "lab5 code.process {run}: process's b");
+        }
+        let n = row5("lab5_trailer_noslip", "coupled.15248", run);
+        assert_eq!((n.verdict, n.level, n.component.as_deref()), (Verdict::Disagrees, Some(Level::L1), Some("r'")), "{run}: 15248's - b k delta_s");
+        for st in ["coupled.15228", "coupled.15257", "state_noslip"] {
+            assert_eq!(row5("lab5_trailer_noslip", st, run).verdict, Verdict::Agrees, "lab5 noslip {st} {run}");
+        }
+        let p = row5("lab5_trailer_noslip", "project", run).penalty.unwrap().order.unwrap();
+        assert!((p - 1.0).abs() < 0.1, "{run}: the penalty distance to the constrained model falls at order 1 in 1/N: {p}");
+    }
+    let sm = row5("lab5_trailer", "coupled.small_th", "handout_g080");
+    assert_eq!((sm.verdict, sm.level), (Verdict::Disagrees, Some(Level::L2)), "the small-th set keeps Fh th and k delta_s th but not u != U");
+    for st in ["coupled", "state_slip", "code.process"] {
+        let r = row5("lab5_trailer", st, "run_b");
+        assert_eq!((r.verdict, r.level), (Verdict::Disagrees, Some(Level::L1)), "run_b is outside the linearisation: {st}");
+    }
+    assert_eq!(row5("lab5_trailer", "project", "run_b").verdict, Verdict::Agrees);
+    for (run, unstable) in [("handout_g090", false), ("handout_g110", true), ("code_g130", true)] {
+        let l5 = row5("lab5_trailer", "state_slip", run).l5.unwrap();
+        assert!(l5.pass && l5.matches.len() == 4, "{run}: {l5:?}");
+        assert_eq!(l5.engine_matched_max_re.unwrap() > 0.0, unstable, "{run}: {l5:?}");
+        let l5 = row5("lab5_trailer_noslip", "state_noslip", run).l5.unwrap();
+        assert!(l5.pass && l5.matches.len() == 3 && l5.engine.eigenvalues.len() == 4, "{run}: the penalty's fast mode is left unmatched: {l5:?}");
+    }
+    let sweep = |n: &str| summary.sweeps.iter().find(|s| s.name == n).unwrap_or_else(|| panic!("sweep {n}"));
+    let t: Vec<f64> = sweep("gain_handout_slip").thresholds.iter().filter(|t| t.side == "engine").map(|t| t.value).collect();
+    assert!(t.len() == 2 && (t[0] - 1.0).abs() < 1e-5 && (t[1] - 1.5243).abs() < 1e-3, "slip, handout: unstable only for 1 < Ig/mab < 1.52: {t:?}");
+    for n in ["gain_code_slip", "gain_handout_noslip", "gain_code_noslip"] {
+        let s = sweep(n);
+        assert!(s.pass && s.thresholds.len() == 2, "{n}: {s:?}");
+        assert!(s.thresholds.iter().all(|t| (t.value - 1.0).abs() < 1e-5), "{n}: Ig = m a b on both sides: {s:?}");
+    }
+    let w = sweep("gain_handout_noslip_15248");
+    assert!(!w.pass && w.points.iter().all(|p| p.hand_unstable) && w.thresholds.iter().all(|t| t.side == "engine"), "15248 is unstable at every gain: {w:?}");
     // index.html carries the printed results and the sweeps beside the suite's values.
     let page = xval::html::index_html(&summary);
     let printed = &page[page.find("<h2 id=\"printed\">").expect("a printed-results section")..page.find("<h2 id=\"comparisons\">").unwrap()];

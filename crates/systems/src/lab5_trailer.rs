@@ -611,3 +611,89 @@ mod derivation {
         }
     }
 }
+
+/// Required check: forces written once per `mj_step` (into `qfrc_applied`, held over the four RK4
+/// stages, as MuJoCo holds it) integrate a different system from forces evaluated at every RK4
+/// stage (the passive hook). Both engines start from run_b's state with run_b's set (code
+/// defaults, gain 1.15, th0 = 0.15 rad) and are compared at T = 2 s with the project's exact model
+/// (the engine's model: `project_is_the_engine_model`) integrated by RK4 at h/16 of the finest
+/// rung as the reference. The measured errors and their orders over h = 4e-3 .. 5e-4 s are
+/// printed (`--nocapture`) and checked: per stage at RK4's order (about 4), once per step at first
+/// order, the latter larger by orders of magnitude.
+#[cfg(test)]
+mod once_per_step {
+    use super::*;
+
+    #[test]
+    fn tire_forces_once_per_step_integrate_a_different_system() {
+        use xval::engine::Engine;
+        use xval::DynSystem;
+        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
+        let table = cfg.params["run_b"].clone();
+        let p: Params = table.clone().try_into().unwrap();
+        let bound = SYSTEM.bind("run_b", &table).unwrap();
+        let mjcf = crate::mjcf_dir().join("lab5_trailer.xml");
+        let x0 = [-0.2, 0.1, 0.15, -0.015];
+        let t_end: f64 = 2.0;
+        let hs = [4.0e-3, 2.0e-3, 1.0e-3, 5.0e-4];
+        let href = hs[hs.len() - 1] / 16.0;
+        let rhs = |x: &[f64; 4]| {
+            let mut d = [0.0; 4];
+            project(&p, 0.0, x, &[], &mut d);
+            d
+        };
+        let mut x = x0;
+        for _ in 0..(t_end / href).round() as usize {
+            let k1 = rhs(&x);
+            let a = |k: &[f64; 4], c: f64| std::array::from_fn::<f64, 4, _>(|i| x[i] + c * k[i]);
+            let k2 = rhs(&a(&k1, href / 2.0));
+            let k3 = rhs(&a(&k2, href / 2.0));
+            let k4 = rhs(&a(&k3, href));
+            for i in 0..4 {
+                x[i] += href / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        let reference = x;
+        let err = |y: &[f64]| (0..4).map(|i| (y[i] - reference[i]).abs()).fold(0.0, f64::max);
+        let d = p.data();
+        let (mut per_stage, mut per_step) = (vec![], vec![]);
+        for h in hs {
+            let e = Engine::load(&SYSTEM as &dyn DynSystem, &*bound, &mjcf, h).unwrap();
+            let steps = (t_end / h).round() as usize;
+            let mut y = [0.0; 4];
+            let mut data = e.data(&[]).unwrap();
+            e.forward_at(&mut data, 0.0, &x0).unwrap();
+            for _ in 0..steps {
+                data.step().unwrap();
+            }
+            e.read(&data, &mut y);
+            per_stage.push(err(&y));
+            let mut data = mujoco::Data::new(&e.model).unwrap();
+            e.forward_at(&mut data, 0.0, &x0).unwrap();
+            for _ in 0..steps {
+                let (_, th, yd, r) = engine_state(&e.map, data.qpos(), data.qvel());
+                let q = tire_qfrc(&d, th, yd, r);
+                for (k, v) in q.iter().enumerate() {
+                    data.qfrc_applied_mut()[e.map.extra_dof[k]] = *v;
+                }
+                data.step().unwrap();
+            }
+            e.read(&data, &mut y);
+            per_step.push(err(&y));
+        }
+        let order = |v: &[f64]| (0..v.len() - 1).map(|i| (v[i] / v[i + 1]).log2()).collect::<Vec<_>>();
+        let sci = |v: &[f64]| v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(", ");
+        eprintln!(
+            "h = {hs:?}\nper RK4 stage: max |x - x_ref| = [{}], orders {:.3?}\nonce per step: max |x - x_ref| = [{}], orders {:.3?}",
+            sci(&per_stage),
+            order(&per_stage),
+            sci(&per_step),
+            order(&per_step)
+        );
+        for o in order(&per_step) {
+            assert!((0.8..1.3).contains(&o), "once per step converges at first order: {per_step:?}");
+        }
+        assert!(order(&per_stage)[0] > 3.5, "per stage converges at RK4's order: {per_stage:?}");
+        assert!(per_step[3] > 1e3 * per_stage[3], "at h = 5e-4 s: {per_step:?} vs {per_stage:?}");
+    }
+}
