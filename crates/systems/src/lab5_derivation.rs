@@ -1,7 +1,7 @@
 //! Numbers behind lab 5's tolerances (both systems' TOML headers): the printed linear models and
 //! the penalty model integrated in Rust (RK4 at a fine step, no MuJoCo), against the project's
 //! exact models. `cargo test --release -p xval-systems lab5_derivation -- --ignored --nocapture`
-//! prints one `RUN` line per run; `mjcf`/TOML numbers are copied from it.
+//! prints one `RUN` line per run, from which `lab5_toml_gen.py` writes both TOML files (their tolerances and `why`s).
 
 use crate::lab5_trailer::{axle_velocity, lagrange_acc, tests::{code, handout}, Params};
 use crate::lab5_trailer_noslip::damper;
