@@ -157,7 +157,7 @@ fn evaluate(sys: &dyn DynSystem, sc: &SystemConfig, cfg: &SweepConfig, mjcf: &Pa
     let hand = hand_side_block(&*st.f, &x_op, cfg.eps, &block)?;
     let selector = match &cfg.engine_modes {
         Some(name) => {
-            let sel = stages.iter().find(|s| &s.name == name).ok_or_else(|| format!("engine_modes: no stage `{name}`"))?;
+            let sel = stages.iter().find(|s| s.name == name.as_str()).ok_or_else(|| format!("engine_modes: no stage `{name}`"))?;
             hand_side_block(&*sel.f, &x_op, cfg.eps, &block)?
         }
         None => hand.clone(),
