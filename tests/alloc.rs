@@ -67,3 +67,32 @@ fn step_loops_do_not_allocate() {
         assert_eq!(n, 0, "{} allocates", st.name);
     }
 }
+
+/// The tire and penalty forces of lab 5 go through the passive callback at every RK4 stage: the
+/// engine's step loop with the hook and every stage's evaluation allocate nothing per step.
+#[test]
+fn passive_hook_loops_do_not_allocate() {
+    for id in ["lab5_trailer", "lab5_trailer_noslip"] {
+        let sys = xval_systems::all().into_iter().find(|s| s.id() == id).unwrap();
+        let cfg = SystemConfig::load(&xval_systems::data_dir().join(format!("{id}.toml"))).unwrap();
+        let p = xval::ladder::prepare(sys, &cfg, "run_a").unwrap();
+        let mjcf = xval_systems::mjcf_dir().join(format!("{id}.xml"));
+        let grid = Grid::new(0.4, &[1e-4], 100).unwrap();
+        let stop = |_: &[f64]| -> Option<&'static str> { None };
+        let mut counts = vec![];
+        for h in [1e-4, 2.5e-5] {
+            let engine = Engine::load(sys, &*p.bound, &mjcf, h).unwrap();
+            let (n, traj) = allocations(|| engine.simulate(&p.waves, &p.y0, &grid, &stop).unwrap());
+            assert_eq!(traj.steps as f64, (0.4 / h).round());
+            counts.push(n);
+        }
+        assert_eq!(counts[0], counts[1], "{id}: engine allocations at 4000 and 16000 steps: {counts:?}");
+        let stages = p.bound.stages();
+        let mut dy = [0.0; 4];
+        let n = p.y0.len();
+        for st in &stages {
+            let (a, _) = allocations(|| st.f.eval(0.3, &p.y0, &[], &mut dy[..n]));
+            assert_eq!(a, 0, "{id} {} allocates", st.name);
+        }
+    }
+}
