@@ -537,6 +537,45 @@ pub(crate) mod tests {
         }
     }
 
+    /// The axle's velocity over the ground and the tire force's generalized forces against
+    /// MuJoCo's own kinematics: `mj_jac` at the axle point (the body's frame origin plus the
+    /// rotated (-L, 0, 0)) gives J qvel + (U, 0, 0) = the velocity over the moving ground and
+    /// J^T F for the force along (-sin th, cos th): independent of `axle_velocity`/`axle_qfrc`.
+    #[test]
+    fn axle_kinematics_are_mujocos() {
+        use xval::engine::Engine;
+        use xval::DynSystem;
+        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
+        let bound = SYSTEM.bind("run_b", &cfg.params["run_b"]).unwrap();
+        let p: Params = cfg.params["run_b"].clone().try_into().unwrap();
+        let d = p.data();
+        let e = Engine::load(&SYSTEM as &dyn DynSystem, &*bound, &crate::mjcf_dir().join("lab5_trailer.xml"), 1e-3).unwrap();
+        let body = e.model.body_id("trailer").unwrap();
+        for x in [[0.4, -0.3, 0.5, 0.02], [-1.0, 0.7, -1.1, -0.05]] {
+            let mut data = e.data(&[]).unwrap();
+            e.forward_at(&mut data, 0.0, &x).unwrap();
+            let (_, th, yd, r) = engine_state(&e.map, data.qpos(), data.qvel());
+            let (s, c) = th.sin_cos();
+            let o = data.xpos(body);
+            let pt = [o[0] - d.l * c, o[1] - d.l * s, o[2]];
+            let nv = e.model.nv();
+            let (mut jp, mut jr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+            data.jac_point(body, pt, &mut jp, &mut jr).unwrap();
+            let qv = data.qvel().to_vec();
+            let v: Vec<f64> = (0..3).map(|i| (0..nv).map(|k| jp[i * nv + k] * qv[k]).sum::<f64>()).collect();
+            let (vx, vy) = (v[0] + d.u, v[1]);
+            let (v_lat, u_ax) = axle_velocity(&d, th, yd, r);
+            assert!((v_lat - (-s * vx + c * vy)).abs() < 1e-12 && (u_ax - (c * vx + s * vy)).abs() < 1e-12, "{v:?}: {v_lat} {u_ax}");
+            let ft = 1234.5;
+            let q = axle_qfrc(&d, th, ft);
+            for k in 0..nv {
+                let jtf = jp[k] * (-s * ft) + jp[nv + k] * (c * ft);
+                let mine = if k == e.map.extra_dof[0] { q[0] } else { q[1] };
+                assert!((jtf - mine).abs() < 1e-9 * ft, "dof {k}: J^T F = {jtf}, axle_qfrc {mine}");
+            }
+        }
+    }
+
     /// The project's rates are the engine's (map and forces): the generalized forces written by
     /// the hook, the Lagrange accelerations and the map of V' agree with MuJoCo's qacc at a state
     /// far from straight towing.
