@@ -200,8 +200,12 @@ pub fn validate_run(
     let i_run = 0;
     // The penalty ladder's engine runs and the engine side of L5, shared by the stages.
     let penalty_trajs = match &run.penalty {
-        Some(l) => Some(crate::penalty::simulate(sys, run, &cfg.params[&run.params], l, mjcf, &waves, &y0, &grid, &stop)?),
+        Some(l) => Some(crate::penalty::simulate(sys, run, &cfg.params[&run.params], l, mjcf, &waves, &y0, &grid, &stop, &trajs[i_run])?),
         None => None,
+    };
+    let (penalty_trajs, penalty_reused) = match penalty_trajs {
+        Some((t, r)) => (Some(t), r),
+        None => (None, vec![]),
     };
     let names = state_names(sys);
     // L5 with its own parameter values (`linearise.params`): a model and stages bound to them.
@@ -230,7 +234,9 @@ pub fn validate_run(
     });
     let printed = bound.printed_eigenvalues();
     // Every MuJoCo step the run took: its timestep ladder and its penalty ladder.
-    let engine_steps: u64 = trajs.iter().chain(penalty_trajs.iter().flatten()).map(|t| t.steps).sum();
+    // (A penalty rung that is the run's own model reuses its trajectory and takes no steps.)
+    let penalty_steps: u64 = penalty_trajs.iter().flatten().zip(&penalty_reused).filter(|(_, r)| !**r).map(|(t, _)| t.steps).sum();
+    let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum::<u64>() + penalty_steps;
     let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run] };
     let names = state_names(sys);
     let hand_trajs: Vec<(&str, &Trajectory)> = stages.iter().zip(&hands).map(|(st, h)| (st.name, &h.rk4)).collect();
@@ -297,7 +303,12 @@ pub fn validate_run(
             .zip(&trajs)
             .map(|(h, t)| EngineRung { timestep: *h, steps: t.steps, penalty: None })
             .chain(run.penalty.iter().zip(&penalty_trajs).flat_map(|(l, pt)| {
-                l.values.iter().zip(&l.timesteps).zip(pt).map(|((v, h), t)| EngineRung { timestep: *h, steps: t.steps, penalty: Some(*v) })
+                l.values
+                    .iter()
+                    .zip(&l.timesteps)
+                    .zip(pt.iter().zip(&penalty_reused))
+                    .filter(|(_, (_, reused))| !**reused)
+                    .map(|((v, h), (t, _))| EngineRung { timestep: *h, steps: t.steps, penalty: Some(*v) })
             }))
             .collect(),
         facts: ModelFacts::read(&engines[i_run].model),

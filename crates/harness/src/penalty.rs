@@ -77,6 +77,9 @@ pub fn check(l: &PenaltyLadder, grid: &Grid) -> Result<(), String> {
 }
 
 /// Simulates the engine at every rung (one model per rung, loaded with the rung's parameters).
+/// A rung that is the run's own model (the same parameters, at the run's timestep) is the run's
+/// engine trajectory `base` itself, bit for bit: it is reused, not stepped again. Returns the
+/// rungs' trajectories and which of them were reused.
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     sys: &dyn DynSystem,
@@ -88,19 +91,25 @@ pub fn simulate(
     y0: &[f64],
     grid: &Grid,
     stop: StopFn,
-) -> Result<Vec<Trajectory>, HarnessError> {
+    base: &Trajectory,
+) -> Result<(Vec<Trajectory>, Vec<bool>), HarnessError> {
     use rayon::prelude::*;
     let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message: format!("run penalty ladder: {message}") };
-    l.values
+    let runs = l
+        .values
         .par_iter()
         .zip(&l.timesteps)
         .map(|(v, h)| {
             let t = rung_table(table, &l.params, *v).map_err(bad)?;
+            if t == *table && *h == run.timestep {
+                return Ok((base.clone(), true));
+            }
             let bound = sys.bind(&run.params, &t).map_err(bad)?;
             let e = Engine::load(sys, &*bound, mjcf, *h)?;
-            e.simulate(waves, y0, grid, stop)
+            Ok((e.simulate(waves, y0, grid, stop)?, false))
         })
-        .collect()
+        .collect::<Result<Vec<_>, HarnessError>>()?;
+    Ok(runs.into_iter().unzip())
 }
 
 /// Judges a stage's reference against the rungs' engine runs.

@@ -300,11 +300,12 @@ model's slow manifold.\"\"\" }}
 [runs.{name}.penalty]
 params = ["N"]
 values = [10.0, 100.0, 1000.0]
-timesteps = [5.0e-5, 5.0e-5, 5.0e-5]
+timesteps = [5.0e-4, 5.0e-4, 5.0e-5]
 min_order = {{ value = {min_order}, why = \"\"\"The Rust penalty model's distance to the constrained one (header) is {pen[0]:.3e}, {pen[1]:.3e}, {pen[2]:.3e}
 at N = 10, 100, 1000 (order 1 in 1/N: {slope([10,100,1000],pen[:3]):.3f}). {"A stage whose limit is off by the linear stages' gap (1.5 x " + f"{g_lin:.3e}" + ", l2_rel's) shows at worst the slope of the sums, " + f"{order_pred:.3f}" + ", less 0.05 for RK4's error on the initial layer, rounded down to 0.05." if lin else "run_b's linear gap (0.8 of the range) is outside the linear stages' validity: the least order is the penalty distances' own slope, " + f"{order_pred:.3f}" + " (N = 10 is not yet asymptotic at th up to 0.84 rad), less 0.05, rounded down to 0.05."} A stage with other dynamics plateaus (order about 0).\"\"\" }}
-why = \"\"\"A decade apart (spec: N = 10, 100, 1000). One h = 5e-5 s: h x fast rate <= 0.36 at N = 1000, and every
-rung's h divides the output interval.\"\"\"
+why = \"\"\"A decade apart (spec: N = 10, 100, 1000). Each rung's h keeps h x fast rate <= 0.36 (the fast rate grows as N:
+37-72, 370-720, 3700-7200 1/s): 5e-4, 5e-4, 5e-5 s, and every rung's h divides the output interval. The
+N = 1000 rung is the run's own model at its own timestep: the run's engine trajectory, reused.\"\"\"
 [runs.{name}.linearise]
 x_op = {{ r = 0.0, th = 0.0, delta_s = 0.0 }}
 eps = 1.0e-6
