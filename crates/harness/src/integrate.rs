@@ -162,11 +162,14 @@ impl<const N: usize> ode_solvers::System<f64, V<N>> for RhsRef<'_, '_> {
 pub const REF_RTOL: f64 = 1e-12;
 pub const REF_ATOL: f64 = 1e-12;
 
-/// The reference may take ten times the steps of RK4 at the run's timestep `h0`: being of order
-/// 8 it needs far fewer where the motion is resolved, so a stage that needs more is stiffer than
-/// the run's timestep resolves (or blowing up), and is reported as such instead of crawling on.
+/// The reference may take twice the steps of RK4 at the run's timestep `h0` (accepted and
+/// rejected together): being of order 8 it needs no more where the motion is resolved (the
+/// suite's completing references take at most one step per `h0`, where the output interval is
+/// `h0` and caps the step), so a stage that needs more is stiffer than the run's timestep
+/// resolves, or blowing up towards a singularity, and is reported as such instead of crawling
+/// on (a printed stage with a wrong sign can take millions of shrinking steps to get there).
 fn reference_budget(t_end: f64, h0: f64) -> u32 {
-    (10.0 * t_end / h0).clamp(1e4, u32::MAX as f64) as u32
+    (2.0 * t_end / h0).clamp(1e4, u32::MAX as f64) as u32
 }
 
 /// The DOP853 reference of a stage on `grid` (dense output, order 7 interpolation), stopped
