@@ -283,41 +283,56 @@ fn solve_rates<P>(f: RatesFn<P>, p: &P, t: f64, x: &[f64], u: &[f64], dx: &mut [
 type Mat = SMatrix<f64, MAX_DOF, MAX_DOF>;
 type Vector = SVector<f64, MAX_DOF>;
 
-/// Solves `A x = b` for the leading `n` unknowns with an LU of exactly that size (every size up
-/// to `MAX_DOF` is dispatched to its fixed-size matrix, so nothing allocates and a 5x5 costs a
-/// 5x5, not the padded 8x8).
-fn solve(a: Mat, b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), EvalError> {
-    const _: () = assert!(MAX_DOF == 8, "the dispatch below lists every size up to MAX_DOF");
-    match n {
-        1 => solve_n::<1>(&a, &b, what, out),
-        2 => solve_n::<2>(&a, &b, what, out),
-        3 => solve_n::<3>(&a, &b, what, out),
-        4 => solve_n::<4>(&a, &b, what, out),
-        5 => solve_n::<5>(&a, &b, what, out),
-        6 => solve_n::<6>(&a, &b, what, out),
-        7 => solve_n::<7>(&a, &b, what, out),
-        _ => solve_n::<MAX_DOF>(&a, &b, what, out),
-    }
-}
-
-fn solve_n<const N: usize>(a: &Mat, b: &Vector, what: &'static str, out: &mut [f64]) -> Result<(), EvalError>
-where
-    nalgebra::Const<N>: nalgebra::DimMin<nalgebra::Const<N>, Output = nalgebra::Const<N>>,
-{
-    let a: SMatrix<f64, N, N> = a.fixed_view::<N, N>(0, 0).into_owned();
-    let b: SVector<f64, N> = b.fixed_rows::<N>(0).into_owned();
-    let lu = a.lu();
-    // A pivot below 1e-14 of the largest entry means the equations do not determine q''.
-    let scale = a.amax().max(f64::MIN_POSITIVE);
-    let u = lu.u();
-    let tiny = (0..N).any(|i| !(u[(i, i)].abs() > 1e-14 * scale));
-    match if tiny { None } else { lu.solve(&b) } {
-        Some(x) => {
-            out[..N].copy_from_slice(x.as_slice());
-            Ok(())
+/// Solves `A x = b` for the leading `n` unknowns by Gaussian elimination with partial (row)
+/// pivoting, in place on the padded matrix: nothing allocates or copies. Written out because
+/// nalgebra's generic LU on these 1x1 .. 8x8 systems, with the copies into fixed-size matrices,
+/// took 12 % of a lab 5 run (perf); this is the same algorithm. A pivot at or below 1e-14 of the
+/// largest entry of A means the equations do not determine the unknowns.
+#[allow(clippy::needless_range_loop)] // rows and columns of one matrix are indexed together
+fn solve(mut a: Mat, mut b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), EvalError> {
+    let mut scale = 0.0f64;
+    for j in 0..n {
+        for i in 0..n {
+            scale = scale.max(a[(i, j)].abs());
         }
-        None => Err(EvalError::Singular { what }),
     }
+    let tiny = 1e-14 * scale.max(f64::MIN_POSITIVE);
+    for k in 0..n {
+        let mut p = k;
+        for i in k + 1..n {
+            if a[(i, k)].abs() > a[(p, k)].abs() {
+                p = i;
+            }
+        }
+        // `!(>)` also catches a NaN pivot.
+        if !(a[(p, k)].abs() > tiny) {
+            return Err(EvalError::Singular { what });
+        }
+        if p != k {
+            for j in k..n {
+                a.swap((k, j), (p, j));
+            }
+            b.swap_rows(k, p);
+        }
+        let inv = 1.0 / a[(k, k)];
+        for i in k + 1..n {
+            let f = a[(i, k)] * inv;
+            if f != 0.0 {
+                for j in k + 1..n {
+                    a[(i, j)] -= f * a[(k, j)];
+                }
+                b[i] -= f * b[k];
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let mut x = b[k];
+        for j in k + 1..n {
+            x -= a[(k, j)] * out[j];
+        }
+        out[k] = x / a[(k, k)];
+    }
+    Ok(())
 }
 
 /// Residuals linear in q'': `r(q'') = A q'' + r(0)`, so column j of A is `r(e_j) - r(0)`.
@@ -554,5 +569,36 @@ mod tests {
         let mut dy = [0.0; 4];
         f.eval(0.0, &[1.0, 2.0, 3.0, 4.0], &[], &mut dy).unwrap();
         assert_eq!(dy, [3.0, 4.0, 10.0, 20.0]);
+    }
+
+    /// The elimination against nalgebra's LU on every size, a row swap forced by a zero leading
+    /// entry, and a singular matrix refused.
+    #[test]
+    fn solve_matches_lu_and_refuses_singular_systems() {
+        for n in 1..=MAX_DOF {
+            let mut a = Mat::identity();
+            let mut b = Vector::zeros();
+            for i in 0..n {
+                b[i] = 1.0 + i as f64;
+                for j in 0..n {
+                    a[(i, j)] = ((i * 3 + j * 5) as f64).cos() + if i == j { 10.0 } else { 0.0 };
+                }
+            }
+            if n > 1 {
+                a[(0, 0)] = 0.0;
+            }
+            let mut x = [0.0; MAX_DOF];
+            solve(a, b, n, "test", &mut x).unwrap();
+            let lu = a.lu().solve(&b).unwrap();
+            for i in 0..n {
+                assert!((x[i] - lu[i]).abs() < 1e-13 * (1.0 + lu[i].abs()), "n = {n}: {x:?} vs {lu}");
+            }
+        }
+        let mut a = Mat::zeros();
+        a[(0, 0)] = 1.0;
+        a[(0, 1)] = 2.0;
+        a[(1, 0)] = 2.0;
+        a[(1, 1)] = 4.0;
+        assert!(matches!(solve(a, Vector::zeros(), 2, "test", &mut [0.0; 2]), Err(EvalError::Singular { .. })));
     }
 }
