@@ -203,6 +203,45 @@ pub struct L1Run<'a> {
     pub timestep: f64,
     pub tol: &'a Tolerances,
     pub x0: &'a [f64],
+    /// The run's settled samples, shared by its stages (see [`Settled`]).
+    pub settled: &'a SettledCache,
+}
+
+/// A sampled state after the engine has settled it, with the engine's x' there. A penalty run
+/// (`sampling.settle`) steps the engine from every sample; the same seed draws the same states
+/// for every stage that samples the state space, so the run settles them once, for all of them.
+pub struct Settled {
+    t: f64,
+    y: [f64; MAX_X],
+    eng: [f64; MAX_X],
+}
+
+/// Filled by the first stage that needs it; an engine failure is every such stage's failure.
+pub type SettledCache = std::sync::OnceLock<Result<Vec<Settled>, Failure>>;
+
+/// The sampled states settled in turn on one `Data`, exactly as [`level1`] would settle them.
+fn settle_samples(c: &L1Run, settle: f64) -> Result<Vec<Settled>, Failure> {
+    let n = c.x0.len();
+    let s = c.sampling;
+    let vars = c.sys.first_order_state();
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let failure = |time: f64, message: String| Failure { side: Side::Engine, time, message };
+    let mut data = c.engine.data(c.waves).map_err(|e| failure(0.0, e.to_string()))?;
+    (0..s.samples)
+        .map(|_| {
+            let t = rng.random_range(0.0..c.horizon);
+            let mut y = [0.0; MAX_X];
+            for (i, v) in vars.iter().enumerate() {
+                let [lo, hi] = s.x[v.name];
+                y[i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
+            }
+            c.engine.forward_at(&mut data, t, &y[..n]).map_err(|e| failure(t, e.to_string()))?;
+            settle_state(c.engine, &mut data, settle, &mut y[..n]).map_err(|e| failure(t, e.to_string()))?;
+            let mut eng = [0.0; MAX_X];
+            c.engine.read_acc(&data, &mut eng[..n]);
+            Ok(Settled { t: data.time(), y, eng })
+        })
+        .collect()
 }
 
 /// L1 for a stage of a first-order system (module doc comment: what is compared, per form).
@@ -227,58 +266,77 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
     let u = &mut u[..c.waves.len()];
     let eps = c.timestep / 100.0;
     let mut error = None;
-    for _ in 0..s.samples {
-        let mut t = rng.random_range(0.0..c.horizon);
+    let shared = match &s.settle {
+        Some(settle) if !closed && !second => match c.settled.get_or_init(|| settle_samples(c, settle.value)) {
+            Ok(v) => Some(v),
+            Err(e) => return L1::engine_failed(s.samples, e.clone()),
+        },
+        _ => None,
+    };
+    for k in 0..s.samples {
+        let mut t;
         let mut stage_err = None;
-        if closed {
-            // Along the closed form's own curve: x(t), and its x'(t) as the stage's value.
-            if let Some(Err(e)) = f.closed_form(t, c.x0, &mut y[..n], &mut dy[..n]) {
+        if let Some(v) = shared {
+            let smp = &v[k];
+            t = smp.t;
+            y[..n].copy_from_slice(&smp.y[..n]);
+            eng[..n].copy_from_slice(&smp.eng[..n]);
+            inputs_at(c.waves, t, &y[..n], u);
+            if let Err(e) = f.eval(t, &y[..n], u, &mut dy[..n]) {
                 stage_err = Some(name_component(&e, vars));
             }
         } else {
-            for (i, v) in vars.iter().enumerate() {
-                let [lo, hi] = s.x[v.name];
-                y[i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
+            t = rng.random_range(0.0..c.horizon);
+            if closed {
+                // Along the closed form's own curve: x(t), and its x'(t) as the stage's value.
+                if let Some(Err(e)) = f.closed_form(t, c.x0, &mut y[..n], &mut dy[..n]) {
+                    stage_err = Some(name_component(&e, vars));
+                }
+            } else {
+                for (i, v) in vars.iter().enumerate() {
+                    let [lo, hi] = s.x[v.name];
+                    y[i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
+                }
             }
-        }
-        if stage_err.is_some() {
-            // The closed form has no finite state here: nothing to write into the engine.
-            dy[..n].fill(f64::NAN);
-            eng[..n].fill(0.0);
-        } else {
-            if let Err(e) = c.engine.forward_at(&mut data, t, &y[..n]) {
-                return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
-            }
-            if let Some(settle) = &s.settle {
-                // A penalty model: let the fast mode decay, then judge at the settled state.
-                if let Err(e) = settle_state(c.engine, &mut data, settle.value, &mut y[..n]) {
+            if stage_err.is_some() {
+                // The closed form has no finite state here: nothing to write into the engine.
+                dy[..n].fill(f64::NAN);
+                eng[..n].fill(0.0);
+            } else {
+                if let Err(e) = c.engine.forward_at(&mut data, t, &y[..n]) {
                     return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
                 }
-                t = data.time();
-                if closed {
-                    // The closed form's rate at the settled state: its x'(0) from x(0) = that state.
-                    let mut x = [0.0; MAX_X];
-                    if let Some(Err(e)) = f.closed_form(0.0, &y[..n], &mut x[..n], &mut dy[..n]) {
-                        stage_err = Some(name_component(&e, vars));
+                if let Some(settle) = &s.settle {
+                    // A penalty model: let the fast mode decay, then judge at the settled state.
+                    if let Err(e) = settle_state(c.engine, &mut data, settle.value, &mut y[..n]) {
+                        return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+                    }
+                    t = data.time();
+                    if closed {
+                        // The closed form's rate at the settled state: its x'(0) from x(0) = that state.
+                        let mut x = [0.0; MAX_X];
+                        if let Some(Err(e)) = f.closed_form(0.0, &y[..n], &mut x[..n], &mut dy[..n]) {
+                            stage_err = Some(name_component(&e, vars));
+                        }
                     }
                 }
-            }
-            // The engine's x' at x.
-            c.engine.read_acc(&data, &mut eng[..n]);
-            inputs_at(c.waves, t, &y[..n], u);
-            if second {
-                // The stage's x'' at (x, x'_engine); the engine's x'' along its flow.
-                y[n..2 * n].copy_from_slice(&eng[..n]);
-                if let Err(e) = f.eval(t, &y[..2 * n], u, &mut dy[..2 * n]) {
-                    stage_err = Some(name_component(&e, vars));
-                }
-                dy.copy_within(n..2 * n, 0);
-                if let Err(e) = engine_second_derivative(c.engine, &mut data, t, eps, n, &mut eng[..n]) {
-                    return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
-                }
-            } else if !closed {
-                if let Err(e) = f.eval(t, &y[..n], u, &mut dy[..n]) {
-                    stage_err = Some(name_component(&e, vars));
+                // The engine's x' at x.
+                c.engine.read_acc(&data, &mut eng[..n]);
+                inputs_at(c.waves, t, &y[..n], u);
+                if second {
+                    // The stage's x'' at (x, x'_engine); the engine's x'' along its flow.
+                    y[n..2 * n].copy_from_slice(&eng[..n]);
+                    if let Err(e) = f.eval(t, &y[..2 * n], u, &mut dy[..2 * n]) {
+                        stage_err = Some(name_component(&e, vars));
+                    }
+                    dy.copy_within(n..2 * n, 0);
+                    if let Err(e) = engine_second_derivative(c.engine, &mut data, t, eps, n, &mut eng[..n]) {
+                        return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+                    }
+                } else if !closed {
+                    if let Err(e) = f.eval(t, &y[..n], u, &mut dy[..n]) {
+                        stage_err = Some(name_component(&e, vars));
+                    }
                 }
             }
         }

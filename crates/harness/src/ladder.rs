@@ -237,7 +237,7 @@ pub fn validate_run(
     // (A penalty rung that is the run's own model reuses its trajectory and takes no steps.)
     let penalty_steps: u64 = penalty_trajs.iter().flatten().zip(&penalty_reused).filter(|(_, r)| !**r).map(|(t, _)| t.steps).sum();
     let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum::<u64>() + penalty_steps;
-    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run] };
+    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run], settled: Default::default() };
     let names = state_names(sys);
     let hand_trajs: Vec<(&str, &Trajectory)> = stages.iter().zip(&hands).map(|(st, h)| (st.name, &h.rk4)).collect();
     let references = cfg
@@ -348,6 +348,8 @@ struct Ctx<'a> {
     waves: &'a [Waveform],
     y0: &'a [f64],
     engine: &'a Engine<'a>,
+    /// L1's settled samples of a first-order penalty run, shared by its stages.
+    settled: first_order::SettledCache,
 }
 
 /// A stage's own integrations: RK4 at the run's timestep and the DOP853 reference.
@@ -368,6 +370,7 @@ fn judge(c: &Ctx, st: &BoundStage, hand: &Hand, eng: &Trajectory, ladder: &[f64]
             timestep: c.run.timestep,
             tol: c.tol,
             x0: c.y0,
+            settled: &c.settled,
         };
         first_order::level1(&run, &*st.f)
     } else {
