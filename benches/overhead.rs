@@ -1,8 +1,16 @@
 //! `make bench`: the suite's wall time on one and two jobs against a bare `mj_step` loop over the
 //! same models for the same number of steps (the same runs: initial states, inputs, force
-//! callbacks), measured in one run. The last two lines are the
-//! harness overhead ratio (suite on one job / bare stepping) and the parallel speed-up, each
-//! from the best of two interleaved repetitions of every measurement.
+//! callbacks), measured in one run. The last two lines are the harness overhead ratio and the
+//! parallel speed-up.
+//!
+//! This 2-core KVM guest drifts: identical work took 90-114 s from one minute to the next, more
+//! than the overhead target's margin. So the overhead ratio of record is paired: each system's
+//! `validate <id> --jobs 1` is timed next to the bare stepping of that system's runs, seconds
+//! apart, so drift falls on both alike, and the sums are compared. The sum of per-system runs is
+//! the whole run's work plus a process start, data-file parse and report set per system, so it
+//! can only overstate the overhead. `validate all --jobs 1` and `--jobs 2` are timed whole as
+//! well: the speed-up is theirs, and the whole run's own ratio is printed beside the paired one.
+//! Every measurement is repeated; the best (least) time of each counts, since noise only adds time.
 
 use std::process::Command;
 use std::time::Instant;
@@ -10,14 +18,23 @@ use xval::config::SystemConfig;
 use xval::engine::Engine;
 use xval::Sources;
 
-fn suite(jobs: &str, out: &std::path::Path) -> f64 {
+/// Seconds of `validate <which> --quiet --jobs <jobs> --out <out>`.
+fn suite(which: &str, jobs: &str, out: &std::path::Path) -> f64 {
     let t = Instant::now();
     let st = Command::new(env!("CARGO_BIN_EXE_validate"))
-        .args(["all", "--quiet", "--jobs", jobs, "--out", out.to_str().unwrap()])
+        .args([which, "--quiet", "--jobs", jobs, "--out", out.to_str().unwrap()])
         .status()
         .expect("validate runs");
-    assert!(st.success(), "validate all --jobs {jobs} failed: {st}");
+    assert!(st.success(), "validate {which} --jobs {jobs} failed: {st}");
     t.elapsed().as_secs_f64()
+}
+
+fn summary(out: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(out.join("summary.json")).expect("summary")).expect("json")
+}
+
+fn engine_steps(summary: &serde_json::Value) -> u64 {
+    summary["runs"].as_array().unwrap().iter().map(|r| r["engine_steps"].as_u64().unwrap()).sum()
 }
 
 /// Between measurements, untimed: a suite run's 350 MB of reports are removed and the page
@@ -34,11 +51,9 @@ fn settle(dir: &std::path::Path) {
 /// callbacks installed (they are the model's physics: lab 4's tire forces), stepped exactly as
 /// many steps with plain `mj_step` under one error guard (`Data::step_n`): no recording, no
 /// checks, no hand side. A run's input switch is not replayed (it changes ctrl, not the work
-/// per step). Returns seconds, steps and seconds per system.
-fn bare(src: &Sources, summary: &serde_json::Value) -> (f64, u64, Vec<(String, f64, u64)>) {
-    let mut steps = 0u64;
+/// per step). Returns the seconds of stepping (model loads and set-up untimed).
+fn bare(src: &Sources, summary: &serde_json::Value) -> f64 {
     let mut secs = 0.0;
-    let mut per: Vec<(String, f64, u64)> = Vec::new();
     let systems = xval_systems::all();
     for r in summary["runs"].as_array().expect("runs[]") {
         let (id, name) = (r["system"].as_str().unwrap(), r["run"].as_str().unwrap());
@@ -64,61 +79,94 @@ fn bare(src: &Sources, summary: &serde_json::Value) -> (f64, u64, Vec<(String, f
             data.step_n(n).expect("the suite stepped this run as far without error");
             let dt = t.elapsed().as_secs_f64();
             secs += dt;
-            steps += n;
-            match per.last_mut() {
-                Some(e) if e.0 == id => {
-                    e.1 += dt;
-                    e.2 += n;
-                }
-                _ => per.push((id.to_string(), dt, n)),
-            }
         }
     }
-    (secs, steps, per)
+    secs
 }
 
 /// Repetitions of each measurement; the bench reports the best (least) time of each, so a
 /// stall of this shared VM in one repetition does not count (noise only adds time).
 const REPS: usize = 2;
 
+/// One system's measurements: its `validate <id> --jobs 1` and its bare stepping, per repetition.
+struct Pair {
+    id: &'static str,
+    suite: Vec<f64>,
+    bare: Vec<f64>,
+    steps: u64,
+}
+
 fn main() {
     // `cargo bench` passes --bench; nothing to filter.
     let src = Sources { mjcf_dir: xval_systems::mjcf_dir(), data_dir: xval_systems::data_dir() };
     let dir = tempfile::tempdir().expect("temp dir");
-    // Interleaved (jobs 1, bare, jobs 2; twice), so the machine's drift over the minutes the
-    // bench takes falls on all three measurements alike.
-    let (mut t1, mut t2, mut tb) = (vec![], vec![], vec![]);
-    let mut counts = None;
+    let mut pairs: Vec<Pair> = xval_systems::all().iter().map(|s| Pair { id: s.id(), suite: vec![], bare: vec![], steps: 0 }).collect();
+    let mut summaries: Vec<Option<serde_json::Value>> = vec![None; pairs.len()];
+    let (mut t1, mut t2) = (vec![], vec![]);
+    let mut whole_steps = 0;
     for rep in 0..REPS {
         let j1 = dir.path().join(format!("j1-{rep}"));
-        t1.push(suite("1", &j1));
-        let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(j1.join("summary.json")).expect("summary")).expect("json");
-        let suite_steps: u64 = summary["runs"].as_array().unwrap().iter().map(|r| r["engine_steps"].as_u64().unwrap()).sum();
+        t1.push(suite("all", "1", &j1));
+        whole_steps = engine_steps(&summary(&j1));
         settle(&j1);
-        let (b, bare_steps, per) = bare(&src, &summary);
-        tb.push(b);
-        let j2 = dir.path().join(format!("j2-{rep}"));
-        t2.push(suite("2", &j2));
-        settle(&j2);
-        eprintln!("repetition {}: jobs 1 {:.2} s, bare {:.2} s, jobs 2 {:.2} s", rep + 1, t1[rep], tb[rep], t2[rep]);
-        if rep == 0 {
-            counts = Some((suite_steps, bare_steps, per));
+        // Each system's pair back to back; the order within a pair alternates between
+        // repetitions, so a steady drift favours neither side.
+        for (p, sm) in pairs.iter_mut().zip(summaries.iter_mut()) {
+            let out = dir.path().join(format!("{}-{rep}", p.id));
+            let bare_first = rep % 2 == 1 && sm.is_some();
+            if bare_first {
+                p.bare.push(bare(&src, sm.as_ref().unwrap()));
+            }
+            p.suite.push(suite(p.id, "1", &out));
+            let s = summary(&out);
+            settle(&out);
+            if !bare_first {
+                p.bare.push(bare(&src, &s));
+            }
+            p.steps = engine_steps(&s);
+            *sm = Some(s);
         }
+        let j2 = dir.path().join(format!("j2-{rep}"));
+        t2.push(suite("all", "2", &j2));
+        settle(&j2);
+        let sum = |f: fn(&Pair) -> &Vec<f64>| pairs.iter().map(|p| f(p)[rep]).sum::<f64>();
+        eprintln!(
+            "repetition {}: jobs 1 {:.2} s, by system {:.2} s against bare {:.2} s, jobs 2 {:.2} s",
+            rep + 1,
+            t1[rep],
+            sum(|p| &p.suite),
+            sum(|p| &p.bare),
+            t2[rep]
+        );
     }
-    let (suite_steps, bare_steps, per) = counts.expect("one repetition");
     let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    let (t1b, t2b, tbb) = (best(&t1), best(&t2), best(&tb));
     let all = |v: &[f64]| v.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(", ");
+    let (t1b, t2b) = (best(&t1), best(&t2));
+    let suite_by: f64 = pairs.iter().map(|p| best(&p.suite)).sum();
+    let bare_b: f64 = pairs.iter().map(|p| best(&p.bare)).sum();
+    let bare_steps: u64 = pairs.iter().map(|p| p.steps).sum();
+    assert_eq!(bare_steps, whole_steps, "the systems' runs together take validate all's steps");
     println!("machine: {} cores", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    println!("bare stepping per system, first repetition (s, steps, us/step):");
-    for (id, t, n) in &per {
-        println!("  {id:40} {t:7.2} {n:9} {:6.2}", t / *n as f64 * 1e6);
+    println!("per system, best of {REPS} each: validate <id> --jobs 1 s, bare stepping s, ratio, steps, bare us/step [repetitions]:");
+    for p in &pairs {
+        let (s, b) = (best(&p.suite), best(&p.bare));
+        println!(
+            "  {:40} {s:7.2} {b:7.2} {:5.2} {:9} {:6.2}  [{}] [{}]",
+            p.id,
+            s / b,
+            p.steps,
+            b / p.steps as f64 * 1e6,
+            all(&p.suite),
+            all(&p.bare)
+        );
     }
-    println!("repetitions (interleaved): jobs 1 [{}] s; bare [{}] s; jobs 2 [{}] s", all(&t1), all(&tb), all(&t2));
+    println!("repetitions: validate all --jobs 1 [{}] s; --jobs 2 [{}] s", all(&t1), all(&t2));
     println!("validate all --jobs 1: {t1b:.2} s (best of {REPS})");
     println!("validate all --jobs 2: {t2b:.2} s (best of {REPS})");
-    println!("engine steps: suite {suite_steps}, bare loop {bare_steps}");
-    println!("bare mj_step loop: {tbb:.2} s (best of {REPS}; {:.2} us/step)", tbb / bare_steps as f64 * 1e6);
-    println!("overhead ratio (suite on 1 job / bare stepping): {:.2}", t1b / tbb);
-    println!("parallel speed-up (jobs 1 / jobs 2): {:.2}", t1b / t2b);
+    println!("validate <id> --jobs 1, summed over the systems: {suite_by:.2} s");
+    println!("engine steps: validate all {whole_steps}, bare loop {bare_steps}");
+    println!("bare mj_step loop, summed over the systems: {bare_b:.2} s ({:.2} us/step)", bare_b / bare_steps as f64 * 1e6);
+    println!("overhead ratio of the whole run (validate all --jobs 1 / bare stepping, minutes apart): {:.2}", t1b / bare_b);
+    println!("overhead ratio (validate <id> --jobs 1 / its bare stepping, back to back, summed over the systems): {:.2}", suite_by / bare_b);
+    println!("parallel speed-up (validate all --jobs 1 / --jobs 2): {:.2}", t1b / t2b);
 }

@@ -29,7 +29,7 @@ const EXIT_INTERRUPTED: i32 = 130;
                   Reports are written even when some systems fail: the others are still validated."
 )]
 struct Cli {
-    /// `all`, `list`, or system ids (a prefix selects every id that starts with it).
+    /// `all`, `list`, or system ids (an exact id selects that system; a prefix every id that starts with it).
     #[arg(required = true)]
     systems: Vec<String>,
     /// Folder for the reports.
@@ -74,7 +74,10 @@ fn select(args: &[String]) -> (Vec<&'static dyn DynSystem>, Vec<String>) {
     let mut chosen: Vec<&'static dyn DynSystem> = vec![];
     let mut unknown = vec![];
     for a in args {
-        let m: Vec<_> = all.iter().filter(|s| s.id().starts_with(a.as_str())).collect();
+        // An exact id selects that system alone (`lab5_trailer` is also a prefix of
+        // `lab5_trailer_noslip`); anything else selects every id it is a prefix of.
+        let exact: Vec<_> = all.iter().filter(|s| s.id() == a.as_str()).collect();
+        let m: Vec<_> = if exact.is_empty() { all.iter().filter(|s| s.id().starts_with(a.as_str())).collect() } else { exact };
         if m.is_empty() {
             unknown.push(a.clone());
         }

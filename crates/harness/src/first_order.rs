@@ -250,10 +250,6 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
     let s = c.sampling;
     let vars = c.sys.first_order_state();
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
-    let mut data = match c.engine.data(c.waves) {
-        Ok(d) => d,
-        Err(e) => return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: 0.0, message: e.to_string() }),
-    };
     let mut probe = [0.0; MAX_X];
     let closed = f.closed_form(0.0, c.x0, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some();
     let second = f.augmented_initial(0.0, c.x0, &[0.0; 8][..c.waves.len()]).is_some();
@@ -273,6 +269,14 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
         },
         _ => None,
     };
+    // Shared samples need no engine of the stage's own.
+    let mut data = match shared {
+        Some(_) => None,
+        None => match c.engine.data(c.waves) {
+            Ok(d) => Some(d),
+            Err(e) => return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: 0.0, message: e.to_string() }),
+        },
+    };
     for k in 0..s.samples {
         let mut t;
         let mut stage_err = None;
@@ -286,6 +290,7 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
                 stage_err = Some(name_component(&e, vars));
             }
         } else {
+            let data = data.as_mut().expect("made where the samples are not shared");
             t = rng.random_range(0.0..c.horizon);
             if closed {
                 // Along the closed form's own curve: x(t), and its x'(t) as the stage's value.
@@ -303,12 +308,12 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
                 dy[..n].fill(f64::NAN);
                 eng[..n].fill(0.0);
             } else {
-                if let Err(e) = c.engine.forward_at(&mut data, t, &y[..n]) {
+                if let Err(e) = c.engine.forward_at(data, t, &y[..n]) {
                     return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
                 }
                 if let Some(settle) = &s.settle {
                     // A penalty model: let the fast mode decay, then judge at the settled state.
-                    if let Err(e) = settle_state(c.engine, &mut data, settle.value, &mut y[..n]) {
+                    if let Err(e) = settle_state(c.engine, data, settle.value, &mut y[..n]) {
                         return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
                     }
                     t = data.time();
@@ -330,7 +335,7 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
                         stage_err = Some(name_component(&e, vars));
                     }
                     dy.copy_within(n..2 * n, 0);
-                    if let Err(e) = engine_second_derivative(c.engine, &mut data, t, eps, n, &mut eng[..n]) {
+                    if let Err(e) = engine_second_derivative(c.engine, data, t, eps, n, &mut eng[..n]) {
                         return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
                     }
                 } else if !closed {

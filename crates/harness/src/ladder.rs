@@ -241,7 +241,7 @@ pub fn validate_run(
     // (A penalty rung that is the run's own model reuses its trajectory and takes no steps.)
     let penalty_steps: u64 = penalty_trajs.iter().flatten().zip(&penalty_reused).filter(|(_, r)| !**r).map(|(t, _)| t.steps).sum();
     let engine_steps: u64 = trajs.iter().map(|t| t.steps).sum::<u64>() + penalty_steps;
-    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run], settled: Default::default() };
+    let ctx = Ctx { sys, run, tol: &tol, sampling, grid, coarse, waves: &waves, y0: &y0, engine: &engines[i_run], settled: Default::default(), samples: Default::default() };
     let names = state_names(sys);
     let hand_trajs: Vec<(&str, &Trajectory)> = stages.iter().zip(&hands).map(|(st, h)| (st.name, &h.rk4)).collect();
     let references = cfg
@@ -354,6 +354,51 @@ struct Ctx<'a> {
     engine: &'a Engine<'a>,
     /// L1's settled samples of a first-order penalty run, shared by its stages.
     settled: first_order::SettledCache,
+    /// L1's engine side of a second-order run, shared by its stages ([`Sample`]).
+    samples: SampleCache,
+}
+
+/// A sampled state with MuJoCo's y' and energies there. The run's seed draws the same states for
+/// every stage, so the engine is evaluated there once per run, for all its stages: in the same
+/// order on one `Data`, as each stage's own loop did (constraint warm starts included), so the
+/// figures are those of a loop per stage.
+struct Sample {
+    t: f64,
+    y: [f64; MAX_X],
+    eng: [f64; MAX_X],
+    /// `[potential, kinetic]` as `Data::energy` gives them.
+    energy: [f64; 2],
+}
+
+/// Filled by the first stage to reach L1; an engine failure is every stage's failure.
+type SampleCache = std::sync::OnceLock<Result<Vec<Sample>, Failure>>;
+
+/// The engine at the run's seeded L1 states (box `sampling.q`, `sampling.qd`, time in the horizon).
+fn engine_samples(c: &Ctx) -> Result<Vec<Sample>, Failure> {
+    let sys = c.sys;
+    let n = sys.coords().len();
+    let nx = 2 * n;
+    let s = c.sampling;
+    let failure = |time: f64, message: String| Failure { side: Side::Engine, time, message };
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let mut data = c.engine.data(c.waves).map_err(|e| failure(0.0, e.to_string()))?;
+    (0..s.samples)
+        .map(|_| {
+            let t = rng.random_range(0.0..c.run.horizon);
+            let mut y = [0.0; MAX_X];
+            for (i, co) in sys.coords().iter().enumerate() {
+                let [lo, hi] = s.q[co.name];
+                y[i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
+                let [lo, hi] = s.qd[co.name];
+                y[n + i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
+            }
+            c.engine.forward_at(&mut data, t, &y[..nx]).map_err(|e| failure(t, e.to_string()))?;
+            let mut eng = [0.0; MAX_X];
+            eng[..n].copy_from_slice(&y[n..nx]);
+            c.engine.read_acc(&data, &mut eng[n..nx]);
+            Ok(Sample { t, y, eng, energy: data.energy() })
+        })
+        .collect()
 }
 
 /// A stage's own integrations: RK4 at the run's timestep and the DOP853 reference.
@@ -452,10 +497,9 @@ fn level1(c: &Ctx, f: &dyn StageFn) -> L1 {
     let nx = 2 * n;
     let s = c.sampling;
     let mut names = derivative_names(sys);
-    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
-    let mut data = match c.engine.data(c.waves) {
-        Ok(d) => d,
-        Err(e) => return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: 0.0, message: e.to_string() }),
+    let samples = match c.samples.get_or_init(|| engine_samples(c)) {
+        Ok(v) => v,
+        Err(e) => return L1::engine_failed(s.samples, e.clone()),
     };
     let with_energy = c.engine.model.energy_enabled() && f.energy(0.0, c.y0).is_some();
     if with_energy {
@@ -464,23 +508,12 @@ fn level1(c: &Ctx, f: &dyn StageFn) -> L1 {
     }
     let mut acc: Vec<ErrorAcc> = names.iter().map(|_| ErrorAcc::default()).collect();
     let mut scale = vec![0.0f64; names.len()];
-    let (mut y, mut dy, mut eng) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
+    let mut dy = [0.0; MAX_X];
     let mut u = [0.0; 8];
     let mut v0: Option<(f64, f64)> = None;
     let mut error = None;
-    for _ in 0..s.samples {
-        let t = rng.random_range(0.0..c.run.horizon);
-        for (i, co) in sys.coords().iter().enumerate() {
-            let [lo, hi] = s.q[co.name];
-            y[i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
-            let [lo, hi] = s.qd[co.name];
-            y[n + i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
-        }
-        if let Err(e) = c.engine.forward_at(&mut data, t, &y[..nx]) {
-            return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
-        }
-        eng[..n].copy_from_slice(&y[n..nx]);
-        c.engine.read_acc(&data, &mut eng[n..nx]);
+    for Sample { t, y, eng, energy: [pe, ke] } in samples {
+        let t = *t;
         inputs_at(c.waves, t, &y[..nx], &mut u[..c.waves.len()]);
         if let Err(e) = f.eval(t, &y[..nx], &u[..c.waves.len()], &mut dy[..nx]) {
             let at: Vec<String> = state_names(sys).iter().zip(&y[..nx]).map(|(k, v)| format!("{k} = {v:.6}")).collect();
@@ -493,7 +526,7 @@ fn level1(c: &Ctx, f: &dyn StageFn) -> L1 {
         }
         if with_energy {
             let (tk, vk) = f.energy(t, &y[..nx]).expect("energy stage");
-            let [pe, ke] = data.energy();
+            let (pe, ke) = (*pe, *ke);
             let (v_ref, pe_ref) = *v0.get_or_insert((vk, pe));
             acc[nx].add(t, tk - ke);
             acc[nx + 1].add(t, (vk - v_ref) - (pe - pe_ref));

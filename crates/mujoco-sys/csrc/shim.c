@@ -68,17 +68,23 @@ unsigned long xval_warning_seq(void) { return tls_warning_seq; }
 
 void xval_last_warning(char* buf, int bufsz) { copy_msg(buf, bufsz, tls_warning); }
 
+// This thread's MuJoCo handlers are ours from its first guarded call on, and stay: outside a
+// guard they do what MuJoCo's defaults would (the error handler aborts with the message), and
+// setting them once spares libmujoco's TLS accessors (__tls_get_addr) four calls per step.
+static _Thread_local int tls_installed = 0;
+
 // Run fn(ctx) with MuJoCo errors trapped. Results travel through *ctx (memory, so they survive
-// the longjmp). Guards nest: the previous guard and handlers are restored on the way out.
+// the longjmp). Guards nest: the previous guard is restored on the way out.
 static int guarded(void (*fn)(void*), void* ctx, char* err, int errsz) {
   xval_init();
+  if (!tls_installed) {
+    _mjPRIVATE__set_tls_error_fn(xval_error_handler);
+    _mjPRIVATE__set_tls_warning_fn(xval_warning_handler);
+    tls_installed = 1;
+  }
   jmp_buf env;
   jmp_buf* prev_guard = tls_guard;
-  xval_msg_fn prev_error = _mjPRIVATE__get_tls_error_fn();
-  xval_msg_fn prev_warning = _mjPRIVATE__get_tls_warning_fn();
   int failed = 0;
-  _mjPRIVATE__set_tls_error_fn(xval_error_handler);
-  _mjPRIVATE__set_tls_warning_fn(xval_warning_handler);
   if (setjmp(env) == 0) {
     tls_guard = &env;
     fn(ctx);
@@ -86,8 +92,6 @@ static int guarded(void (*fn)(void*), void* ctx, char* err, int errsz) {
     failed = 1;
   }
   tls_guard = prev_guard;
-  _mjPRIVATE__set_tls_error_fn(prev_error);
-  _mjPRIVATE__set_tls_warning_fn(prev_warning);
   if (failed) copy_msg(err, errsz, tls_error);
   return failed;
 }

@@ -97,7 +97,10 @@ mod tests {
         assert_eq!(rc, 1);
         let msg = unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }.to_string_lossy();
         assert_eq!(msg, "forced error for tests");
-        // The guard restored the previous (null) thread-local handler.
-        assert!(unsafe { _mjPRIVATE__get_tls_error_fn() }.is_none());
+        // The thread's handler is ours from the first guard on (set once, not per call), and
+        // a second error after the guard was left is trapped as the first was.
+        assert!(unsafe { _mjPRIVATE__get_tls_error_fn() }.is_some());
+        let rc = unsafe { xval_force_error(buf.as_mut_ptr(), buf.len() as c_int) };
+        assert_eq!(rc, 1);
     }
 }
