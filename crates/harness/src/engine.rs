@@ -23,6 +23,29 @@ pub struct EngineMap {
     pub ctrl: Vec<usize>,
 }
 
+/// The compiled model of an MJCF file: a copy (`mj_copyModel`) of the one compiled the first
+/// time these exact bytes were loaded from this path. The sweeps and ladders load the same files
+/// hundreds of times, and parsing and compiling XML costs far more than a copy. Keyed by path
+/// and content, so an edited file is compiled afresh; a file that names others (`<include>`,
+/// `file=`) is always loaded from disk, since those could change unseen. Errors are never cached.
+fn parsed(mjcf: &Path) -> Result<Model, String> {
+    type Cache = std::sync::Mutex<Vec<(std::path::PathBuf, Vec<u8>, Model)>>;
+    static CACHE: std::sync::OnceLock<Cache> = std::sync::OnceLock::new();
+    let load = || Model::from_xml_file(mjcf).map_err(|e| e.to_string());
+    let Ok(bytes) = std::fs::read(mjcf) else { return load() };
+    if bytes.windows(5).any(|w| w == b"file=") || bytes.windows(8).any(|w| w == b"<include") {
+        return load();
+    }
+    let cache = CACHE.get_or_init(Default::default);
+    let hit = |c: &Cache| c.lock().unwrap_or_else(|p| p.into_inner()).iter().find(|(p, b, _)| p == mjcf && *b == bytes).map(|e| e.2.clone());
+    if let Some(m) = hit(cache) {
+        return Ok(m);
+    }
+    let m = load()?;
+    cache.lock().unwrap_or_else(|p| p.into_inner()).push((mjcf.to_path_buf(), bytes, m.clone()));
+    Ok(m)
+}
+
 /// Largest `nq`/`nv` the map's fixed scratch space holds (no allocation per step).
 pub const MAX_ENGINE_STATE: usize = 64;
 
@@ -133,7 +156,7 @@ pub struct Engine<'b> {
 impl<'b> Engine<'b> {
     pub fn load(sys: &dyn DynSystem, bound: &'b dyn BoundParams, mjcf: &Path, h: f64) -> Result<Engine<'b>, HarnessError> {
         let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message };
-        let mut model = Model::from_xml_file(mjcf).map_err(|e| bad(e.to_string()))?;
+        let mut model = parsed(mjcf).map_err(bad)?;
         let map = EngineMap::new(sys, &model).map_err(bad)?;
         bound.configure_model(&mut model).map_err(|e| bad(e.to_string()))?;
         model.set_timestep(h);
@@ -503,5 +526,30 @@ pub mod edit {
     /// Gravity g acting along -z.
     pub fn gravity(m: &mut Model, g: f64) {
         m.set_gravity([0.0, 0.0, -g]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parsed;
+
+    const XML: &str = r#"<mujoco><option timestep="0.002"/><worldbody><body><joint type="slide"/><geom size="0.1" mass="1"/></body></worldbody></mujoco>"#;
+
+    #[test]
+    fn a_cached_model_is_compiled_afresh_when_its_file_changes_and_errors_are_not_cached() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("m.xml");
+        std::fs::write(&f, XML).unwrap();
+        assert_eq!(parsed(&f).unwrap().timestep(), 0.002);
+        assert_eq!(parsed(&f).unwrap().timestep(), 0.002, "the cached copy");
+        std::fs::write(&f, XML.replace("0.002", "0.005")).unwrap();
+        assert_eq!(parsed(&f).unwrap().timestep(), 0.005, "the edited file");
+        std::fs::write(&f, "not XML").unwrap();
+        assert!(parsed(&f).is_err());
+        assert!(parsed(&f).is_err(), "an error is reported every time");
+        std::fs::write(&f, XML).unwrap();
+        assert_eq!(parsed(&f).unwrap().timestep(), 0.002);
+        std::fs::remove_file(&f).unwrap();
+        assert!(parsed(&f).unwrap_err().contains("m.xml"), "a missing file is an error naming it");
     }
 }

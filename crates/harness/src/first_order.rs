@@ -207,9 +207,10 @@ pub struct L1Run<'a> {
     pub settled: &'a SettledCache,
 }
 
-/// A sampled state after the engine has settled it, with the engine's x' there. A penalty run
-/// (`sampling.settle`) steps the engine from every sample; the same seed draws the same states
-/// for every stage that samples the state space, so the run settles them once, for all of them.
+/// A sampled state (after the engine has settled it, for a penalty run: `sampling.settle`), with
+/// the engine's x' there. The same seed draws the same states for every stage that samples the
+/// state space, so the run evaluates (and settles) them once, for all of them: on one `Data`, in
+/// the order each stage's own loop took (warm starts included), so the figures are the same.
 pub struct Settled {
     t: f64,
     y: [f64; MAX_X],
@@ -219,8 +220,8 @@ pub struct Settled {
 /// Filled by the first stage that needs it; an engine failure is every such stage's failure.
 pub type SettledCache = std::sync::OnceLock<Result<Vec<Settled>, Failure>>;
 
-/// The sampled states settled in turn on one `Data`, exactly as [`level1`] would settle them.
-fn settle_samples(c: &L1Run, settle: f64) -> Result<Vec<Settled>, Failure> {
+/// The sampled states, each settled for `settle` s if given, in turn on one `Data`.
+fn settle_samples(c: &L1Run, settle: Option<f64>) -> Result<Vec<Settled>, Failure> {
     let n = c.x0.len();
     let s = c.sampling;
     let vars = c.sys.first_order_state();
@@ -236,10 +237,14 @@ fn settle_samples(c: &L1Run, settle: f64) -> Result<Vec<Settled>, Failure> {
                 y[i] = if lo < hi { rng.random_range(lo..hi) } else { lo };
             }
             c.engine.forward_at(&mut data, t, &y[..n]).map_err(|e| failure(t, e.to_string()))?;
-            settle_state(c.engine, &mut data, settle, &mut y[..n]).map_err(|e| failure(t, e.to_string()))?;
+            let mut t = t;
+            if let Some(settle) = settle {
+                settle_state(c.engine, &mut data, settle, &mut y[..n]).map_err(|e| failure(t, e.to_string()))?;
+                t = data.time();
+            }
             let mut eng = [0.0; MAX_X];
             c.engine.read_acc(&data, &mut eng[..n]);
-            Ok(Settled { t: data.time(), y, eng })
+            Ok(Settled { t, y, eng })
         })
         .collect()
 }
@@ -262,12 +267,14 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
     let u = &mut u[..c.waves.len()];
     let eps = c.timestep / 100.0;
     let mut error = None;
-    let shared = match &s.settle {
-        Some(settle) if !closed && !second => match c.settled.get_or_init(|| settle_samples(c, settle.value)) {
+    // A stage that samples the state space (not a closed form, not a second-order form) is judged
+    // at the run's shared samples.
+    let shared = match !closed && !second {
+        true => match c.settled.get_or_init(|| settle_samples(c, s.settle.as_ref().map(|v| v.value))) {
             Ok(v) => Some(v),
             Err(e) => return L1::engine_failed(s.samples, e.clone()),
         },
-        _ => None,
+        false => None,
     };
     // Shared samples need no engine of the stage's own.
     let mut data = match shared {
@@ -326,7 +333,7 @@ pub fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
                     }
                 }
                 // The engine's x' at x.
-                c.engine.read_acc(&data, &mut eng[..n]);
+                c.engine.read_acc(data, &mut eng[..n]);
                 inputs_at(c.waves, t, &y[..n], u);
                 if second {
                     // The stage's x'' at (x, x'_engine); the engine's x'' along its flow.

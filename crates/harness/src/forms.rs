@@ -251,6 +251,10 @@ impl<P: Send + Sync> StageFn for Bound<'_, P> {
 }
 
 fn finite(v: &[f64]) -> Result<(), EvalError> {
+    // x * 0 is 0 for a finite x and NaN otherwise: one branch per call, not per component.
+    if !v.iter().fold(0.0, |a, x| a + x * 0.0).is_nan() {
+        return Ok(());
+    }
     match v.iter().position(|v| !v.is_finite()) {
         Some(component) => Err(EvalError::NonFinite { component }),
         None => Ok(()),
@@ -511,6 +515,15 @@ impl<P: Send + Sync, E: Energy<P>> LagrangeForm<P> for Lagrange<E> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn finite_names_the_first_non_finite_component() {
+        assert!(finite(&[1.0, -2.0, 0.0, 1e308]).is_ok());
+        assert!(finite(&[]).is_ok());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(matches!(finite(&[1.0, bad, bad]), Err(EvalError::NonFinite { component: 1 })));
+        }
+    }
 
     /// A pendulum whose T depends on q, with a time-dependent V: every AD term is exercised.
     struct Pend;
