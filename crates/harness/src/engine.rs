@@ -26,8 +26,10 @@ pub struct EngineMap {
 /// The compiled model of an MJCF file: a copy (`mj_copyModel`) of the one compiled the first
 /// time these exact bytes were loaded from this path. The sweeps and ladders load the same files
 /// hundreds of times, and parsing and compiling XML costs far more than a copy. Keyed by path
-/// and content, so an edited file is compiled afresh; a file that names others (`<include>`,
-/// `file=`) is always loaded from disk, since those could change unseen. Errors are never cached.
+/// and content, so an edited file is compiled afresh; the content is read again after the compile
+/// and a model is cached only if it is unchanged, since MuJoCo reads the file itself. A file that
+/// names others (`<include>`, `file=`) is always loaded from disk, since those could change
+/// unseen. Errors are never cached.
 fn parsed(mjcf: &Path) -> Result<Model, String> {
     type Cache = std::sync::Mutex<Vec<(std::path::PathBuf, Vec<u8>, Model)>>;
     static CACHE: std::sync::OnceLock<Cache> = std::sync::OnceLock::new();
@@ -42,6 +44,10 @@ fn parsed(mjcf: &Path) -> Result<Model, String> {
         return Ok(m);
     }
     let m = load()?;
+    // MuJoCo read the file again: cache only if it still holds the bytes of the key.
+    if std::fs::read(mjcf).ok().as_deref() != Some(&bytes[..]) {
+        return Ok(m);
+    }
     cache.lock().unwrap_or_else(|p| p.into_inner()).push((mjcf.to_path_buf(), bytes, m.clone()));
     Ok(m)
 }
