@@ -37,9 +37,9 @@ fn engine_steps(summary: &serde_json::Value) -> u64 {
     summary["runs"].as_array().unwrap().iter().map(|r| r["engine_steps"].as_u64().unwrap()).sum()
 }
 
-/// Between measurements, untimed: a suite run's 350 MB of reports are removed and the page
-/// cache flushed, so the kernel's writeback of one measurement's files does not run on this
-/// 2-core machine's cores during the next.
+/// Between measurements, untimed: a suite run's 350 MB of reports are removed and the dirty
+/// pages written back (`sync`), so the kernel's writeback of one measurement's files does not
+/// run on this 2-core machine's cores during the next.
 fn settle(dir: &std::path::Path) {
     let _ = std::fs::remove_dir_all(dir);
     let _ = Command::new("sync").status();

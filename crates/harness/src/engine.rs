@@ -39,16 +39,16 @@ fn parsed(mjcf: &Path) -> Result<Model, String> {
         return load();
     }
     let cache = CACHE.get_or_init(Default::default);
-    let hit = |c: &Cache| c.lock().unwrap_or_else(|p| p.into_inner()).iter().find(|(p, b, _)| p == mjcf && *b == bytes).map(|e| e.2.clone());
-    if let Some(m) = hit(cache) {
-        return Ok(m);
+    let lock = || cache.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some((_, _, m)) = lock().iter().find(|(p, b, _)| p == mjcf && *b == bytes) {
+        return Ok(m.clone());
     }
     let m = load()?;
     // MuJoCo read the file again: cache only if it still holds the bytes of the key.
     if std::fs::read(mjcf).ok().as_deref() != Some(&bytes[..]) {
         return Ok(m);
     }
-    cache.lock().unwrap_or_else(|p| p.into_inner()).push((mjcf.to_path_buf(), bytes, m.clone()));
+    lock().push((mjcf.to_path_buf(), bytes, m.clone()));
     Ok(m)
 }
 
