@@ -3,7 +3,7 @@
 //! Such a system declares `System::first_order_state` (the components of x) instead of
 //! coordinates; its runs give `x0`, its sampling box `x`. The ladder is the same as for
 //! `[q, q']` systems, with these differences, all decided here:
-//! - L1, first-order stage (`Form::Rates`, `Form::Rate`): at seeded states x of the box, the
+//! - L1, first-order stage (`Form::FirstOrderCoupled`, `Form::FirstOrder`): at seeded states x of the box, the
 //!   stage's x' against the engine's x' (the system's `acc_from_engine`, from `qacc` after
 //!   `mj_forward`).
 //! - L1, second-order stage (`Form::SecondOrder`, x'' = f(x, x')): at seeded x, with x' taken

@@ -9,14 +9,15 @@
 //!
 //! A system whose state is first order (body rates x, no positions; `System::first_order_state`)
 //! has `y = x` and its own forms:
-//! - `Rates`: residuals r(t, x, x') = 0 linear in x' (a printed coupled first-order system).
-//! - `Rate`: x' = F(t, x) directly.
+//! - `FirstOrderCoupled`: residuals r(t, x, x') = 0 linear in x' (a printed coupled first-order
+//!   system).
+//! - `FirstOrder`: x' = F(t, x) directly.
 //! - `SecondOrder`: x'' = f(t, x, x'), the printed equations differentiated once more; the stage
 //!   integrates `[x, x']` from x'(0) given by its own printed rule (`rates0`), and is compared on x.
 //! - `Closed`: a printed closed-form solution x(t) from x(0); the harness differentiates it in t
 //!   (dual numbers) for L1.
 
-use crate::system::{Slot, MAX_DOF, MAX_X};
+use crate::system::{Slot, StageKind, MAX_DOF, MAX_X};
 use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual64, DualNum, HyperDual64};
 
@@ -37,7 +38,7 @@ pub type CoupledFn<P> = fn(p: &P, at: &At, qdd: &[f64], r: &mut [f64]);
 pub type StateFn<P> = fn(p: &P, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
 
 /// `r(t, x, x', u) = 0`, linear in x' (first-order state; one residual per component).
-pub type RatesFn<P> = fn(p: &P, t: f64, x: &[f64], dx: &[f64], u: &[f64], r: &mut [f64]);
+pub type FirstOrderCoupledFn<P> = fn(p: &P, t: f64, x: &[f64], dx: &[f64], u: &[f64], r: &mut [f64]);
 
 /// A printed closed-form solution x(t) of a first-order state, from its initial value x(0).
 ///
@@ -120,14 +121,28 @@ pub enum Form<P> {
     Explicit(ExplicitFn<P>),
     State(StateFn<P>),
     /// First-order state: residuals linear in x'.
-    Rates(RatesFn<P>),
+    FirstOrderCoupled(FirstOrderCoupledFn<P>),
     /// First-order state: x' directly.
-    Rate(StateFn<P>),
+    FirstOrder(StateFn<P>),
     /// First-order state: x'' = f(t, x, x', u) (written with `At { q: x, qd: x' }`), integrated
     /// from x'(0) = `rates0(x(0))`, the stage's own printed rule for the initial rates.
     SecondOrder { f: ExplicitFn<P>, rates0: StateFn<P> },
     /// First-order state: a closed-form solution.
     Closed(Box<dyn ClosedFormDyn<P>>),
+}
+
+impl<P> Form<P> {
+    /// The kind of a printed stage in this form: a first-order x' = F is the notes' state form,
+    /// and x'' = f of a first-order state their explicit one.
+    pub fn kind(&self) -> StageKind {
+        match self {
+            Form::Energy(_) => StageKind::Energy,
+            Form::Coupled(_) | Form::FirstOrderCoupled(_) => StageKind::Coupled,
+            Form::Explicit(_) | Form::SecondOrder { .. } => StageKind::Explicit,
+            Form::State(_) | Form::FirstOrder(_) => StageKind::State,
+            Form::Closed(_) => StageKind::ClosedForm,
+        }
+    }
 }
 
 impl<P: Send + Sync + 'static> Form<P> {
@@ -139,14 +154,16 @@ impl<P: Send + Sync + 'static> Form<P> {
     pub fn closed<C: ClosedForm<P>>(c: C) -> Self {
         Form::Closed(Box::new(Closed(c)))
     }
+    /// The form's name in `summary.json` (`rates`/`rate` are the first-order forms' names
+    /// there, kept for the schema).
     pub fn name(&self) -> &'static str {
         match self {
             Form::Energy(_) => "energy",
             Form::Coupled(_) => "coupled",
             Form::Explicit(_) => "explicit",
             Form::State(_) => "state",
-            Form::Rates(_) => "rates",
-            Form::Rate(_) => "rate",
+            Form::FirstOrderCoupled(_) => "rates",
+            Form::FirstOrder(_) => "rate",
             Form::SecondOrder { .. } => "second_order",
             Form::Closed(_) => "closed_form",
         }
@@ -175,11 +192,11 @@ impl<P: Send + Sync> StageFn for Bound<'_, P> {
     fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
         let n = self.n;
         match &self.form {
-            Form::Rates(f) => {
+            Form::FirstOrderCoupled(f) => {
                 solve_rates(*f, self.p, t, &y[..n], u, &mut dy[..n])?;
                 return finite(&dy[..n]);
             }
-            Form::Rate(f) => {
+            Form::FirstOrder(f) => {
                 f(self.p, t, &y[..n], u, &mut dy[..n]);
                 return finite(&dy[..n]);
             }
@@ -189,7 +206,7 @@ impl<P: Send + Sync> StageFn for Bound<'_, P> {
         let (q, qd) = y[..2 * n].split_at(n);
         let at = At { t, q, qd, u };
         match &self.form {
-            Form::Rates(_) | Form::Rate(_) | Form::Closed(_) => unreachable!("handled above"),
+            Form::FirstOrderCoupled(_) | Form::FirstOrder(_) | Form::Closed(_) => unreachable!("handled above"),
             Form::SecondOrder { f, .. } => {
                 dy[..n].copy_from_slice(qd);
                 f(self.p, &at, &mut dy[n..2 * n]);
@@ -262,7 +279,7 @@ fn finite(v: &[f64]) -> Result<(), EvalError> {
 }
 
 /// First-order residuals linear in x': `r(x') = A x' + r(0)`, solved as [`solve_coupled`] does.
-fn solve_rates<P>(f: RatesFn<P>, p: &P, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> Result<(), EvalError> {
+fn solve_rates<P>(f: FirstOrderCoupledFn<P>, p: &P, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> Result<(), EvalError> {
     let n = x.len();
     let mut r0 = [0.0; MAX_DOF];
     let mut rj = [0.0; MAX_DOF];
@@ -606,7 +623,7 @@ mod tests {
 
     #[test]
     fn first_order_residuals_are_solved_on_x_alone() {
-        let f = Form::Rates(rates).bind(&(), 2, &[]);
+        let f = Form::FirstOrderCoupled(rates).bind(&(), 2, &[]);
         let mut dx = [0.0; 2];
         f.eval(0.0, &[1.0, 0.5], &[], &mut dx).unwrap();
         // x0' = -1, x1' = (x0' + x0)/3 = 0

@@ -27,7 +27,10 @@ pub mod traj;
 
 pub use forms::{At, ClosedForm, Energy, Form};
 pub use num_dual::DualNum;
-pub use system::{Coord, DynSystem, Input, Invariant, JointKind, Slot, Stage, StageKind, System, Var};
+pub use system::{Coord, DynSystem, EngineJoint, Input, Invariant, JointKind, Layout, Slot, Stage, StageKind, System, Var};
+pub use events::{EventAction, EventSpec};
+pub use engine::{edit, EngineMap};
+pub use report::{Level, Summary, Verdict};
 
 use config::SystemConfig;
 use report::{InputError, ResultRow, RunInfo, Summary};

@@ -113,6 +113,9 @@ pub enum StageKind {
 }
 
 /// A printed stage of a derivation: its name (`newton.coupled`), kind, seed lines and dynamics.
+///
+/// Declared in one line with [`Stage::printed`], [`Stage::code`] or [`Stage::project`]; the
+/// kind of a printed stage follows from its form.
 pub struct Stage<P> {
     pub name: &'static str,
     pub kind: StageKind,
@@ -123,61 +126,138 @@ pub struct Stage<P> {
     pub form: Form<P>,
 }
 
-/// A system, written once per course problem in `xval-systems`, typed by its parameters.
-pub trait System: Send + Sync + 'static {
-    type Params: DeserializeOwned + Send + Sync + 'static;
-    /// The id, which is also the module name and the MJCF/TOML file stem.
-    fn id(&self) -> &'static str;
-    fn title(&self) -> &'static str;
+impl<P> Stage<P> {
+    /// A stage the notes print as equations; its kind is the form's ([`Form::kind`]).
+    pub fn printed(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
+        Stage { name, kind: form.kind(), seed_lines, note, form }
+    }
+    /// The notes' Matlab/Mathematica right-hand side, transcribed.
+    pub fn code(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
+        Stage { name, kind: StageKind::Code, seed_lines, note, form }
+    }
+    /// The suite's own derivation (its module doc says how it was derived).
+    pub fn project(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
+        Stage { name, kind: StageKind::Project, seed_lines, note, form }
+    }
+    /// A printed stage whose printed kind differs from its form's: equations the notes print
+    /// coupled but that the transcription solves in the order printed (`Form::FirstOrder`).
+    pub fn as_kind(mut self, kind: StageKind) -> Self {
+        self.kind = kind;
+        self
+    }
+}
+
+/// What a system's state is and how it meets the engine: static data, declared once.
+///
+/// A system's state is either `[q, q']` over its coordinates ([`Layout::coords`]) or a
+/// first-order state x of its own components ([`Layout::first_order`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Layout {
     /// The notes' generalized coordinates, in the harness's order.
-    fn coords(&self) -> &'static [Coord];
+    pub coords: &'static [Coord],
     /// The notes' first-order state vector, as slots of `[q, q']`.
-    fn state_order(&self) -> &'static [Slot];
-    fn inputs(&self) -> &'static [Input] {
-        &[]
-    }
-    /// Checks a parameter set for values that would make a stage singular or the model unphysical.
-    fn check_params(&self, _p: &Self::Params) -> Result<(), String> {
-        Ok(())
-    }
-    /// Writes a parameter set into the compiled model (masses, stiffnesses, lengths, gravity).
-    fn configure_model(&self, p: &Self::Params, model: &mut Model) -> Result<(), HarnessError>;
-    /// A stop event checked after every step on both sides (the notes' own run termination).
-    /// For a first-order system `q` is empty and `qd` is x.
-    fn stop_event(&self, _p: &Self::Params, _q: &[f64], _qd: &[f64]) -> Option<&'static str> {
-        None
-    }
-    /// Located events (see [`crate::events`]): each happens where its `event_value` crosses
-    /// zero from below, found to within the step on both sides.
-    fn events(&self) -> &'static [EventSpec] {
-        &[]
-    }
-    /// g of located event `i` at the notes' state (negative before the event).
-    fn event_value(&self, _p: &Self::Params, _i: usize, _q: &[f64], _qd: &[f64]) -> f64 {
-        f64::NAN
-    }
-    /// The stages in derivation order.
-    fn stages(&self) -> Vec<Stage<Self::Params>>;
+    pub state_order: &'static [Slot],
     /// The notes' state when it is first order (body rates, no positions): its components in
     /// order. A system that declares one has no `coords` and no `state_order`; its MJCF joints
     /// are all `extra_joints`, its `to_engine`/`from_engine` write and read x itself (`y` is x),
     /// and its `acc_from_engine` gives x' from `qacc` (the slice it fills has x's length).
     /// Its runs give `x0`, its sampling box `x`; its stages are first-order forms
-    /// (`Form::Rates`, `Form::Rate`), second-order ones (`Form::SecondOrder`) or closed forms.
-    fn first_order_state(&self) -> &'static [Var] {
-        &[]
-    }
+    /// (`Form::FirstOrderCoupled`, `Form::FirstOrder`), second-order ones (`Form::SecondOrder`)
+    /// or closed forms.
+    pub first_order: &'static [Var],
+    pub inputs: &'static [Input],
+    /// MJCF joints beyond the coordinates' own (see [`EngineJoint`]).
+    pub extra_joints: &'static [EngineJoint],
+    /// Names of quantities watched along both sides' runs whose sign matters (a unilateral
+    /// contact's normal force): the times each changes sign are reported; they decide no verdict.
+    pub monitors: &'static [&'static str],
     /// Conserved quantities L4 checks on conservative runs (see [`Invariant`]).
-    fn invariants(&self) -> &'static [Invariant] {
-        &[]
+    pub invariants: &'static [Invariant],
+    /// Located events (see [`crate::events`]): each happens where its `event_value` crosses
+    /// zero from below, found to within the step on both sides.
+    pub events: &'static [EventSpec],
+    /// Names of the raw engine readings a system's quantity comparisons use (see
+    /// [`crate::quantities`]): recorded at every output point of the run's own engine
+    /// trajectory.
+    pub quantity_channels: &'static [&'static str],
+}
+
+impl Layout {
+    const EMPTY: Layout = Layout {
+        coords: &[],
+        state_order: &[],
+        first_order: &[],
+        inputs: &[],
+        extra_joints: &[],
+        monitors: &[],
+        invariants: &[],
+        events: &[],
+        quantity_channels: &[],
+    };
+    /// State `[q, q']` over `coords`; the notes' state vector is `state_order`.
+    pub const fn coords(coords: &'static [Coord], state_order: &'static [Slot]) -> Layout {
+        Layout { coords, state_order, ..Layout::EMPTY }
+    }
+    /// A first-order state x of the components `vars`.
+    pub const fn first_order(vars: &'static [Var]) -> Layout {
+        Layout { first_order: vars, ..Layout::EMPTY }
+    }
+    pub const fn inputs(self, inputs: &'static [Input]) -> Layout {
+        Layout { inputs, ..self }
+    }
+    pub const fn extra_joints(self, extra_joints: &'static [EngineJoint]) -> Layout {
+        Layout { extra_joints, ..self }
+    }
+    pub const fn monitors(self, monitors: &'static [&'static str]) -> Layout {
+        Layout { monitors, ..self }
+    }
+    pub const fn invariants(self, invariants: &'static [Invariant]) -> Layout {
+        Layout { invariants, ..self }
+    }
+    pub const fn events(self, events: &'static [EventSpec]) -> Layout {
+        Layout { events, ..self }
+    }
+    pub const fn quantity_channels(self, quantity_channels: &'static [&'static str]) -> Layout {
+        Layout { quantity_channels, ..self }
+    }
+}
+
+/// A system, written once per course problem in `xval-systems`, typed by its parameters.
+///
+/// It says what it is in constants (id, title, layout, the parameters that must be positive)
+/// and its stages, one line each; the engine-side hooks below have defaults that fit a system
+/// whose coordinates are its MJCF joints.
+pub trait System: Send + Sync + 'static {
+    type Params: DeserializeOwned + Send + Sync + 'static;
+    /// The id, which is also the module name and the MJCF/TOML file stem.
+    const ID: &'static str;
+    const TITLE: &'static str;
+    /// The state and its map onto the engine (see [`Layout`]).
+    const LAYOUT: Layout;
+    /// Parameters (by their TOML names) that must be positive; the harness checks them, and
+    /// that every number of a parameter set is finite, before [`System::check_params`].
+    const POSITIVE: &'static [&'static str] = &[];
+    /// Checks a parameter set for what the common checks do not cover (a ratio, a triangle
+    /// inequality): values that would make a stage singular or the model unphysical.
+    fn check_params(&self, _p: &Self::Params) -> Result<(), String> {
+        Ok(())
+    }
+    /// Writes a parameter set into the compiled model (masses, stiffnesses, lengths, gravity).
+    fn configure_model(&self, p: &Self::Params, model: &mut Model) -> Result<(), HarnessError>;
+    /// The stages in derivation order.
+    fn stages(&self) -> Vec<Stage<Self::Params>>;
+    /// A stop event checked after every step on both sides (the notes' own run termination).
+    /// For a first-order system `q` is empty and `qd` is x.
+    fn stop_event(&self, _p: &Self::Params, _q: &[f64], _qd: &[f64]) -> Option<&'static str> {
+        None
+    }
+    /// g of located event `i` at the notes' state (negative before the event).
+    fn event_value(&self, _p: &Self::Params, _i: usize, _q: &[f64], _qd: &[f64]) -> f64 {
+        f64::NAN
     }
     /// The invariants' values at an engine state after `mj_forward` (flat, in declared order).
     /// Must not call MuJoCo functions that can fail.
     fn invariant_values(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
-    /// MJCF joints beyond the coordinates' own (see [`EngineJoint`]).
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &[]
-    }
     /// Writes the notes' state `[q, q']` into `qpos`/`qvel`. By default each coordinate goes to
     /// its joint; a system with extra joints sets them consistently with its constraints, at
     /// position and velocity level.
@@ -198,11 +278,6 @@ pub trait System: Send + Sync + 'static {
     fn violation(&self, _p: &Self::Params, _map: &EngineMap, _qpos: &[f64], _qvel: &[f64]) -> Option<f64> {
         None
     }
-    /// Names of quantities watched along both sides' runs whose sign matters (a unilateral
-    /// contact's normal force): the times each changes sign are reported; they decide no verdict.
-    fn monitors(&self) -> &'static [&'static str] {
-        &[]
-    }
     /// The monitors on the hand side, from the notes' state and a stage's accelerations q''.
     fn monitor_hand(&self, _p: &Self::Params, _y: &[f64], _qdd: &[f64], _out: &mut [f64]) {}
     /// The monitors on the engine side, read after `mj_forward` at a recorded state (sensors,
@@ -221,15 +296,11 @@ pub trait System: Send + Sync + 'static {
     /// so it must not allocate, and must not call MuJoCo functions that can fail; a panic is
     /// caught and fails the step.
     fn passive(&self, _p: &Self::Params, _map: &EngineMap, _hook: &mujoco::Hook<'_>, _qfrc: &mut [f64]) {}
-    /// Eigenvalues the notes print (L5): name and value (re, im) for this parameter set.
+    /// Eigenvalues the notes print for this parameter set, each with its seed lines in its
+    /// name: judged by the printed-results check against the engine's linearisation (runs
+    /// with a `linearise` section), never as part of a stage.
     fn printed_eigenvalues(&self, _p: &Self::Params) -> Vec<(&'static str, [f64; 2])> {
         vec![]
-    }
-    /// Names of the raw engine readings a system's quantity comparisons use (see
-    /// [`crate::quantities`]): recorded at every output point of the run's own engine
-    /// trajectory.
-    fn quantity_channels(&self) -> &'static [&'static str] {
-        &[]
     }
     /// The raw readings after `mj_forward` at a state of the engine's run (sensors, energies,
     /// `mj_fullM`, `mj_jac`, `qfrc_bias`). Must not call MuJoCo functions that can fail.
@@ -255,20 +326,41 @@ pub struct BoundStage<'a> {
 pub trait DynSystem: Send + Sync {
     fn id(&self) -> &'static str;
     fn title(&self) -> &'static str;
-    fn coords(&self) -> &'static [Coord];
-    fn state_order(&self) -> &'static [Slot];
-    fn inputs(&self) -> &'static [Input];
-    fn extra_joints(&self) -> &'static [EngineJoint];
-    fn monitors(&self) -> &'static [&'static str];
-    fn first_order_state(&self) -> &'static [Var];
-    fn invariants(&self) -> &'static [Invariant];
-    fn events(&self) -> &'static [EventSpec];
+    fn layout(&self) -> &'static Layout;
     fn stage_names(&self) -> Vec<&'static str>;
     /// The names of the system's quantity stages (none for most systems).
     fn quantity_names(&self) -> Vec<&'static str>;
-    fn quantity_channels(&self) -> &'static [&'static str];
+    /// The parameters the common checks require positive.
+    fn positive(&self) -> &'static [&'static str];
     /// Parses and checks one parameter set, returning a handle the other calls take.
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
+    fn coords(&self) -> &'static [Coord] {
+        self.layout().coords
+    }
+    fn state_order(&self) -> &'static [Slot] {
+        self.layout().state_order
+    }
+    fn first_order_state(&self) -> &'static [Var] {
+        self.layout().first_order
+    }
+    fn inputs(&self) -> &'static [Input] {
+        self.layout().inputs
+    }
+    fn extra_joints(&self) -> &'static [EngineJoint] {
+        self.layout().extra_joints
+    }
+    fn monitors(&self) -> &'static [&'static str] {
+        self.layout().monitors
+    }
+    fn invariants(&self) -> &'static [Invariant] {
+        self.layout().invariants
+    }
+    fn events(&self) -> &'static [EventSpec] {
+        self.layout().events
+    }
+    fn quantity_channels(&self) -> &'static [&'static str] {
+        self.layout().quantity_channels
+    }
 }
 
 /// A system with one parameter set bound.
@@ -345,8 +437,8 @@ impl<S: System> BoundParams for Bound<'_, S> {
     }
     fn stages(&self) -> Vec<BoundStage<'_>> {
         // A first-order state of n components is bound as n "coordinates" of its own forms.
-        let n = self.sys.coords().len().max(self.sys.first_order_state().len());
-        let order = self.sys.state_order();
+        let n = S::LAYOUT.coords.len().max(S::LAYOUT.first_order.len());
+        let order = S::LAYOUT.state_order;
         self.sys
             .stages()
             .into_iter()
@@ -364,34 +456,13 @@ impl<S: System> BoundParams for Bound<'_, S> {
 
 impl<S: System> DynSystem for S {
     fn id(&self) -> &'static str {
-        System::id(self)
+        S::ID
     }
     fn title(&self) -> &'static str {
-        System::title(self)
+        S::TITLE
     }
-    fn coords(&self) -> &'static [Coord] {
-        System::coords(self)
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        System::state_order(self)
-    }
-    fn inputs(&self) -> &'static [Input] {
-        System::inputs(self)
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        System::extra_joints(self)
-    }
-    fn monitors(&self) -> &'static [&'static str] {
-        System::monitors(self)
-    }
-    fn first_order_state(&self) -> &'static [Var] {
-        System::first_order_state(self)
-    }
-    fn invariants(&self) -> &'static [Invariant] {
-        System::invariants(self)
-    }
-    fn events(&self) -> &'static [EventSpec] {
-        System::events(self)
+    fn layout(&self) -> &'static Layout {
+        const { &S::LAYOUT }
     }
     fn stage_names(&self) -> Vec<&'static str> {
         System::stages(self).iter().map(|s| s.name).collect()
@@ -399,18 +470,50 @@ impl<S: System> DynSystem for S {
     fn quantity_names(&self) -> Vec<&'static str> {
         System::quantities(self).iter().map(|q| q.name).collect()
     }
-    fn quantity_channels(&self) -> &'static [&'static str] {
-        System::quantity_channels(self)
+    fn positive(&self) -> &'static [&'static str] {
+        S::POSITIVE
     }
     fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String> {
         let p: S::Params = table
             .clone()
             .try_into()
             .map_err(|e| format!("parameter set `{set}`: {}", one_line(&e.to_string())))?;
+        common_checks(table, S::POSITIVE).map_err(|e| format!("parameter set `{set}`: {e}"))?;
         self.check_params(&p)
             .map_err(|e| format!("parameter set `{set}`: {e}"))?;
         Ok(Box::new(Bound { sys: self, p }))
     }
+}
+
+/// The checks every system declares rather than writes: every number of the set is finite
+/// (a parameter is a physical value; inf or NaN is never one), and each of `positive` is > 0.
+fn common_checks(table: &ParamTable, positive: &[&str]) -> Result<(), String> {
+    fn numbers(prefix: String, v: &toml::Value, out: &mut Vec<(String, f64)>) {
+        match v {
+            toml::Value::Float(f) => out.push((prefix, *f)),
+            toml::Value::Array(a) => a.iter().enumerate().for_each(|(i, x)| numbers(format!("{prefix}[{i}]"), x, out)),
+            toml::Value::Table(t) => t.iter().for_each(|(k, x)| numbers(format!("{prefix}.{k}"), x, out)),
+            _ => {}
+        }
+    }
+    let mut all = vec![];
+    for (k, v) in table {
+        numbers(k.clone(), v, &mut all);
+    }
+    if let Some((name, v)) = all.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(format!("{name} must be finite, got {v}"));
+    }
+    for name in positive {
+        let v = match table.get(*name) {
+            Some(toml::Value::Float(f)) => *f,
+            Some(toml::Value::Integer(i)) => *i as f64,
+            _ => continue,
+        };
+        if !(v > 0.0) {
+            return Err(format!("{name} must be positive, got {v}"));
+        }
+    }
+    Ok(())
 }
 
 /// A deserializer's message on one line (toml ends it with a newline and puts "in `m`" on its own).

@@ -29,7 +29,7 @@
 
 use serde::Deserialize;
 use xval::engine::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct FinP1;
 pub static SYSTEM: FinP1 = FinP1;
@@ -57,33 +57,11 @@ static INPUTS: [Input; 1] = [Input { name: "F", actuator: "F" }];
 
 impl System for FinP1 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "fin_p1_slider_pendulum_chord_spring"
-    }
-    fn title(&self) -> &'static str {
-        "Sliding block with a pendulum and a chord spring (final problems 1 and 2)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        // m L and M + m sin^2 th >= M divide the printed stages; L/delta needs L > 0.
-        for (name, v) in [("M", p.M), ("m", p.m), ("L", p.L)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        if !p.k.is_finite() {
-            return Err(format!("k must be finite, got {}", p.k));
-        }
-        Ok(())
-    }
+    const ID: &'static str = "fin_p1_slider_pendulum_chord_spring";
+    const TITLE: &'static str = "Sliding block with a pendulum and a chord spring (final problems 1 and 2)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS);
+    // m L and M + m sin^2 th >= M divide the printed stages; L/delta needs L > 0.
+    const POSITIVE: &'static [&'static str] = &["M", "m", "L"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         edit::body_mass(m, "block", p.M)?;
         edit::body_mass(m, "pendulum", p.m)?;
@@ -92,167 +70,29 @@ impl System for FinP1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "newton.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "884-887, 1055-1118 (1-5), 1124-1183",
-                note: "the balances (1)-(3) with alpha from (4), (5) and delta = 2 L sin(th/2); T solved from (1)",
-                form: Form::Coupled(newton_coupled),
-            },
-            Stage {
-                name: "newton.coupled_a",
-                kind: StageKind::Coupled,
-                seed_lines: "1139-1145 (1A), 1164-1170 (2A), 1185 (3A), 1192-1214, 1236-1240",
-                note: "(1A)-(3A) without alpha; T = 1192-1198 put into (3A) as printed at 1202-1214",
-                form: Form::Coupled(newton_coupled_a),
-            },
-            Stage {
-                name: "newton.eliminated.expanded",
-                kind: StageKind::Coupled,
-                seed_lines: "1216, 1241",
-                note: "the x equation with T eliminated, expanded (1216); m L th'' from (2A) (1241)",
-                form: Form::Coupled(newton_eliminated_expanded),
-            },
-            Stage {
-                name: "newton.eliminated.collected",
-                kind: StageKind::Coupled,
-                seed_lines: "1218, 1243-1246",
-                note: "the x equation with x'' terms moved right (1218); th'' = (...)/(m L) (1243-1246)",
-                form: Form::Coupled(newton_eliminated_collected),
-            },
-            Stage {
-                name: "newton.eliminated.final",
-                kind: StageKind::Coupled,
-                seed_lines: "1220-1224, 1249-1259 (7)",
-                note: "x'' (M + m sin^2 th) = ... (1220-1224) with th'' = -(k/m) sin th - (x''/L) cos th (7)",
-                form: Form::Coupled(newton_eliminated_final),
-            },
-            Stage {
-                name: "newton.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "1228-1232 (6), 1249-1259 (7), 1270-1285 (B 1, 2)",
-                note: "x'' from (6), then th'' from (7) (restated as part B's (1), (2))",
-                form: Form::Explicit(newton_explicit),
-            },
-            Stage {
-                name: "newton.explicit.decoupled",
-                kind: StageKind::Explicit,
-                seed_lines: "1270-1274 (B 1), 1289-1303",
-                note: "part B: x'' from (1) and th'' with (1) substituted into (2)",
-                form: Form::Explicit(newton_explicit_decoupled),
-            },
-            Stage {
-                name: "newton.state",
-                kind: StageKind::State,
-                seed_lines: "1304-1374",
-                note: "the first-order form in x1..x4 (in the original symbols 1327-1348 and the state variables 1349-1374)",
-                form: Form::State(newton_state),
-            },
-            Stage {
-                name: "lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "1411-1426, 1444-1450, 1579-1580, 1714-1723",
-                note: "T from the velocity diagram, V = 1/2 k delta^2 with delta = 2 L sin(th/2), Qx = F, Qth = 0",
-                form: Form::energy(LagrangeEnergy),
-            },
-            Stage {
-                name: "lagrange.energy.expanded",
-                kind: StageKind::Energy,
-                seed_lines: "1428-1440, 1452-1469, 1473-1491",
-                note: "the expanded Lagrangian Lag = 1/2 m (L^2 th'^2 + x'^2 + 2 L th' x' cos th) + 1/2 M x'^2 - 2 k L^2 sin^2(th/2)",
-                form: Form::energy(LagrangeEnergyExpanded),
-            },
-            Stage {
-                name: "lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "1496-1615, 1697-1762",
-                note: "Lagrange's equations assembled from the printed partial derivatives (1595-1615, 1757-1762)",
-                form: Form::Coupled(lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.coupled.expanded",
-                kind: StageKind::Coupled,
-                seed_lines: "1617-1626, 1766",
-                note: "the th equation expanded (1617-1626); x'' (m + M) = ... (1766)",
-                form: Form::Coupled(lagrange_coupled_expanded),
-            },
-            Stage {
-                name: "lagrange.coupled.reduced",
-                kind: StageKind::Coupled,
-                seed_lines: "1628-1637, 1768-1772 (2)",
-                note: "the th equation with the x' th' terms cancelled (1628-1637); x'' = (...)/(m + M) (2)",
-                form: Form::Coupled(lagrange_coupled_reduced),
-            },
-            Stage {
-                name: "lagrange.coupled.solved",
-                kind: StageKind::Coupled,
-                seed_lines: "1640-1651, 1768-1772 (2)",
-                note: "th'' = -m L x'' cos th/(m L^2) - 2 k L^2 sin(th/2) cos(th/2)/(m L^2) (1640-1651) with (2)",
-                form: Form::Coupled(lagrange_coupled_solved),
-            },
-            Stage {
-                name: "lagrange.coupled.grouped",
-                kind: StageKind::Coupled,
-                seed_lines: "1653-1675, 1768-1772 (2)",
-                note: "th'' = -((x''/L) cos th + (k/m) 2 sin(th/2) cos(th/2)) (1653-1675) with (2)",
-                form: Form::Coupled(lagrange_coupled_grouped),
-            },
-            Stage {
-                name: "lagrange.coupled.final",
-                kind: StageKind::Coupled,
-                seed_lines: "1676-1691 (1), 1768-1772 (2)",
-                note: "\"the equations of motion as given above in Eqs. (1,2)\": (1) th'' = -(x''/L) cos th - (k/m) sin th, (2)",
-                form: Form::Coupled(lagrange_coupled_final),
-            },
-            Stage {
-                name: "lagrange.x_subst.bracket",
-                kind: StageKind::Coupled,
-                seed_lines: "1777-1796, 1682-1691 (1)",
-                note: "(1) substituted into the right side of (2), th'' still bracketed (1777-1796)",
-                form: Form::Coupled(lagrange_x_subst_bracket),
-            },
-            Stage {
-                name: "lagrange.x_subst.expanded",
-                kind: StageKind::Coupled,
-                seed_lines: "1800-1803, 1682-1691 (1)",
-                note: "x'' = (F + m L th'^2 sin th + m x'' cos^2 th + L k sin th cos th)/(m + M) (1800-1803)",
-                form: Form::Coupled(lagrange_x_subst_expanded),
-            },
-            Stage {
-                name: "lagrange.x_subst.collected",
-                kind: StageKind::Coupled,
-                seed_lines: "1805, 1682-1691 (1)",
-                note: "x'' (m + M) - m x'' cos^2 th = F + m L th'^2 sin th + L k sin th cos th (1805)",
-                form: Form::Coupled(lagrange_x_subst_collected),
-            },
-            Stage {
-                name: "lagrange.x_subst.factored",
-                kind: StageKind::Coupled,
-                seed_lines: "1807-1812, 1682-1691 (1)",
-                note: "x'' (m + M - m cos^2 th) = F + m L th'^2 sin th + L k sin th cos th (1807-1812)",
-                form: Form::Coupled(lagrange_x_subst_factored),
-            },
-            Stage {
-                name: "lagrange.explicit.cos2",
-                kind: StageKind::Explicit,
-                seed_lines: "1814-1817, 1682-1691 (1)",
-                note: "x'' = (...)/(m + M - m cos^2 th) (1814-1817), then th'' from (1)",
-                form: Form::Explicit(lagrange_explicit_cos2),
-            },
-            Stage {
-                name: "lagrange.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "1819-1838 (3), 1682-1691 (1)",
-                note: "\"Eqs. (1,3) above are the equations of motion\": x'' from (3), then th'' from (1)",
-                form: Form::Explicit(lagrange_explicit),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "880-939, 964-973, 1010-1047 (geometry and figure labels)",
-                note: "the suite's own Lagrangian from the Cartesian positions of block, bob and anchor",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("newton.coupled", "884-887, 1055-1118 (1-5), 1124-1183", "the balances (1)-(3) with alpha from (4), (5) and delta = 2 L sin(th/2); T solved from (1)", Form::Coupled(newton_coupled)),
+            Stage::printed("newton.coupled_a", "1139-1145 (1A), 1164-1170 (2A), 1185 (3A), 1192-1214, 1236-1240", "(1A)-(3A) without alpha; T = 1192-1198 put into (3A) as printed at 1202-1214", Form::Coupled(newton_coupled_a)),
+            Stage::printed("newton.eliminated.expanded", "1216, 1241", "the x equation with T eliminated, expanded (1216); m L th'' from (2A) (1241)", Form::Coupled(newton_eliminated_expanded)),
+            Stage::printed("newton.eliminated.collected", "1218, 1243-1246", "the x equation with x'' terms moved right (1218); th'' = (...)/(m L) (1243-1246)", Form::Coupled(newton_eliminated_collected)),
+            Stage::printed("newton.eliminated.final", "1220-1224, 1249-1259 (7)", "x'' (M + m sin^2 th) = ... (1220-1224) with th'' = -(k/m) sin th - (x''/L) cos th (7)", Form::Coupled(newton_eliminated_final)),
+            Stage::printed("newton.explicit", "1228-1232 (6), 1249-1259 (7), 1270-1285 (B 1, 2)", "x'' from (6), then th'' from (7) (restated as part B's (1), (2))", Form::Explicit(newton_explicit)),
+            Stage::printed("newton.explicit.decoupled", "1270-1274 (B 1), 1289-1303", "part B: x'' from (1) and th'' with (1) substituted into (2)", Form::Explicit(newton_explicit_decoupled)),
+            Stage::printed("newton.state", "1304-1374", "the first-order form in x1..x4 (in the original symbols 1327-1348 and the state variables 1349-1374)", Form::State(newton_state)),
+            Stage::printed("lagrange.energy", "1411-1426, 1444-1450, 1579-1580, 1714-1723", "T from the velocity diagram, V = 1/2 k delta^2 with delta = 2 L sin(th/2), Qx = F, Qth = 0", Form::energy(LagrangeEnergy)),
+            Stage::printed("lagrange.energy.expanded", "1428-1440, 1452-1469, 1473-1491", "the expanded Lagrangian Lag = 1/2 m (L^2 th'^2 + x'^2 + 2 L th' x' cos th) + 1/2 M x'^2 - 2 k L^2 sin^2(th/2)", Form::energy(LagrangeEnergyExpanded)),
+            Stage::printed("lagrange.coupled", "1496-1615, 1697-1762", "Lagrange's equations assembled from the printed partial derivatives (1595-1615, 1757-1762)", Form::Coupled(lagrange_coupled)),
+            Stage::printed("lagrange.coupled.expanded", "1617-1626, 1766", "the th equation expanded (1617-1626); x'' (m + M) = ... (1766)", Form::Coupled(lagrange_coupled_expanded)),
+            Stage::printed("lagrange.coupled.reduced", "1628-1637, 1768-1772 (2)", "the th equation with the x' th' terms cancelled (1628-1637); x'' = (...)/(m + M) (2)", Form::Coupled(lagrange_coupled_reduced)),
+            Stage::printed("lagrange.coupled.solved", "1640-1651, 1768-1772 (2)", "th'' = -m L x'' cos th/(m L^2) - 2 k L^2 sin(th/2) cos(th/2)/(m L^2) (1640-1651) with (2)", Form::Coupled(lagrange_coupled_solved)),
+            Stage::printed("lagrange.coupled.grouped", "1653-1675, 1768-1772 (2)", "th'' = -((x''/L) cos th + (k/m) 2 sin(th/2) cos(th/2)) (1653-1675) with (2)", Form::Coupled(lagrange_coupled_grouped)),
+            Stage::printed("lagrange.coupled.final", "1676-1691 (1), 1768-1772 (2)", "\"the equations of motion as given above in Eqs. (1,2)\": (1) th'' = -(x''/L) cos th - (k/m) sin th, (2)", Form::Coupled(lagrange_coupled_final)),
+            Stage::printed("lagrange.x_subst.bracket", "1777-1796, 1682-1691 (1)", "(1) substituted into the right side of (2), th'' still bracketed (1777-1796)", Form::Coupled(lagrange_x_subst_bracket)),
+            Stage::printed("lagrange.x_subst.expanded", "1800-1803, 1682-1691 (1)", "x'' = (F + m L th'^2 sin th + m x'' cos^2 th + L k sin th cos th)/(m + M) (1800-1803)", Form::Coupled(lagrange_x_subst_expanded)),
+            Stage::printed("lagrange.x_subst.collected", "1805, 1682-1691 (1)", "x'' (m + M) - m x'' cos^2 th = F + m L th'^2 sin th + L k sin th cos th (1805)", Form::Coupled(lagrange_x_subst_collected)),
+            Stage::printed("lagrange.x_subst.factored", "1807-1812, 1682-1691 (1)", "x'' (m + M - m cos^2 th) = F + m L th'^2 sin th + L k sin th cos th (1807-1812)", Form::Coupled(lagrange_x_subst_factored)),
+            Stage::printed("lagrange.explicit.cos2", "1814-1817, 1682-1691 (1)", "x'' = (...)/(m + M - m cos^2 th) (1814-1817), then th'' from (1)", Form::Explicit(lagrange_explicit_cos2)),
+            Stage::printed("lagrange.explicit", "1819-1838 (3), 1682-1691 (1)", "\"Eqs. (1,3) above are the equations of motion\": x'' from (3), then th'' from (1)", Form::Explicit(lagrange_explicit)),
+            Stage::project("project", "880-939, 964-973, 1010-1047 (geometry and figure labels)", "the suite's own Lagrangian from the Cartesian positions of block, bob and anchor", Form::energy(ProjectEnergy)),
         ]
     }
 }

@@ -49,7 +49,7 @@
 use serde::Deserialize;
 use xval::engine::{edit, EngineMap};
 use xval::system::EngineJoint;
-use xval::{DualNum, Form, HarnessError, JointKind, Stage, StageKind, System, Var};
+use xval::{DualNum, Form, HarnessError, JointKind, Layout, Stage, StageKind, System, Var};
 
 pub struct ShoppingCartReverse;
 pub static SYSTEM: ShoppingCartReverse = ShoppingCartReverse;
@@ -107,30 +107,11 @@ fn body_velocity(map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> (f64, f64, f64,
 
 impl System for ShoppingCartReverse {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "fin_p3_shopping_cart_reverse"
-    }
-    fn title(&self) -> &'static str {
-        "Shopping cart pushed backward: yaw dynamics with a no-side-slip rear axle"
-    }
-    fn coords(&self) -> &'static [xval::Coord] {
-        &[]
-    }
-    fn state_order(&self) -> &'static [xval::Slot] {
-        &[]
-    }
-    fn first_order_state(&self) -> &'static [Var] {
-        &STATE
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &JOINTS
-    }
+    const ID: &'static str = "fin_p3_shopping_cart_reverse";
+    const TITLE: &'static str = "Shopping cart pushed backward: yaw dynamics with a no-side-slip rear axle";
+    const LAYOUT: Layout = Layout::first_order(&STATE).extra_joints(&JOINTS);
+    const POSITIVE: &'static [&'static str] = &["m", "I1", "I2", "I3", "b", "c", "kv"];
     fn check_params(&self, p: &Params) -> Result<(), String> {
-        for (name, v) in [("m", p.m), ("I1", p.i1), ("I2", p.i2), ("I3", p.i3), ("b", p.b), ("c", p.c), ("kv", p.kv)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
         if !(p.u0.is_finite() && p.u0 != 0.0 && p.psi0.is_finite()) {
             return Err(format!("U0 must be finite and nonzero and psi0 finite, got U0 = {}, psi0 = {}", p.u0, p.psi0));
         }
@@ -187,48 +168,12 @@ impl System for ShoppingCartReverse {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "coupled.1_2_4",
-                kind: StageKind::Coupled,
-                seed_lines: "2004-2011 (1), 2189-2191 (2), 2226-2229 (4)",
-                note: "Yr = m(V' + r U0), b Yr = I3 r', V = -b r: solved as a linear system in V', r', Yr",
-                form: Form::Rate(coupled_1_2_4),
-            },
-            Stage {
-                name: "coupled.3_4",
-                kind: StageKind::Coupled,
-                seed_lines: "2193-2200 (3), 2228-2229 (4)",
-                note: "b m (V' + r U0) = I3 r' with V' = -b r' from (4)",
-                form: Form::Rates(coupled_3_4),
-            },
-            Stage {
-                name: "eom.2232",
-                kind: StageKind::Coupled,
-                seed_lines: "2232",
-                note: "b m (-b r' + r U0) = I3 r'",
-                form: Form::Rates(eom_2232),
-            },
-            Stage {
-                name: "eom.2234",
-                kind: StageKind::Coupled,
-                seed_lines: "2234",
-                note: "-m b^2 r' + r b m U0 = I3 r'",
-                form: Form::Rates(eom_2234),
-            },
-            Stage {
-                name: "eom.5",
-                kind: StageKind::Coupled,
-                seed_lines: "2236-2242 (5)",
-                note: "r' (I3 + m b^2) - (b m U0) r = 0",
-                form: Form::Rates(eom_5),
-            },
-            Stage {
-                name: "characteristic.closed_form",
-                kind: StageKind::ClosedForm,
-                seed_lines: "2244 (r = r̄ e^(st)), 2264-2269 (s)",
-                note: "r = r(0) e^(s t) with the printed s = b m U0/(I3 + m b^2)",
-                form: Form::closed(Characteristic),
-            },
+            Stage::printed("coupled.1_2_4", "2004-2011 (1), 2189-2191 (2), 2226-2229 (4)", "Yr = m(V' + r U0), b Yr = I3 r', V = -b r: solved as a linear system in V', r', Yr", Form::FirstOrder(coupled_1_2_4)).as_kind(StageKind::Coupled),
+            Stage::printed("coupled.3_4", "2193-2200 (3), 2228-2229 (4)", "b m (V' + r U0) = I3 r' with V' = -b r' from (4)", Form::FirstOrderCoupled(coupled_3_4)),
+            Stage::printed("eom.2232", "2232", "b m (-b r' + r U0) = I3 r'", Form::FirstOrderCoupled(eom_2232)),
+            Stage::printed("eom.2234", "2234", "-m b^2 r' + r b m U0 = I3 r'", Form::FirstOrderCoupled(eom_2234)),
+            Stage::printed("eom.5", "2236-2242 (5)", "r' (I3 + m b^2) - (b m U0) r = 0", Form::FirstOrderCoupled(eom_5)),
+            Stage::printed("characteristic.closed_form", "2244 (r = r̄ e^(st)), 2264-2269 (s)", "r = r(0) e^(s t) with the printed s = b m U0/(I3 + m b^2)", Form::closed(Characteristic)),
         ]
     }
 }

@@ -98,7 +98,7 @@ use std::sync::OnceLock;
 use xval::engine::EngineMap;
 use xval::quantities::{Comparison, QuantityStage, Window};
 use xval::system::EngineJoint;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, StageKind, System};
 
 pub struct FinP4;
 pub static SYSTEM: FinP4 = FinP4;
@@ -230,37 +230,10 @@ fn rolling_from_engine(p: &Params, m: &mujoco::Model) -> Result<Rolling, Harness
 
 impl System for FinP4 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "fin_p4_disk_rolling_around_post"
-    }
-    fn title(&self) -> &'static str {
-        "Disk on an axle pivoted at a post, rolling in a circle (final problem 4, steady precession quantities)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &EXTRA
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        for (name, v) in [("M", p.M), ("R", p.R), ("h", p.h), ("L", p.L)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        for (name, v) in [("g", p.g), ("psi0", p.psi0), ("phi0", p.phi0)] {
-            if !v.is_finite() {
-                return Err(format!("{name} must be finite, got {v}"));
-            }
-        }
-        Ok(())
-    }
+    const ID: &'static str = "fin_p4_disk_rolling_around_post";
+    const TITLE: &'static str = "Disk on an axle pivoted at a post, rolling in a circle (final problem 4, steady precession quantities)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS).extra_joints(&EXTRA).monitors(&MONITORS).quantity_channels(&CHANNELS);
+    const POSITIVE: &'static [&'static str] = &["M", "R", "h", "L"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         let disk = m.body_id("disk").ok_or_else(|| model_err("no body `disk` in the model".into()))?;
         let geom = m.geom_id("disk").ok_or_else(|| model_err("no geom `disk` in the model".into()))?;
@@ -304,9 +277,6 @@ impl System for FinP4 {
         let r = p.rolling();
         Some(qpos[map.extra_qpos[1]] - r.a0 - r.c1 * qpos[map.qpos[0]])
     }
-    fn monitors(&self) -> &'static [&'static str] {
-        &MONITORS
-    }
     /// The rolling system's psi' and spin c1 psi'; its contact point is at rest and its pitch 0.
     fn monitor_hand(&self, p: &Params, y: &[f64], _qdd: &[f64], out: &mut [f64]) {
         out[0] = y[1];
@@ -321,9 +291,6 @@ impl System for FinP4 {
         out[1] = r[ch::PHI_D];
         out[2] = norm([r[ch::VC], r[ch::VC + 1], r[ch::VC + 2]]);
         out[3] = r[ch::PITCH];
-    }
-    fn quantity_channels(&self) -> &'static [&'static str] {
-        &CHANNELS
     }
     fn quantity_reading(&self, p: &Params, m: &mujoco::Model, d: &mujoco::Data, out: &mut [f64]) {
         out[..ch::N].fill(f64::NAN);
@@ -389,13 +356,7 @@ impl System for FinP4 {
         out[ch::ICG + 3] = i_b[0][1].abs().max(i_b[0][2].abs()).max(i_b[1][2].abs());
     }
     fn stages(&self) -> Vec<Stage<Params>> {
-        vec![Stage {
-            name: "project",
-            kind: StageKind::Project,
-            seed_lines: "2447-2476 (rolling), 2625-2627 (0 fixed, axle massless)",
-            note: "the suite's 1-DOF Lagrangian of the rolling disk in (psi, psi') with tau_z (the notes derive no equation of motion)",
-            form: Form::energy(ProjectEnergy),
-        }]
+        vec![Stage::project("project", "2447-2476 (rolling), 2625-2627 (0 fixed, axle massless)", "the suite's 1-DOF Lagrangian of the rolling disk in (psi, psi') with tau_z (the notes derive no equation of motion)", Form::energy(ProjectEnergy))]
     }
     fn quantities(&self) -> Vec<QuantityStage<Params>> {
         use StageKind::{Project as P, Quantity as Q};

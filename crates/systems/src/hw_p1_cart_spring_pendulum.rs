@@ -9,7 +9,7 @@
 
 use serde::Deserialize;
 use xval::engine::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP1;
 pub static SYSTEM: HwP1 = HwP1;
@@ -38,35 +38,11 @@ static INPUTS: [Input; 1] = [Input { name: "F", actuator: "F" }];
 
 impl System for HwP1 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "hw_p1_cart_spring_pendulum"
-    }
-    fn title(&self) -> &'static str {
-        "Spring-restrained cart carrying an inverted point pendulum (HW 1 problem 1, HW 2 problem 1)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        // M + m - m cos^2 th >= M and L divide every printed stage.
-        for (name, v) in [("M", p.M), ("m", p.m), ("L", p.L)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        for (name, v) in [("k", p.k), ("g", p.g)] {
-            if !v.is_finite() {
-                return Err(format!("{name} must be finite, got {v}"));
-            }
-        }
-        Ok(())
-    }
+    const ID: &'static str = "hw_p1_cart_spring_pendulum";
+    const TITLE: &'static str = "Spring-restrained cart carrying an inverted point pendulum (HW 1 problem 1, HW 2 problem 1)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS);
+    // M + m - m cos^2 th >= M and L divide every printed stage.
+    const POSITIVE: &'static [&'static str] = &["M", "m", "L"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         edit::body_mass(m, "cart", p.M)?;
         edit::body_mass(m, "pendulum", p.m)?;
@@ -77,76 +53,16 @@ impl System for HwP1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "newton.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "3447-3577 (final EQM 4, 5 at 3565-3577)",
-                note: "Newton's laws on cart and mass, H and V eliminated: the final EQM (4), (5)",
-                form: Form::Coupled(newton_coupled),
-            },
-            Stage {
-                name: "newton.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "3578-3642 (4A, 5A)",
-                note: "\"Decouple the ODE's\": (4A), (5A)",
-                form: Form::Explicit(newton_explicit),
-            },
-            Stage {
-                name: "newton.state",
-                kind: StageKind::State,
-                seed_lines: "3719-3745",
-                note: "the state-space form in the state variables x1..x4",
-                form: Form::State(newton_state),
-            },
-            Stage {
-                name: "set1_lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "3746-3904",
-                note: "T, U and Q = (F, 0) of the Lagrangian verification",
-                form: Form::energy(Set1Energy),
-            },
-            Stage {
-                name: "set1_lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "3906-4006 (4C, 5C)",
-                note: "Lagrange's equations as printed, (4C) and (5C)",
-                form: Form::Coupled(set1_lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "6383-6519",
-                note: "T, V and Qx = F, Qth = 0 of the second HW set",
-                form: Form::energy(LagrangeEnergy),
-            },
-            Stage {
-                name: "lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "6519-6621 (1, 2)",
-                note: "Lagrange's equations as printed, (1) and (2)",
-                form: Form::Coupled(lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "6622-6686 (3, 4)",
-                note: "\"Decouple the ODE's\": (3), (4)",
-                form: Form::Explicit(lagrange_explicit),
-            },
-            Stage {
-                name: "lagrange.state",
-                kind: StageKind::State,
-                seed_lines: "6762-6788",
-                note: "the first-order form in the state variables x1..x4",
-                form: Form::State(lagrange_state),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "3357-3400, 6239-6253 (geometry and figure labels)",
-                note: "the suite's own Lagrangian from the two masses' Cartesian positions",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("newton.coupled", "3447-3577 (final EQM 4, 5 at 3565-3577)", "Newton's laws on cart and mass, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "3578-3642 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)),
+            Stage::printed("newton.state", "3719-3745", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
+            Stage::printed("set1_lagrange.energy", "3746-3904", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(Set1Energy)),
+            Stage::printed("set1_lagrange.coupled", "3906-4006 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)),
+            Stage::printed("lagrange.energy", "6383-6519", "T, V and Qx = F, Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
+            Stage::printed("lagrange.coupled", "6519-6621 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "6622-6686 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "6762-6788", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)),
+            Stage::project("project", "3357-3400, 6239-6253 (geometry and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
         ]
     }
 }

@@ -16,7 +16,7 @@
 
 use serde::Deserialize;
 use xval::engine::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP2;
 pub static SYSTEM: HwP2 = HwP2;
@@ -55,36 +55,12 @@ static INPUTS: [Input; 1] = [Input { name: "F", actuator: "F" }];
 
 impl System for HwP2 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "hw_p2_cart_spring_bar"
-    }
-    fn title(&self) -> &'static str {
-        "Spring-restrained cart carrying an inverted rigid bar (HW 1 problem 2, HW 2 problem 2)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        // M + m and Io = m a^2 + Ig divide the coupled stages; the printed explicit denominator
-        // Io (M + m) - m^2 a^2 cos th >= Ig (M + m) + M m a^2 > 0 needs M, m, a, Ig positive.
-        for (name, v) in [("M", p.M), ("m", p.m), ("a", p.a), ("Ig", p.Ig)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        for (name, v) in [("k", p.k), ("g", p.g)] {
-            if !v.is_finite() {
-                return Err(format!("{name} must be finite, got {v}"));
-            }
-        }
-        Ok(())
-    }
+    const ID: &'static str = "hw_p2_cart_spring_bar";
+    const TITLE: &'static str = "Spring-restrained cart carrying an inverted rigid bar (HW 1 problem 2, HW 2 problem 2)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS);
+    // M + m and Io = m a^2 + Ig divide the coupled stages; the printed explicit denominator
+    // Io (M + m) - m^2 a^2 cos th >= Ig (M + m) + M m a^2 > 0 needs M, m, a, Ig positive.
+    const POSITIVE: &'static [&'static str] = &["M", "m", "a", "Ig"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         edit::body_mass(m, "cart", p.M)?;
         edit::body_mass(m, "bar", p.m)?;
@@ -96,76 +72,16 @@ impl System for HwP2 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "newton.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "4090-4267 (final EQM 4, 5 at 4255-4267)",
-                note: "Newton's laws on cart and bar, H and V eliminated: the final EQM (4), (5)",
-                form: Form::Coupled(newton_coupled),
-            },
-            Stage {
-                name: "newton.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "4269-4364 (4A, 5A)",
-                note: "\"Decouple the ODE's\": (4A), (5A)",
-                form: Form::Explicit(newton_explicit),
-            },
-            Stage {
-                name: "newton.state",
-                kind: StageKind::State,
-                seed_lines: "4366-4467 (rows at 4457-4465)",
-                note: "the state-space form in the state variables x1..x4",
-                form: Form::State(newton_state),
-            },
-            Stage {
-                name: "set1_lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "4468-4580",
-                note: "T, U and Q = (F, 0) of the Lagrangian verification",
-                form: Form::energy(Set1Energy),
-            },
-            Stage {
-                name: "set1_lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "4582-4701 (4C, 5C)",
-                note: "Lagrange's equations as printed, (4C) and (5C)",
-                form: Form::Coupled(set1_lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "6844-6951",
-                note: "T, V and Q = (F, 0) of the second HW set",
-                form: Form::energy(LagrangeEnergy),
-            },
-            Stage {
-                name: "lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "6953-7073 (1, 2)",
-                note: "Lagrange's equations as printed, (1) and (2)",
-                form: Form::Coupled(lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "7074-7165 (3, 4)",
-                note: "\"Decouple the ODE's\": (3), (4)",
-                form: Form::Explicit(lagrange_explicit),
-            },
-            Stage {
-                name: "lagrange.state",
-                kind: StageKind::State,
-                seed_lines: "7167-7268 (rows at 7258-7266)",
-                note: "the first-order form in the state variables x1..x4",
-                form: Form::State(lagrange_state),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "4010-4064, 6255-6267 (geometry and figure labels)",
-                note: "the suite's own Lagrangian from the cart's and the bar's Cartesian motion",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("newton.coupled", "4090-4267 (final EQM 4, 5 at 4255-4267)", "Newton's laws on cart and bar, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "4269-4364 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)),
+            Stage::printed("newton.state", "4366-4467 (rows at 4457-4465)", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
+            Stage::printed("set1_lagrange.energy", "4468-4580", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(Set1Energy)),
+            Stage::printed("set1_lagrange.coupled", "4582-4701 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)),
+            Stage::printed("lagrange.energy", "6844-6951", "T, V and Q = (F, 0) of the second HW set", Form::energy(LagrangeEnergy)),
+            Stage::printed("lagrange.coupled", "6953-7073 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "7074-7165 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "7167-7268 (rows at 7258-7266)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)),
+            Stage::project("project", "4010-4064, 6255-6267 (geometry and figure labels)", "the suite's own Lagrangian from the cart's and the bar's Cartesian motion", Form::energy(ProjectEnergy)),
         ]
     }
 }

@@ -18,7 +18,7 @@
 
 use serde::Deserialize;
 use xval::engine::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP3;
 pub static SYSTEM: HwP3 = HwP3;
@@ -51,36 +51,12 @@ static INPUTS: [Input; 1] = [Input { name: "F", actuator: "F" }];
 
 impl System for HwP3 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "hw_p3_cart_elastic_pendulum"
-    }
-    fn title(&self) -> &'static str {
-        "Spring-restrained cart with a hanging spring pendulum (HW 1 problem 3, HW 2 problem 3)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        // M and m divide every printed stage (r divides th'' and is a state, kept positive by
-        // the runs); l0 > 0 is the physical free length.
-        for (name, v) in [("M", p.M), ("m", p.m), ("l0", p.l0)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        for (name, v) in [("k", p.k), ("kp", p.kp), ("g", p.g)] {
-            if !v.is_finite() {
-                return Err(format!("{name} must be finite, got {v}"));
-            }
-        }
-        Ok(())
-    }
+    const ID: &'static str = "hw_p3_cart_elastic_pendulum";
+    const TITLE: &'static str = "Spring-restrained cart with a hanging spring pendulum (HW 1 problem 3, HW 2 problem 3)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS);
+    // M and m divide every printed stage (r divides th'' and is a state, kept positive by
+    // the runs); l0 > 0 is the physical free length.
+    const POSITIVE: &'static [&'static str] = &["M", "m", "l0"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         edit::body_mass(m, "cart", p.M)?;
         edit::body_mass(m, "bob", p.m)?;
@@ -91,62 +67,14 @@ impl System for HwP3 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "newton.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "4799-4879 (1, 2, 3 at 4808-4835)",
-                note: "Newton's laws on the cart and on the mass (radial and th directions), eqs. (1)-(3)",
-                form: Form::Coupled(newton_coupled),
-            },
-            Stage {
-                name: "newton.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "4880-5058 (final EQM at 4993-5058)",
-                note: "\"Decouple the ODE's\": (1A) substituted into (2A), (3A)",
-                form: Form::Explicit(newton_explicit),
-            },
-            Stage {
-                name: "newton.state",
-                kind: StageKind::State,
-                seed_lines: "5060-5246 (rows at 5208-5244)",
-                note: "the state-space form in the state variables x1..x6",
-                form: Form::State(newton_state),
-            },
-            Stage {
-                name: "lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "7347-7437, 7467-7471, 7526, 7572",
-                note: "T, V and Qx = F, Qr = Qth = 0 of the second HW set",
-                form: Form::energy(LagrangeEnergy),
-            },
-            Stage {
-                name: "lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "7439-7588 (1, 2, 3)",
-                note: "Lagrange's equations as printed, (1), (2) and (3)",
-                form: Form::Coupled(lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "7590-7654",
-                note: "the decoupled equations printed after \"we need to decouple the above equations\"",
-                form: Form::Explicit(lagrange_explicit),
-            },
-            Stage {
-                name: "lagrange.state",
-                kind: StageKind::State,
-                seed_lines: "7656-7842 (rows at 7804-7840)",
-                note: "the first-order form in the state variables x1..x6",
-                form: Form::State(lagrange_state),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "4709-4797, 6269-6281 (coordinates and figure labels)",
-                note: "the suite's own Lagrangian from the two masses' Cartesian positions",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("newton.coupled", "4799-4879 (1, 2, 3 at 4808-4835)", "Newton's laws on the cart and on the mass (radial and th directions), eqs. (1)-(3)", Form::Coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "4880-5058 (final EQM at 4993-5058)", "\"Decouple the ODE's\": (1A) substituted into (2A), (3A)", Form::Explicit(newton_explicit)),
+            Stage::printed("newton.state", "5060-5246 (rows at 5208-5244)", "the state-space form in the state variables x1..x6", Form::State(newton_state)),
+            Stage::printed("lagrange.energy", "7347-7437, 7467-7471, 7526, 7572", "T, V and Qx = F, Qr = Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
+            Stage::printed("lagrange.coupled", "7439-7588 (1, 2, 3)", "Lagrange's equations as printed, (1), (2) and (3)", Form::Coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "7590-7654", "the decoupled equations printed after \"we need to decouple the above equations\"", Form::Explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "7656-7842 (rows at 7804-7840)", "the first-order form in the state variables x1..x6", Form::State(lagrange_state)),
+            Stage::project("project", "4709-4797, 6269-6281 (coordinates and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
         ]
     }
 }

@@ -17,7 +17,7 @@
 
 use serde::Deserialize;
 use xval::engine::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP4;
 pub static SYSTEM: HwP4 = HwP4;
@@ -45,33 +45,11 @@ static INPUTS: [Input; 1] = [Input { name: "F", actuator: "F" }];
 
 impl System for HwP4 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "hw_p4_vertical_slider_pendulum"
-    }
-    fn title(&self) -> &'static str {
-        "Vertically driven slider carrying an inverted point pendulum (HW 1 problem 4, HW 2 problem 4)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        // M + m cos^2 th >= M, M + (M + m) cos^2 th >= M and L divide the printed stages.
-        for (name, v) in [("M", p.M), ("m", p.m), ("L", p.L)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        if !p.g.is_finite() {
-            return Err(format!("g must be finite, got {}", p.g));
-        }
-        Ok(())
-    }
+    const ID: &'static str = "hw_p4_vertical_slider_pendulum";
+    const TITLE: &'static str = "Vertically driven slider carrying an inverted point pendulum (HW 1 problem 4, HW 2 problem 4)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS);
+    // M + m cos^2 th >= M, M + (M + m) cos^2 th >= M and L divide the printed stages.
+    const POSITIVE: &'static [&'static str] = &["M", "m", "L"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         edit::body_mass(m, "block", p.M)?;
         edit::body_mass(m, "pendulum", p.m)?;
@@ -81,62 +59,14 @@ impl System for HwP4 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "newton.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "5313-5480 (EQM 5, 4 at 5464-5480)",
-                note: "Newton's laws on block and mass, R eliminated: \"Therefore, the EQM are\" (5), (4)",
-                form: Form::Coupled(newton_coupled),
-            },
-            Stage {
-                name: "newton.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "5482-5541 (final EQM at 5526-5541)",
-                note: "\"Decouple the ODE's\": (5) substituted into (4)",
-                form: Form::Explicit(newton_explicit),
-            },
-            Stage {
-                name: "newton.state",
-                kind: StageKind::State,
-                seed_lines: "5542-5638 (rows at 5625-5636)",
-                note: "the state-space form in the state variables x1..x4",
-                form: Form::State(newton_state),
-            },
-            Stage {
-                name: "lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "7899-7939, 7958-7962, 7998",
-                note: "T, V and Qx = F, Qth = 0 of the second HW set",
-                form: Form::energy(LagrangeEnergy),
-            },
-            Stage {
-                name: "lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "7941-8024 (1, 2)",
-                note: "Lagrange's equations as printed, (1) and (2)",
-                form: Form::Coupled(lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "8026-8042",
-                note: "(1) and (2) decoupled, as printed",
-                form: Form::Explicit(lagrange_explicit),
-            },
-            Stage {
-                name: "lagrange.state",
-                kind: StageKind::State,
-                seed_lines: "8044-8147 (rows at 8131-8145)",
-                note: "the first-order form in the state variables x1..x4",
-                form: Form::State(lagrange_state),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "5247-5312, 6282-6293 (coordinates and figure labels)",
-                note: "the suite's own Lagrangian from the two masses' Cartesian positions",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("newton.coupled", "5313-5480 (EQM 5, 4 at 5464-5480)", "Newton's laws on block and mass, R eliminated: \"Therefore, the EQM are\" (5), (4)", Form::Coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "5482-5541 (final EQM at 5526-5541)", "\"Decouple the ODE's\": (5) substituted into (4)", Form::Explicit(newton_explicit)),
+            Stage::printed("newton.state", "5542-5638 (rows at 5625-5636)", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
+            Stage::printed("lagrange.energy", "7899-7939, 7958-7962, 7998", "T, V and Qx = F, Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
+            Stage::printed("lagrange.coupled", "7941-8024 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "8026-8042", "(1) and (2) decoupled, as printed", Form::Explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "8044-8147 (rows at 8131-8145)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)),
+            Stage::project("project", "5247-5312, 6282-6293 (coordinates and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
         ]
     }
 }

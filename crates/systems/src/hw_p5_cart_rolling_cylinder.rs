@@ -71,7 +71,7 @@
 use serde::Deserialize;
 use xval::engine::{edit, EngineMap};
 use xval::system::EngineJoint;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP5;
 pub static SYSTEM: HwP5 = HwP5;
@@ -114,36 +114,12 @@ static INPUTS: [Input; 1] = [Input { name: "F", actuator: "F" }];
 
 impl System for HwP5 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "hw_p5_cart_rolling_cylinder"
-    }
-    fn title(&self) -> &'static str {
-        "Cart with a cylinder rolling on it, tied to the cart by a spring and damper (HW 1 problem 5, HW 2 problem 5)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &EXTRA
-    }
+    const ID: &'static str = "hw_p5_cart_rolling_cylinder";
+    const TITLE: &'static str = "Cart with a cylinder rolling on it, tied to the cart by a spring and damper (HW 1 problem 5, HW 2 problem 5)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS).extra_joints(&EXTRA);
+    // The printed decoupled rows divide by M Io - Ig m = M Ig + m (M R^2 - Ig).
+    const POSITIVE: &'static [&'static str] = &["M", "m", "R", "Ig"];
     fn check_params(&self, p: &Params) -> Result<(), String> {
-        for (name, v) in [("M", p.M), ("m", p.m), ("R", p.R), ("Ig", p.Ig)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        for (name, v) in [("k", p.k), ("b", p.b), ("g", p.g)] {
-            if !v.is_finite() {
-                return Err(format!("{name} must be finite, got {v}"));
-            }
-        }
-        // The printed decoupled rows divide by M Io - Ig m = M Ig + m (M R^2 - Ig).
         let den = p.M * p.io() - p.Ig * p.m;
         if !(den.is_finite() && den > 0.0) {
             return Err(format!("M Io - Ig m must be positive (the printed decoupled rows divide by it), got {den}"));
@@ -183,76 +159,16 @@ impl System for HwP5 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "newton.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "5728-5813 (final EQM 4, 5 at 5801-5813)",
-                note: "Newton's laws on cart and cylinder, H eliminated: the final EQM (4), (5)",
-                form: Form::Coupled(newton_coupled),
-            },
-            Stage {
-                name: "newton.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "5814-5898 (final EQM at 5885-5898)",
-                note: "\"Decouple the ODE's\": the final EQM",
-                form: Form::Explicit(newton_explicit),
-            },
-            Stage {
-                name: "newton.state",
-                kind: StageKind::State,
-                seed_lines: "5900-5988 (rows in x1..x4 at 5975-5986)",
-                note: "the state-space form in the state variables x1..x4",
-                form: Form::State(newton_state),
-            },
-            Stage {
-                name: "set1_lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "5989-6068, 6094-6107, 6171-6179",
-                note: "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the Lagrangian check",
-                form: Form::energy(Set1Energy),
-            },
-            Stage {
-                name: "set1_lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "6069-6198 (x'' at 6113-6116, th'' at 6190-6198)",
-                note: "Lagrange's equations as printed, solved for x'' and th''",
-                form: Form::Coupled(set1_lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "8238-8317, 8342-8355, 8419-8427",
-                note: "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the second HW set",
-                form: Form::energy(LagrangeEnergy),
-            },
-            Stage {
-                name: "lagrange.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "8319-8446 (x'' at 8361-8364, th'' at 8438-8446)",
-                note: "Lagrange's equations as printed, solved for x'' and th''",
-                form: Form::Coupled(lagrange_coupled),
-            },
-            Stage {
-                name: "lagrange.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "8448-8461",
-                note: "\"By decoupling the 2 equations of motion we obtain\"",
-                form: Form::Explicit(lagrange_explicit),
-            },
-            Stage {
-                name: "lagrange.state",
-                kind: StageKind::State,
-                seed_lines: "8463-8551 (rows in x1..x4 at 8538-8549)",
-                note: "the first-order form in the state variables x1..x4",
-                form: Form::State(lagrange_state),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "3352-3356, 6297-6316 (caption and figure labels), 5728-5761 (free-body forces)",
-                note: "the suite's own Lagrangian from the cart's and the cylinder's positions and rotation",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("newton.coupled", "5728-5813 (final EQM 4, 5 at 5801-5813)", "Newton's laws on cart and cylinder, H eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "5814-5898 (final EQM at 5885-5898)", "\"Decouple the ODE's\": the final EQM", Form::Explicit(newton_explicit)),
+            Stage::printed("newton.state", "5900-5988 (rows in x1..x4 at 5975-5986)", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
+            Stage::printed("set1_lagrange.energy", "5989-6068, 6094-6107, 6171-6179", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the Lagrangian check", Form::energy(Set1Energy)),
+            Stage::printed("set1_lagrange.coupled", "6069-6198 (x'' at 6113-6116, th'' at 6190-6198)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(set1_lagrange_coupled)),
+            Stage::printed("lagrange.energy", "8238-8317, 8342-8355, 8419-8427", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the second HW set", Form::energy(LagrangeEnergy)),
+            Stage::printed("lagrange.coupled", "8319-8446 (x'' at 8361-8364, th'' at 8438-8446)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "8448-8461", "\"By decoupling the 2 equations of motion we obtain\"", Form::Explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "8463-8551 (rows in x1..x4 at 8538-8549)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)),
+            Stage::project("project", "3352-3356, 6297-6316 (caption and figure labels), 5728-5761 (free-body forces)", "the suite's own Lagrangian from the cart's and the cylinder's positions and rotation", Form::energy(ProjectEnergy)),
         ]
     }
 }

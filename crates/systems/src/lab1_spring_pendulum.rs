@@ -8,7 +8,7 @@
 
 use serde::Deserialize;
 use xval::engine::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
 
 pub struct Lab1;
 pub static SYSTEM: Lab1 = Lab1;
@@ -44,30 +44,11 @@ static STATE: [Slot; 4] = [Slot::Pos(0), Slot::Vel(0), Slot::Pos(1), Slot::Vel(1
 
 impl System for Lab1 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "lab1_spring_pendulum"
-    }
-    fn title(&self) -> &'static str {
-        "Spring pendulum (Lab 1)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        // The GUI requires m, f, l0 positive (9356–9447); g must be finite.
-        for (name, v) in [("m", p.m), ("f", p.f), ("l0", p.l0)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        if !p.g.is_finite() {
-            return Err(format!("g must be finite, got {}", p.g));
-        }
-        Ok(())
-    }
+    const ID: &'static str = "lab1_spring_pendulum";
+    const TITLE: &'static str = "Spring pendulum (Lab 1)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE);
+    // The GUI requires m, f, l0 positive (9356–9447); g must be finite.
+    const POSITIVE: &'static [&'static str] = &["m", "f", "l0"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         edit::body_mass(m, "bob", p.m)?;
         edit::joint_spring(m, "r", p.k(), p.l0)?;
@@ -80,48 +61,12 @@ impl System for Lab1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "8939-8953",
-                note: "F = ma along and across the spring, with T = k (r - l0)",
-                form: Form::Coupled(coupled),
-            },
-            Stage {
-                name: "explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "8943-8964 (eqs. 1, 2)",
-                note: "eqs. (1) and (2) solved for r'' and th''",
-                form: Form::Explicit(explicit),
-            },
-            Stage {
-                name: "state.components",
-                kind: StageKind::State,
-                seed_lines: "8969-9006",
-                note: "the component list x1'..x4'",
-                form: Form::State(state_components),
-            },
-            Stage {
-                name: "state.matrix",
-                kind: StageKind::State,
-                seed_lines: "9009-9045 (eq. 3)",
-                note: "the state-space matrix form, eq. (3), rows as printed",
-                form: Form::State(state_matrix),
-            },
-            Stage {
-                name: "code",
-                kind: StageKind::Code,
-                seed_lines: "9615-9637 (rhs), 9336, 9452",
-                note: "the Matlab right-hand side `rhs` of process_eme_121_lab1",
-                form: Form::State(code),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "8887-8888, 8943 (coordinates, T = k (r - l0))",
-                note: "the suite's own Lagrangian from the bob's Cartesian position",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("coupled", "8939-8953", "F = ma along and across the spring, with T = k (r - l0)", Form::Coupled(coupled)),
+            Stage::printed("explicit", "8943-8964 (eqs. 1, 2)", "eqs. (1) and (2) solved for r'' and th''", Form::Explicit(explicit)),
+            Stage::printed("state.components", "8969-9006", "the component list x1'..x4'", Form::State(state_components)),
+            Stage::printed("state.matrix", "9009-9045 (eq. 3)", "the state-space matrix form, eq. (3), rows as printed", Form::State(state_matrix)),
+            Stage::code("code", "9615-9637 (rhs), 9336, 9452", "the Matlab right-hand side `rhs` of process_eme_121_lab1", Form::State(code)),
+            Stage::project("project", "8887-8888, 8943 (coordinates, T = k (r - l0))", "the suite's own Lagrangian from the bob's Cartesian position", Form::energy(ProjectEnergy)),
         ]
     }
 }

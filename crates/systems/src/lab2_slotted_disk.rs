@@ -22,7 +22,7 @@
 use serde::Deserialize;
 use xval::engine::edit;
 use xval::events::{EventAction, EventSpec};
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct Lab2;
 pub static SYSTEM: Lab2 = Lab2;
@@ -73,27 +73,11 @@ static EVENTS: [EventSpec; 1] = [EventSpec { name: "mass fell off the edge", act
 
 impl System for Lab2 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "lab2_slotted_disk"
-    }
-    fn title(&self) -> &'static str {
-        "Pinned disk with a spring-held particle in a slot (Lab 2)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
+    const ID: &'static str = "lab2_slotted_disk";
+    const TITLE: &'static str = "Pinned disk with a spring-held particle in a slot (Lab 2)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS).events(&EVENTS);
+    const POSITIVE: &'static [&'static str] = &["m", "Ig", "a", "R_d", "f_n"];
     fn check_params(&self, p: &Params) -> Result<(), String> {
-        for (name, v) in [("m", p.m), ("Ig", p.Ig), ("a", p.a), ("R_d", p.R_d), ("f_n", p.f_n)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
         if p.Ig <= PARTICLE_IZZ {
             return Err(format!("Ig = {} must exceed the particle's own inertia {PARTICLE_IZZ} kg m^2", p.Ig));
         }
@@ -116,9 +100,6 @@ impl System for Lab2 {
         edit::gravity(m, 0.0);
         Ok(())
     }
-    fn events(&self) -> &'static [EventSpec] {
-        &EVENTS
-    }
     /// "The simulation program detects when the mass position is outside the disk and will
     /// terminate the simulation" (10460–10461): g = a^2 + y^2 - R_d^2 crosses zero.
     fn event_value(&self, p: &Params, _i: usize, q: &[f64], _qd: &[f64]) -> f64 {
@@ -126,55 +107,13 @@ impl System for Lab2 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "10134-10176 (eqs. 1, 3 and the slot equation)",
-                note: "F = ma along a (N, eq. 1) and along the slot, and the disk's moment equation (3), N eliminated by (1)",
-                form: Form::Coupled(coupled),
-            },
-            Stage {
-                name: "coupled.substituted",
-                kind: StageKind::Coupled,
-                seed_lines: "10178-10201, 10151-10165",
-                note: "eq. (1) substituted into eq. (3), expanded as printed, with the slot equation",
-                form: Form::Coupled(coupled_substituted),
-            },
-            Stage {
-                name: "explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "10203-10215 (eqs. 4, 5)",
-                note: "the final EQM: th'' from (5), then y'' from (4) with that th''",
-                form: Form::Explicit(explicit),
-            },
-            Stage {
-                name: "explicit.decoupled",
-                kind: StageKind::Explicit,
-                seed_lines: "10218-10229",
-                note: "eq. (5) substituted into eq. (4): y'' without th''",
-                form: Form::Explicit(explicit_decoupled),
-            },
-            Stage {
-                name: "state.original",
-                kind: StageKind::State,
-                seed_lines: "10281-10323",
-                note: "the state form's first display, in th, y and their rates",
-                form: Form::State(state_original),
-            },
-            Stage {
-                name: "state",
-                kind: StageKind::State,
-                seed_lines: "10324-10401",
-                note: "the state form's second display, in x1..x4",
-                form: Form::State(state),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "10054-10055 (announced Lagrangian, not printed); 10079-10087 (r = a e1 + y e2)",
-                note: "the suite's own Lagrangian: T of the disk and of the particle's inertial velocity, V = k y^2 / 2, Q = (tau, 0)",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("coupled", "10134-10176 (eqs. 1, 3 and the slot equation)", "F = ma along a (N, eq. 1) and along the slot, and the disk's moment equation (3), N eliminated by (1)", Form::Coupled(coupled)),
+            Stage::printed("coupled.substituted", "10178-10201, 10151-10165", "eq. (1) substituted into eq. (3), expanded as printed, with the slot equation", Form::Coupled(coupled_substituted)),
+            Stage::printed("explicit", "10203-10215 (eqs. 4, 5)", "the final EQM: th'' from (5), then y'' from (4) with that th''", Form::Explicit(explicit)),
+            Stage::printed("explicit.decoupled", "10218-10229", "eq. (5) substituted into eq. (4): y'' without th''", Form::Explicit(explicit_decoupled)),
+            Stage::printed("state.original", "10281-10323", "the state form's first display, in th, y and their rates", Form::State(state_original)),
+            Stage::printed("state", "10324-10401", "the state form's second display, in x1..x4", Form::State(state)),
+            Stage::project("project", "10054-10055 (announced Lagrangian, not printed); 10079-10087 (r = a e1 + y e2)", "the suite's own Lagrangian: T of the disk and of the particle's inertial velocity, V = k y^2 / 2, Q = (tau, 0)", Form::energy(ProjectEnergy)),
         ]
     }
 }

@@ -33,7 +33,7 @@
 use serde::Deserialize;
 use xval::engine::{edit, EngineMap};
 use xval::events::{EventAction, EventSpec};
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 use xval::system::EngineJoint;
 
 pub struct Lab3;
@@ -179,30 +179,11 @@ static EVENTS: [EventSpec; 1] = [EventSpec { name: "5000 rpm reached", action: E
 
 impl System for Lab3 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "lab3_crank_piston"
-    }
-    fn title(&self) -> &'static str {
-        "Slider-crank with a Karnopp-Margolis spring/damper piston link (Lab 3)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &EXTRA
-    }
+    const ID: &'static str = "lab3_crank_piston";
+    const TITLE: &'static str = "Slider-crank with a Karnopp-Margolis spring/damper piston link (Lab 3)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS).extra_joints(&EXTRA).monitors(&MONITORS).events(&EVENTS);
+    const POSITIVE: &'static [&'static str] = &["V", "D_p", "M", "f_n", "max_rpm"];
     fn check_params(&self, p: &Params) -> Result<(), String> {
-        for (name, v) in [("V", p.V), ("D_p", p.D_p), ("M", p.M), ("f_n", p.f_n), ("max_rpm", p.max_rpm)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
         if !(p.L_over_R.is_finite() && p.L_over_R > 1.0) {
             return Err(format!("L_over_R must exceed 1 (the rod must reach the axis at every angle), got {}", p.L_over_R));
         }
@@ -265,14 +246,8 @@ impl System for Lab3 {
         let (f, _) = f_and_df(&p.derived(), qpos[map.qpos[0]]);
         Some(qpos[map.extra_qpos[1]] - f)
     }
-    fn events(&self) -> &'static [EventSpec] {
-        &EVENTS
-    }
     /// The listing's outputs (12053-12140): the link's extension in mm, the force on the piston
     /// and its acceleration in g.
-    fn monitors(&self) -> &'static [&'static str] {
-        &MONITORS
-    }
     /// `1000*(x(2)-D)`, `-(currentFs + currentFd)` and the piston's x'' / 9.8 from the stage.
     fn monitor_hand(&self, p: &Params, y: &[f64], qdd: &[f64], out: &mut [f64]) {
         let d = p.derived();
@@ -299,55 +274,13 @@ impl System for Lab3 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "energy",
-                kind: StageKind::Energy,
-                seed_lines: "10622-10703 (T, V), 10755-10783 (Q_th), 10964-10981 (Q_x), eqs. 2, 5, 6",
-                note: "T = I th'^2/2 + m x'^2/2, V = k (x - f(th))^2/2, Q_th = tau + F_d f', Q_x = -F_d",
-                form: Form::energy(NotesEnergy),
-            },
-            Stage {
-                name: "coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "10836-10875 (eq. 4 with 5, 6), 10995-11025 (eq. 8 with f, f')",
-                note: "the EQM for th and x with f and df/dth substituted",
-                form: Form::Coupled(coupled),
-            },
-            Stage {
-                name: "explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "10876-10926 (eq. 7), 11026-11058 (eq. 9)",
-                note: "the final EQM (7) and (9) as printed",
-                form: Form::Explicit(explicit),
-            },
-            Stage {
-                name: "state.original",
-                kind: StageKind::State,
-                seed_lines: "11112-11182",
-                note: "the state form's first display, in th and x",
-                form: Form::State(state_original),
-            },
-            Stage {
-                name: "state",
-                kind: StageKind::State,
-                seed_lines: "11184-11249",
-                note: "the state form's second display, in x1..x4 (b R / I read as in eq. 7)",
-                form: Form::State(state),
-            },
-            Stage {
-                name: "code",
-                kind: StageKind::Code,
-                seed_lines: "11991-12022 (rhs), 12332-12337 (f), 11596-11628 (data)",
-                note: "the listing's `rhs`, with `tao` the run's torque",
-                form: Form::State(code),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "10790-10796 (eq. 4), 10798-10834 (eqs. 5, 6); 11026-11058 (eq. 9)",
-                note: "eq. (7) re-derived from eq. (4): the spring factor is x - R sin th - sqrt(L^2 - R^2 cos^2 th)",
-                form: Form::Explicit(project),
-            },
+            Stage::printed("energy", "10622-10703 (T, V), 10755-10783 (Q_th), 10964-10981 (Q_x), eqs. 2, 5, 6", "T = I th'^2/2 + m x'^2/2, V = k (x - f(th))^2/2, Q_th = tau + F_d f', Q_x = -F_d", Form::energy(NotesEnergy)),
+            Stage::printed("coupled", "10836-10875 (eq. 4 with 5, 6), 10995-11025 (eq. 8 with f, f')", "the EQM for th and x with f and df/dth substituted", Form::Coupled(coupled)),
+            Stage::printed("explicit", "10876-10926 (eq. 7), 11026-11058 (eq. 9)", "the final EQM (7) and (9) as printed", Form::Explicit(explicit)),
+            Stage::printed("state.original", "11112-11182", "the state form's first display, in th and x", Form::State(state_original)),
+            Stage::printed("state", "11184-11249", "the state form's second display, in x1..x4 (b R / I read as in eq. 7)", Form::State(state)),
+            Stage::code("code", "11991-12022 (rhs), 12332-12337 (f), 11596-11628 (data)", "the listing's `rhs`, with `tao` the run's torque", Form::State(code)),
+            Stage::project("project", "10790-10796 (eq. 4), 10798-10834 (eqs. 5, 6); 11026-11058 (eq. 9)", "eq. (7) re-derived from eq. (4): the spring factor is x - R sin th - sqrt(L^2 - R^2 cos^2 th)", Form::Explicit(project)),
         ]
     }
 }

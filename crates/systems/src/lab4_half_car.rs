@@ -53,7 +53,7 @@ use serde::Deserialize;
 use std::f64::consts::PI;
 use xval::engine::{edit, EngineMap};
 use xval::system::EngineJoint;
-use xval::{Form, HarnessError, JointKind, Stage, StageKind, System, Var};
+use xval::{Form, HarnessError, JointKind, Layout, Stage, StageKind, System, Var};
 
 pub struct HalfCar;
 pub static SYSTEM: HalfCar = HalfCar;
@@ -254,30 +254,11 @@ pub fn tire_qfrc(d: &CodeData, k_u: f64, map: &EngineMap, qpos: &[f64], qvel: &[
 
 impl System for HalfCar {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "lab4_half_car"
-    }
-    fn title(&self) -> &'static str {
-        "Half car (bicycle model) under sinusoidal steering: linear and non-linear tire-slip models"
-    }
-    fn coords(&self) -> &'static [xval::Coord] {
-        &[]
-    }
-    fn state_order(&self) -> &'static [xval::Slot] {
-        &[]
-    }
-    fn first_order_state(&self) -> &'static [Var] {
-        &STATE
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &JOINTS
-    }
+    const ID: &'static str = "lab4_half_car";
+    const TITLE: &'static str = "Half car (bicycle model) under sinusoidal steering: linear and non-linear tire-slip models";
+    const LAYOUT: Layout = Layout::first_order(&STATE).extra_joints(&JOINTS);
+    const POSITIVE: &'static [&'static str] = &["L", "abRatio", "m", "Cf", "ku", "k_u"];
     fn check_params(&self, p: &Params) -> Result<(), String> {
-        for (name, v) in [("L", p.l), ("abRatio", p.ab_ratio), ("m", p.m), ("Cf", p.cf), ("ku", p.ku), ("k_u", p.k_u)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
         if !(p.f.is_finite() && p.f >= 0.0 && p.delta_zero.is_finite()) {
             return Err(format!("f must be finite and >= 0 and deltaZero finite, got f = {}, deltaZero = {}", p.f, p.delta_zero));
         }
@@ -352,55 +333,13 @@ impl System for HalfCar {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "12689-12708 (slip angles, Yf, Yr), 12737-12745 (F = ma, moment); 12770-12773 (th', X', Y')",
-                note: "m (V' + r U) = Yr + Yf cos(delta), Iz r' = Yf cos(delta) - b Yr (as printed, no a), atan slip angles",
-                form: Form::Rates(coupled),
-            },
-            Stage {
-                name: "explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "12747-12773, with 12787 (delta), 12805-12828 (Cr, Iz)",
-                note: "V' = Yf cos(delta)/m + Yr/m - r U, r' = Yf cos(delta)/Iz - b Yr/Iz (as printed, no a)",
-                form: Form::Rate(explicit),
-            },
-            Stage {
-                name: "state_linear",
-                kind: StageKind::State,
-                seed_lines: "12830-12870",
-                note: "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs",
-                form: Form::Rate(state_linear),
-            },
-            Stage {
-                name: "state_nonlinear",
-                kind: StageKind::State,
-                seed_lines: "12872-12921",
-                note: "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz",
-                form: Form::Rate(state_nonlinear),
-            },
-            Stage {
-                name: "code.rhsNONLINEAR",
-                kind: StageKind::Code,
-                seed_lines: "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)",
-                note: "lab4Main.m rhsNONLINEAR with the data fields of runTag_Callback",
-                form: Form::Rate(rhs_nonlinear),
-            },
-            Stage {
-                name: "code.rhsLINEAR",
-                kind: StageKind::Code,
-                seed_lines: "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)",
-                note: "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs",
-                form: Form::Rate(rhs_linear),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "derived (module doc comment); physical description 12706-12715",
-                note: "Newton-Euler from the force vectors: moment a Yf cos(delta) - b Yr, atan2 slip angles",
-                form: Form::Rate(project),
-            },
+            Stage::printed("coupled", "12689-12708 (slip angles, Yf, Yr), 12737-12745 (F = ma, moment); 12770-12773 (th', X', Y')", "m (V' + r U) = Yr + Yf cos(delta), Iz r' = Yf cos(delta) - b Yr (as printed, no a), atan slip angles", Form::FirstOrderCoupled(coupled)),
+            Stage::printed("explicit", "12747-12773, with 12787 (delta), 12805-12828 (Cr, Iz)", "V' = Yf cos(delta)/m + Yr/m - r U, r' = Yf cos(delta)/Iz - b Yr/Iz (as printed, no a)", Form::FirstOrder(explicit)).as_kind(StageKind::Explicit),
+            Stage::printed("state_linear", "12830-12870", "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs", Form::FirstOrder(state_linear)),
+            Stage::printed("state_nonlinear", "12872-12921", "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz", Form::FirstOrder(state_nonlinear)),
+            Stage::code("code.rhsNONLINEAR", "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsNONLINEAR with the data fields of runTag_Callback", Form::FirstOrder(rhs_nonlinear)),
+            Stage::code("code.rhsLINEAR", "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs", Form::FirstOrder(rhs_linear)),
+            Stage::project("project", "derived (module doc comment); physical description 12706-12715", "Newton-Euler from the force vectors: moment a Yf cos(delta) - b Yr, atan2 slip angles", Form::FirstOrder(project)),
         ]
     }
 }

@@ -58,7 +58,7 @@ use serde::Deserialize;
 use std::f64::consts::PI;
 use xval::engine::{edit, EngineMap};
 use xval::system::EngineJoint;
-use xval::{Form, HarnessError, JointKind, Stage, StageKind, System, Var};
+use xval::{Form, HarnessError, JointKind, Layout, Stage, System, Var};
 
 pub struct TrailerSlip;
 pub static SYSTEM: TrailerSlip = TrailerSlip;
@@ -158,11 +158,6 @@ impl Params {
     }
     /// Checks shared by both trailer systems.
     pub fn check(&self) -> Result<(), String> {
-        for (name, v) in [("U", self.u), ("m", self.m), ("L", self.l), ("ab", self.ab), ("gain", self.gain), ("Ct", self.ct), ("f", self.f)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
         for (which, d) in [("the set's", self.data()), ("process's", self.process())] {
             if !(d.a > 0.0 && d.b > 0.0) {
                 return Err(format!("{which} geometry needs a = L - b > 0 and b > 0 (the hitch ahead of the c.g.), got a = {}, b = {}", d.a, d.b));
@@ -235,24 +230,9 @@ pub fn lagrange_acc(d: &Data, y: f64, th: f64, r: f64, ft: f64) -> (f64, f64) {
 
 impl System for TrailerSlip {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "lab5_trailer"
-    }
-    fn title(&self) -> &'static str {
-        "Car trailer with a lateral hitch spring, slip rear tire (2 DOF)"
-    }
-    fn coords(&self) -> &'static [xval::Coord] {
-        &[]
-    }
-    fn state_order(&self) -> &'static [xval::Slot] {
-        &[]
-    }
-    fn first_order_state(&self) -> &'static [Var] {
-        &STATE
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &JOINTS
-    }
+    const ID: &'static str = "lab5_trailer";
+    const TITLE: &'static str = "Car trailer with a lateral hitch spring, slip rear tire (2 DOF)";
+    const LAYOUT: Layout = Layout::first_order(&STATE).extra_joints(&JOINTS);
     fn check_params(&self, p: &Params) -> Result<(), String> {
         p.check()?;
         if p.n.is_some() {
@@ -300,48 +280,12 @@ impl System for TrailerSlip {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)",
-                note: "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U",
-                form: Form::Rates(coupled),
-            },
-            Stage {
-                name: "coupled.small_th",
-                kind: StageKind::Coupled,
-                seed_lines: "15117-15135, 15159-15167",
-                note: "th small: Fh th and k delta_s th kept, Fh from (2)",
-                form: Form::Rates(coupled_small_th),
-            },
-            Stage {
-                name: "coupled.products_dropped",
-                kind: StageKind::Coupled,
-                seed_lines: "15137-15157, 15160-15167",
-                note: "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)",
-                form: Form::Rates(coupled_products_dropped),
-            },
-            Stage {
-                name: "state_slip",
-                kind: StageKind::State,
-                seed_lines: "15180-15208 (1A)-(5A)",
-                note: "the final linear equations; judged where the linearisation holds",
-                form: Form::Rate(state_slip),
-            },
-            Stage {
-                name: "code.process",
-                kind: StageKind::Code,
-                seed_lines: "15437-15461 (process, noslip == False), 15383-15431 (controls)",
-                note: "Mathematica slip branch with process's b = 1./(1 + abRatio)",
-                form: Form::Rate(code_process),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "derived (module doc comment); physical description 14964-15051",
-                note: "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)",
-                form: Form::Rate(project),
-            },
+            Stage::printed("coupled", "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)", "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U", Form::FirstOrderCoupled(coupled)),
+            Stage::printed("coupled.small_th", "15117-15135, 15159-15167", "th small: Fh th and k delta_s th kept, Fh from (2)", Form::FirstOrderCoupled(coupled_small_th)),
+            Stage::printed("coupled.products_dropped", "15137-15157, 15160-15167", "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)", Form::FirstOrderCoupled(coupled_products_dropped)),
+            Stage::printed("state_slip", "15180-15208 (1A)-(5A)", "the final linear equations; judged where the linearisation holds", Form::FirstOrder(state_slip)),
+            Stage::code("code.process", "15437-15461 (process, noslip == False), 15383-15431 (controls)", "Mathematica slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)),
+            Stage::project("project", "derived (module doc comment); physical description 14964-15051", "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)", Form::FirstOrder(project)),
         ]
     }
 }

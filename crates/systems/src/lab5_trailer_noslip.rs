@@ -34,8 +34,7 @@
 
 use crate::lab5_trailer::{axle_qfrc, axle_velocity, configure, engine_state, Data, Params, JOINTS};
 use xval::engine::EngineMap;
-use xval::system::EngineJoint;
-use xval::{Form, HarnessError, Stage, StageKind, System, Var};
+use xval::{Form, HarnessError, Layout, Stage, System, Var};
 
 pub struct TrailerNoSlip;
 pub static SYSTEM: TrailerNoSlip = TrailerNoSlip;
@@ -55,24 +54,9 @@ pub fn penalty_qfrc(p: &Params, d: &Data, th: f64, yd: f64, r: f64) -> [f64; 2] 
 
 impl System for TrailerNoSlip {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "lab5_trailer_noslip"
-    }
-    fn title(&self) -> &'static str {
-        "Car trailer with a lateral hitch spring, no-slip rear tire (penalty in the engine)"
-    }
-    fn coords(&self) -> &'static [xval::Coord] {
-        &[]
-    }
-    fn state_order(&self) -> &'static [xval::Slot] {
-        &[]
-    }
-    fn first_order_state(&self) -> &'static [Var] {
-        &STATE
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &JOINTS
-    }
+    const ID: &'static str = "lab5_trailer_noslip";
+    const TITLE: &'static str = "Car trailer with a lateral hitch spring, no-slip rear tire (penalty in the engine)";
+    const LAYOUT: Layout = Layout::first_order(&STATE).extra_joints(&JOINTS);
     fn check_params(&self, p: &Params) -> Result<(), String> {
         p.check()?;
         match p.n {
@@ -119,48 +103,12 @@ impl System for TrailerNoSlip {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "coupled.15228",
-                kind: StageKind::Coupled,
-                seed_lines: "15215-15246, 15255 (V' = b r'), 15272 (3B)",
-                note: "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r",
-                form: Form::Rates(coupled_15228),
-            },
-            Stage {
-                name: "coupled.15248",
-                kind: StageKind::Coupled,
-                seed_lines: "15248-15255, 15272 (3B)",
-                note: "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)",
-                form: Form::Rates(coupled_15248),
-            },
-            Stage {
-                name: "coupled.15257",
-                kind: StageKind::Coupled,
-                seed_lines: "15255-15262, 15272 (3B)",
-                note: "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0",
-                form: Form::Rates(coupled_15257),
-            },
-            Stage {
-                name: "state_noslip",
-                kind: StageKind::State,
-                seed_lines: "15264-15272 (1B)-(3B), 15216 (V = b r)",
-                note: "the 3 no-slip equations; judged where the linearisation holds",
-                form: Form::Rate(state_noslip),
-            },
-            Stage {
-                name: "code.process",
-                kind: StageKind::Code,
-                seed_lines: "15437-15450 (process), 15462-15474 (noslip == True branch)",
-                note: "Mathematica no-slip branch with process's b = 1./(1 + abRatio)",
-                form: Form::Rate(code_process),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "derived (module doc comment); no side slip 14888, 15216",
-                note: "constrained Lagrange (multiplier eliminated), exact kinematics, in (r, th, delta_s)",
-                form: Form::Rate(project),
-            },
+            Stage::printed("coupled.15228", "15215-15246, 15255 (V' = b r'), 15272 (3B)", "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r", Form::FirstOrderCoupled(coupled_15228)),
+            Stage::printed("coupled.15248", "15248-15255, 15272 (3B)", "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)", Form::FirstOrderCoupled(coupled_15248)),
+            Stage::printed("coupled.15257", "15255-15262, 15272 (3B)", "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0", Form::FirstOrderCoupled(coupled_15257)),
+            Stage::printed("state_noslip", "15264-15272 (1B)-(3B), 15216 (V = b r)", "the 3 no-slip equations; judged where the linearisation holds", Form::FirstOrder(state_noslip)),
+            Stage::code("code.process", "15437-15450 (process), 15462-15474 (noslip == True branch)", "Mathematica no-slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)),
+            Stage::project("project", "derived (module doc comment); no side slip 14888, 15216", "constrained Lagrange (multiplier eliminated), exact kinematics, in (r, th, delta_s)", Form::FirstOrder(project)),
         ]
     }
 }

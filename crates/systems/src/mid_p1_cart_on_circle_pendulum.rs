@@ -26,7 +26,7 @@
 
 use serde::Deserialize;
 use xval::engine::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
 
 pub struct MidP1;
 pub static SYSTEM: MidP1 = MidP1;
@@ -56,30 +56,11 @@ type CoupledFn = fn(&Params, &At, &[f64], &mut [f64]);
 
 impl System for MidP1 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "mid_p1_cart_on_circle_pendulum"
-    }
-    fn title(&self) -> &'static str {
-        "Cart on top of a circle carrying an inverted pendulum (midterm problem 1)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        // L divides (2) and R (M + m sin^2 ph) >= R M the solved th''.
-        for (name, v) in [("M", p.M), ("m", p.m), ("R", p.R), ("L", p.L)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        if !p.g.is_finite() {
-            return Err(format!("g must be finite, got {}", p.g));
-        }
-        Ok(())
-    }
+    const ID: &'static str = "mid_p1_cart_on_circle_pendulum";
+    const TITLE: &'static str = "Cart on top of a circle carrying an inverted pendulum (midterm problem 1)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).monitors(&["N"]);
+    // L divides (2) and R (M + m sin^2 ph) >= R M the solved th''.
+    const POSITIVE: &'static [&'static str] = &["M", "m", "R", "L"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         edit::body_mass(m, "cart", p.M)?;
         edit::body_ipos(m, "cart", [0.0, 0.0, p.R])?;
@@ -93,9 +74,6 @@ impl System for MidP1 {
     }
     /// The circle's normal force on the cart, N > 0 pushing it outward: the contact is
     /// unilateral in reality, so the report gives every time N changes sign on either side.
-    fn monitors(&self) -> &'static [&'static str] {
-        &["N"]
-    }
     /// N from the printed (1) and (3) (see [`reactions`]) with the stage's own q''.
     fn monitor_hand(&self, p: &Params, y: &[f64], qdd: &[f64], out: &mut [f64]) {
         out[0] = reactions(p, &y[..2], &y[2..4], qdd).1;
@@ -106,76 +84,16 @@ impl System for MidP1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "258-268, 284-294, 314 (3), 318 (4)",
-                note: "the balances as first printed: (1) and (2) before solving, with (3), (4); T from (1)",
-                form: Form::Coupled(coupled),
-            },
-            Stage {
-                name: "coupled.1_solved",
-                kind: StageKind::Coupled,
-                seed_lines: "269-281 (1), 284-294, 314 (3), 318 (4)",
-                note: "(1) solved for T as numbered, (2) before solving, (3), (4)",
-                form: Form::Coupled(coupled_1_solved),
-            },
-            Stage {
-                name: "coupled.2_solved",
-                kind: StageKind::Coupled,
-                seed_lines: "258-268, 295-310 (2), 314 (3), 318 (4)",
-                note: "(1) before solving, (2) solved for ph'' as numbered, (3), (4)",
-                form: Form::Coupled(coupled_2_solved),
-            },
-            Stage {
-                name: "coupled.numbered",
-                kind: StageKind::Coupled,
-                seed_lines: "269-281 (1), 295-310 (2), 314 (3), 318 (4)",
-                note: "the four numbered equations (1)-(4) the notes hand to Mathematica (320)",
-                form: Form::Coupled(coupled_numbered),
-            },
-            Stage {
-                name: "state",
-                kind: StageKind::State,
-                seed_lines: "322-366 with 258-268, 284-294, 318",
-                note: "x' = (x3, x4, th'', ph'') with th'', ph'' from the `coupled` variant",
-                form: Form::State(state),
-            },
-            Stage {
-                name: "state.1_solved",
-                kind: StageKind::State,
-                seed_lines: "322-366 with 269-281, 284-294, 318",
-                note: "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.1_solved`",
-                form: Form::State(state_1_solved),
-            },
-            Stage {
-                name: "state.2_solved",
-                kind: StageKind::State,
-                seed_lines: "322-366 with 258-268, 295-310, 318",
-                note: "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.2_solved`",
-                form: Form::State(state_2_solved),
-            },
-            Stage {
-                name: "state.numbered",
-                kind: StageKind::State,
-                seed_lines: "322-366 with 269-281, 295-310, 318",
-                note: "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.numbered`",
-                form: Form::State(state_numbered),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "258-318 (balances (1)-(4)), 320",
-                note: "the suite's explicit solution of (1), (4) and (2) as first printed (284) for th'', ph''",
-                form: Form::Explicit(project_explicit),
-            },
-            Stage {
-                name: "project.energy",
-                kind: StageKind::Project,
-                seed_lines: "95-111 (geometry), 174-250 (figure labels)",
-                note: "the suite's own Lagrangian from the Cartesian positions of cart and bob",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("coupled", "258-268, 284-294, 314 (3), 318 (4)", "the balances as first printed: (1) and (2) before solving, with (3), (4); T from (1)", Form::Coupled(coupled)),
+            Stage::printed("coupled.1_solved", "269-281 (1), 284-294, 314 (3), 318 (4)", "(1) solved for T as numbered, (2) before solving, (3), (4)", Form::Coupled(coupled_1_solved)),
+            Stage::printed("coupled.2_solved", "258-268, 295-310 (2), 314 (3), 318 (4)", "(1) before solving, (2) solved for ph'' as numbered, (3), (4)", Form::Coupled(coupled_2_solved)),
+            Stage::printed("coupled.numbered", "269-281 (1), 295-310 (2), 314 (3), 318 (4)", "the four numbered equations (1)-(4) the notes hand to Mathematica (320)", Form::Coupled(coupled_numbered)),
+            Stage::printed("state", "322-366 with 258-268, 284-294, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from the `coupled` variant", Form::State(state)),
+            Stage::printed("state.1_solved", "322-366 with 269-281, 284-294, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.1_solved`", Form::State(state_1_solved)),
+            Stage::printed("state.2_solved", "322-366 with 258-268, 295-310, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.2_solved`", Form::State(state_2_solved)),
+            Stage::printed("state.numbered", "322-366 with 269-281, 295-310, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.numbered`", Form::State(state_numbered)),
+            Stage::project("project", "258-318 (balances (1)-(4)), 320", "the suite's explicit solution of (1), (4) and (2) as first printed (284) for th'', ph''", Form::Explicit(project_explicit)),
+            Stage::project("project.energy", "95-111 (geometry), 174-250 (figure labels)", "the suite's own Lagrangian from the Cartesian positions of cart and bob", Form::energy(ProjectEnergy)),
         ]
     }
 }

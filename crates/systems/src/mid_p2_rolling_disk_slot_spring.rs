@@ -83,7 +83,7 @@
 use serde::Deserialize;
 use xval::engine::{edit, EngineMap};
 use xval::system::EngineJoint;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Slot, Stage, StageKind, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct MidP2;
 pub static SYSTEM: MidP2 = MidP2;
@@ -117,37 +117,10 @@ static INPUTS: [Input; 1] = [Input { name: "tau", actuator: "tau" }];
 
 impl System for MidP2 {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "mid_p2_rolling_disk_slot_spring"
-    }
-    fn title(&self) -> &'static str {
-        "Rolling disk with a spring-loaded slider in a diametral slot (midterm problems 2 and 3)"
-    }
-    fn coords(&self) -> &'static [Coord] {
-        &COORDS
-    }
-    fn state_order(&self) -> &'static [Slot] {
-        &STATE
-    }
-    fn inputs(&self) -> &'static [Input] {
-        &INPUTS
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &EXTRA
-    }
-    fn check_params(&self, p: &Params) -> Result<(), String> {
-        for (name, v) in [("M", p.M), ("I", p.I), ("R", p.R), ("m", p.m)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
-        for (name, v) in [("k", p.k), ("g", p.g)] {
-            if !v.is_finite() {
-                return Err(format!("{name} must be finite, got {v}"));
-            }
-        }
-        Ok(())
-    }
+    const ID: &'static str = "mid_p2_rolling_disk_slot_spring";
+    const TITLE: &'static str = "Rolling disk with a spring-loaded slider in a diametral slot (midterm problems 2 and 3)";
+    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS).extra_joints(&EXTRA);
+    const POSITIVE: &'static [&'static str] = &["M", "I", "R", "m"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         edit::body_mass(m, "disk", p.M)?;
         edit::body_inertia(m, "disk", [p.I; 3])?;
@@ -178,132 +151,24 @@ impl System for MidP2 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "newton.coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "419-456 (balances 1-5 at 425-456)",
-                note: "Newton's balances (1)-(5) in th'', x'', T, N, Ff: T from (2), Ff from (3) into (5), with (1)",
-                form: Form::Coupled(newton_coupled),
-            },
-            Stage {
-                name: "newton.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "458-485",
-                note: "\"Solving for th'', x'' gives\"",
-                form: Form::Explicit(newton_explicit),
-            },
-            Stage {
-                name: "newton.state",
-                kind: StageKind::State,
-                seed_lines: "486-574 (rows in the original symbols at 534-574)",
-                note: "the first form in the original symbols",
-                form: Form::State(newton_state),
-            },
-            Stage {
-                name: "newton.state.vars",
-                kind: StageKind::State,
-                seed_lines: "575-598",
-                note: "the first form in the state variables x1..x4",
-                form: Form::State(newton_state_vars),
-            },
-            Stage {
-                name: "lagrange.energy",
-                kind: StageKind::Energy,
-                seed_lines: "601-630, 681-686, 756-760, 825",
-                note: "T as first printed (slider velocity along and across the slot), V, Qx = 0, Qth = tau",
-                form: Form::energy(LagrangeEnergy),
-            },
-            Stage {
-                name: "lagrange.energy.expanded",
-                kind: StageKind::Energy,
-                seed_lines: "631-653, 681-686, 756-760, 825",
-                note: "T with the slider's square expanded, V, Qx = 0, Qth = tau",
-                form: Form::energy(LagrangeEnergyExpanded),
-            },
-            Stage {
-                name: "lagrange.energy.collected",
-                kind: StageKind::Energy,
-                seed_lines: "654-680, 681-721, 756-760, 825",
-                note: "T collected in th'^2 (as in Lag = T - V, 690-721), V, Qx = 0, Qth = tau",
-                form: Form::energy(LagrangeEnergyCollected),
-            },
-            Stage {
-                name: "lagrange.coupled.derivatives",
-                kind: StageKind::Coupled,
-                seed_lines: "723-756 (x), 773-801, 806-823 (th)",
-                note: "d/dt dLag/dq' - dLag/dq = Q from the printed derivatives (729-741; 783-801, 806-809)",
-                form: Form::Coupled(lagrange_derivatives),
-            },
-            Stage {
-                name: "lagrange.coupled.x_eom",
-                kind: StageKind::Coupled,
-                seed_lines: "758 (x), 783-801, 806-823 (th)",
-                note: "the x equation of motion as printed at 758, with the th equation from its derivatives",
-                form: Form::Coupled(lagrange_x_eom),
-            },
-            Stage {
-                name: "lagrange.coupled.x_solved",
-                kind: StageKind::Coupled,
-                seed_lines: "760-766 (x), 783-801, 806-823 (th)",
-                note: "x'' solved, first form (762-766), with the th equation from its derivatives",
-                form: Form::Coupled(lagrange_x_solved),
-            },
-            Stage {
-                name: "lagrange.coupled.x_numbered",
-                kind: StageKind::Coupled,
-                seed_lines: "768-772 (x), 783-801, 806-823 (th)",
-                note: "x'' as numbered, (1) (768-772), with the th equation from its derivatives",
-                form: Form::Coupled(lagrange_x_numbered),
-            },
-            Stage {
-                name: "lagrange.coupled.th_expanded",
-                kind: StageKind::Coupled,
-                seed_lines: "768-772 (x), 802, 806-823 (th)",
-                note: "d/dt dLag/dth' expanded (802) minus dLag/dth (806-809) = tau, with (1)",
-                form: Form::Coupled(lagrange_th_expanded),
-            },
-            Stage {
-                name: "lagrange.coupled.th_collected",
-                kind: StageKind::Coupled,
-                seed_lines: "768-772 (x), 804, 806-823 (th)",
-                note: "d/dt dLag/dth' collected (804) minus dLag/dth (806-809) = tau, with (1)",
-                form: Form::Coupled(lagrange_th_collected),
-            },
-            Stage {
-                name: "lagrange.coupled.th_eom",
-                kind: StageKind::Coupled,
-                seed_lines: "768-772 (x), 825-827 (th)",
-                note: "the th equation of motion as printed at 827, with (1)",
-                form: Form::Coupled(lagrange_th_eom),
-            },
-            Stage {
-                name: "lagrange.coupled.th_solved",
-                kind: StageKind::Coupled,
-                seed_lines: "768-772 (x), 829-835 (th)",
-                note: "th''(I + 2 x m R cos th + M R^2) = ... as printed at 830-835, with (1)",
-                form: Form::Coupled(lagrange_th_solved),
-            },
-            Stage {
-                name: "lagrange.coupled.numbered",
-                kind: StageKind::Coupled,
-                seed_lines: "768-772 (1), 837-841 (2)",
-                note: "(1) and (2) as numbered, the pair the notes decouple",
-                form: Form::Coupled(lagrange_numbered),
-            },
-            Stage {
-                name: "lagrange.explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "843-870",
-                note: "\"substitute (1) into (2), and then (2) into (1) to obtain\"",
-                form: Form::Explicit(lagrange_explicit),
-            },
-            Stage {
-                name: "project",
-                kind: StageKind::Project,
-                seed_lines: "369-371 (caption), 373-417 (figure labels), 419-456 (free-body forces)",
-                note: "the suite's own Lagrangian from the disk's and the slider's Cartesian positions and the disk's rotation",
-                form: Form::energy(ProjectEnergy),
-            },
+            Stage::printed("newton.coupled", "419-456 (balances 1-5 at 425-456)", "Newton's balances (1)-(5) in th'', x'', T, N, Ff: T from (2), Ff from (3) into (5), with (1)", Form::Coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "458-485", "\"Solving for th'', x'' gives\"", Form::Explicit(newton_explicit)),
+            Stage::printed("newton.state", "486-574 (rows in the original symbols at 534-574)", "the first form in the original symbols", Form::State(newton_state)),
+            Stage::printed("newton.state.vars", "575-598", "the first form in the state variables x1..x4", Form::State(newton_state_vars)),
+            Stage::printed("lagrange.energy", "601-630, 681-686, 756-760, 825", "T as first printed (slider velocity along and across the slot), V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergy)),
+            Stage::printed("lagrange.energy.expanded", "631-653, 681-686, 756-760, 825", "T with the slider's square expanded, V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergyExpanded)),
+            Stage::printed("lagrange.energy.collected", "654-680, 681-721, 756-760, 825", "T collected in th'^2 (as in Lag = T - V, 690-721), V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergyCollected)),
+            Stage::printed("lagrange.coupled.derivatives", "723-756 (x), 773-801, 806-823 (th)", "d/dt dLag/dq' - dLag/dq = Q from the printed derivatives (729-741; 783-801, 806-809)", Form::Coupled(lagrange_derivatives)),
+            Stage::printed("lagrange.coupled.x_eom", "758 (x), 783-801, 806-823 (th)", "the x equation of motion as printed at 758, with the th equation from its derivatives", Form::Coupled(lagrange_x_eom)),
+            Stage::printed("lagrange.coupled.x_solved", "760-766 (x), 783-801, 806-823 (th)", "x'' solved, first form (762-766), with the th equation from its derivatives", Form::Coupled(lagrange_x_solved)),
+            Stage::printed("lagrange.coupled.x_numbered", "768-772 (x), 783-801, 806-823 (th)", "x'' as numbered, (1) (768-772), with the th equation from its derivatives", Form::Coupled(lagrange_x_numbered)),
+            Stage::printed("lagrange.coupled.th_expanded", "768-772 (x), 802, 806-823 (th)", "d/dt dLag/dth' expanded (802) minus dLag/dth (806-809) = tau, with (1)", Form::Coupled(lagrange_th_expanded)),
+            Stage::printed("lagrange.coupled.th_collected", "768-772 (x), 804, 806-823 (th)", "d/dt dLag/dth' collected (804) minus dLag/dth (806-809) = tau, with (1)", Form::Coupled(lagrange_th_collected)),
+            Stage::printed("lagrange.coupled.th_eom", "768-772 (x), 825-827 (th)", "the th equation of motion as printed at 827, with (1)", Form::Coupled(lagrange_th_eom)),
+            Stage::printed("lagrange.coupled.th_solved", "768-772 (x), 829-835 (th)", "th''(I + 2 x m R cos th + M R^2) = ... as printed at 830-835, with (1)", Form::Coupled(lagrange_th_solved)),
+            Stage::printed("lagrange.coupled.numbered", "768-772 (1), 837-841 (2)", "(1) and (2) as numbered, the pair the notes decouple", Form::Coupled(lagrange_numbered)),
+            Stage::printed("lagrange.explicit", "843-870", "\"substitute (1) into (2), and then (2) into (1) to obtain\"", Form::Explicit(lagrange_explicit)),
+            Stage::project("project", "369-371 (caption), 373-417 (figure labels), 419-456 (free-body forces)", "the suite's own Lagrangian from the disk's and the slider's Cartesian positions and the disk's rotation", Form::energy(ProjectEnergy)),
         ]
     }
 }

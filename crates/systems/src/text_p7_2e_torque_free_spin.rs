@@ -49,7 +49,7 @@ use serde::Deserialize;
 use xval::engine::{edit, EngineMap};
 use xval::forms::ClosedForm;
 use xval::system::EngineJoint;
-use xval::{At, DualNum, Form, HarnessError, Invariant, JointKind, Stage, StageKind, System, Var};
+use xval::{At, DualNum, Form, HarnessError, Invariant, JointKind, Layout, Stage, System, Var};
 
 pub struct TorqueFreeSpin;
 pub static SYSTEM: TorqueFreeSpin = TorqueFreeSpin;
@@ -100,33 +100,11 @@ static INVARIANTS: [Invariant; 2] = [
 
 impl System for TorqueFreeSpin {
     type Params = Params;
-    fn id(&self) -> &'static str {
-        "text_p7_2e_torque_free_spin"
-    }
-    fn title(&self) -> &'static str {
-        "Torque-free spinning rigid body after an angular impulse (textbook 7.2 e)"
-    }
-    fn coords(&self) -> &'static [xval::Coord] {
-        &[]
-    }
-    fn state_order(&self) -> &'static [xval::Slot] {
-        &[]
-    }
-    fn first_order_state(&self) -> &'static [Var] {
-        &STATE
-    }
-    fn extra_joints(&self) -> &'static [EngineJoint] {
-        &JOINTS
-    }
-    fn invariants(&self) -> &'static [Invariant] {
-        &INVARIANTS
-    }
+    const ID: &'static str = "text_p7_2e_torque_free_spin";
+    const TITLE: &'static str = "Torque-free spinning rigid body after an angular impulse (textbook 7.2 e)";
+    const LAYOUT: Layout = Layout::first_order(&STATE).extra_joints(&JOINTS).invariants(&INVARIANTS);
+    const POSITIVE: &'static [&'static str] = &["I1", "I2", "I3", "mass"];
     fn check_params(&self, p: &Params) -> Result<(), String> {
-        for (name, v) in [("I1", p.i1), ("I2", p.i2), ("I3", p.i3), ("mass", p.mass)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive, got {v}"));
-            }
-        }
         if !(p.omega.is_finite() && p.omega != 0.0) {
             return Err(format!("Omega must be finite and nonzero, got {}", p.omega));
         }
@@ -189,41 +167,11 @@ impl System for TorqueFreeSpin {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage {
-                name: "coupled",
-                kind: StageKind::Coupled,
-                seed_lines: "8699-8711 (eqs. 1, 2)",
-                note: "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega",
-                form: Form::Rates(coupled),
-            },
-            Stage {
-                name: "explicit",
-                kind: StageKind::Explicit,
-                seed_lines: "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))",
-                note: "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2",
-                form: Form::SecondOrder { f: explicit_printed, rates0: initial_rates },
-            },
-            Stage {
-                name: "closed_form",
-                kind: StageKind::ClosedForm,
-                seed_lines: "8721-8850 (eqs. 5-8, A, B, C, D), with the printed k (8718-8721)",
-                note: "q = (Imp/Iyy) cos(sqrt(k) t), r = -((I2-I1)/(I3 sqrt(k))) Omega (Imp/Iyy) sin(sqrt(k) t), printed k",
-                form: Form::closed(ClosedPrinted { k: K::Printed }),
-            },
-            Stage {
-                name: "project.explicit",
-                kind: StageKind::Project,
-                seed_lines: "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815",
-                note: "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)",
-                form: Form::SecondOrder { f: explicit_project, rates0: initial_rates },
-            },
-            Stage {
-                name: "project.closed_form",
-                kind: StageKind::Project,
-                seed_lines: "8721-8850 as printed, with k derived anew",
-                note: "the printed closed form with k = (I1-I3)(I1-I2) Omega^2/(I2 I3)",
-                form: Form::closed(ClosedPrinted { k: K::Project }),
-            },
+            Stage::printed("coupled", "8699-8711 (eqs. 1, 2)", "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega", Form::FirstOrderCoupled(coupled)),
+            Stage::printed("explicit", "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))", "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2", Form::SecondOrder { f: explicit_printed, rates0: initial_rates }),
+            Stage::printed("closed_form", "8721-8850 (eqs. 5-8, A, B, C, D), with the printed k (8718-8721)", "q = (Imp/Iyy) cos(sqrt(k) t), r = -((I2-I1)/(I3 sqrt(k))) Omega (Imp/Iyy) sin(sqrt(k) t), printed k", Form::closed(ClosedPrinted { k: K::Printed })),
+            Stage::project("project.explicit", "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815", "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::SecondOrder { f: explicit_project, rates0: initial_rates }),
+            Stage::project("project.closed_form", "8721-8850 as printed, with k derived anew", "the printed closed form with k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::closed(ClosedPrinted { k: K::Project })),
         ]
     }
 }
@@ -333,7 +281,7 @@ mod tests {
         let x0 = [0.025 / 0.21, 0.0];
         let form = Form::closed(ClosedPrinted { k: K::Project });
         let f = form.bind(&p, 2, &[]);
-        let rates = Form::Rates(coupled).bind(&p, 2, &[]);
+        let rates = Form::FirstOrderCoupled(coupled).bind(&p, 2, &[]);
         let second = Form::SecondOrder { f: explicit_project, rates0: initial_rates }.bind(&p, 2, &[]);
         for t in [0.0, 0.37, 1.9, 4.2] {
             let (mut x, mut dx) = ([0.0; 2], [0.0; 2]);
