@@ -33,7 +33,7 @@ pub use engine::{edit, EngineMap};
 pub use report::{Level, Summary, Verdict};
 
 use config::SystemConfig;
-use report::{InputError, ResultRow, RunInfo, Summary};
+use report::{InputError, ResultRow, RunInfo};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
