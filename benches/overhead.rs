@@ -14,8 +14,8 @@
 
 use std::process::Command;
 use std::time::Instant;
-use xval::config::SystemConfig;
-use xval::engine::Engine;
+use xval::data::config::SystemConfig;
+use xval::sim::engine::Engine;
 use xval::Sources;
 
 /// Seconds of `validate <which> --quiet --jobs <jobs> --out <out>`.
@@ -59,7 +59,7 @@ fn bare(src: &Sources, summary: &serde_json::Value) -> f64 {
         let (id, name) = (r["system"].as_str().unwrap(), r["run"].as_str().unwrap());
         let sys = *systems.iter().find(|s| s.id() == id).expect("a registered system");
         let cfg = SystemConfig::load(&src.toml(id)).expect("data file");
-        let p = xval::ladder::prepare(sys, &cfg, name).expect("the suite ran this run");
+        let p = xval::pipeline::prepare(sys, &cfg, name).expect("the suite ran this run");
         let table = &cfg.params[&p.run.params];
         for rung in r["engine_rungs"].as_array().expect("engine_rungs[]") {
             let (h, n) = (rung["timestep"].as_f64().unwrap(), rung["steps"].as_u64().unwrap());
@@ -67,7 +67,7 @@ fn bare(src: &Sources, summary: &serde_json::Value) -> f64 {
                 None => sys.bind(&p.run.params, table).expect("params"),
                 Some(v) => {
                     let l = p.run.penalty.as_ref().expect("a penalty rung has a ladder");
-                    let t = xval::penalty::rung_table(table, &l.params, v).expect("rung params");
+                    let t = xval::data::config::override_params(table, l.params.iter().map(|p| (p.as_str(), v))).expect("rung params");
                     sys.bind(&p.run.params, &t).expect("rung params")
                 }
             };

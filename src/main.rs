@@ -6,7 +6,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
-use xval::report::{write_atomic, InputError, Summary, Verdict};
+use xval::data::results::{InputError, Level, Summary, Verdict};
+use xval::report::{write_atomic, RENDERERS};
 use xval::{DynSystem, Sources, SystemOutcome};
 
 /// Every verdict was produced (until a baseline exists, that is success).
@@ -135,7 +136,7 @@ fn run() -> Result<i32> {
                     s.id(),
                     r.stage,
                     r.run,
-                    verdict_word(r.verdict),
+                    r.verdict.word(),
                     r.level.map(|l| format!("{l:?} {}", r.component.clone().unwrap_or_default())).unwrap_or_default()
                 ));
             }
@@ -169,7 +170,7 @@ fn run() -> Result<i32> {
 
 /// The baseline gate: rewrite it deliberately, or compare and print what changed.
 fn gate(cli: &Cli, s: &Summary) -> Result<i32> {
-    use xval::baseline::Baseline;
+    use xval::report::baseline::Baseline;
     let path = cli.baseline.clone().unwrap_or_else(|| PathBuf::from("reports/baseline.json"));
     let read = |p: &PathBuf| -> Result<Baseline> {
         let text = std::fs::read_to_string(p).with_context(|| format!("baseline {}: cannot read", p.display()))?;
@@ -216,14 +217,6 @@ fn check_flags(cli: &Cli) -> Result<()> {
     Ok(())
 }
 
-fn verdict_word(v: Verdict) -> &'static str {
-    match v {
-        Verdict::Agrees => "agrees",
-        Verdict::Disagrees => "disagrees",
-        Verdict::NotComparable => "not_comparable",
-    }
-}
-
 /// SIGINT/SIGTERM: every report is written to a temporary file and renamed, so the previous
 /// reports are whole at any instant; the handler removes this process's temporary files and
 /// exits with EXIT_INTERRUPTED.
@@ -264,17 +257,13 @@ fn prepare_out(out: &PathBuf) -> Result<()> {
 /// 350 MB); the first error is returned.
 fn write_reports(out: &std::path::Path, s: &Summary) -> Result<()> {
     use rayon::prelude::*;
-    let write = |name: &str, make: &(dyn Fn() -> String + Sync)| -> Result<()> {
-        write_atomic(&out.join(name), make().as_bytes()).with_context(|| format!("writing {}", out.join(name).display()))
-    };
-    let mains: [(&str, &(dyn Fn() -> String + Sync)); 4] = [
-        ("summary.json", &|| xval::report::to_json(s)),
-        ("summary.md", &|| xval::report::to_markdown(s)),
-        ("index.html", &|| xval::html::index_html(s)),
-        ("junit.xml", &|| xval::report::to_junit(s)),
-    ];
     let (a, b) = rayon::join(
-        || mains.par_iter().try_for_each(|(name, make)| write(name, *make)),
+        || {
+            RENDERERS.par_iter().try_for_each(|r| {
+                let path = out.join(r.file());
+                write_atomic(&path, r.render(s).as_bytes()).with_context(|| format!("writing {}", path.display()))
+            })
+        },
         || {
             s.results.par_iter().try_for_each(|r| {
                 let Some(series) = &r.series else { return Ok(()) };
@@ -299,7 +288,7 @@ fn print_table(s: &Summary) {
     }
     println!();
     for sys in &s.systems {
-        let chain: Vec<String> = sys.chain.iter().map(|c| format!("{} [{}]", c.stage, verdict_word(c.verdict))).collect();
+        let chain: Vec<String> = sys.chain.iter().map(|c| format!("{} [{}]", c.stage, c.verdict.word())).collect();
         println!("{}: {}", sys.system, chain.join(" -> "));
         let all_agree = !sys.chain.is_empty() && sys.chain.iter().all(|c| c.verdict == Verdict::Agrees);
         match &sys.first_departing {
@@ -308,7 +297,7 @@ fn print_table(s: &Summary) {
                 "  first departing stage: {} (run {}, {:?}, {})",
                 dep.stage,
                 dep.run,
-                dep.level.unwrap_or(xval::report::Level::L0),
+                dep.level.unwrap_or(Level::L0),
                 dep.component.clone().unwrap_or_default()
             ),
             None => println!("  every stage agrees"),

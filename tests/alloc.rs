@@ -4,10 +4,10 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use xval::config::SystemConfig;
-use xval::engine::Engine;
-use xval::integrate::rk4;
-use xval::traj::Grid;
+use xval::data::config::SystemConfig;
+use xval::sim::engine::Engine;
+use xval::sim::integrate::rk4;
+use xval::data::traj::Grid;
 
 struct Counting;
 
@@ -39,7 +39,7 @@ fn step_loops_do_not_allocate() {
     // hw_p1 run_b: an input through the control callback at every RK4 stage, and an energy stage.
     let sys = xval_systems::all().into_iter().find(|s| s.id() == "hw_p1_cart_spring_pendulum").unwrap();
     let cfg = SystemConfig::load(&xval_systems::data_dir().join(format!("{}.toml", sys.id()))).unwrap();
-    let p = xval::ladder::prepare(sys, &cfg, "run_b").unwrap();
+    let p = xval::pipeline::prepare(sys, &cfg, "run_b").unwrap();
     let mjcf = xval_systems::mjcf_dir().join(format!("{}.xml", sys.id()));
     let grid = Grid::new(4.0, &[1e-3], 100).unwrap();
     let stop = |_: &[f64]| -> Option<&'static str> { None };
@@ -75,7 +75,7 @@ fn passive_hook_loops_do_not_allocate() {
     for id in ["lab5_trailer", "lab5_trailer_noslip"] {
         let sys = xval_systems::all().into_iter().find(|s| s.id() == id).unwrap();
         let cfg = SystemConfig::load(&xval_systems::data_dir().join(format!("{id}.toml"))).unwrap();
-        let p = xval::ladder::prepare(sys, &cfg, "run_a").unwrap();
+        let p = xval::pipeline::prepare(sys, &cfg, "run_a").unwrap();
         let mjcf = xval_systems::mjcf_dir().join(format!("{id}.xml"));
         let grid = Grid::new(0.4, &[1e-4], 100).unwrap();
         let stop = |_: &[f64]| -> Option<&'static str> { None };

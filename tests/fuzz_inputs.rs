@@ -4,7 +4,7 @@
 //! prepared run; none panics. 10,000 cases.
 
 use proptest::prelude::*;
-use xval::config::SystemConfig;
+use xval::data::config::SystemConfig;
 
 const HOSTILE: &[&str] = &[
     "0", "-0.0", "-1", "1e300", "-1e300", "1e-300", "nan", "inf", "-inf", "\"x\"", "[]", "{}", "true", "99999999999999999999",
@@ -73,7 +73,7 @@ proptest! {
         let mutated = apply(&text, &muts);
         if let Ok(cfg) = SystemConfig::parse(&mutated) {
             for run in cfg.runs.keys() {
-                if let Err(e) = xval::ladder::prepare(sys, &cfg, run) {
+                if let Err(e) = xval::pipeline::prepare(sys, &cfg, run) {
                     prop_assert!(!e.trim().is_empty());
                 }
             }

@@ -2,8 +2,8 @@
 //! and the full ladder yields a verdict for every stage and run.
 
 use std::collections::BTreeSet;
-use xval::config::SystemConfig;
-use xval::report::{Level, Verdict};
+use xval::data::config::SystemConfig;
+use xval::data::results::{Level, Verdict};
 use xval::{Sources, StageKind};
 
 fn sources() -> Sources {
@@ -14,10 +14,10 @@ fn sources() -> Sources {
 fn every_system_has_a_sound_layout_and_loadable_files() {
     let src = sources();
     for s in xval_systems::all() {
-        xval::system::check_layout(s).unwrap();
+        xval::model::system::check_layout(s).unwrap();
         let cfg = SystemConfig::load(&src.toml(s.id())).unwrap();
         let model = mujoco::Model::from_xml_file(src.mjcf(s.id())).unwrap();
-        xval::engine::EngineMap::new(s, &model).unwrap_or_else(|e| panic!("{}: {e}", s.id()));
+        xval::EngineMap::new(s, &model).unwrap_or_else(|e| panic!("{}: {e}", s.id()));
         assert_eq!(model.integrator(), mujoco::Integrator::RK4, "{}: validation models use RK4", s.id());
         assert!(model.energy_enabled(), "{}: energy flag", s.id());
         for (set, table) in &cfg.params {
@@ -62,7 +62,7 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
                 let q = r.quantity.as_ref().unwrap_or_else(|| panic!("{} {stage} {}: no quantity result", s.id(), r.run));
                 assert!(q.points > 0 && !q.comparisons.is_empty());
                 if r.verdict == Verdict::Disagrees {
-                    assert_eq!(r.level, Some(xval::report::Level::Q), "{} {stage} {}", s.id(), r.run);
+                    assert_eq!(r.level, Some(xval::Level::Q), "{} {stage} {}", s.id(), r.run);
                     assert!(r.component.is_some());
                 }
                 if r.kind == StageKind::Project {
@@ -114,7 +114,7 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert_eq!((t.verdict, t.component.as_deref()), (Verdict::Disagrees, Some("mj_energy.T")), "30 L^2 for 18 L^2");
     assert_eq!(row("fin_p4", "rate_of_change.3056", "run_b").verdict, Verdict::Agrees);
     let f = row("fin_p4", "torque.transport.3308", "run_b");
-    assert_eq!((f.verdict, f.level), (Verdict::Disagrees, Some(xval::report::Level::Q)), "M R L w0^2 is twice the rate");
+    assert_eq!((f.verdict, f.level), (Verdict::Disagrees, Some(xval::Level::Q)), "M R L w0^2 is twice the rate");
     assert!(!summary.results.iter().any(|r| r.system.starts_with("fin_p4") && r.stage.starts_with("torque") && r.run == "run_c"), "(f) only in the steady runs");
     let p4 = row("fin_p4", "project", "run_c").l2.unwrap().violation.unwrap();
     assert!(p4.pass && p4.max_abs > 0.0, "the rolling equality's violation is measured: {p4:?}");
@@ -129,17 +129,17 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert!(ev.pass && ev.difference.unwrap() < 1e-9, "hand and engine locate the edge alike: {ev:?}");
     assert!((ev.reference.unwrap() - ev.engine.unwrap()).abs() < 1e-6, "and the reference agrees: {ev:?}");
     assert!(row("lab2", "state", "pc_n095").l2.unwrap().event.is_none(), "n = 0.95 stays on the disk");
-    let refs: Vec<_> = summary.references.iter().filter(|r| r.system.starts_with("lab2")).collect();
+    let refs: Vec<_> = summary.printed.iter().filter(|r| r.system.starts_with("lab2")).collect();
     assert_eq!(refs.len(), 15, "six printed frequencies (two estimators), the edge row and two qualitative rows");
     let fell = refs.iter().find(|r| r.run == "pc_n099").unwrap();
-    assert_eq!(fell.status, xval::reference::Status::Reproduced);
+    assert_eq!(fell.status, xval::data::results::Status::Reproduced);
     let f: Vec<f64> = refs.iter().filter(|r| r.quantity.contains("zero crossings")).map(|r| r.suite.unwrap()).collect();
     assert!(f.windows(2).all(|w| w[1] < w[0]), "the frequency falls as w_des grows (10433-10437): {f:?}");
     // lab3: eq. (7) prints the spring factor as sqrt(..) - R sin th + x; the energies, eq. (4)/(8) and the listing agree.
     for run in ["A_soft_spinup", "B_stiff_spinup", "C_coast"] {
         for st in ["explicit", "state.original", "state"] {
             let r = row("lab3", st, run);
-            assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::report::Level::L1), Some("th''")), "lab3 {st} {run}");
+            assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::Level::L1), Some("th''")), "lab3 {st} {run}");
         }
         for st in ["energy", "coupled", "code", "project"] {
             assert_eq!(row("lab3", st, run).verdict, Verdict::Agrees, "lab3 {st} {run}");
@@ -159,7 +159,7 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     }
     // The peak-force and peak-acceleration claims carry the hand side's value (each stage's L2 monitor range).
     for q in ["largest force on the piston", "acceleration of almost 1000g"] {
-        let r = summary.references.iter().find(|r| r.system.starts_with("lab3") && r.quantity.contains(q)).unwrap();
+        let r = summary.printed.iter().find(|r| r.system.starts_with("lab3") && r.quantity.contains(q)).unwrap();
         let hand = r.hand.iter().find(|h| h.stage == "project").and_then(|h| h.value).unwrap_or_else(|| panic!("{q}: no hand value: {r:?}"));
         let suite = r.suite.unwrap();
         assert!((hand / suite - 1.0).abs() < 0.01, "{q}: hand {hand}, engine {suite} (the connect's 1e-2 model difference)");
@@ -209,12 +209,15 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
         let l5 = r.l5.unwrap();
         let g = l5.growth.unwrap();
         assert_eq!(g.engine_rate.signum(), if run == "run_c" { -1.0 } else { 1.0 }, "{run}: {g:?}");
-        assert!(l5.sign_agrees && l5.printed[0].pass);
+        assert!(l5.sign_agrees);
+        // The printed s is a printed result of its own, against the engine's slow eigenvalue.
+        let s = summary.printed.iter().find(|p| p.system.starts_with("fin_p3") && p.run == run && p.quantity == "eigenvalue s").unwrap();
+        assert_eq!(s.status, xval::data::results::Status::Reproduced, "{run}: {s:?}");
     }
     // lab4_half_car: the printed moment equation without the lever arm a (12745, 12759-12765).
     for st in ["coupled", "explicit"] {
         let r = row("lab4", st, "run_a");
-        assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::report::Level::L1), Some("r'")), "{st}: Iz r' = Yf cos(delta) - b Yr");
+        assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::Level::L1), Some("r'")), "{st}: Iz r' = Yf cos(delta) - b Yr");
     }
     for run in ["run_a", "run_b", "run_c", "run_d", "run_e", "notes_ku09_m09", "notes_ku09_m10", "notes_ku09_m11", "notes_ku10_60mph", "notes_ku11_60mph"] {
         for st in ["state_nonlinear", "code.rhsNONLINEAR", "project"] {
@@ -276,10 +279,10 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     let w = sweep("gain_handout_noslip_15248");
     assert!(!w.pass && w.points.iter().all(|p| p.hand_unstable) && w.thresholds.iter().all(|t| t.side == "engine"), "15248 is unstable at every gain: {w:?}");
     // index.html carries the printed results and the sweeps beside the suite's values.
-    let page = xval::html::index_html(&summary);
+    let page = xval::report::html::index_html(&summary);
     let printed = &page[page.find("<h2 id=\"printed\">").expect("a printed-results section")..page.find("<h2 id=\"comparisons\">").unwrap()];
     assert!(printed.contains("mass fell off the edge") && printed.contains("critical_speed_notes_gui_linear"), "printed results and sweeps in index.html");
-    assert_eq!(printed.matches("<tr>").count(), 2 + summary.references.len() + summary.sweeps.len(), "one row per printed result and sweep");
+    assert_eq!(printed.matches("<tr>").count(), 2 + summary.printed.len() + summary.sweeps.len(), "one row per printed result and sweep");
     // Each printed result carries the hand side's value too (lab3's cut-off time: the project stage's located event).
     assert!(printed.contains("hand (stages)") && printed.contains("project: 0.1"), "hand values beside the suite's in index.html");
     let sw = summary.sweeps.iter().find(|s| s.name == "critical_speed_notes_gui_linear").unwrap();

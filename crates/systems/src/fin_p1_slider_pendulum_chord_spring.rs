@@ -28,7 +28,7 @@
 //! Q_x = F, which is what is transcribed.
 
 use serde::Deserialize;
-use xval::engine::edit;
+use xval::edit;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct FinP1;

@@ -47,8 +47,8 @@
 //! (`mjd_transitionFD` eigenvalues and the growth rate of r(t) against the printed s).
 
 use serde::Deserialize;
-use xval::engine::{edit, EngineMap};
-use xval::system::EngineJoint;
+use xval::{PrintedEigenvalue, edit, EngineMap};
+use xval::EngineJoint;
 use xval::{DualNum, Form, HarnessError, JointKind, Layout, Stage, StageKind, System, Var};
 
 pub struct ShoppingCartReverse;
@@ -163,8 +163,8 @@ impl System for ShoppingCartReverse {
         qfrc[map.extra_dof[1]] = f_x * s + f_lat * c;
         qfrc[map.extra_dof[2]] = p.b * f_lat;
     }
-    fn printed_eigenvalues(&self, p: &Params) -> Vec<(&'static str, [f64; 2])> {
-        vec![("s (2264-2269)", [p.s_printed(), 0.0])]
+    fn printed_eigenvalues(&self, p: &Params) -> Vec<PrintedEigenvalue> {
+        vec![PrintedEigenvalue { name: "s", seed_lines: "2264-2269", value: [p.s_printed(), 0.0] }]
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
@@ -281,9 +281,14 @@ mod tests {
         let mut p = backward();
         p.u0 = 0.0;
         assert!(SYSTEM.check_params(&p).unwrap_err().contains("U0"));
-        let mut p = backward();
-        p.c = -1.0;
-        assert!(SYSTEM.check_params(&p).unwrap_err().contains("c must be positive"));
+        // c > 0 is declared (`POSITIVE`): the harness checks it when it binds a parameter set.
+        let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("fin_p3_shopping_cart_reverse.toml")).unwrap();
+        let (set, table) = cfg.params.iter().next().unwrap();
+        let bad = xval::data::config::override_params(table, [("c", -1.0)]).unwrap();
+        let e = xval::DynSystem::bind(&SYSTEM, set, &bad).err().expect("refused");
+        assert!(e.contains("c must be positive"), "{e}");
+        let inf = xval::data::config::override_params(table, [("b", f64::INFINITY)]).unwrap();
+        assert!(xval::DynSystem::bind(&SYSTEM, set, &inf).err().expect("refused").contains("b must be finite"));
     }
 }
 
@@ -297,12 +302,12 @@ mod diag {
     #[test]
     #[ignore]
     fn rk4_slow_manifold_offset() {
-        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("fin_p3_shopping_cart_reverse.toml")).unwrap();
+        let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("fin_p3_shopping_cart_reverse.toml")).unwrap();
         let mjcf = crate::mjcf_dir().join("fin_p3_shopping_cart_reverse.xml");
         for set in ["run_a", "run_b"] {
             let bound = SYSTEM.bind(set, &cfg.params[set]).unwrap();
             for h in [1e-4, 2.5e-5] {
-                let e = xval::engine::Engine::load(&SYSTEM, &*bound, &mjcf, h).unwrap();
+                let e = xval::sim::engine::Engine::load(&SYSTEM, &*bound, &mjcf, h).unwrap();
                 let mut d = e.data(&[]).unwrap();
                 let p: Params = cfg.params[set].clone().try_into().unwrap();
                 let kappa = 1.0 / p.m + p.b * p.b / p.i3;

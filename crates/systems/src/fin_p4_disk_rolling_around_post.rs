@@ -13,7 +13,7 @@
 //! No equation of motion: for steady precession they print six quantities, (a) the inertia
 //! matrices, (b) the no-slip relation, (c) the kinetic energy, (d) the angular momentum about 0,
 //! (e) its rate of change and (f) the torque about 0, each in several forms (before and after
-//! substituting (b)). Each printed form is a quantity stage ([`xval::quantities`]), transcribed as
+//! substituting (b)). Each printed form is a quantity stage ([`xval::model::quantity`]), transcribed as
 //! printed beside its seed lines, evaluated at the engine's instantaneous state (w0 = the engine's
 //! psi', wdisk = the engine's -phi' in the forms printed before (b); w0 only after it) and
 //! compared with the engine's own reading:
@@ -95,9 +95,9 @@
 
 use serde::Deserialize;
 use std::sync::OnceLock;
-use xval::engine::EngineMap;
-use xval::quantities::{Comparison, QuantityStage, Window};
-use xval::system::EngineJoint;
+use xval::EngineMap;
+use xval::{Comparison, QuantityStage, Window};
+use xval::EngineJoint;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, StageKind, System};
 
 pub struct FinP4;
@@ -254,7 +254,7 @@ impl System for FinP4 {
             )));
         }
         m.body_pos_mut()[disk] = [0.0, p.L, 0.0];
-        xval::engine::edit::gravity(m, p.g);
+        xval::edit::gravity(m, p.g);
         let r = rolling_from_engine(p, m)?;
         let e = m.equality_id("rolling").ok_or_else(|| model_err("no equality `rolling` in the model".into()))?;
         m.eq_data_mut()[e][..5].copy_from_slice(&[r.a0, r.c1, 0.0, 0.0, 0.0]);
@@ -789,7 +789,7 @@ impl Energy<Params> for ProjectEnergy {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use xval::config::SystemConfig;
+    use xval::data::config::SystemConfig;
 
     fn cfg() -> SystemConfig {
         SystemConfig::load(&crate::data_dir().join("fin_p4_disk_rolling_around_post.toml")).unwrap()

@@ -8,7 +8,7 @@
 //! `set1_lagrange.*` its Lagrangian check, `lagrange.*` the second HW set.
 
 use serde::Deserialize;
-use xval::engine::edit;
+use xval::edit;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP1;
@@ -56,7 +56,7 @@ impl System for HwP1 {
             Stage::printed("newton.coupled", "3447-3577 (final EQM 4, 5 at 3565-3577)", "Newton's laws on cart and mass, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
             Stage::printed("newton.explicit", "3578-3642 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)),
             Stage::printed("newton.state", "3719-3745", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
-            Stage::printed("set1_lagrange.energy", "3746-3904", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(Set1Energy)),
+            Stage::printed("set1_lagrange.energy", "3746-3904", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(LagrangeEnergy)),
             Stage::printed("set1_lagrange.coupled", "3906-4006 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)),
             Stage::printed("lagrange.energy", "6383-6519", "T, V and Qx = F, Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
             Stage::printed("lagrange.coupled", "6519-6621 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)),
@@ -119,14 +119,18 @@ fn state_rows(p: &Params, x: &[f64], u: &[f64], dx: &mut [f64]) {
         / (l * den);
 }
 
+/// Both sets print the same energies and forces (identical texts, one transcription):
 /// ```text
-/// T = 1/2 M x'^2 + 1/2 m (x'^2 + (L th')^2 + 2 x' L th' cos th)       3811-3830
-/// U_M = 1/2 k x^2 ;  U_m = m g L cos th                                3833-3840
-/// d/dt (dLag/dx') - dLag/dx = F ;  d/dt (dLag/dth') - dLag/dth = 0     (1), (2) 3873-3904
+/// first set:   T = 1/2 M x'^2 + 1/2 m (x'^2 + (L th')^2 + 2 x' L th' cos th)       3811-3830
+///              U_M = 1/2 k x^2 ;  U_m = m g L cos th                                3833-3840
+///              d/dt (dLag/dx') - dLag/dx = F ;  d/dt (dLag/dth') - dLag/dth = 0     (1), (2) 3873-3904
+/// second set:  T = 1/2 M x'^2 + 1/2 m (x'^2 + (L th')^2 + 2 x' L th' cos th)       6408-6446
+///              V = 1/2 k x^2 + m g L cos th                                        6449-6452
+///              Qx = F ,  Qth = 0                                                   6519
 /// ```
-struct Set1Energy;
+struct LagrangeEnergy;
 
-impl Energy<Params> for Set1Energy {
+impl Energy<Params> for LagrangeEnergy {
     fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
         let (th, xd, thd) = (q[1], qd[0], qd[1]);
         xd * xd * (0.5 * p.M) + (xd * xd + (thd * p.L) * (thd * p.L) + xd * thd * th.cos() * (2.0 * p.L)) * (0.5 * p.m)
@@ -150,27 +154,6 @@ fn set1_lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
     let (xdd, thdd) = (qdd[0], qdd[1]);
     r[0] = xdd - (f - m * l * thdd * th.cos() + m * l * thd.powi(2) * th.sin() - k * x) / (mm + m);
     r[1] = thdd - (g * th.sin() - xdd * th.cos()) / l;
-}
-
-/// ```text
-/// T = 1/2 M x'^2 + 1/2 m (x'^2 + (L th')^2 + 2 x' L th' cos th)       6408-6446
-/// V = 1/2 k x^2 + m g L cos th                                        6449-6452
-/// Qx = F ,  Qth = 0                                                   6519
-/// ```
-struct LagrangeEnergy;
-
-impl Energy<Params> for LagrangeEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
-        let (th, xd, thd) = (q[1], qd[0], qd[1]);
-        xd * xd * (0.5 * p.M) + (xd * xd + (thd * p.L) * (thd * p.L) + xd * thd * th.cos() * (2.0 * p.L)) * (0.5 * p.m)
-    }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
-        q[0] * q[0] * (0.5 * p.k) + q[1].cos() * (p.m * p.g * p.L)
-    }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
-        qf[0] = s.u[0];
-        qf[1] = 0.0;
-    }
 }
 
 /// ```text

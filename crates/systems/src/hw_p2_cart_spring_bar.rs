@@ -15,7 +15,7 @@
 //! Lagrangian.
 
 use serde::Deserialize;
-use xval::engine::edit;
+use xval::edit;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP2;
@@ -75,7 +75,7 @@ impl System for HwP2 {
             Stage::printed("newton.coupled", "4090-4267 (final EQM 4, 5 at 4255-4267)", "Newton's laws on cart and bar, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
             Stage::printed("newton.explicit", "4269-4364 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)),
             Stage::printed("newton.state", "4366-4467 (rows at 4457-4465)", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
-            Stage::printed("set1_lagrange.energy", "4468-4580", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(Set1Energy)),
+            Stage::printed("set1_lagrange.energy", "4468-4580", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(LagrangeEnergy)),
             Stage::printed("set1_lagrange.coupled", "4582-4701 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)),
             Stage::printed("lagrange.energy", "6844-6951", "T, V and Q = (F, 0) of the second HW set", Form::energy(LagrangeEnergy)),
             Stage::printed("lagrange.coupled", "6953-7073 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)),
@@ -149,27 +149,6 @@ fn state_rows(p: &Params, x: &[f64], u: &[f64], dx: &mut [f64]) {
         / (io * (mm + m) - m2a2 * c2.powi(2));
 }
 
-/// ```text
-/// T = 1/2 M x'^2 + 1/2 Ig th'^2 + 1/2 m (x'^2 + (a th')^2 + 2 x' a th' cos th)     4475-4501
-/// U_M = 1/2 k x^2                                                                   4504-4507
-/// U_m = m g a cos th                                                                4511
-/// d/dt (dLag/dx') - dLag/dx = F ;  d/dt (dLag/dth') - dLag/dth = 0             (1A), (2A)  4549-4580
-/// ```
-struct Set1Energy;
-
-impl Energy<Params> for Set1Energy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
-        printed_kinetic(p, q, qd)
-    }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
-        printed_potential(p, q)
-    }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
-        qf[0] = s.u[0];
-        qf[1] = 0.0;
-    }
-}
-
 /// T as both sets print it (4475–4501, 6848–6874).
 fn printed_kinetic<D: DualNum<f64> + Copy>(p: &Params, q: &[D], qd: &[D]) -> D {
     let (th, xd, thd) = (q[1], qd[0], qd[1]);
@@ -196,10 +175,15 @@ fn set1_lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
     r[1] = thdd - (m * g * a * th.sin() - m * xdd * a * th.cos()) / (ig + m * a * a);
 }
 
+/// Both sets print the same energies and forces (identical texts, one transcription):
 /// ```text
-/// T = 1/2 M x'^2 + 1/2 Ig th'^2 + 1/2 m (x'^2 + (a th')^2 + 2 x' a th' cos th)     6848-6874
-/// V = 1/2 k x^2 + m g a cos th                                                      6877-6880
-/// d/dt (dLag/dx') - dLag/dx = F ;  d/dt (dLag/dth') - dLag/dth = 0                  6920-6951
+/// first set:   T = 1/2 M x'^2 + 1/2 Ig th'^2 + 1/2 m (x'^2 + (a th')^2 + 2 x' a th' cos th)     4475-4501
+///              U_M = 1/2 k x^2                                                                   4504-4507
+///              U_m = m g a cos th                                                                4511
+///              d/dt (dLag/dx') - dLag/dx = F ;  d/dt (dLag/dth') - dLag/dth = 0             (1A), (2A)  4549-4580
+/// second set:  T = 1/2 M x'^2 + 1/2 Ig th'^2 + 1/2 m (x'^2 + (a th')^2 + 2 x' a th' cos th)     6848-6874
+///              V = 1/2 k x^2 + m g a cos th                                                      6877-6880
+///              d/dt (dLag/dx') - dLag/dx = F ;  d/dt (dLag/dth') - dLag/dth = 0                  6920-6951
 /// ```
 struct LagrangeEnergy;
 

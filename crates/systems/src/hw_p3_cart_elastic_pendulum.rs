@@ -17,7 +17,7 @@
 //! set's decoupled rows instead of decoupling them. `project` is the suite's own Lagrangian.
 
 use serde::Deserialize;
-use xval::engine::edit;
+use xval::edit;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP3;

@@ -16,7 +16,7 @@
 //! right. `project` is the suite's own Lagrangian from the masses' Cartesian positions.
 
 use serde::Deserialize;
-use xval::engine::edit;
+use xval::edit;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP4;
@@ -224,7 +224,7 @@ mod tests {
     /// run_b's drive is the nominal set's weight (M + m) g plus 4 sin 3t, as the spec asks.
     #[test]
     fn run_b_drive_is_the_weight_plus_the_sine() {
-        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("hw_p4_vertical_slider_pendulum.toml")).unwrap();
+        let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("hw_p4_vertical_slider_pendulum.toml")).unwrap();
         let run = &cfg.runs["run_b"];
         let p: Params = cfg.params[&run.params].clone().try_into().unwrap();
         let w = &run.inputs["F"];

@@ -69,8 +69,8 @@
 //! The `project` stage is the suite's own Lagrangian (see [`ProjectEnergy`]).
 
 use serde::Deserialize;
-use xval::engine::{edit, EngineMap};
-use xval::system::EngineJoint;
+use xval::{edit, EngineMap};
+use xval::EngineJoint;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct HwP5;
@@ -162,7 +162,7 @@ impl System for HwP5 {
             Stage::printed("newton.coupled", "5728-5813 (final EQM 4, 5 at 5801-5813)", "Newton's laws on cart and cylinder, H eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
             Stage::printed("newton.explicit", "5814-5898 (final EQM at 5885-5898)", "\"Decouple the ODE's\": the final EQM", Form::Explicit(newton_explicit)),
             Stage::printed("newton.state", "5900-5988 (rows in x1..x4 at 5975-5986)", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
-            Stage::printed("set1_lagrange.energy", "5989-6068, 6094-6107, 6171-6179", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the Lagrangian check", Form::energy(Set1Energy)),
+            Stage::printed("set1_lagrange.energy", "5989-6068, 6094-6107, 6171-6179", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the Lagrangian check", Form::energy(LagrangeEnergy)),
             Stage::printed("set1_lagrange.coupled", "6069-6198 (x'' at 6113-6116, th'' at 6190-6198)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(set1_lagrange_coupled)),
             Stage::printed("lagrange.energy", "8238-8317, 8342-8355, 8419-8427", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the second HW set", Form::energy(LagrangeEnergy)),
             Stage::printed("lagrange.coupled", "8319-8446 (x'' at 8361-8364, th'' at 8438-8446)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(lagrange_coupled)),
@@ -257,24 +257,9 @@ fn printed_forces(p: &Params, s: &At, qf: &mut [f64]) {
     qf[1] = -p.b * p.R * p.R * thd;
 }
 
-/// `set1_lagrange.energy`: T, V, Qx, Fth as printed at 5991–6014, 6096–6107, 6171–6179 (see
-/// [`printed_kinetic`]).
-struct Set1Energy;
-
-impl Energy<Params> for Set1Energy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, _q: &[D], qd: &[D]) -> D {
-        printed_kinetic(p, qd)
-    }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
-        printed_potential(p, q)
-    }
-    fn generalized_force(&self, p: &Params, s: &At, qf: &mut [f64]) {
-        printed_forces(p, s, qf);
-    }
-}
-
-/// `lagrange.energy`: the second set prints the same T, V, Qx, Fth (8240–8263, 8344–8355,
-/// 8419–8427).
+/// `set1_lagrange.energy` and `lagrange.energy`: T, V, Qx, Fth as the first set prints them
+/// (5991–6014, 6096–6107, 6171–6179) and the second set prints them again (8240–8263,
+/// 8344–8355, 8419–8427), identical (see [`printed_kinetic`]).
 struct LagrangeEnergy;
 
 impl Energy<Params> for LagrangeEnergy {
@@ -378,7 +363,7 @@ impl Energy<Params> for ProjectEnergy {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use xval::config::SystemConfig;
+    use xval::data::config::SystemConfig;
 
     fn set(name: &str) -> Params {
         let path = crate::data_dir().join("hw_p5_cart_rolling_cylinder.toml");

@@ -7,7 +7,7 @@
 //! `project` stage is the suite's own Lagrangian.
 
 use serde::Deserialize;
-use xval::engine::edit;
+use xval::edit;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
 
 pub struct Lab1;

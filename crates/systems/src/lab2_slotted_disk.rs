@@ -17,11 +17,11 @@
 //! it confirms at L1: every printed stage agrees with it and with MuJoCo).
 //!
 //! The run ends where the particle leaves the disk, a^2 + y^2 >= R_d^2 ("mass fell off the
-//! edge", 10456, 10460–10461): a located event (see `xval::events`) on both sides.
+//! edge", 10456, 10460–10461): a located event (see `xval::sim::events`) on both sides.
 
 use serde::Deserialize;
-use xval::engine::edit;
-use xval::events::{EventAction, EventSpec};
+use xval::edit;
+use xval::{EventAction, EventSpec};
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct Lab2;

@@ -24,17 +24,17 @@
 //! EPS and tc together, so that the model ladder (`[runs.X.penalty]`, rungs at h = tc/2) shows
 //! the engine converging to the notes' dynamics, which the timestep ladder alone cannot (it
 //! refines RK4 on a fixed model, and plateaus at the model difference). The torque cut-off at 5000 rpm is a located switch event (see
-//! `xval::events`): `A_soft` and `B_stiff` switch tau to 0 there and run the full second, on
+//! `xval::sim::events`): `A_soft` and `B_stiff` switch tau to 0 there and run the full second, on
 //! the fixed-step sides from the step after the one holding the crossing (MuJoCo changes its
 //! inputs between steps only), in the reference at the located time. The `*_spinup` runs have
 //! no switch and end at the event, which is what the notes' "5000 RPM was reached at about 0.5
 //! seconds" needs.
 
 use serde::Deserialize;
-use xval::engine::{edit, EngineMap};
-use xval::events::{EventAction, EventSpec};
+use xval::{edit, EngineMap};
+use xval::{EventAction, EventSpec};
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
-use xval::system::EngineJoint;
+use xval::EngineJoint;
 
 pub struct Lab3;
 pub static SYSTEM: Lab3 = Lab3;
@@ -440,8 +440,8 @@ fn project(p: &Params, s: &At, qdd: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use xval::config::{SystemConfig, Waveform};
-    use xval::engine::Engine;
+    use xval::data::config::{SystemConfig, Waveform};
+    use xval::sim::engine::Engine;
     use xval::DynSystem;
 
     fn cfg() -> SystemConfig {
@@ -459,7 +459,7 @@ mod tests {
     fn refine_scales_eps_and_the_connect_time_constant() {
         let c = cfg();
         for (set, refine) in [("code_B", 1.0), ("code_B", 4.0), ("handout_A", 2.0), ("code_numeral_A", 1.0)] {
-            let t = xval::penalty::rung_table(&c.params[set], &["refine".into()], refine).unwrap();
+            let t = xval::data::config::override_params(&c.params[set], [("refine", refine)]).unwrap();
             let p: Params = t.clone().try_into().unwrap();
             let bound = SYSTEM.bind(set, &t).unwrap();
             let e = Engine::load(&SYSTEM, &*bound, &mjcf(), 1e-5 / refine).unwrap();
@@ -474,7 +474,7 @@ mod tests {
             let ours = connect_diag_approx(&p.derived(), EPS / refine);
             assert!((mj / ours - 1.0).abs() < 1e-4, "{set} refine {refine}: MuJoCo {mj}, formula {ours}");
         }
-        let t = xval::penalty::rung_table(&c.params["code_A"], &["refine".into()], 0.5).unwrap();
+        let t = xval::data::config::override_params(&c.params["code_A"], [("refine", 0.5)]).unwrap();
         match SYSTEM.bind("code_A", &t) {
             Err(e) => assert!(e.contains("refine"), "{e}"),
             Ok(_) => panic!("refine < 1 accepted"),

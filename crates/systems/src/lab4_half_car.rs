@@ -46,13 +46,13 @@
 //!
 //! L5: the linear stages' Jacobian about straight-line motion (V = r = 0, delta = 0) equals the
 //! non-linear stages' there; the (V, r) block (the run's `linearise.block`) is compared with
-//! `mjd_transitionFD`. The threshold sweep (`[sweeps]` in the TOML, module `xval::sweep`) locates
+//! `mjd_transitionFD`. The threshold sweep (`[sweeps]` in the TOML, module `xval::checks::sweeps`) locates
 //! the critical speed on each side and the stability of each ku at 60 mph.
 
 use serde::Deserialize;
 use std::f64::consts::PI;
-use xval::engine::{edit, EngineMap};
-use xval::system::EngineJoint;
+use xval::{edit, EngineMap};
+use xval::EngineJoint;
 use xval::{Form, HarnessError, JointKind, Layout, Stage, StageKind, System, Var};
 
 pub struct HalfCar;
@@ -637,10 +637,10 @@ mod tests {
     /// (about 4), once per step at first order, and the latter larger by orders of magnitude.
     #[test]
     fn forces_once_per_step_integrate_a_different_system() {
-        use xval::engine::Engine;
+        use xval::sim::engine::Engine;
         use xval::DynSystem;
         let p = Params { f: 0.3, delta_zero: 0.09, u: Some(20.0), ..si(1.1, Mode::Understeer) };
-        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("lab4_half_car.toml")).unwrap();
+        let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("lab4_half_car.toml")).unwrap();
         let table = cfg.params["run_b"].clone();
         let bound = SYSTEM.bind("run_b", &table).unwrap();
         let mjcf = crate::mjcf_dir().join("lab4_half_car.xml");

@@ -55,7 +55,7 @@ fn gap(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<f64> {
     (0..b[0].len()).map(|i| a.iter().zip(b).map(|(x, y)| (x[i] - y[i]).abs()).fold(0.0, f64::max) / (r[i].1 - r[i].0)).collect()
 }
 
-fn stage_rhs<'a, S: System<Params = Params>>(sys: &S, name: &str, p: &'a Params, n: usize) -> Box<dyn xval::forms::StageFn + 'a> {
+fn stage_rhs<'a, S: System<Params = Params>>(sys: &S, name: &str, p: &'a Params, n: usize) -> Box<dyn xval::model::forms::StageFn + 'a> {
     sys.stages().into_iter().find(|s| s.name == name).unwrap().form.bind(p, n, &[])
 }
 
@@ -235,10 +235,10 @@ fn lab5_derivation_runs() {
             // Eigenvalue shift of the penalty model at N = 1000 (engine coordinates) against the
             // constrained linear model.
             let ej = jacobian(&penalty_rhs(&pn), 4);
-            let ee = xval::linearise::eigenvalues(&ej, 4);
+            let ee = xval::checks::l5_linearisation::eigenvalues(&ej, 4);
             let cj = jacobian(&fl, 3);
-            let ce = xval::linearise::eigenvalues(&cj, 3);
-            let m = xval::linearise::match_eigenvalues(&ce, &ee);
+            let ce = xval::checks::l5_linearisation::eigenvalues(&cj, 3);
+            let m = xval::checks::l5_linearisation::match_eigenvalues(&ce, &ee);
             let rel = m.iter().map(|(i, j)| ((ce[*i][0] - ee[*j][0]).hypot(ce[*i][1] - ee[*j][1])) / ce[*i][0].hypot(ce[*i][1])).fold(0.0, f64::max);
             let abs = m.iter().map(|(i, j)| (ce[*i][0] - ee[*j][0]).hypot(ce[*i][1] - ee[*j][1])).fold(0.0, f64::max);
             let thmax = tp.iter().map(|x| x[1].abs()).fold(0.0, f64::max);

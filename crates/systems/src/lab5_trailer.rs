@@ -51,13 +51,13 @@
 //!   engine's model written in the notes' state.
 //!
 //! L5: every stage's Jacobian at straight towing (x = 0) against `mjd_transitionFD` (4 engine
-//! modes, all the notes' dynamics); the gain sweeps (`[sweeps]` in the TOML, module `xval::sweep`)
+//! modes, all the notes' dynamics); the gain sweeps (`[sweeps]` in the TOML, module `xval::checks::sweeps`)
 //! locate the threshold in Ig/(m a b) on each side.
 
 use serde::Deserialize;
 use std::f64::consts::PI;
-use xval::engine::{edit, EngineMap};
-use xval::system::EngineJoint;
+use xval::{edit, EngineMap};
+use xval::EngineJoint;
 use xval::{Form, HarnessError, JointKind, Layout, Stage, System, Var};
 
 pub struct TrailerSlip;
@@ -487,9 +487,9 @@ pub(crate) mod tests {
     /// J^T F for the force along (-sin th, cos th): independent of `axle_velocity`/`axle_qfrc`.
     #[test]
     fn axle_kinematics_are_mujocos() {
-        use xval::engine::Engine;
+        use xval::sim::engine::Engine;
         use xval::DynSystem;
-        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
+        let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
         let bound = SYSTEM.bind("run_b", &cfg.params["run_b"]).unwrap();
         let p: Params = cfg.params["run_b"].clone().try_into().unwrap();
         let d = p.data();
@@ -525,9 +525,9 @@ pub(crate) mod tests {
     /// far from straight towing.
     #[test]
     fn project_is_the_engine_model() {
-        use xval::engine::Engine;
+        use xval::sim::engine::Engine;
         use xval::DynSystem;
-        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
+        let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
         let bound = SYSTEM.bind("handout_g110", &cfg.params["handout_g110"]).unwrap();
         let e = Engine::load(&SYSTEM as &dyn DynSystem, &*bound, &crate::mjcf_dir().join("lab5_trailer.xml"), 1e-3).unwrap();
         let x = [0.4, -0.3, 0.5, 0.02];
@@ -585,8 +585,8 @@ mod derivation {
                     dx[1] = x[0];
                     dx[2] = -(d.b * x[0] + d.u * x[1] + d.a * x[0]);
                 }, 3);
-                let es = xval::linearise::eigenvalues(&slip, 4);
-                let en = xval::linearise::eigenvalues(&ns, 3);
+                let es = xval::checks::l5_linearisation::eigenvalues(&slip, 4);
+                let en = xval::checks::l5_linearisation::eigenvalues(&ns, 3);
                 let d = p.data();
                 let meff = d.m * d.ig / (d.ig + d.m * d.b * d.b);
                 eprintln!("{name} g={g}: slip {es:.5?}\n      noslip {en:.5?}  fast/N = {:.4}", d.ct / d.u / meff);
@@ -609,9 +609,9 @@ mod once_per_step {
 
     #[test]
     fn tire_forces_once_per_step_integrate_a_different_system() {
-        use xval::engine::Engine;
+        use xval::sim::engine::Engine;
         use xval::DynSystem;
-        let cfg = xval::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
+        let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("lab5_trailer.toml")).unwrap();
         let table = cfg.params["run_b"].clone();
         let p: Params = table.clone().try_into().unwrap();
         let bound = SYSTEM.bind("run_b", &table).unwrap();

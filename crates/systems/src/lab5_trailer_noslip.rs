@@ -33,7 +33,7 @@
 //!   delta_s' = -y' = -(U s + L r)/c.
 
 use crate::lab5_trailer::{axle_qfrc, axle_velocity, configure, engine_state, Data, Params, JOINTS};
-use xval::engine::EngineMap;
+use xval::EngineMap;
 use xval::{Form, HarnessError, Layout, Stage, System, Var};
 
 pub struct TrailerNoSlip;

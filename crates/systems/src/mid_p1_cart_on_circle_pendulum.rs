@@ -25,7 +25,7 @@
 //! residual is (1 - L) th''). The balances (1) in both forms, (2) as first printed, (3) and (4) agree.
 
 use serde::Deserialize;
-use xval::engine::edit;
+use xval::edit;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
 
 pub struct MidP1;

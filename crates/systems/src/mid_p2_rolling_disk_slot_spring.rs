@@ -81,8 +81,8 @@
 //! The `project` stage is the suite's own Lagrangian (see [`ProjectEnergy`]).
 
 use serde::Deserialize;
-use xval::engine::{edit, EngineMap};
-use xval::system::EngineJoint;
+use xval::{edit, EngineMap};
+use xval::EngineJoint;
 use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
 
 pub struct MidP2;
@@ -619,7 +619,7 @@ impl Energy<Params> for ProjectEnergy {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use xval::config::SystemConfig;
+    use xval::data::config::SystemConfig;
 
     fn nominal() -> Params {
         let path = crate::data_dir().join("mid_p2_rolling_disk_slot_spring.toml");

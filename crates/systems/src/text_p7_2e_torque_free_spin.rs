@@ -46,9 +46,9 @@
 //! the full motion and by (1), (2): it is checked on the hand trajectory mapped into the engine.
 
 use serde::Deserialize;
-use xval::engine::{edit, EngineMap};
-use xval::forms::ClosedForm;
-use xval::system::EngineJoint;
+use xval::{edit, EngineMap};
+use xval::ClosedForm;
+use xval::EngineJoint;
 use xval::{At, DualNum, Form, HarnessError, Invariant, JointKind, Layout, Stage, System, Var};
 
 pub struct TorqueFreeSpin;

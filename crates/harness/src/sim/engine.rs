@@ -1,27 +1,16 @@
 //! The MuJoCo side: loading a system's MJCF with a parameter set, mapping the notes' state to
 //! `qpos/qvel`, stepping with the inputs set at every RK4 stage, and the model facts (L0).
 
-use crate::config::Waveform;
-use crate::events::{self, MAX_EVENTS};
-use crate::integrate::{inputs_at, StopFn};
-use crate::system::{BoundParams, DynSystem, JointKind, MAX_X};
-use crate::traj::{Failure, Grid, Side, Trajectory};
-use crate::HarnessError;
+use crate::data::config::Waveform;
+use crate::data::traj::{Failure, Grid, Side, Trajectory};
+use crate::data::HarnessError;
+use crate::model::engine_map::{EngineMap, MAX_ENGINE_STATE};
+use crate::model::quantity::MAX_CHANNELS;
+use crate::model::system::{check_layout, invariant_width, BoundParams, DynSystem, MAX_INPUTS, MAX_INVARIANT_WIDTH, MAX_MONITORS, MAX_X};
+use crate::sim::events::{self, MAX_EVENTS};
+use crate::sim::integrate::{inputs_at, StopFn};
 use mujoco::{Data, JointType, Model};
-use serde::Serialize;
 use std::path::Path;
-
-/// Where each notes coordinate (and each extra joint) lives in `qpos`/`qvel`, and each input
-/// in `ctrl`.
-#[derive(Debug, Clone)]
-pub struct EngineMap {
-    pub qpos: Vec<usize>,
-    pub dof: Vec<usize>,
-    /// `qpos`/`qvel` addresses of the system's extra joints, in its declared order.
-    pub extra_qpos: Vec<usize>,
-    pub extra_dof: Vec<usize>,
-    pub ctrl: Vec<usize>,
-}
 
 /// The compiled model of an MJCF file: a copy (`mj_copyModel`) of the one compiled the first
 /// time these exact bytes were loaded from this path. The sweeps and ladders load the same files
@@ -52,101 +41,6 @@ fn parsed(mjcf: &Path) -> Result<Model, String> {
     Ok(m)
 }
 
-/// Largest `nq`/`nv` the map's fixed scratch space holds (no allocation per step).
-pub const MAX_ENGINE_STATE: usize = 64;
-
-fn kind_of(t: JointType) -> JointKind {
-    match t {
-        JointType::Slide => JointKind::Slide,
-        JointType::Hinge => JointKind::Hinge,
-        JointType::Ball => JointKind::Ball,
-        JointType::Free => JointKind::Free,
-    }
-}
-
-fn find_joint(model: &Model, joint: &str, kind: JointKind, what: &str) -> Result<(usize, usize), String> {
-    let j = model.joint_id(joint).ok_or_else(|| {
-        let names: Vec<String> = (0..model.njnt()).map(|j| format!("`{}`", model.joint_name(j))).collect();
-        let have = if names.is_empty() { "none".to_string() } else { names.join(", ") };
-        format!("no joint `{joint}` ({what}); the model's joints: {have}")
-    })?;
-    let found = kind_of(model.jnt_type(j));
-    if found != kind {
-        return Err(format!(
-            "joint `{joint}` is a {} joint, {what} needs a {} joint",
-            format!("{found:?}").to_lowercase(),
-            format!("{kind:?}").to_lowercase()
-        ));
-    }
-    Ok((model.jnt_qposadr(j), model.jnt_dofadr(j)))
-}
-
-impl EngineMap {
-    /// Checks the model against the system's coordinates and extra joints: every joint
-    /// present, of the declared type, and no degree of freedom the system does not account for.
-    pub fn new(sys: &dyn DynSystem, model: &Model) -> Result<EngineMap, String> {
-        let mut map = EngineMap { qpos: vec![], dof: vec![], extra_qpos: vec![], extra_dof: vec![], ctrl: vec![] };
-        let mut dofs = 0;
-        for c in sys.coords() {
-            let (q, d) = find_joint(model, c.joint, c.kind, &format!("the system's coordinate `{}`", c.name))?;
-            map.qpos.push(q);
-            map.dof.push(d);
-            dofs += c.kind.dofs();
-        }
-        for e in sys.extra_joints() {
-            let (q, d) = find_joint(model, e.joint, e.kind, "the system's extra joint")?;
-            map.extra_qpos.push(q);
-            map.extra_dof.push(d);
-            dofs += e.kind.dofs();
-        }
-        if model.nq() > MAX_ENGINE_STATE || model.nv() > MAX_ENGINE_STATE {
-            return Err(format!("the model has nq = {}, nv = {}: at most {MAX_ENGINE_STATE} are supported", model.nq(), model.nv()));
-        }
-        if model.nv() != dofs {
-            return Err(format!(
-                "the model has {} degrees of freedom, the system's state map has {} coordinates and {} extra joints ({dofs} degrees of freedom)",
-                model.nv(),
-                sys.coords().len(),
-                sys.extra_joints().len()
-            ));
-        }
-        for i in sys.inputs() {
-            let a = model
-                .actuator_id(i.actuator)
-                .ok_or_else(|| format!("no actuator `{}` (the notes' input `{}`)", i.actuator, i.name))?;
-            map.ctrl.push(a);
-        }
-        Ok(map)
-    }
-
-    pub fn n(&self) -> usize {
-        self.qpos.len()
-    }
-
-    /// Each coordinate into its joint (`y = [q, q']`).
-    pub fn write_coords(&self, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
-        let n = self.n();
-        for i in 0..n {
-            qpos[self.qpos[i]] = y[i];
-            qvel[self.dof[i]] = y[n + i];
-        }
-    }
-
-    pub fn read_coords(&self, qpos: &[f64], qvel: &[f64], y: &mut [f64]) {
-        let n = self.n();
-        for i in 0..n {
-            y[i] = qpos[self.qpos[i]];
-            y[n + i] = qvel[self.dof[i]];
-        }
-    }
-
-    pub fn read_coords_acc(&self, qacc: &[f64], qdd: &mut [f64]) {
-        for (i, d) in self.dof.iter().enumerate() {
-            qdd[i] = qacc[*d];
-        }
-    }
-}
-
 /// A model loaded for one parameter set and timestep, with its map and the bound system that
 /// translates between the notes' state and MuJoCo's.
 pub struct Engine<'b> {
@@ -157,6 +51,8 @@ pub struct Engine<'b> {
     pub monitors: usize,
     /// Total components of the system's invariants (at most 16).
     pub invariants: usize,
+    /// Quantity channels the system reads at every output point (see [`crate::model::quantity`]).
+    pub channels: usize,
 }
 
 impl<'b> Engine<'b> {
@@ -167,14 +63,9 @@ impl<'b> Engine<'b> {
         bound.configure_model(&mut model).map_err(|e| bad(e.to_string()))?;
         model.set_timestep(h);
         model.set_const().map_err(|e| bad(e.to_string()))?;
-        if sys.monitors().len() > 8 {
-            return Err(bad(format!("{} monitors: at most 8 are supported", sys.monitors().len())));
-        }
-        let invariants = crate::first_order::invariant_width(sys.invariants());
-        if invariants > 16 {
-            return Err(bad(format!("{invariants} invariant components: at most 16 are supported")));
-        }
-        Ok(Engine { model, map, bound, monitors: sys.monitors().len(), invariants })
+        check_layout(sys).map_err(bad)?;
+        let invariants = invariant_width(sys.invariants());
+        Ok(Engine { model, map, bound, monitors: sys.monitors().len(), invariants, channels: sys.quantity_channels().len() })
     }
 
     /// A data whose control callback writes the inputs at every RK4 stage time (and, for a
@@ -205,7 +96,7 @@ impl<'b> Engine<'b> {
             data.set_control(Box::new(move |hook| {
                 let mut y = [0.0; MAX_X];
                 self.bound.from_engine(&self.map, hook.qpos(), hook.qvel(), &mut y[..nx]);
-                let mut u = [0.0; 8];
+                let mut u = [0.0; MAX_INPUTS];
                 inputs_at(&waves, hook.time(), &y[..nx], &mut u[..waves.len()]);
                 let c = hook.ctrl_mut();
                 for (k, a) in ctrl.iter().enumerate() {
@@ -216,7 +107,7 @@ impl<'b> Engine<'b> {
             let waves = waves.to_vec();
             let ctrl = self.map.ctrl.clone();
             data.set_control(Box::new(move |hook| {
-                let mut u = [0.0; 8];
+                let mut u = [0.0; MAX_INPUTS];
                 inputs_at(&waves, hook.time(), &[], &mut u[..waves.len()]);
                 let c = hook.ctrl_mut();
                 for (k, a) in ctrl.iter().enumerate() {
@@ -255,7 +146,7 @@ impl<'b> Engine<'b> {
 
     fn record_monitors(&self, data: &Data, traj: &mut Trajectory) {
         if self.monitors > 0 {
-            let mut out = [0.0; 8];
+            let mut out = [0.0; MAX_MONITORS];
             self.bound.monitor_engine(&self.model, data, &mut out[..self.monitors]);
             traj.monitors.extend_from_slice(&out[..self.monitors]);
         }
@@ -263,9 +154,17 @@ impl<'b> Engine<'b> {
 
     fn record_invariants(&self, data: &Data, traj: &mut Trajectory) {
         if self.invariants > 0 {
-            let mut out = [0.0; 16];
+            let mut out = [0.0; MAX_INVARIANT_WIDTH];
             self.bound.invariant_values(&self.model, data, &mut out[..self.invariants]);
             traj.invariants.extend_from_slice(&out[..self.invariants]);
+        }
+    }
+
+    fn record_readings(&self, data: &Data, traj: &mut Trajectory) {
+        if self.channels > 0 {
+            let mut out = [0.0; MAX_CHANNELS];
+            self.bound.quantity_reading(&self.model, data, &mut out[..self.channels]);
+            traj.readings.extend_from_slice(&out[..self.channels]);
         }
     }
 
@@ -273,7 +172,9 @@ impl<'b> Engine<'b> {
         self.bound.violation(&self.map, data.qpos(), data.qvel())
     }
 
-    /// Steps the model from `y0` over the grid at its timestep, recording states and energies.
+    /// Steps the model from `y0` over the grid at its timestep, recording states and energies
+    /// (and the system's monitors, invariants and quantity readings) at every output point: the
+    /// one engine stepping loop of the suite.
     pub fn simulate(&self, waves: &[Waveform], y0: &[f64], grid: &Grid, stop: StopFn) -> Result<Trajectory, HarnessError> {
         let nx = y0.len();
         let h = self.model.timestep();
@@ -283,6 +184,7 @@ impl<'b> Engine<'b> {
         traj.violation.reserve(grid.len());
         traj.monitors.reserve(grid.len() * self.monitors);
         traj.invariants.reserve(grid.len() * self.invariants);
+        traj.readings.reserve(grid.len() * self.channels);
         let mut y = [0.0; MAX_X];
         let fail = |time: f64, e: mujoco::Error| Failure { side: Side::Engine, time, message: e.to_string() };
         if let Err(e) = self.forward_at(&mut data, 0.0, y0) {
@@ -297,6 +199,7 @@ impl<'b> Engine<'b> {
         }
         self.record_monitors(&data, &mut traj);
         self.record_invariants(&data, &mut traj);
+        self.record_readings(&data, &mut traj);
         let per = grid.steps_per_point(h);
         let nsteps = per * grid.n;
         let located = !stop.events().is_empty();
@@ -330,6 +233,7 @@ impl<'b> Engine<'b> {
                 }
                 self.record_monitors(&data, &mut traj);
                 self.record_invariants(&data, &mut traj);
+                self.record_readings(&data, &mut traj);
             }
             if located {
                 events::values(stop, &y[..nx], &mut g1);
@@ -382,162 +286,104 @@ impl<'b> Engine<'b> {
     }
 }
 
-/// L0: what the compiled model holds, read back from `mjModel`.
-#[derive(Debug, Clone, Serialize)]
-pub struct ModelFacts {
-    pub timestep: f64,
-    pub integrator: String,
-    pub gravity: [f64; 3],
-    pub energy_enabled: bool,
-    pub contact_disabled: bool,
-    pub bodies: Vec<BodyFact>,
-    pub joints: Vec<JointFact>,
-    pub equalities: Vec<EqualityFact>,
-    pub tendons: Vec<TendonFact>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct TendonFact {
-    pub name: String,
-    pub stiffness: f64,
-    pub rest_length: f64,
-    pub damping: f64,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct BodyFact {
-    pub name: String,
-    pub mass: f64,
-    pub inertia: [f64; 3],
-    pub ipos: [f64; 3],
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct JointFact {
-    pub name: String,
-    pub kind: String,
-    pub axis: [f64; 3],
-    pub stiffness: f64,
-    pub springref: f64,
-    pub damping: f64,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct EqualityFact {
-    pub name: String,
-    pub solref: [f64; 2],
-    pub solimp: [f64; 5],
-}
-
-impl ModelFacts {
-    pub fn read(m: &Model) -> ModelFacts {
-        let bodies = (1..m.nbody())
-            .map(|b| BodyFact {
-                name: m.body_name(b).to_string(),
-                mass: m.body_mass()[b],
-                inertia: m.body_inertia()[b],
-                ipos: m.body_ipos()[b],
-            })
-            .collect();
-        let joints = (0..m.njnt())
-            .map(|j| JointFact {
-                name: m.joint_name(j).to_string(),
-                kind: format!("{:?}", m.jnt_type(j)).to_lowercase(),
-                axis: m.jnt_axis(j),
-                stiffness: m.jnt_stiffness()[j],
-                springref: m.qpos_spring()[m.jnt_qposadr(j)],
-                damping: m.dof_damping()[m.jnt_dofadr(j)],
-            })
-            .collect();
-        let equalities = (0..m.neq())
-            .map(|e| EqualityFact {
-                name: m.equality_name(e).to_string(),
-                solref: m.eq_solref()[e],
-                solimp: m.eq_solimp()[e],
-            })
-            .collect();
-        let tendons = (0..m.ntendon())
-            .map(|t| TendonFact {
-                name: m.tendon_name(t).to_string(),
-                stiffness: m.tendon_stiffness()[t],
-                rest_length: m.tendon_lengthspring()[t],
-                damping: m.tendon_damping()[t],
-            })
-            .collect();
-        ModelFacts {
-            timestep: m.timestep(),
-            integrator: format!("{:?}", m.integrator()),
-            gravity: m.gravity(),
-            energy_enabled: m.energy_enabled(),
-            contact_disabled: m.contact_disabled(),
-            bodies,
-            joints,
-            equalities,
-            tendons,
+/// Advances `qpos` by `dt` at velocity `qvel`, joint by joint, as MuJoCo's `mj_integratePos`
+/// does (a ball or free joint's quaternion turns about its body-frame angular velocity).
+pub fn integrate_pos(model: &Model, qpos: &mut [f64], qvel: &[f64], dt: f64) {
+    for j in 0..model.njnt() {
+        let (a, d) = (model.jnt_qposadr(j), model.jnt_dofadr(j));
+        match model.jnt_type(j) {
+            JointType::Slide | JointType::Hinge => qpos[a] += dt * qvel[d],
+            JointType::Ball => quat_integrate(&mut qpos[a..a + 4], &qvel[d..d + 3], dt),
+            JointType::Free => {
+                for i in 0..3 {
+                    qpos[a + i] += dt * qvel[d + i];
+                }
+                quat_integrate(&mut qpos[a + 3..a + 7], &qvel[d + 3..d + 6], dt);
+            }
         }
     }
 }
 
-/// Helpers a system's `configure_model` uses to write a parameter set into the model.
-pub mod edit {
-    use crate::HarnessError;
-    use mujoco::Model;
+/// q <- q * exp(w dt / 2) (w in the body frame), normalised.
+fn quat_integrate(q: &mut [f64], w: &[f64], dt: f64) {
+    let norm = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    let angle = norm * dt;
+    if angle == 0.0 {
+        return;
+    }
+    let (s, c) = (0.5 * angle).sin_cos();
+    let r = [c, s * w[0] / norm, s * w[1] / norm, s * w[2] / norm];
+    let p = [q[0], q[1], q[2], q[3]];
+    let m = [
+        p[0] * r[0] - p[1] * r[1] - p[2] * r[2] - p[3] * r[3],
+        p[0] * r[1] + p[1] * r[0] + p[2] * r[3] - p[3] * r[2],
+        p[0] * r[2] - p[1] * r[3] + p[2] * r[0] + p[3] * r[1],
+        p[0] * r[3] + p[1] * r[2] - p[2] * r[1] + p[3] * r[0],
+    ];
+    let len = m.iter().map(|v| v * v).sum::<f64>().sqrt();
+    for i in 0..4 {
+        q[i] = m[i] / len;
+    }
+}
 
-    fn missing(kind: &str, name: &str) -> HarnessError {
-        HarnessError::Model(format!("no {kind} `{name}` in the model"))
+/// The engine's x'' at the data's current state (after `mj_forward`): x' read at the state
+/// advanced by +-eps along the engine's own (qvel, qacc), differenced. Leaves the data at the
+/// last perturbed state.
+pub fn engine_second_derivative(e: &Engine, data: &mut Data, t: f64, eps: f64, n: usize, out: &mut [f64]) -> Result<(), mujoco::Error> {
+    let (nq, nv) = (e.model.nq(), e.model.nv());
+    let (mut qpos0, mut qvel0, mut qacc0) = ([0.0; MAX_ENGINE_STATE], [0.0; MAX_ENGINE_STATE], [0.0; MAX_ENGINE_STATE]);
+    qpos0[..nq].copy_from_slice(data.qpos());
+    qvel0[..nv].copy_from_slice(data.qvel());
+    qacc0[..nv].copy_from_slice(data.qacc());
+    let mut ends = [[0.0; MAX_X]; 2];
+    for (side, s) in [1.0f64, -1.0].iter().enumerate() {
+        let mut qpos = qpos0;
+        integrate_pos(&e.model, &mut qpos[..nq], &qvel0[..nv], s * eps);
+        let mut qvel = qvel0;
+        for i in 0..nv {
+            qvel[i] += s * eps * qacc0[i];
+        }
+        data.set_time(t + s * eps);
+        data.qpos_mut().copy_from_slice(&qpos[..nq]);
+        data.qvel_mut().copy_from_slice(&qvel[..nv]);
+        data.forward()?;
+        e.read_acc(data, &mut ends[side][..n]);
     }
-    fn body(m: &Model, name: &str) -> Result<usize, HarnessError> {
-        m.body_id(name).ok_or_else(|| missing("body", name))
+    for i in 0..n {
+        out[i] = (ends[0][i] - ends[1][i]) / (2.0 * eps);
     }
-    fn joint(m: &Model, name: &str) -> Result<usize, HarnessError> {
-        m.joint_id(name).ok_or_else(|| missing("joint", name))
+    Ok(())
+}
+
+/// Steps the engine for `settle` seconds (whole steps at its timestep) from the data's state,
+/// reads the notes' state there into `x` and runs `mj_forward` (see `Sampling::settle`).
+pub fn settle_state(e: &Engine, data: &mut Data, settle: f64, x: &mut [f64]) -> Result<(), mujoco::Error> {
+    let steps = (settle / e.model.timestep()).round() as usize;
+    for _ in 0..steps {
+        data.step()?;
     }
-    pub fn body_mass(m: &mut Model, name: &str, mass: f64) -> Result<(), HarnessError> {
-        let b = body(m, name)?;
-        m.body_mass_mut()[b] = mass;
-        Ok(())
-    }
-    /// The body's centre of mass in its frame.
-    pub fn body_ipos(m: &mut Model, name: &str, pos: [f64; 3]) -> Result<(), HarnessError> {
-        let b = body(m, name)?;
-        m.body_ipos_mut()[b] = pos;
-        Ok(())
-    }
-    pub fn body_inertia(m: &mut Model, name: &str, diag: [f64; 3]) -> Result<(), HarnessError> {
-        let b = body(m, name)?;
-        m.body_inertia_mut()[b] = diag;
-        Ok(())
-    }
-    /// Joint spring: stiffness and the position where it is relaxed.
-    pub fn joint_spring(m: &mut Model, name: &str, stiffness: f64, springref: f64) -> Result<(), HarnessError> {
-        let j = joint(m, name)?;
-        let adr = m.jnt_qposadr(j);
-        m.jnt_stiffness_mut()[j] = stiffness;
-        m.qpos_spring_mut()[adr] = springref;
-        Ok(())
-    }
-    /// A site's position in its body's frame.
-    pub fn site_pos(m: &mut Model, name: &str, pos: [f64; 3]) -> Result<(), HarnessError> {
-        let s = m.site_id(name).ok_or_else(|| missing("site", name))?;
-        m.site_pos_mut()[s] = pos;
-        Ok(())
-    }
-    /// A tendon spring: stiffness and rest length.
-    pub fn tendon_spring(m: &mut Model, name: &str, stiffness: f64, length: f64) -> Result<(), HarnessError> {
-        let t = m.tendon_id(name).ok_or_else(|| missing("tendon", name))?;
-        m.tendon_stiffness_mut()[t] = stiffness;
-        m.tendon_lengthspring_mut()[t] = length;
-        Ok(())
-    }
-    /// Gravity g acting along -z.
-    pub fn gravity(m: &mut Model, g: f64) {
-        m.set_gravity([0.0, 0.0, -g]);
-    }
+    e.read(data, x);
+    data.forward()
 }
 
 #[cfg(test)]
 mod tests {
-    use super::parsed;
+    use super::{parsed, quat_integrate};
+
+    #[test]
+    fn quaternion_integration_turns_about_the_body_axis() {
+        // A quarter turn about z from identity, then a quarter turn about the body's x.
+        let mut q = [1.0, 0.0, 0.0, 0.0];
+        quat_integrate(&mut q, &[0.0, 0.0, std::f64::consts::FRAC_PI_2], 1.0);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((q[0] - h).abs() < 1e-15 && (q[3] - h).abs() < 1e-15);
+        quat_integrate(&mut q, &[std::f64::consts::FRAC_PI_2, 0.0, 0.0], 1.0);
+        // q = qz * qx: (1/2)(1, 1, 1, 1)
+        for v in q {
+            assert!((v - 0.5).abs() < 1e-15, "{q:?}");
+        }
+    }
+
 
     const XML: &str = r#"<mujoco><option timestep="0.002"/><worldbody><body><joint type="slide"/><geom size="0.1" mass="1"/></body></worldbody></mujoco>"#;
 

@@ -1,11 +1,12 @@
 //! The hand side's integrators: fixed-step RK4 (the exact discrete counterpart of MuJoCo's RK4,
-//! inputs evaluated at the same stage times) and a DOP853 reference with dense output.
+//! inputs evaluated at the same stage times) and the DOP853 truth with dense output (a tight
+//! tolerance: what the stage's equations themselves give, against which L3 measures the engine).
 
-use crate::config::Waveform;
-use crate::events::{self, StopCheck, MAX_EVENTS};
-use crate::forms::{EvalError, StageFn};
-use crate::system::MAX_X;
-use crate::traj::{Failure, Grid, Side, Trajectory};
+use crate::data::config::Waveform;
+use crate::data::traj::{Failure, Grid, Side, Trajectory};
+use crate::model::forms::{EvalError, StageFn};
+use crate::model::system::{MAX_INPUTS, MAX_X};
+use crate::sim::events::{self, StopCheck, MAX_EVENTS};
 use nalgebra::SVector;
 use std::cell::Cell;
 
@@ -28,7 +29,7 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
     let mut y = [0.0; MAX_X];
     y[..nx].copy_from_slice(y0);
     let (mut k1, mut k2, mut k3, mut k4, mut tmp) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
-    let mut u = [0.0; 8];
+    let mut u = [0.0; MAX_INPUTS];
     let u = &mut u[..w.len()];
     traj.push(0.0, &y[..nx]);
     let located = !stop.events().is_empty();
@@ -146,7 +147,7 @@ impl<const N: usize> ode_solvers::System<f64, V<N>> for RhsRef<'_, '_> {
     fn system(&self, _t_solver: f64, y: &V<N>, dy: &mut V<N>) {
         let s = self.0;
         let t = y[s.nx];
-        let mut u = [0.0; 8];
+        let mut u = [0.0; MAX_INPUTS];
         let laws = match s.switch {
             Some((ts, after)) if t >= ts => after,
             _ => s.w,
@@ -175,6 +176,7 @@ impl<const N: usize> ode_solvers::System<f64, V<N>> for RhsRef<'_, '_> {
 /// Tolerances of the reference: far below the smallest L3 rung error the ladders measure, and
 /// above DOP853's own round-off limit (about 1e-14 relative in double precision).
 pub const REF_RTOL: f64 = 1e-12;
+
 pub const REF_ATOL: f64 = 1e-12;
 
 /// The reference may take, by any time t, twice the steps RK4 takes at the run's timestep `h0`
@@ -198,9 +200,9 @@ fn reference_budget(t_end: f64, h0: f64) -> u32 {
 /// timestep, which resolves the motion): the solver's own guess can land a stiff spring's first
 /// trial stages far off the trajectory, at states where a printed stage is singular.
 ///
-/// A switch event (see [`crate::events::EventAction::Switch`]) is located in a first pass, which
+/// A switch event (see [`crate::model::crate::model::events::EventAction::Switch`]) is located in a first pass, which
 /// stops there; a second pass then switches the input laws at the located time itself.
-pub fn reference(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
+pub fn truth(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
     let first = reference_pass(f, w, None, y0, grid, h0, stop);
     let Some((ts, name)) = first.switched else { return first };
     let i = stop.events().iter().position(|e| e.name == name).expect("a declared event");
@@ -270,7 +272,7 @@ fn reference_sized<const N: usize>(f: &dyn StageFn, w: &[Waveform], switch: Opti
     let located = !stop.events().is_empty();
     let (mut g0, mut g1) = ([0.0; MAX_EVENTS], [0.0; MAX_EVENTS]);
     let (mut f0, mut f1) = ([0.0; MAX_X], [0.0; MAX_X]);
-    let mut u = [0.0; 8];
+    let mut u = [0.0; MAX_INPUTS];
     let u = &mut u[..w.len()];
     // The derivative at an output point (for the Hermite interpolant between output points).
     let deriv = |t: f64, ys: &[f64], u: &mut [f64], out: &mut [f64]| {
@@ -342,10 +344,39 @@ fn reference_sized<const N: usize>(f: &dyn StageFn, w: &[Waveform], switch: Opti
     traj
 }
 
+/// A closed-form stage on the grid: exact values, both its "RK4" and its reference.
+pub fn closed_trajectory(f: &dyn StageFn, x0: &[f64], grid: &Grid, stop: StopFn) -> Trajectory {
+    let n = x0.len();
+    let mut traj = Trajectory::with_capacity(n, grid.len());
+    let (mut x, mut dx) = ([0.0; MAX_X], [0.0; MAX_X]);
+    for k in 0..grid.len() {
+        let t = grid.time(k);
+        match f.closed_form(t, x0, &mut x[..n], &mut dx[..n]) {
+            Some(Ok(())) => {}
+            Some(Err(e)) => {
+                traj.failure = Some(Failure { side: Side::Hand, time: t, message: e.to_string() });
+                return traj;
+            }
+            None => {
+                traj.failure = Some(Failure { side: Side::Hand, time: t, message: "not a closed-form stage".into() });
+                return traj;
+            }
+        }
+        traj.push(t, &x[..n]);
+        if k > 0 {
+            if let Some(ev) = stop.unlocated(&x[..n]) {
+                traj.stop = Some((t, ev));
+                return traj;
+            }
+        }
+    }
+    traj
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::forms::EvalError;
+    use crate::model::forms::EvalError;
 
     /// y'' = cos t (an input-like time dependence), y(0) = 0, y'(0) = 0: y = 1 - cos t.
     struct Forced;
@@ -363,12 +394,12 @@ mod tests {
 
     /// The located event y = 1 on y = 1 - cos t: it happens at t = pi/2.
     struct ReachesOne;
-    static REACHES_ONE: [events::EventSpec; 1] = [events::EventSpec { name: "y reaches 1", action: events::EventAction::Stop }];
+    static REACHES_ONE: [crate::model::events::EventSpec; 1] = [crate::model::events::EventSpec { name: "y reaches 1", action: crate::model::events::EventAction::Stop }];
     impl StopCheck for ReachesOne {
         fn unlocated(&self, _y: &[f64]) -> Option<&'static str> {
             None
         }
-        fn events(&self) -> &[events::EventSpec] {
+        fn events(&self) -> &[crate::model::events::EventSpec] {
             &REACHES_ONE
         }
         fn value(&self, _i: usize, y: &[f64]) -> f64 {
@@ -387,7 +418,7 @@ mod tests {
         assert_eq!(ev, "y reaches 1");
         assert!((ts - std::f64::consts::FRAC_PI_2).abs() < 1e-9, "rk4: {ts}");
         // The reference locates between output points (dt = 0.04): O(dt^4) / 384 = 7e-9.
-        let r = reference(&Forced, &[], &[0.0, 0.0], &g, 0.01, &ReachesOne);
+        let r = truth(&Forced, &[], &[0.0, 0.0], &g, 0.01, &ReachesOne);
         let (tr, _) = r.stop.unwrap();
         assert!((tr - std::f64::consts::FRAC_PI_2).abs() < 2e-8, "reference: {tr}");
         assert!(r.failure.is_none() && t.failure.is_none());
@@ -414,7 +445,7 @@ mod tests {
         w.resolve(&["x".into(), "x'".into()]).unwrap();
         let g = Grid::new(3.0, &[0.01], 100).unwrap();
         let t = rk4(&Driven, std::slice::from_ref(&w), &[0.0, 0.0], &g, 0.01, &never);
-        let r = reference(&Driven, std::slice::from_ref(&w), &[0.0, 0.0], &g, 0.01, &never);
+        let r = truth(&Driven, std::slice::from_ref(&w), &[0.0, 0.0], &g, 0.01, &never);
         for k in 0..g.len() {
             let exact = 1.0 - (-2.0 * g.time(k)).exp();
             // RK4 at h = 0.01 on a rate of 2/s: (2h)^4 / 120 = 1.3e-9 per unit time at most.
@@ -425,12 +456,12 @@ mod tests {
 
     /// y'' = u with u = 1 until y' reaches 1 (at t = 1), then u = 0: a latch.
     struct Latch(Vec<Waveform>);
-    static LATCH: [events::EventSpec; 1] = [events::EventSpec { name: "y' reaches 1", action: events::EventAction::Switch }];
+    static LATCH: [crate::model::events::EventSpec; 1] = [crate::model::events::EventSpec { name: "y' reaches 1", action: crate::model::events::EventAction::Switch }];
     impl StopCheck for Latch {
         fn unlocated(&self, _y: &[f64]) -> Option<&'static str> {
             None
         }
-        fn events(&self) -> &[events::EventSpec] {
+        fn events(&self) -> &[crate::model::events::EventSpec] {
             &LATCH
         }
         fn value(&self, _i: usize, y: &[f64]) -> f64 {
@@ -455,7 +486,7 @@ mod tests {
         // The step holding the crossing ends with the old input: y' = 1.02 from then on.
         assert!((t.state(g.len() - 1)[1] - 1.02).abs() < 1e-12, "{}", t.state(g.len() - 1)[1]);
         // The reference switches at the located time itself: y' = 1, y = 0.5 + (t - 1).
-        let r = reference(&Driven, &on, &[0.0, 0.0], &g, 0.03, &latch);
+        let r = truth(&Driven, &on, &[0.0, 0.0], &g, 0.03, &latch);
         assert!((r.switched.unwrap().0 - 1.0).abs() < 1e-9);
         let end = r.state(g.len() - 1);
         assert!((end[1] - 1.0).abs() < 1e-9 && (end[0] - 2.5).abs() < 1e-8, "{end:?}");
@@ -464,7 +495,7 @@ mod tests {
     #[test]
     fn reference_is_exact_for_time_dependent_right_hand_sides() {
         let g = Grid::new(4.0, &[0.01], 100).unwrap();
-        let r = reference(&Forced, &[], &[0.0, 0.0], &g, 0.01, &never);
+        let r = truth(&Forced, &[], &[0.0, 0.0], &g, 0.01, &never);
         assert_eq!(r.len(), g.len());
         for k in 0..r.len() {
             let t = g.time(k);
@@ -480,7 +511,7 @@ mod tests {
             (0..t.len()).map(|k| (t.state(k)[0] - (1.0 - g.time(k).cos())).abs()).fold(0.0, f64::max)
         };
         let e: Vec<f64> = [0.08, 0.04, 0.02].iter().map(|h| err(*h)).collect();
-        let p = crate::metrics::fit_order(&[0.08, 0.04, 0.02], &e).unwrap();
+        let p = crate::data::metrics::fit_order(&[0.08, 0.04, 0.02], &e).unwrap();
         assert!((p - 4.0).abs() < 0.3, "order {p}, errors {e:?}");
     }
 
@@ -510,7 +541,7 @@ mod tests {
         // The horizon's budget would be 4e4 steps; the crawl starts near t = 2 s.
         let (h0, horizon) = (1e-3, 20.0);
         let g = Grid::new(horizon, &[h0], 20000).unwrap();
-        let r = reference(&Chirp, &[], &[1.0, 0.0], &g, h0, &never);
+        let r = truth(&Chirp, &[], &[1.0, 0.0], &g, h0, &never);
         let f = r.failure.as_ref().expect("the budget runs out before the horizon");
         assert!(f.message.contains("twice RK4's steps"), "{}", f.message);
         // The budget is max(2 t / h0, 1e4) accepted steps by time t: 1e4 up to t = 5 s.

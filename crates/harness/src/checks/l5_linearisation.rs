@@ -15,82 +15,57 @@
 //!   ties broken by order). Each match is judged on |lambda_h - lambda_e| / |lambda_h| against
 //!   the run's tolerance; the largest real part of the hand set and of its matched engine set
 //!   must have the same sign (stable or unstable).
-//! - Printed eigenvalues (the notes' s): each is matched to the engine's nearest the same way
-//!   and judged with the same tolerance.
 //! - Growth: the least-squares slope of ln|x_k(t)| over t in [t_from, T] on the engine's run
 //!   and on the stage's reference. For a motion dominated by one real mode x_k ~ A e^{s t} + fast
 //!   decaying terms, the slope is s once the fast terms have decayed (t_from after the initial
-//!   layer); it is compared with the printed eigenvalue (or the hand's largest real part when
-//!   the notes print none).
+//!   layer); it is compared with the stage's own largest real part.
+//!
+//! A stage is judged against the engine only. The eigenvalues the notes print are the
+//! printed-results check's ([`crate::checks::printed`]), each a result of its own.
 
-use crate::config::Linearise;
-use crate::engine::Engine;
-use crate::forms::StageFn;
-use crate::system::MAX_X;
-use crate::traj::Trajectory;
+use crate::checks::{Check, Figure, Finding, StageCx};
+use crate::data::config::Linearise;
+use crate::data::results::{Eig, EigMatch, EngineL5, Growth, Level, ResultRow, L5};
+use crate::data::traj::Trajectory;
+use crate::model::forms::StageFn;
+use crate::model::system::MAX_X;
+use crate::sim::engine::Engine;
 use nalgebra::{Complex, DMatrix};
-use serde::Serialize;
 
-/// A complex eigenvalue [re, im] (serialized as a pair for plotting).
-pub type Eig = [f64; 2];
+/// L5 (module doc): runs with a `linearise` section.
+pub struct L5Linearisation;
 
-#[derive(Debug, Clone, Serialize)]
-pub struct EigMatch {
-    pub hand: Eig,
-    pub engine: Eig,
-    pub rel_error: f64,
-    pub pass: bool,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct PrintedMatch {
-    pub name: String,
-    pub printed: Eig,
-    pub engine: Eig,
-    pub rel_error: f64,
-    pub pass: bool,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct Growth {
-    pub component: String,
-    pub t_from: f64,
-    /// Slope of ln|x_k| on the engine's run at the run's timestep.
-    pub engine_rate: f64,
-    /// The same on the stage's reference trajectory.
-    pub hand_rate: f64,
-    /// What the engine's rate is compared with (the printed eigenvalue, else the hand's
-    /// largest real part).
-    pub expected: f64,
-    pub rel_error: f64,
-    pub tolerance: f64,
-    pub pass: bool,
-}
-
-/// The engine side of L5, shared by a run's stages.
-#[derive(Debug, Clone, Serialize)]
-pub struct EngineL5 {
-    pub timestep: f64,
-    /// Continuous-time eigenvalues ln(lambda_d)/h of `mjd_transitionFD`, sorted by real part
-    /// (largest first).
-    pub eigenvalues: Vec<Eig>,
-    pub error: Option<String>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct L5 {
-    pub x_op: Vec<(String, f64)>,
-    pub tolerance: f64,
-    pub hand: Vec<Eig>,
-    pub engine: EngineL5,
-    pub matches: Vec<EigMatch>,
-    pub hand_max_re: Option<f64>,
-    pub engine_matched_max_re: Option<f64>,
-    pub sign_agrees: bool,
-    pub printed: Vec<PrintedMatch>,
-    pub growth: Option<Growth>,
-    pub pass: bool,
-    pub note: String,
+impl Check for L5Linearisation {
+    fn name(&self) -> &'static str {
+        "L5"
+    }
+    fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
+        let c = cx.run;
+        let (Some(l), Some((x_op, engine))) = (&c.run.linearise, &c.l5) else { return Finding::Skipped };
+        let c5 = L5Inputs { cfg: l, names: &c.names, x_op, engine, eng_traj: c.engine_traj() };
+        // With L5 parameters of its own, the stage bound to them.
+        let f = c.sim.l5_stages.as_ref().map(|s| &*s[cx.index].f).unwrap_or(&*cx.stage.f);
+        let l5 = judge(&c5, f, &cx.hand.truth);
+        let finding = match l5.pass {
+            true => Finding::Pass,
+            false => Finding::Fail {
+                level: Level::L5,
+                component: l5.growth.as_ref().map(|g| g.component.clone()).or_else(|| Some("eigenvalues".into())),
+                reason: Some(l5.note.clone()),
+            },
+        };
+        row.l5 = Some(l5);
+        finding
+    }
+    fn figures(&self, row: &ResultRow, out: &mut Vec<(&'static str, Figure)>) {
+        if let Some(l) = &row.l5 {
+            // The worst eigenvalue match and growth rate, each over its tolerance.
+            let m = l.matches.iter().map(|m| m.rel_error / l.tolerance);
+            let g = l.growth.iter().map(|g| g.rel_error / g.tolerance);
+            let u = m.chain(g).map(|u| if u.is_nan() { f64::MAX } else { u.min(f64::MAX) }).reduce(f64::max);
+            out.push(("l5_usage", Figure::Usage(u)));
+        }
+    }
 }
 
 fn c(e: Eig) -> Complex<f64> {
@@ -266,7 +241,6 @@ pub struct L5Inputs<'a> {
     pub names: &'a [String],
     pub x_op: &'a [f64],
     pub engine: &'a EngineL5,
-    pub printed: &'a [(&'static str, [f64; 2])],
     pub eng_traj: &'a Trajectory,
 }
 
@@ -303,20 +277,12 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
         (Some(a), Some(b)) => a.signum() == b.signum(),
         _ => true,
     };
-    let printed_eigs: Vec<Eig> = c5.printed.iter().map(|p| p.1).collect();
-    let printed: Vec<PrintedMatch> = match_eigenvalues(&printed_eigs, eng)
-        .into_iter()
-        .map(|(i, j)| {
-            let r = rel(printed_eigs[i], eng[j]);
-            PrintedMatch { name: c5.printed[i].0.to_string(), printed: printed_eigs[i], engine: eng[j], rel_error: r, pass: r <= tol }
-        })
-        .collect();
     let growth = c5.cfg.growth.as_ref().and_then(|g| {
         let k = c5.names.iter().position(|n| *n == g.component)?;
         let col = |t: &Trajectory| (0..t.len()).map(|i| t.state(i)[k]).collect::<Vec<f64>>();
         let engine_rate = growth_rate(&c5.eng_traj.t, &col(c5.eng_traj), g.t_from).unwrap_or(f64::NAN);
         let hand_rate = growth_rate(&refr.t, &col(refr), g.t_from).unwrap_or(f64::NAN);
-        let expected = printed_eigs.first().map(|e| e[0]).or(hand_max_re).unwrap_or(f64::NAN);
+        let expected = hand_max_re.unwrap_or(f64::NAN);
         let rel_error = ((engine_rate - expected) / expected).abs();
         let tolerance = g.tolerance.value;
         Some(Growth { component: g.component.clone(), t_from: g.t_from, engine_rate, hand_rate, expected, rel_error, tolerance, pass: rel_error <= tolerance })
@@ -329,9 +295,6 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
     }
     if !sign_agrees {
         notes.push("the largest real part has the other sign in the engine".into());
-    }
-    if let Some(p) = printed.iter().find(|p| !p.pass) {
-        notes.push(format!("printed {} = {:.6} against the engine's {:.6}: {:.3e} > {tol:.1e}", p.name, p.printed[0], p.engine[0], p.rel_error));
     }
     if let Some(g) = growth.as_ref().filter(|g| !g.pass) {
         notes.push(format!("growth rate of {} on the engine run {:.6} against {:.6}: {:.3e} > {:.1e}", g.component, g.engine_rate, g.expected, g.rel_error, g.tolerance));
@@ -349,7 +312,6 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
         hand_max_re,
         engine_matched_max_re,
         sign_agrees,
-        printed,
         growth,
         pass,
         note: notes.join("; "),

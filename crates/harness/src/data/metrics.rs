@@ -115,9 +115,55 @@ pub fn signal_scale(values: impl Iterator<Item = f64>, floor: f64) -> f64 {
     if s.is_finite() { s.max(floor) } else { floor }
 }
 
+/// Times where a sampled signal changes sign, by linear interpolation.
+pub fn sign_changes(t: &[f64], v: &[f64]) -> Vec<f64> {
+    let mut out = vec![];
+    for k in 1..v.len().min(t.len()) {
+        let (a, b) = (v[k - 1], v[k]);
+        if a != 0.0 && b != 0.0 && (a > 0.0) != (b > 0.0) {
+            out.push(t[k - 1] + (t[k] - t[k - 1]) * a / (a - b));
+        }
+    }
+    out
+}
+
+/// Relative energy drift of a recorded engine trajectory: max |E - E0| over the energy scale.
+pub fn energy_drift(e: &[[f64; 2]]) -> f64 {
+    if e.is_empty() {
+        return 0.0;
+    }
+    let e0 = e[0][0] + e[0][1];
+    let drift = e.iter().map(|x| (x[0] + x[1] - e0).abs()).fold(0.0, f64::max);
+    drift / energy_scale(e)
+}
+
+/// Largest kinetic energy plus the range of the potential: the energy that moves in the run.
+pub fn energy_scale(e: &[[f64; 2]]) -> f64 {
+    let kmax = e.iter().map(|x| x[1]).fold(0.0, f64::max);
+    let (lo, hi) = e.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(x[0]), h.max(x[0])));
+    (kmax + (hi - lo)).max(f64::MIN_POSITIVE)
+}
+
+/// Largest error over tolerance among components (the baseline's figure of a level): infinite
+/// for a zero tolerance, capped at `f64::MAX` so JSON can hold it.
+pub fn usage(c: &[ComponentError]) -> Option<f64> {
+    c.iter()
+        .map(|c| if c.tolerance > 0.0 { c.max_abs / c.tolerance } else { f64::INFINITY })
+        .reduce(f64::max)
+        .map(|u| if u.is_finite() { u } else { f64::MAX })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sign_changes_are_interpolated() {
+        let t = [0.0, 1.0, 2.0, 3.0];
+        assert_eq!(sign_changes(&t, &[1.0, -1.0, -2.0, 2.0]), vec![0.5, 2.5]);
+        assert!(sign_changes(&t, &[1.0, 2.0, 3.0, 0.5]).is_empty());
+    }
+
 
     #[test]
     fn order_of_a_power_law_is_recovered() {

@@ -17,7 +17,8 @@
 //! - `Closed`: a printed closed-form solution x(t) from x(0); the harness differentiates it in t
 //!   (dual numbers) for L1.
 
-use crate::system::{Slot, StageKind, MAX_DOF, MAX_X};
+use crate::data::results::StageKind;
+use crate::model::system::{Slot, MAX_DOF, MAX_X};
 use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual64, DualNum, HyperDual64};
 

@@ -11,33 +11,14 @@
 //! error of the same order as the states. Both sides' located times are compared with the
 //! `event_time` tolerance.
 //!
-//! The older [`crate::system::System::stop_event`] (checked after every step, not located)
+//! The older [`crate::System::stop_event`] (checked after every step, not located)
 //! goes on working beside these.
 
-use crate::system::{BoundParams, MAX_X};
-
-/// What happens at an event.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EventAction {
-    /// The run ends at the located time.
-    Stop,
-    /// The run goes on with other inputs (a latch: Lab 3's torque stays off after 5000 rpm).
-    /// The run says which (`[runs.<name>.switch]`); a run that does not, stops here instead.
-    /// The switch is resolved to the step on the fixed-step sides: the step in which the
-    /// crossing is located ends with the old inputs and every later step uses the new ones
-    /// (MuJoCo can only change its inputs between steps of its own size). The reference
-    /// switches at the located time itself.
-    Switch,
-}
-
-/// A located event a system declares.
-#[derive(Debug, Clone, Copy)]
-pub struct EventSpec {
-    /// The notes' words for it (reports show them).
-    pub name: &'static str,
-    pub action: EventAction,
-}
+use crate::data::config::{RunConfig, Waveform};
+use crate::data::results::EventTimes;
+use crate::model::events::{EventAction, EventSpec};
+use crate::model::layout::StateLayout;
+use crate::model::system::{BoundParams, DynSystem, MAX_X};
 
 /// The stop checks both sides run after each step: the unlocated [`StopCheck::unlocated`] and
 /// the located events' functions g. A plain closure is a `StopCheck` with no located events.
@@ -53,7 +34,7 @@ pub trait StopCheck: Sync {
         f64::NAN
     }
     /// The input laws after event `i`, where it switches the run's inputs (None: it stops it).
-    fn after(&self, _i: usize) -> Option<&[crate::config::Waveform]> {
+    fn after(&self, _i: usize) -> Option<&[Waveform]> {
         None
     }
 }
@@ -64,31 +45,31 @@ impl<F: Fn(&[f64]) -> Option<&'static str> + Sync> StopCheck for F {
     }
 }
 
-/// A bound system's stop checks (what the ladder hands both sides).
+/// A bound system's stop checks (what the pipeline hands both sides).
 pub struct SystemStops<'a> {
     pub bound: &'a dyn BoundParams,
     pub events: &'static [EventSpec],
-    /// Number of coordinates (`y = [q, q']` splits at n).
-    pub n: usize,
-    /// Length of the system's own state (2n, or a first-order state's length): a second-order
-    /// stage of a first-order state integrates [x, x'], and the events see x only.
-    pub nx: usize,
+    /// The system's state: a second-order stage of a first-order state integrates [x, x'], and
+    /// the events see x only.
+    pub layout: StateLayout,
     /// The run's switch: the event's index and the input laws after it.
-    pub switch: Option<(usize, Vec<crate::config::Waveform>)>,
+    pub switch: Option<&'a (usize, Vec<Waveform>)>,
 }
 
 impl StopCheck for SystemStops<'_> {
     fn unlocated(&self, y: &[f64]) -> Option<&'static str> {
-        self.bound.stop_event(&y[..self.n], &y[self.n..self.nx])
+        let (q, qd) = self.layout.split(y);
+        self.bound.stop_event(q, qd)
     }
     fn events(&self) -> &[EventSpec] {
         self.events
     }
     fn value(&self, i: usize, y: &[f64]) -> f64 {
-        self.bound.event_value(i, &y[..self.n], &y[self.n..self.nx])
+        let (q, qd) = self.layout.split(y);
+        self.bound.event_value(i, q, qd)
     }
-    fn after(&self, i: usize) -> Option<&[crate::config::Waveform]> {
-        match &self.switch {
+    fn after(&self, i: usize) -> Option<&[Waveform]> {
+        match self.switch {
             Some((k, w)) if *k == i && self.events[i].action == EventAction::Switch => Some(w),
             _ => None,
         }
@@ -97,7 +78,7 @@ impl StopCheck for SystemStops<'_> {
 
 /// A run's switch, resolved against its system: the event's index and the input laws after it
 /// (the run's own, with the switch's named inputs replaced).
-pub fn run_switch(sys: &dyn crate::system::DynSystem, run: &crate::config::RunConfig, waves: &[crate::config::Waveform]) -> Result<Option<(usize, Vec<crate::config::Waveform>)>, String> {
+pub fn run_switch(sys: &dyn DynSystem, run: &RunConfig, waves: &[Waveform]) -> Result<Option<(usize, Vec<Waveform>)>, String> {
     let Some(sw) = &run.switch else { return Ok(None) };
     let i = sys
         .events()
@@ -107,7 +88,7 @@ pub fn run_switch(sys: &dyn crate::system::DynSystem, run: &crate::config::RunCo
             let names: Vec<String> = sys.events().iter().filter(|e| e.action == EventAction::Switch).map(|e| format!("\"{}\"", e.name)).collect();
             format!("switch: \"{}\" is not a switch event of this system (its switch events: {})", sw.event, if names.is_empty() { "none".into() } else { names.join(", ") })
         })?;
-    let names = crate::ladder::state_names(sys);
+    let names = StateLayout::of(sys).names();
     let mut after = waves.to_vec();
     for (name, w) in &sw.inputs {
         let k = sys.inputs().iter().position(|x| x.name == name.as_str()).ok_or_else(|| format!("switch: input `{name}` is not an input of this system"))?;
@@ -118,8 +99,7 @@ pub fn run_switch(sys: &dyn crate::system::DynSystem, run: &crate::config::RunCo
     Ok(Some((i, after)))
 }
 
-/// Most located events a system may declare (fixed scratch space, no allocation per step).
-pub const MAX_EVENTS: usize = 8;
+pub use crate::model::events::MAX_EVENTS;
 
 /// g of every located event at a state, into `g`.
 pub fn values(stop: &dyn StopCheck, y: &[f64], g: &mut [f64; MAX_EVENTS]) {
@@ -167,23 +147,6 @@ pub fn locate(stop: &dyn StopCheck, i: usize, y0: &[f64], f0: &[f64], y1: &[f64]
         }
     }
     hi
-}
-
-/// A located event on both sides of a same-h comparison: the event time is a compared signal of
-/// its own (hand RK4 against the engine at the same timestep), and the stage's DOP853 reference
-/// gives the converged time.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct EventTimes {
-    pub name: String,
-    /// Located time on each side; None where that side's run did not end at this event.
-    pub hand: Option<f64>,
-    pub engine: Option<f64>,
-    pub reference: Option<f64>,
-    /// |hand - engine| [s].
-    pub difference: Option<f64>,
-    /// The `event_time` tolerance (None: the data file gives none, which fails the comparison).
-    pub tolerance: Option<f64>,
-    pub pass: bool,
 }
 
 type Stopped<'a> = Option<(f64, &'a str)>;

@@ -5,108 +5,31 @@
 //! points whose signs differ, beside the notes' printed value.
 //!
 //! A sweep is data (`[sweeps.<name>]` in the system's TOML, [`SweepConfig`]); it reuses the L5
-//! machinery of [`crate::linearise`] (block Jacobian, engine eigenvalues, one-to-one matching)
+//! machinery of [`crate::checks::l5_linearisation`] (block Jacobian, engine eigenvalues, one-to-one matching)
 //! with the parameter set rebound at each point. The engine's largest real part is that of the
 //! eigenvalues matched to the hand's (its other modes, positions and the speed hold's, are not
 //! the dynamics the notes linearise). Sweeps are reported (summary.json `sweeps`, summary.md
 //! "Threshold sweeps"); they decide no verdict of a stage.
 
-use crate::config::{ParamTable, SystemConfig, Tol};
-use crate::engine::Engine;
-use crate::linearise::{block_indices, engine_side, hand_side_block, match_eigenvalues, Eig};
-use crate::system::DynSystem;
-use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use crate::checks::l5_linearisation::{block_indices, engine_side, hand_side_block, match_eigenvalues};
+use crate::checks::Check;
+use crate::data::config::{override_params, ParamTable, SweepConfig, SystemConfig};
+use crate::data::results::{Eig, SweepPoint, SweepResult, SystemOutcome, Threshold};
+use crate::model::layout::StateLayout;
+use crate::model::system::DynSystem;
+use crate::sim::engine::Engine;
 use std::path::Path;
 
-/// A printed threshold the sweep is read against.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct PrintedThreshold {
-    pub value: f64,
-    /// Absolute tolerance on |threshold - printed| (how many digits the notes print).
-    pub tolerance: Tol,
-    pub source: String,
-}
+/// The system's threshold sweeps (module doc).
+pub struct Sweeps;
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct SweepConfig {
-    /// The base parameter set.
-    pub params: String,
-    /// The swept parameter (a key of the set).
-    pub param: String,
-    /// Its unit, for the report.
-    pub unit: String,
-    /// Sweep points, increasing.
-    pub values: Vec<f64>,
-    /// Other parameter values replaced at every point (e.g. an input amplitude set to 0).
-    #[serde(default)]
-    pub set: BTreeMap<String, f64>,
-    /// The hand stage whose Jacobian is taken.
-    pub stage: String,
-    /// The stage whose eigenvalues select the engine's modes (optional; default `stage`). The
-    /// engine's largest real part is taken over its eigenvalues matched one to one to this
-    /// stage's, so that a swept printed stage that is wrong does not pick the engine's modes by
-    /// its own wrong eigenvalues (the project's derivation, which L5 checks against the engine,
-    /// picks them instead); the engine's modes outside the notes' dynamics (positions, a
-    /// penalty's fast mode) stay out either way.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub engine_modes: Option<String>,
-    pub x_op: BTreeMap<String, f64>,
-    /// Components of the Jacobian block (see `Linearise::block`).
-    pub block: Vec<String>,
-    pub eps: f64,
-    /// The engine's timestep for `mjd_transitionFD`.
-    pub timestep: f64,
-    /// Bisection width at which a threshold is located.
-    pub bisect_tol: f64,
-    /// The notes' printed threshold (optional: a claim without a number has none).
-    #[serde(default)]
-    pub printed: Option<PrintedThreshold>,
-    /// The notes' claim, quoted, with its lines.
-    pub claim: String,
-    pub why: String,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct SweepPoint {
-    pub value: f64,
-    pub hand_max_re: f64,
-    pub engine_max_re: f64,
-    /// Largest real part > 0.
-    pub hand_unstable: bool,
-    pub engine_unstable: bool,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct Threshold {
-    /// "hand" or "engine".
-    pub side: String,
-    /// Bracket after bisection (stable/unstable sides) and its midpoint.
-    pub lo: f64,
-    pub hi: f64,
-    pub value: f64,
-    pub iterations: usize,
-    /// |value - printed| within the printed tolerance (None without a printed value).
-    pub matches_printed: Option<bool>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct SweepResult {
-    pub system: String,
-    pub name: String,
-    pub params: String,
-    pub param: String,
-    pub unit: String,
-    pub stage: String,
-    pub points: Vec<SweepPoint>,
-    pub thresholds: Vec<Threshold>,
-    pub printed: Option<PrintedThreshold>,
-    pub claim: String,
-    /// Every point's hand and engine signs agree, and every threshold matches the printed value.
-    pub pass: bool,
-    pub error: Option<String>,
+impl Check for Sweeps {
+    fn name(&self) -> &'static str {
+        "sweep"
+    }
+    fn system(&self, sys: &dyn DynSystem, cfg: &SystemConfig, mjcf: &Path, out: &mut SystemOutcome) {
+        out.sweeps = run_all(sys, cfg, mjcf);
+    }
 }
 
 /// Bisection of a predicate's switch on [lo, hi] (f(lo) != f(hi)) down to width `tol`:
@@ -131,13 +54,9 @@ pub fn switches(unstable: &[bool]) -> Vec<usize> {
     unstable.windows(2).enumerate().filter(|(_, w)| w[0] != w[1]).map(|(i, _)| i).collect()
 }
 
-fn point_table(base: &ParamTable, cfg: &SweepConfig, value: f64) -> ParamTable {
-    let mut t = base.clone();
-    for (k, v) in &cfg.set {
-        t.insert(k.clone(), toml::Value::Float(*v));
-    }
-    t.insert(cfg.param.clone(), toml::Value::Float(value));
-    t
+fn point_table(base: &ParamTable, cfg: &SweepConfig, value: f64) -> Result<ParamTable, String> {
+    let set = cfg.set.iter().map(|(k, v)| (k.as_str(), *v));
+    override_params(base, set.chain([(cfg.param.as_str(), value)])).map_err(|e| format!("sweep: {e}"))
 }
 
 fn max_re(v: &[Eig]) -> f64 {
@@ -147,9 +66,9 @@ fn max_re(v: &[Eig]) -> f64 {
 /// Largest real parts (hand, engine-matched) at one point.
 fn evaluate(sys: &dyn DynSystem, sc: &SystemConfig, cfg: &SweepConfig, mjcf: &Path, value: f64) -> Result<(f64, f64), String> {
     let base = sc.params.get(&cfg.params).ok_or_else(|| format!("no parameter set `{}`", cfg.params))?;
-    let table = point_table(base, cfg, value);
+    let table = point_table(base, cfg, value)?;
     let bound = sys.bind(&cfg.params, &table).map_err(|m| format!("{} = {value}: {m}", cfg.param))?;
-    let names: Vec<String> = sys.first_order_state().iter().map(|v| v.name.to_string()).collect();
+    let names = StateLayout::of(sys).names();
     let x_op: Vec<f64> = names.iter().map(|n| cfg.x_op.get(n).copied().ok_or_else(|| format!("x_op has no value for `{n}`"))).collect::<Result<_, _>>()?;
     let block = block_indices(&cfg.block, &names)?;
     let stages = bound.stages();
@@ -228,40 +147,6 @@ pub fn run(sys: &dyn DynSystem, sc: &SystemConfig, name: &str, cfg: &SweepConfig
 /// Every sweep of a system, in name order.
 pub fn run_all(sys: &dyn DynSystem, sc: &SystemConfig, mjcf: &Path) -> Vec<SweepResult> {
     sc.sweeps.iter().map(|(n, c)| run(sys, sc, n, c, mjcf)).collect()
-}
-
-/// The summary.md section (empty when there are no sweeps).
-pub fn to_markdown(sweeps: &[SweepResult]) -> String {
-    use std::fmt::Write as _;
-    let mut o = String::new();
-    if sweeps.is_empty() {
-        return o;
-    }
-    let _ = writeln!(o, "\n## Threshold sweeps\n\nPer point the largest real eigenvalue of the stage's linearisation (hand) and of the engine's `mjd_transitionFD` (matched to the hand's), and the threshold located by bisection on each side, beside the notes' claim.\n");
-    for s in sweeps {
-        let _ = writeln!(o, "### `{}` / `{}`: `{}` swept, stage `{}`, set `{}`\n", s.system, s.name, s.param, s.stage, s.params);
-        let _ = writeln!(o, "Notes: {}\n", s.claim.replace('\n', " "));
-        let _ = writeln!(o, "| {} [{}] | hand max Re | engine max Re | hand | engine |\n|---|---|---|---|---|", s.param, s.unit);
-        let word = |u: bool| if u { "unstable" } else { "stable" };
-        for p in &s.points {
-            let _ = writeln!(o, "| {} | {:.6e} | {:.6e} | {} | {} |", p.value, p.hand_max_re, p.engine_max_re, word(p.hand_unstable), word(p.engine_unstable));
-        }
-        if s.thresholds.is_empty() {
-            let _ = writeln!(o, "\nNo sign change over the sweep on either side.");
-        }
-        for t in &s.thresholds {
-            let printed = match (&s.printed, t.matches_printed) {
-                (Some(p), Some(m)) => format!(" against the printed {} ({}, tolerance {}): {}", p.value, p.source, p.tolerance.value, if m { "matches" } else { "**differs**" }),
-                _ => String::new(),
-            };
-            let _ = writeln!(o, "\nThreshold ({}): {} = {:.9} {} (bracket [{:.9}, {:.9}], {} halvings){printed}.", t.side, s.param, t.value, s.unit, t.lo, t.hi, t.iterations);
-        }
-        if let Some(e) = &s.error {
-            let _ = writeln!(o, "\nSweep could not be completed: {e}");
-        }
-        let _ = writeln!(o, "\nResult: {}\n", if s.pass { "hand and engine agree at every point" } else { "**hand and engine differ, or a threshold differs from the printed value**" });
-    }
-    o
 }
 
 #[cfg(test)]

@@ -11,56 +11,40 @@
 //! stage that describes the constrained dynamics shows the penalty's order; one that does not
 //! shows a plateau (p near 0) at its own error.
 
-use crate::config::{ParamTable, PenaltyLadder, RunConfig, Waveform};
-use crate::engine::Engine;
-use crate::integrate::StopFn;
-use crate::metrics::{fit_order, ErrorAcc};
-use crate::system::DynSystem;
-use crate::traj::{Grid, Trajectory};
-use crate::HarnessError;
-use serde::Serialize;
-use std::path::Path;
+use crate::checks::{Check, Figure, Finding, StageCx};
+use crate::data::config::PenaltyLadder as Ladder;
+use crate::data::metrics::fit_order;
+use crate::data::results::{Level, PenaltyL, PenaltyRung, ResultRow};
+use crate::data::traj::{rung_distance, Grid, Trajectory};
 
-/// One rung: the penalty value, its timestep, and its distance to the stage.
-#[derive(Debug, Clone, Serialize)]
-pub struct PenaltyRung {
-    pub value: f64,
-    pub timestep: f64,
-    /// Largest error over the run relative to the signal's range, worst component.
-    pub max_rel_error: f64,
-    pub component: Option<String>,
-    pub engine_steps: u64,
-}
+/// The penalty ladder (module doc): runs with a `penalty` section. It fails at level L3, the
+/// ladder of the model beside the ladder of the timestep.
+pub struct PenaltyLadder;
 
-/// The penalty ladder of one (stage, run).
-#[derive(Debug, Clone, Serialize)]
-pub struct PenaltyL {
-    pub params: Vec<String>,
-    pub rungs: Vec<PenaltyRung>,
-    /// Fitted order of the distance in 1/value (None: fewer than two finite rungs).
-    pub order: Option<f64>,
-    pub min_order: f64,
-    /// The data file's reason for `min_order`: the order predicted from the physics.
-    pub prediction: String,
-    pub pass: bool,
-    pub component: Option<String>,
-    pub note: String,
-}
-
-/// The run's parameter table with every penalty parameter set to `value`.
-pub fn rung_table(table: &ParamTable, params: &[String], value: f64) -> Result<ParamTable, String> {
-    let mut t = table.clone();
-    for p in params {
-        if !t.contains_key(p) {
-            return Err(format!("penalty parameter `{p}` is not in the run's parameter set"));
-        }
-        t.insert(p.clone(), toml::Value::Float(value));
+impl Check for PenaltyLadder {
+    fn name(&self) -> &'static str {
+        "penalty"
     }
-    Ok(t)
+    fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
+        let c = cx.run;
+        let (Some(l), Some(runs)) = (&c.run.penalty, &c.sim.penalty) else { return Finding::Skipped };
+        let p = judge(l, &c.names, &cx.hand.truth, &runs.trajs, &c.engine_traj().scales());
+        let finding = match p.pass {
+            true => Finding::Pass,
+            false => Finding::Fail { level: Level::L3, component: p.component.clone(), reason: Some(p.note.clone()) },
+        };
+        row.penalty = Some(p);
+        finding
+    }
+    fn figures(&self, row: &ResultRow, out: &mut Vec<(&'static str, Figure)>) {
+        if let Some(p) = &row.penalty {
+            out.push(("penalty_order", Figure::Order(p.order)));
+        }
+    }
 }
 
 /// Checks a ladder's shape against its run's grid (the part that needs no model).
-pub fn check(l: &PenaltyLadder, grid: &Grid) -> Result<(), String> {
+pub fn check(l: &Ladder, grid: &Grid) -> Result<(), String> {
     if l.params.is_empty() {
         return Err("penalty.params is empty".into());
     }
@@ -76,79 +60,20 @@ pub fn check(l: &PenaltyLadder, grid: &Grid) -> Result<(), String> {
     Grid::with_dt(grid.t_end(), &l.timesteps, grid.dt).map(|_| ()).map_err(|e| format!("penalty: {e}"))
 }
 
-/// Simulates the engine at every rung (one model per rung, loaded with the rung's parameters).
-/// A rung that is the run's own model (the same parameters, at the run's timestep) is the run's
-/// engine trajectory itself, bit for bit: it is not stepped again but left `None`, for [`share`]
-/// to fill in. It needs nothing else from the run's own engine run, so the ladder starts
-/// alongside it (lab 3's longest runs otherwise stepped their penalty rungs after their
-/// timestep ladder, idling a core at the end of a two-job run).
-#[allow(clippy::too_many_arguments)]
-pub fn simulate(
-    sys: &dyn DynSystem,
-    run: &RunConfig,
-    table: &ParamTable,
-    l: &PenaltyLadder,
-    mjcf: &Path,
-    waves: &[Waveform],
-    y0: &[f64],
-    grid: &Grid,
-    stop: StopFn,
-) -> Result<Vec<Option<Trajectory>>, HarnessError> {
-    use rayon::prelude::*;
-    let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message: format!("run penalty ladder: {message}") };
-    l.values
-        .par_iter()
-        .zip(&l.timesteps)
-        .map(|(v, h)| {
-            let t = rung_table(table, &l.params, *v).map_err(bad)?;
-            if t == *table && *h == run.timestep {
-                return Ok(None);
-            }
-            let bound = sys.bind(&run.params, &t).map_err(bad)?;
-            let e = Engine::load(sys, &*bound, mjcf, *h)?;
-            Ok(Some(e.simulate(waves, y0, grid, stop)?))
-        })
-        .collect()
-}
-
-/// The rungs' trajectories, the run's own engine trajectory `base` in the rungs [`simulate`] left
-/// to it, and which rungs those were.
-pub fn share(rungs: Vec<Option<Trajectory>>, base: &Trajectory) -> (Vec<Trajectory>, Vec<bool>) {
-    rungs.into_iter().map(|r| match r {
-        Some(t) => (t, false),
-        None => (base.clone(), true),
-    }).unzip()
-}
-
 /// Judges a stage's reference against the rungs' engine runs.
-pub fn judge(l: &PenaltyLadder, names: &[String], refr: &Trajectory, trajs: &[Trajectory], scales: &[f64]) -> PenaltyL {
+pub fn judge(l: &Ladder, names: &[String], refr: &Trajectory, trajs: &[Trajectory], scales: &[f64]) -> PenaltyL {
     let rungs: Vec<PenaltyRung> = l
         .values
         .iter()
         .zip(&l.timesteps)
         .zip(trajs)
         .map(|((v, h), t)| {
-            let m = t.len().min(refr.len());
-            // A run both sides end at the same stop event may end on neighbouring output points
-            // (the event falls on either side of one): compare the points they share, as L3 does.
-            let same_stop = t.stop.is_some() && t.stop.map(|s| s.1) == refr.stop.map(|s| s.1) && t.len().abs_diff(refr.len()) <= 1;
-            let complete = t.failure.is_none() && refr.failure.is_none() && (t.len() == refr.len() || same_stop);
-            let mut worst: Option<(f64, &String)> = None;
-            for (i, name) in names.iter().enumerate() {
-                let mut acc = ErrorAcc::with_capacity(0);
-                for k in 0..m {
-                    acc.add(t.t[k], t.state(k)[i] - refr.state(k)[i]);
-                }
-                let e = acc.finish(name, scales[i], 0.0, 0.0).max_rel;
-                if worst.is_none_or(|w| e > w.0) {
-                    worst = Some((e, name));
-                }
-            }
+            let (max_rel_error, component) = rung_distance(names, t, refr, scales);
             PenaltyRung {
                 value: *v,
                 timestep: *h,
-                max_rel_error: if complete { worst.map(|w| w.0).unwrap_or(0.0) } else { f64::INFINITY },
-                component: worst.map(|w| w.1.clone()),
+                max_rel_error,
+                component,
                 engine_steps: t.steps,
             }
         })
@@ -173,7 +98,7 @@ pub fn judge(l: &PenaltyLadder, names: &[String], refr: &Trajectory, trajs: &[Tr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Tol;
+    use crate::data::config::Tol;
 
     fn traj(f: impl Fn(f64) -> f64) -> Trajectory {
         let mut t = Trajectory::with_capacity(1, 101);
@@ -184,8 +109,8 @@ mod tests {
         t
     }
 
-    fn ladder() -> PenaltyLadder {
-        PenaltyLadder {
+    fn ladder() -> Ladder {
+        Ladder {
             params: vec!["c".into()],
             values: vec![1e3, 1e4, 1e5],
             timesteps: vec![1e-3; 3],
@@ -249,8 +174,8 @@ mod tests {
 
     #[test]
     fn rung_table_names_a_missing_parameter() {
-        let t: ParamTable = toml::from_str("c = 1.0\nm = 2.0").unwrap();
-        assert_eq!(rung_table(&t, &["c".into()], 5.0).unwrap()["c"].as_float(), Some(5.0));
-        assert!(rung_table(&t, &["kv".into()], 5.0).unwrap_err().contains("kv"));
+        let t: crate::data::config::ParamTable = toml::from_str("c = 1.0\nm = 2.0").unwrap();
+        assert_eq!(crate::data::config::override_params(&t, [("c", 5.0)]).unwrap()["c"].as_float(), Some(5.0));
+        assert!(crate::data::config::override_params(&t, [("kv", 5.0)]).unwrap_err().contains("kv"));
     }
 }

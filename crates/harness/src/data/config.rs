@@ -1,8 +1,11 @@
 //! A system's data file (`<id>.toml`): parameter sets, named runs, L1 sampling and tolerances.
 //!
 //! Every tolerance carries the reason for its value (`why`), which the reports print beside it.
+//!
+//! The printed results' claims (`[[reference]]`) and the threshold sweeps (`[sweeps.<name>]`)
+//! are declared here too: a data file is read in one place.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -25,17 +28,17 @@ pub struct SystemConfig {
     pub runs: BTreeMap<String, RunConfig>,
     pub sampling: Sampling,
     pub tolerances: Tolerances,
-    /// Tolerances of the quantity comparisons (see [`crate::quantities`]), by the key each
+    /// Tolerances of the quantity comparisons (see [`crate::model::quantity`]), by the key each
     /// comparison names; systems without quantities leave it out.
     #[serde(default)]
     pub quantities: BTreeMap<String, QuantityTol>,
     /// Results the notes print (a frequency, "fell off the edge"), each with the run that
-    /// reproduces it and how the suite measures it (see [`crate::reference`]).
+    /// reproduces it and how the suite measures it (see [`crate::checks::printed`]).
     #[serde(default)]
-    pub reference: Vec<crate::reference::Claim>,
+    pub reference: Vec<Claim>,
     /// Threshold sweeps (module `sweep`), by name.
     #[serde(default)]
-    pub sweeps: BTreeMap<String, crate::sweep::SweepConfig>,
+    pub sweeps: BTreeMap<String, SweepConfig>,
 }
 
 /// The tolerance of one quantity comparison: |printed - engine| <= abs + rel * scale, with the
@@ -89,14 +92,14 @@ pub struct RunConfig {
     #[serde(default)]
     pub tolerances: TolOverrides,
     /// A ladder in a penalty parameter (models where a stiff force stands in for a constraint
-    /// the MJCF cannot express); see [`crate::penalty`].
+    /// the MJCF cannot express); see [`crate::checks::penalty`].
     #[serde(default)]
     pub penalty: Option<PenaltyLadder>,
     /// L5: eigenvalues at an operating point and the trajectory's growth rate; see
-    /// [`crate::linearise`].
+    /// [`crate::checks::l5_linearisation`].
     #[serde(default)]
     pub linearise: Option<Linearise>,
-    /// Inputs that replace the run's at a located switch event (see [`crate::events`]).
+    /// Inputs that replace the run's at a located switch event (see [`crate::sim::events`]).
     #[serde(default)]
     pub switch: Option<SwitchConfig>,
 }
@@ -320,7 +323,7 @@ pub struct Tolerances {
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub invariants: BTreeMap<String, Tol>,
     /// Largest difference between the two sides' located event times [s] (systems with
-    /// located events only, see [`crate::events`]).
+    /// located events only, see [`crate::sim::events`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub event_time: Option<Tol>,
 }
@@ -489,6 +492,179 @@ impl RunConfig {
             event_time: o.event_time.clone().or_else(|| base.event_time.clone()),
         }
     }
+}
+
+/// A parameter set with some of its values replaced: the one way a run's rungs, L5's own
+/// parameters and a sweep's points change a set. Every name must already be in the set (an
+/// override never adds a parameter the system would not read).
+pub fn override_params<'a>(table: &ParamTable, values: impl IntoIterator<Item = (&'a str, f64)>) -> Result<ParamTable, String> {
+    let mut t = table.clone();
+    for (k, v) in values {
+        if !t.contains_key(k) {
+            return Err(format!("`{k}` is not in the run's parameter set"));
+        }
+        t.insert(k.to_string(), toml::Value::Float(v));
+    }
+    Ok(t)
+}
+
+/// What the notes print.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum Printed {
+    Number(f64),
+    Text(String),
+}
+
+/// How the suite measures a claim on a trajectory.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Measure {
+    /// Oscillation frequency from the sign changes of a state component (`y`): the changes are
+    /// located by linear interpolation between output samples, and over the N_c of them
+    /// f = (N_c - 1) / (2 (t_last - t_first)) (half a period between successive changes).
+    CrossingFrequency { signal: String },
+    /// The raw count: f = N_c / (2 T_run), T_run the run's length (to its stop, if it stopped).
+    CrossingCount { signal: String },
+    /// The time of the run's event `event` (a stop or a switch, located where the system locates
+    /// it); a printed text claim is that the run reaches this event.
+    EventTime { event: String },
+    /// Largest |signal| over the run (for a qualitative claim about the size of a motion).
+    Amplitude { signal: String },
+    /// Growth rate of an oscillation: the least-squares slope of ln(peak |signal|) against the
+    /// peak times, one peak (largest |signal| at an output point) per half-cycle between
+    /// successive sign changes (the first and last, partial half-cycles left out). Positive for a
+    /// growing (unstable) motion, negative for a decaying one; reported, not judged, for a
+    /// printed stability claim (qualitative: "stable", "unstable").
+    PeakGrowth { signal: String },
+    /// Largest |value| of one of the system's monitors (a force, an acceleration) over the
+    /// engine's recorded points; on the hand side, over the same points of each stage's same-h
+    /// RK4 (the stage's L2 monitor range, filled in by [`fill_hand_peaks`]).
+    PeakMonitor { monitor: String },
+}
+
+/// How a printed number is read.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Relation {
+    /// The printed value itself, within the claim's relative tolerance.
+    #[default]
+    Equals,
+    /// An upper bound ("remained below half a millimetre"): reproduced when the suite's value
+    /// is at most the printed one.
+    AtMost,
+}
+
+impl Measure {
+    /// The estimator in words (reports print it beside the number).
+    pub fn describe(&self) -> String {
+        match self {
+            Measure::CrossingFrequency { signal } => format!(
+                "sign changes of `{signal}` (linear interpolation between output samples), f = (N_c - 1) / (2 (t_last - t_first))"
+            ),
+            Measure::CrossingCount { signal } => format!("sign changes of `{signal}`, f = N_c / (2 T_run)"),
+            Measure::EventTime { event } => format!("time of the event \"{event}\""),
+            Measure::Amplitude { signal } => format!("max abs({signal}) over the run"),
+            Measure::PeakGrowth { signal } => format!("slope of ln(peak abs({signal})) per half-cycle between sign changes [1/s]"),
+            Measure::PeakMonitor { monitor } => format!("max abs({monitor}) over the engine's output points"),
+        }
+    }
+}
+
+/// One printed result and how the suite reproduces it.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Claim {
+    pub quantity: String,
+    pub seed_lines: String,
+    pub printed: Printed,
+    #[serde(default)]
+    pub unit: String,
+    /// The named run that reproduces it.
+    pub run: String,
+    pub measure: Measure,
+    /// Relative difference within which a printed number counts as reproduced, with why.
+    #[serde(default)]
+    pub tolerance: Option<Tol>,
+    /// Where the run's inputs depart from what the notes used (placeholder parameters).
+    #[serde(default)]
+    pub note: String,
+    #[serde(default)]
+    pub relation: Relation,
+}
+
+impl Claim {
+    pub fn check(&self, runs: &BTreeMap<String, RunConfig>) -> Result<(), String> {
+        if !runs.contains_key(&self.run) {
+            return Err(format!("unknown run `{}`", self.run));
+        }
+        match (&self.printed, &self.measure) {
+            (Printed::Number(v), m) => {
+                if !v.is_finite() {
+                    return Err("printed value must be finite".into());
+                }
+                if !matches!(m, Measure::Amplitude { .. } | Measure::PeakGrowth { .. }) && self.relation == Relation::Equals {
+                    let t = self.tolerance.as_ref().ok_or("a printed number needs a `tolerance` (relative, with `why`)")?;
+                    if !(t.value.is_finite() && t.value >= 0.0) || t.why.trim().is_empty() {
+                        return Err("tolerance must be a non-negative number with a `why`".into());
+                    }
+                }
+            }
+            (Printed::Text(_), Measure::EventTime { .. } | Measure::Amplitude { .. } | Measure::PeakGrowth { .. }) => {}
+            (Printed::Text(_), _) => return Err("a printed text is an event (`event_time`), a qualitative size (`amplitude`) or a stability claim (`peak_growth`)".into()),
+        }
+        Ok(())
+    }
+}
+
+/// A printed threshold the sweep is read against.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrintedThreshold {
+    pub value: f64,
+    /// Absolute tolerance on |threshold - printed| (how many digits the notes print).
+    pub tolerance: Tol,
+    pub source: String,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepConfig {
+    /// The base parameter set.
+    pub params: String,
+    /// The swept parameter (a key of the set).
+    pub param: String,
+    /// Its unit, for the report.
+    pub unit: String,
+    /// Sweep points, increasing.
+    pub values: Vec<f64>,
+    /// Other parameter values replaced at every point (e.g. an input amplitude set to 0).
+    #[serde(default)]
+    pub set: BTreeMap<String, f64>,
+    /// The hand stage whose Jacobian is taken.
+    pub stage: String,
+    /// The stage whose eigenvalues select the engine's modes (optional; default `stage`). The
+    /// engine's largest real part is taken over its eigenvalues matched one to one to this
+    /// stage's, so that a swept printed stage that is wrong does not pick the engine's modes by
+    /// its own wrong eigenvalues (the project's derivation, which L5 checks against the engine,
+    /// picks them instead); the engine's modes outside the notes' dynamics (positions, a
+    /// penalty's fast mode) stay out either way.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub engine_modes: Option<String>,
+    pub x_op: BTreeMap<String, f64>,
+    /// Components of the Jacobian block (see `Linearise::block`).
+    pub block: Vec<String>,
+    pub eps: f64,
+    /// The engine's timestep for `mjd_transitionFD`.
+    pub timestep: f64,
+    /// Bisection width at which a threshold is located.
+    pub bisect_tol: f64,
+    /// The notes' printed threshold (optional: a claim without a number has none).
+    #[serde(default)]
+    pub printed: Option<PrintedThreshold>,
+    /// The notes' claim, quoted, with its lines.
+    pub claim: String,
+    pub why: String,
 }
 
 #[cfg(test)]

@@ -3,20 +3,33 @@
 //! A system module implements [`System`] with its own typed parameter struct; the harness only sees
 //! the type-erased [`DynSystem`], so adding a system never touches the harness.
 
-use crate::config::ParamTable;
-use crate::engine::EngineMap;
-use crate::forms::{Form, StageFn};
-use crate::quantities::{BoundQuantity, QuantityStage};
-use crate::events::EventSpec;
-use crate::HarnessError;
+use crate::data::config::ParamTable;
+use crate::data::results::StageKind;
+use crate::data::HarnessError;
+use crate::model::events::EventSpec;
+use crate::model::forms::{Form, StageFn};
+use crate::model::quantity::{BoundQuantity, QuantityStage};
+use crate::model::engine_map::EngineMap;
 use mujoco::Model;
 use serde::de::DeserializeOwned;
 
 /// Largest number of generalized coordinates a system may have; fixed-size scratch space keeps
 /// every evaluation allocation-free.
 pub const MAX_DOF: usize = 8;
+
 /// Largest first-order state (positions and velocities).
 pub const MAX_X: usize = 2 * MAX_DOF;
+
+/// Most inputs, monitors and invariant components a system may declare: fixed scratch space, so
+/// no evaluation allocates; [`check_layout`] refuses a system that declares more.
+pub const MAX_INPUTS: usize = 8;
+pub const MAX_MONITORS: usize = 8;
+pub const MAX_INVARIANT_WIDTH: usize = 16;
+
+/// Total number of invariant components a system declares.
+pub fn invariant_width(inv: &[Invariant]) -> usize {
+    inv.iter().map(|i| i.dim).sum()
+}
 
 /// The MuJoCo joint type a coordinate maps onto.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -94,24 +107,6 @@ pub enum Slot {
     Vel(usize),
 }
 
-/// The kind of a stage: what the notes print (or `Project`, the suite's own derivation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum StageKind {
-    Energy,
-    Coupled,
-    Explicit,
-    State,
-    Code,
-    Project,
-    /// A printed closed-form solution x(t) (first-order states; `Form::Closed`).
-    #[serde(rename = "closed_form")]
-    ClosedForm,
-    /// A printed quantity (an inertia, an energy, a momentum) compared with the engine's own
-    /// reading at the engine's states (see [`crate::quantities`]).
-    Quantity,
-}
-
 /// A printed stage of a derivation: its name (`newton.coupled`), kind, seed lines and dynamics.
 ///
 /// Declared in one line with [`Stage::printed`], [`Stage::code`] or [`Stage::project`]; the
@@ -173,11 +168,11 @@ pub struct Layout {
     pub monitors: &'static [&'static str],
     /// Conserved quantities L4 checks on conservative runs (see [`Invariant`]).
     pub invariants: &'static [Invariant],
-    /// Located events (see [`crate::events`]): each happens where its `event_value` crosses
+    /// Located events (see [`crate::sim::events`]): each happens where its `event_value` crosses
     /// zero from below, found to within the step on both sides.
     pub events: &'static [EventSpec],
     /// Names of the raw engine readings a system's quantity comparisons use (see
-    /// [`crate::quantities`]): recorded at every output point of the run's own engine
+    /// [`crate::model::quantity`]): recorded at every output point of the run's own engine
     /// trajectory.
     pub quantity_channels: &'static [&'static str],
 }
@@ -220,6 +215,17 @@ impl Layout {
     pub const fn quantity_channels(self, quantity_channels: &'static [&'static str]) -> Layout {
         Layout { quantity_channels, ..self }
     }
+}
+
+/// An eigenvalue the notes print, evaluated at a parameter set (see
+/// [`System::printed_eigenvalues`]).
+#[derive(Debug, Clone, Copy)]
+pub struct PrintedEigenvalue {
+    /// The notes' name for it (`s`).
+    pub name: &'static str,
+    pub seed_lines: &'static str,
+    /// [re, im] [1/s].
+    pub value: [f64; 2],
 }
 
 /// A system, written once per course problem in `xval-systems`, typed by its parameters.
@@ -299,7 +305,7 @@ pub trait System: Send + Sync + 'static {
     /// Eigenvalues the notes print for this parameter set, each with its seed lines in its
     /// name: judged by the printed-results check against the engine's linearisation (runs
     /// with a `linearise` section), never as part of a stage.
-    fn printed_eigenvalues(&self, _p: &Self::Params) -> Vec<(&'static str, [f64; 2])> {
+    fn printed_eigenvalues(&self, _p: &Self::Params) -> Vec<PrintedEigenvalue> {
         vec![]
     }
     /// The raw readings after `mj_forward` at a state of the engine's run (sensors, energies,
@@ -381,7 +387,7 @@ pub trait BoundParams: Send + Sync {
     fn quantities(&self) -> Vec<BoundQuantity<'_>>;
     fn has_passive(&self) -> bool;
     fn passive(&self, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]);
-    fn printed_eigenvalues(&self) -> Vec<(&'static str, [f64; 2])>;
+    fn printed_eigenvalues(&self) -> Vec<PrintedEigenvalue>;
 }
 
 struct Bound<'s, S: System> {
@@ -432,7 +438,7 @@ impl<S: System> BoundParams for Bound<'_, S> {
     fn passive(&self, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]) {
         self.sys.passive(&self.p, map, hook, qfrc)
     }
-    fn printed_eigenvalues(&self) -> Vec<(&'static str, [f64; 2])> {
+    fn printed_eigenvalues(&self) -> Vec<PrintedEigenvalue> {
         self.sys.printed_eigenvalues(&self.p)
     }
     fn stages(&self) -> Vec<BoundStage<'_>> {
@@ -523,6 +529,17 @@ fn one_line(m: &str) -> String {
 
 /// Checks that a system's declared layout is consistent (used by the registry test).
 pub fn check_layout(sys: &dyn DynSystem) -> Result<(), String> {
+    let limits = [
+        ("inputs", sys.inputs().len(), MAX_INPUTS),
+        ("monitors", sys.monitors().len(), MAX_MONITORS),
+        ("invariant components", invariant_width(sys.invariants()), MAX_INVARIANT_WIDTH),
+        ("located events", sys.events().len(), crate::model::events::MAX_EVENTS),
+    ];
+    for (what, n, max) in limits {
+        if n > max {
+            return Err(format!("{}: {n} {what}: at most {max} are supported", sys.id()));
+        }
+    }
     let x = sys.first_order_state();
     if !x.is_empty() {
         if !sys.coords().is_empty() || !sys.state_order().is_empty() {

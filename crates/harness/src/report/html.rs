@@ -18,7 +18,7 @@
 //! and largest value; for errors each bucket's largest, so the worst error is always drawn). The
 //! output depends on the summary alone (no dates, no wall time): same summary, same bytes.
 
-use crate::report::{Level, ResultRow, RunInfo, Series, Summary, Verdict, L1, L3};
+use crate::data::results::{Level, PrintedResult, ResultRow, RunInfo, Series, Summary, Verdict, L1, L3, L5};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -101,16 +101,8 @@ fn verdict_class(v: Verdict) -> &'static str {
     }
 }
 
-fn verdict_word(v: Verdict) -> &'static str {
-    match v {
-        Verdict::Agrees => "agrees",
-        Verdict::Disagrees => "disagrees",
-        Verdict::NotComparable => "not comparable",
-    }
-}
-
 fn badge(v: Verdict) -> String {
-    format!("<span class=\"v {}\">{}</span>", verdict_class(v), verdict_word(v))
+    format!("<span class=\"v {}\">{}</span>", verdict_class(v), v.word())
 }
 
 /// Whether a comparison gets an L2 figure: a series of at least two points.
@@ -152,6 +144,17 @@ svg{max-width:100%;height:auto;display:block}
 "#;
 
 /// The whole page. Deterministic: the same summary gives the same bytes (wall time is left out).
+pub struct Html;
+
+impl crate::report::Renderer for Html {
+    fn file(&self) -> &'static str {
+        "index.html"
+    }
+    fn render(&self, s: &Summary) -> String {
+        index_html(s)
+    }
+}
+
 pub fn index_html(s: &Summary) -> String {
     let mut o = String::with_capacity(1 << 20);
     let v = s.mujoco_version;
@@ -180,7 +183,7 @@ pub fn index_html(s: &Summary) -> String {
          L3: the engine over a timestep ladder against the stage's DOP853 reference (fitted order about 4 when both describe the same dynamics, \
          a plateau when not); L4: MuJoCo's energy along the stage's reference. The first level that fails decides the verdict.</p>\n",
     );
-    let printed = if s.references.is_empty() && s.sweeps.is_empty() { "" } else { " · <a href=\"#printed\">Printed results</a>" };
+    let printed = if s.printed.is_empty() && s.sweeps.is_empty() { "" } else { " · <a href=\"#printed\">Printed results</a>" };
     let _ = writeln!(o, "<p><a href=\"#chains\">Stage chains</a> · <a href=\"#results\">Results</a>{printed} · <a href=\"#comparisons\">Comparisons</a></p>");
 
     chains(&mut o, s);
@@ -209,7 +212,7 @@ pub fn index_html(s: &Summary) -> String {
 
 /// The claim's measure on the hand side: each project stage's value (the suite's own
 /// derivation), then the range over every stage that has one, as summary.md gives it.
-fn hand_values(r: &crate::reference::ReferenceRow) -> String {
+fn hand_values(r: &PrintedResult) -> String {
     let unit = if r.unit.is_empty() { String::new() } else { format!(" {}", r.unit) };
     let vals: Vec<f64> = r.hand.iter().filter_map(|h| h.value).collect();
     if vals.is_empty() {
@@ -229,14 +232,15 @@ fn hand_values(r: &crate::reference::ReferenceRow) -> String {
 /// The notes' printed results beside the suite's values, and the threshold sweeps (the same
 /// rows as summary.md's sections), so the page answers "does the printed number hold?" too.
 fn printed_results(o: &mut String, s: &Summary) {
-    use crate::reference::{Printed, Status};
-    if s.references.is_empty() && s.sweeps.is_empty() {
+    use crate::data::config::Printed;
+    use crate::data::results::Status;
+    if s.printed.is_empty() && s.sweeps.is_empty() {
         return;
     }
     o.push_str("<h2 id=\"printed\">Printed results beside the suite's</h2>\n");
-    if !s.references.is_empty() {
+    if !s.printed.is_empty() {
         o.push_str("<table><tr><th>system</th><th>what the notes print</th><th>seed lines</th><th>run</th><th>printed</th><th>suite</th><th>rel. difference</th><th>status</th><th>hand (stages)</th></tr>\n");
-        for r in &s.references {
+        for r in &s.printed {
             let printed = match &r.printed {
                 Printed::Number(x) => format!("{x} {}", r.unit),
                 Printed::Text(t) => format!("\u{201c}{t}\u{201d}"),
@@ -331,7 +335,7 @@ fn chains(o: &mut String, s: &Summary) {
                     Verdict::Disagrees => "&#10007;",
                     Verdict::NotComparable => "?",
                 };
-                let _ = write!(o, " <a href=\"#{}\" title=\"{}: {}\">{}&nbsp;{sym}</a>", anchor(&sys.system, &c.stage, run), esc(run), verdict_word(*v), esc(run));
+                let _ = write!(o, " <a href=\"#{}\" title=\"{}: {}\">{}&nbsp;{sym}</a>", anchor(&sys.system, &c.stage, run), esc(run), Verdict::word(*v), esc(run));
             }
             o.push_str("</span></span></li>\n");
         }
@@ -883,11 +887,11 @@ fn symlog(x: f64) -> f64 {
     x.signum() * x.abs().ln_1p() / std::f64::consts::LN_10
 }
 
-/// L5: the stage's, the engine's and the printed eigenvalues in the complex plane.
-fn l5_svg(l5: &crate::linearise::L5) -> Result<String, String> {
+/// L5: the stage's and the engine's eigenvalues in the complex plane.
+fn l5_svg(l5: &L5) -> Result<String, String> {
     let (w, h) = (720u32, 330u32);
     let pt = |e: &[f64; 2]| (symlog(e[0]), symlog(e[1]));
-    let all: Vec<(f64, f64)> = l5.hand.iter().chain(&l5.engine.eigenvalues).chain(l5.printed.iter().map(|p| &p.printed)).map(pt).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    let all: Vec<(f64, f64)> = l5.hand.iter().chain(&l5.engine.eigenvalues).map(pt).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
     let (mut x0, mut x1) = all.iter().fold((-0.5f64, 0.5f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
     let (mut y0, mut y1) = all.iter().fold((-0.5f64, 0.5f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
     let (px, py) = (0.08 * (x1 - x0), 0.08 * (y1 - y0));
@@ -929,9 +933,6 @@ fn l5_svg(l5: &crate::linearise::L5) -> Result<String, String> {
         c.draw_series(l5.hand.iter().map(|e| Circle::new(pt(e), 6, HAND.stroke_width(2))))?
             .label("stage linearisation")
             .legend(|(x, y)| Circle::new((x + 12, y), 5, HAND.stroke_width(2)));
-        c.draw_series(l5.printed.iter().map(|p| TriangleMarker::new(pt(&p.printed), 5, REF.filled())))?
-            .label("printed")
-            .legend(|(x, y)| TriangleMarker::new((x + 12, y), 5, REF.filled()));
         c.configure_series_labels()
             .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.9))
@@ -951,7 +952,7 @@ mod tests {
 
     #[test]
     fn l5_plot_draws_every_eigenvalue() {
-        use crate::linearise::{EngineL5, L5};
+        use crate::data::results::{EngineL5, L5};
         let l5 = L5 {
             x_op: vec![("r".into(), 0.0)],
             tolerance: 8e-5,
@@ -961,7 +962,6 @@ mod tests {
             hand_max_re: Some(0.839),
             engine_matched_max_re: Some(0.839),
             sign_agrees: true,
-            printed: vec![],
             growth: None,
             pass: true,
             note: String::new(),

@@ -2,6 +2,8 @@
 
 use serde::Serialize;
 
+use crate::data::metrics::{ComponentError, ErrorAcc};
+
 /// Equally spaced output times `k * dt`, `k = 0..=n`; every ladder timestep divides `dt`.
 #[derive(Debug, Clone, Copy)]
 pub struct Grid {
@@ -99,6 +101,9 @@ pub struct Trajectory {
     pub monitors: Vec<f64>,
     /// The system's invariants at each point (flat, one row per point), where it declares any.
     pub invariants: Vec<f64>,
+    /// The system's raw quantity readings at each point (flat, one row per point), where it
+    /// declares quantity channels (see [`crate::model::quantity`]).
+    pub readings: Vec<f64>,
     pub steps: u64,
     /// Smallest and largest value of each component over every step (not only grid points,
     /// which can alias a fast oscillation), where the side tracks it.
@@ -178,13 +183,43 @@ impl Trajectory {
                 } else {
                     (self.lo[i], self.hi[i])
                 };
-                crate::metrics::signal_scale([lo, hi].into_iter(), 0.0)
+                crate::data::metrics::signal_scale([lo, hi].into_iter(), 0.0)
             })
             .collect()
     }
     pub fn last_time(&self) -> f64 {
         self.t.last().copied().unwrap_or(0.0)
     }
+}
+
+/// Component errors of `a - b` over their common points, each relative to `scales[i]`: the one
+/// trajectory comparison (L2 against the engine, L3 and the penalty ladder against a stage's
+/// truth). `keep` keeps every error for the first exceedance and the RMS.
+pub fn compare(names: &[String], a: &Trajectory, b: &Trajectory, scales: &[f64], abs: f64, rel: f64, keep: bool) -> Vec<ComponentError> {
+    let m = a.len().min(b.len());
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let mut acc = ErrorAcc::with_capacity(if keep { m } else { 0 });
+            for k in 0..m {
+                acc.add(b.t[k], a.state(k)[i] - b.state(k)[i]);
+            }
+            acc.finish(name, scales[i], abs, rel)
+        })
+        .collect()
+}
+
+/// One rung of a ladder (a timestep, a penalty value) against a truth: the worst component's
+/// largest error relative to its scale, or infinity where either run is incomplete. Two runs
+/// that end at the same stop event may end on neighbouring output points (the event falls on
+/// either side of one): they are compared on the points they share.
+pub fn rung_distance(names: &[String], rung: &Trajectory, truth: &Trajectory, scales: &[f64]) -> (f64, Option<String>) {
+    let comps = compare(names, rung, truth, scales, 0.0, 0.0, false);
+    let worst = comps.iter().max_by(|a, b| a.max_rel.total_cmp(&b.max_rel));
+    let same_stop = rung.stop.is_some() && rung.stop.map(|s| s.1) == truth.stop.map(|s| s.1) && rung.len().abs_diff(truth.len()) <= 1;
+    let complete = rung.failure.is_none() && truth.failure.is_none() && (rung.len() == truth.len() || same_stop);
+    (if complete { worst.map(|w| w.max_rel).unwrap_or(0.0) } else { f64::INFINITY }, worst.map(|w| w.component.clone()))
 }
 
 #[cfg(test)]

@@ -1,0 +1,366 @@
+//! L1, the acceleration residual: at seeded states of the run's sampling box (states that satisfy
+//! the constraints), each stage's y' against MuJoCo's after `mj_forward`. It needs no
+//! integration, is immune to chaos and instability, and names the state component that is off.
+//!
+//! First-order systems (notes' state is first order (body rates x, no positions), and closed-form stages):
+//!
+//! Such a system declares `System::first_order_state` (the components of x) instead of
+//! coordinates; its runs give `x0`, its sampling box `x`. The ladder is the same as for
+//! `[q, q']` systems, with these differences, all decided here:
+//! - L1, first-order stage (`Form::FirstOrderCoupled`, `Form::FirstOrder`): at seeded states x of the box, the
+//!   stage's x' against the engine's x' (the system's `acc_from_engine`, from `qacc` after
+//!   `mj_forward`).
+//! - L1, second-order stage (`Form::SecondOrder`, x'' = f(x, x')): at seeded x, with x' taken
+//!   from the engine at that state (so the stage is judged on the engine's own state manifold),
+//!   the stage's x'' against the engine's x'', the derivative of x' along the engine's flow by a
+//!   central difference: the state is advanced by +-eps along (qvel, qacc) (positions through the
+//!   joints' own integration, quaternions included) and x' read at both ends. eps = h/100 puts
+//!   the truncation error at (omega eps)^2/6 (6e-10 relative at omega h = 0.006) and the rounding
+//!   error at 1e-16/eps of x', far below any tolerance a course system uses.
+//! - L1, closed form (`Form::Closed`): a closed form defines x only along its own curve, so the
+//!   samples are seeded times t in [0, T): x(t) is written into the engine and the closed form's
+//!   exact x'(t) (dual numbers) is compared with the engine's x' there. A closed form that
+//!   satisfies the dynamics passes at every t; one that does not fails where it departs.
+//! - L1 with `sampling.settle` (penalty models of a constraint): the engine runs from each
+//!   sampled state for the settle time, and both sides are compared at the settled state (and
+//!   time); a state exactly on the constraint carries no penalty force, the settled one lies on
+//!   the penalty model's slow manifold. A closed form is then judged by its rate at the settled
+//!   state, x'(0) of the closed form started there (time-invariant closed forms).
+//! - L2/L3: a second-order stage integrates `[x, x']` from its own printed x'(0) and is compared
+//!   on x; a closed form is evaluated exactly on the grid and serves as its own reference (L3
+//!   then measures the engine's convergence to the closed form).
+//! - L4: the system's declared invariants (world-frame angular momentum, ...) on the engine run
+//!   and, where they depend on the notes' state alone, on the hand reference mapped into the
+//!   engine; MuJoCo's energy as for every system.
+
+use crate::checks::{Check, Figure, Finding, RunCx, StageCx};
+use crate::data::config::{Sampling, Tolerances, Waveform};
+use crate::data::metrics::{usage, ComponentError, ErrorAcc};
+use crate::data::results::{Level, ResultRow, L1};
+use crate::data::traj::{Failure, Side};
+use crate::model::forms::{EvalError, StageFn};
+use crate::model::layout::StateLayout;
+use crate::model::system::{Var, MAX_INPUTS, MAX_X};
+use crate::sim::engine::{engine_second_derivative, settle_state, Engine};
+use crate::sim::integrate::inputs_at;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// L1 (module doc).
+pub struct L1Residual;
+
+impl Check for L1Residual {
+    fn name(&self) -> &'static str {
+        "L1"
+    }
+    fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
+        let c = cx.run;
+        let l1 = if c.layout.is_first_order() {
+            let run = L1Run {
+                layout: c.layout,
+                engine: c.engine,
+                waves: c.waves,
+                sampling: c.sampling,
+                horizon: c.run.horizon,
+                timestep: c.run.timestep,
+                tol: c.tol,
+                x0: c.y0,
+                settled: &c.settled,
+            };
+            level1_first_order(&run, &*cx.stage.f)
+        } else {
+            level1(c, &*cx.stage.f)
+        };
+        let finding = match &l1.engine_error {
+            Some(f) => Finding::NotComparable(format!("engine failed at t = {:.6} s: {}", f.time, f.message)),
+            None if !l1.pass => Finding::Fail { level: Level::L1, component: l1.failing_component(), reason: l1.reason() },
+            None => Finding::Pass,
+        };
+        row.l1 = Some(l1);
+        finding
+    }
+    fn figures(&self, row: &ResultRow, out: &mut Vec<(&'static str, Figure)>) {
+        out.push(("l1_usage", Figure::Usage(row.l1.as_ref().and_then(|l| usage(&l.components)))));
+    }
+}
+
+/// A sampled state with MuJoCo's y' and energies there. The run's seed draws the same states for
+/// every stage, so the engine is evaluated there once per run, for all its stages: in the same
+/// order on one `Data`, as each stage's own loop did (constraint warm starts included), so the
+/// figures are those of a loop per stage.
+pub struct Sample {
+    t: f64,
+    y: [f64; MAX_X],
+    eng: [f64; MAX_X],
+    /// `[potential, kinetic]` as `Data::energy` gives them.
+    energy: [f64; 2],
+}
+
+/// Filled by the first stage to reach L1; an engine failure is every stage's failure.
+pub type SampleCache = std::sync::OnceLock<Result<Vec<Sample>, Failure>>;
+
+/// The engine at the run's seeded L1 states (box `sampling.q`, `sampling.qd`, time in the horizon).
+fn engine_samples(c: &RunCx) -> Result<Vec<Sample>, Failure> {
+    let nx = c.layout.len();
+    let n = c.layout.n();
+    let s = c.sampling;
+    let failure = |time: f64, message: String| Failure { side: Side::Engine, time, message };
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let mut data = c.engine.data(c.waves).map_err(|e| failure(0.0, e.to_string()))?;
+    (0..s.samples)
+        .map(|_| {
+            let t = rng.random_range(0.0..c.run.horizon);
+            let mut y = [0.0; MAX_X];
+            c.layout.draw(&mut rng, s, &mut y[..nx]);
+            c.engine.forward_at(&mut data, t, &y[..nx]).map_err(|e| failure(t, e.to_string()))?;
+            let mut eng = [0.0; MAX_X];
+            eng[..n].copy_from_slice(&y[n..nx]);
+            c.engine.read_acc(&data, &mut eng[n..nx]);
+            Ok(Sample { t, y, eng, energy: data.energy() })
+        })
+        .collect()
+}
+
+/// L1: the stage's y' against MuJoCo's at seeded states in the sampling box.
+fn level1(c: &RunCx, f: &dyn StageFn) -> L1 {
+    let nx = c.layout.len();
+    let s = c.sampling;
+    let mut names = c.layout.derivative_names();
+    let samples = match c.samples.get_or_init(|| engine_samples(c)) {
+        Ok(v) => v,
+        Err(e) => return L1::engine_failed(s.samples, e.clone()),
+    };
+    let with_energy = c.engine.model.energy_enabled() && f.energy(0.0, c.y0).is_some();
+    if with_energy {
+        names.push("T".into());
+        names.push("V".into());
+    }
+    let mut acc: Vec<ErrorAcc> = names.iter().map(|_| ErrorAcc::default()).collect();
+    let mut scale = vec![0.0f64; names.len()];
+    let mut dy = [0.0; MAX_X];
+    let mut u = [0.0; MAX_INPUTS];
+    let mut v0: Option<(f64, f64)> = None;
+    let mut error = None;
+    for Sample { t, y, eng, energy: [pe, ke] } in samples {
+        let t = *t;
+        inputs_at(c.waves, t, &y[..nx], &mut u[..c.waves.len()]);
+        if let Err(e) = f.eval(t, &y[..nx], &u[..c.waves.len()], &mut dy[..nx]) {
+            let at: Vec<String> = c.names.iter().zip(&y[..nx]).map(|(k, v)| format!("{k} = {v:.6}")).collect();
+            error = Some(format!("stage cannot be evaluated at t = {t:.6}, {}: {e}", at.join(", ")));
+            dy[..nx].fill(f64::NAN);
+        }
+        for i in 0..nx {
+            acc[i].add(t, dy[i] - eng[i]);
+            scale[i] = scale[i].max(eng[i].abs());
+        }
+        if with_energy {
+            let (tk, vk) = f.energy(t, &y[..nx]).expect("energy stage");
+            let (pe, ke) = (*pe, *ke);
+            let (v_ref, pe_ref) = *v0.get_or_insert((vk, pe));
+            acc[nx].add(t, tk - ke);
+            acc[nx + 1].add(t, (vk - v_ref) - (pe - pe_ref));
+            scale[nx] = scale[nx].max(ke.abs());
+            scale[nx + 1] = scale[nx + 1].max((pe - pe_ref).abs());
+        }
+    }
+    let components: Vec<ComponentError> = names
+        .iter()
+        .zip(&acc)
+        .zip(&scale)
+        .map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value))
+        .collect();
+    let pass = error.is_none() && components.iter().all(|c| c.pass);
+    L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None }
+}
+
+/// What L1 needs of a run, for a first-order system.
+pub struct L1Run<'a> {
+    pub layout: StateLayout,
+    pub engine: &'a Engine<'a>,
+    pub waves: &'a [Waveform],
+    pub sampling: &'a Sampling,
+    pub horizon: f64,
+    pub timestep: f64,
+    pub tol: &'a Tolerances,
+    pub x0: &'a [f64],
+    /// The run's settled samples, shared by its stages (see [`Settled`]).
+    pub settled: &'a SettledCache,
+}
+
+/// A sampled state (after the engine has settled it, for a penalty run: `sampling.settle`), with
+/// the engine's x' there. The same seed draws the same states for every stage that samples the
+/// state space, so the run evaluates (and settles) them once, for all of them: on one `Data`, in
+/// the order each stage's own loop took (warm starts included), so the figures are the same.
+pub struct Settled {
+    t: f64,
+    y: [f64; MAX_X],
+    eng: [f64; MAX_X],
+}
+
+/// Filled by the first stage that needs it; an engine failure is every such stage's failure.
+pub type SettledCache = std::sync::OnceLock<Result<Vec<Settled>, Failure>>;
+
+/// The sampled states, each settled for `settle` s if given, in turn on one `Data`.
+fn settle_samples(c: &L1Run, settle: Option<f64>) -> Result<Vec<Settled>, Failure> {
+    let n = c.x0.len();
+    let s = c.sampling;
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let failure = |time: f64, message: String| Failure { side: Side::Engine, time, message };
+    let mut data = c.engine.data(c.waves).map_err(|e| failure(0.0, e.to_string()))?;
+    (0..s.samples)
+        .map(|_| {
+            let t = rng.random_range(0.0..c.horizon);
+            let mut y = [0.0; MAX_X];
+            c.layout.draw(&mut rng, s, &mut y[..n]);
+            c.engine.forward_at(&mut data, t, &y[..n]).map_err(|e| failure(t, e.to_string()))?;
+            let mut t = t;
+            if let Some(settle) = settle {
+                settle_state(c.engine, &mut data, settle, &mut y[..n]).map_err(|e| failure(t, e.to_string()))?;
+                t = data.time();
+            }
+            let mut eng = [0.0; MAX_X];
+            c.engine.read_acc(&data, &mut eng[..n]);
+            Ok(Settled { t, y, eng })
+        })
+        .collect()
+}
+
+/// L1 for a stage of a first-order system (module doc comment: what is compared, per form).
+pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
+    let n = c.x0.len();
+    let s = c.sampling;
+    let StateLayout::FirstOrder(vars) = c.layout else { unreachable!("a first-order state") };
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let mut probe = [0.0; MAX_X];
+    let closed = f.closed_form(0.0, c.x0, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some();
+    let second = f.augmented_initial(0.0, c.x0, &[0.0; MAX_INPUTS][..c.waves.len()]).is_some();
+    let suffix = if second { "''" } else { "'" };
+    let names: Vec<String> = vars.iter().map(|v| format!("{}{suffix}", v.name)).collect();
+    let mut acc: Vec<ErrorAcc> = names.iter().map(|_| ErrorAcc::default()).collect();
+    let mut scale = vec![0.0f64; n];
+    let (mut y, mut dy, mut eng) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
+    let mut u = [0.0; MAX_INPUTS];
+    let u = &mut u[..c.waves.len()];
+    let eps = c.timestep / 100.0;
+    let mut error = None;
+    // A stage that samples the state space (not a closed form, not a second-order form) is judged
+    // at the run's shared samples.
+    let shared = match !closed && !second {
+        true => match c.settled.get_or_init(|| settle_samples(c, s.settle.as_ref().map(|v| v.value))) {
+            Ok(v) => Some(v),
+            Err(e) => return L1::engine_failed(s.samples, e.clone()),
+        },
+        false => None,
+    };
+    // Shared samples need no engine of the stage's own.
+    let mut data = match shared {
+        Some(_) => None,
+        None => match c.engine.data(c.waves) {
+            Ok(d) => Some(d),
+            Err(e) => return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: 0.0, message: e.to_string() }),
+        },
+    };
+    for k in 0..s.samples {
+        let mut t;
+        let mut stage_err = None;
+        if let Some(v) = shared {
+            let smp = &v[k];
+            t = smp.t;
+            y[..n].copy_from_slice(&smp.y[..n]);
+            eng[..n].copy_from_slice(&smp.eng[..n]);
+            inputs_at(c.waves, t, &y[..n], u);
+            if let Err(e) = f.eval(t, &y[..n], u, &mut dy[..n]) {
+                stage_err = Some(name_component(&e, vars));
+            }
+        } else {
+            let data = data.as_mut().expect("made where the samples are not shared");
+            t = rng.random_range(0.0..c.horizon);
+            if closed {
+                // Along the closed form's own curve: x(t), and its x'(t) as the stage's value.
+                if let Some(Err(e)) = f.closed_form(t, c.x0, &mut y[..n], &mut dy[..n]) {
+                    stage_err = Some(name_component(&e, vars));
+                }
+            } else {
+                c.layout.draw(&mut rng, s, &mut y[..n]);
+            }
+            if stage_err.is_some() {
+                // The closed form has no finite state here: nothing to write into the engine.
+                dy[..n].fill(f64::NAN);
+                eng[..n].fill(0.0);
+            } else {
+                if let Err(e) = c.engine.forward_at(data, t, &y[..n]) {
+                    return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+                }
+                if let Some(settle) = &s.settle {
+                    // A penalty model: let the fast mode decay, then judge at the settled state.
+                    if let Err(e) = settle_state(c.engine, data, settle.value, &mut y[..n]) {
+                        return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+                    }
+                    t = data.time();
+                    if closed {
+                        // The closed form's rate at the settled state: its x'(0) from x(0) = that state.
+                        let mut x = [0.0; MAX_X];
+                        if let Some(Err(e)) = f.closed_form(0.0, &y[..n], &mut x[..n], &mut dy[..n]) {
+                            stage_err = Some(name_component(&e, vars));
+                        }
+                    }
+                }
+                // The engine's x' at x.
+                c.engine.read_acc(data, &mut eng[..n]);
+                inputs_at(c.waves, t, &y[..n], u);
+                if second {
+                    // The stage's x'' at (x, x'_engine); the engine's x'' along its flow.
+                    y[n..2 * n].copy_from_slice(&eng[..n]);
+                    if let Err(e) = f.eval(t, &y[..2 * n], u, &mut dy[..2 * n]) {
+                        stage_err = Some(name_component(&e, vars));
+                    }
+                    dy.copy_within(n..2 * n, 0);
+                    if let Err(e) = engine_second_derivative(c.engine, data, t, eps, n, &mut eng[..n]) {
+                        return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+                    }
+                } else if !closed {
+                    if let Err(e) = f.eval(t, &y[..n], u, &mut dy[..n]) {
+                        stage_err = Some(name_component(&e, vars));
+                    }
+                }
+            }
+        }
+        if let Some(e) = stage_err {
+            if error.is_none() {
+                let at: Vec<String> = vars.iter().zip(&y[..n]).map(|(v, x)| format!("{} = {x:.6}", v.name)).collect();
+                let at = if closed { String::new() } else { format!(", {}", at.join(", ")) };
+                error = Some(format!("stage cannot be evaluated at t = {t:.6}{at}: {e}"));
+            }
+            dy[..n].fill(f64::NAN);
+        }
+        for i in 0..n {
+            acc[i].add(t, dy[i] - eng[i]);
+            scale[i] = scale[i].max(eng[i].abs());
+        }
+    }
+    let components: Vec<ComponentError> = names
+        .iter()
+        .zip(&acc)
+        .zip(&scale)
+        .map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value))
+        .collect();
+    let pass = error.is_none() && components.iter().all(|c| c.pass);
+    L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None }
+}
+
+/// An evaluation error in the notes' names (component k of x, or of x' for a second-order
+/// stage's `[x, x']`).
+fn name_component(e: &EvalError, vars: &[Var]) -> String {
+    match e {
+        EvalError::NonFinite { component } => {
+            let n = vars.len();
+            let name = match vars.get(component % n.max(1)) {
+                Some(v) if *component >= n => format!("{}'", v.name),
+                Some(v) => v.name.to_string(),
+                None => format!("component {component}"),
+            };
+            format!("non-finite value of {name}")
+        }
+        other => other.to_string(),
+    }
+}

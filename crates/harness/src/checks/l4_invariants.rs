@@ -1,0 +1,161 @@
+//! L4, invariants: on conservative runs, MuJoCo's own energy evaluated along the stage's truth
+//! (each state mapped into the engine), and the system's declared invariants (angular momentum)
+//! on the engine run and on the stage's truth.
+
+use crate::checks::{Check, Figure, Finding, RunCx, StageCx};
+use crate::data::config::Tolerances;
+use crate::data::metrics::{energy_drift, energy_scale};
+use crate::data::results::{InvariantDrift, Level, ResultRow, L4};
+use crate::data::traj::Trajectory;
+use crate::model::system::{invariant_width, DynSystem, Invariant, MAX_INVARIANT_WIDTH};
+use crate::sim::engine::Engine;
+
+/// L4 (module doc): conservative runs only.
+pub struct L4Invariants;
+
+impl Check for L4Invariants {
+    fn name(&self) -> &'static str {
+        "L4"
+    }
+    fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
+        let c = cx.run;
+        let eng = c.engine_traj();
+        if eng.failure.is_some() || !c.run.conservative {
+            return Finding::Skipped;
+        }
+        let truth = &cx.hand.truth;
+        let mut l4 = level4(c, truth);
+        l4.invariants = invariant_drifts(c.sys, c.engine, c.tol, eng, truth);
+        let finding = if !l4.pass {
+            Finding::Fail { level: Level::L4, component: Some("energy".into()), reason: Some(format!("energy drift {:.3e} of its scale", l4.rel)) }
+        } else if let Some(i) = l4.invariants.iter().find(|i| !i.pass) {
+            let reason = match (&i.error, i.tolerance) {
+                (Some(e), _) => e.clone(),
+                (None, None) => format!("the data file gives no tolerance for invariant `{}`", i.name),
+                (None, Some(t)) => format!(
+                    "{} drift: engine {:.3e}, hand {} of its size > tolerance {t:.3e}",
+                    i.name,
+                    i.engine_rel,
+                    i.hand_rel.map(|h| format!("{h:.3e}")).unwrap_or_else(|| "n/a".into())
+                ),
+            };
+            Finding::Fail { level: Level::L4, component: Some(i.name.clone()), reason: Some(reason) }
+        } else {
+            Finding::Pass
+        };
+        row.l4 = Some(l4);
+        finding
+    }
+    fn figures(&self, row: &ResultRow, out: &mut Vec<(&'static str, Figure)>) {
+        let u = row.l4.as_ref().map(|l| if l.tolerance > 0.0 { (l.rel / l.tolerance).min(f64::MAX) } else { f64::MAX });
+        out.push(("l4_usage", Figure::Usage(u)));
+    }
+}
+
+/// L4: MuJoCo's own energy evaluated along the stage's reference trajectory.
+fn level4(c: &RunCx, refr: &Trajectory) -> L4 {
+    let mut data = match c.engine.data(&[]) {
+        Ok(d) => d,
+        Err(e) => return L4::failed(e.to_string()),
+    };
+    let mut e = Vec::with_capacity(refr.len());
+    for k in 0..refr.len() {
+        if let Err(err) = c.engine.forward_at(&mut data, refr.t[k], refr.state(k)) {
+            return L4::failed(err.to_string());
+        }
+        e.push(data.energy());
+    }
+    let scale = energy_scale(&e);
+    let rel = energy_drift(&e);
+    let pass = rel <= c.tol.l4_rel.value && refr.failure.is_none();
+    L4 { points: e.len(), rel, scale, tolerance: c.tol.l4_rel.value, pass, error: None, invariants: vec![] }
+}
+
+/// Largest drift of each invariant over flat rows of `width` values: max |I(t) - I(0)| over
+/// max |I(t)| (norms over the invariant's components).
+fn drifts(inv: &[Invariant], rows: &[f64], width: usize) -> Vec<f64> {
+    let mut off = 0;
+    inv.iter()
+        .map(|i| {
+            let comp = |k: usize| &rows[k * width + off..k * width + off + i.dim];
+            let points = rows.len().checked_div(width).unwrap_or(0);
+            let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
+            let mut worst = 0.0f64;
+            let mut size = 0.0f64;
+            for k in 0..points {
+                let d = norm(&mut comp(k).iter().zip(comp(0)).map(|(a, b)| a - b));
+                worst = if d.is_nan() { f64::INFINITY } else { worst.max(d) };
+                size = size.max(norm(&mut comp(k).iter().copied()));
+            }
+            off += i.dim;
+            if points == 0 {
+                0.0
+            } else {
+                worst / size.max(f64::MIN_POSITIVE)
+            }
+        })
+        .collect()
+}
+
+/// L4 on the declared invariants: the engine run's own drift, and the hand reference's mapped
+/// into the engine (invariants `on_hand` only), each against the invariant's tolerance (a missing
+/// tolerance fails, as a missing `violation` tolerance does).
+pub fn invariant_drifts(sys: &dyn DynSystem, engine: &Engine, tol: &Tolerances, eng: &Trajectory, hand: &Trajectory) -> Vec<InvariantDrift> {
+    let inv = sys.invariants();
+    let width = invariant_width(inv);
+    if width == 0 {
+        return vec![];
+    }
+    let engine_rel = drifts(inv, &eng.invariants, width);
+    let mut hand_rows = Vec::with_capacity(hand.len() * width);
+    let mut hand_error = None;
+    match engine.data(&[]) {
+        Ok(mut data) => {
+            let mut out = [0.0; MAX_INVARIANT_WIDTH];
+            for k in 0..hand.len() {
+                if let Err(e) = engine.forward_at(&mut data, hand.t[k], hand.state(k)) {
+                    hand_error = Some(e.to_string());
+                    break;
+                }
+                engine.bound.invariant_values(&engine.model, &data, &mut out[..width]);
+                hand_rows.extend_from_slice(&out[..width]);
+            }
+        }
+        Err(e) => hand_error = Some(e.to_string()),
+    }
+    let hand_rel = drifts(inv, &hand_rows, width);
+    let hand_failure = hand.failure.as_ref().map(|f| format!("the hand reference failed at t = {:.6} s: {}", f.time, f.message));
+    inv.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let t = tol.invariants.get(v.name);
+            let hand = (v.on_hand && hand_error.is_none()).then_some(hand_rel[i]);
+            let tolerance = t.map(|t| t.value);
+            let ok = |d: f64| tolerance.is_some_and(|t| d <= t);
+            let hand_ok = !v.on_hand || (hand_error.is_none() && hand_failure.is_none() && hand.is_some_and(ok));
+            InvariantDrift {
+                name: v.name.to_string(),
+                engine_rel: engine_rel[i],
+                hand_rel: hand,
+                tolerance,
+                pass: ok(engine_rel[i]) && hand_ok,
+                error: if v.on_hand { hand_error.clone().or_else(|| hand_failure.clone()) } else { None },
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn drift_is_measured_on_the_invariant_norm() {
+        let inv = [Invariant { name: "H", dim: 2, on_hand: false }, Invariant { name: "C", dim: 1, on_hand: true }];
+        let rows = [3.0, 4.0, 1.0, 3.0, 4.5, 1.0, 3.0, 4.0, 1.5];
+        let d = drifts(&inv, &rows, 3);
+        assert!((d[0] - 0.5 / (3.0f64.powi(2) + 4.5f64.powi(2)).sqrt()).abs() < 1e-15, "{d:?}");
+        assert!((d[1] - 0.5 / 1.5).abs() < 1e-15);
+        assert_eq!(drifts(&inv, &[], 3), vec![0.0, 0.0]);
+    }
+}

@@ -1,0 +1,714 @@
+//! What the checks find, as plain data: verdicts, levels, one row per (system, stage, run) with
+//! each check's figures, run facts, printed results and sweeps, and the summary they make.
+//! Every renderer reads these types; none of them renders anything.
+
+use crate::data::config::{Printed, PrintedThreshold, Relation, Tolerances, Waveform};
+use crate::data::facts::ModelFacts;
+use crate::data::metrics::{sign_changes, worst_failing, ComponentError};
+use crate::data::traj::Failure;
+use serde::Serialize;
+
+/// Bumped whenever a field of `summary.json` changes meaning or name.
+pub const SCHEMA_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Agrees,
+    Disagrees,
+    NotComparable,
+}
+
+impl Verdict {
+    /// The verdict as `summary.json` spells it (the one word every report uses).
+    pub fn word(self) -> &'static str {
+        match self {
+            Verdict::Agrees => "agrees",
+            Verdict::Disagrees => "disagrees",
+            Verdict::NotComparable => "not_comparable",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
+pub enum Level {
+    L0,
+    L1,
+    L2,
+    L3,
+    L4,
+    L5,
+    /// A quantity comparison: a printed quantity against the engine's reading at the engine's
+    /// states (see [`crate::model::quantity`]).
+    Q,
+}
+
+/// The kind of a stage: what the notes print (or `Project`, the suite's own derivation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StageKind {
+    Energy,
+    Coupled,
+    Explicit,
+    State,
+    Code,
+    Project,
+    /// A printed closed-form solution x(t) (first-order states; `Form::Closed`).
+    #[serde(rename = "closed_form")]
+    ClosedForm,
+    /// A printed quantity (an inertia, an energy, a momentum) compared with the engine's own
+    /// reading at the engine's states (see [`crate::model::quantity`]).
+    Quantity,
+}
+
+/// One (system, stage, run).
+#[derive(Debug, Clone, Serialize)]
+pub struct ResultRow {
+    pub system: String,
+    pub stage: String,
+    pub kind: StageKind,
+    pub form: String,
+    pub seed_lines: String,
+    pub run: String,
+    pub params: String,
+    pub verdict: Verdict,
+    /// First failing level, when the verdict is `disagrees`.
+    pub level: Option<Level>,
+    /// The state component (or signal) that fails first.
+    pub component: Option<String>,
+    pub reason: Option<String>,
+    /// MuJoCo steps taken for this run (all timesteps together; shared by the run's stages).
+    pub engine_steps: u64,
+    pub l1: Option<L1>,
+    pub l2: Option<L2>,
+    pub l3: Option<L3>,
+    pub l4: Option<L4>,
+    /// A quantity stage's comparisons (quantity stages only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<QuantityResult>,
+    /// The penalty-stiffness ladder (runs with a `penalty` section only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub penalty: Option<PenaltyL>,
+    /// L5: eigenvalues and growth rate (runs with a `linearise` section only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub l5: Option<L5>,
+    /// The L2 time series (for CSV and plots; not part of `summary.json`).
+    #[serde(skip)]
+    pub series: Option<Series>,
+}
+
+/// Both sides' signals on the common grid of a same-h comparison.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    pub names: Vec<String>,
+    pub t: Vec<f64>,
+    /// Flat, `names.len()` per point.
+    pub hand: Vec<f64>,
+    pub engine: Vec<f64>,
+    /// Per signal.
+    pub tolerance: Vec<f64>,
+    /// The engine's constraint violation at each point, for models with constraints.
+    pub violation: Vec<f64>,
+}
+
+impl ResultRow {
+    /// A row with no levels measured yet (`not_comparable` until judged): the one place every
+    /// result field is listed, for dynamics stages and quantity stages alike.
+    pub fn blank(system: &str, stage: &str, kind: StageKind, form: &str, seed_lines: &str) -> Self {
+        ResultRow {
+            system: system.into(),
+            stage: stage.into(),
+            kind,
+            form: form.into(),
+            seed_lines: seed_lines.into(),
+            run: String::new(),
+            params: String::new(),
+            verdict: Verdict::NotComparable,
+            level: None,
+            component: None,
+            reason: None,
+            engine_steps: 0,
+            l1: None,
+            l2: None,
+            l3: None,
+            l4: None,
+            quantity: None,
+            penalty: None,
+            l5: None,
+            series: None,
+        }
+    }
+    /// The file name of this comparison's CSV under `csv/<system>/`.
+    pub fn csv_name(&self) -> String {
+        format!("{}__{}.csv", self.stage, self.run)
+    }
+    pub fn fail(&mut self, level: Level, component: Option<String>, reason: Option<String>) {
+        self.verdict = Verdict::Disagrees;
+        self.level = Some(level);
+        self.component = component;
+        self.reason = reason;
+    }
+}
+
+/// L1: acceleration residual at sampled states.
+#[derive(Debug, Clone, Serialize)]
+pub struct L1 {
+    pub samples: usize,
+    pub seed: u64,
+    pub components: Vec<ComponentError>,
+    pub pass: bool,
+    pub error: Option<String>,
+    #[serde(skip)]
+    pub engine_error: Option<Failure>,
+}
+
+impl L1 {
+    pub fn engine_failed(samples: usize, f: Failure) -> L1 {
+        L1 { samples, seed: 0, components: vec![], pass: false, error: Some(f.message.clone()), engine_error: Some(f) }
+    }
+    /// The failing component; a failing energy (T, V) comes first, since a kinematic defect is
+    /// the cause of the acceleration errors that follow from it.
+    fn first_failing(&self) -> Option<&ComponentError> {
+        let energies: Vec<ComponentError> = self.components.iter().filter(|c| c.component == "T" || c.component == "V").cloned().collect();
+        match worst_failing(&energies) {
+            Some(e) => self.components.iter().find(|c| c.component == e.component),
+            None => worst_failing(&self.components),
+        }
+    }
+    pub fn failing_component(&self) -> Option<String> {
+        self.first_failing().map(|c| c.component.clone())
+    }
+    pub fn reason(&self) -> Option<String> {
+        self.error.clone().or_else(|| {
+            self.first_failing().map(|c| {
+                format!(
+                    "{}: residual {:.3e} ({:.2e} of the engine's {:.3e}) > tolerance {:.3e} at {} sampled states",
+                    c.component, c.max_abs, c.max_rel, c.scale, c.tolerance, self.samples
+                )
+            })
+        })
+    }
+    /// Largest relative residual over the components.
+    pub fn max_rel(&self) -> f64 {
+        self.components.iter().map(|c| c.max_rel).fold(0.0, f64::max)
+    }
+}
+
+/// L2: same-h RK4 trajectories.
+#[derive(Debug, Clone, Serialize)]
+pub struct L2 {
+    pub timestep: f64,
+    pub points: usize,
+    pub hand_steps: u64,
+    pub components: Vec<ComponentError>,
+    pub pass: bool,
+    pub hand_stop: Option<(f64, String)>,
+    pub engine_stop: Option<(f64, String)>,
+    pub hand_failure: Option<Failure>,
+    pub engine_failure: Option<Failure>,
+    /// The engine's constraint violation over the run, for models with constraints.
+    pub violation: Option<Violation>,
+    /// Watched quantities (a contact's normal force) and when each changes sign, on each side.
+    pub monitors: Vec<Monitor>,
+    /// A located event the run ended at, with both sides' times (systems with events only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub event: Option<EventTimes>,
+}
+
+/// A watched quantity along the run: its range and the times it changes sign on each side
+/// (linear interpolation between output points).
+#[derive(Debug, Clone, Serialize)]
+pub struct Monitor {
+    pub name: String,
+    pub hand_range: [f64; 2],
+    pub engine_range: [f64; 2],
+    pub hand_sign_changes: Vec<f64>,
+    pub engine_sign_changes: Vec<f64>,
+}
+
+impl Monitor {
+    /// Column `i` of flat rows of `m` values at times `t`.
+    pub fn new(name: &str, t: &[f64], hand: &[f64], engine: &[f64], m: usize, i: usize) -> Monitor {
+        let col = |v: &[f64]| -> Vec<f64> { v.chunks(m).map(|r| r[i]).collect() };
+        let (h, e) = (col(hand), col(engine));
+        let range = |v: &[f64]| [v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)];
+        Monitor { name: name.into(), hand_range: range(&h), engine_range: range(&e), hand_sign_changes: sign_changes(t, &h), engine_sign_changes: sign_changes(t, &e) }
+    }
+}
+
+/// The largest constraint violation on the engine side, against its tolerance.
+#[derive(Debug, Clone, Serialize)]
+pub struct Violation {
+    pub max_abs: f64,
+    /// None when the data file gives no `violation` tolerance (which fails the level).
+    pub tolerance: Option<f64>,
+    pub pass: bool,
+}
+
+impl L2 {
+    pub fn failing_component(&self) -> Option<String> {
+        if let Some(f) = &self.hand_failure {
+            return Some(format!("hand side: {}", f.message));
+        }
+        if self.violation.as_ref().is_some_and(|v| !v.pass) {
+            return Some("violation".into());
+        }
+        if self.hand_stop.as_ref().map(|s| &s.1) != self.engine_stop.as_ref().map(|s| &s.1) {
+            return Some("stop event".into());
+        }
+        if self.event.as_ref().is_some_and(|e| !e.pass) {
+            return Some("event time".into());
+        }
+        worst_failing(&self.components).map(|c| c.component.clone())
+    }
+    pub fn reason(&self) -> Option<String> {
+        if let Some(f) = &self.hand_failure {
+            return Some(format!("hand side blew up at t = {:.6} s: {}", f.time, f.message));
+        }
+        if let Some(v) = self.violation.as_ref().filter(|v| !v.pass) {
+            return Some(match v.tolerance {
+                Some(t) => format!("constraint violation {:.3e} > tolerance {t:.3e}", v.max_abs),
+                None => "the model reports a constraint violation but the data file gives no `violation` tolerance".into(),
+            });
+        }
+        if let Some(e) = self.event.as_ref().filter(|e| !e.pass && self.hand_stop.as_ref().map(|s| &s.1) == self.engine_stop.as_ref().map(|s| &s.1)) {
+            return Some(format!(
+                "event \"{}\": hand t = {:?}, engine t = {:?}, difference {:?} s > tolerance {:?} s",
+                e.name, e.hand, e.engine, e.difference, e.tolerance
+            ));
+        }
+        if let Some(c) = worst_failing(&self.components) {
+            return Some(format!(
+                "{}: max error {:.3e} > tolerance {:.3e}, first exceeded at t = {:.6} s",
+                c.component,
+                c.max_abs,
+                c.tolerance,
+                c.first_exceedance.unwrap_or(f64::NAN)
+            ));
+        }
+        Some(format!("stop events differ: hand {:?}, engine {:?}", self.hand_stop, self.engine_stop))
+    }
+}
+
+/// One rung of the L3 ladder.
+#[derive(Debug, Clone, Serialize)]
+pub struct Rung {
+    pub h: f64,
+    /// Largest error over the run relative to the signal's range, worst component.
+    pub max_rel_error: f64,
+    pub component: Option<String>,
+    pub engine_steps: u64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct L3 {
+    pub rungs: Vec<Rung>,
+    pub order: Option<f64>,
+    pub min_order: f64,
+    pub floor: f64,
+    pub pass: bool,
+    pub component: Option<String>,
+    pub note: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct L4 {
+    pub points: usize,
+    /// max |E(t) - E(0)| over the energy scale.
+    pub rel: f64,
+    pub scale: f64,
+    pub tolerance: f64,
+    pub pass: bool,
+    pub error: Option<String>,
+    /// The system's declared invariants (angular momentum, ...), where it declares any.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub invariants: Vec<InvariantDrift>,
+}
+
+/// L4 on one declared invariant: its largest drift relative to its magnitude on the engine run
+/// (at the run's timestep) and on the stage's reference mapped into the engine.
+#[derive(Debug, Clone, Serialize)]
+pub struct InvariantDrift {
+    pub name: String,
+    pub engine_rel: f64,
+    /// None where the invariant is not determined by the notes' state (engine run only).
+    pub hand_rel: Option<f64>,
+    /// None when the data file gives no tolerance for it (which fails the level).
+    pub tolerance: Option<f64>,
+    pub pass: bool,
+    pub error: Option<String>,
+}
+
+impl L4 {
+    pub fn failed(msg: String) -> L4 {
+        L4 { points: 0, rel: f64::INFINITY, scale: 0.0, tolerance: 0.0, pass: false, error: Some(msg), invariants: vec![] }
+    }
+}
+
+/// A complex eigenvalue [re, im] (serialized as a pair for plotting).
+pub type Eig = [f64; 2];
+
+#[derive(Debug, Clone, Serialize)]
+pub struct EigMatch {
+    pub hand: Eig,
+    pub engine: Eig,
+    pub rel_error: f64,
+    pub pass: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Growth {
+    pub component: String,
+    pub t_from: f64,
+    /// Slope of ln|x_k| on the engine's run at the run's timestep.
+    pub engine_rate: f64,
+    /// The same on the stage's reference trajectory.
+    pub hand_rate: f64,
+    /// What the engine's rate is compared with: the stage's own largest real part.
+    pub expected: f64,
+    pub rel_error: f64,
+    pub tolerance: f64,
+    pub pass: bool,
+}
+
+/// The engine side of L5, shared by a run's stages.
+#[derive(Debug, Clone, Serialize)]
+pub struct EngineL5 {
+    pub timestep: f64,
+    /// Continuous-time eigenvalues ln(lambda_d)/h of `mjd_transitionFD`, sorted by real part
+    /// (largest first).
+    pub eigenvalues: Vec<Eig>,
+    pub error: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct L5 {
+    pub x_op: Vec<(String, f64)>,
+    pub tolerance: f64,
+    pub hand: Vec<Eig>,
+    pub engine: EngineL5,
+    pub matches: Vec<EigMatch>,
+    pub hand_max_re: Option<f64>,
+    pub engine_matched_max_re: Option<f64>,
+    pub sign_agrees: bool,
+    pub growth: Option<Growth>,
+    pub pass: bool,
+    pub note: String,
+}
+
+/// One rung: the penalty value, its timestep, and its distance to the stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct PenaltyRung {
+    pub value: f64,
+    pub timestep: f64,
+    /// Largest error over the run relative to the signal's range, worst component.
+    pub max_rel_error: f64,
+    pub component: Option<String>,
+    pub engine_steps: u64,
+}
+
+/// The penalty ladder of one (stage, run).
+#[derive(Debug, Clone, Serialize)]
+pub struct PenaltyL {
+    pub params: Vec<String>,
+    pub rungs: Vec<PenaltyRung>,
+    /// Fitted order of the distance in 1/value (None: fewer than two finite rungs).
+    pub order: Option<f64>,
+    pub min_order: f64,
+    /// The data file's reason for `min_order`: the order predicted from the physics.
+    pub prediction: String,
+    pub pass: bool,
+    pub component: Option<String>,
+    pub note: String,
+}
+
+/// One comparison of a stage on one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ComparisonResult {
+    pub name: String,
+    /// Key of its tolerance in the data file.
+    pub tolerance_key: String,
+    pub rel: f64,
+    pub abs: f64,
+    pub why_rel: String,
+    pub why_abs: String,
+    /// Per component: error statistics (`tolerance` = abs + rel * scale).
+    pub components: Vec<ComponentError>,
+    pub pass: bool,
+}
+
+/// A quantity stage's result on one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct QuantityResult {
+    /// Output points compared (the run's engine trajectory).
+    pub points: usize,
+    pub comparisons: Vec<ComparisonResult>,
+    /// Comparisons of the stage that the data file does not make in this run.
+    pub not_in_this_run: Vec<String>,
+    pub pass: bool,
+}
+
+impl QuantityResult {
+    /// Largest |printed - engine| over its tolerance.
+    pub fn usage(&self) -> f64 {
+        self.comparisons
+            .iter()
+            .flat_map(|c| &c.components)
+            .map(|c| if c.tolerance > 0.0 { c.max_abs / c.tolerance } else { f64::INFINITY })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A located event on both sides of a same-h comparison: the event time is a compared signal of
+/// its own (hand RK4 against the engine at the same timestep), and the stage's DOP853 reference
+/// gives the converged time.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EventTimes {
+    pub name: String,
+    /// Located time on each side; None where that side's run did not end at this event.
+    pub hand: Option<f64>,
+    pub engine: Option<f64>,
+    pub reference: Option<f64>,
+    /// |hand - engine| [s].
+    pub difference: Option<f64>,
+    /// The `event_time` tolerance (None: the data file gives none, which fails the comparison).
+    pub tolerance: Option<f64>,
+    pub pass: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Reproduced,
+    NotReproduced,
+    /// A qualitative claim: the suite's number is reported, not judged.
+    Measured,
+}
+
+/// The measure on one stage's hand trajectory.
+#[derive(Debug, Clone, Serialize)]
+pub struct HandValue {
+    pub stage: String,
+    pub value: Option<f64>,
+}
+
+/// A printed result beside the suite's.
+#[derive(Debug, Clone, Serialize)]
+pub struct PrintedResult {
+    pub system: String,
+    pub quantity: String,
+    pub seed_lines: String,
+    pub run: String,
+    pub unit: String,
+    pub printed: Printed,
+    pub estimator: String,
+    /// The suite's value: the measure on the engine's trajectory of the run (None: the measure
+    /// has no value there, e.g. no sign change or no such event).
+    pub suite: Option<f64>,
+    /// (suite - printed) / |printed|, for printed numbers.
+    pub rel_diff: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub status: Status,
+    /// How the engine's run ended.
+    pub engine_stop: Option<(f64, String)>,
+    pub hand: Vec<HandValue>,
+    pub note: String,
+    pub relation: Relation,
+    /// The claim's place in the data file (rows are reported in that order).
+    #[serde(skip)]
+    pub order: usize,
+    /// The monitor a `peak_monitor` claim reads (its hand values come from the stages' L2).
+    #[serde(skip)]
+    pub monitor: Option<String>,
+    /// A printed eigenvalue's value (its hand values come from the stages' L5).
+    #[serde(skip)]
+    pub eigenvalue: Option<Eig>,
+}
+
+impl PrintedResult {
+    pub fn measure_is_event(&self) -> bool {
+        self.estimator.starts_with("time of the event")
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepPoint {
+    pub value: f64,
+    pub hand_max_re: f64,
+    pub engine_max_re: f64,
+    /// Largest real part > 0.
+    pub hand_unstable: bool,
+    pub engine_unstable: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Threshold {
+    /// "hand" or "engine".
+    pub side: String,
+    /// Bracket after bisection (stable/unstable sides) and its midpoint.
+    pub lo: f64,
+    pub hi: f64,
+    pub value: f64,
+    pub iterations: usize,
+    /// |value - printed| within the printed tolerance (None without a printed value).
+    pub matches_printed: Option<bool>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepResult {
+    pub system: String,
+    pub name: String,
+    pub params: String,
+    pub param: String,
+    pub unit: String,
+    pub stage: String,
+    pub points: Vec<SweepPoint>,
+    pub thresholds: Vec<Threshold>,
+    pub printed: Option<PrintedThreshold>,
+    pub claim: String,
+    /// Every point's hand and engine signs agree, and every threshold matches the printed value.
+    pub pass: bool,
+    pub error: Option<String>,
+}
+
+/// One engine run of a run's ladders: its timestep, the steps it took (fewer than the horizon
+/// needs where a stop event or a failure ended it), and the penalty value of a penalty rung.
+#[derive(Debug, Clone, Serialize)]
+pub struct EngineRung {
+    pub timestep: f64,
+    pub steps: u64,
+    pub penalty: Option<f64>,
+}
+
+/// Facts of one (system, run), shared by its stages.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunInfo {
+    pub system: String,
+    pub run: String,
+    pub params: String,
+    pub source: String,
+    pub horizon: f64,
+    pub timestep: f64,
+    pub ladder: Vec<f64>,
+    /// Output interval of L2 (the run's timestep) and of the L3 ladder.
+    pub grid_dt: f64,
+    pub ladder_grid_dt: f64,
+    pub conservative: bool,
+    pub inputs: Vec<(String, Waveform)>,
+    pub engine_steps: u64,
+    /// Where `engine_steps` went: one entry per engine run (timestep rungs, then penalty rungs).
+    pub engine_rungs: Vec<EngineRung>,
+    /// L0: the model as MuJoCo compiled it for this run.
+    pub facts: ModelFacts,
+    /// The engine's own energy drift at each timestep (conservative runs): a check of the MJCF.
+    pub engine_energy_drift: Vec<(f64, f64)>,
+    pub engine_stop: Option<(f64, String)>,
+    pub engine_failure: Option<Failure>,
+    pub tolerances: Tolerances,
+}
+
+/// A stage's verdicts over the runs, in derivation order.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChainLink {
+    pub stage: String,
+    /// Null when the stage produced no result (its system's inputs could not be used).
+    pub kind: Option<StageKind>,
+    pub seed_lines: String,
+    /// `agrees` only when every run agrees.
+    pub verdict: Verdict,
+    pub runs: Vec<(String, Verdict)>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Departure {
+    pub stage: String,
+    pub run: String,
+    pub level: Option<Level>,
+    pub component: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SystemSummary {
+    pub system: String,
+    pub title: String,
+    pub chain: Vec<ChainLink>,
+    /// The first stage in derivation order that departs from the engine.
+    pub first_departing: Option<Departure>,
+}
+
+/// An input that could not be validated: the file, the system and the problem.
+#[derive(Debug, Clone, Serialize)]
+pub struct InputError {
+    pub system: String,
+    pub file: String,
+    pub message: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub schema_version: u32,
+    pub mujoco_version: i32,
+    pub wall_seconds: f64,
+    pub systems: Vec<SystemSummary>,
+    pub results: Vec<ResultRow>,
+    pub runs: Vec<RunInfo>,
+    pub errors: Vec<InputError>,
+    /// The results the notes print beside the suite's (systems that declare them).
+    #[serde(rename = "references", skip_serializing_if = "Vec::is_empty")]
+    pub printed: Vec<PrintedResult>,
+    /// Threshold sweeps (module `sweep`); absent when no system has one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sweeps: Vec<SweepResult>,
+}
+
+/// The stage chain of a system from its rows (stages in derivation order).
+pub fn chain(system: &str, title: &str, stages: &[&str], rows: &[ResultRow]) -> SystemSummary {
+    let mut links = vec![];
+    let mut first = None;
+    for st in stages {
+        let mine: Vec<&ResultRow> = rows.iter().filter(|r| r.system == system && r.stage == *st).collect();
+        let verdict = if mine.iter().any(|r| r.verdict == Verdict::Disagrees) {
+            Verdict::Disagrees
+        } else if !mine.is_empty() && mine.iter().all(|r| r.verdict == Verdict::Agrees) {
+            Verdict::Agrees
+        } else {
+            Verdict::NotComparable
+        };
+        if first.is_none() {
+            if let Some(r) = mine.iter().find(|r| r.verdict == Verdict::Disagrees) {
+                first = Some(Departure { stage: st.to_string(), run: r.run.clone(), level: r.level, component: r.component.clone() });
+            }
+        }
+        let (kind, seed_lines) = match mine.first() {
+            Some(r) => (Some(r.kind), r.seed_lines.clone()),
+            None => (None, String::new()),
+        };
+        links.push(ChainLink {
+            stage: st.to_string(),
+            kind,
+            seed_lines,
+            verdict,
+            runs: mine.iter().map(|r| (r.run.clone(), r.verdict)).collect(),
+        });
+    }
+    SystemSummary { system: system.into(), title: title.into(), chain: links, first_departing: first }
+}
+
+/// What one run yields: its facts, one row per stage (and per quantity stage it compares), and
+/// the printed results it reproduces.
+pub struct RunOutcome {
+    pub info: RunInfo,
+    pub rows: Vec<ResultRow>,
+    pub printed: Vec<PrintedResult>,
+}
+
+/// Everything one system produced: rows, run facts, printed results, sweeps, and the inputs that
+/// failed.
+#[derive(Default)]
+pub struct SystemOutcome {
+    pub rows: Vec<ResultRow>,
+    pub runs: Vec<RunInfo>,
+    pub errors: Vec<InputError>,
+    pub printed: Vec<PrintedResult>,
+    pub sweeps: Vec<SweepResult>,
+}

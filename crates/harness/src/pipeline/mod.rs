@@ -1,0 +1,264 @@
+//! Layer 5: the pipeline of one system: prepare each run (every input checked before a model
+//! is stepped), simulate it once ([`crate::sim::run`]), judge every stage by the checks in
+//! [`CHECKS`]' order (the verdict is the first finding that fails), and collect the rows, run
+//! facts, printed results and sweeps into the system's outcome. Systems run in parallel and are
+//! merged in the given order, so the summary never depends on the thread count.
+
+use crate::checks::{Finding, RunCx, StageCx, CHECKS};
+use crate::data::config::{override_params, RunConfig, SystemConfig, Waveform};
+use crate::data::facts::ModelFacts;
+use crate::data::metrics::energy_drift;
+use crate::data::results::{self, EngineRung, InputError, ResultRow, RunInfo, RunOutcome, Summary, SystemOutcome, Verdict};
+use crate::data::traj::Grid;
+use crate::data::HarnessError;
+use crate::model::layout::StateLayout;
+use crate::model::system::DynSystem;
+use crate::sim::run::{simulate, Prepared, RunSim};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Output points per run: enough to locate a first exceedance to 0.1 % of the horizon.
+pub const GRID_POINTS: usize = 1000;
+
+/// Where a system's files are: `<mjcf_dir>/<id>.xml` and `<data_dir>/<id>.toml`.
+#[derive(Debug, Clone)]
+pub struct Sources {
+    pub mjcf_dir: PathBuf,
+    pub data_dir: PathBuf,
+}
+
+impl Sources {
+    pub fn mjcf(&self, id: &str) -> PathBuf {
+        self.mjcf_dir.join(format!("{id}.xml"))
+    }
+    pub fn toml(&self, id: &str) -> PathBuf {
+        self.data_dir.join(format!("{id}.toml"))
+    }
+}
+
+fn waveforms(sys: &dyn DynSystem, layout: StateLayout, run: &RunConfig) -> Result<Vec<Waveform>, String> {
+    if let Some(extra) = run.inputs.keys().find(|k| !sys.inputs().iter().any(|i| i.name == k.as_str())) {
+        return Err(format!("input `{extra}` is not an input of this system"));
+    }
+    let names = layout.names();
+    sys.inputs()
+        .iter()
+        .map(|i| {
+            let mut w = run.inputs.get(i.name).cloned().unwrap_or(Waveform::Constant { value: 0.0 });
+            w.resolve(&names).map_err(|e| format!("input `{}`: {e}", i.name))?;
+            Ok(w)
+        })
+        .collect()
+}
+
+/// Checks a run of a data file against its system, before any model is loaded; the error is
+/// the problem in words.
+pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &'s str) -> Result<Prepared<'s>, String> {
+    let run = cfg.runs.get(run_name).ok_or_else(|| "no such run".to_string())?;
+    let layout = StateLayout::of(sys);
+    let tol = run.tolerances(&cfg.tolerances);
+    let table = cfg.params.get(&run.params).ok_or_else(|| format!("unknown parameter set `{}`", run.params))?;
+    let bound = sys.bind(&run.params, table)?;
+    let y0 = layout.initial_state(run)?;
+    let waves = waveforms(sys, layout, run)?;
+    let sampling = run.sampling.as_ref().unwrap_or(&cfg.sampling);
+    layout.check_sampling(sampling)?;
+    let ladder = run.ladder();
+    // L2 is judged on a grid of the run's own timestep; the L3 rungs on a coarser grid that
+    // every rung lands on, a whole multiple of the L2 grid (so the truth serves both).
+    let grid = match run.output_dt {
+        Some(dt) => Grid::with_dt(run.horizon, &[run.timestep], dt),
+        None => Grid::new(run.horizon, &[run.timestep], GRID_POINTS),
+    }?;
+    let coarse = grid.coarsen(&ladder)?;
+    if let Some(l) = &run.penalty {
+        crate::checks::penalty::check(l, &grid)?;
+    }
+    let mut l5_bound = None;
+    if let Some(l) = &run.linearise {
+        crate::checks::l5_linearisation::operating_point(l, &layout.names())?;
+        // L5 with its own parameter values (`linearise.params`): stages bound to them.
+        if let Some(over) = &l.params {
+            let t = override_params(table, over.iter().map(|(k, v)| (k.as_str(), *v))).map_err(|e| format!("linearise.params: {e}"))?;
+            l5_bound = Some(sys.bind(&run.params, &t).map_err(|m| format!("linearise.params: {m}"))?);
+        }
+    }
+    let switch = crate::sim::events::run_switch(sys, run, &waves)?;
+    let mut hs = vec![run.timestep];
+    hs.extend(ladder.iter().filter(|h| **h != run.timestep));
+    Ok(Prepared { name: run_name, run, layout, tol, bound, y0, waves, sampling, ladder, grid, coarse, hs, switch, l5_bound })
+}
+
+/// One stage of a run through every check; the verdict is the first finding that decides.
+fn judge(cx: &StageCx) -> ResultRow {
+    let st = cx.stage;
+    let mut row = ResultRow::blank(cx.run.sys.id(), st.name, st.kind, st.form_name, st.seed_lines);
+    let mut first = None;
+    for check in CHECKS {
+        let finding = check.stage(cx, &mut row);
+        if first.is_none() && finding.decides() {
+            first = Some(finding);
+        }
+    }
+    match first {
+        Some(Finding::Fail { level, component, reason }) => row.fail(level, component, reason),
+        Some(Finding::NotComparable(reason)) => {
+            row.verdict = Verdict::NotComparable;
+            row.reason = Some(reason);
+        }
+        _ => row.verdict = Verdict::Agrees,
+    }
+    row
+}
+
+/// Runs every check of a system on one named run.
+pub fn validate_run(sys: &dyn DynSystem, cfg: &SystemConfig, toml: &Path, mjcf: &Path, run_name: &str) -> Result<RunOutcome, HarnessError> {
+    let bad = |message: String| HarnessError::Input { file: toml.to_path_buf(), message: format!("run `{run_name}`: {message}") };
+    let p = prepare(sys, cfg, run_name).map_err(bad)?;
+    let sim = simulate(sys, cfg, &p, mjcf)?;
+    let cx = RunCx::new(sys, cfg, &p, &sim);
+    let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows: vec![], printed: vec![] };
+    out.rows = sim
+        .stages
+        .par_iter()
+        .zip(&sim.hands)
+        .enumerate()
+        .map(|(index, (stage, hand))| {
+            let mut row = judge(&StageCx { run: &cx, index, stage, hand });
+            row.run = run_name.to_string();
+            row.params = p.run.params.clone();
+            row.engine_steps = sim.engine_steps;
+            row
+        })
+        .collect();
+    for check in CHECKS {
+        check.run(&cx, &mut out).map_err(bad)?;
+    }
+    Ok(out)
+}
+
+/// The facts of a run, shared by its stages.
+fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
+    let run = p.run;
+    let energy_drift = p.hs.iter().zip(&sim.trajs).map(|(h, t)| (*h, energy_drift(&t.energy))).collect();
+    let penalty_rungs = run.penalty.iter().zip(&sim.penalty).flat_map(|(l, pr)| {
+        l.values
+            .iter()
+            .zip(&l.timesteps)
+            .zip(pr.trajs.iter().zip(&pr.reused))
+            .filter(|(_, (_, reused))| !**reused)
+            .map(|((v, h), (t, _))| EngineRung { timestep: *h, steps: t.steps, penalty: Some(*v) })
+    });
+    RunInfo {
+        system: sys.id().to_string(),
+        run: p.name.to_string(),
+        params: run.params.clone(),
+        source: run.source.clone(),
+        horizon: run.horizon,
+        timestep: run.timestep,
+        ladder: p.ladder.clone(),
+        grid_dt: p.grid.dt,
+        ladder_grid_dt: p.coarse.dt,
+        conservative: run.conservative,
+        inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(p.waves.iter().cloned()).collect(),
+        engine_steps: sim.engine_steps,
+        engine_rungs: p.hs.iter().zip(&sim.trajs).map(|(h, t)| EngineRung { timestep: *h, steps: t.steps, penalty: None }).chain(penalty_rungs).collect(),
+        facts: ModelFacts::read(&sim.engine().model),
+        engine_energy_drift: if run.conservative { energy_drift } else { vec![] },
+        engine_stop: sim.traj().stop.map(|(t, e)| (t, e.to_string())),
+        engine_failure: sim.trajs.iter().find_map(|t| t.failure.clone()),
+        tolerances: p.tol.clone(),
+    }
+}
+
+/// Validates one system; a bad input ends only the run (or system) it belongs to, and a panic
+/// inside it (a bug) is reported as that system's error instead of losing every report.
+pub fn validate_one(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| validate_system(sys, src))) {
+        Ok(o) => o,
+        Err(p) => {
+            let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+            SystemOutcome {
+                errors: vec![InputError {
+                    system: sys.id().into(),
+                    file: src.toml(sys.id()).display().to_string(),
+                    message: format!("internal error while validating this system (a bug, please report it): {msg}"),
+                }],
+                ..Default::default()
+            }
+        }
+    }
+}
+
+/// Every run of a system (in the data file's order), then the checks' system-wide results.
+fn validate_system(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
+    let mut out = SystemOutcome::default();
+    let toml = src.toml(sys.id());
+    let mjcf = src.mjcf(sys.id());
+    let err = |file: &Path, message: String| InputError { system: sys.id().into(), file: file.display().to_string(), message };
+    let cfg = match SystemConfig::load(&toml) {
+        Ok(c) => c,
+        Err(m) => {
+            out.errors.push(err(&toml, m));
+            return out;
+        }
+    };
+    if !mjcf.is_file() {
+        out.errors.push(err(&mjcf, "MJCF file not found".into()));
+        return out;
+    }
+    let names: Vec<&String> = cfg.runs.keys().collect();
+    let runs: Vec<Result<RunOutcome, HarnessError>> = names.par_iter().map(|r| validate_run(sys, &cfg, &toml, &mjcf, r)).collect();
+    for r in runs {
+        match r {
+            Ok(o) => {
+                out.rows.extend(o.rows);
+                out.runs.push(o.info);
+                out.printed.extend(o.printed);
+            }
+            Err(HarnessError::Input { file, message }) => out.errors.push(err(&file, message)),
+            Err(e) => out.errors.push(err(&mjcf, e.to_string())),
+        }
+    }
+    for check in CHECKS {
+        check.system(sys, &cfg, &mjcf, &mut out);
+    }
+    // A broken model fails every run the same way: say it once.
+    let mut seen = std::collections::BTreeSet::new();
+    out.errors.retain(|e| seen.insert((e.file.clone(), e.message.clone())));
+    out
+}
+
+/// Validates systems in parallel, merging in the given order so the summary never depends on
+/// the thread count; `done` sees each system's outcome as it finishes.
+pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn DynSystem, &SystemOutcome) + Sync)) -> Summary {
+    let outcomes: Vec<SystemOutcome> = systems
+        .par_iter()
+        .map(|s| {
+            let o = validate_one(*s, src);
+            done(*s, &o);
+            o
+        })
+        .collect();
+    let mut summary = Summary {
+        schema_version: results::SCHEMA_VERSION,
+        mujoco_version: mujoco::version(),
+        wall_seconds: 0.0,
+        systems: vec![],
+        results: vec![],
+        runs: vec![],
+        errors: vec![],
+        printed: vec![],
+        sweeps: vec![],
+    };
+    for (s, o) in systems.iter().zip(outcomes) {
+        let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
+        summary.systems.push(results::chain(s.id(), s.title(), &stages, &o.rows));
+        summary.results.extend(o.rows);
+        summary.runs.extend(o.runs);
+        summary.errors.extend(o.errors);
+        summary.printed.extend(o.printed);
+        summary.sweeps.extend(o.sweeps);
+    }
+    summary
+}

@@ -1,0 +1,265 @@
+//! The regression gate: a committed record of every verdict and figure, and the comparison that
+//! says what changed.
+//!
+//! A `disagrees` the baseline expects is not a failure: the baseline records what the notes get
+//! wrong. What fails the gate is a change: a verdict, a first failing level or component, a
+//! comparison that appears or disappears, or an agreeing comparison whose figure worsens by more
+//! than a tenth of its tolerance (so a drift is caught before it flips the verdict, while
+//! last-digit differences between machines are not). Every check's figures are recorded (each
+//! check names its own, [`crate::checks::Check::figures`]), and so are the printed results and
+//! the threshold sweeps, each as its own entry.
+
+use crate::checks::{Figure, CHECKS};
+use crate::data::results::{Level, PrintedResult, ResultRow, Status, Summary, SweepResult, Verdict};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+pub const BASELINE_SCHEMA: u32 = 1;
+/// How much of its tolerance an agreeing figure may grow before the gate reports it.
+pub const FIGURE_SLACK: f64 = 0.1;
+/// How far a fitted order may fall (L3's tolerance's reason: within 0.5 of 4; the penalty
+/// ladder's least order sits as far below its predicted order).
+pub const ORDER_SLACK: f64 = 0.5;
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Entry {
+    pub system: String,
+    pub stage: String,
+    pub run: String,
+    pub verdict: Verdict,
+    pub level: Option<Level>,
+    pub component: Option<String>,
+    /// Each check's figures by the name the check gives them (`l1_usage`: the largest error
+    /// over tolerance among L1's components; `l3_order`: L3's fitted order; ...).
+    #[serde(flatten)]
+    pub figures: BTreeMap<String, Option<f64>>,
+}
+
+/// A printed result: its status and, for a number, |relative difference| over its tolerance.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct PrintedEntry {
+    pub system: String,
+    pub quantity: String,
+    pub run: String,
+    pub status: Status,
+    pub usage: Option<f64>,
+}
+
+/// A threshold sweep: whether hand and engine agree, and each side's located threshold with the
+/// width of its bisection bracket (the resolution it is gated at).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct SweepEntry {
+    pub system: String,
+    pub name: String,
+    pub pass: bool,
+    /// (side, value, bracket width).
+    pub thresholds: Vec<(String, f64, f64)>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Baseline {
+    pub schema_version: u32,
+    pub entries: Vec<Entry>,
+    #[serde(default)]
+    pub printed: Vec<PrintedEntry>,
+    #[serde(default)]
+    pub sweeps: Vec<SweepEntry>,
+}
+
+/// A row's figures from every check, with their kinds.
+fn figures(r: &ResultRow) -> Vec<(&'static str, Figure)> {
+    let mut out = vec![];
+    for c in CHECKS {
+        c.figures(r, &mut out);
+    }
+    out
+}
+
+impl Entry {
+    pub fn of(r: &ResultRow) -> Entry {
+        Entry {
+            system: r.system.clone(),
+            stage: r.stage.clone(),
+            run: r.run.clone(),
+            verdict: r.verdict,
+            level: r.level,
+            component: r.component.clone(),
+            figures: figures(r)
+                .into_iter()
+                .map(|(k, f)| match f {
+                    Figure::Usage(v) | Figure::Order(v) => (k.to_string(), v),
+                })
+                .collect(),
+        }
+    }
+    fn key(&self) -> (&str, &str, &str) {
+        (&self.system, &self.stage, &self.run)
+    }
+}
+
+impl PrintedEntry {
+    pub fn of(r: &PrintedResult) -> PrintedEntry {
+        let usage = r.rel_diff.zip(r.tolerance).map(|(d, t)| if t > 0.0 { (d.abs() / t).min(f64::MAX) } else { f64::MAX });
+        PrintedEntry { system: r.system.clone(), quantity: r.quantity.clone(), run: r.run.clone(), status: r.status, usage }
+    }
+    fn key(&self) -> (&str, &str, &str) {
+        (&self.system, &self.quantity, &self.run)
+    }
+}
+
+impl SweepEntry {
+    pub fn of(s: &SweepResult) -> SweepEntry {
+        SweepEntry {
+            system: s.system.clone(),
+            name: s.name.clone(),
+            pass: s.pass,
+            thresholds: s.thresholds.iter().map(|t| (t.side.clone(), t.value, t.hi - t.lo)).collect(),
+        }
+    }
+}
+
+impl Baseline {
+    pub fn of(s: &Summary) -> Baseline {
+        Baseline {
+            schema_version: BASELINE_SCHEMA,
+            entries: s.results.iter().map(Entry::of).collect(),
+            printed: s.printed.iter().map(PrintedEntry::of).collect(),
+            sweeps: s.sweeps.iter().map(SweepEntry::of).collect(),
+        }
+    }
+
+    /// Keeps the other systems' entries and replaces those of the systems just validated.
+    pub fn merged(old: Option<Baseline>, s: &Summary) -> Baseline {
+        let validated: Vec<&str> = s.systems.iter().map(|x| x.system.as_str()).collect();
+        let mine = |system: &str| validated.contains(&system);
+        let mut b = Baseline::of(s);
+        if let Some(old) = old {
+            let mut entries: Vec<Entry> = old.entries.into_iter().filter(|e| !mine(&e.system)).collect();
+            entries.append(&mut b.entries);
+            let mut printed: Vec<PrintedEntry> = old.printed.into_iter().filter(|e| !mine(&e.system)).collect();
+            printed.append(&mut b.printed);
+            let mut sweeps: Vec<SweepEntry> = old.sweeps.into_iter().filter(|e| !mine(&e.system)).collect();
+            sweeps.append(&mut b.sweeps);
+            b = Baseline { schema_version: BASELINE_SCHEMA, entries, printed, sweeps };
+        }
+        b
+    }
+
+    pub fn from_json(text: &str) -> Result<Baseline, String> {
+        let b: Baseline = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        if b.schema_version != BASELINE_SCHEMA {
+            return Err(format!("baseline schema {} (this build reads {BASELINE_SCHEMA})", b.schema_version));
+        }
+        Ok(b)
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("baseline serialises") + "\n"
+    }
+
+    /// What differs between this baseline and a summary, for the systems the summary holds.
+    pub fn changes(&self, s: &Summary) -> Vec<String> {
+        let validated: Vec<&str> = s.systems.iter().map(|x| x.system.as_str()).collect();
+        let mine = |system: &str| validated.contains(&system);
+        let mut out = vec![];
+        for r in &s.results {
+            let now = Entry::of(r);
+            let name = format!("{} {} {}", now.system, now.stage, now.run);
+            let Some(was) = self.entries.iter().find(|e| e.key() == now.key()) else {
+                out.push(format!("{name}: not in the baseline (new comparison; --update-baseline records it)"));
+                continue;
+            };
+            if (was.verdict, was.level, &was.component) != (now.verdict, now.level, &now.component) {
+                out.push(format!("{name}: {} -> {}", describe(was), describe(&now)));
+                continue;
+            }
+            if now.verdict != Verdict::Agrees {
+                continue;
+            }
+            for (what, f) in figures(r) {
+                let Some(recorded) = was.figures.get(what) else {
+                    out.push(format!("{name}: figure {what} is not in the baseline (--update-baseline records it)"));
+                    continue;
+                };
+                match (f, *recorded) {
+                    (Figure::Usage(Some(b)), Some(a)) if b > a + FIGURE_SLACK => {
+                        out.push(format!("{name}: {what} worsened from {a:.3} to {b:.3} of its tolerance"));
+                    }
+                    (Figure::Order(Some(b)), Some(a)) if b < a - ORDER_SLACK => {
+                        out.push(format!("{name}: {what} fell from {a:.2} to {b:.2}"));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        for e in self.entries.iter().filter(|e| mine(&e.system)) {
+            if !s.results.iter().any(|r| (r.system.as_str(), r.stage.as_str(), r.run.as_str()) == e.key()) {
+                out.push(format!("{} {} {}: in the baseline but no longer produced", e.system, e.stage, e.run));
+            }
+        }
+        for r in &s.printed {
+            let now = PrintedEntry::of(r);
+            let name = format!("{} printed \"{}\" ({})", now.system, now.quantity, now.run);
+            match self.printed.iter().find(|e| e.key() == now.key()) {
+                None => out.push(format!("{name}: not in the baseline (--update-baseline records it)")),
+                Some(was) if was.status != now.status => out.push(format!("{name}: {:?} -> {:?}", was.status, now.status)),
+                Some(was) => {
+                    if let (Some(a), Some(b)) = (was.usage, now.usage) {
+                        if now.status == Status::Reproduced && b > a + FIGURE_SLACK {
+                            out.push(format!("{name}: difference worsened from {a:.3} to {b:.3} of its tolerance"));
+                        }
+                    }
+                }
+            }
+        }
+        for e in self.printed.iter().filter(|e| mine(&e.system)) {
+            if !s.printed.iter().any(|r| PrintedEntry::of(r).key() == e.key()) {
+                out.push(format!("{} printed \"{}\" ({}): in the baseline but no longer produced", e.system, e.quantity, e.run));
+            }
+        }
+        for w in &s.sweeps {
+            let now = SweepEntry::of(w);
+            let name = format!("{} sweep {}", now.system, now.name);
+            match self.sweeps.iter().find(|e| (&e.system, &e.name) == (&now.system, &now.name)) {
+                None => out.push(format!("{name}: not in the baseline (--update-baseline records it)")),
+                Some(was) if was.pass != now.pass || was.thresholds.len() != now.thresholds.len() => {
+                    out.push(format!("{name}: pass {} with {} threshold(s) -> pass {} with {}", was.pass, was.thresholds.len(), now.pass, now.thresholds.len()));
+                }
+                Some(was) => {
+                    for ((side, a, wa), (side_now, b, wb)) in was.thresholds.iter().zip(&now.thresholds) {
+                        // The bisection locates a threshold to within its bracket.
+                        if side != side_now || (a - b).abs() > wa.max(*wb) {
+                            out.push(format!("{name}: {side} threshold moved from {a} to {b} ({side_now})"));
+                        }
+                    }
+                }
+            }
+        }
+        for e in self.sweeps.iter().filter(|e| mine(&e.system)) {
+            if !s.sweeps.iter().any(|w| (&w.system, &w.name) == (&e.system, &e.name)) {
+                out.push(format!("{} sweep {}: in the baseline but no longer produced", e.system, e.name));
+            }
+        }
+        out
+    }
+}
+
+fn describe(e: &Entry) -> String {
+    let v = e.verdict.word();
+    match (e.level, &e.component) {
+        (Some(l), Some(c)) => format!("{v} ({l:?} {c})"),
+        (Some(l), None) => format!("{v} ({l:?})"),
+        _ => v.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn schema_is_checked() {
+        assert!(Baseline::from_json(r#"{"schema_version": 9, "entries": []}"#).is_err());
+        assert!(Baseline::from_json("not json").is_err());
+        assert!(Baseline::from_json(r#"{"schema_version": 1, "entries": []}"#).is_ok());
+    }
+}

@@ -1,0 +1,82 @@
+//! Layer 6: reports. Each output is one [`Renderer`] of the [`Summary`], listed in
+//! [`RENDERERS`]; the binary writes every file they return, each atomically.
+
+pub mod baseline;
+pub mod csv;
+pub mod html;
+pub mod json;
+pub mod junit;
+pub mod markdown;
+
+use crate::data::results::Summary;
+use std::io::Write;
+use std::path::Path;
+
+/// One output of a run's summary.
+pub trait Renderer: Sync {
+    /// The file it writes under the report folder (`summary.json`).
+    fn file(&self) -> &'static str;
+    fn render(&self, s: &Summary) -> String;
+}
+
+/// Every renderer of the report set, in the order they are listed in the README. The
+/// per-comparison CSVs ([`csv`]) are one file per row and written beside these; the baseline
+/// ([`baseline`]) is a record the gate reads, written only on `--update-baseline`.
+pub static RENDERERS: &[&dyn Renderer] = &[&json::Json, &markdown::Markdown, &html::Html, &junit::Junit];
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so an
+/// interrupted run leaves the previous file whole. No fsync: the rename alone is what keeps an
+/// interrupted run (Ctrl-C, a kill, an error) from leaving a partial file; fsync would add
+/// durability across a power loss, which reports that a rerun regenerates do not need, and it
+/// cost 0.45 s per 120 MB of CSV here (measured), about 1 % of a suite run.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("report");
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let res = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        std::fs::rename(&tmp, path)
+    })();
+    if res.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    res
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::results::Series;
+
+    #[test]
+    fn csv_values_read_back_bit_for_bit() {
+        let v = [0.1 + 0.2, -1.0e-300, 6.02214076e23, f64::NAN, f64::INFINITY, -0.0];
+        let s = Series {
+            names: vec!["x".into()],
+            t: (0..v.len()).map(|k| k as f64 * 0.25).collect(),
+            hand: v.to_vec(),
+            engine: v.iter().map(|x| x * 3.0).collect(),
+            tolerance: vec![1.5e-9],
+            violation: vec![],
+        };
+        let text = String::from_utf8(s.to_csv().unwrap()).unwrap();
+        let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), v.len());
+        for (k, row) in rows.iter().enumerate() {
+            let back: f64 = row[1].parse().unwrap();
+            assert!(back.to_bits() == v[k].to_bits() || (back.is_nan() && v[k].is_nan()), "{} -> {}", v[k], row[1]);
+            assert_eq!(row[4].parse::<f64>().unwrap(), 1.5e-9);
+        }
+    }
+
+    #[test]
+    fn atomic_write_replaces_whole_file_and_leaves_no_temp() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("summary.json");
+        write_atomic(&p, b"old").unwrap();
+        write_atomic(&p, b"new").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"new");
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    }
+}
