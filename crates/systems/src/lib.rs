@@ -2,7 +2,9 @@
 //! the seed lines it transcribes; its parameters, runs and tolerances are in `<id>.toml` beside
 //! it, and its MJCF model in `mjcf/<id>.xml` at the workspace root.
 //!
-//! To add a system: write the module and its TOML and MJCF, and list it in [`all`].
+//! To add a system: write the module and its TOML and MJCF, and list it in [`all`]
+//! (CONTRIBUTING.md walks through it; `cargo run --bin scaffold -- <id>` writes the three files
+//! from the teaching example in [`examples`]).
 
 pub mod hw_p1_cart_spring_pendulum;
 pub mod hw_p2_cart_spring_bar;
@@ -21,6 +23,7 @@ pub mod fin_p3_shopping_cart_reverse;
 pub mod lab4_half_car;
 pub mod lab5_trailer;
 pub mod lab5_trailer_noslip;
+pub mod example_pendulum;
 #[cfg(test)]
 mod lab5_derivation;
 
@@ -47,6 +50,12 @@ pub fn all() -> Vec<&'static dyn DynSystem> {
         &lab5_trailer::SYSTEM,
         &lab5_trailer_noslip::SYSTEM,
     ]
+}
+
+/// The teaching examples (CONTRIBUTING.md): systems that show how one is written, not course
+/// systems, so they are kept out of [`all`] and its reports and baseline.
+pub fn examples() -> Vec<&'static dyn DynSystem> {
+    vec![&example_pendulum::SYSTEM]
 }
 
 /// The folder holding the systems' data files.

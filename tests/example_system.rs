@@ -1,0 +1,81 @@
+//! The teaching example (`example_pendulum`, CONTRIBUTING.md) through the full ladder: the
+//! stages that hold agree on every run, the planted sign error is caught at L1 in `th''`, and
+//! the stage chain names it as the first departing stage.
+
+use xval::{Level, Sources, Summary, Verdict};
+
+fn validate_examples() -> Summary {
+    let src = Sources { mjcf_dir: xval_systems::mjcf_dir(), data_dir: xval_systems::data_dir() };
+    let systems = xval_systems::examples();
+    for s in &systems {
+        xval::system::check_layout(*s).unwrap();
+    }
+    xval::validate(&systems, &src, &|_, _| {})
+}
+
+#[test]
+fn the_example_pendulum_is_validated_and_its_planted_error_is_found() {
+    let summary = validate_examples();
+    assert!(summary.errors.is_empty(), "input errors: {:?}", summary.errors);
+    let id = "example_pendulum";
+    let runs = ["large_swing", "small_swing"];
+    let rows = |stage: &str| -> Vec<_> { summary.results.iter().filter(|r| r.system == id && r.stage == stage).collect() };
+    for stage in ["printed.explicit", "planted.sign_error", "project.energy"] {
+        let mut got: Vec<&str> = rows(stage).iter().map(|r| r.run.as_str()).collect();
+        got.sort();
+        assert_eq!(got, runs, "{stage}: one result per run");
+    }
+
+    for stage in ["printed.explicit", "project.energy"] {
+        for r in rows(stage) {
+            assert_eq!(r.verdict, Verdict::Agrees, "{stage} {}: {:?}", r.run, r.reason);
+            // Agreement that is RK4's own: the engine converges to the stage at RK4's order
+            // (measured 3.99 on the small swing, 4.39 on the large), never a plateau.
+            let l3 = r.l3.as_ref().unwrap();
+            let order = l3.order.unwrap_or_else(|| panic!("{stage} {}: no order fitted: {l3:?}", r.run));
+            assert!((3.5..5.0).contains(&order), "{stage} {}: fitted order {order}", r.run);
+            assert!(r.l4.as_ref().is_some_and(|l4| l4.pass), "{stage} {}: energy conserved on the hand trajectory", r.run);
+        }
+    }
+    // The energy stage's T and V are also compared with MuJoCo's own energies at L1.
+    for r in rows("project.energy") {
+        let l1 = r.l1.as_ref().unwrap();
+        for c in ["T", "V"] {
+            assert!(l1.components.iter().any(|x| x.component == c && x.pass), "{}: {c} compared and within tolerance", r.run);
+        }
+    }
+
+    for r in rows("planted.sign_error") {
+        assert_eq!(
+            (r.verdict, r.level, r.component.as_deref()),
+            (Verdict::Disagrees, Some(Level::L1), Some("th''")),
+            "{}: the planted sign error is caught in th'': {:?}",
+            r.run,
+            r.reason
+        );
+        // Not a near miss: the residual is of the size of th'' itself (2 (g/L) sin th against (g/L) sin th).
+        let c = r.l1.as_ref().unwrap().components.iter().find(|c| c.component == "th''").unwrap();
+        assert!(c.max_rel > 1.0, "{}: {c:?}", r.run);
+    }
+
+    // The chain is in derivation order and the first stage agrees, so the first departing stage
+    // is the planted one, not merely the first in the list.
+    let sys = summary.systems.iter().find(|s| s.system == id).unwrap();
+    let chain: Vec<(&str, Verdict)> = sys.chain.iter().map(|c| (c.stage.as_str(), c.verdict)).collect();
+    assert_eq!(
+        chain,
+        [("printed.explicit", Verdict::Agrees), ("planted.sign_error", Verdict::Disagrees), ("project.energy", Verdict::Agrees)]
+    );
+    let first = sys.first_departing.as_ref().expect("a departing stage");
+    assert_eq!((first.stage.as_str(), first.level, first.component.as_deref()), ("planted.sign_error", Some(Level::L1), Some("th''")));
+}
+
+/// The examples are not course systems: they stay out of `all()`, so `validate all`'s reports
+/// and the committed baseline do not change.
+#[test]
+fn examples_are_kept_out_of_the_course_systems() {
+    let course: Vec<&str> = xval_systems::all().iter().map(|s| s.id()).collect();
+    for e in xval_systems::examples() {
+        assert!(!course.contains(&e.id()), "{} is listed in all()", e.id());
+    }
+}
