@@ -8,7 +8,7 @@ fn validate_examples() -> Summary {
     let src = Sources { mjcf_dir: xval_systems::mjcf_dir(), data_dir: xval_systems::data_dir() };
     let systems = xval_systems::examples();
     for s in &systems {
-        xval::system::check_layout(*s).unwrap();
+        xval::model::system::check_layout(*s).unwrap();
     }
     xval::validate(&systems, &src, &|_, _| {})
 }
