@@ -74,11 +74,19 @@ fn select(args: &[String]) -> (Vec<&'static dyn DynSystem>, Vec<String>) {
     }
     let mut chosen: Vec<&'static dyn DynSystem> = vec![];
     let mut unknown = vec![];
+    // The teaching examples (`xval_systems::examples`) are selected by their exact id only: they
+    // are not course systems, so `all` and prefixes leave them out.
+    let examples = xval_systems::examples();
     for a in args {
         // An exact id selects that system alone (`lab5_trailer` is also a prefix of
-        // `lab5_trailer_noslip`); anything else selects every id it is a prefix of.
-        let exact: Vec<_> = all.iter().filter(|s| s.id() == a.as_str()).collect();
-        let m: Vec<_> = if exact.is_empty() { all.iter().filter(|s| s.id().starts_with(a.as_str())).collect() } else { exact };
+        // `lab5_trailer_noslip`); anything else selects every id it is a prefix of. An empty
+        // id is a prefix of every id and selects nothing.
+        let exact: Vec<_> = all.iter().chain(&examples).filter(|s| s.id() == a.as_str()).collect();
+        let m: Vec<_> = match (exact.is_empty(), a.is_empty()) {
+            (false, _) => exact,
+            (true, true) => vec![],
+            (true, false) => all.iter().filter(|s| s.id().starts_with(a.as_str())).collect(),
+        };
         if m.is_empty() {
             unknown.push(a.clone());
         }
@@ -88,8 +96,8 @@ fn select(args: &[String]) -> (Vec<&'static dyn DynSystem>, Vec<String>) {
             }
         }
     }
-    // Report order is registry order, whatever order the ids were given in.
-    chosen.sort_by_key(|c| all.iter().position(|s| s.id() == c.id()));
+    // Report order is registry order (the examples after), whatever order the ids were given in.
+    chosen.sort_by_key(|c| all.iter().chain(&examples).position(|s| s.id() == c.id()));
     (chosen, unknown)
 }
 
@@ -106,6 +114,9 @@ fn run() -> Result<i32> {
     if cli.systems.len() == 1 && cli.systems[0] == "list" {
         for s in xval_systems::all() {
             println!("{}  {}", s.id(), s.title());
+        }
+        for s in xval_systems::examples() {
+            println!("{}  {} (teaching example, by exact id only)", s.id(), s.title());
         }
         return Ok(EXIT_OK);
     }
@@ -155,9 +166,9 @@ fn run() -> Result<i32> {
         summary.errors.push(InputError {
             system: u.clone(),
             file: "(command line)".into(),
-            message: format!("no system id starts with `{u}` (see `validate list`)"),
+            message: unknown_id(u),
         });
-        eprintln!("validate: no system id starts with `{u}` (see `validate list`)");
+        eprintln!("validate: {}", unknown_id(u));
     }
     summary.wall_seconds = start.elapsed().as_secs_f64();
     write_reports(&cli.out, &summary)?;
@@ -166,6 +177,13 @@ fn run() -> Result<i32> {
     }
     let gate = gate(&cli, &summary)?;
     Ok(if !summary.errors.is_empty() { EXIT_INPUT } else { gate })
+}
+
+fn unknown_id(u: &str) -> String {
+    match u {
+        "" => "an empty system id selects no system (see `validate list`)".into(),
+        _ => format!("no system id starts with `{u}` (see `validate list`)"),
+    }
 }
 
 /// The baseline gate: rewrite it deliberately, or compare and print what changed.

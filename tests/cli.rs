@@ -12,8 +12,28 @@ fn list_prints_one_id_per_line() {
     assert_eq!(o.status.code(), Some(0));
     let out = String::from_utf8(o.stdout).unwrap();
     let ids: Vec<&str> = out.lines().map(|l| l.split_whitespace().next().unwrap()).collect();
-    let expected: Vec<&str> = xval_systems::all().iter().map(|s| s.id()).collect();
+    let expected: Vec<&str> = xval_systems::all().iter().chain(&xval_systems::examples()).map(|s| s.id()).collect();
     assert_eq!(ids, expected);
+}
+
+/// The teaching example runs from the CLI by its exact id, and no prefix or `all` reaches it; an
+/// empty id selects nothing and is an input error.
+#[test]
+fn example_by_exact_id_and_empty_id_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let o = validate(&["example_pendulum", "--out", d.path().to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(d.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["systems"].as_array().unwrap().len(), 1);
+    assert_eq!(s["systems"][0]["system"], "example_pendulum");
+    assert_eq!(s["systems"][0]["first_departing"]["stage"], "planted.sign_error");
+    let e = tempfile::tempdir().unwrap();
+    let o = validate(&["", "hw_p4", "--out", e.path().to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("an empty system id selects no system"));
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(e.path().join("summary.json")).unwrap()).unwrap();
+    let systems: Vec<&str> = s["systems"].as_array().unwrap().iter().map(|x| x["system"].as_str().unwrap()).collect();
+    assert_eq!(systems, vec!["hw_p4_vertical_slider_pendulum"], "the empty id added no system");
 }
 
 #[test]

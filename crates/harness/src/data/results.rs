@@ -9,7 +9,7 @@ use crate::data::traj::Failure;
 use serde::Serialize;
 
 /// Bumped whenever a field of `summary.json` changes meaning or name.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
