@@ -109,7 +109,7 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
         let m = rd.t.len();
         let (mut printed, mut engine) = (vec![0.0; m * nv], vec![0.0; m * nv]);
         for k in 0..m {
-            let w = Window { t: &rd.t, rows: &rd.rows, n: rd.n, k };
+            let w = Window { t: rd.t, rows: rd.rows, n: rd.n, k };
             (st.eval)(&w, &mut printed[k * nv..(k + 1) * nv], &mut engine[k * nv..(k + 1) * nv]);
         }
         let mut names = vec![];
