@@ -23,6 +23,15 @@ fn every_system_has_a_sound_layout_and_loadable_files() {
         for (set, table) in &cfg.params {
             s.bind(set, table).unwrap_or_else(|e| panic!("{}: {e}", s.id()));
         }
+        // Each declared positive parameter is a parameter of the data file, and the common check
+        // refuses it at zero (a name that matched no parameter would check nothing).
+        let (set, table) = cfg.params.iter().next().unwrap();
+        for name in s.positive() {
+            assert!(table.contains_key(*name), "{}: POSITIVE names `{name}`, not a parameter of set `{set}`", s.id());
+            let zero = xval::data::config::override_params(table, [(*name, 0.0)]).unwrap();
+            let e = s.bind(set, &zero).err().unwrap_or_else(|| panic!("{}: {name} = 0 accepted", s.id()));
+            assert!(e.contains(&format!("{name} must be positive")), "{}: {e}", s.id());
+        }
         let names: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
         let unique: BTreeSet<_> = names.iter().collect();
         assert_eq!(unique.len(), names.len(), "{}: stage names must be unique", s.id());

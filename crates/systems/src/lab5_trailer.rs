@@ -233,6 +233,8 @@ impl System for TrailerSlip {
     const ID: &'static str = "lab5_trailer";
     const TITLE: &'static str = "Car trailer with a lateral hitch spring, slip rear tire (2 DOF)";
     const LAYOUT: Layout = Layout::first_order(&STATE).extra_joints(&JOINTS);
+    // Every slip angle divides by U; m, L, ab, the gain, Ct and f scale every printed term.
+    const POSITIVE: &'static [&'static str] = &["U", "m", "L", "ab", "gain", "Ct", "f"];
     fn check_params(&self, p: &Params) -> Result<(), String> {
         p.check()?;
         if p.n.is_some() {

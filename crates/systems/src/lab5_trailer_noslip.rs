@@ -57,6 +57,8 @@ impl System for TrailerNoSlip {
     const ID: &'static str = "lab5_trailer_noslip";
     const TITLE: &'static str = "Car trailer with a lateral hitch spring, no-slip rear tire (penalty in the engine)";
     const LAYOUT: Layout = Layout::first_order(&STATE).extra_joints(&JOINTS);
+    // Every slip angle divides by U; m, L, ab, the gain, Ct and f scale every printed term.
+    const POSITIVE: &'static [&'static str] = &["U", "m", "L", "ab", "gain", "Ct", "f"];
     fn check_params(&self, p: &Params) -> Result<(), String> {
         p.check()?;
         match p.n {
