@@ -3,10 +3,11 @@
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::io::{IsTerminal, Write as _};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 use xval::data::results::{InputError, Level, Summary, Verdict};
+use xval::report::baseline::Baseline;
 use xval::report::{write_atomic, RENDERERS};
 use xval::{DynSystem, Sources, SystemOutcome};
 
@@ -18,6 +19,31 @@ const EXIT_REGRESSED: i32 = 1;
 const EXIT_INPUT: i32 = 2;
 /// Interrupted by SIGINT or SIGTERM: the previous reports are left whole (the shell's 128 + 2).
 const EXIT_INTERRUPTED: i32 = 130;
+/// Most worker threads: the work is CPU-bound and splits into at most a few hundred units, so
+/// threads beyond the cores add nothing but memory (a stack and MuJoCo data each); 256 is more
+/// cores than any machine this suite runs on, and thread start-up stays in milliseconds.
+const MAX_JOBS: usize = 256;
+/// Longest path (bytes, with the terminating NUL) and file name Linux accepts (`PATH_MAX`,
+/// `NAME_MAX`): a report folder whose deepest CSV would pass them is refused before any work.
+const PATH_MAX: usize = 4096;
+const NAME_MAX: usize = 255;
+
+/// A line to stdout. A closed or broken stdout (`validate ... | head`) loses the line, never the
+/// run: `println!` would panic there, before the baseline gate, and exit 101.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($t)*);
+    }};
+}
+
+/// A line to stderr, lost (not a panic) when stderr is closed, like `out!`.
+macro_rules! err {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($t)*);
+    }};
+}
 
 #[derive(Parser, Debug)]
 #[command(
@@ -26,8 +52,10 @@ const EXIT_INTERRUPTED: i32 = 130;
     about = "Cross-validate the EME 121 notes' equations of motion against MuJoCo 2.2.2",
     after_help = "Exit codes: 0 every run completed (and, with --baseline, nothing changed); 1 a verdict or figure changed against the baseline; \
                   2 the validation could not be carried out (bad input, unreadable file, MuJoCo error, bad flags); \
-                  130 interrupted by SIGINT or SIGTERM (the previous reports are left whole). \
-                  Reports are written even when some systems fail: the others are still validated."
+                  130 interrupted by SIGINT or SIGTERM (the previous reports are left whole, or the new ones if the signal came after they were swapped in). \
+                  Reports are written even when some systems fail: the others are still validated. \
+                  Limits (exit 2 past them): --jobs at most 256; per run at most 1e7 steps per timestep rung and 1e4 output points; \
+                  data files and MJCF models at most 1 MiB, a baseline at most 64 MiB, each a regular file; the deepest report path within PATH_MAX (4096 bytes)."
 )]
 struct Cli {
     /// `all`, `list`, or system ids (an exact id selects that system; a prefix every id that starts with it).
@@ -36,7 +64,7 @@ struct Cli {
     /// Folder for the reports.
     #[arg(long, default_value = "reports")]
     out: PathBuf,
-    /// Worker threads (default: the number of cores).
+    /// Worker threads (default: the number of cores; at most 256).
     #[arg(long)]
     jobs: Option<usize>,
     /// Print nothing but errors.
@@ -60,7 +88,7 @@ fn main() {
     let code = match run() {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("validate: error: {e:#}");
+            err!("validate: error: {e:#}");
             EXIT_INPUT
         }
     };
@@ -113,17 +141,19 @@ fn run() -> Result<i32> {
     check_flags(&cli)?;
     if cli.systems.len() == 1 && cli.systems[0] == "list" {
         for s in xval_systems::all() {
-            println!("{}  {}", s.id(), s.title());
+            out!("{}  {}", s.id(), s.title());
         }
         for s in xval_systems::examples() {
-            println!("{}  {} (teaching example, by exact id only)", s.id(), s.title());
+            out!("{}  {} (teaching example, by exact id only)", s.id(), s.title());
         }
         return Ok(EXIT_OK);
     }
 
     mujoco::check_version().context("MuJoCo")?;
     prepare_out(&cli.out)?;
-    on_interrupt(&cli.out)?;
+    // Everything that can fail is checked before the first step: the baseline is read now.
+    let baseline = early_baseline(&cli)?;
+    on_interrupt(&cli.out, baseline_path(&cli))?;
     if let Some(j) = cli.jobs {
         rayon::ThreadPoolBuilder::new().num_threads(j).build_global().context("thread pool")?;
     }
@@ -132,30 +162,48 @@ fn run() -> Result<i32> {
         mjcf_dir: cli.mjcf_dir.clone().unwrap_or_else(xval_systems::mjcf_dir),
         data_dir: cli.data_dir.clone().unwrap_or_else(xval_systems::data_dir),
     };
+    check_path_lengths(&cli.out, &systems, &src)?;
     let start = Instant::now();
     let pb = ProgressBar::new(systems.len() as u64);
-    if cli.quiet || !std::io::stderr().is_terminal() {
+    // The bar is drawn on a terminal only; off one (a CI log, a pipe) each (system, stage, run)
+    // is a plain line on stdout, as the README says.
+    let bar = !cli.quiet && std::io::stderr().is_terminal();
+    if !bar {
         pb.set_draw_target(ProgressDrawTarget::hidden());
     }
     pb.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} systems {elapsed}").expect("template"));
     let quiet = cli.quiet;
     let done = |s: &dyn DynSystem, o: &SystemOutcome| {
         if !quiet {
-            for r in &o.rows {
-                pb.println(format!(
-                    "{:<28} {:<22} {:<6} {:<14} {}",
-                    s.id(),
-                    r.stage,
-                    r.run,
-                    r.verdict.word(),
-                    r.level.map(|l| format!("{l:?} {}", r.component.clone().unwrap_or_default())).unwrap_or_default()
-                ));
+            let lines: Vec<String> = o
+                .rows
+                .iter()
+                .map(|r| {
+                    format!(
+                        "{:<28} {:<22} {:<6} {:<14} {}",
+                        s.id(),
+                        r.stage,
+                        r.run,
+                        r.verdict.word(),
+                        r.level.map(|l| format!("{l:?} {}", r.component.clone().unwrap_or_default())).unwrap_or_default()
+                    )
+                })
+                .collect();
+            if bar {
+                for l in lines {
+                    pb.println(l);
+                }
+            } else {
+                let mut o = std::io::stdout().lock();
+                for l in lines {
+                    let _ = writeln!(o, "{l}");
+                }
             }
         }
         // Errors go to stderr whether or not the bar is drawn (a hidden bar prints nothing).
         pb.suspend(|| {
             for e in &o.errors {
-                eprintln!("validate: {}: {}: {}", e.system, e.file, e.message);
+                err!("validate: {}: {}: {}", e.system, e.file, e.message);
             }
         });
         pb.inc(1);
@@ -168,53 +216,105 @@ fn run() -> Result<i32> {
             file: "(command line)".into(),
             message: unknown_id(u),
         });
-        eprintln!("validate: {}", unknown_id(u));
+        err!("validate: {}", unknown_id(u));
     }
     summary.wall_seconds = start.elapsed().as_secs_f64();
     write_reports(&cli.out, &summary)?;
     if !quiet {
         print_table(&summary);
     }
-    let gate = gate(&cli, &summary)?;
+    let gate = gate(&cli, baseline, &summary)?;
     Ok(if !summary.errors.is_empty() { EXIT_INPUT } else { gate })
 }
 
 fn unknown_id(u: &str) -> String {
+    let well_formed = u.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_');
     match u {
         "" => "an empty system id selects no system (see `validate list`)".into(),
+        _ if !well_formed => format!("`{}` is not a system id: ids are lowercase letters, digits and `_` (see `validate list`)", u.escape_debug()),
         _ => format!("no system id starts with `{u}` (see `validate list`)"),
     }
 }
 
-/// The baseline gate: rewrite it deliberately, or compare and print what changed.
-fn gate(cli: &Cli, s: &Summary) -> Result<i32> {
-    use xval::report::baseline::Baseline;
-    let path = cli.baseline.clone().unwrap_or_else(|| PathBuf::from("reports/baseline.json"));
-    let read = |p: &PathBuf| -> Result<Baseline> {
-        let text = std::fs::read_to_string(p).with_context(|| format!("baseline {}: cannot read", p.display()))?;
+fn baseline_path(cli: &Cli) -> PathBuf {
+    cli.baseline.clone().unwrap_or_else(|| PathBuf::from("reports/baseline.json"))
+}
+
+/// The baseline the gate will need, read and checked before any work: for the gate, the
+/// `--baseline` file (which must exist); for `--update-baseline`, the file it merges into (if
+/// it exists) and a writable folder for it.
+fn early_baseline(cli: &Cli) -> Result<Option<Baseline>> {
+    let path = baseline_path(cli);
+    let read = |p: &Path| -> Result<Baseline> {
+        let text = xval::data::input::read_text(p, xval::data::input::MAX_BASELINE_BYTES)
+            .map_err(|e| anyhow::anyhow!("baseline {}: file {e}", p.display()))?;
         Baseline::from_json(&text).map_err(|e| anyhow::anyhow!("baseline {}: {e}", p.display()))
     };
     if cli.update_baseline {
-        let old = if path.exists() { Some(read(&path)?) } else { None };
-        let b = Baseline::merged(old, s);
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            bail!("--update-baseline {}: the folder {} does not exist", path.display(), dir.display());
+        }
+        let probe = dir.join(format!(".validate-probe{}", std::process::id()));
+        std::fs::write(&probe, b"").with_context(|| format!("--update-baseline {}: the folder {} is not writable", path.display(), dir.display()))?;
+        let _ = std::fs::remove_file(probe);
+        return match std::fs::symlink_metadata(&path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            _ => read(&path).map(Some),
+        };
+    }
+    cli.baseline.as_deref().map(read).transpose()
+}
+
+/// The deepest file a run writes, `<out>/.reports.<stamp>/csv/<system>/.<stage>__<run>.csv.tmp<pid>`,
+/// must fit PATH_MAX and each name NAME_MAX, or the run would fail only after all its work. The
+/// run names come from the data files (one that cannot be read is reported by the run itself).
+fn check_path_lengths(out: &Path, systems: &[&'static dyn DynSystem], src: &Sources) -> Result<()> {
+    let out = std::path::absolute(out).unwrap_or_else(|_| out.to_path_buf());
+    for s in systems {
+        let runs: Vec<String> = xval::data::config::SystemConfig::load(&src.toml(s.id())).map(|c| c.runs.into_keys().collect()).unwrap_or_default();
+        let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
+        for stage in &stages {
+            for run in &runs {
+                let name = format!("{stage}__{run}.csv");
+                let p = xval::report::folder::Folder::longest_path(&out, s.id(), &name);
+                if p.as_os_str().len() + 1 > PATH_MAX || p.file_name().is_some_and(|n| n.len() > NAME_MAX) {
+                    bail!(
+                        "--out {}: the report file {} would be {} bytes long, more than PATH_MAX ({PATH_MAX}); choose a shorter --out",
+                        out.display(),
+                        Path::new(&name).display(),
+                        p.as_os_str().len() + 1
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The baseline gate: rewrite it deliberately, or compare and print what changed.
+fn gate(cli: &Cli, baseline: Option<Baseline>, s: &Summary) -> Result<i32> {
+    let path = baseline_path(cli);
+    if cli.update_baseline {
+        let b = Baseline::merged(baseline, s);
         write_atomic(&path, b.to_json().as_bytes()).with_context(|| format!("writing {}", path.display()))?;
         if !cli.quiet {
-            println!("baseline {} updated ({} comparisons)", path.display(), b.entries.len());
+            out!("baseline {} updated ({} comparisons)", path.display(), b.entries.len());
         }
         return Ok(EXIT_OK);
     }
-    let Some(p) = &cli.baseline else { return Ok(EXIT_OK) };
-    let changes = read(p)?.changes(s);
+    let (Some(p), Some(baseline)) = (&cli.baseline, baseline) else { return Ok(EXIT_OK) };
+    let changes = baseline.changes(s);
     for c in &changes {
-        eprintln!("changed: {c}");
+        err!("changed: {c}");
     }
     if changes.is_empty() {
         if !cli.quiet {
-            println!("baseline {}: no change", p.display());
+            out!("baseline {}: no change", p.display());
         }
         Ok(EXIT_OK)
     } else {
-        eprintln!("validate: {} change(s) against the baseline {}", changes.len(), p.display());
+        err!("validate: {} change(s) against the baseline {}", changes.len(), p.display());
         Ok(EXIT_REGRESSED)
     }
 }
@@ -223,6 +323,9 @@ fn gate(cli: &Cli, s: &Summary) -> Result<i32> {
 fn check_flags(cli: &Cli) -> Result<()> {
     if cli.jobs == Some(0) {
         bail!("--jobs must be at least 1");
+    }
+    if let Some(j) = cli.jobs.filter(|j| *j > MAX_JOBS) {
+        bail!("--jobs {j}: more than the {MAX_JOBS} worker threads a run may use (threads beyond the cores only cost memory)");
     }
     if cli.systems.iter().any(|s| s == "list") && cli.systems.len() > 1 {
         bail!("`list` takes no other arguments");
@@ -235,24 +338,22 @@ fn check_flags(cli: &Cli) -> Result<()> {
     Ok(())
 }
 
-/// SIGINT/SIGTERM: every report is written to a temporary file and renamed, so the previous
-/// reports are whole at any instant; the handler removes this process's temporary files and
-/// exits with EXIT_INTERRUPTED.
-fn on_interrupt(out: &std::path::Path) -> Result<()> {
+/// SIGINT/SIGTERM: the report set is swapped in whole (`xval::report::folder`), so the folder
+/// holds the previous set or the new one, never a mix. The handler removes this run's staging
+/// folder and any temporary baseline file, says which set the folder holds, and exits with
+/// EXIT_INTERRUPTED.
+fn on_interrupt(out: &std::path::Path, baseline: PathBuf) -> Result<()> {
     let out = out.to_path_buf();
-    let mine = format!(".tmp{}", std::process::id());
     ctrlc::set_handler(move || {
-        let dirs = std::iter::once(out.clone()).chain(
-            std::fs::read_dir(out.join("csv")).into_iter().flatten().flatten().map(|e| e.path()),
-        );
-        for d in dirs {
-            for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
-                if e.file_name().to_string_lossy().ends_with(&mine) {
-                    let _ = std::fs::remove_file(e.path());
-                }
-            }
+        let swapped = xval::report::folder::on_interrupt();
+        let name = baseline.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let dir = baseline.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let _ = std::fs::remove_file(dir.join(format!(".{name}.tmp{}", std::process::id())));
+        if swapped {
+            err!("validate: interrupted after the new reports were written to {}; the baseline gate did not finish", out.display());
+        } else {
+            err!("validate: interrupted; the previous reports in {} are unchanged", out.display());
         }
-        eprintln!("validate: interrupted; the previous reports in {} are unchanged", out.display());
         std::process::exit(EXIT_INTERRUPTED);
     })
     .context("installing the interrupt handler")
@@ -270,29 +371,58 @@ fn prepare_out(out: &PathBuf) -> Result<()> {
     Ok(())
 }
 
-/// Writes every report file, each atomically. The files are independent, so they are made and
-/// written in parallel on the run's `--jobs` threads (the per-comparison CSVs are most of the
-/// 350 MB); the first error is returned.
+/// Writes the report set into a staging folder and swaps it in whole
+/// (`xval::report::folder`), holding the folder's lock meanwhile (a second run on the same
+/// `--out` waits here). The files are independent, so they are made and written in parallel on
+/// the run's `--jobs` threads (the per-comparison CSVs are most of the 350 MB); the first error
+/// is returned and leaves the previous set.
 fn write_reports(out: &std::path::Path, s: &Summary) -> Result<()> {
     use rayon::prelude::*;
+    use xval::report::folder::Folder;
+    let folder = Folder::lock(out, || err!("validate: waiting for another run to finish writing to {}", out.display()))
+        .with_context(|| format!("--out {}: cannot lock", out.display()))?;
+    let staged = folder.stage().with_context(|| format!("--out {}: cannot create a staging folder", out.display()))?;
+    let dir = staged.path();
+    let hook = test_hook();
     let (a, b) = rayon::join(
         || {
             RENDERERS.par_iter().try_for_each(|r| {
-                let path = out.join(r.file());
-                write_atomic(&path, r.render(s).as_bytes()).with_context(|| format!("writing {}", path.display()))
+                let path = dir.join(r.file());
+                std::fs::write(&path, r.render(s).as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+                hook(r.file());
+                Ok::<_, anyhow::Error>(())
             })
         },
         || {
             s.results.par_iter().try_for_each(|r| {
                 let Some(series) = &r.series else { return Ok(()) };
-                let dir = out.join("csv").join(&r.system);
+                let dir = dir.join("csv").join(&r.system);
                 std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
                 let bytes = series.to_csv().with_context(|| format!("CSV of {} {} {}", r.system, r.stage, r.run))?;
-                write_atomic(&dir.join(r.csv_name()), &bytes).with_context(|| format!("writing {}", dir.display()))
+                std::fs::write(dir.join(r.csv_name()), &bytes).with_context(|| format!("writing {}", dir.display()))?;
+                hook(&r.csv_name());
+                Ok(())
             })
         },
     );
-    a.and(b)
+    a.and(b)?;
+    std::fs::create_dir_all(dir.join("csv")).with_context(|| format!("creating {}", dir.join("csv").display()))?;
+    staged.commit().with_context(|| format!("--out {}: swapping the new reports in", out.display()))?;
+    hook("(swapped)");
+    Ok(())
+}
+
+/// For the fault-injection test only (tests/bad_input.rs): with `XVAL_TEST_WRITE_DELAY_MS` set,
+/// each file written says so on stderr and the writer sleeps that long, so the test can
+/// interrupt at a known point of the write phase. Unset, it does nothing.
+fn test_hook() -> impl Fn(&str) + Sync {
+    let delay = std::env::var("XVAL_TEST_WRITE_DELAY_MS").ok().and_then(|v| v.parse::<u64>().ok());
+    move |what: &str| {
+        if let Some(ms) = delay {
+            err!("write-hook: {what}");
+            std::thread::sleep(std::time::Duration::from_millis(ms));
+        }
+    }
 }
 
 fn print_table(s: &Summary) {
@@ -304,24 +434,37 @@ fn print_table(s: &Summary) {
             Verdict::NotComparable => n += 1,
         }
     }
-    println!();
+    out!();
+    let mut not_validated = 0;
     for sys in &s.systems {
+        // A system stopped by an input error has no results: its stages were not compared at
+        // all, which the chain's `[not_comparable]` would misstate.
+        if !s.results.iter().any(|r| r.system == sys.system) && s.errors.iter().any(|e| e.system == sys.system) {
+            not_validated += 1;
+            out!("{}: not validated (input error, see above)", sys.system);
+            continue;
+        }
         let chain: Vec<String> = sys.chain.iter().map(|c| format!("{} [{}]", c.stage, c.verdict.word())).collect();
-        println!("{}: {}", sys.system, chain.join(" -> "));
+        out!("{}: {}", sys.system, chain.join(" -> "));
         let all_agree = !sys.chain.is_empty() && sys.chain.iter().all(|c| c.verdict == Verdict::Agrees);
         match &sys.first_departing {
-            None if !all_agree => println!("  not every stage could be compared (see the errors and reasons)"),
-            Some(dep) => println!(
+            None if !all_agree => out!("  not every stage could be compared (see the errors and reasons)"),
+            Some(dep) => out!(
                 "  first departing stage: {} (run {}, {:?}, {})",
                 dep.stage,
                 dep.run,
                 dep.level.unwrap_or(Level::L0),
                 dep.component.clone().unwrap_or_default()
             ),
-            None => println!("  every stage agrees"),
+            None => out!("  every stage agrees"),
         }
     }
-    println!("{a} agree, {d} disagree, {n} not comparable; {} input errors; {:.1} s", s.errors.len(), s.wall_seconds);
+    let systems = if not_validated == 1 { "system" } else { "systems" };
+    out!(
+        "{a} agree, {d} disagree, {n} not comparable; {not_validated} {systems} not validated; {} input errors; {:.1} s",
+        s.errors.len(),
+        s.wall_seconds
+    );
 }
 
 #[cfg(test)]

@@ -56,12 +56,13 @@ fn names(dir: &Path) -> Vec<String> {
     }
 }
 
-/// Every file under a folder, as paths relative to it.
+/// Every file under a folder, as paths relative to it (links are listed, not followed: the
+/// report set's names are links into `.reports/`).
 fn walk(dir: &Path) -> Vec<String> {
     let mut v = vec![];
     for n in names(dir) {
         let p = dir.join(&n);
-        if p.is_dir() {
+        if p.is_dir() && !p.is_symlink() {
             v.extend(walk(&p).into_iter().map(|x| format!("{n}/{x}")));
         } else {
             v.push(n);
@@ -73,6 +74,43 @@ fn walk(dir: &Path) -> Vec<String> {
 /// A stray file: MuJoCo's log, or a temporary/probe file of the binary (all start with a dot).
 fn is_stray(name: &str) -> bool {
     name == "MUJOCO_LOG.TXT" || name.starts_with('.') || name.contains(".tmp")
+}
+
+/// The names of a report set, each a link into `.reports/` (`xval::report::folder`).
+const SET: [&str; 5] = ["summary.json", "summary.md", "index.html", "junit.xml", "csv"];
+
+/// A report folder holds at most one report set: the set's names, each a link into `.reports`,
+/// which links to the one set folder `.reports.<stamp>`, holding the whole set and nothing
+/// stray. Returns the set folder's name, or `None` where no set was ever written.
+fn one_set(out: &Path) -> Option<String> {
+    set_in(out, false)
+}
+
+/// [`one_set`], where a killed run may have left its staging folder (`.reports.<stamp>`, not
+/// linked; the next run removes it).
+fn set_in(out: &Path, after_kill: bool) -> Option<String> {
+    let Ok(set) = std::fs::read_link(out.join(".reports")) else {
+        for n in names(out) {
+            assert!(!is_stray(&n) && !SET.contains(&n.as_str()), "{n} in a report folder with no report set");
+        }
+        return None;
+    };
+    let set = set.to_string_lossy().into_owned();
+    for n in names(out) {
+        if SET.contains(&n.as_str()) {
+            assert_eq!(std::fs::read_link(out.join(&n)).unwrap(), Path::new(".reports").join(&n), "{n} is not a link into the set");
+        } else {
+            let leftover = after_kill && n.starts_with(".reports.") && out.join(&n).is_dir();
+            assert!(n == ".reports" || n == set || leftover || !is_stray(&n), "stray {n} in the report folder");
+        }
+    }
+    for n in &SET {
+        assert!(out.join(".reports").join(n).exists(), "the set has no {n}");
+    }
+    for n in walk(&out.join(&set)) {
+        assert!(!is_stray(n.rsplit('/').next().unwrap()), "stray file {n} in the report set");
+    }
+    Some(set)
 }
 
 /// No MuJoCo log in the repository's folders that a run could write to, and no temporary or
@@ -159,11 +197,23 @@ impl Case {
         self.run_cmd(cmd)
     }
 
-    fn run_cmd(&self, mut cmd: Command) -> Run {
+    fn run_cmd(&self, cmd: Command) -> Run {
+        self.run_closing(cmd, false, false)
+    }
+
+    /// Like [`Case::run_cmd`], with the reading end of stdout and/or stderr closed as soon as
+    /// the binary starts (`validate ... | true`): whatever it writes there meets a broken pipe.
+    fn run_closing(&self, mut cmd: Command, close_stdout: bool, close_stderr: bool) -> Run {
         cmd.arg("--mjcf-dir").arg(&self.mjcf).arg("--data-dir").arg(&self.data).current_dir(&self.cwd);
         let inputs = self.inputs();
         let t0 = Instant::now();
-        let child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("validate starts");
+        let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("validate starts");
+        if close_stdout {
+            drop(child.stdout.take());
+        }
+        if close_stderr {
+            drop(child.stderr.take());
+        }
         let pid = child.id();
         let o = child.wait_with_output().expect("validate runs");
         let wall = t0.elapsed();
@@ -174,12 +224,10 @@ impl Case {
             summary: std::fs::read(self.out.join("summary.json")).ok().map(|b| serde_json::from_slice(&b).expect("summary.json is JSON")),
             wall,
         };
-        assert!(!run.stderr.contains("panicked"), "the binary panicked:\n{}", run.stderr);
+        assert!(!run.stderr.contains("panicked") && run.code != Some(101), "the binary panicked:\n{}", run.stderr);
         assert_ne!(run.code, None, "killed by a signal:\n{}", run.stderr);
         assert_eq!(names(&self.cwd), Vec::<String>::new(), "files left in the working directory");
-        for n in walk(&self.out) {
-            assert!(!is_stray(n.rsplit('/').next().unwrap()), "stray file {n} in the report folder");
-        }
+        one_set(&self.out);
         assert_eq!(self.inputs(), inputs, "files appeared beside the inputs");
         assert_repo_clean(pid);
         run
@@ -370,7 +418,7 @@ fn toml_missing() {
     let f = c.toml(HW);
     std::fs::remove_file(&f).unwrap();
     let r = c.run(&["hw_p1", "hw_p4"]);
-    r.input_error(HW, &f, &["cannot read"]);
+    r.input_error(HW, &f, &["data file not found"]);
     r.not_validated(HW);
     r.survived(&[HW4]);
 }
@@ -413,7 +461,7 @@ fn toml_zero_timestep() {
 #[test]
 fn toml_absurd_horizon_is_refused_not_a_panic() {
     // 1e300 s overflowed the step count (a panic that lost every report); 3e6 s ran for hours.
-    broken_toml("horizon = 3.0", "horizon = 1e300", &["run `run_a`", "horizon 1e300 s at timestep", "steps, more than the 1e8 a run may take"]);
+    broken_toml("horizon = 3.0", "horizon = 1e300", &["run `run_a`", "horizon 1e300 s at timestep", "steps, more than the 1e7 a run may take"]);
 }
 
 #[test]
@@ -794,4 +842,402 @@ fn toml_reference_result_naming_an_unknown_run() {
         "\n[[reference]]\nquantity = \"period\"\nseed_lines = \"1\"\nprinted = 1.0\nrun = \"run_z\"\nmeasure = { kind = \"crossing_frequency\", signal = \"x\" }\ntolerance = { value = 0.01, why = \"test\" }\n\n[sampling]",
         &["reference `period`", "unknown run `run_z`"],
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Closed output streams (`validate ... | true`): the run, the gate and the exit code stand
+
+#[test]
+fn closed_stdout_still_updates_the_baseline_and_keeps_the_gate() {
+    let c = Case::new();
+    let b = c.out.parent().unwrap().join("b.json");
+    let run = |args: &[&str], close_stderr: bool| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+        cmd.args(args).arg("--baseline").arg(&b).arg("--out").arg(&c.out);
+        c.run_closing(cmd, true, close_stderr)
+    };
+    // `--update-baseline | true`: the baseline is written and the exit code is the run's.
+    let r = run(&["hw_p1", "--update-baseline"], false);
+    assert_eq!(r.code, Some(0), "stderr:\n{}", r.stderr);
+    r.validated(HW, &real_runs(HW));
+    let written: Value = serde_json::from_slice(&std::fs::read(&b).expect("the baseline was written")).unwrap();
+    let entries = written["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), r.rows(HW).count(), "one entry per (stage, run)");
+    println!("exit {:?}; {} written with {} entries, stdout closed", r.code, b.display(), entries.len());
+    // The gate with both streams closed: a changed verdict is still exit 1, no change exit 0.
+    assert_eq!(run(&["hw_p1"], true).code, Some(0));
+    let mut altered = written.clone();
+    let e = altered["entries"].as_array_mut().unwrap().iter_mut().find(|e| e["stage"] == "newton.state").unwrap();
+    e["verdict"] = "agrees".into();
+    e["level"] = Value::Null;
+    e["component"] = Value::Null;
+    std::fs::write(&b, serde_json::to_string(&altered).unwrap()).unwrap();
+    let r = run(&["hw_p1"], true);
+    assert_eq!(r.code, Some(1), "a changed verdict with stdout and stderr closed");
+    println!("exit {:?}; the gate against an altered {}, stdout and stderr closed", r.code, b.display());
+}
+
+#[test]
+fn closed_stderr_keeps_the_input_error_exit_code() {
+    // The input error's line on stderr meets a closed pipe (it used to panic inside a worker).
+    let c = Case::new();
+    let f = c.xml(HW);
+    std::fs::remove_file(&f).unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+    cmd.args(["hw_p1", "hw_p4", "--out"]).arg(&c.out);
+    let r = c.run_closing(cmd, true, true);
+    r.input_error(HW, &f, &["MJCF file not found"]);
+    r.not_validated(HW);
+    r.survived(&[HW4]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reliability, second round (issue 18): one case or more per class, each on the real binary.
+
+/// Exit 2 before any work, within a few seconds: the message on stderr, no report written.
+fn refused_early(r: &Run, c: &Case, needles: &[&str]) {
+    assert_eq!(r.code, Some(2), "exit code; stderr:\n{}", r.stderr);
+    for n in needles {
+        assert!(r.stderr.contains(n), "stderr does not say {n:?}:\n{}", r.stderr);
+    }
+    assert!(!c.out.join("summary.json").exists(), "a report was written");
+    assert!(r.wall < Duration::from_secs(5), "refused only after {:?}: checked before any work?", r.wall);
+    println!("exit {:?}; stderr: {}", r.code, r.stderr.trim_end());
+}
+
+fn validate_cmd(c: &Case, args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+    cmd.args(args).arg("--out").arg(&c.out);
+    cmd
+}
+
+// 4: ids are non-empty and well formed.
+#[test]
+fn malformed_ids_select_nothing() {
+    for bad in ["", "hw_p1/../x", "HW_P1", "hw p1"] {
+        let c = Case::new();
+        let r = c.run(&[bad, "hw_p4"]);
+        assert_eq!(r.code, Some(2), "{bad:?}: {}", r.stderr);
+        let errs = r.errors();
+        assert_eq!(errs.len(), 1, "{bad:?}: {errs:?}");
+        assert_eq!(errs[0]["file"], "(command line)");
+        let msg = errs[0]["message"].as_str().unwrap();
+        assert!(msg.contains("empty system id") || msg.contains("is not a system id"), "{bad:?}: {msg}");
+        println!("exit {:?}; {bad:?}: {msg}", r.code);
+        r.survived(&[HW4]);
+        assert_eq!(r.summary()["systems"].as_array().unwrap().len(), 1, "{bad:?} selected a system");
+    }
+}
+
+// 5: a data file or model that is not a regular file, or too large, is refused by what it is.
+#[test]
+fn inputs_that_are_not_regular_files() {
+    let fifo = |p: &Path| {
+        std::fs::remove_file(p).unwrap();
+        assert!(Command::new("mkfifo").arg(p).status().unwrap().success());
+    };
+    let zero = |p: &Path| {
+        std::fs::remove_file(p).unwrap();
+        std::os::unix::fs::symlink("/dev/zero", p).unwrap();
+    };
+    let dir = |p: &Path| {
+        std::fs::remove_file(p).unwrap();
+        std::fs::create_dir(p).unwrap();
+    };
+    let huge = |p: &Path| {
+        let mut s = std::fs::read_to_string(p).unwrap();
+        s.push_str(&format!("# {}\n", "x".repeat(1 << 20)));
+        std::fs::write(p, s).unwrap();
+    };
+    type Break<'a> = (&'a str, &'a dyn Fn(&Path), &'a str);
+    let cases: [Break; 6] = [
+        ("toml", &fifo, "data file is not a regular file (it is a named pipe)"),
+        ("toml", &zero, "data file is not a regular file (it is a character device)"),
+        ("toml", &huge, "more than the 1048576 bytes such a file may have"),
+        ("xml", &fifo, "MJCF file is not a regular file (it is a named pipe)"),
+        ("xml", &dir, "MJCF file is not a regular file (it is a directory)"),
+        ("xml", &zero, "MJCF file is not a regular file (it is a character device)"),
+    ];
+    for (kind, break_it, needle) in cases {
+        let c = Case::new();
+        let f = if kind == "toml" { c.toml(HW) } else { c.xml(HW) };
+        break_it(&f);
+        let r = c.run(&["hw_p1", "hw_p4"]);
+        r.input_error(HW, &f, &[needle]);
+        r.not_validated(HW);
+        r.survived(&[HW4]);
+        assert!(r.wall < Duration::from_secs(60), "a FIFO must not block the run");
+    }
+}
+
+// 6: every number of a data file is checked the same way.
+#[test]
+fn non_finite_numbers_anywhere_in_a_data_file() {
+    for (from, to, key) in [
+        ("omega = 2.0", "omega = nan", "`runs.run_b.inputs.F.omega` is NaN"),
+        ("amplitude = 3.0", "amplitude = -inf", "`runs.run_b.inputs.F.amplitude` is -inf"),
+        ("M = 1.5", "M = inf", "`params.nominal.M` is inf"),
+        ("seed = 121", "seed = 121\nspare = [1.0, nan]", ""),
+    ] {
+        let c = Case::new();
+        let f = c.toml(HW);
+        c.edit(&f, from, to);
+        let r = c.run(&["hw_p1", "hw_p4"]);
+        let needles: Vec<&str> = [key, "every number of a data file must be finite"].into_iter().filter(|n| !n.is_empty()).collect();
+        // An unknown key is refused by name before its value is looked at.
+        let needles = if key.is_empty() { vec!["unknown field `spare`"] } else { needles };
+        r.input_error(HW, &f, &needles);
+        r.not_validated(HW);
+        r.survived(&[HW4]);
+    }
+}
+
+// 7: the model's own settings that the comparison assumes.
+#[test]
+fn model_settings_the_comparison_depends_on() {
+    for (from, to, needle) in [
+        (r#"integrator="RK4""#, r#"integrator="Euler""#, r#"<option integrator="Euler">"#),
+        (r#"integrator="RK4""#, r#"integrator="implicit""#, r#"<option integrator="Implicit">"#),
+        (r#"<flag energy="enable" contact="disable"/>"#, r#"<flag energy="enable" contact="disable" gravity="disable"/>"#, r#"<flag gravity="disable"/>"#),
+        (r#"<flag energy="enable" contact="disable"/>"#, r#"<flag energy="enable" contact="disable" passive="disable"/>"#, r#"<flag passive="disable"/>"#),
+        (r#"<flag energy="enable" contact="disable"/>"#, r#"<flag contact="disable"/>"#, r#"<flag energy="enable"/> is missing"#),
+        (r#"ctrllimited="false""#, r#"ctrllimited="true" ctrlrange="-1 1""#, r#"<actuator name="F" ctrllimited="true">"#),
+    ] {
+        let msg = broken_mjcf(|c, f| c.edit(f, from, to), &[needle]);
+        assert!(!msg.contains("disagree"), "{msg}");
+    }
+}
+
+// 8: what can be checked before the first step is.
+#[test]
+fn late_failures_are_caught_before_any_work() {
+    let c = Case::new();
+    let root = c.out.parent().unwrap().to_path_buf();
+    let missing = root.join("no-such-baseline.json");
+    let r = c.run_cmd(validate_cmd(&c, &["hw_p1", "--baseline", missing.to_str().unwrap()]));
+    refused_early(&r, &c, &[&format!("baseline {}: file not found", missing.display())]);
+    let corrupt = root.join("corrupt.json");
+    std::fs::write(&corrupt, "{\"schema_version\": 1, \"entries\": [").unwrap();
+    let r = c.run_cmd(validate_cmd(&c, &["hw_p1", "--baseline", corrupt.to_str().unwrap()]));
+    refused_early(&r, &c, &[&format!("baseline {}: not JSON", corrupt.display())]);
+    let nowhere = root.join("no-such-folder/b.json");
+    let r = c.run_cmd(validate_cmd(&c, &["hw_p1", "--update-baseline", "--baseline", nowhere.to_str().unwrap()]));
+    refused_early(&r, &c, &["--update-baseline", "does not exist"]);
+    // An --out whose deepest CSV path would pass PATH_MAX (4096 bytes).
+    let mut deep = root.clone();
+    // About 4,030 bytes: the folder itself is fine, its deepest CSV (~120 bytes more) is not.
+    while deep.as_os_str().len() < 4030 {
+        let room = 4030 - deep.as_os_str().len();
+        deep.push("d".repeat(room.clamp(1, 200)));
+    }
+    std::fs::create_dir_all(&deep).unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+    cmd.args(["hw_p1", "--out"]).arg(&deep);
+    let r = c.run_cmd(cmd);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("more than PATH_MAX (4096)") && r.stderr.contains("choose a shorter --out"), "{}", r.stderr);
+    assert!(r.wall < Duration::from_secs(5));
+    assert!(names(&deep).is_empty(), "nothing written under the deep --out");
+    println!("exit {:?}; --out of {} bytes: {}", r.code, deep.as_os_str().len(), r.stderr.trim_end());
+}
+
+// 9 and 14: a baseline that is not one, or that holds two different entries for one comparison.
+#[test]
+fn baselines_that_cannot_be_gated_against() {
+    let c = Case::new();
+    let b = c.out.parent().unwrap().join("b.json");
+    let r = c.run_cmd(validate_cmd(&c, &["hw_p4", "--quiet", "--update-baseline", "--baseline", b.to_str().unwrap()]));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let good: Value = serde_json::from_slice(&std::fs::read(&b).unwrap()).unwrap();
+    let mut dup = good.clone();
+    let mut e = dup["entries"][0].clone();
+    dup["entries"].as_array_mut().unwrap().push(e.clone());
+    std::fs::write(&b, serde_json::to_string(&dup).unwrap()).unwrap();
+    let r = c.run_cmd(validate_cmd(&c, &["hw_p4", "--quiet", "--baseline", b.to_str().unwrap()]));
+    assert_eq!(r.code, Some(0), "an identical duplicate is harmless: {}", r.stderr);
+    e["verdict"] = if e["verdict"] == "agrees" { "disagrees".into() } else { "agrees".into() };
+    dup["entries"].as_array_mut().unwrap().push(e);
+    std::fs::write(&b, serde_json::to_string(&dup).unwrap()).unwrap();
+    std::fs::remove_dir_all(&c.out).unwrap();
+    let r = c.run_cmd(validate_cmd(&c, &["hw_p4", "--quiet", "--baseline", b.to_str().unwrap()]));
+    refused_early(&r, &c, &[&format!("baseline {}: two different comparison entries for", b.display())]);
+    for (text, needle) in [("[1,2,3]", "the top level is an array"), ("\"x\"", "the top level is a string"), ("{}", "not a baseline: missing field")] {
+        std::fs::write(&b, text).unwrap();
+        let r = c.run_cmd(validate_cmd(&c, &["hw_p4", "--quiet", "--baseline", b.to_str().unwrap()]));
+        refused_early(&r, &c, &[needle]);
+    }
+}
+
+// 10: off a terminal, one plain line per (system, stage, run) on stdout.
+#[test]
+fn plain_progress_lines_off_a_terminal() {
+    let c = Case::new();
+    let r = c.run(&["hw_p4"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let rows = r.rows(HW4).count();
+    let lines = r.stdout.lines().filter(|l| l.starts_with(&format!("{HW4} "))).count();
+    assert_eq!(lines, rows, "one line per (stage, run):\n{}", r.stdout);
+    println!("exit {:?}; {lines} progress lines for {rows} results, stdout a pipe", r.code);
+}
+
+// 11: input errors are errors in junit.xml, the command line's too.
+#[test]
+fn junit_counts_every_input_error() {
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "M = 1.5", "M = -1.5");
+    let r = c.run(&["hw_p1", "hw_p4", "no_such_system"]);
+    assert_eq!(r.code, Some(2));
+    let x = std::fs::read_to_string(c.out.join("junit.xml")).unwrap();
+    let errors: usize = x.split("<error").count() - 1;
+    assert_eq!(errors, r.errors().len(), "one <error> per input error:\n{x}");
+    assert!(errors >= 2 && x.contains("no_such_system") && x.contains(&f.display().to_string()), "{x}");
+    let top = x.lines().find(|l| l.contains("<testsuites")).unwrap();
+    assert!(top.contains(&format!("errors=\"{errors}\"")), "{top}");
+    println!("exit {:?}; junit.xml: {top}", r.code);
+}
+
+// 12: resource caps.
+#[test]
+fn resource_caps_are_refused_with_the_limit() {
+    broken_toml("horizon = 3.0", "horizon = 20000.0", &["run `run_a`", "steps, more than the 1e7 a run may take"]);
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "timestep = 1e-3", "timestep = 1e-4\noutput_dt = 1e-4");
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    r.input_error(HW, &f, &["run `run_a`", "3.000e4 output points, more than the 1e4 a run may write"]);
+    r.survived(&[HW4]);
+    let c = Case::new();
+    let r = c.run(&["hw_p1", "--jobs", "30000"]);
+    refused_early(&r, &c, &["--jobs 30000: more than the 256 worker threads"]);
+}
+
+// 13: the folder holds exactly what its summary describes; a killed run's leftovers go.
+#[test]
+fn stale_reports_and_temporaries_are_removed() {
+    let c = Case::new();
+    assert_eq!(c.run(&["hw_p1", "--quiet"]).code, Some(0));
+    assert!(c.out.join("csv").join(HW).is_dir());
+    // What a kill -9 leaves: a half-written set and a temporary file of a process long gone.
+    std::fs::create_dir(c.out.join(".reports.1-4294967295")).unwrap();
+    std::fs::write(c.out.join(".reports.1-4294967295/summary.json"), "half").unwrap();
+    std::fs::write(c.out.join(".baseline.json.tmp4294967295"), "half").unwrap();
+    let r = c.run(&["hw_p4", "--quiet"]);
+    assert_eq!(r.code, Some(0));
+    let csv = names(&c.out.join("csv"));
+    assert_eq!(csv, vec![HW4.to_string()], "only the CSVs of the systems in summary.json");
+    // Each CSV is one result's: `<stage>__<run>.csv` of a result in summary.json.
+    for f in walk(&c.out.join("csv").join(HW4)) {
+        assert!(r.rows(HW4).any(|x| format!("{}__{}.csv", x["stage"].as_str().unwrap(), x["run"].as_str().unwrap()) == f), "stale CSV {f}");
+    }
+    assert!(!c.out.join(".reports.1-4294967295").exists() && !c.out.join(".baseline.json.tmp4294967295").exists());
+    println!("exit {:?}; after hw_p1 then hw_p4: csv/ holds {csv:?}; the stale set and temporary are gone", r.code);
+}
+
+// 14: messages that said the wrong thing.
+#[test]
+fn messages_say_what_is_wrong_once() {
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "[params.nominal", "[params.nominal.");
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    assert_eq!(r.code, Some(2));
+    let line = r.stderr.lines().find(|l| l.contains(HW)).unwrap();
+    assert_eq!(line.matches(&f.display().to_string()).count(), 1, "the path once: {line}");
+    let count = r.stdout.lines().last().unwrap();
+    assert!(count.contains("1 system not validated"), "{count}");
+    assert!(r.stdout.contains(&format!("{HW}: not validated")), "{}", r.stdout);
+    println!("exit {:?}; {line}; {count}", r.code);
+}
+
+/// The names of the systems a report set describes, read from each of its files: the
+/// summary's chains, the junit suites, the markdown's system headings and the CSV folders.
+fn set_systems(out: &Path) -> [Vec<String>; 3] {
+    let s: Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let summary: Vec<String> = s["systems"].as_array().unwrap().iter().map(|x| x["system"].as_str().unwrap().to_string()).collect();
+    let junit = std::fs::read_to_string(out.join("junit.xml")).unwrap();
+    let suites: Vec<String> =
+        junit.split("<testsuite name=\"").skip(1).map(|x| x.split('"').next().unwrap().to_string()).collect();
+    let csv = names(&out.join("csv"));
+    [summary, suites, csv]
+}
+
+// 3: two runs on one --out: one whole set at the end, from one of them.
+#[test]
+fn two_runs_on_one_out_leave_one_whole_set() {
+    for round in 0..3 {
+        let c = Case::new();
+        let spawn = |id: &str| {
+            let mut cmd = validate_cmd(&c, &[id, "--quiet"]);
+            cmd.arg("--mjcf-dir").arg(&c.mjcf).arg("--data-dir").arg(&c.data).current_dir(&c.cwd);
+            cmd.env("XVAL_TEST_WRITE_DELAY_MS", "10").stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+        };
+        let (a, b) = (spawn("hw_p1"), spawn("hw_p4"));
+        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+        assert_eq!((a.status.code(), b.status.code()), (Some(0), Some(0)));
+        one_set(&c.out).expect("a report set");
+        let [summary, suites, csv] = set_systems(&c.out);
+        assert_eq!(summary.len(), 1, "{summary:?}");
+        assert_eq!(suites, summary, "junit.xml and summary.json from one run");
+        assert_eq!(csv, summary, "csv/ and summary.json from one run");
+        let waited = [&a, &b].iter().any(|o| String::from_utf8_lossy(&o.stderr).contains("waiting for another run"));
+        println!("round {round}: both exit 0; the set is {summary:?}'s; one waited for the other's write: {waited}");
+    }
+}
+
+// 2: a signal or a kill at any point of the write phase leaves one whole set, old or new.
+#[test]
+fn write_phase_interrupted_anywhere_leaves_one_whole_set() {
+    use std::io::BufRead;
+    let c = Case::new();
+    assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));
+    let mut old_set = one_set(&c.out).unwrap();
+    let mut old_summary = std::fs::read(c.out.join("summary.json")).unwrap();
+    // The second run writes hw_p1 and hw_p4: 4 reports and 40 CSVs, then the swap.
+    for (signal, after) in [("INT", 1), ("INT", 20), ("KILL", 1), ("KILL", 30), ("INT", usize::MAX), ("KILL", usize::MAX)] {
+        let mut cmd = validate_cmd(&c, &["hw_p1", "hw_p4", "--quiet"]);
+        cmd.arg("--mjcf-dir").arg(&c.mjcf).arg("--data-dir").arg(&c.data).current_dir(&c.cwd);
+        let mut child = cmd.env("XVAL_TEST_WRITE_DELAY_MS", "100").stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+        let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+        let mut seen = 0;
+        for l in lines.by_ref() {
+            let l = l.unwrap();
+            if l.starts_with("write-hook:") {
+                seen += 1;
+                if seen == after || (after == usize::MAX && l.contains("(swapped)")) {
+                    break;
+                }
+            }
+        }
+        assert!(Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status().unwrap().success());
+        let rest: Vec<String> = lines.map_while(Result::ok).collect();
+        let status = child.wait().unwrap();
+        let set = set_in(&c.out, signal == "KILL").expect("a report set");
+        let swapped = after == usize::MAX;
+        if swapped {
+            assert_ne!(set, old_set, "{signal} after the swap: the new set");
+            let [summary, suites, csv] = set_systems(&c.out);
+            assert_eq!(summary, vec![HW.to_string(), HW4.to_string()]);
+            assert_eq!((&suites, &csv), (&summary, &summary), "every file of the new set");
+        } else {
+            assert_eq!(set, old_set, "{signal} after {after} files: the old set");
+            assert_eq!(std::fs::read(c.out.join("summary.json")).unwrap(), old_summary);
+        }
+        if signal == "INT" {
+            assert_eq!(status.code(), Some(130), "{rest:?}");
+            let said = rest.iter().find(|l| l.contains("interrupted")).cloned().unwrap_or_default();
+            assert!(said.contains(if swapped { "after the new reports were written" } else { "are unchanged" }), "{said}");
+        }
+        println!("{signal} after {}: exit {:?}; the {} set stands whole", if swapped { "the swap".into() } else { format!("{after} files") }, status.code(), if swapped { "new" } else { "old" });
+        // After a swap, a plain hw_p4 run writes the "old" set of the next point.
+        if swapped {
+            assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));
+            old_set = one_set(&c.out).unwrap();
+            old_summary = std::fs::read(c.out.join("summary.json")).unwrap();
+        }
+    }
+    // A clean run removes what the kills left (staging folders).
+    assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));
+    let hidden: Vec<String> = names(&c.out).into_iter().filter(|n| n.starts_with(".reports.")).collect();
+    assert_eq!(hidden.len(), 1, "one set folder after a clean run: {hidden:?}");
 }

@@ -53,9 +53,14 @@ fn prefix_selects_a_system_and_writes_the_summary() {
         }
         assert!(["agrees", "disagrees", "not_comparable"].contains(&r["verdict"].as_str().unwrap()));
     }
-    // Nothing but the report is left in the folder.
-    let names: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert!(names.iter().all(|n| !n.to_string_lossy().starts_with('.')), "{names:?}");
+    // Nothing but the report set is left in the folder: its links, `.reports` and the one set
+    // folder it points to (no temporary or probe file).
+    let set = std::fs::read_link(d.path().join(".reports")).unwrap().to_string_lossy().into_owned();
+    let mut names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    let mut want: Vec<String> = ["csv", "index.html", "junit.xml", "summary.json", "summary.md", ".reports", &set].iter().map(|s| s.to_string()).collect();
+    want.sort();
+    assert_eq!(names, want);
 }
 
 #[test]

@@ -135,21 +135,26 @@ fn scaffold(cli: &Cli) -> Result<Vec<PathBuf>, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Written with errors ignored: a closed stdout or stderr (`scaffold x | head`) must not turn
+    // the files already written into a panic and exit 101.
+    use std::io::Write as _;
     match scaffold(&cli) {
         Ok(written) => {
+            let mut o = std::io::stdout().lock();
             for w in &written {
-                println!("wrote {}", w.display());
+                let _ = writeln!(o, "wrote {}", w.display());
             }
             let id = &cli.id;
-            println!("\nNow register it in crates/systems/src/lib.rs, beside the other modules:\n");
-            println!("pub mod {id};");
-            println!("\nand in `all()`, at its place in report order:\n");
-            println!("        &{id}::SYSTEM,");
-            println!("\nthen run `cargo run --release --bin validate -- {id}` (CONTRIBUTING.md).");
+            let _ = writeln!(
+                o,
+                "\nNow register it in crates/systems/src/lib.rs, beside the other modules:\n\npub mod {id};\n\n\
+                 and in `all()`, at its place in report order:\n\n        &{id}::SYSTEM,\n\n\
+                 then run `cargo run --release --bin validate -- {id}` (CONTRIBUTING.md)."
+            );
             ExitCode::SUCCESS
         }
         Err(m) => {
-            eprintln!("scaffold: error: {m}");
+            let _ = writeln!(std::io::stderr().lock(), "scaffold: error: {m}");
             ExitCode::from(EXIT_REFUSED)
         }
     }

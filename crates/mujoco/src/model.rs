@@ -290,6 +290,22 @@ impl Model {
         self.raw().opt.disableflags & sys::mjDSBL_CONTACT as c_int != 0
     }
 
+    /// The `<flag>` attributes set away from MuJoCo's default: `(name, "disable")` for each
+    /// set bit of `disableflags`, `(name, "enable")` for each set bit of `enableflags`, in
+    /// MuJoCo's order (mjmodel.h).
+    pub fn nondefault_flags(&self) -> Vec<(&'static str, &'static str)> {
+        const DISABLE: [&str; 13] = [
+            "constraint", "equality", "frictionloss", "limit", "contact", "passive", "gravity", "clampctrl", "warmstart",
+            "filterparent", "actuation", "refsafe", "sensor",
+        ];
+        const ENABLE: [&str; 5] = ["override", "energy", "fwdinv", "sensornoise", "multiccd"];
+        let (d, e) = (self.raw().opt.disableflags as u32, self.raw().opt.enableflags as u32);
+        let set = |bits: u32, names: &'static [&'static str], how: &'static str| {
+            names.iter().enumerate().filter(move |(k, _)| bits & (1 << k) != 0).map(move |(_, n)| (*n, how))
+        };
+        set(d, &DISABLE, "disable").chain(set(e, &ENABLE, "enable")).collect()
+    }
+
     // ---- names ---------------------------------------------------------------------------
     /// `mj_name2id`; `None` if absent (or the name contains a NUL).
     pub fn id(&self, kind: Obj, name: &str) -> Option<usize> {
@@ -378,6 +394,12 @@ impl Model {
     }
     pub fn sensor_dim(&self, i: usize) -> usize {
         self.int_at(self.raw().sensor_dim, self.nsensor(), i)
+    }
+
+    /// Whether actuator `i` clamps its control to `ctrlrange` (`ctrllimited`).
+    pub fn actuator_ctrllimited(&self, i: usize) -> bool {
+        let r: &[u8] = unsafe { rows(self.raw().actuator_ctrllimited, self.nu()) };
+        r[i] != 0
     }
 
     fn int_at(&self, p: *mut c_int, n: usize, i: usize) -> usize {

@@ -11,9 +11,17 @@ use std::path::Path;
 
 pub type ParamTable = toml::Table;
 
-/// Most MuJoCo steps one rung of a run may take (horizon / timestep); the largest run of the
-/// course systems takes 1e6.
-pub const MAX_STEPS: f64 = 1e8;
+/// Most MuJoCo steps one rung of a run may take (horizon / timestep): ten times the largest
+/// rung of the course systems (lab 1's run_a, 1e6). A rung costs the engine run, the hand-side
+/// integration and the DOP853 truth; at 1e8 steps hw_p1 alone took about 2 hours, so at this
+/// limit a run stays within minutes.
+pub const MAX_STEPS: f64 = 1e7;
+
+/// Most output points a run may ask for (horizon / output_dt): 2.5 times the densest course run
+/// (4,000). Every comparison writes one CSV row per point (up to about 800 bytes with 8
+/// components), so a run's CSVs stay within tens of MB; a dense `output_dt` would otherwise mean
+/// tens of GB.
+pub const MAX_OUTPUT_POINTS: f64 = 1e4;
 
 /// Most L1 samples a sampling box may ask for (the course systems take 64).
 pub const MAX_SAMPLES: usize = 100_000;
@@ -329,15 +337,23 @@ pub struct Tolerances {
 }
 
 impl SystemConfig {
-    /// Reads and checks a data file; the message names the file and the problem.
+    /// Reads and checks a data file (a regular file of at most
+    /// [`MAX_DATA_BYTES`](crate::data::input::MAX_DATA_BYTES)); the message is the problem
+    /// alone, since every caller names the file beside it.
     pub fn load(path: &Path) -> Result<SystemConfig, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-        Self::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+        let text = crate::data::input::read_text(path, crate::data::input::MAX_DATA_BYTES).map_err(|e| format!("data file {e}"))?;
+        Self::parse(&text)
     }
 
-    /// Parses and checks a data file's text.
+    /// Parses and checks a data file's text. Every number in it is checked to be finite first,
+    /// wherever it sits (a parameter, an initial state, an input waveform, a tolerance): TOML
+    /// accepts `nan` and `inf`, and no number of a data file has a meaning there.
     pub fn parse(text: &str) -> Result<SystemConfig, String> {
         let cfg: SystemConfig = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string().trim_end().to_string())?;
+        if let Some((key, v)) = non_finite(&toml::Value::Table(table), String::new()) {
+            return Err(format!("`{key}` is {v}: every number of a data file must be finite"));
+        }
         cfg.check()?;
         Ok(cfg)
     }
@@ -382,6 +398,14 @@ impl SystemConfig {
                 if !(pos(dt) && dt <= r.horizon) {
                     return Err(format!("run `{name}`: output_dt must be positive and at most the horizon, got {}", num(dt)));
                 }
+                let points = r.horizon / dt;
+                if !(points <= MAX_OUTPUT_POINTS) {
+                    return Err(format!(
+                        "run `{name}`: horizon {} s at output_dt {} s is {points:.3e} output points, more than the {MAX_OUTPUT_POINTS:e} a run may write",
+                        num(r.horizon),
+                        num(dt)
+                    ));
+                }
             }
         }
         check_samples(&self.sampling)?;
@@ -408,6 +432,16 @@ impl SystemConfig {
             }
         }
         check_tolerances(&self.tolerances)
+    }
+}
+
+/// The first non-finite float of a TOML value, with its dotted key (`runs.a.q0[1]`).
+fn non_finite(v: &toml::Value, key: String) -> Option<(String, f64)> {
+    match v {
+        toml::Value::Float(f) if !f.is_finite() => Some((key, *f)),
+        toml::Value::Table(t) => t.iter().find_map(|(k, v)| non_finite(v, if key.is_empty() { k.clone() } else { format!("{key}.{k}") })),
+        toml::Value::Array(a) => a.iter().enumerate().find_map(|(i, v)| non_finite(v, format!("{key}[{i}]"))),
+        _ => None,
     }
 }
 

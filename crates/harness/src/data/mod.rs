@@ -2,6 +2,7 @@
 
 pub mod config;
 pub mod facts;
+pub mod input;
 pub mod metrics;
 pub mod results;
 pub mod traj;

@@ -45,10 +45,60 @@ fn find_joint(model: &Model, joint: &str, kind: JointKind, what: &str) -> Result
     Ok((model.jnt_qposadr(j), model.jnt_dofadr(j)))
 }
 
+/// `<flag>` settings the comparison may meet away from MuJoCo's default, and why each is
+/// harmless: contacts off is the validation models' policy (DESIGN.md: "contacts disabled unless
+/// the system needs them"); energy on is required, below; collision filtering and the solver's
+/// warm start do not change a contact-free model's dynamics, and solver statistics are only
+/// recorded.
+const HARMLESS_FLAGS: &[(&str, &str)] = &[("contact", "disable"), ("energy", "enable"), ("filterparent", "disable"), ("warmstart", "disable"), ("fwdinv", "enable")];
+
+/// The model's own settings that the comparison depends on, checked before any step, so that a
+/// model set up otherwise is an input error naming the attribute, not a verdict on the notes:
+/// - `integrator="RK4"`: L3 fits the engine's order against 4, and the hand side is stepped by
+///   the same RK4 stages (the inputs are written at every RK4 stage). The `timestep` attribute is
+///   not checked: the harness sets it from each run's ladder.
+/// - every `<flag>` at MuJoCo's default but those in [`HARMLESS_FLAGS`]: disabling gravity,
+///   passive forces (the springs, dampers and the system's force callback), actuation (the
+///   inputs), equality constraints, limits or sensors changes the physics the notes describe;
+///   contact override and sensor noise do too.
+/// - `energy="enable"`: L1 and L4 compare the notes' energies with MuJoCo's `d->energy`, which
+///   is all zeros without it.
+/// - no input's actuator clamps its control (`ctrllimited`): the notes' inputs are applied as
+///   printed, and a clamp would cut them off unseen.
+pub fn check_settings(sys: &dyn DynSystem, model: &Model) -> Result<(), String> {
+    if model.integrator() != mujoco::Integrator::RK4 {
+        return Err(format!(
+            "<option integrator=\"{:?}\">: the harness compares against MuJoCo's RK4 (L3 expects order 4 and the inputs are set at every RK4 stage); set integrator=\"RK4\"",
+            model.integrator()
+        ));
+    }
+    let flags = model.nondefault_flags();
+    if let Some((name, how)) = flags.iter().find(|f| !HARMLESS_FLAGS.contains(f)) {
+        return Err(format!(
+            "<flag {name}=\"{how}\"/>: the comparison assumes MuJoCo's default for `{name}` (this setting changes the dynamics or the readings the notes are compared with)"
+        ));
+    }
+    if !flags.contains(&("energy", "enable")) {
+        return Err("<flag energy=\"enable\"/> is missing: L1 and L4 compare the notes' energies with MuJoCo's, which it computes only when enabled".into());
+    }
+    for i in sys.inputs() {
+        if let Some(a) = model.actuator_id(i.actuator) {
+            if model.actuator_ctrllimited(a) {
+                return Err(format!(
+                    "<actuator name=\"{}\" ctrllimited=\"true\">: the notes' input `{}` would be clamped to ctrlrange; the comparison applies inputs unclamped",
+                    i.actuator, i.name
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl EngineMap {
     /// Checks the model against the system's coordinates and extra joints: every joint
     /// present, of the declared type, and no degree of freedom the system does not account for.
     pub fn new(sys: &dyn DynSystem, model: &Model) -> Result<EngineMap, String> {
+        check_settings(sys, model)?;
         let mut map = EngineMap { qpos: vec![], dof: vec![], extra_qpos: vec![], extra_dof: vec![], ctrl: vec![] };
         let mut dofs = 0;
         for c in sys.coords() {

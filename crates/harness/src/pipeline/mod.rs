@@ -203,8 +203,11 @@ fn validate_system(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
             return out;
         }
     };
-    if !mjcf.is_file() {
-        out.errors.push(err(&mjcf, "MJCF file not found".into()));
+    // MuJoCo reads the file itself and says only FILE_NOT_FOUND: check first that it is a
+    // readable regular file of a sane size, so a FIFO cannot block the run and the message says
+    // what is wrong.
+    if let Err(e) = crate::data::input::read(&mjcf, crate::data::input::MAX_MJCF_BYTES) {
+        out.errors.push(err(&mjcf, format!("MJCF file {e}")));
         return out;
     }
     let names: Vec<&String> = cfg.runs.keys().collect();

@@ -145,11 +145,42 @@ impl Baseline {
         b
     }
 
+    /// Reads a baseline. Two entries for one comparison (system, stage, run) are refused unless
+    /// identical: the gate would otherwise follow whichever comes first.
     pub fn from_json(text: &str) -> Result<Baseline, String> {
-        let b: Baseline = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+        if !v.is_object() {
+            let what = match v {
+                serde_json::Value::Array(_) => "an array",
+                serde_json::Value::String(_) => "a string",
+                serde_json::Value::Number(_) => "a number",
+                serde_json::Value::Bool(_) => "a boolean",
+                _ => "null",
+            };
+            return Err(format!("not a baseline: the top level is {what}, not an object with `schema_version` and `entries` (--update-baseline writes one)"));
+        }
+        let b: Baseline = serde_json::from_value(v).map_err(|e| format!("not a baseline: {e}"))?;
         if b.schema_version != BASELINE_SCHEMA {
             return Err(format!("baseline schema {} (this build reads {BASELINE_SCHEMA})", b.schema_version));
         }
+        fn conflict<'a, T: PartialEq, K: Ord + std::fmt::Debug>(items: &'a [T], key: impl Fn(&'a T) -> K, what: &str) -> Result<(), String> {
+            let mut seen: BTreeMap<K, &T> = BTreeMap::new();
+            for e in items {
+                let k = key(e);
+                match seen.get(&k) {
+                    Some(first) if *first != e => {
+                        return Err(format!("two different {what} entries for {k:?}: a baseline holds one per comparison (--update-baseline rewrites it)"));
+                    }
+                    _ => {
+                        seen.insert(k, e);
+                    }
+                }
+            }
+            Ok(())
+        }
+        conflict(&b.entries, Entry::key, "comparison")?;
+        conflict(&b.printed, PrintedEntry::key, "printed-result")?;
+        conflict(&b.sweeps, |e: &SweepEntry| (e.system.as_str(), e.name.as_str()), "sweep")?;
         Ok(b)
     }
 

@@ -1,5 +1,5 @@
-//! `junit.xml`: one test case per (system, stage, run), and one per input that could not be
-//! validated.
+//! `junit.xml`: one test case per (system, stage, run), and one per input error (of a system,
+//! or of the command line, such as an unknown id).
 
 use crate::data::results::{Summary, Verdict};
 use crate::report::Renderer;
@@ -51,6 +51,20 @@ pub fn to_junit(s: &Summary) -> String {
             st.set_message(format!("{}: {}", e.file, e.message));
             let mut case = TestCase::new("input", st);
             case.set_classname(e.system.clone());
+            suite.add_test_case(case);
+        }
+        report.add_test_suite(suite);
+    }
+    // Errors of no validated system (an unknown id on the command line) are errors too: the
+    // exit code is 2, and a CI page must show why.
+    let others: Vec<_> = s.errors.iter().filter(|e| !s.systems.iter().any(|x| x.system == e.system)).collect();
+    if !others.is_empty() {
+        let mut suite = TestSuite::new("input");
+        for e in others {
+            let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
+            st.set_message(format!("{}: {}", e.file, e.message));
+            let mut case = TestCase::new(format!("input {}", e.system), st);
+            case.set_classname("input".to_string());
             suite.add_test_case(case);
         }
         report.add_test_suite(suite);

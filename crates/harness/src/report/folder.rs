@@ -1,0 +1,275 @@
+//! The report folder (`--out`): one report set that changes as one unit, all old or all new.
+//!
+//! A run writes its whole set into a fresh hidden folder, `.reports.<stamp>`, and then swaps it
+//! in with one `rename` of the link `.reports` (atomic on POSIX). The names a person opens
+//! (`summary.json`, `index.html`, `csv/`, ...) are fixed links into `.reports/`, so at every
+//! instant, even across a `kill -9`, they all show one run's set. The previous set is removed
+//! after the swap, so the folder holds exactly what its `summary.json` describes: CSVs of
+//! earlier runs (other systems, renamed runs) go with their set.
+//!
+//! Two runs on one folder: the write phase holds an exclusive `flock` on the folder itself (no
+//! lock file), so a second run waits there, saying so, for the few seconds the first takes to
+//! write; the computation before it runs in parallel. Under the lock, whatever an earlier run
+//! left (a staging folder of a killed run, a temporary file of a dead process) is removed.
+//!
+//! Other files in the folder (the committed `reports/baseline.json` and `README.md`) are not
+//! part of the set and are never touched.
+
+use std::fs::File;
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The names of a report set, each a link into [`CURRENT`].
+pub const SET: [&str; 5] = ["summary.json", "summary.md", "index.html", "junit.xml", "csv"];
+/// The link to the current set's folder.
+pub const CURRENT: &str = ".reports";
+/// Every set folder is named `.reports.<stamp>`.
+const SET_PREFIX: &str = ".reports.";
+
+/// Where the write phase stands, for an interrupt: the handler takes this lock, so a swap is
+/// either done or not started when it reports which set the folder holds.
+#[derive(Debug)]
+enum Phase {
+    Computing,
+    Staging(PathBuf),
+    Swapped,
+}
+
+static PHASE: Mutex<Phase> = Mutex::new(Phase::Computing);
+
+/// What an interrupt leaves: called by the signal handler, which exits right after. It removes
+/// this run's staging folder (best effort: the next run removes what is left) and says whether
+/// the new set was already swapped in. The phase stays locked, so no swap can start after it.
+pub fn on_interrupt() -> bool {
+    let guard = PHASE.lock().unwrap_or_else(|p| p.into_inner());
+    let swapped = matches!(*guard, Phase::Swapped);
+    if let Phase::Staging(dir) = &*guard {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    std::mem::forget(guard);
+    swapped
+}
+
+/// A locked report folder.
+pub struct Folder {
+    dir: PathBuf,
+    _lock: File,
+}
+
+/// A set being written: files go under [`Staged::path`]; nothing is visible until
+/// [`Staged::commit`].
+pub struct Staged<'f> {
+    folder: &'f Folder,
+    name: String,
+    swapped: bool,
+}
+
+impl Folder {
+    /// Takes the folder's exclusive lock, calling `waiting` first if another run holds it.
+    pub fn lock(dir: &Path, waiting: impl FnOnce()) -> io::Result<Folder> {
+        let f = File::open(dir)?;
+        match f.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                waiting();
+                f.lock()?;
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(e),
+        }
+        let folder = Folder { dir: dir.to_path_buf(), _lock: f };
+        folder.remove_stale();
+        Ok(folder)
+    }
+
+    /// Removes what earlier runs left: every set folder but the current one, and the temporary
+    /// files (`.<name>.tmp<pid>`, `.validate-probe<pid>`) of processes that no longer run.
+    fn remove_stale(&self) {
+        let current = std::fs::read_link(self.dir.join(CURRENT)).ok();
+        for e in std::fs::read_dir(&self.dir).into_iter().flatten().flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let p = e.path();
+            if name.starts_with(SET_PREFIX) && current.as_deref() != Some(Path::new(&name)) {
+                let _ = if p.is_dir() && !p.is_symlink() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
+            } else if let Some(pid) = temp_owner(&name) {
+                if !Path::new(&format!("/proc/{pid}")).exists() {
+                    let _ = std::fs::remove_file(&p);
+                }
+            }
+        }
+    }
+
+    /// A new, empty set folder.
+    pub fn stage(&self) -> io::Result<Staged<'_>> {
+        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
+        let name = format!("{SET_PREFIX}{nanos}-{}", std::process::id());
+        let path = self.dir.join(&name);
+        std::fs::create_dir(&path)?;
+        *PHASE.lock().unwrap_or_else(|p| p.into_inner()) = Phase::Staging(path);
+        Ok(Staged { folder: self, name, swapped: false })
+    }
+
+    /// The longest path a set's file will have under this folder, for a file name `longest`
+    /// bytes long in `csv/<system>/`, checked before any work against the system's limits.
+    pub fn longest_path(dir: &Path, system: &str, longest: &str) -> PathBuf {
+        dir.join(format!("{SET_PREFIX}{}-{}", u128::MAX, u32::MAX)).join("csv").join(system).join(format!(".{longest}.tmp{}", u32::MAX))
+    }
+}
+
+impl Staged<'_> {
+    pub fn path(&self) -> PathBuf {
+        self.folder.dir.join(&self.name)
+    }
+
+    /// Swaps the staged set in (one rename), points every name of [`SET`] into it, and removes
+    /// the previous set.
+    pub fn commit(mut self) -> io::Result<()> {
+        let dir = &self.folder.dir;
+        let pid = std::process::id();
+        let previous = std::fs::read_link(dir.join(CURRENT)).ok();
+        // Names that are not yet links into `.reports/`: absent ones are linked before the swap
+        // (so a first set appears at once); anything else (the plain files and `csv/` folder of a
+        // report folder written by an older version) is replaced after it.
+        let mut legacy = vec![];
+        for n in SET {
+            let target = Path::new(CURRENT).join(n);
+            match std::fs::symlink_metadata(dir.join(n)) {
+                Ok(m) if m.file_type().is_symlink() && std::fs::read_link(dir.join(n))? == target => {}
+                Err(e) if e.kind() == io::ErrorKind::NotFound => replace_with_link(dir, n, &target, pid)?,
+                Ok(m) => legacy.push((n, m.is_dir())),
+                Err(e) => return Err(e),
+            }
+        }
+        let tmp = dir.join(format!("{CURRENT}.tmp{pid}"));
+        let _ = std::fs::remove_file(&tmp);
+        std::os::unix::fs::symlink(&self.name, &tmp)?;
+        {
+            let mut phase = PHASE.lock().unwrap_or_else(|p| p.into_inner());
+            if let Err(e) = std::fs::rename(&tmp, dir.join(CURRENT)) {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(e);
+            }
+            *phase = Phase::Swapped;
+            self.swapped = true;
+        }
+        for (n, is_dir) in legacy {
+            if is_dir {
+                let aside = dir.join(format!("{SET_PREFIX}legacy-{n}-{pid}"));
+                std::fs::rename(dir.join(n), &aside)?;
+                replace_with_link(dir, n, &Path::new(CURRENT).join(n), pid)?;
+                std::fs::remove_dir_all(aside)?;
+            } else {
+                replace_with_link(dir, n, &Path::new(CURRENT).join(n), pid)?;
+            }
+        }
+        if let Some(p) = previous.filter(|p| p != Path::new(&self.name)) {
+            // Only a set folder of ours: `.reports` pointing elsewhere is not removed.
+            if p.components().count() == 1 && p.to_string_lossy().starts_with(SET_PREFIX) {
+                std::fs::remove_dir_all(dir.join(p))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Staged<'_> {
+    /// A set that was not committed (a write failed) is removed, leaving the previous one.
+    fn drop(&mut self) {
+        if self.swapped {
+            return;
+        }
+        let mut phase = PHASE.lock().unwrap_or_else(|p| p.into_inner());
+        let _ = std::fs::remove_dir_all(self.path());
+        if matches!(&*phase, Phase::Staging(p) if *p == self.path()) {
+            *phase = Phase::Computing;
+        }
+    }
+}
+
+/// Makes `dir/name` a link to `target`, atomically (a link beside it, renamed over it).
+fn replace_with_link(dir: &Path, name: &str, target: &Path, pid: u32) -> io::Result<()> {
+    let tmp = dir.join(format!(".{name}.tmp{pid}"));
+    let _ = std::fs::remove_file(&tmp);
+    std::os::unix::fs::symlink(target, &tmp)?;
+    std::fs::rename(&tmp, dir.join(name)).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// The process id in a temporary file's name (`.summary.json.tmp123`, `.validate-probe123`).
+fn temp_owner(name: &str) -> Option<u32> {
+    let digits = |s: &str| s.parse::<u32>().ok();
+    if !name.starts_with('.') {
+        return None;
+    }
+    name.rsplit_once(".tmp").and_then(|(_, p)| digits(p)).or_else(|| name.strip_prefix(".validate-probe").and_then(digits))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set_of(dir: &Path, tag: &str) {
+        let f = Folder::lock(dir, || panic!("nobody else holds it")).unwrap();
+        let s = f.stage().unwrap();
+        for n in &SET[..4] {
+            std::fs::write(s.path().join(n), tag).unwrap();
+        }
+        std::fs::create_dir(s.path().join("csv")).unwrap();
+        std::fs::write(s.path().join("csv").join(format!("{tag}.csv")), tag).unwrap();
+        s.commit().unwrap();
+    }
+
+    #[test]
+    fn a_set_replaces_the_previous_one_whole() {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join("baseline.json"), "kept").unwrap();
+        // A folder an older version wrote: plain files and a csv folder with a stale CSV.
+        std::fs::write(d.path().join("summary.json"), "legacy").unwrap();
+        std::fs::create_dir(d.path().join("csv")).unwrap();
+        std::fs::write(d.path().join("csv/stale.csv"), "legacy").unwrap();
+        set_of(d.path(), "one");
+        set_of(d.path(), "two");
+        for n in &SET[..4] {
+            assert_eq!(std::fs::read_to_string(d.path().join(n)).unwrap(), "two");
+        }
+        let csvs: Vec<_> = std::fs::read_dir(d.path().join("csv")).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(csvs, vec!["two.csv"], "the earlier sets' CSVs are gone");
+        let mut names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        let set = std::fs::read_link(d.path().join(CURRENT)).unwrap().to_string_lossy().into_owned();
+        let mut want: Vec<String> = ["baseline.json", CURRENT, &set].iter().map(|s| s.to_string()).chain(SET.iter().map(|s| s.to_string())).collect();
+        want.sort();
+        assert_eq!(names, want, "one set, the links, and the files that are not reports");
+    }
+
+    #[test]
+    fn an_uncommitted_set_and_dead_processes_temporaries_are_removed() {
+        let d = tempfile::tempdir().unwrap();
+        set_of(d.path(), "one");
+        {
+            let f = Folder::lock(d.path(), || {}).unwrap();
+            let s = f.stage().unwrap();
+            std::fs::write(s.path().join("summary.json"), "half").unwrap();
+            // Dropped without commit (a failed write): removed, the previous set stands.
+        }
+        assert_eq!(std::fs::read_to_string(d.path().join("summary.json")).unwrap(), "one");
+        // What a kill -9 leaves: a staging folder and a temporary file of a process that is gone.
+        std::fs::create_dir(d.path().join(".reports.1-1")).unwrap();
+        std::fs::write(d.path().join(".baseline.json.tmp4294967295"), "").unwrap();
+        std::fs::write(d.path().join(format!(".baseline.json.tmp{}", std::process::id())), "").unwrap();
+        drop(Folder::lock(d.path(), || {}).unwrap());
+        assert!(!d.path().join(".reports.1-1").exists());
+        assert!(!d.path().join(".baseline.json.tmp4294967295").exists());
+        assert!(d.path().join(format!(".baseline.json.tmp{}", std::process::id())).exists(), "a live process's file stays");
+        assert_eq!(std::fs::read_to_string(d.path().join("summary.json")).unwrap(), "one");
+    }
+
+    #[test]
+    fn temporaries_are_recognised_by_their_owner() {
+        assert_eq!(temp_owner(".summary.json.tmp123"), Some(123));
+        assert_eq!(temp_owner(".validate-probe77"), Some(77));
+        assert_eq!(temp_owner("summary.json"), None);
+        assert_eq!(temp_owner(".reports"), None);
+    }
+}
