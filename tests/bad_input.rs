@@ -1002,6 +1002,9 @@ fn model_settings_the_comparison_depends_on() {
         (r#"<flag energy="enable" contact="disable"/>"#, r#"<flag energy="enable" contact="disable" passive="disable"/>"#, r#"<flag passive="disable"/>"#),
         (r#"<flag energy="enable" contact="disable"/>"#, r#"<flag contact="disable"/>"#, r#"<flag energy="enable"/> is missing"#),
         (r#"ctrllimited="false""#, r#"ctrllimited="true" ctrlrange="-1 1""#, r#"<actuator name="F" ctrllimited="true">"#),
+        // A flipped hinge flips th's sign: the map's sign convention, not the notes, is wrong.
+        (r#"name="th" type="hinge" axis="0 1 0""#, r#"name="th" type="hinge" axis="0 -1 0""#, r#"<joint name="th" axis="0 -1 0">: the system's coordinate `th` is along axis="0 1 0""#),
+        (r#"name="x" type="slide" axis="1 0 0""#, r#"name="x" type="slide" axis="0 0 1""#, r#"<joint name="x" axis="0 0 1">"#),
     ] {
         let msg = broken_mjcf(|c, f| c.edit(f, from, to), &[needle]);
         assert!(!msg.contains("disagree"), "{msg}");

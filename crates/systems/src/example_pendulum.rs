@@ -32,7 +32,7 @@ pub struct Params {
 }
 
 /// The notes' coordinate and the MJCF joint that realises it.
-static COORDS: [Coord; 1] = [Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" }];
+static COORDS: [Coord; 1] = [Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad", axis: [0.0, -1.0, 0.0] }];
 /// x1 = th, x2 = th'.
 static STATE: [Slot; 2] = [Slot::Pos(0), Slot::Vel(0)];
 

@@ -142,7 +142,7 @@ impl Params {
     }
 }
 
-static COORDS: [Coord; 1] = [Coord { name: "psi", joint: "psi", kind: JointKind::Hinge, unit: "rad" }];
+static COORDS: [Coord; 1] = [Coord { name: "psi", joint: "psi", kind: JointKind::Hinge, unit: "rad", axis: [0.0, 0.0, 1.0] }];
 /// The pitch hinge (locked at 0) and the spin, tied to psi by the rolling equality.
 static EXTRA: [EngineJoint; 2] = [
     EngineJoint { joint: "pitch", kind: JointKind::Hinge },

@@ -30,8 +30,8 @@ pub struct Params {
 }
 
 static COORDS: [Coord; 2] = [
-    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m" },
-    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" },
+    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m", axis: [1.0, 0.0, 0.0] },
+    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad", axis: [0.0, 1.0, 0.0] },
 ];
 static STATE: [Slot; 4] = [Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)];
 static INPUTS: [Input; 1] = [Input { name: "F", actuator: "F" }];

@@ -41,9 +41,9 @@ pub struct Params {
 }
 
 static COORDS: [Coord; 3] = [
-    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m" },
-    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" },
-    Coord { name: "r", joint: "r", kind: JointKind::Slide, unit: "m" },
+    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m", axis: [1.0, 0.0, 0.0] },
+    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad", axis: [0.0, -1.0, 0.0] },
+    Coord { name: "r", joint: "r", kind: JointKind::Slide, unit: "m", axis: [0.0, 0.0, -1.0] },
 ];
 /// x1 = x, x2 = th, x3 = r, x4 = x', x5 = th', x6 = r' (5064–5095, 7660–7691).
 static STATE: [Slot; 6] = [Slot::Pos(0), Slot::Pos(1), Slot::Pos(2), Slot::Vel(0), Slot::Vel(1), Slot::Vel(2)];

@@ -36,8 +36,8 @@ pub struct Params {
 }
 
 static COORDS: [Coord; 2] = [
-    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m" },
-    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" },
+    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m", axis: [0.0, 0.0, 1.0] },
+    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad", axis: [0.0, 1.0, 0.0] },
 ];
 /// x1 = x, x2 = th, x3 = x', x4 = th' (5546–5567, 8048–8069).
 static STATE: [Slot; 4] = [Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)];

@@ -104,8 +104,8 @@ impl Params {
 }
 
 static COORDS: [Coord; 2] = [
-    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m" },
-    Coord { name: "th", joint: "phi", kind: JointKind::Hinge, unit: "rad" },
+    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m", axis: [1.0, 0.0, 0.0] },
+    Coord { name: "th", joint: "phi", kind: JointKind::Hinge, unit: "rad", axis: [0.0, 1.0, 0.0] },
 ];
 /// The axle's slide relative to the cart, tied to `phi` by the rolling constraint s = R phi.
 static EXTRA: [EngineJoint; 1] = [EngineJoint { joint: "s", kind: JointKind::Slide }];

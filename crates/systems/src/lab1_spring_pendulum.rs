@@ -35,8 +35,8 @@ impl Params {
 }
 
 static COORDS: [Coord; 2] = [
-    Coord { name: "r", joint: "r", kind: JointKind::Slide, unit: "m" },
-    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" },
+    Coord { name: "r", joint: "r", kind: JointKind::Slide, unit: "m", axis: [0.0, 0.0, -1.0] },
+    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad", axis: [0.0, -1.0, 0.0] },
 ];
 
 /// x1 = r, x2 = r', x3 = th, x4 = th' (8969–8977).

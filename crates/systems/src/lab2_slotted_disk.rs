@@ -60,8 +60,8 @@ impl Params {
 pub const PARTICLE_IZZ: f64 = 1e-9;
 
 static COORDS: [Coord; 2] = [
-    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" },
-    Coord { name: "y", joint: "y", kind: JointKind::Slide, unit: "m" },
+    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad", axis: [0.0, 0.0, 1.0] },
+    Coord { name: "y", joint: "y", kind: JointKind::Slide, unit: "m", axis: [0.0, 1.0, 0.0] },
 ];
 
 /// x1 = th, x2 = y, x3 = th', x4 = y' (10234–10255).

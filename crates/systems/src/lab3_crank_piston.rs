@@ -158,8 +158,8 @@ fn f_and_df(d: &Derived, th: f64) -> (f64, f64) {
 }
 
 static COORDS: [Coord; 2] = [
-    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" },
-    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m" },
+    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad", axis: [0.0, 0.0, -1.0] },
+    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m", axis: [1.0, 0.0, 0.0] },
 ];
 
 /// x1 = th, x2 = x, x3 = th', x4 = x' (11064–11085).

@@ -107,8 +107,8 @@ pub struct Params {
 }
 
 static COORDS: [Coord; 2] = [
-    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad" },
-    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m" },
+    Coord { name: "th", joint: "th", kind: JointKind::Hinge, unit: "rad", axis: [0.0, 1.0, 0.0] },
+    Coord { name: "x", joint: "x", kind: JointKind::Slide, unit: "m", axis: [0.0, 0.0, 1.0] },
 ];
 /// The disk centre's slide, tied to `th` by the rolling constraint xc = R th.
 static EXTRA: [EngineJoint; 1] = [EngineJoint { joint: "xc", kind: JointKind::Slide }];

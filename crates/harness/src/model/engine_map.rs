@@ -94,6 +94,30 @@ pub fn check_settings(sys: &dyn DynSystem, model: &Model) -> Result<(), String> 
     Ok(())
 }
 
+/// The coordinate's joint has the axis the system declares (both normalised; MuJoCo's compiler
+/// normalises `axis`), to 1e-9: the axes are exact small numbers in both files.
+fn check_axis(model: &Model, c: &crate::model::system::Coord) -> Result<(), String> {
+    let Some(j) = model.joint_id(c.joint) else { return Ok(()) };
+    let got = model.jnt_axis(j);
+    let norm = |a: [f64; 3]| {
+        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        a.map(|x| x / n)
+    };
+    let want = norm(c.axis);
+    let dot: f64 = got.iter().zip(&want).map(|(a, b)| a * b).sum();
+    if !(dot > 1.0 - 1e-9) {
+        let show = |a: [f64; 3]| format!("\"{} {} {}\"", a[0], a[1], a[2]);
+        return Err(format!(
+            "<joint name=\"{}\" axis={}>: the system's coordinate `{}` is along axis={} (its sign convention, in the body's frame)",
+            c.joint,
+            show(got),
+            c.name,
+            show(want)
+        ));
+    }
+    Ok(())
+}
+
 impl EngineMap {
     /// Checks the model against the system's coordinates and extra joints: every joint
     /// present, of the declared type, and no degree of freedom the system does not account for.
@@ -103,6 +127,7 @@ impl EngineMap {
         let mut dofs = 0;
         for c in sys.coords() {
             let (q, d) = find_joint(model, c.joint, c.kind, &format!("the system's coordinate `{}`", c.name))?;
+            check_axis(model, c)?;
             map.qpos.push(q);
             map.dof.push(d);
             dofs += c.kind.dofs();

@@ -71,6 +71,11 @@ pub struct Coord {
     pub kind: JointKind,
     /// Unit of the coordinate (`m`, `rad`).
     pub unit: &'static str,
+    /// The joint's axis in its body's frame, as the spec's sign convention puts it (a hinge
+    /// turns positively about it, a slide moves along it). The map refuses a model whose joint
+    /// has another axis: a flipped axis would flip the coordinate's sign and every stage would
+    /// "disagree", blaming the notes for the model.
+    pub axis: [f64; 3],
 }
 
 /// One component of a first-order state (a body rate): the notes' name and its unit.
