@@ -4,8 +4,9 @@
 # Both first install the system packages that are missing (MuJoCo 2.2.2 and libclang for bindgen).
 
 PKGS := libmujoco-dev libclang-dev
-# `make test` only: headless Chromium for the screenshot test of reports/index.html (tests/html.rs).
-TEST_PKGS := chromium
+# `make test` only: headless Chromium for the screenshot test of reports/index.html and GNU time
+# for its browser budget (tests/html.rs).
+TEST_PKGS := chromium time
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps validate test bench
@@ -21,11 +22,13 @@ deps:
 validate: deps
 	cargo run --release --bin validate -- all --out reports
 
-# The tests, then the baseline gate on the committed baseline (exit 1 on any change of verdict or figure).
+# The tests, then the baseline gate on the committed baseline (exit 1 on any change of verdict or
+# figure), then the browser and size budgets on the gate's full-run reports.
 test: PKGS += $(TEST_PKGS)
 test: deps
 	cargo test --workspace
 	cargo run --release --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json
+	XVAL_REPORTS=target/ci-reports cargo test --test html -- --ignored --nocapture a_full_runs_pages_open_within_the_browser_budget
 
 # Suite time on 1 and 2 jobs against a bare mj_step loop over the same steps; ratios on the last lines.
 bench: deps

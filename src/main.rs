@@ -76,6 +76,10 @@ struct Cli {
     /// Rewrite the baseline (the --baseline file, default reports/baseline.json) from this run.
     #[arg(long)]
     update_baseline: bool,
+    /// Which comparisons get a CSV (`csv/<system>/<stage>__<run>.csv.gz`): `failing` (default:
+    /// those that disagree, are not comparable or changed against the baseline) or `all`.
+    #[arg(long, value_name = "WHICH", default_value = "failing", value_parser = ["failing", "all"])]
+    csv: String,
     /// Folder of the MJCF models (default: the workspace's `mjcf/`).
     #[arg(long)]
     mjcf_dir: Option<PathBuf>,
@@ -219,11 +223,17 @@ fn run() -> Result<i32> {
         err!("validate: {}", unknown_id(u));
     }
     summary.wall_seconds = start.elapsed().as_secs_f64();
-    write_reports(&cli.out, &summary)?;
+    // Under --baseline the reports show each result against it (JUnit: a known disagreement
+    // passes, a change fails); the gate then prints the same changes.
+    let changes = match (&baseline, &cli.baseline, cli.update_baseline) {
+        (Some(b), Some(p), false) => Some(b.annotate(&mut summary, &p.display().to_string())),
+        _ => None,
+    };
+    write_reports(&cli.out, &mut summary, &cli)?;
     if !quiet {
         print_table(&summary);
     }
-    let gate = gate(&cli, baseline, &summary)?;
+    let gate = gate(&cli, baseline, changes, &summary)?;
     Ok(if !summary.errors.is_empty() { EXIT_INPUT } else { gate })
 }
 
@@ -293,7 +303,7 @@ fn check_path_lengths(out: &Path, systems: &[&'static dyn DynSystem], src: &Sour
 }
 
 /// The baseline gate: rewrite it deliberately, or compare and print what changed.
-fn gate(cli: &Cli, baseline: Option<Baseline>, s: &Summary) -> Result<i32> {
+fn gate(cli: &Cli, baseline: Option<Baseline>, changes: Option<Vec<String>>, s: &Summary) -> Result<i32> {
     let path = baseline_path(cli);
     if cli.update_baseline {
         let b = Baseline::merged(baseline, s);
@@ -303,8 +313,7 @@ fn gate(cli: &Cli, baseline: Option<Baseline>, s: &Summary) -> Result<i32> {
         }
         return Ok(EXIT_OK);
     }
-    let (Some(p), Some(baseline)) = (&cli.baseline, baseline) else { return Ok(EXIT_OK) };
-    let changes = baseline.changes(s);
+    let (Some(p), Some(changes)) = (&cli.baseline, changes) else { return Ok(EXIT_OK) };
     for c in &changes {
         err!("changed: {c}");
     }
@@ -373,39 +382,30 @@ fn prepare_out(out: &PathBuf) -> Result<()> {
 
 /// Writes the report set into a staging folder and swaps it in whole
 /// (`xval::report::folder`), holding the folder's lock meanwhile (a second run on the same
-/// `--out` waits here). The files are independent, so they are made and written in parallel on
-/// the run's `--jobs` threads (the per-comparison CSVs are most of the 350 MB); the first error
-/// is returned and leaves the previous set.
-fn write_reports(out: &std::path::Path, s: &Summary) -> Result<()> {
+/// `--out` waits here). The renderers run in parallel on the run's `--jobs` threads, each
+/// writing its files as it makes them; the first error is returned and leaves the previous set.
+/// `summary.json` lists every file of the set.
+fn write_reports(out: &std::path::Path, s: &mut Summary, cli: &Cli) -> Result<()> {
     use rayon::prelude::*;
     use xval::report::folder::Folder;
+    let opts = xval::report::Options { csv_all: cli.csv == "all" };
+    s.files = xval::report::files(s, &opts);
     let folder = Folder::lock(out, || err!("validate: waiting for another run to finish writing to {}", out.display()))
         .with_context(|| format!("--out {}: cannot lock", out.display()))?;
     let staged = folder.stage().with_context(|| format!("--out {}: cannot create a staging folder", out.display()))?;
     let dir = staged.path();
     let hook = test_hook();
-    let (a, b) = rayon::join(
-        || {
-            RENDERERS.par_iter().try_for_each(|r| {
-                let path = dir.join(r.file());
-                std::fs::write(&path, r.render(s).as_bytes()).with_context(|| format!("writing {}", path.display()))?;
-                hook(r.file());
-                Ok::<_, anyhow::Error>(())
-            })
-        },
-        || {
-            s.results.par_iter().try_for_each(|r| {
-                let Some(series) = &r.series else { return Ok(()) };
-                let dir = dir.join("csv").join(&r.system);
-                std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-                let bytes = series.to_csv().with_context(|| format!("CSV of {} {} {}", r.system, r.stage, r.run))?;
-                std::fs::write(dir.join(r.csv_name()), &bytes).with_context(|| format!("writing {}", dir.display()))?;
-                hook(&r.csv_name());
-                Ok(())
-            })
-        },
-    );
-    a.and(b)?;
+    let sink = |name: &str, bytes: &[u8]| -> std::io::Result<()> {
+        let path = dir.join(name);
+        if let Some(p) = path.parent() {
+            std::fs::create_dir_all(p)?;
+        }
+        std::fs::write(&path, bytes).map_err(|e| std::io::Error::new(e.kind(), format!("writing {}: {e}", path.display())))?;
+        hook(name);
+        Ok(())
+    };
+    let s = &*s;
+    RENDERERS.par_iter().try_for_each(|r| r.render(s, &opts, &sink)).with_context(|| format!("--out {}: writing the reports", out.display()))?;
     std::fs::create_dir_all(dir.join("csv")).with_context(|| format!("creating {}", dir.join("csv").display()))?;
     staged.commit().with_context(|| format!("--out {}: swapping the new reports in", out.display()))?;
     hook("(swapped)");

@@ -1129,9 +1129,11 @@ fn stale_reports_and_temporaries_are_removed() {
     assert_eq!(r.code, Some(0));
     let csv = names(&c.out.join("csv"));
     assert_eq!(csv, vec![HW4.to_string()], "only the CSVs of the systems in summary.json");
-    // Each CSV is one result's: `<stage>__<run>.csv` of a result in summary.json.
+    // Each CSV is one result's, and summary.json lists every file of the set.
+    let files: Vec<&str> = r.summary()["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();
     for f in walk(&c.out.join("csv").join(HW4)) {
-        assert!(r.rows(HW4).any(|x| format!("{}__{}.csv", x["stage"].as_str().unwrap(), x["run"].as_str().unwrap()) == f), "stale CSV {f}");
+        assert!(r.rows(HW4).any(|x| format!("{}__{}.csv.gz", x["stage"].as_str().unwrap(), x["run"].as_str().unwrap()) == f), "stale CSV {f}");
+        assert!(files.contains(&format!("csv/{HW4}/{f}").as_str()), "{f} is not listed in summary.json");
     }
     assert!(!c.out.join(".reports.1-4294967295").exists() && !c.out.join(".baseline.json.tmp4294967295").exists());
     println!("exit {:?}; after hw_p1 then hw_p4: csv/ holds {csv:?}; the stale set and temporary are gone", r.code);
@@ -1196,8 +1198,9 @@ fn write_phase_interrupted_anywhere_leaves_one_whole_set() {
     assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));
     let mut old_set = one_set(&c.out).unwrap();
     let mut old_summary = std::fs::read(c.out.join("summary.json")).unwrap();
-    // The second run writes hw_p1 and hw_p4: 4 reports and 40 CSVs, then the swap.
-    for (signal, after) in [("INT", 1), ("INT", 20), ("KILL", 1), ("KILL", 30), ("INT", usize::MAX), ("KILL", usize::MAX)] {
+    // The second run writes hw_p1 and hw_p4: 7 reports (two system pages) and the CSVs of the
+    // disagreeing comparisons (8 of hw_p4's alone), then the swap.
+    for (signal, after) in [("INT", 1), ("INT", 6), ("KILL", 1), ("KILL", 9), ("INT", usize::MAX), ("KILL", usize::MAX)] {
         let mut cmd = validate_cmd(&c, &["hw_p1", "hw_p4", "--quiet"]);
         cmd.arg("--mjcf-dir").arg(&c.mjcf).arg("--data-dir").arg(&c.data).current_dir(&c.cwd);
         let mut child = cmd.env("XVAL_TEST_WRITE_DELAY_MS", "100").stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();

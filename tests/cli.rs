@@ -58,7 +58,8 @@ fn prefix_selects_a_system_and_writes_the_summary() {
     let set = std::fs::read_link(d.path().join(".reports")).unwrap().to_string_lossy().into_owned();
     let mut names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
-    let mut want: Vec<String> = ["csv", "index.html", "junit.xml", "summary.json", "summary.md", ".reports", &set].iter().map(|s| s.to_string()).collect();
+    let mut want: Vec<String> =
+        ["csv", "details.md", "index.html", "junit.xml", "summary.json", "summary.md", "systems", ".reports", &set].iter().map(|s| s.to_string()).collect();
     want.sort();
     assert_eq!(names, want);
 }
@@ -104,10 +105,26 @@ fn reports_are_identical_across_job_counts() {
         let o = validate(&["hw_p1", "--quiet", "--out", d.path().to_str().unwrap(), "--jobs", j]);
         assert_eq!(o.status.code(), Some(0));
     }
-    let strip = |s: String| s.lines().filter(|l| !l.trim_start().starts_with("\"wall_seconds\"")).collect::<Vec<_>>().join("\n");
+    let strip = |s: String| {
+        let mut v: serde_json::Value = serde_json::from_str(&s).unwrap();
+        v.as_object_mut().unwrap().remove("wall_seconds");
+        v.to_string()
+    };
     assert_eq!(strip(read(&a.path().join("summary.json"))), strip(read(&b.path().join("summary.json"))));
-    for f in ["junit.xml", "csv/hw_p1_cart_spring_pendulum/newton.state__run_b.csv"] {
-        assert_eq!(read(&a.path().join(f)), read(&b.path().join(f)), "{f}");
+    // JUnit's `time` attributes are measurements; everything else is the same bytes.
+    let untimed = |s: String| {
+        let mut o = String::new();
+        let mut rest = s.as_str();
+        while let Some(i) = rest.find(" time=\"") {
+            o.push_str(&rest[..i]);
+            rest = &rest[i + 7..];
+            rest = &rest[rest.find('"').unwrap() + 1..];
+        }
+        o + rest
+    };
+    assert_eq!(untimed(read(&a.path().join("junit.xml"))), untimed(read(&b.path().join("junit.xml"))));
+    for f in ["index.html", "summary.md", "details.md", "systems/hw_p1_cart_spring_pendulum.html", "csv/hw_p1_cart_spring_pendulum/newton.state__run_b.csv.gz"] {
+        assert_eq!(std::fs::read(a.path().join(f)).unwrap(), std::fs::read(b.path().join(f)).unwrap(), "{f}");
     }
 }
 
@@ -163,4 +180,53 @@ fn interrupted_run_leaves_previous_reports_whole() {
         let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
         assert_eq!(left, vec!["summary.json".to_string()], "{sig}");
     }
+}
+
+/// JUnit under a baseline: a disagreement the baseline expects passes, carrying the expected
+/// verdict; a change fails with the before and after, the first exceedance and the link;
+/// without a baseline every disagreement fails (today's meaning). Every case has a `time`.
+#[test]
+fn junit_tells_known_disagreements_from_changes() {
+    let d = tempfile::tempdir().unwrap();
+    let committed = concat!(env!("CARGO_MANIFEST_DIR"), "/reports/baseline.json");
+    let out = d.path().join("out");
+    let junit = |args: &[&str]| -> (Option<i32>, String) {
+        let mut a = vec!["hw_p1", "--quiet", "--out", out.to_str().unwrap()];
+        a.extend_from_slice(args);
+        let o = validate(&a);
+        (o.status.code(), read(&out.join("junit.xml")))
+    };
+    let failures = |x: &str| x.matches("<failure").count();
+    let cases = |x: &str| x.matches("<testcase ").count();
+    let timed = |x: &str| x.split("<testcase ").skip(1).all(|c| c[..c.find('>').unwrap()].contains(" time=\""));
+
+    let (code, plain) = junit(&[]);
+    assert_eq!(code, Some(0));
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let disagree = s["results"].as_array().unwrap().iter().filter(|r| r["verdict"] == "disagrees").count();
+    assert!(disagree > 0);
+    assert_eq!(failures(&plain), disagree, "no baseline: every disagreement fails");
+    assert!(timed(&plain), "every test case has a time");
+    assert!(plain.contains("the trajectories part at t = ") && plain.contains("report: systems/hw_p1_cart_spring_pendulum.html#cmp-"), "failure bodies");
+
+    let (code, gated) = junit(&["--baseline", committed]);
+    assert_eq!(code, Some(0));
+    assert_eq!(failures(&gated), 0, "under the committed baseline the known disagreements pass");
+    assert_eq!(cases(&gated), cases(&plain));
+    assert!(gated.contains("name=\"expected_verdict\" value=\"disagrees (L1 x&apos;&apos;)\""), "the expected verdict is a property");
+
+    let mut b: serde_json::Value = serde_json::from_str(&read(std::path::Path::new(committed))).unwrap();
+    let e = b["entries"].as_array_mut().unwrap().iter_mut().find(|e| e["system"] == "hw_p1_cart_spring_pendulum" && e["stage"] == "newton.state" && e["run"] == "run_a").unwrap();
+    e["verdict"] = "agrees".into();
+    e["level"] = serde_json::Value::Null;
+    e["component"] = serde_json::Value::Null;
+    let altered = d.path().join("altered.json");
+    std::fs::write(&altered, serde_json::to_string(&b).unwrap()).unwrap();
+    let (code, changed) = junit(&["--baseline", altered.to_str().unwrap()]);
+    assert_eq!(code, Some(1));
+    assert_eq!(failures(&changed), 1, "only the change fails");
+    assert!(changed.contains("before: agrees") && changed.contains("after: L1 x&apos;&apos;"), "{changed}");
+    let md = read(&out.join("summary.md"));
+    assert!(md.lines().take(12).any(|l| l.contains("1 change(s)")), "the first screen says what changed:\n{md}");
+    assert!(md.lines().all(|l| l.chars().count() <= 300));
 }

@@ -73,6 +73,21 @@ fn screenshot(html: &Path, png: &Path, profile: &Path) {
     }
 }
 
+/// Every `href` of a page lands: `#id` on the page itself, `page#id` on that page of the set.
+fn links_land(dir: &Path, page: &str) {
+    let html = std::fs::read_to_string(dir.join(page)).unwrap();
+    let base = Path::new(page).parent().unwrap_or(Path::new(""));
+    for h in attr_values(&html, "href") {
+        let (file, id) = h.split_once('#').unwrap_or((h.as_str(), ""));
+        assert!(!file.contains("://"), "{page}: a link off the set: {h}");
+        let target = if file.is_empty() { dir.join(page) } else { dir.join(base).join(file) };
+        let text = std::fs::read_to_string(&target).unwrap_or_else(|_| panic!("{page}: link to a missing file {h}"));
+        if !id.is_empty() {
+            assert!(text.contains(&format!(" id=\"{id}\"")), "{page}: link to a missing anchor {h}");
+        }
+    }
+}
+
 #[test]
 fn index_html_renders_its_table_chains_and_plots_in_headless_chromium() {
     assert!(
@@ -86,44 +101,48 @@ fn index_html_renders_its_table_chains_and_plots_in_headless_chromium() {
         .output()
         .expect("validate runs");
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    let page = out.join("index.html");
-    let html = std::fs::read_to_string(&page).expect("index.html written");
+    let html = std::fs::read_to_string(out.join("index.html")).expect("index.html written");
     let s: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let results = s["results"].as_array().unwrap();
     assert!(!results.is_empty());
+    let system = s["systems"][0]["system"].as_str().unwrap();
+    let page_name = format!("systems/{system}.html");
+    let page = out.join(&page_name);
+    let sys_html = std::fs::read_to_string(&page).expect("the system's page written");
 
-    // One L2 figure per comparison with a trajectory, one L3 figure per ladder with a finite rung.
-    let l2 = results.iter().filter(|r| r["l2"]["points"].as_u64().unwrap_or(0) >= 2).count();
-    let l3 = results
-        .iter()
-        .filter(|r| r["l3"]["rungs"].as_array().is_some_and(|g| g.iter().any(|g| g["max_rel_error"].is_number())))
-        .count();
-    assert_eq!(l2, results.len(), "every hw_p1 comparison has a trajectory");
-    assert!(l3 > 0);
-    assert_eq!(html.matches("<svg").count(), l2 + l3, "one <svg> per plot the summary implies");
-    assert_eq!(html.matches("</svg>").count(), l2 + l3);
-    assert_eq!(html.matches("data-plot=\"l2\"").count(), l2);
-    assert_eq!(html.matches("data-plot=\"l3\"").count(), l3);
-    // Each L2 figure has a panel per signal for both sides and the error: 3 curves + tolerance each.
-    let signals = results[0]["l2"]["components"].as_array().unwrap().len();
-    assert!(html.matches("<polyline").count() >= l2 * signals * 4);
-    // The L3 figure prints the fitted order.
-    assert!(html.contains("L3 ladder: fitted order"));
-
-    // A section per comparison; every link on the page lands on an id that exists.
-    assert_eq!(html.matches("<section class=\"cmp").count(), results.len());
-    let ids: BTreeSet<String> = attr_values(&html, "id").into_iter().collect();
-    let hrefs = attr_values(&html, "href");
-    assert!(hrefs.len() > results.len() * 2, "the table links each row (stage and run) to its comparison");
-    for h in &hrefs {
-        let target = h.strip_prefix('#').unwrap_or_else(|| panic!("a link off the page: {h}"));
-        assert!(ids.contains(target), "link to a missing anchor #{target}");
-    }
+    // The overview draws no plot: it links each row to its system page.
+    assert_eq!(html.matches("<svg").count(), 0, "the overview holds no plot");
     for r in results {
-        let row = format!("<code>{}</code></a></td><td><a href=\"#", r["stage"].as_str().unwrap());
-        assert!(html.contains(&row), "the table has a linked row for {}", r["stage"]);
+        let link = format!("href=\"{page_name}#cmp-{system}-{}-{}\"", r["stage"].as_str().unwrap(), r["run"].as_str().unwrap());
+        assert!(html.contains(&link), "the table links {} to its comparison", r["stage"]);
     }
-    // The chain lists the stages in derivation order.
+    // The system page: a collapsible section per comparison; full plots where it does not
+    // agree (L2, and L3 where a rung is finite), a thumbnail where it does.
+    let full: Vec<&serde_json::Value> = results.iter().filter(|r| r["verdict"] != "agrees").collect();
+    let agree = results.len() - full.len();
+    assert!(!full.is_empty() && agree > 0);
+    let l3 = full.iter().filter(|r| r["l3"]["rungs"].as_array().is_some_and(|g| g.iter().any(|g| g["max_rel_error"].is_number()))).count();
+    assert_eq!(sys_html.matches("<details class=\"cmp").count(), results.len());
+    assert_eq!(sys_html.matches("data-plot=\"l2\"").count(), full.len());
+    assert_eq!(sys_html.matches("data-plot=\"l3\"").count(), l3);
+    assert_eq!(sys_html.matches("<svg class=\"thumb\"").count(), agree);
+    assert_eq!(sys_html.matches("<details class=\"cmp").count() - sys_html.matches("\" open>").count(), agree, "agreeing sections start closed");
+    let signals = results[0]["l2"]["components"].as_array().unwrap().len();
+    assert!(sys_html.matches("<polyline").count() >= full.len() * signals * 4);
+    assert!(sys_html.contains("L3 ladder: fitted order"));
+    // Navigation: filters, anchors on the system and every stage, back to top.
+    for p in [&html, &sys_html] {
+        assert!(p.contains("onchange=\"xvalFilter()\"") && p.contains("back to top"));
+        assert!(!p.contains("Some(") && !p.contains("None"), "a Rust Debug form leaked into the page");
+        let without_ns = p.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
+        for bad in ["http://", "https://", "<script src", "<link", "@import", "url("] {
+            assert!(!without_ns.contains(bad), "the page refers to something outside it: {bad}");
+        }
+    }
+    assert!(html.contains(&format!("id=\"sys-{system}\"")));
+    links_land(&out, "index.html");
+    links_land(&out, &page_name);
+    // The chain lists the stages in derivation order and marks the first departing one.
     let chain_html = &html[html.find("<ol class=\"chain\">").unwrap()..];
     let chain_html = &chain_html[..chain_html.find("</ol>").unwrap()];
     let mut at = 0;
@@ -132,19 +151,10 @@ fn index_html_renders_its_table_chains_and_plots_in_headless_chromium() {
         let i = chain_html[at..].find(&needle).unwrap_or_else(|| panic!("chain lacks {needle} after byte {at}"));
         at += i + needle.len();
     }
-    assert!(!html.contains("Some(") && !html.contains("None"), "a Rust Debug form leaked into the page");
-    // The first departing stage is marked in the chain.
-    let dep = s["systems"][0]["first_departing"]["stage"].as_str().expect("hw_p1 has a departing stage");
-    assert!(html.contains("chip disagrees first"), "first departing stage {dep} marked");
-
-    // Self-contained: nothing fetched from anywhere.
-    let without_ns = html.replace("xmlns=\"http://www.w3.org/2000/svg\"", "");
-    for bad in ["http://", "https://", "<script", "<link", "@import", "url("] {
-        assert!(!without_ns.contains(bad), "the page refers to something outside it: {bad}");
-    }
+    assert!(html.contains("chip disagrees first"), "first departing stage marked");
 
     // Rendered: a PNG of the window's size, not blank, with the plots' colours in it.
-    let shot = d.path().join("index.png");
+    let shot = d.path().join("system.png");
     screenshot(&page, &shot, &d.path().join("chromium-profile"));
     let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).expect("screenshot written")));
     let mut reader = dec.read_info().expect("a valid PNG");
@@ -162,18 +172,67 @@ fn index_html_renders_its_table_chains_and_plots_in_headless_chromium() {
     let colours: BTreeSet<[u8; 3]> = px.iter().copied().collect();
     assert!(non_white > px.len() / 50, "the page looks blank: {non_white} of {} pixels not white", px.len());
     assert!(colours.len() > 200, "only {} distinct colours: the plots did not render", colours.len());
-    // The curves' own colours (engine orange, hand blue, error purple, tolerance red) are drawn.
     let near = |c: [u8; 3]| px.iter().filter(|p| p.iter().zip(c).all(|(&a, b)| a.abs_diff(b) <= 12)).count();
     for (what, c) in [("engine", [255, 158, 74]), ("hand", [31, 90, 180]), ("error", [84, 39, 143]), ("tolerance", [214, 39, 40])] {
         let n = near(c);
         assert!(n > 300, "the {what} curves are not in the screenshot ({n} pixels of their colour)");
     }
-    // Kept for a person to look at when the test is run by hand.
     if let Ok(dir) = std::env::var("XVAL_SCREENSHOT_DIR") {
         std::fs::create_dir_all(&dir).unwrap();
-        std::fs::copy(&shot, Path::new(&dir).join("index.png")).unwrap();
-        std::fs::copy(&page, Path::new(&dir).join("index.html")).unwrap();
+        std::fs::copy(&shot, Path::new(&dir).join("system.png")).unwrap();
+        let overview = d.path().join("index.png");
+        screenshot(&out.join("index.html"), &overview, &d.path().join("chromium-profile-2"));
+        std::fs::copy(&overview, Path::new(&dir).join("index.png")).unwrap();
     }
+}
+
+/// CPU seconds (user + system, every process of the browser) and peak memory (MB, the largest
+/// process) of headless Chromium opening `page`, laying it out and painting a screenshot of
+/// the window, by GNU time.
+fn browser_cost(page: &Path, profile: &Path) -> (f64, f64) {
+    let o = Command::new("/usr/bin/time")
+        .args(["-f", "xval-cost %U %S %M", CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars"])
+        .arg(format!("--window-size={WIDTH},{HEIGHT}"))
+        .arg(format!("--screenshot={}", profile.with_extension("png").display()))
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(file_url(page))
+        .stdin(Stdio::null())
+        .output()
+        .expect("/usr/bin/time runs chromium (Debian's `time`, installed by `make test`)");
+    assert!(o.status.success(), "chromium failed: {}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let line = err.lines().find(|l| l.starts_with("xval-cost ")).expect("GNU time's line");
+    let v: Vec<f64> = line.split_whitespace().skip(1).map(|x| x.parse().unwrap()).collect();
+    (v[0] + v[1], v[2] / 1024.0)
+}
+
+/// The browser budget on a full run's reports (issue 19): the overview opens in at most 3 s of
+/// CPU and 300 MB, the largest system page in at most 5 s and 500 MB. `make test` runs it on
+/// the gate's `validate all` reports (`XVAL_REPORTS=target/ci-reports`); it needs a full run,
+/// so it is ignored in a plain `cargo test`.
+#[test]
+#[ignore = "needs a full run's reports: XVAL_REPORTS=<dir> (make test sets it)"]
+fn a_full_runs_pages_open_within_the_browser_budget() {
+    let dir = std::path::PathBuf::from(std::env::var("XVAL_REPORTS").expect("XVAL_REPORTS: a folder of a full run's reports"));
+    let d = tempfile::tempdir().unwrap();
+    let (cpu, mb) = browser_cost(&dir.join("index.html"), &d.path().join("p0"));
+    println!("overview: {cpu:.2} s CPU, {mb:.0} MB peak");
+    assert!(cpu <= 3.0 && mb <= 300.0, "the overview costs {cpu:.2} s and {mb:.0} MB (budget 3 s, 300 MB)");
+    let mut pages: Vec<std::path::PathBuf> = std::fs::read_dir(dir.join("systems")).unwrap().map(|e| e.unwrap().path()).collect();
+    pages.sort_by_key(|p| std::cmp::Reverse(std::fs::metadata(p).unwrap().len()));
+    let largest = &pages[0];
+    let (cpu, mb) = browser_cost(largest, &d.path().join("p1"));
+    println!("largest system page {} ({} bytes): {cpu:.2} s CPU, {mb:.0} MB peak", largest.display(), std::fs::metadata(largest).unwrap().len());
+    assert!(cpu <= 5.0 && mb <= 500.0, "{} costs {cpu:.2} s and {mb:.0} MB (budget 5 s, 500 MB)", largest.display());
+    // The size budget: a default run's report set is at most 30 MB.
+    let set = std::fs::canonicalize(dir.join(".reports")).unwrap();
+    let total: u64 = walk_size(&set);
+    println!("report set: {:.1} MB", total as f64 / 1e6);
+    assert!(total <= 30_000_000, "the report set is {:.1} MB (budget 30 MB)", total as f64 / 1e6);
+}
+
+fn walk_size(p: &Path) -> u64 {
+    std::fs::read_dir(p).unwrap().map(|e| e.unwrap().path()).map(|p| if p.is_dir() { walk_size(&p) } else { std::fs::metadata(&p).unwrap().len() }).sum()
 }
 
 #[test]

@@ -289,7 +289,8 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert!(!w.pass && w.points.iter().all(|p| p.hand_unstable) && w.thresholds.iter().all(|t| t.side == "engine"), "15248 is unstable at every gain: {w:?}");
     // index.html carries the printed results and the sweeps beside the suite's values.
     let page = xval::report::html::index_html(&summary);
-    let printed = &page[page.find("<h2 id=\"printed\">").expect("a printed-results section")..page.find("<h2 id=\"comparisons\">").unwrap()];
+    let from = page.find("<h2 id=\"printed\">").expect("a printed-results section");
+    let printed = &page[from..from + page[from..].find("<p><a href=\"#top\">back to top</a>").unwrap()];
     assert!(printed.contains("mass fell off the edge") && printed.contains("critical_speed_notes_gui_linear"), "printed results and sweeps in index.html");
     assert_eq!(printed.matches("<tr>").count(), 2 + summary.printed.len() + summary.sweeps.len(), "one row per printed result and sweep");
     // Each printed result carries the hand side's value too (lab3's cut-off time: the project stage's located event).

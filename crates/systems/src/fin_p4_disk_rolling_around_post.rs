@@ -409,23 +409,23 @@ fn quat_to_mat(q: [f64; 4]) -> [[f64; 3]; 3] {
 // ---- comparisons --------------------------------------------------------------------------
 
 static XYZ: [&str; 3] = ["x", "y", "z"];
-static CMP_ICG: [Comparison; 1] = [Comparison { name: "body_inertia", tolerance: "inertia_cg", components: &["xx", "yy", "zz", "offdiag"] }];
-static CMP_I0: [Comparison; 1] = [Comparison { name: "fullM", tolerance: "inertia_0", components: &XYZ }];
-static CMP_SPIN: [Comparison; 1] = [Comparison { name: "spin", tolerance: "no_slip", components: &["wdisk"] }];
-static CMP_T: [Comparison; 1] = [Comparison { name: "mj_energy", tolerance: "energy", components: &["T"] }];
-static CMP_T_NS: [Comparison; 1] = [Comparison { name: "mj_energy", tolerance: "energy_no_slip", components: &["T"] }];
-static CMP_H0: [Comparison; 1] = [Comparison { name: "subtree", tolerance: "h0", components: &XYZ }];
-static CMP_H0_NORM: [Comparison; 1] = [Comparison { name: "subtree", tolerance: "h0_norm", components: &["norm"] }];
-static CMP_H0_NORM_NS: [Comparison; 1] = [Comparison { name: "subtree", tolerance: "h0_no_slip", components: &["norm"] }];
+static CMP_ICG: [Comparison; 1] = [Comparison { name: "body_inertia", unit: "kg m^2", tolerance: "inertia_cg", components: &["xx", "yy", "zz", "offdiag"] }];
+static CMP_I0: [Comparison; 1] = [Comparison { name: "fullM", unit: "kg m^2", tolerance: "inertia_0", components: &XYZ }];
+static CMP_SPIN: [Comparison; 1] = [Comparison { name: "spin", unit: "rad/s", tolerance: "no_slip", components: &["wdisk"] }];
+static CMP_T: [Comparison; 1] = [Comparison { name: "mj_energy", unit: "J", tolerance: "energy", components: &["T"] }];
+static CMP_T_NS: [Comparison; 1] = [Comparison { name: "mj_energy", unit: "J", tolerance: "energy_no_slip", components: &["T"] }];
+static CMP_H0: [Comparison; 1] = [Comparison { name: "subtree", unit: "kg m^2/s", tolerance: "h0", components: &XYZ }];
+static CMP_H0_NORM: [Comparison; 1] = [Comparison { name: "subtree", unit: "kg m^2/s", tolerance: "h0_norm", components: &["norm"] }];
+static CMP_H0_NORM_NS: [Comparison; 1] = [Comparison { name: "subtree", unit: "kg m^2/s", tolerance: "h0_no_slip", components: &["norm"] }];
 static CMP_RATE: [Comparison; 3] = [
-    Comparison { name: "fd_H0", tolerance: "rate_fd", components: &XYZ },
-    Comparison { name: "torque_sensor", tolerance: "rate_sensor", components: &XYZ },
-    Comparison { name: "pitch_bias", tolerance: "rate_bias", components: &["x"] },
+    Comparison { name: "fd_H0", unit: "N m", tolerance: "rate_fd", components: &XYZ },
+    Comparison { name: "torque_sensor", unit: "N m", tolerance: "rate_sensor", components: &XYZ },
+    Comparison { name: "pitch_bias", unit: "N m", tolerance: "rate_bias", components: &["x"] },
 ];
 static CMP_RATE_NORM: [Comparison; 3] = [
-    Comparison { name: "fd_H0", tolerance: "rate_fd", components: &["norm"] },
-    Comparison { name: "torque_sensor", tolerance: "rate_sensor", components: &["norm"] },
-    Comparison { name: "pitch_bias", tolerance: "rate_bias", components: &["norm"] },
+    Comparison { name: "fd_H0", unit: "N m", tolerance: "rate_fd", components: &["norm"] },
+    Comparison { name: "torque_sensor", unit: "N m", tolerance: "rate_sensor", components: &["norm"] },
+    Comparison { name: "pitch_bias", unit: "N m", tolerance: "rate_bias", components: &["norm"] },
 ];
 
 /// The engine's instantaneous state as the printed forms use it.

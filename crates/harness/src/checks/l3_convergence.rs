@@ -73,7 +73,12 @@ fn level3(c: &RunCx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Tra
         let p = order.unwrap_or(0.0);
         let ok = p >= min_order;
         let what = if ok { "converges" } else { "plateau: the engine does not converge to this stage" };
-        (ok, format!("fitted order {p:.2} (least {min_order}): {what}"))
+        // A plateau fitted a hair below zero reads 0.00, as the plot's title does.
+        let shown = match format!("{p:.2}") {
+            z if z == "-0.00" => "0.00".to_string(),
+            x => x,
+        };
+        (ok, format!("fitted order {shown} (least {min_order}): {what}"))
     };
     L3 {
         rungs,

@@ -68,6 +68,7 @@ impl Check for PrintedResults {
                     hand: vec![],
                     note: format!("L5's tolerance: {}", l.tolerance.why.split_whitespace().collect::<Vec<_>>().join(" ")),
                     relation: Relation::Equals,
+                    baseline: None,
                     order: cx.cfg.reference.len() + i,
                     monitor: None,
                     eigenvalue: Some(p.value),
@@ -205,6 +206,7 @@ pub fn evaluate(system: &str, order: usize, c: &Claim, names: &[String], monitor
             .collect(),
         note: c.note.clone(),
         relation: c.relation,
+        baseline: None,
         order,
         monitor: match &c.measure {
             Measure::PeakMonitor { monitor } => Some(monitor.clone()),

@@ -115,6 +115,7 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
         let mut names = vec![];
         let mut idx = vec![];
         let mut tolerance = vec![];
+        let mut units = vec![];
         let mut comparisons = vec![];
         for (i, c, t) in &active {
             let mut comps = vec![];
@@ -131,6 +132,7 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
                 let ce = acc.finish(&name, scale, t.abs.value, t.rel.value);
                 tolerance.push(ce.tolerance);
                 names.push(name);
+                units.push(c.unit.to_string());
                 idx.push(col);
                 comps.push(ce);
             }
@@ -163,6 +165,7 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
         let pick = |v: &[f64]| -> Vec<f64> { (0..m).flat_map(|k| idx.iter().map(move |c| (k, *c))).map(|(k, c)| v[k * nv + c]).collect() };
         row.series = Some(Series {
             names,
+            units,
             t: rd.t.to_vec(),
             hand: pick(&printed),
             engine: pick(&engine),
@@ -233,7 +236,7 @@ abs = {{ value = 1e-9, why = "t" }}
         .unwrap()
     }
 
-    static CMP: [Comparison; 1] = [Comparison { name: "e", tolerance: "k", components: &["v"] }];
+    static CMP: [Comparison; 1] = [Comparison { name: "e", unit: "J", tolerance: "k", components: &["v"] }];
 
     fn printed_twice(_: &f64, w: &Window, a: &mut [f64], b: &mut [f64]) {
         a[0] = 2.0 * w.cur()[0];
@@ -273,7 +276,7 @@ abs = {{ value = 1e-9, why = "t" }}
         let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: printed_close }.bind(p)];
         assert!(judge("s", &st, &cfg, "a", "p", &readings()).is_empty());
         assert_eq!(judge("s", &st, &cfg, "b", "p", &readings()).len(), 1);
-        static OTHER: [Comparison; 1] = [Comparison { name: "e", tolerance: "missing", components: &["v"] }];
+        static OTHER: [Comparison; 1] = [Comparison { name: "e", unit: "J", tolerance: "missing", components: &["v"] }];
         let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &OTHER, eval: printed_close }.bind(p)];
         assert!(check_config(&st, 1, &cfg).unwrap_err().contains("[quantities.missing]"));
         assert!(SystemConfig::parse(&"x".repeat(0)).is_err());

@@ -9,7 +9,7 @@ use crate::data::traj::Failure;
 use serde::Serialize;
 
 /// Bumped whenever a field of `summary.json` changes meaning or name.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -92,15 +92,41 @@ pub struct ResultRow {
     /// L5: eigenvalues and growth rate (runs with a `linearise` section only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub l5: Option<L5>,
+    /// Against the baseline (`--baseline` runs only): what it expects and what changed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<Against>,
     /// The L2 time series (for CSV and plots; not part of `summary.json`).
     #[serde(skip)]
     pub series: Option<Series>,
+    /// Seconds this comparison took: its checks, plus its share of the run's simulation (for
+    /// JUnit's `time`; not in `summary.json`, which is the same bytes on every run).
+    #[serde(skip)]
+    pub seconds: f64,
+}
+
+/// A result (or printed result) against the baseline: what the baseline expects (`None`: not
+/// in it) and each change the gate found, empty when the result is what it expects.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Against {
+    pub expected: Option<String>,
+    pub changes: Vec<String>,
+}
+
+/// The gate's run against a baseline, for the reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct BaselineRun {
+    /// The baseline file, as given.
+    pub file: String,
+    /// Every change, as the gate prints it (`changed: ...`).
+    pub changes: Vec<String>,
 }
 
 /// Both sides' signals on the common grid of a same-h comparison.
 #[derive(Debug, Clone, Default)]
 pub struct Series {
     pub names: Vec<String>,
+    /// Unit of each signal, as the system declares it (`m`, `rad/s`).
+    pub units: Vec<String>,
     pub t: Vec<f64>,
     /// Flat, `names.len()` per point.
     pub hand: Vec<f64>,
@@ -135,7 +161,9 @@ impl ResultRow {
             quantity: None,
             penalty: None,
             l5: None,
+            baseline: None,
             series: None,
+            seconds: 0.0,
         }
     }
     /// The file name of this comparison's CSV under `csv/<system>/`.
@@ -514,6 +542,9 @@ pub struct PrintedResult {
     pub hand: Vec<HandValue>,
     pub note: String,
     pub relation: Relation,
+    /// Against the baseline (`--baseline` runs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<Against>,
     /// The claim's place in the data file (rows are reported in that order).
     #[serde(skip)]
     pub order: usize,
@@ -644,7 +675,7 @@ pub struct InputError {
     pub message: String,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct Summary {
     pub schema_version: u32,
     pub mujoco_version: i32,
@@ -659,6 +690,12 @@ pub struct Summary {
     /// Threshold sweeps (module `sweep`); absent when no system has one.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub sweeps: Vec<SweepResult>,
+    /// The gate's comparison with `--baseline` (absent without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<BaselineRun>,
+    /// Every file of the report set, relative to the report folder (`summary.json` among them):
+    /// the folder holds these and nothing else.
+    pub files: Vec<String>,
 }
 
 /// The stage chain of a system from its rows (stages in derivation order).

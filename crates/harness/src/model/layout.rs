@@ -54,6 +54,14 @@ impl StateLayout {
             StateLayout::FirstOrder(x) => x.iter().map(|v| v.name.to_string()).collect(),
         }
     }
+    /// Units of the components, as the system declares them: a coordinate's, then its rate's
+    /// (`m`, then `m/s`), or x's.
+    pub fn units(self) -> Vec<String> {
+        match self {
+            StateLayout::SecondOrder(c) => c.iter().map(|c| c.unit.to_string()).chain(c.iter().map(|c| per_second(c.unit))).collect(),
+            StateLayout::FirstOrder(x) => x.iter().map(|v| v.unit.to_string()).collect(),
+        }
+    }
     /// Names of the components' derivatives (what L1 compares).
     pub fn derivative_names(self) -> Vec<String> {
         self.names().into_iter().map(|s| format!("{s}'")).collect()
@@ -141,5 +149,15 @@ impl StateLayout {
                 }
             }
         }
+    }
+}
+
+/// The unit of a rate of a quantity in `unit` (`m` -> `m/s`, `m/s` -> `m/s^2`, `` -> `1/s`).
+pub fn per_second(unit: &str) -> String {
+    match unit {
+        "" => "1/s".into(),
+        u if u.ends_with("/s") => format!("{u}^2"),
+        u if u.contains('/') || u.contains(' ') => format!("({u})/s"),
+        u => format!("{u}/s"),
     }
 }

@@ -33,6 +33,8 @@ pub const MAX_VALUES: usize = 32;
 #[derive(Debug, Clone, Copy)]
 pub struct Comparison {
     pub name: &'static str,
+    /// Unit of every component (`kg m^2`, `J`).
+    pub unit: &'static str,
     pub tolerance: &'static str,
     pub components: &'static [&'static str],
 }

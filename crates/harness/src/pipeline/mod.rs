@@ -115,8 +115,10 @@ fn judge(cx: &StageCx) -> ResultRow {
 pub fn validate_run(sys: &dyn DynSystem, cfg: &SystemConfig, toml: &Path, mjcf: &Path, run_name: &str) -> Result<RunOutcome, HarnessError> {
     let bad = |message: String| HarnessError::Input { file: toml.to_path_buf(), message: format!("run `{run_name}`: {message}") };
     let p = prepare(sys, cfg, run_name).map_err(bad)?;
+    let t0 = std::time::Instant::now();
     let sim = simulate(sys, cfg, &p, mjcf)?;
     let cx = RunCx::new(sys, cfg, &p, &sim);
+    let share = t0.elapsed().as_secs_f64() / sim.stages.len().max(1) as f64;
     let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows: vec![], printed: vec![] };
     out.rows = sim
         .stages
@@ -124,7 +126,9 @@ pub fn validate_run(sys: &dyn DynSystem, cfg: &SystemConfig, toml: &Path, mjcf: 
         .zip(&sim.hands)
         .enumerate()
         .map(|(index, (stage, hand))| {
+            let t = std::time::Instant::now();
             let mut row = judge(&StageCx { run: &cx, index, stage, hand });
+            row.seconds = share + t.elapsed().as_secs_f64();
             row.run = run_name.to_string();
             row.params = p.run.params.clone();
             row.engine_steps = sim.engine_steps;
@@ -253,6 +257,8 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
         errors: vec![],
         printed: vec![],
         sweeps: vec![],
+        baseline: None,
+        files: vec![],
     };
     for (s, o) in systems.iter().zip(outcomes) {
         let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();

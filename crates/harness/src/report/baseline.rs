@@ -10,7 +10,7 @@
 //! the threshold sweeps, each as its own entry.
 
 use crate::checks::{Figure, CHECKS};
-use crate::data::results::{Level, PrintedResult, ResultRow, Status, Summary, SweepResult, Verdict};
+use crate::data::results::{Against, BaselineRun, Level, PrintedResult, ResultRow, Status, Summary, SweepResult, Verdict};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -190,18 +190,43 @@ impl Baseline {
 
     /// What differs between this baseline and a summary, for the systems the summary holds.
     pub fn changes(&self, s: &Summary) -> Vec<String> {
+        self.changes_by(s).into_iter().map(|(_, m)| m).collect()
+    }
+
+    /// Marks every result and printed result with what this baseline expects of it and what
+    /// changed (the reports show known disagreements apart from new ones), records the run in
+    /// `s.baseline`, and returns every change, as [`Baseline::changes`] does.
+    pub fn annotate(&self, s: &mut Summary, file: &str) -> Vec<String> {
+        let by = self.changes_by(s);
+        let of = |t: Target| by.iter().filter(|(w, _)| *w == t).map(|(_, m)| m.clone()).collect::<Vec<_>>();
+        for (i, r) in s.results.iter_mut().enumerate() {
+            let expected = self.entries.iter().find(|e| e.key() == (r.system.as_str(), r.stage.as_str(), r.run.as_str())).map(describe);
+            r.baseline = Some(Against { expected, changes: of(Target::Result(i)) });
+        }
+        for (i, r) in s.printed.iter_mut().enumerate() {
+            let key = (r.system.as_str(), r.quantity.as_str(), r.run.as_str());
+            let expected = self.printed.iter().find(|e| e.key() == key).map(|e| status_word(e.status).to_string());
+            r.baseline = Some(Against { expected, changes: of(Target::Printed(i)) });
+        }
+        let all: Vec<String> = by.into_iter().map(|(_, m)| m).collect();
+        s.baseline = Some(BaselineRun { file: file.to_string(), changes: all.clone() });
+        all
+    }
+
+    /// Every change, with the result it belongs to.
+    fn changes_by(&self, s: &Summary) -> Vec<(Target, String)> {
         let validated: Vec<&str> = s.systems.iter().map(|x| x.system.as_str()).collect();
         let mine = |system: &str| validated.contains(&system);
-        let mut out = vec![];
-        for r in &s.results {
+        let mut out: Vec<(Target, String)> = vec![];
+        for (i, r) in s.results.iter().enumerate() {
             let now = Entry::of(r);
             let name = format!("{} {} {}", now.system, now.stage, now.run);
             let Some(was) = self.entries.iter().find(|e| e.key() == now.key()) else {
-                out.push(format!("{name}: not in the baseline (new comparison; --update-baseline records it)"));
+                out.push((Target::Result(i), format!("{name}: not in the baseline (new comparison; --update-baseline records it)")));
                 continue;
             };
             if (was.verdict, was.level, &was.component) != (now.verdict, now.level, &now.component) {
-                out.push(format!("{name}: {} -> {}", describe(was), describe(&now)));
+                out.push((Target::Result(i), format!("{name}: {} -> {}", describe(was), describe(&now))));
                 continue;
             }
             if now.verdict != Verdict::Agrees {
@@ -209,15 +234,15 @@ impl Baseline {
             }
             for (what, f) in figures(r) {
                 let Some(recorded) = was.figures.get(what) else {
-                    out.push(format!("{name}: figure {what} is not in the baseline (--update-baseline records it)"));
+                    out.push((Target::Result(i), format!("{name}: figure {what} is not in the baseline (--update-baseline records it)")));
                     continue;
                 };
                 match (f, *recorded) {
                     (Figure::Usage(Some(b)), Some(a)) if b > a + FIGURE_SLACK => {
-                        out.push(format!("{name}: {what} worsened from {a:.3} to {b:.3} of its tolerance"));
+                        out.push((Target::Result(i), format!("{name}: {what} worsened from {a:.3} to {b:.3} of its tolerance")));
                     }
                     (Figure::Order(Some(b)), Some(a)) if b < a - ORDER_SLACK => {
-                        out.push(format!("{name}: {what} fell from {a:.2} to {b:.2}"));
+                        out.push((Target::Result(i), format!("{name}: {what} fell from {a:.2} to {b:.2}")));
                     }
                     _ => {}
                 }
@@ -225,19 +250,19 @@ impl Baseline {
         }
         for e in self.entries.iter().filter(|e| mine(&e.system)) {
             if !s.results.iter().any(|r| (r.system.as_str(), r.stage.as_str(), r.run.as_str()) == e.key()) {
-                out.push(format!("{} {} {}: in the baseline but no longer produced", e.system, e.stage, e.run));
+                out.push((Target::Other, format!("{} {} {}: in the baseline but no longer produced", e.system, e.stage, e.run)));
             }
         }
-        for r in &s.printed {
+        for (i, r) in s.printed.iter().enumerate() {
             let now = PrintedEntry::of(r);
             let name = format!("{} printed \"{}\" ({})", now.system, now.quantity, now.run);
             match self.printed.iter().find(|e| e.key() == now.key()) {
-                None => out.push(format!("{name}: not in the baseline (--update-baseline records it)")),
-                Some(was) if was.status != now.status => out.push(format!("{name}: {:?} -> {:?}", was.status, now.status)),
+                None => out.push((Target::Printed(i), format!("{name}: not in the baseline (--update-baseline records it)"))),
+                Some(was) if was.status != now.status => out.push((Target::Printed(i), format!("{name}: {:?} -> {:?}", was.status, now.status))),
                 Some(was) => {
                     if let (Some(a), Some(b)) = (was.usage, now.usage) {
                         if now.status == Status::Reproduced && b > a + FIGURE_SLACK {
-                            out.push(format!("{name}: difference worsened from {a:.3} to {b:.3} of its tolerance"));
+                            out.push((Target::Printed(i), format!("{name}: difference worsened from {a:.3} to {b:.3} of its tolerance")));
                         }
                     }
                 }
@@ -245,22 +270,22 @@ impl Baseline {
         }
         for e in self.printed.iter().filter(|e| mine(&e.system)) {
             if !s.printed.iter().any(|r| PrintedEntry::of(r).key() == e.key()) {
-                out.push(format!("{} printed \"{}\" ({}): in the baseline but no longer produced", e.system, e.quantity, e.run));
+                out.push((Target::Other, format!("{} printed \"{}\" ({}): in the baseline but no longer produced", e.system, e.quantity, e.run)));
             }
         }
         for w in &s.sweeps {
             let now = SweepEntry::of(w);
             let name = format!("{} sweep {}", now.system, now.name);
             match self.sweeps.iter().find(|e| (&e.system, &e.name) == (&now.system, &now.name)) {
-                None => out.push(format!("{name}: not in the baseline (--update-baseline records it)")),
+                None => out.push((Target::Other, format!("{name}: not in the baseline (--update-baseline records it)"))),
                 Some(was) if was.pass != now.pass || was.thresholds.len() != now.thresholds.len() => {
-                    out.push(format!("{name}: pass {} with {} threshold(s) -> pass {} with {}", was.pass, was.thresholds.len(), now.pass, now.thresholds.len()));
+                    out.push((Target::Other, format!("{name}: pass {} with {} threshold(s) -> pass {} with {}", was.pass, was.thresholds.len(), now.pass, now.thresholds.len())));
                 }
                 Some(was) => {
                     for ((side, a, wa), (side_now, b, wb)) in was.thresholds.iter().zip(&now.thresholds) {
                         // The bisection locates a threshold to within its bracket.
                         if side != side_now || (a - b).abs() > wa.max(*wb) {
-                            out.push(format!("{name}: {side} threshold moved from {a} to {b} ({side_now})"));
+                            out.push((Target::Other, format!("{name}: {side} threshold moved from {a} to {b} ({side_now})")));
                         }
                     }
                 }
@@ -268,10 +293,26 @@ impl Baseline {
         }
         for e in self.sweeps.iter().filter(|e| mine(&e.system)) {
             if !s.sweeps.iter().any(|w| (&w.system, &w.name) == (&e.system, &e.name)) {
-                out.push(format!("{} sweep {}: in the baseline but no longer produced", e.system, e.name));
+                out.push((Target::Other, format!("{} sweep {}: in the baseline but no longer produced", e.system, e.name)));
             }
         }
         out
+    }
+}
+
+/// What a change belongs to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Target {
+    Result(usize),
+    Printed(usize),
+    Other,
+}
+
+fn status_word(s: Status) -> &'static str {
+    match s {
+        Status::Reproduced => "reproduced",
+        Status::NotReproduced => "not_reproduced",
+        Status::Measured => "measured",
     }
 }
 

@@ -20,7 +20,8 @@ use std::io;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// The names of a report set, each a link into [`CURRENT`].
+/// The names every report set has, each a link into [`CURRENT`]; a set may have more (every
+/// top-level entry of the set folder gets its link).
 pub const SET: [&str; 5] = ["summary.json", "summary.md", "index.html", "junit.xml", "csv"];
 /// The link to the current set's folder.
 pub const CURRENT: &str = ".reports";
@@ -131,12 +132,14 @@ impl Staged<'_> {
         // (so a first set appears at once); anything else (the plain files and `csv/` folder of a
         // report folder written by an older version) is replaced after it.
         let mut legacy = vec![];
-        for n in SET {
+        let mut names: Vec<String> = std::fs::read_dir(self.path())?.map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned())).collect::<io::Result<_>>()?;
+        names.sort();
+        for n in &names {
             let target = Path::new(CURRENT).join(n);
             match std::fs::symlink_metadata(dir.join(n)) {
                 Ok(m) if m.file_type().is_symlink() && std::fs::read_link(dir.join(n))? == target => {}
                 Err(e) if e.kind() == io::ErrorKind::NotFound => replace_with_link(dir, n, &target, pid)?,
-                Ok(m) => legacy.push((n, m.is_dir())),
+                Ok(m) => legacy.push((n.as_str(), m.is_dir())),
                 Err(e) => return Err(e),
             }
         }
@@ -160,6 +163,15 @@ impl Staged<'_> {
                 std::fs::remove_dir_all(aside)?;
             } else {
                 replace_with_link(dir, n, &Path::new(CURRENT).join(n), pid)?;
+            }
+        }
+        // Links into `.reports/` of names the new set does not have (a file an earlier version
+        // of the set had) would dangle: removed.
+        for e in std::fs::read_dir(dir)?.flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            let ours = std::fs::read_link(e.path()).is_ok_and(|t| t.parent() == Some(Path::new(CURRENT)));
+            if ours && !names.contains(&n) {
+                std::fs::remove_file(e.path())?;
             }
         }
         if let Some(p) = previous.filter(|p| p != Path::new(&self.name)) {

@@ -24,7 +24,9 @@ use plotters::prelude::*;
 use std::fmt::Write as _;
 
 /// Most points drawn per plotted series.
-pub const MAX_POINTS: usize = 400;
+/// 200: one per 3 pixels of a 640-pixel panel, with each bucket's extremes kept, so a peak
+/// is never lost; 400 made the pages of the disagreeing comparisons 15 MB.
+pub const MAX_POINTS: usize = 200;
 
 const HAND: RGBColor = RGBColor(31, 90, 180);
 const ENGINE: RGBColor = RGBColor(255, 158, 74);
@@ -139,37 +141,87 @@ section.cmp.disagrees{border-left:6px solid #d66}section.cmp.agrees{border-left:
 .meta{color:#555;font-size:.88em;margin:.2em 0}.reason{font-family:monospace;font-size:.88em;background:#f6f6f6;padding:3px 6px}
 figure{margin:6px 0}figcaption{font-size:.85em;color:#555}
 svg{max-width:100%;height:auto;display:block}
+svg text{font-family:sans-serif}svg line.m{stroke:#E1E1E1;stroke-width:1}
 .figs{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
 .top{font-size:.8em;float:right}
+details.cmp{border:1px solid #ddd;border-radius:6px;padding:4px 14px;margin:8px 0}
+details.cmp.disagrees{border-left:6px solid #d66}details.cmp.agrees{border-left:6px solid #6ab56a}details.cmp.nc{border-left:6px solid #d9b44a}
+details.cmp>summary{cursor:pointer;padding:4px 0}
+svg.thumb{display:inline-block;vertical-align:middle;border:1px solid #ddd;margin-left:8px}
+.changed{color:#b00;font-weight:bold}
+form.filters{margin:.4em 0;font-size:.9em}form.filters label{margin-right:10px}
+nav{font-size:.9em;margin:.4em 0}
 "#;
 
 /// The whole page. Deterministic: the same summary gives the same bytes (wall time is left out).
 pub struct Html;
 
+/// A system's page, relative to the report folder.
+pub fn system_page(system: &str) -> String {
+    format!("systems/{system}.html")
+}
+
 impl crate::report::Renderer for Html {
-    fn file(&self) -> &'static str {
-        "index.html"
+    fn files(&self, s: &Summary, _: &crate::report::Options) -> Vec<String> {
+        std::iter::once("index.html".to_string()).chain(s.systems.iter().map(|x| system_page(&x.system))).collect()
     }
-    fn render(&self, s: &Summary) -> String {
-        index_html(s)
+    fn render(&self, s: &Summary, _: &crate::report::Options, sink: &crate::report::Sink) -> std::io::Result<()> {
+        use rayon::prelude::*;
+        sink("index.html", index_html(s).as_bytes())?;
+        s.systems.par_iter().try_for_each(|x| sink(&system_page(&x.system), system_html(s, &x.system).as_bytes()))
     }
 }
 
+/// The filter bar's script: rows and sections carry `data-verdict` and `data-changed`; the
+/// boxes hide what is not wanted. Inline, so the page stays self-contained.
+const SCRIPT: &str = r#"
+function xvalFilter(){
+  var want=[].slice.call(document.querySelectorAll('input[data-v]')).filter(function(c){return c.checked}).map(function(c){return c.getAttribute('data-v')});
+  var ch=document.getElementById('only-changed');var only=ch&&ch.checked;
+  [].forEach.call(document.querySelectorAll('[data-verdict]'),function(e){
+    e.hidden=!(want.indexOf(e.getAttribute('data-verdict'))>=0&&(!only||e.getAttribute('data-changed')==='1'));
+  });
+}
+"#;
+
+/// Whether the baseline says this result changed (`data-changed`).
+fn changed(r: &ResultRow) -> bool {
+    r.baseline.as_ref().is_some_and(|b| !b.changes.is_empty())
+}
+
+fn head(o: &mut String, title: &str) {
+    let _ = write!(
+        o,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{STYLE}</style>\n<script>{SCRIPT}</script>\n</head>\n<body id=\"top\">\n",
+        esc(title)
+    );
+}
+
+/// The filter bar: one box per verdict, and "changed against the baseline" under `--baseline`.
+fn filters(o: &mut String, s: &Summary) {
+    o.push_str("<form class=\"filters\" onchange=\"xvalFilter()\">Show: ");
+    for v in [Verdict::Agrees, Verdict::Disagrees, Verdict::NotComparable] {
+        let _ = write!(o, "<label><input type=\"checkbox\" data-v=\"{}\" checked> {}</label> ", verdict_class(v), v.word());
+    }
+    if s.baseline.is_some() {
+        o.push_str("<label><input type=\"checkbox\" id=\"only-changed\"> only what changed against the baseline</label>");
+    }
+    o.push_str("</form>\n");
+}
+
+fn counts(s: &Summary) -> (usize, usize, usize) {
+    let c = |v| s.results.iter().filter(|r| r.verdict == v).count();
+    (c(Verdict::Agrees), c(Verdict::Disagrees), c(Verdict::NotComparable))
+}
+
+/// The overview: counts, the baseline line, the stage chains and the results table, each row
+/// linked to its system page. No plot: the pages hold them. Deterministic: the same summary
+/// gives the same bytes (wall time is left out).
 pub fn index_html(s: &Summary) -> String {
     let mut o = String::with_capacity(1 << 20);
     let v = s.mujoco_version;
-    let (mut na, mut nd, mut nn) = (0, 0, 0);
-    for r in &s.results {
-        match r.verdict {
-            Verdict::Agrees => na += 1,
-            Verdict::Disagrees => nd += 1,
-            Verdict::NotComparable => nn += 1,
-        }
-    }
-    let _ = write!(
-        o,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>eme121-xval report</title>\n<style>{STYLE}</style>\n</head>\n<body id=\"top\">\n"
-    );
+    let (na, nd, nn) = counts(s);
+    head(&mut o, "eme121-xval report");
     let _ = writeln!(o, "<h1>eme121-xval: course equations of motion against MuJoCo {}.{}.{}</h1>", v / 100, v / 10 % 10, v % 10);
     let _ = writeln!(
         o,
@@ -178,17 +230,43 @@ pub fn index_html(s: &Summary) -> String {
         s.errors.len(),
         s.schema_version
     );
+    baseline_line(&mut o, s);
     o.push_str(
         "<p class=\"meta\">L1: acceleration residual at sampled states; L2: same-timestep RK4 trajectories (error against the tolerance); \
          L3: the engine over a timestep ladder against the stage's DOP853 reference (fitted order about 4 when both describe the same dynamics, \
-         a plateau when not); L4: MuJoCo's energy along the stage's reference. The first level that fails decides the verdict.</p>\n",
+         a plateau when not); L4: MuJoCo's energy along the stage's reference. The first level that fails decides the verdict. \
+         Each system's page holds its comparisons and plots.</p>\n",
     );
     let printed = if s.printed.is_empty() && s.sweeps.is_empty() { "" } else { " · <a href=\"#printed\">Printed results</a>" };
-    let _ = writeln!(o, "<p><a href=\"#chains\">Stage chains</a> · <a href=\"#results\">Results</a>{printed} · <a href=\"#comparisons\">Comparisons</a></p>");
-
-    chains(&mut o, s);
-    table(&mut o, s);
+    let _ = writeln!(o, "<nav><a href=\"#chains\">Stage chains</a> · <a href=\"#results\">Results</a>{printed} · systems: {}</nav>",
+        s.systems.iter().map(|x| format!("<a href=\"{}\">{}</a>", esc(&system_page(&x.system)), esc(&x.system))).collect::<Vec<_>>().join(" "));
+    chains(&mut o, s, None);
+    o.push_str("<h2 id=\"results\">Results <a class=\"top\" href=\"#top\">back to top</a></h2>\n");
+    filters(&mut o, s);
+    table(&mut o, s.results.iter(), true);
     printed_results(&mut o, s);
+    errors(&mut o, s);
+    o.push_str("<p><a href=\"#top\">back to top</a></p>\n</body>\n</html>\n");
+    o
+}
+
+fn baseline_line(o: &mut String, s: &Summary) {
+    match &s.baseline {
+        None => o.push_str("<p class=\"meta\">No baseline given: every disagreement is shown, known or not.</p>\n"),
+        Some(b) if b.changes.is_empty() => {
+            let _ = writeln!(o, "<p>Against the baseline <code>{}</code>: <b>no change</b>; every disagreement is one it expects.</p>", esc(&b.file));
+        }
+        Some(b) => {
+            let _ = writeln!(o, "<p>Against the baseline <code>{}</code>: <b class=\"changed\">{} change(s)</b>:</p>\n<ul>", esc(&b.file), b.changes.len());
+            for c in &b.changes {
+                let _ = writeln!(o, "<li>{}</li>", esc(c));
+            }
+            o.push_str("</ul>\n");
+        }
+    }
+}
+
+fn errors(o: &mut String, s: &Summary) {
     if !s.errors.is_empty() {
         o.push_str("<h2 id=\"errors\">Inputs that could not be validated</h2>\n<table><tr><th>system</th><th>file</th><th>problem</th></tr>\n");
         for e in &s.errors {
@@ -196,17 +274,39 @@ pub fn index_html(s: &Summary) -> String {
         }
         o.push_str("</table>\n");
     }
+}
+
+/// A link to a comparison: on its system's page from the overview, on the page itself there.
+fn href(system: &str, stage: &str, run: &str, page: Option<&str>) -> String {
+    let a = anchor(system, stage, run);
+    match page {
+        Some(p) if p == system => format!("#{a}"),
+        _ => format!("{}#{a}", system_page(system)),
+    }
+}
+
+/// One system's page: its chain, its table, and every comparison, collapsed where it agrees
+/// (with a thumbnail of its error against the tolerance) and open with full plots where not.
+pub fn system_html(s: &Summary, system: &str) -> String {
+    let mut o = String::with_capacity(1 << 20);
+    let sys = s.systems.iter().find(|x| x.system == system).expect("a system of the summary");
+    head(&mut o, &format!("eme121-xval: {system}"));
+    let _ = writeln!(o, "<p><a href=\"../index.html\">&larr; all systems</a></p>\n<h1 id=\"{}\">{} <span class=\"meta\">{}</span></h1>", esc(system), esc(system), esc(&sys.title));
+    baseline_line(&mut o, s);
+    let one = Summary { systems: vec![sys.clone()], ..Summary::default() };
+    chains(&mut o, &one, Some(system));
+    let rows: Vec<&ResultRow> = s.results.iter().filter(|r| r.system == system).collect();
+    o.push_str("<h2 id=\"results\">Results</h2>\n");
+    filters(&mut o, s);
+    table(&mut o, rows.iter().copied(), false);
     o.push_str("<h2 id=\"comparisons\">Comparisons</h2>\n");
-    let mut current = None;
-    for r in &s.results {
-        if current != Some(&r.system) {
-            let _ = writeln!(o, "<h2 class=\"sys\">{}</h2>", esc(&r.system));
-            current = Some(&r.system);
-        }
+    for r in &rows {
         let info = s.runs.iter().find(|i| i.system == r.system && i.run == r.run);
         comparison(&mut o, r, info);
     }
-    o.push_str("</body>\n</html>\n");
+    let mine: Vec<_> = s.errors.iter().filter(|e| e.system == system).cloned().collect();
+    errors(&mut o, &Summary { errors: mine, ..Summary::default() });
+    o.push_str("<p><a href=\"#top\">back to top</a> · <a href=\"../index.html\">all systems</a></p>\n</body>\n</html>\n");
     o
 }
 
@@ -291,16 +391,24 @@ fn printed_results(o: &mut String, s: &Summary) {
     }
 }
 
-fn chains(o: &mut String, s: &Summary) {
+fn chains(o: &mut String, s: &Summary, page: Option<&str>) {
     o.push_str("<h2 id=\"chains\">Stage chains (derivation order)</h2>\n");
     for sys in &s.systems {
-        let _ = writeln!(o, "<h3>{} <span class=\"meta\">{}</span></h3>", esc(&sys.system), esc(&sys.title));
+        let anchor = |stage: &str, run: &str| href(&sys.system, stage, run, page);
+        let _ = writeln!(
+            o,
+            "<h3 id=\"sys-{}\"><a href=\"{}\">{}</a> <span class=\"meta\">{}</span></h3>",
+            esc(&sys.system),
+            if page.is_some() { "#top".to_string() } else { esc(&system_page(&sys.system)) },
+            esc(&sys.system),
+            esc(&sys.title)
+        );
         match &sys.first_departing {
             Some(d) => {
                 let _ = writeln!(
                     o,
-                    "<p>First departing stage: <a href=\"#{}\"><b><code>{}</code></b></a> (run {}, {}, component <code>{}</code>).</p>",
-                    anchor(&sys.system, &d.stage, &d.run),
+                    "<p>First departing stage: <a href=\"{}\"><b><code>{}</code></b></a> (run {}, {}, component <code>{}</code>).</p>",
+                    anchor(&d.stage, &d.run),
                     esc(&d.stage),
                     esc(&d.run),
                     level_word(d.level),
@@ -315,7 +423,7 @@ fn chains(o: &mut String, s: &Summary) {
             let _ = write!(o, "<li><span class=\"chip {}{}\">", verdict_class(c.verdict), if first { " first" } else { "" });
             match c.runs.first() {
                 Some((run, _)) => {
-                    let _ = write!(o, "<a href=\"#{}\"><code>{}</code></a>", anchor(&sys.system, &c.stage, run), esc(&c.stage));
+                    let _ = write!(o, "<a href=\"{}\"><code>{}</code></a>", anchor(&c.stage, run), esc(&c.stage));
                 }
                 None => {
                     let _ = write!(o, "<code>{}</code>", esc(&c.stage));
@@ -335,7 +443,7 @@ fn chains(o: &mut String, s: &Summary) {
                     Verdict::Disagrees => "&#10007;",
                     Verdict::NotComparable => "?",
                 };
-                let _ = write!(o, " <a href=\"#{}\" title=\"{}: {}\">{}&nbsp;{sym}</a>", anchor(&sys.system, &c.stage, run), esc(run), Verdict::word(*v), esc(run));
+                let _ = write!(o, " <a href=\"{}\" title=\"{}: {}\">{}&nbsp;{sym}</a>", anchor(&c.stage, run), esc(run), Verdict::word(*v), esc(run));
             }
             o.push_str("</span></span></li>\n");
         }
@@ -343,20 +451,22 @@ fn chains(o: &mut String, s: &Summary) {
     }
 }
 
-fn table(o: &mut String, s: &Summary) {
-    o.push_str("<h2 id=\"results\">Results</h2>\n<table class=\"results\">\n<tr><th>system</th><th>stage</th><th>run</th><th>verdict</th><th>first failing level</th><th>component</th><th>L1 rel</th><th>L2 rel</th><th>L3 order</th><th>L4 drift</th></tr>\n");
-    for r in &s.results {
+fn table<'a>(o: &mut String, rows: impl Iterator<Item = &'a ResultRow>, overview: bool) {
+    o.push_str("<table class=\"results\">\n<tr><th>system</th><th>stage</th><th>run</th><th>verdict</th><th>first failing level</th><th>component</th><th>L1 rel</th><th>L2 rel</th><th>L3 order</th><th>L4 drift</th></tr>\n");
+    for r in rows {
         let l2 = r.l2.as_ref().map(|l| l.components.iter().map(|c| c.max_rel).fold(0.0, f64::max));
+        let link = href(&r.system, &r.stage, &r.run, if overview { None } else { Some(&r.system) });
         let _ = writeln!(
             o,
-            "<tr class=\"{}\"><td>{}</td><td><a href=\"#{}\"><code>{}</code></a></td><td><a href=\"#{}\">{}</a></td><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
+            "<tr class=\"{}\" data-verdict=\"{}\" data-changed=\"{}\"><td>{}</td><td><a href=\"{link}\"><code>{}</code></a></td><td><a href=\"{link}\">{}</a></td><td>{}{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
             verdict_class(r.verdict),
+            verdict_class(r.verdict),
+            if changed(r) { 1 } else { 0 },
             esc(&r.system),
-            row_anchor(r),
             esc(&r.stage),
-            row_anchor(r),
             esc(&r.run),
             badge(r.verdict),
+            if changed(r) { " <span class=\"changed\">changed</span>" } else { "" },
             level_word(r.level),
             r.component.as_deref().map(|c| format!("<code>{}</code>", esc(c))).unwrap_or_else(|| "-".into()),
             r.l1.as_ref().map(|l| sci(l.max_rel())).unwrap_or_else(|| "-".into()),
@@ -369,15 +479,36 @@ fn table(o: &mut String, s: &Summary) {
 }
 
 fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
-    let _ = writeln!(o, "<section class=\"cmp {}\" id=\"{}\">", verdict_class(r.verdict), row_anchor(r));
+    let full = r.verdict != Verdict::Agrees || changed(r);
     let _ = writeln!(
         o,
-        "<a class=\"top\" href=\"#results\">back to the table</a><h3><code>{}</code> / <code>{}</code> / {} {}</h3>",
-        esc(&r.system),
+        "<details class=\"cmp {}\" id=\"{}\" data-verdict=\"{}\" data-changed=\"{}\"{}>",
+        verdict_class(r.verdict),
+        row_anchor(r),
+        verdict_class(r.verdict),
+        if changed(r) { 1 } else { 0 },
+        if full { " open" } else { "" }
+    );
+    let _ = writeln!(
+        o,
+        "<summary><code>{}</code> / {} {}{}{} <a class=\"top\" href=\"#top\">back to top</a></summary>",
         esc(&r.stage),
         esc(&r.run),
-        badge(r.verdict)
+        badge(r.verdict),
+        r.level.map(|l| format!(" {l:?} <code>{}</code>", esc(r.component.as_deref().unwrap_or("-")))).unwrap_or_default(),
+        if full { String::new() } else { thumbnail(r) }
     );
+    if let Some(b) = &r.baseline {
+        match (&b.expected, b.changes.is_empty()) {
+            (Some(e), true) => {
+                let _ = writeln!(o, "<p class=\"meta\">As the baseline expects: {}.</p>", esc(e));
+            }
+            (_, false) => {
+                let _ = writeln!(o, "<p class=\"changed\">Changed against the baseline: {}</p>", esc(&b.changes.join("; ")));
+            }
+            (None, true) => {}
+        }
+    }
     let _ = write!(o, "<p class=\"meta\">{:?} stage, form {}, seed lines {}; parameters {}", r.kind, esc(&r.form), esc(&r.seed_lines), esc(&r.params));
     if let Some(i) = info {
         let _ = write!(o, "; horizon {} s, timestep {} s; source: {}", i.horizon, i.timestep, esc(&i.source));
@@ -411,7 +542,7 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
         o.push_str(".</p>\n");
     }
     o.push_str("<div class=\"figs\">\n");
-    if has_l2_plot(r) {
+    if full && has_l2_plot(r) {
         let series = r.series.as_ref().expect("checked");
         let fails: Vec<bool> = series
             .names
@@ -430,14 +561,14 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
             "L2: each signal from both sides over time (left), and |hand - engine| on a log axis with the tolerance (right; a vertical red line marks the first exceedance).",
         );
     }
-    if has_l3_plot(r) {
+    if full && has_l3_plot(r) {
         let l3 = r.l3.as_ref().expect("checked");
         let rungs: Vec<String> = l3.rungs.iter().map(|g| format!("h = {}: {}", g.h, sci(g.max_rel_error))).collect();
         figure(o, "l3", l3_svg(l3), &format!("L3: {}. Rungs: {}.", l3.note, rungs.join(", ")));
     } else if let Some(l3) = &r.l3 {
         let _ = writeln!(o, "<p class=\"meta\"><b>L3</b>: {} (nothing to plot).</p>", esc(&l3.note));
     }
-    if let Some(l5) = &r.l5 {
+    if let Some(l5) = r.l5.as_ref().filter(|_| full) {
         let caption = format!(
             "L5 ({}): eigenvalues in the complex plane, real axis as sign(re) log10(1 + |re|). Stage: {}; engine (mjd_transitionFD, ln(lambda_d)/h): {}. {}",
             if l5.pass { "passes" } else { "fails" },
@@ -471,7 +602,32 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
             l4.error.as_deref().map(|e| format!(": {}", esc(e))).unwrap_or_default()
         );
     }
-    o.push_str("</section>\n");
+    o.push_str("</details>\n");
+}
+
+/// An agreeing comparison's thumbnail: the largest error over tolerance among its signals, in
+/// 48 time buckets, on a linear 0..1 axis (it agrees, so it stays below the line at 1). A few
+/// hundred bytes, where full plots of the 500 agreeing comparisons were 30 MB.
+fn thumbnail(r: &ResultRow) -> String {
+    let Some(s) = r.series.as_ref().filter(|s| s.t.len() >= 2 && !s.names.is_empty()) else { return String::new() };
+    let (m, n) = (s.names.len(), s.t.len());
+    const B: usize = 48;
+    let mut pts = String::new();
+    for b in 0..B {
+        let (lo, hi) = (b * n / B, ((b + 1) * n / B).max(b * n / B + 1).min(n));
+        let mut u = 0.0f64;
+        for k in lo..hi {
+            for i in 0..m {
+                let e = (s.hand[k * m + i] - s.engine[k * m + i]).abs() / s.tolerance.get(i).copied().unwrap_or(f64::INFINITY);
+                u = if e.is_nan() { 1.0 } else { u.max(e) };
+            }
+        }
+        let _ = write!(pts, "{},{:.0} ", 2 * b, 20.0 - 18.0 * u.min(1.0));
+    }
+    format!(
+        " <svg class=\"thumb\" width=\"96\" height=\"22\" viewBox=\"0 0 96 22\" role=\"img\"><title>largest error over tolerance against time (0 to 1)</title><line x1=\"0\" y1=\"2\" x2=\"96\" y2=\"2\" stroke=\"#d62728\" stroke-width=\"0.5\"/><polyline fill=\"none\" stroke=\"#54278f\" points=\"{}\"/></svg>",
+        pts.trim_end()
+    )
 }
 
 fn figure(o: &mut String, kind: &str, svg: Result<String, String>, caption: &str) {
@@ -587,6 +743,23 @@ fn tick(v: f64, span: f64) -> String {
     if s == "-0" { "0".into() } else { s.to_string() }
 }
 
+/// A tick of the eigenvalue plot's symlog axes: 0 where the value is a rounding of it, a short
+/// decimal (up to 3 significant digits) in [0.01, 1e4), else a one-digit exponent (-1e3, not
+/// -9.99e2).
+fn sym_tick(v: f64) -> String {
+    let a = v.abs();
+    if a < 1e-9 {
+        return "0".into();
+    }
+    if (1e-2..1e4).contains(&a) {
+        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.digits$}");
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+        return if s == "-0" { "0".into() } else { s };
+    }
+    format!("{v:.0e}")
+}
+
 fn log_tick(v: f64) -> String {
     format!("{v:.0e}")
 }
@@ -664,7 +837,14 @@ fn legend_entry(area: &DrawingArea<SVGBackend, Shift>, x: i32, color: RGBColor, 
 /// `opacity="1"`, rounds font sizes to a tenth of a pixel, and drops the repeated and the exactly
 /// collinear points of each polyline (plotters writes whole pixels, so long runs are straight).
 fn compact(svg: String) -> String {
-    let svg = svg.replace(" opacity=\"1\"", "");
+    // What every text and mesh line repeats goes to the page's style sheet (`svg text`,
+    // `svg line.m`): about a fifth of a plot's bytes.
+    let svg = svg
+        .replace(" opacity=\"1\"", "")
+        .replace(" font-family=\"sans-serif\"", "")
+        .replace(" fill=\"#000000\">", ">")
+        .replace("<line stroke=\"#E1E1E1\" stroke-width=\"1\" ", "<line class=\"m\" ")
+        .replace(" text-anchor=\"start\"", "");
     let mut o = String::with_capacity(svg.len());
     let mut rest = svg.as_str();
     const POINTS: &str = " points=\"";
@@ -750,7 +930,7 @@ fn l2_svg(s: &Series, fails: &[bool], firsts: &[Option<f64>]) -> Result<String, 
                 .x_labels(8)
                 .y_labels(5)
                 .x_desc("t [s]")
-                .y_desc(name.to_string())
+                .y_desc(match s.units.get(i).filter(|u| !u.is_empty()) { Some(u) => format!("{name} [{u}]"), None => name.to_string() })
                 .x_label_formatter(&|v| tick(*v, t1 - t0))
                 .y_label_formatter(&|v| tick(*v, hi - lo))
                 .label_style((FONT, 12))
@@ -780,7 +960,7 @@ fn l2_svg(s: &Series, fails: &[bool], firsts: &[Option<f64>]) -> Result<String, 
                 .x_labels(8)
                 .y_labels(6)
                 .x_desc("t [s]")
-                .y_desc("|hand - engine|")
+                .y_desc(match s.units.get(i).filter(|u| !u.is_empty()) { Some(u) => format!("|hand - engine| [{u}]"), None => "|hand - engine|".to_string() })
                 .x_label_formatter(&|v| tick(*v, t1 - t0))
                 .y_label_formatter(&|v| log_tick(*v))
                 .label_style((FONT, 12))
@@ -869,8 +1049,10 @@ fn l3_svg(l3: &L3) -> Result<String, String> {
             .label("engine vs reference")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], ERROR.stroke_width(2)));
         c.draw_series(rungs.iter().map(|&(h, e)| Circle::new((h.log10(), clip(e)), 4, ERROR.filled())))?;
+        // Upper left: the ladder's errors fall toward small h (left) and the floor lies along the
+        // bottom, so the legend covers neither.
         c.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(180, 180, 180))
             .label_font((FONT, 13))
@@ -920,8 +1102,8 @@ fn l5_svg(l5: &L5) -> Result<String, String> {
             .y_labels(6)
             .x_desc("re [1/s] (symmetric log)")
             .y_desc("im [1/s]")
-            .x_label_formatter(&|v| format!("{:.2e}", inv(*v)))
-            .y_label_formatter(&|v| format!("{:.2e}", inv(*v)))
+            .x_label_formatter(&|v| sym_tick(inv(*v)))
+            .y_label_formatter(&|v| sym_tick(inv(*v)))
             .label_style((FONT, 12))
             .axis_desc_style((FONT, 13))
             .bold_line_style(RGBColor(225, 225, 225))

@@ -1,18 +1,25 @@
-//! `summary.md`: the stage chains and one table row per (system, stage, run), then one section
-//! per check that has data.
+//! `summary.md`: what a CI job summary shows first (the counts, the changes against the
+//! baseline, the first departing stage of each system, the stage chains), and `details.md`:
+//! the long tables (one row per (system, stage, run), then one section per check that has data).
+//! No line of either is over [`MAX_LINE`] characters and no table is wider than a page: long
+//! free text (reasons, estimators, notes) goes in lists below the tables, wrapped.
 
 use crate::data::config::{Printed, Relation};
 use crate::data::results::{PrintedResult, ResultRow, Status, Summary, SweepResult, Verdict};
-use crate::report::Renderer;
+use crate::report::{Options, Renderer, Sink};
+
+/// Longest line either file has (a CI job summary and a terminal show it whole).
+pub const MAX_LINE: usize = 300;
 
 pub struct Markdown;
 
 impl Renderer for Markdown {
-    fn file(&self) -> &'static str {
-        "summary.md"
+    fn files(&self, _: &Summary, _: &Options) -> Vec<String> {
+        vec!["summary.md".into(), "details.md".into()]
     }
-    fn render(&self, s: &Summary) -> String {
-        to_markdown(s)
+    fn render(&self, s: &Summary, _: &Options, sink: &Sink) -> std::io::Result<()> {
+        sink("summary.md", to_markdown(s).as_bytes())?;
+        sink("details.md", details(s).as_bytes())
     }
 }
 
@@ -32,52 +39,143 @@ fn sci(x: Option<f64>) -> String {
     }
 }
 
-/// `summary.md`: the stage chains and one table row per (system, stage, run).
+/// `text` as lines of at most [`MAX_LINE`] characters, broken at spaces; continuation lines
+/// start with `indent` (a list item's continuation).
+pub fn wrap(text: &str, first: &str, indent: &str) -> String {
+    let mut out = String::new();
+    let mut line = first.to_string();
+    for w in text.split_whitespace() {
+        let w: String = if w.chars().count() > MAX_LINE - indent.len() - 1 { w.chars().take(MAX_LINE - indent.len() - 2).collect::<String>() + "…" } else { w.to_string() };
+        if line.chars().count() + 1 + w.chars().count() > MAX_LINE && !line.trim().is_empty() {
+            out.push_str(line.trim_end());
+            out.push('\n');
+            line = indent.to_string();
+        } else if !line.is_empty() && !line.ends_with(' ') {
+            line.push(' ');
+        }
+        line.push_str(&w);
+    }
+    out.push_str(line.trim_end());
+    out.push('\n');
+    out
+}
+
+/// `summary.md`: the first screen of a CI job summary.
 pub fn to_markdown(s: &Summary) -> String {
     use std::fmt::Write as _;
     let mut o = String::new();
-    let _ = writeln!(o, "# eme121-xval summary\n\nMuJoCo {}.{}.{}, schema {}. Verdicts per (system, stage, run); the first failing level and state component name what departs.\n",
-        s.mujoco_version / 100, s.mujoco_version / 10 % 10, s.mujoco_version % 10, s.schema_version);
-    let _ = writeln!(o, "## Stage chains (derivation order)\n");
+    let count = |v: Verdict| s.results.iter().filter(|r| r.verdict == v).count();
+    let not_reproduced = s.printed.iter().filter(|p| p.status == Status::NotReproduced).count();
+    let _ = writeln!(o, "# eme121-xval summary\n");
+    let _ = writeln!(
+        o,
+        "**{} agree, {} disagree, {} not comparable** of {} comparisons (system, stage, run); {} input error(s); {} of {} printed results not reproduced. MuJoCo {}.{}.{}, schema {}.\n",
+        count(Verdict::Agrees),
+        count(Verdict::Disagrees),
+        count(Verdict::NotComparable),
+        s.results.len(),
+        s.errors.len(),
+        not_reproduced,
+        s.printed.len(),
+        s.mujoco_version / 100,
+        s.mujoco_version / 10 % 10,
+        s.mujoco_version % 10,
+        s.schema_version
+    );
+    match &s.baseline {
+        None => {
+            let _ = writeln!(o, "No baseline given (`--baseline`): every disagreement is listed, known or not.\n");
+        }
+        Some(b) if b.changes.is_empty() => {
+            let _ = writeln!(o, "**Against the baseline `{}`: no change.** Every disagreement below is one the baseline expects.\n", b.file);
+        }
+        Some(b) => {
+            let _ = writeln!(o, "**Against the baseline `{}`: {} change(s).**\n", b.file, b.changes.len());
+            for c in b.changes.iter().take(30) {
+                o.push_str(&wrap(c, "- ", "  "));
+            }
+            if b.changes.len() > 30 {
+                let _ = writeln!(o, "- ... and {} more (stderr lists every one)", b.changes.len() - 30);
+            }
+            o.push('\n');
+        }
+    }
+    let _ = writeln!(o, "## First departing stage per system\n");
+    let _ = writeln!(o, "| system | first departing stage | run | level | component |\n|---|---|---|---|---|");
     for sys in &s.systems {
-        let _ = writeln!(o, "### `{}`: {}\n", sys.system, sys.title);
         match &sys.first_departing {
             Some(d) => {
-                let _ = writeln!(o, "First departing stage: **{}** (run `{}`, {}, component `{}`).\n", d.stage, d.run,
+                let _ = writeln!(o, "| `{}` | **`{}`** | {} | {} | `{}` |", sys.system, d.stage, d.run,
                     d.level.map(|l| format!("{l:?}")).unwrap_or_default(), d.component.clone().unwrap_or_default());
             }
             None if sys.chain.iter().all(|c| c.verdict == Verdict::Agrees) && !sys.chain.is_empty() => {
-                let _ = writeln!(o, "Every stage agrees with the engine.\n");
+                let _ = writeln!(o, "| `{}` | none: every stage agrees | | | |", sys.system);
             }
             None => {
-                let _ = writeln!(o, "No stage departs, but not every stage could be compared: see the reasons and the input errors.\n");
+                let _ = writeln!(o, "| `{}` | none, but not every stage could be compared | | | |", sys.system);
             }
         }
+    }
+    let _ = writeln!(o, "\n## Stage chains (derivation order)\n");
+    for sys in &s.systems {
+        let chain: Vec<String> = sys.chain.iter().map(|c| format!("`{}` {}", c.stage, verdict_word(c.verdict))).collect();
+        o.push_str(&wrap(&format!("**`{}`**: {}", sys.system, chain.join(" → ")), "- ", "  "));
+    }
+    if !s.errors.is_empty() {
+        let _ = writeln!(o, "\n## Inputs that could not be validated\n");
+        for e in &s.errors {
+            o.push_str(&wrap(&format!("`{}`: `{}`: {}", e.system, e.file, e.message), "- ", "  "));
+        }
+    }
+    let _ = writeln!(o, "\nThe full tables (every comparison, quantities, printed results, penalty ladders, L5, sweeps) are in `details.md`; the plots in `index.html`.");
+    o
+}
+
+/// `details.md`: the long tables.
+pub fn details(s: &Summary) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(o, "# eme121-xval details\n\nThe first screen is `summary.md`. Every (system, stage, run), then one section per check that has data.\n");
+    let _ = writeln!(o, "## Stage chains (derivation order)\n");
+    for sys in &s.systems {
+        let _ = writeln!(o, "### `{}`: {}\n", sys.system, sys.title);
         let _ = writeln!(o, "| stage | kind | seed lines | verdict | runs |\n|---|---|---|---|---|");
         for c in &sys.chain {
             let runs: Vec<String> = c.runs.iter().map(|(r, v)| format!("{r}: {}", verdict_word(*v))).collect();
             let kind = c.kind.map(|k| format!("{k:?}")).unwrap_or_else(|| "-".into());
-            let _ = writeln!(o, "| `{}` | {} | {} | {} | {} |", c.stage, kind, c.seed_lines, verdict_word(c.verdict), runs.join(", "));
+            let row = format!("| `{}` | {} | {} | {} | {} |", c.stage, kind, c.seed_lines, verdict_word(c.verdict), runs.join(", "));
+            if row.chars().count() <= MAX_LINE {
+                let _ = writeln!(o, "{row}");
+            } else {
+                let n = c.runs.iter().filter(|(_, v)| *v == Verdict::Disagrees).count();
+                let _ = writeln!(o, "| `{}` | {} | {} | {} | {} runs, {n} disagree |", c.stage, kind, c.seed_lines, verdict_word(c.verdict), c.runs.len());
+            }
         }
         let _ = writeln!(o);
     }
     let _ = writeln!(o, "## Results\n");
-    let _ = writeln!(o, "L1: largest acceleration residual relative to the engine's; L2: largest same-h trajectory error relative to the signal's range; L3: fitted order of the engine's error against the stage's reference; L4: energy drift of the stage's trajectory in MuJoCo's energy.\n");
-    let _ = writeln!(o, "| system | stage | run | verdict | level | component | L1 rel | L2 rel | violation | L3 order | L4 drift | reason |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(o, "L1: largest acceleration residual relative to the engine's; L2: largest same-h trajectory error relative to the signal's range; L3: fitted order of the engine's error against the stage's reference; L4: energy drift of the stage's trajectory in MuJoCo's energy. Reasons follow the table.\n");
+    let _ = writeln!(o, "| system | stage | run | verdict | level | component | L1 rel | L2 rel | violation | L3 order | L4 drift |\n|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &s.results {
         let l2 = r.l2.as_ref().map(|l| l.components.iter().map(|c| c.max_rel).fold(0.0, f64::max));
         let violation = r.l2.as_ref().and_then(|l| l.violation.as_ref()).map(|v| match v.tolerance {
             Some(t) => format!("{:.2e} (tol {t:.1e})", v.max_abs),
-            None => format!("{:.2e} (no tolerance)", v.max_abs),
+            None => format!("{:.2e}", v.max_abs),
         });
-        let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+        let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.system, r.stage, r.run, verdict_word(r.verdict),
             r.level.map(|l| format!("{l:?}")).unwrap_or_else(|| "-".into()),
             r.component.clone().map(|c| format!("`{c}`")).unwrap_or_else(|| "-".into()),
             sci(r.l1.as_ref().map(|l| l.max_rel())), sci(l2), violation.unwrap_or_else(|| "-".into()),
-            r.l3.as_ref().map(|l| l.order.map(|p| format!("{p:.2}")).unwrap_or_else(|| "floor".into())).unwrap_or_else(|| "-".into()),
-            sci(r.l4.as_ref().map(|l| l.rel)),
-            r.reason.clone().unwrap_or_default().replace('|', "/"));
+            r.l3.as_ref().map(|l| l.order.map(|p| { let s = format!("{p:.2}"); if s == "-0.00" { "0.00".into() } else { s } }).unwrap_or_else(|| "floor".into())).unwrap_or_else(|| "-".into()),
+            sci(r.l4.as_ref().map(|l| l.rel)));
+    }
+    let reasons: Vec<&ResultRow> = s.results.iter().filter(|r| r.reason.is_some()).collect();
+    if !reasons.is_empty() {
+        let _ = writeln!(o, "\nReasons:\n");
+        for r in reasons {
+            o.push_str(&wrap(&format!("{} `{}` {}: {}", r.system, r.stage, r.run, r.reason.as_deref().unwrap_or_default()), "- ", "  "));
+        }
     }
     let watched: Vec<&ResultRow> = s.results.iter().filter(|r| r.l2.as_ref().is_some_and(|l| !l.monitors.is_empty())).collect();
     if !watched.is_empty() {
@@ -96,12 +194,12 @@ pub fn to_markdown(s: &Summary) -> String {
     let laddered: Vec<&ResultRow> = s.results.iter().filter(|r| r.penalty.is_some()).collect();
     if !laddered.is_empty() {
         let _ = writeln!(o, "\n## Penalty ladders\n\nThe engine run repeated over a ladder of the penalty parameter (or of the engine model's own approximation parameter, e.g. lab 3's `refine`, which shrinks the EPS masses and the connect's time constant together); its largest distance to the stage (relative to the signal's range) and the order fitted in 1/value.\n");
-        let _ = writeln!(o, "| system | stage | run | parameter | distance per rung | order | least | note |\n|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(o, "| system | stage | run | parameter | distance per rung | order | least |\n|---|---|---|---|---|---|---|");
         for r in laddered {
             let p = r.penalty.as_ref().expect("filtered");
             let rungs: Vec<String> = p.rungs.iter().map(|g| format!("{:.0e}: {:.3e}", g.value, g.max_rel_error)).collect();
-            let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, p.params.join(", "), rungs.join("; "),
-                p.order.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into()), p.min_order, p.note.replace('|', "/"));
+            let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, p.params.join(", "), rungs.join("; "),
+                p.order.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into()), p.min_order);
         }
         // The order each run's ladder was predicted to show (the data file's reason for `least`).
         let mut seen = std::collections::BTreeSet::new();
@@ -109,14 +207,14 @@ pub fn to_markdown(s: &Summary) -> String {
         for r in s.results.iter().filter(|r| r.penalty.is_some()) {
             if seen.insert((r.system.as_str(), r.run.as_str())) {
                 let p = r.penalty.as_ref().expect("filtered");
-                let _ = writeln!(o, "- {} {}: {}", r.system, r.run, p.prediction.split_whitespace().collect::<Vec<_>>().join(" "));
+                o.push_str(&wrap(&format!("{} {}: {} ({})", r.system, r.run, p.prediction, p.note), "- ", "  "));
             }
         }
     }
     let linearised: Vec<&ResultRow> = s.results.iter().filter(|r| r.l5.is_some()).collect();
     if !linearised.is_empty() {
         let _ = writeln!(o, "\n## L5: linearisation\n\nEigenvalues [1/s] of the stage's linearisation, the engine's matched one (`mjd_transitionFD`, ln(lambda_d)/h), and the growth rate of the trajectories (the eigenvalues the notes print are printed results, above).\n");
-        let _ = writeln!(o, "| system | stage | run | stage eigenvalues | engine (matched) | engine (all) | growth engine / stage | pass |\n|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(o, "One item per (system, stage, run): stage eigenvalues; engine (matched, relative error); engine (all); growth engine / stage; pass.\n");
         let z = |e: &[f64; 2]| if e[1] == 0.0 { format!("{:.7}", e[0]) } else { format!("{:.6}{:+.6}i", e[0], e[1]) };
         for r in linearised {
             let l = r.l5.as_ref().expect("filtered");
@@ -124,15 +222,15 @@ pub fn to_markdown(s: &Summary) -> String {
             let matched: Vec<String> = l.matches.iter().map(|m| format!("{} ({:.2e})", z(&m.engine), m.rel_error)).collect();
             let all: Vec<String> = l.engine.eigenvalues.iter().map(z).collect();
             let growth = l.growth.as_ref().map(|g| format!("{:.7} / {:.7} ({:.2e})", g.engine_rate, g.hand_rate, g.rel_error)).unwrap_or_else(|| "-".into());
-            let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, hand.join(", "), matched.join(", "),
-                all.join(", "), growth, if l.pass { "yes" } else { "no" });
+            o.push_str(&wrap(&format!("{} `{}` {}: stage {}; engine matched {}; engine all {}; growth {}; pass: {}", r.system, r.stage, r.run, hand.join(", "), matched.join(", "),
+                all.join(", "), growth, if l.pass { "yes" } else { "**no**" }), "- ", "  "));
         }
     }
     o.push_str(&sweeps(&s.sweeps));
     if !s.errors.is_empty() {
-        let _ = writeln!(o, "\n## Inputs that could not be validated\n\n| system | file | problem |\n|---|---|---|");
+        let _ = writeln!(o, "\n## Inputs that could not be validated\n");
         for e in &s.errors {
-            let _ = writeln!(o, "| {} | {} | {} |", e.system, e.file, e.message.replace('\n', " "));
+            o.push_str(&wrap(&format!("`{}`: `{}`: {}", e.system, e.file, e.message), "- ", "  "));
         }
     }
     o
@@ -167,7 +265,7 @@ fn printed(rows: &[PrintedResult]) -> String {
     }
     let _ = writeln!(o, "\n## Reference results: what the notes print beside the suite's value\n");
     let _ = writeln!(o, "The suite's value is the measure on MuJoCo's trajectory of the named run at its timestep; `hand` gives each stage's same-h RK4 value (min..max over the stages).\n");
-    let _ = writeln!(o, "| system | quantity | seed lines | run | printed | suite | rel. difference | status | hand (stages) | estimator |\n|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(o, "| system | quantity | seed lines | run | printed | suite | rel. difference | status | hand (stages) |\n|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let printed = match &r.printed {
             Printed::Number(v) => format!("{v} {}", r.unit),
@@ -199,7 +297,14 @@ fn printed(rows: &[PrintedResult]) -> String {
             format!("{}..{} ({} of {})", num(lo), num(hi), vals.len(), r.hand.len())
         };
         let cell = |s: &str| s.replace('|', "/");
-        let _ = writeln!(o, "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |", r.system, cell(&r.quantity), r.seed_lines, r.run, cell(&printed), suite, rel, status, hand, cell(&r.estimator));
+        let _ = writeln!(o, "| {} | {} | {} | {} | {} | {} | {} | {} | {} |", r.system, cell(&r.quantity), r.seed_lines, r.run, cell(&printed), suite, rel, status, hand);
+    }
+    let _ = writeln!(o, "\nEstimators:\n");
+    let mut seen = std::collections::BTreeSet::new();
+    for r in rows {
+        if seen.insert((r.system.as_str(), r.quantity.as_str())) {
+            o.push_str(&wrap(&format!("{} {}: {}", r.system, r.quantity, r.estimator), "- ", "  "));
+        }
     }
     o
 }
@@ -223,7 +328,8 @@ fn sweeps(sweeps: &[SweepResult]) -> String {
     let _ = writeln!(o, "\n## Threshold sweeps\n\nPer point the largest real eigenvalue of the stage's linearisation (hand) and of the engine's `mjd_transitionFD` (matched to the hand's), and the threshold located by bisection on each side, beside the notes' claim.\n");
     for s in sweeps {
         let _ = writeln!(o, "### `{}` / `{}`: `{}` swept, stage `{}`, set `{}`\n", s.system, s.name, s.param, s.stage, s.params);
-        let _ = writeln!(o, "Notes: {}\n", s.claim.replace('\n', " "));
+        o.push_str(&wrap(&format!("Notes: {}", s.claim), "", ""));
+        o.push('\n');
         let _ = writeln!(o, "| {} [{}] | hand max Re | engine max Re | hand | engine |\n|---|---|---|---|---|", s.param, s.unit);
         let word = |u: bool| if u { "unstable" } else { "stable" };
         for p in &s.points {
@@ -237,10 +343,12 @@ fn sweeps(sweeps: &[SweepResult]) -> String {
                 (Some(p), Some(m)) => format!(" against the printed {} ({}, tolerance {}): {}", p.value, p.source, p.tolerance.value, if m { "matches" } else { "**differs**" }),
                 _ => String::new(),
             };
-            let _ = writeln!(o, "\nThreshold ({}): {} = {:.9} {} (bracket [{:.9}, {:.9}], {} halvings){printed}.", t.side, s.param, t.value, s.unit, t.lo, t.hi, t.iterations);
+            o.push('\n');
+            o.push_str(&wrap(&format!("Threshold ({}): {} = {:.9} {} (bracket [{:.9}, {:.9}], {} halvings){printed}.", t.side, s.param, t.value, s.unit, t.lo, t.hi, t.iterations), "", ""));
         }
         if let Some(e) = &s.error {
-            let _ = writeln!(o, "\nSweep could not be completed: {e}");
+            o.push('\n');
+            o.push_str(&wrap(&format!("Sweep could not be completed: {e}"), "", ""));
         }
         let _ = writeln!(o, "\nResult: {}\n", if s.pass { "hand and engine agree at every point" } else { "**hand and engine differ, or a threshold differs from the printed value**" });
     }

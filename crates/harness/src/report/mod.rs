@@ -1,5 +1,6 @@
 //! Layer 6: reports. Each output is one [`Renderer`] of the [`Summary`], listed in
-//! [`RENDERERS`]; the binary writes every file they return, each atomically.
+//! [`RENDERERS`]; the binary writes every file they render into a staged report set
+//! ([`folder`]) and swaps it in whole.
 
 pub mod baseline;
 pub mod csv;
@@ -13,17 +14,33 @@ use crate::data::results::Summary;
 use std::io::Write;
 use std::path::Path;
 
-/// One output of a run's summary.
-pub trait Renderer: Sync {
-    /// The file it writes under the report folder (`summary.json`).
-    fn file(&self) -> &'static str;
-    fn render(&self, s: &Summary) -> String;
+/// What the command line chose about the report set.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Options {
+    /// `--csv all`: a CSV for every comparison, not only those that disagree or changed.
+    pub csv_all: bool,
 }
 
-/// Every renderer of the report set, in the order they are listed in the README. The
-/// per-comparison CSVs ([`csv`]) are one file per row and written beside these; the baseline
+/// Where a renderer puts a file: its path relative to the report folder, and its bytes.
+pub type Sink<'a> = dyn Fn(&str, &[u8]) -> std::io::Result<()> + Sync + 'a;
+
+/// One output of a run's summary: one file or several (`index.html` and a page per system).
+pub trait Renderer: Sync {
+    /// The files it will write, relative to the report folder, known before rendering so that
+    /// `summary.json` lists every file of the set ([`Summary::files`]).
+    fn files(&self, s: &Summary, o: &Options) -> Vec<String>;
+    /// Renders every file of [`Renderer::files`] into `sink`.
+    fn render(&self, s: &Summary, o: &Options, sink: &Sink) -> std::io::Result<()>;
+}
+
+/// Every renderer of the report set, in the order they are listed in the README. The baseline
 /// ([`baseline`]) is a record the gate reads, written only on `--update-baseline`.
-pub static RENDERERS: &[&dyn Renderer] = &[&json::Json, &markdown::Markdown, &html::Html, &junit::Junit];
+pub static RENDERERS: &[&dyn Renderer] = &[&json::Json, &markdown::Markdown, &html::Html, &junit::Junit, &csv::Csv];
+
+/// Every file the renderers will write, in their order.
+pub fn files(s: &Summary, o: &Options) -> Vec<String> {
+    RENDERERS.iter().flat_map(|r| r.files(s, o)).collect()
+}
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so an
 /// interrupted run leaves the previous file whole. No fsync: the rename alone is what keeps an
@@ -51,10 +68,11 @@ mod tests {
     use crate::data::results::Series;
 
     #[test]
-    fn csv_values_read_back_bit_for_bit() {
+    fn csv_values_read_back_to_their_digits() {
         let v = [0.1 + 0.2, -1.0e-300, 6.02214076e23, f64::NAN, f64::INFINITY, -0.0];
         let s = Series {
             names: vec!["x".into()],
+            units: vec!["m".into()],
             t: (0..v.len()).map(|k| k as f64 * 0.25).collect(),
             hand: v.to_vec(),
             engine: v.iter().map(|x| x * 3.0).collect(),
@@ -62,12 +80,17 @@ mod tests {
             violation: vec![],
         };
         let text = String::from_utf8(s.to_csv().unwrap()).unwrap();
+        assert_eq!(text.lines().next().unwrap(), "t [s],x hand [m],x engine [m],x error = hand - engine [m] (tolerance 1.5e-9)");
         let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
         assert_eq!(rows.len(), v.len());
         for (k, row) in rows.iter().enumerate() {
             let back: f64 = row[1].parse().unwrap();
-            assert!(back.to_bits() == v[k].to_bits() || (back.is_nan() && v[k].is_nan()), "{} -> {}", v[k], row[1]);
-            assert_eq!(row[4].parse::<f64>().unwrap(), 1.5e-9);
+            let close = (back - v[k]).abs() <= 5e-10 * v[k].abs() || back == v[k];
+            assert!(close || (back.is_nan() && v[k].is_nan()), "{} -> {}", v[k], row[1]);
+            let err: f64 = row[3].parse().unwrap();
+            let want = v[k] - 3.0 * v[k];
+            assert!((err - want).abs() <= 5e-4 * want.abs() || err == want || (err.is_nan() && want.is_nan()), "error {want} -> {}", row[3]);
+            assert_eq!(row.len(), 4, "t, hand, engine, error: the constant tolerance is in the header");
         }
     }
 
