@@ -140,6 +140,11 @@ fn index_html_renders_its_table_chains_and_plots_in_headless_chromium() {
         }
     }
     assert!(html.contains(&format!("id=\"sys-{system}\"")));
+    assert!(html.contains(&format!("id=\"stage-{system}-newton.state\"")), "an anchor on every stage");
+    // Units on the axes, from the system's declared units (hw_p1: x in m, th in rad).
+    for axis in ["x [m]", "th [rad]", "x&apos; [m/s]", "|hand - engine| [rad/s]", "t [s]"] {
+        assert!(sys_html.contains(axis), "no axis reads {axis}");
+    }
     links_land(&out, "index.html");
     links_land(&out, &page_name);
     // The chain lists the stages in derivation order and marks the first departing one.

@@ -8,7 +8,7 @@
 //! Size: a full run's CSVs were 313 MB, the default set's 103 MB, at 17 significant digits and
 //! with a constant tolerance column. Values are now written to [`DIGITS`] significant digits
 //! (the error to [`ERROR_DIGITS`]) and gzip-compressed (`zcat`, or pandas' `read_csv`
-//! directly): the default set is about 14 MB, which keeps a run's reports within a CI
+//! directly): the default set is about 13.7 MB, which keeps a run's reports within a CI
 //! artifact's 30 MB.
 
 use crate::data::results::{ResultRow, Series, Summary, Verdict};
@@ -18,9 +18,9 @@ use std::io::Write as _;
 /// Significant digits of the hand and engine values: a relative rounding of 5e-10, below the
 /// smallest relative tolerance of any level (1e-9), so no error the suite judges is hidden.
 pub const DIGITS: usize = 9;
-/// Significant digits of the error column: its size and sign, to 5e-4 of itself (the column is
+/// Significant digits of the error column: its size and sign, to 5e-3 of itself (the column is
 /// for reading and plotting; the suite's figures are in summary.json).
-pub const ERROR_DIGITS: usize = 4;
+pub const ERROR_DIGITS: usize = 3;
 
 /// The per-comparison CSVs.
 pub struct Csv;
@@ -75,9 +75,11 @@ impl Series {
         let mut scratch = String::with_capacity(32);
         for k in 0..self.t.len() {
             use std::fmt::Write as _;
+            // The time to the nanosecond, in its shortest form (0.0016, not 0.001600000).
             t.clear();
             let _ = write!(t, "{:.9}", self.t[k]);
-            w.write_field(&t)?;
+            let tk: f64 = t.parse().unwrap_or(self.t[k]);
+            w.write_field(float(&mut buf, tk))?;
             for i in 0..m {
                 let (a, b) = (self.hand[k * m + i], self.engine[k * m + i]);
                 for (v, d) in [(a, DIGITS), (b, DIGITS), (a - b, ERROR_DIGITS)] {

@@ -420,7 +420,14 @@ fn chains(o: &mut String, s: &Summary, page: Option<&str>) {
         o.push_str("<ol class=\"chain\">\n");
         for c in &sys.chain {
             let first = sys.first_departing.as_ref().is_some_and(|d| d.stage == c.stage);
-            let _ = write!(o, "<li><span class=\"chip {}{}\">", verdict_class(c.verdict), if first { " first" } else { "" });
+            // Every stage has its anchor (`stage-<system>-<stage>`, on the overview and its page).
+            let _ = write!(
+                o,
+                "<li id=\"{}\"><span class=\"chip {}{}\">",
+                crate::report::html::anchor(&sys.system, &c.stage, "").replacen("cmp-", "stage-", 1).trim_end_matches('-'),
+                verdict_class(c.verdict),
+                if first { " first" } else { "" }
+            );
             match c.runs.first() {
                 Some((run, _)) => {
                     let _ = write!(o, "<a href=\"{}\"><code>{}</code></a>", anchor(&c.stage, run), esc(&c.stage));
