@@ -8,7 +8,7 @@
 //! Size: a full run's CSVs were 313 MB, the default set's 103 MB, at 17 significant digits and
 //! with a constant tolerance column. Values are now written to [`DIGITS`] significant digits
 //! (the error to [`ERROR_DIGITS`]) and gzip-compressed (`zcat`, or pandas' `read_csv`
-//! directly): the default set is about 13.7 MB, which keeps a run's reports within a CI
+//! directly): the default set is about 13.8 MB, which keeps a run's reports within a CI
 //! artifact's 30 MB.
 
 use crate::data::results::{ResultRow, Series, Summary, Verdict};
@@ -45,7 +45,9 @@ impl Renderer for Csv {
         use rayon::prelude::*;
         s.results.par_iter().filter(|r| wanted(r, o)).try_for_each(|r| {
             let text = r.series.as_ref().expect("wanted").to_csv().map_err(std::io::Error::other)?;
-            let mut gz = flate2::write::GzEncoder::new(Vec::with_capacity(text.len() / 4), flate2::Compression::best());
+            // zlib's default level: 13.8 MB for the default set, where level 9 gave 13.5 MB at
+            // twice the CPU (5 s more of a --jobs 1 run, measured) and level 3 gave 14.7 MB.
+            let mut gz = flate2::write::GzEncoder::new(Vec::with_capacity(text.len() / 4), flate2::Compression::default());
             gz.write_all(&text)?;
             sink(&path(r), &gz.finish()?)
         })
