@@ -265,9 +265,7 @@ fn early_baseline(cli: &Cli) -> Result<Option<Baseline>> {
         if !dir.is_dir() {
             bail!("--update-baseline {}: the folder {} does not exist", path.display(), dir.display());
         }
-        let probe = dir.join(format!(".validate-probe{}", std::process::id()));
-        std::fs::write(&probe, b"").with_context(|| format!("--update-baseline {}: the folder {} is not writable", path.display(), dir.display()))?;
-        let _ = std::fs::remove_file(probe);
+        writable(dir).with_context(|| format!("--update-baseline {}: the folder {} is not writable", path.display(), dir.display()))?;
         return match std::fs::symlink_metadata(&path) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
             _ => read(&path).map(Some),
@@ -276,7 +274,7 @@ fn early_baseline(cli: &Cli) -> Result<Option<Baseline>> {
     cli.baseline.as_deref().map(read).transpose()
 }
 
-/// The deepest file a run writes, `<out>/.reports.<stamp>/csv/<system>/.<stage>__<run>.csv.tmp<pid>`,
+/// The deepest file a run writes, `<out>/.reports.<stamp>/csv/<system>/<stage>__<run>.csv.gz`,
 /// must fit PATH_MAX and each name NAME_MAX, or the run would fail only after all its work. The
 /// run names come from the data files (one that cannot be read is reported by the run itself).
 fn check_path_lengths(out: &Path, systems: &[&'static dyn DynSystem], src: &Sources) -> Result<()> {
@@ -286,7 +284,7 @@ fn check_path_lengths(out: &Path, systems: &[&'static dyn DynSystem], src: &Sour
         let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
         for stage in &stages {
             for run in &runs {
-                let name = format!("{stage}__{run}.csv");
+                let name = format!("{stage}__{run}.csv.gz");
                 let p = xval::report::folder::Folder::longest_path(&out, s.id(), &name);
                 if p.as_os_str().len() + 1 > PATH_MAX || p.file_name().is_some_and(|n| n.len() > NAME_MAX) {
                     bail!(
@@ -374,8 +372,13 @@ fn prepare_out(out: &PathBuf) -> Result<()> {
         bail!("--out {}: not a directory", out.display());
     }
     std::fs::create_dir_all(out).with_context(|| format!("--out {}: cannot create", out.display()))?;
-    let probe = out.join(format!(".validate-probe{}", std::process::id()));
-    std::fs::write(&probe, b"").with_context(|| format!("--out {}: not writable", out.display()))?;
+    writable(out).with_context(|| format!("--out {}: not writable", out.display()))
+}
+
+/// Whether a file can be created in `dir` (a probe file, removed at once).
+fn writable(dir: &Path) -> std::io::Result<()> {
+    let probe = dir.join(format!(".validate-probe{}", std::process::id()));
+    std::fs::write(&probe, b"")?;
     let _ = std::fs::remove_file(probe);
     Ok(())
 }

@@ -345,9 +345,12 @@ impl SystemConfig {
         Self::parse(&text)
     }
 
-    /// Parses and checks a data file's text. Every number in it is checked to be finite first,
-    /// wherever it sits (a parameter, an initial state, an input waveform, a tolerance): TOML
-    /// accepts `nan` and `inf`, and no number of a data file has a meaning there.
+    /// Parses and checks a data file's text. Every number in it is checked to be finite before
+    /// any other check, wherever it sits (a parameter, an initial state, an input waveform, a
+    /// tolerance): TOML accepts `nan` and `inf`, and no number of a data file has a meaning
+    /// there. The text is parsed twice, typed (whose errors carry the line and column) and as a
+    /// plain table (to walk every number); a data file is 63 KB at most, so that costs
+    /// microseconds.
     pub fn parse(text: &str) -> Result<SystemConfig, String> {
         let cfg: SystemConfig = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
         let table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string().trim_end().to_string())?;

@@ -170,6 +170,10 @@ impl ResultRow {
     pub fn csv_name(&self) -> String {
         format!("{}__{}.csv", self.stage, self.run)
     }
+    /// Whether the baseline (`--baseline`) found a change in this result.
+    pub fn changed(&self) -> bool {
+        self.baseline.as_ref().is_some_and(|b| !b.changes.is_empty())
+    }
     pub fn fail(&mut self, level: Level, component: Option<String>, reason: Option<String>) {
         self.verdict = Verdict::Disagrees;
         self.level = Some(level);

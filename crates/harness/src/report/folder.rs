@@ -110,10 +110,10 @@ impl Folder {
         Ok(Staged { folder: self, name, swapped: false })
     }
 
-    /// The longest path a set's file will have under this folder, for a file name `longest`
-    /// bytes long in `csv/<system>/`, checked before any work against the system's limits.
-    pub fn longest_path(dir: &Path, system: &str, longest: &str) -> PathBuf {
-        dir.join(format!("{SET_PREFIX}{}-{}", u128::MAX, u32::MAX)).join("csv").join(system).join(format!(".{longest}.tmp{}", u32::MAX))
+    /// The path a set's file `csv/<system>/<name>` will have under this folder, with the
+    /// longest stamp a set folder can get, checked before any work against the system's limits.
+    pub fn longest_path(dir: &Path, system: &str, name: &str) -> PathBuf {
+        dir.join(format!("{SET_PREFIX}{}-{}", u128::MAX, u32::MAX)).join("csv").join(system).join(name)
     }
 }
 

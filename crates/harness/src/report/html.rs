@@ -18,7 +18,7 @@
 //! and largest value; for errors each bucket's largest, so the worst error is always drawn). The
 //! output depends on the summary alone (no dates, no wall time): same summary, same bytes.
 
-use crate::data::results::{Level, PrintedResult, ResultRow, RunInfo, Series, Summary, Verdict, L1, L3, L5};
+use crate::data::results::{InputError, Level, PrintedResult, ResultRow, RunInfo, Series, Summary, SystemSummary, Verdict, L1, L3, L5};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -184,11 +184,6 @@ function xvalFilter(){
 }
 "#;
 
-/// Whether the baseline says this result changed (`data-changed`).
-fn changed(r: &ResultRow) -> bool {
-    r.baseline.as_ref().is_some_and(|b| !b.changes.is_empty())
-}
-
 fn head(o: &mut String, title: &str) {
     let _ = write!(
         o,
@@ -240,12 +235,12 @@ pub fn index_html(s: &Summary) -> String {
     let printed = if s.printed.is_empty() && s.sweeps.is_empty() { "" } else { " · <a href=\"#printed\">Printed results</a>" };
     let _ = writeln!(o, "<nav><a href=\"#chains\">Stage chains</a> · <a href=\"#results\">Results</a>{printed} · systems: {}</nav>",
         s.systems.iter().map(|x| format!("<a href=\"{}\">{}</a>", esc(&system_page(&x.system)), esc(&x.system))).collect::<Vec<_>>().join(" "));
-    chains(&mut o, s, None);
+    chains(&mut o, &s.systems, None);
     o.push_str("<h2 id=\"results\">Results <a class=\"top\" href=\"#top\">back to top</a></h2>\n");
     filters(&mut o, s);
     table(&mut o, s.results.iter(), true);
     printed_results(&mut o, s);
-    errors(&mut o, s);
+    errors(&mut o, s.errors.iter());
     o.push_str("<p><a href=\"#top\">back to top</a></p>\n</body>\n</html>\n");
     o
 }
@@ -266,10 +261,11 @@ fn baseline_line(o: &mut String, s: &Summary) {
     }
 }
 
-fn errors(o: &mut String, s: &Summary) {
-    if !s.errors.is_empty() {
+fn errors<'a>(o: &mut String, errors: impl Iterator<Item = &'a InputError>) {
+    let errors: Vec<&InputError> = errors.collect();
+    if !errors.is_empty() {
         o.push_str("<h2 id=\"errors\">Inputs that could not be validated</h2>\n<table><tr><th>system</th><th>file</th><th>problem</th></tr>\n");
-        for e in &s.errors {
+        for e in errors {
             let _ = writeln!(o, "<tr><td>{}</td><td><code>{}</code></td><td>{}</td></tr>", esc(&e.system), esc(&e.file), esc(&e.message));
         }
         o.push_str("</table>\n");
@@ -293,8 +289,7 @@ pub fn system_html(s: &Summary, system: &str) -> String {
     head(&mut o, &format!("eme121-xval: {system}"));
     let _ = writeln!(o, "<p><a href=\"../index.html\">&larr; all systems</a></p>\n<h1 id=\"{}\">{} <span class=\"meta\">{}</span></h1>", esc(system), esc(system), esc(&sys.title));
     baseline_line(&mut o, s);
-    let one = Summary { systems: vec![sys.clone()], ..Summary::default() };
-    chains(&mut o, &one, Some(system));
+    chains(&mut o, std::slice::from_ref(sys), Some(system));
     let rows: Vec<&ResultRow> = s.results.iter().filter(|r| r.system == system).collect();
     o.push_str("<h2 id=\"results\">Results</h2>\n");
     filters(&mut o, s);
@@ -304,8 +299,7 @@ pub fn system_html(s: &Summary, system: &str) -> String {
         let info = s.runs.iter().find(|i| i.system == r.system && i.run == r.run);
         comparison(&mut o, r, info);
     }
-    let mine: Vec<_> = s.errors.iter().filter(|e| e.system == system).cloned().collect();
-    errors(&mut o, &Summary { errors: mine, ..Summary::default() });
+    errors(&mut o, s.errors.iter().filter(|e| e.system == system));
     o.push_str("<p><a href=\"#top\">back to top</a> · <a href=\"../index.html\">all systems</a></p>\n</body>\n</html>\n");
     o
 }
@@ -391,9 +385,9 @@ fn printed_results(o: &mut String, s: &Summary) {
     }
 }
 
-fn chains(o: &mut String, s: &Summary, page: Option<&str>) {
+fn chains(o: &mut String, systems: &[SystemSummary], page: Option<&str>) {
     o.push_str("<h2 id=\"chains\">Stage chains (derivation order)</h2>\n");
-    for sys in &s.systems {
+    for sys in systems {
         let anchor = |stage: &str, run: &str| href(&sys.system, stage, run, page);
         let _ = writeln!(
             o,
@@ -468,12 +462,12 @@ fn table<'a>(o: &mut String, rows: impl Iterator<Item = &'a ResultRow>, overview
             "<tr class=\"{}\" data-verdict=\"{}\" data-changed=\"{}\"><td>{}</td><td><a href=\"{link}\"><code>{}</code></a></td><td><a href=\"{link}\">{}</a></td><td>{}{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
             verdict_class(r.verdict),
             verdict_class(r.verdict),
-            if changed(r) { 1 } else { 0 },
+            if r.changed() { 1 } else { 0 },
             esc(&r.system),
             esc(&r.stage),
             esc(&r.run),
             badge(r.verdict),
-            if changed(r) { " <span class=\"changed\">changed</span>" } else { "" },
+            if r.changed() { " <span class=\"changed\">changed</span>" } else { "" },
             level_word(r.level),
             r.component.as_deref().map(|c| format!("<code>{}</code>", esc(c))).unwrap_or_else(|| "-".into()),
             r.l1.as_ref().map(|l| sci(l.max_rel())).unwrap_or_else(|| "-".into()),
@@ -486,14 +480,14 @@ fn table<'a>(o: &mut String, rows: impl Iterator<Item = &'a ResultRow>, overview
 }
 
 fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
-    let full = r.verdict != Verdict::Agrees || changed(r);
+    let full = r.verdict != Verdict::Agrees || r.changed();
     let _ = writeln!(
         o,
         "<details class=\"cmp {}\" id=\"{}\" data-verdict=\"{}\" data-changed=\"{}\"{}>",
         verdict_class(r.verdict),
         row_anchor(r),
         verdict_class(r.verdict),
-        if changed(r) { 1 } else { 0 },
+        if r.changed() { 1 } else { 0 },
         if full { " open" } else { "" }
     );
     let _ = writeln!(
