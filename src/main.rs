@@ -429,10 +429,11 @@ fn test_hook() -> impl Fn(&str) + Sync {
 }
 
 fn print_table(s: &Summary) {
-    let (mut a, mut d, mut n) = (0, 0, 0);
+    let (mut a, mut x, mut d, mut n) = (0, 0, 0, 0);
     for r in &s.results {
         match r.verdict {
             Verdict::Agrees => a += 1,
+            Verdict::Approximates => x += 1,
             Verdict::Disagrees => d += 1,
             Verdict::NotComparable => n += 1,
         }
@@ -449,7 +450,7 @@ fn print_table(s: &Summary) {
         }
         let chain: Vec<String> = sys.chain.iter().map(|c| format!("{} [{}]", c.stage, c.verdict.word())).collect();
         out!("{}: {}", sys.system, chain.join(" -> "));
-        let all_agree = !sys.chain.is_empty() && sys.chain.iter().all(|c| c.verdict == Verdict::Agrees);
+        let all_agree = !sys.chain.is_empty() && sys.chain.iter().all(|c| c.verdict.holds());
         match &sys.first_departing {
             None if !all_agree => out!("  not every stage could be compared (see the errors and reasons)"),
             Some(dep) => out!(
@@ -459,12 +460,13 @@ fn print_table(s: &Summary) {
                 dep.level.unwrap_or(Level::L0),
                 dep.component.clone().unwrap_or_default()
             ),
-            None => out!("  every stage agrees"),
+            None if sys.chain.iter().all(|c| c.verdict == Verdict::Agrees) => out!("  every stage agrees"),
+            None => out!("  every stage agrees or approximates"),
         }
     }
     let systems = if not_validated == 1 { "system" } else { "systems" };
     out!(
-        "{a} agree, {d} disagree, {n} not comparable; {not_validated} {systems} not validated; {} input errors; {:.1} s",
+        "{a} agree, {x} approximate, {d} disagree, {n} not comparable; {not_validated} {systems} not validated; {} input errors; {:.1} s",
         s.errors.len(),
         s.wall_seconds
     );

@@ -31,7 +31,7 @@ pub use model::engine_map::EngineMap;
 pub use model::events::{EventAction, EventSpec};
 pub use model::forms::{At, ClosedForm, Energy, Form};
 pub use model::quantity::{Comparison, QuantityStage, Window};
-pub use model::system::{Coord, DynSystem, EngineJoint, Input, Invariant, JointKind, Layout, PrintedEigenvalue, Slot, Stage, System, Var};
+pub use model::system::{Approx, ApproxKind, Coord, DynSystem, EngineJoint, Input, Invariant, JointKind, Layout, PrintedEigenvalue, Slot, Stage, System, Var};
 pub use num_dual::DualNum;
 pub use data::results::SystemOutcome;
 pub use pipeline::{validate, validate_one, Sources};

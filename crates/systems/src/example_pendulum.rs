@@ -9,11 +9,14 @@
 //!
 //! Stages, in derivation order: `printed.explicit` plays a printed equation that holds,
 //! `planted.sign_error` one with a deliberate sign error (so the example shows a disagreement
-//! and the chain's first departing stage), and `project.energy` the suite's own derivation.
+//! and the chain's first departing stage), `printed.small_angle` a printed approximation
+//! (sin th ~ th, declared with [`Stage::approximates`] and judged by the amplitude ladder),
+//! `planted.small_angle_coefficient` the same with one coefficient off (the ladder finds that its
+//! error does not shrink), and `project.energy` the suite's own derivation.
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
+use xval::{Approx, ApproxKind, At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
 
 pub struct ExamplePendulum;
 pub static SYSTEM: ExamplePendulum = ExamplePendulum;
@@ -53,6 +56,8 @@ impl System for ExamplePendulum {
         vec![
             Stage::printed("printed.explicit", "example (not from the notes)", "th'' = -(g/L) sin th, as a printed explicit form would give it", Form::Explicit(printed_explicit)),
             Stage::printed("planted.sign_error", "example (not from the notes)", "the same equation with a deliberately planted sign error", Form::Explicit(planted_sign_error)),
+            Stage::printed("printed.small_angle", "example (not from the notes)", "th'' = -(g/L) th: sin th ~ th, as a printed small-angle form would give it", Form::Explicit(printed_small_angle)).approximates(SMALL_ANGLE),
+            Stage::printed("planted.small_angle_coefficient", "example (not from the notes)", "the small-angle equation with a coefficient 5 % off", Form::Explicit(planted_small_angle_coefficient)).approximates(SMALL_ANGLE),
             Stage::project("project.energy", "example (not from the notes)", "the suite's own Lagrangian from the bob's Cartesian position", Form::energy(ProjectEnergy)),
         ]
     }
@@ -73,6 +78,32 @@ fn printed_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 /// ```
 fn planted_sign_error(p: &Params, s: &At, qdd: &mut [f64]) {
     qdd[0] = (p.g / p.L) * s.q[0].sin();
+}
+
+/// The pendulum is odd about th = 0 (th -> -th mirrors the swing), so what sin th ~ th
+/// neglects, -th^3/6 + ..., is cubic: the relative error shrinks as eps^2 with the amplitude.
+const SMALL_ANGLE: Approx = Approx {
+    kind: ApproxKind::SmallIn(&["th"]),
+    seed_lines: "example (not from the notes): sin th ~ th",
+    order: 2.0,
+    why: "odd about th = 0: sin th - th = -th^3/6 + ... is cubic",
+};
+
+/// ```text
+/// th'' = -(g/L) th
+/// ```
+fn printed_small_angle(p: &Params, s: &At, qdd: &mut [f64]) {
+    qdd[0] = -(p.g / p.L) * s.q[0];
+}
+
+/// A deliberately planted coefficient error in the small-angle equation (a teaching example):
+/// the ladder sees its error stay near 5 % as the amplitude shrinks, where a sound small-angle
+/// form's falls as eps^2.
+/// ```text
+/// th'' = -1.05 (g/L) th
+/// ```
+fn planted_small_angle_coefficient(p: &Params, s: &At, qdd: &mut [f64]) {
+    qdd[0] = -1.05 * (p.g / p.L) * s.q[0];
 }
 
 /// The suite's derivation: the bob at (L sin th, -L cos th) moves with speed L th', so

@@ -53,7 +53,7 @@ use serde::Deserialize;
 use std::f64::consts::PI;
 use xval::{edit, EngineMap};
 use xval::EngineJoint;
-use xval::{Form, HarnessError, JointKind, Layout, Stage, StageKind, System, Var};
+use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Stage, StageKind, System, Var};
 
 pub struct HalfCar;
 pub static SYSTEM: HalfCar = HalfCar;
@@ -252,6 +252,17 @@ pub fn tire_qfrc(d: &CodeData, k_u: f64, map: &EngineMap, qpos: &[f64], qvel: &[
     [ff[0] + fr[0] + fc[0], ff[1] + fr[1] + fc[1], torque]
 }
 
+/// The linear model (12830-12870) and the code's rhsLINEAR (14239-14262) linearise the slip
+/// angles and drop cos(delta). The car is odd about straight running at U when the steering is
+/// scaled with the state ((V, r, delta) -> -(V, r, delta) mirrors the motion), so what they
+/// neglect, atan z - z and Yf (cos delta - 1), is cubic in the amplitude: relative error O(eps^2).
+const LINEAR: Approx = Approx {
+    kind: ApproxKind::Linear,
+    seed_lines: "12668, 12684 (small slip angles), 12830-12832 (linear equations), 12875-12876",
+    order: 2.0,
+    why: "odd about straight running (mirror symmetry with the steering scaled): the neglected terms are cubic",
+};
+
 impl System for HalfCar {
     type Params = Params;
     const ID: &'static str = "lab4_half_car";
@@ -335,10 +346,10 @@ impl System for HalfCar {
         vec![
             Stage::printed("coupled", "12689-12708 (slip angles, Yf, Yr), 12737-12745 (F = ma, moment); 12770-12773 (th', X', Y')", "m (V' + r U) = Yr + Yf cos(delta), Iz r' = Yf cos(delta) - b Yr (as printed, no a), atan slip angles", Form::FirstOrderCoupled(coupled)),
             Stage::printed("explicit", "12747-12773, with 12787 (delta), 12805-12828 (Cr, Iz)", "V' = Yf cos(delta)/m + Yr/m - r U, r' = Yf cos(delta)/Iz - b Yr/Iz (as printed, no a)", Form::FirstOrder(explicit)).as_kind(StageKind::Explicit),
-            Stage::printed("state_linear", "12830-12870", "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs", Form::FirstOrder(state_linear)),
+            Stage::printed("state_linear", "12830-12870", "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs", Form::FirstOrder(state_linear)).approximates(LINEAR),
             Stage::printed("state_nonlinear", "12872-12921", "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz", Form::FirstOrder(state_nonlinear)),
             Stage::code("code.rhsNONLINEAR", "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsNONLINEAR with the data fields of runTag_Callback", Form::FirstOrder(rhs_nonlinear)),
-            Stage::code("code.rhsLINEAR", "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs", Form::FirstOrder(rhs_linear)),
+            Stage::code("code.rhsLINEAR", "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs", Form::FirstOrder(rhs_linear)).approximates(LINEAR),
             Stage::project("project", "derived (module doc comment); physical description 12706-12715", "Newton-Euler from the force vectors: moment a Yf cos(delta) - b Yr, atan2 slip angles", Form::FirstOrder(project)),
         ]
     }

@@ -123,17 +123,6 @@ e^(lambda h) by (lambda h)^5/120 <= 5e-13 (|lambda| h <= 9.1e-3); the difference
 (7.5 1/s). Rounded up to 1e-5.\"\"\" }}
 abs = {{ value = 1.0e-6, why = "The marginal pair of g = 1 (real part 0 in exact arithmetic): the engine's rounding 2e-7 1/s (above), x 5." }}
 """
-    if name != 'run_b':
-        l1abs = up(1.25 * max(l1)); l2rel = up(1.5 * max(l2))
-        out += f"""[runs.{name}.tolerances]
-l1_abs = {{ value = {fmtf(l1abs)}, why = \"\"\"Amplitude-scaled for the linear stages: the largest difference of state_slip's rates from the
-project's exact model over the run's box (7^4 grid), {max(l1):.4e} (V' {l1[0]:.3e}, r' {l1[1]:.3e}, delta_s'
-{l1[3]:.3e}), x 1.25 for the grid's spacing, rounded up.\"\"\" }}
-l2_rel = {{ value = {fmtf(l2rel)}, why = \"\"\"Amplitude-scaled for the linear stages: the largest distance of state_slip's trajectory from the
-project's over the run, relative to each signal's range (Rust RK4 at h = 2.5e-4 s), {max(l2):.4e}, x 1.5,
-rounded up. The engine integrates the exact model, so this is the gap a correct linearisation shows.\"\"\" }}
-l3_floor = {{ value = {fmtf(l2rel)}, why = "The linear stages' gap, as l2_rel: every rung of a linear stage sits at it." }}
-"""
     H.append(out)
 
 H.append("""
@@ -143,10 +132,10 @@ samples = 64
 seed = 121
 """ + "x = { " + ", ".join(f"{c} = [{fmtf(a)}, {fmtf(b)}]" for c,(a,b) in zip(['V','r','th','delta_s'], box(D[('slip','run_a')]['box']))) + " }\n" + """why = "run_a's box (each run gives its own)."
 
-# The project's exact model against the engine (same dynamics). Per-run overrides set the
-# amplitude-scaled L1, L2 and L3 figures for the linear stages on the notes' small-amplitude runs;
-# run_b (th0 = 0.15 rad, unstable, its linear gap 0.83 of the range) keeps these: the linear
-# stages are outside their validity there and are expected to depart (L5 judges them).
+# The project's exact model against the engine (same dynamics), on every run. The printed stages
+# are declared approximations (module lab5_trailer) and judged by the amplitude ladder
+# (xval::checks::amplitude) against these same floors, which is why no run carries tolerances
+# measured from the gap between two printed models.
 [tolerances]
 l1_rel = { value = 1.0e-9, why = \"\"\"The project is the engine's model (module test project_is_the_engine_model): the residual is
 rounding in MuJoCo's solve and in V' = -U c r - y' s r + y'' c - a r', which cancels terms of size
@@ -277,7 +266,9 @@ for (name, set_, gain, x0, ts, tn) in runs:
     x0n = (x0[1], x0[2], x0[3])
     x0s = ", ".join(f"{c} = {v!r}" for c,v in zip(comps,x0n))
     lin = name != 'run_b'
-    g_lin = max(l2) if lin else 0.0
+    # The linear stages are judged by the amplitude ladder, not by the penalty ladder: the least
+    # order is the penalty distances' own slope.
+    g_lin = 0.0
     order_pred = slope([10,100,1000], [p + 1.5*g_lin for p in pen[:3]])
     min_order = math.floor((order_pred - 0.05) * 20) / 20
     out = f"""
@@ -302,7 +293,7 @@ params = ["N"]
 values = [10.0, 100.0, 1000.0]
 timesteps = [5.0e-4, 5.0e-4, 5.0e-5]
 min_order = {{ value = {min_order}, why = \"\"\"The Rust penalty model's distance to the constrained one (header) is {pen[0]:.3e}, {pen[1]:.3e}, {pen[2]:.3e}
-at N = 10, 100, 1000 (order 1 in 1/N: {slope([10,100,1000],pen[:3]):.3f}). {"A stage whose limit is off by the linear stages' gap (1.5 x " + f"{g_lin:.3e}" + ", l2_rel's) shows at worst the slope of the sums, " + f"{order_pred:.3f}" + ", less 0.05 for RK4's error on the initial layer, rounded down to 0.05." if lin else "run_b's linear gap (0.8 of the range) is outside the linear stages' validity: the least order is the penalty distances' own slope, " + f"{order_pred:.3f}" + " (N = 10 is not yet asymptotic at th up to 0.84 rad), less 0.05, rounded down to 0.05."} A stage with other dynamics plateaus (order about 0).\"\"\" }}
+at N = 10, 100, 1000 (order 1 in 1/N: {slope([10,100,1000],pen[:3]):.3f}). The least order is that slope, less 0.05 for RK4's error on the initial layer, rounded down to 0.05 (the linear stages are judged by the amplitude ladder instead). A stage with other dynamics plateaus (order about 0).\"\"\" }}
 why = \"\"\"A decade apart (spec: N = 10, 100, 1000). Each rung's h keeps h x fast rate <= 0.36 (the fast rate grows as N:
 37-72, 370-720, 3700-7200 1/s): 5e-4, 5e-4, 5e-5 s, and every rung's h divides the output interval. The
 N = 1000 rung is the run's own model at its own timestep: the run's engine trajectory, reused.\"\"\"
@@ -316,19 +307,8 @@ one-step error ((|lambda| h)^5/120 on the fast mode, 6e-5 of it; the slow ones 1
 abs = {{ value = {fmtf(up(1.25*es_abs))}, why = "The penalty's absolute shift of the slow eigenvalues at N = 1000, {es_abs:.4e} 1/s (header), x 1.25: a marginal pair (g = 1, real part 0 in the constrained model) within it counts as zero." }}
 [runs.{name}.tolerances]
 """
-    if lin:
-        l1abs = up(1.25 * (max(l1) + max(l1p))); l2rel = up(1.5 * (max(l2) + pen[2]))
-        out += f"""l1_abs = {{ value = {fmtf(l1abs)}, why = \"\"\"Amplitude-scaled for the linear stages plus the penalty: state_noslip's rates against the
-constrained model's over the run's box (7^3 grid), {max(l1):.4e}, plus the penalty's at the settled
-states (the Rust penalty model run 8e-3 s from each grid state, its rates against the constrained
-ones there), {max(l1p):.4e}; x 1.25 for the grid's spacing, rounded up.\"\"\" }}
-l2_rel = {{ value = {fmtf(l2rel)}, why = \"\"\"Amplitude-scaled: state_noslip's distance from the constrained model over the run relative to
-the ranges, {max(l2):.4e}, plus the penalty's at N = 1000, {pen[2]:.4e} (header), x 1.5, rounded up.\"\"\" }}
-l3_floor = {{ value = {fmtf(l2rel)}, why = "The engine converges in h to the penalty model, which the stages miss by this gap (l2_rel): every rung sits at it; the penalty ladder measures its order in 1/N instead." }}
-"""
-    else:
-        l1abs = up(1.25 * max(l1p)); l2rel = up(1.5 * pen[2])
-        out += f"""l1_abs = {{ value = {fmtf(l1abs)}, why = "The penalty's rates at the settled states against the constrained ones over the box (header), {max(l1p):.4e}, x 1.25, rounded up. The linear stages (their defect {max(l1):.3e} at th up to 0.84 rad) are outside their validity here." }}
+    l1abs = up(1.25 * max(l1p)); l2rel = up(1.5 * pen[2])
+    out += f"""l1_abs = {{ value = {fmtf(l1abs)}, why = "The penalty's rates at the settled states against the constrained ones over the box (header), {max(l1p):.4e}, x 1.25, rounded up. The linear stages are judged by the amplitude ladder (their defect here {max(l1):.3e}, at th up to {thmax:.4g} rad)." }}
 l2_rel = {{ value = {fmtf(l2rel)}, why = "The penalty's distance at N = 1000 relative to the ranges, {pen[2]:.4e} (header), x 1.5, rounded up." }}
 l3_floor = {{ value = {fmtf(l2rel)}, why = "The penalty gap, as l2_rel: every rung sits at it." }}
 """
@@ -344,12 +324,13 @@ seed = 121
 """ + "x = { " + ", ".join(f"{c} = [{fmtf(a)}, {fmtf(b)}]" for c,(a,b) in zip(['r','th','delta_s'], box(D[('noslip','run_a')]['box']))) + " }\n" + """why = "run_a's box (each run gives its own)."
 settle = { value = 8.0e-3, why = "As the runs' (160 steps at 5e-5 s)." }
 
-# Every run sets its own l1_abs, l2_rel, l3_floor and violation (the penalty's and the linear
-# stages' amplitude-scaled gaps); these are the fixed parts.
+# Every run sets its own l1_abs, l2_rel, l3_floor and violation (the penalty's gaps, measured
+# from the Rust penalty model against the constrained one); these are the fixed parts. The printed
+# stages are declared approximations, judged by the amplitude ladder against the same floors.
 [tolerances]
-l1_rel = { value = 1.0e-9, why = "The runs' l1_abs (penalty plus linearisation, absolute) carries the judgement; this relative part is rounding." }
-l1_abs = { value = 1.0e-2, why = "Replaced by every run's (amplitude- and penalty-scaled)." }
-l2_rel = { value = 1.0e-3, why = "Replaced by every run's (amplitude- and penalty-scaled)." }
+l1_rel = { value = 1.0e-9, why = "The runs' l1_abs (the penalty's, absolute) carries the judgement; this relative part is rounding." }
+l1_abs = { value = 1.0e-2, why = "Replaced by every run's (the penalty's)." }
+l2_rel = { value = 1.0e-3, why = "Replaced by every run's (the penalty's)." }
 l2_abs = { value = 1.0e-9, why = "Floor for a signal with a vanishing range." }
 l3_min_order = { value = 3.5, why = "RK4's global error is O(h^4); a plateau gives about 0 (not reached: every rung sits below the runs' l3_floor, the penalty gap)." }
 l3_floor = { value = 1.0e-3, why = "Replaced by every run's (the penalty gap)." }

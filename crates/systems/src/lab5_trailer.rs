@@ -58,7 +58,7 @@ use serde::Deserialize;
 use std::f64::consts::PI;
 use xval::{edit, EngineMap};
 use xval::EngineJoint;
-use xval::{Form, HarnessError, JointKind, Layout, Stage, System, Var};
+use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Stage, System, Var};
 
 pub struct TrailerSlip;
 pub static SYSTEM: TrailerSlip = TrailerSlip;
@@ -228,6 +228,27 @@ pub fn lagrange_acc(d: &Data, y: f64, th: f64, r: f64, ft: f64) -> (f64, f64) {
     ((m22 * rhs1 - m12 * rhs2) / det, (m11 * rhs2 - m12 * rhs1) / det)
 }
 
+/// Every printed stage of the slip model rests on the small-angle assumptions (14958-14978). The
+/// trailer is odd about straight towing (mirror symmetry: (V, r, th, delta_s) -> -(...)), so a
+/// term a stage neglects is cubic in the amplitude: the trailer's forward speed U cos th + ...
+/// taken as U (an even factor on odd terms), Fh th and delta_s th (even, they enter only the
+/// longitudinal balance), atan z as z: relative error O(eps^2).
+const SMALL_ANGLE_WHY: &str = "odd about straight towing (mirror symmetry): every neglected term is cubic";
+const FORWARD_SPEED_U: Approx = Approx {
+    kind: ApproxKind::SmallIn(&["th"]),
+    seed_lines: "14958-14961 (the trailer's forward speed taken as U), 14970-14978 (assumptions 1-5)",
+    order: 2.0,
+    why: SMALL_ANGLE_WHY,
+};
+const SMALL_TH: Approx = Approx { kind: ApproxKind::SmallIn(&["th"]), seed_lines: "15117 (θ is small), 14970", order: 2.0, why: SMALL_ANGLE_WHY };
+const PRODUCTS_DROPPED: Approx = Approx {
+    kind: ApproxKind::ProductsDropped,
+    seed_lines: "15137-15138 (Fh θ and δs θ dropped), 14972-14974",
+    order: 2.0,
+    why: SMALL_ANGLE_WHY,
+};
+const LINEAR_TIRE: Approx = Approx { kind: ApproxKind::Linear, seed_lines: "15178 (small slip angle), 14978", order: 2.0, why: SMALL_ANGLE_WHY };
+
 impl System for TrailerSlip {
     type Params = Params;
     const ID: &'static str = "lab5_trailer";
@@ -282,11 +303,11 @@ impl System for TrailerSlip {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)", "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U", Form::FirstOrderCoupled(coupled)),
-            Stage::printed("coupled.small_th", "15117-15135, 15159-15167", "th small: Fh th and k delta_s th kept, Fh from (2)", Form::FirstOrderCoupled(coupled_small_th)),
-            Stage::printed("coupled.products_dropped", "15137-15157, 15160-15167", "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)", Form::FirstOrderCoupled(coupled_products_dropped)),
-            Stage::printed("state_slip", "15180-15208 (1A)-(5A)", "the final linear equations; judged where the linearisation holds", Form::FirstOrder(state_slip)),
-            Stage::code("code.process", "15437-15461 (process, noslip == False), 15383-15431 (controls)", "Mathematica slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)),
+            Stage::printed("coupled", "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)", "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U", Form::FirstOrderCoupled(coupled)).approximates(FORWARD_SPEED_U),
+            Stage::printed("coupled.small_th", "15117-15135, 15159-15167", "th small: Fh th and k delta_s th kept, Fh from (2)", Form::FirstOrderCoupled(coupled_small_th)).approximates(SMALL_TH),
+            Stage::printed("coupled.products_dropped", "15137-15157, 15160-15167", "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)", Form::FirstOrderCoupled(coupled_products_dropped)).approximates(PRODUCTS_DROPPED),
+            Stage::printed("state_slip", "15180-15208 (1A)-(5A)", "the final linear equations; judged where the linearisation holds", Form::FirstOrder(state_slip)).approximates(LINEAR_TIRE),
+            Stage::code("code.process", "15437-15461 (process, noslip == False), 15383-15431 (controls)", "Mathematica slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)).approximates(LINEAR_TIRE),
             Stage::project("project", "derived (module doc comment); physical description 14964-15051", "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)", Form::FirstOrder(project)),
         ]
     }

@@ -34,7 +34,7 @@
 
 use crate::lab5_trailer::{axle_qfrc, axle_velocity, configure, engine_state, Data, Params, JOINTS};
 use xval::EngineMap;
-use xval::{Form, HarnessError, Layout, Stage, System, Var};
+use xval::{Approx, ApproxKind, Form, HarnessError, Layout, Stage, System, Var};
 
 pub struct TrailerNoSlip;
 pub static SYSTEM: TrailerNoSlip = TrailerNoSlip;
@@ -51,6 +51,16 @@ pub fn penalty_qfrc(p: &Params, d: &Data, th: f64, yd: f64, r: f64) -> [f64; 2] 
     let (v_lat, _) = axle_velocity(d, th, yd, r);
     axle_qfrc(d, th, -damper(p, d) * v_lat)
 }
+
+/// The no-slip equations (15215-15272) keep the slip model's small-angle assumptions
+/// (14970-14978) with V = b r: linear in (r, th, delta_s). The trailer is odd about straight
+/// towing, so the neglected terms are cubic: relative error O(eps^2).
+const LINEAR: Approx = Approx {
+    kind: ApproxKind::Linear,
+    seed_lines: "14970-14978 (assumptions), 15215-15216 (V = b r)",
+    order: 2.0,
+    why: "odd about straight towing (mirror symmetry): every neglected term is cubic",
+};
 
 impl System for TrailerNoSlip {
     type Params = Params;
@@ -105,11 +115,11 @@ impl System for TrailerNoSlip {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled.15228", "15215-15246, 15255 (V' = b r'), 15272 (3B)", "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r", Form::FirstOrderCoupled(coupled_15228)),
-            Stage::printed("coupled.15248", "15248-15255, 15272 (3B)", "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)", Form::FirstOrderCoupled(coupled_15248)),
-            Stage::printed("coupled.15257", "15255-15262, 15272 (3B)", "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0", Form::FirstOrderCoupled(coupled_15257)),
-            Stage::printed("state_noslip", "15264-15272 (1B)-(3B), 15216 (V = b r)", "the 3 no-slip equations; judged where the linearisation holds", Form::FirstOrder(state_noslip)),
-            Stage::code("code.process", "15437-15450 (process), 15462-15474 (noslip == True branch)", "Mathematica no-slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)),
+            Stage::printed("coupled.15228", "15215-15246, 15255 (V' = b r'), 15272 (3B)", "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r", Form::FirstOrderCoupled(coupled_15228)).approximates(LINEAR),
+            Stage::printed("coupled.15248", "15248-15255, 15272 (3B)", "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)", Form::FirstOrderCoupled(coupled_15248)).approximates(LINEAR),
+            Stage::printed("coupled.15257", "15255-15262, 15272 (3B)", "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0", Form::FirstOrderCoupled(coupled_15257)).approximates(LINEAR),
+            Stage::printed("state_noslip", "15264-15272 (1B)-(3B), 15216 (V = b r)", "the 3 no-slip equations; judged where the linearisation holds", Form::FirstOrder(state_noslip)).approximates(LINEAR),
+            Stage::code("code.process", "15437-15450 (process), 15462-15474 (noslip == True branch)", "Mathematica no-slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)).approximates(LINEAR),
             Stage::project("project", "derived (module doc comment); no side slip 14888, 15216", "constrained Lagrange (multiplier eliminated), exact kinematics, in (r, th, delta_s)", Form::FirstOrder(project)),
         ]
     }

@@ -49,7 +49,7 @@ use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::ClosedForm;
 use xval::EngineJoint;
-use xval::{At, DualNum, Form, HarnessError, Invariant, JointKind, Layout, Stage, System, Var};
+use xval::{At, DualNum, Approx, ApproxKind, Form, HarnessError, Invariant, JointKind, Layout, Stage, System, Var};
 
 pub struct TorqueFreeSpin;
 pub static SYSTEM: TorqueFreeSpin = TorqueFreeSpin;
@@ -97,6 +97,17 @@ static INVARIANTS: [Invariant; 2] = [
     Invariant { name: "H_world", dim: 3, on_hand: false },
     Invariant { name: "2I1T-|H|^2", dim: 1, on_hand: true },
 ];
+
+/// Eqs. (1), (2) (8699-8711) hold the axis-1 rate at Omega: q and r are small. Euler's
+/// I1 p' = (I2 - I3) q r moves p by O(q^2) (even in the amplitude), which multiplies the
+/// odd terms of (1), (2): the neglected terms are cubic, relative error O(eps^2) (the bound of
+/// the data file's header, sqrt(k) eps T / 2 with eps ~ (q0/Omega)^2).
+const SMALL_RATES: Approx = Approx {
+    kind: ApproxKind::SmallIn(&["q", "r"]),
+    seed_lines: "8699-8711 (eqs. 1, 2 with the axis-1 rate held at Omega)",
+    order: 2.0,
+    why: "p - Omega = O(q^2) multiplies odd terms: the neglected terms are cubic",
+};
 
 impl System for TorqueFreeSpin {
     type Params = Params;
@@ -167,11 +178,11 @@ impl System for TorqueFreeSpin {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "8699-8711 (eqs. 1, 2)", "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega", Form::FirstOrderCoupled(coupled)),
-            Stage::printed("explicit", "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))", "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2", Form::SecondOrder { f: explicit_printed, rates0: initial_rates }),
-            Stage::printed("closed_form", "8721-8850 (eqs. 5-8, A, B, C, D), with the printed k (8718-8721)", "q = (Imp/Iyy) cos(sqrt(k) t), r = -((I2-I1)/(I3 sqrt(k))) Omega (Imp/Iyy) sin(sqrt(k) t), printed k", Form::closed(ClosedPrinted { k: K::Printed })),
-            Stage::project("project.explicit", "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815", "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::SecondOrder { f: explicit_project, rates0: initial_rates }),
-            Stage::project("project.closed_form", "8721-8850 as printed, with k derived anew", "the printed closed form with k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::closed(ClosedPrinted { k: K::Project })),
+            Stage::printed("coupled", "8699-8711 (eqs. 1, 2)", "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega", Form::FirstOrderCoupled(coupled)).approximates(SMALL_RATES),
+            Stage::printed("explicit", "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))", "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2", Form::SecondOrder { f: explicit_printed, rates0: initial_rates }).approximates(SMALL_RATES),
+            Stage::printed("closed_form", "8721-8850 (eqs. 5-8, A, B, C, D), with the printed k (8718-8721)", "q = (Imp/Iyy) cos(sqrt(k) t), r = -((I2-I1)/(I3 sqrt(k))) Omega (Imp/Iyy) sin(sqrt(k) t), printed k", Form::closed(ClosedPrinted { k: K::Printed })).approximates(SMALL_RATES),
+            Stage::project("project.explicit", "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815", "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::SecondOrder { f: explicit_project, rates0: initial_rates }).approximates(SMALL_RATES),
+            Stage::project("project.closed_form", "8721-8850 as printed, with k derived anew", "the printed closed form with k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::closed(ClosedPrinted { k: K::Project })).approximates(SMALL_RATES),
         ]
     }
 }

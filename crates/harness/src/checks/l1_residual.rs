@@ -50,27 +50,14 @@ use rand_chacha::ChaCha8Rng;
 pub struct L1Residual;
 
 impl Check for L1Residual {
+    fn exact_dynamics_only(&self) -> bool {
+        true
+    }
     fn name(&self) -> &'static str {
         "L1"
     }
     fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
-        let c = cx.run;
-        let l1 = if c.layout.is_first_order() {
-            let run = L1Run {
-                layout: c.layout,
-                engine: c.engine,
-                waves: c.waves,
-                sampling: c.sampling,
-                horizon: c.run.horizon,
-                timestep: c.run.timestep,
-                tol: c.tol,
-                x0: c.y0,
-                settled: &c.settled,
-            };
-            level1_first_order(&run, &*cx.stage.f)
-        } else {
-            level1(c, &*cx.stage.f)
-        };
+        let l1 = level1_any(&L1Run::of(cx.run), &*cx.stage.f);
         let finding = match &l1.engine_error {
             Some(f) => Finding::NotComparable(format!("engine failed at t = {:.6} s: {}", f.time, f.message)),
             None if !l1.pass => Finding::Fail { level: Level::L1, component: l1.failing_component(), reason: l1.reason() },
@@ -100,7 +87,7 @@ pub struct Sample {
 pub type SampleCache = std::sync::OnceLock<Result<Vec<Sample>, Failure>>;
 
 /// The engine at the run's seeded L1 states (box `sampling.q`, `sampling.qd`, time in the horizon).
-fn engine_samples(c: &RunCx) -> Result<Vec<Sample>, Failure> {
+fn engine_samples(c: &L1Run) -> Result<Vec<Sample>, Failure> {
     let nx = c.layout.len();
     let n = c.layout.n();
     let s = c.sampling;
@@ -109,7 +96,7 @@ fn engine_samples(c: &RunCx) -> Result<Vec<Sample>, Failure> {
     let mut data = c.engine.data(c.waves).map_err(|e| failure(0.0, e.to_string()))?;
     (0..s.samples)
         .map(|_| {
-            let t = rng.random_range(0.0..c.run.horizon);
+            let t = rng.random_range(0.0..c.horizon);
             let mut y = [0.0; MAX_X];
             c.layout.draw(&mut rng, s, &mut y[..nx]);
             c.engine.forward_at(&mut data, t, &y[..nx]).map_err(|e| failure(t, e.to_string()))?;
@@ -121,8 +108,16 @@ fn engine_samples(c: &RunCx) -> Result<Vec<Sample>, Failure> {
         .collect()
 }
 
+/// L1 of either layout.
+pub fn level1_any(c: &L1Run, f: &dyn StageFn) -> L1 {
+    match c.layout.is_first_order() {
+        true => level1_first_order(c, f),
+        false => level1(c, f),
+    }
+}
+
 /// L1: the stage's y' against MuJoCo's at seeded states in the sampling box.
-fn level1(c: &RunCx, f: &dyn StageFn) -> L1 {
+fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
     let nx = c.layout.len();
     let s = c.sampling;
     let mut names = c.layout.derivative_names();
@@ -130,13 +125,14 @@ fn level1(c: &RunCx, f: &dyn StageFn) -> L1 {
         Ok(v) => v,
         Err(e) => return L1::engine_failed(s.samples, e.clone()),
     };
-    let with_energy = c.engine.model.energy_enabled() && f.energy(0.0, c.y0).is_some();
+    let with_energy = c.engine.model.energy_enabled() && f.energy(0.0, c.x0).is_some();
     if with_energy {
         names.push("T".into());
         names.push("V".into());
     }
     let mut acc: Vec<ErrorAcc> = names.iter().map(|_| ErrorAcc::default()).collect();
     let mut scale = vec![0.0f64; names.len()];
+    let mut deviation = vec![0.0f64; names.len()];
     let mut dy = [0.0; MAX_X];
     let mut u = [0.0; MAX_INPUTS];
     let mut v0: Option<(f64, f64)> = None;
@@ -152,6 +148,7 @@ fn level1(c: &RunCx, f: &dyn StageFn) -> L1 {
         for i in 0..nx {
             acc[i].add(t, dy[i] - eng[i]);
             scale[i] = scale[i].max(eng[i].abs());
+            deviation[i] = deviation[i].max((eng[i] - c.offset.get(i).copied().unwrap_or(0.0)).abs());
         }
         if with_energy {
             let (tk, vk) = f.energy(t, &y[..nx]).expect("energy stage");
@@ -161,6 +158,8 @@ fn level1(c: &RunCx, f: &dyn StageFn) -> L1 {
             acc[nx + 1].add(t, (vk - v_ref) - (pe - pe_ref));
             scale[nx] = scale[nx].max(ke.abs());
             scale[nx + 1] = scale[nx + 1].max((pe - pe_ref).abs());
+            deviation[nx] = scale[nx];
+            deviation[nx + 1] = scale[nx + 1];
         }
     }
     let components: Vec<ComponentError> = names
@@ -170,10 +169,11 @@ fn level1(c: &RunCx, f: &dyn StageFn) -> L1 {
         .map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value))
         .collect();
     let pass = error.is_none() && components.iter().all(|c| c.pass);
-    L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None }
+    L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None, deviation }
 }
 
-/// What L1 needs of a run, for a first-order system.
+/// What L1 needs of a run: the engine, the inputs, the box and the state, and the caches its
+/// stages share (the run's own, or an amplitude rung's).
 pub struct L1Run<'a> {
     pub layout: StateLayout,
     pub engine: &'a Engine<'a>,
@@ -185,6 +185,32 @@ pub struct L1Run<'a> {
     pub x0: &'a [f64],
     /// The run's settled samples, shared by its stages (see [`Settled`]).
     pub settled: &'a SettledCache,
+    /// The engine side of a second-order run's samples, shared by its stages (see [`Sample`]).
+    pub samples: &'a SampleCache,
+    /// The state's component names.
+    pub names: &'a [String],
+    /// The engine's rate at the operating point, subtracted for [`L1::deviation`] (empty: 0).
+    pub offset: &'a [f64],
+}
+
+impl<'a> L1Run<'a> {
+    /// The run's own L1.
+    pub fn of(c: &'a RunCx<'a>) -> L1Run<'a> {
+        L1Run {
+            layout: c.layout,
+            engine: c.engine,
+            waves: c.waves,
+            sampling: c.sampling,
+            horizon: c.run.horizon,
+            timestep: c.run.timestep,
+            tol: c.tol,
+            x0: c.y0,
+            settled: &c.settled,
+            samples: &c.samples,
+            names: &c.names,
+            offset: &[],
+        }
+    }
 }
 
 /// A sampled state (after the engine has settled it, for a penalty run: `sampling.settle`), with
@@ -238,6 +264,9 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
     let names: Vec<String> = vars.iter().map(|v| format!("{}{suffix}", v.name)).collect();
     let mut acc: Vec<ErrorAcc> = names.iter().map(|_| ErrorAcc::default()).collect();
     let mut scale = vec![0.0f64; n];
+    let mut deviation = vec![0.0f64; n];
+    // A second-order stage's x'' is compared: the operating points are steady motions, x'' = 0.
+    let offset = if second { &[][..] } else { c.offset };
     let (mut y, mut dy, mut eng) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
     let mut u = [0.0; MAX_INPUTS];
     let u = &mut u[..c.waves.len()];
@@ -336,6 +365,7 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
         for i in 0..n {
             acc[i].add(t, dy[i] - eng[i]);
             scale[i] = scale[i].max(eng[i].abs());
+            deviation[i] = deviation[i].max((eng[i] - offset.get(i).copied().unwrap_or(0.0)).abs());
         }
     }
     let components: Vec<ComponentError> = names
@@ -345,7 +375,7 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
         .map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value))
         .collect();
     let pass = error.is_none() && components.iter().all(|c| c.pass);
-    L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None }
+    L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None, deviation }
 }
 
 /// An evaluation error in the notes' names (component k of x, or of x' for a second-order

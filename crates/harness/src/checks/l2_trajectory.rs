@@ -14,6 +14,9 @@ use crate::sim::integrate::inputs_at;
 pub struct L2Trajectory;
 
 impl Check for L2Trajectory {
+    fn exact_dynamics_only(&self) -> bool {
+        true
+    }
     fn name(&self) -> &'static str {
         "L2"
     }

@@ -11,6 +11,9 @@ use crate::data::traj::{rung_distance, Trajectory};
 pub struct L3Convergence;
 
 impl Check for L3Convergence {
+    fn exact_dynamics_only(&self) -> bool {
+        true
+    }
     fn name(&self) -> &'static str {
         "L3"
     }

@@ -11,6 +11,7 @@
 //!
 //! The baseline records and gates every check's figures ([`Check::figures`]).
 
+pub mod amplitude;
 pub mod l1_residual;
 pub mod l2_trajectory;
 pub mod l3_convergence;
@@ -72,6 +73,12 @@ pub trait Check: Sync {
     fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, _out: &mut SystemOutcome) {}
     /// The figures of a row the baseline records (name, figure), none by default.
     fn figures(&self, _row: &ResultRow, _out: &mut Vec<(&'static str, Figure)>) {}
+    /// Whether a declared approximation's failure here is its approximation's, judged by the
+    /// amplitude ladder instead ([`amplitude`]): the exact-dynamics tolerances of L1, L2, L3
+    /// and the penalty ladder. Such a check still measures and records its figures.
+    fn exact_dynamics_only(&self) -> bool {
+        false
+    }
 }
 
 /// Every check, in the order that decides the verdict. The engine's own run comes first: a
@@ -80,6 +87,7 @@ pub static CHECKS: &[&dyn Check] = &[
     &EngineRan,
     &l1_residual::L1Residual,
     &l2_trajectory::L2Trajectory,
+    &amplitude::AmplitudeLadder,
     &l3_convergence::L3Convergence,
     &l4_invariants::L4Invariants,
     &penalty::PenaltyLadder,
@@ -132,6 +140,11 @@ pub struct RunCx<'a> {
     pub samples: l1_residual::SampleCache,
     /// L5's engine side at the operating point (runs with a `linearise` section).
     pub l5: Option<(Vec<f64>, EngineL5)>,
+    /// L1's engine side at each amplitude rung below the run's own (eps = 1/2, 1/4, 1/8),
+    /// shared by the run's declared stages.
+    pub amp_caches: Vec<(l1_residual::SampleCache, l1_residual::SettledCache)>,
+    /// The engine's rate at the amplitude ladder's operating point.
+    pub amp_offset: std::sync::OnceLock<Result<Vec<f64>, String>>,
 }
 
 impl<'a> RunCx<'a> {
@@ -162,6 +175,8 @@ impl<'a> RunCx<'a> {
             settled: Default::default(),
             samples: Default::default(),
             l5,
+            amp_caches: (1..crate::sim::run::AMP_EPS.len()).map(|_| Default::default()).collect(),
+            amp_offset: Default::default(),
         }
     }
     /// The engine's trajectory at the run's own timestep.

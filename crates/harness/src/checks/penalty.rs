@@ -22,6 +22,9 @@ use crate::data::traj::{rung_distance, Grid, Trajectory};
 pub struct PenaltyLadder;
 
 impl Check for PenaltyLadder {
+    fn exact_dynamics_only(&self) -> bool {
+        true
+    }
     fn name(&self) -> &'static str {
         "penalty"
     }

@@ -47,6 +47,24 @@ pub struct SystemConfig {
     /// Threshold sweeps (module `sweep`), by name.
     #[serde(default)]
     pub sweeps: BTreeMap<String, SweepConfig>,
+    /// What the amplitude ladder scales besides the state (see [`crate::checks::amplitude`]);
+    /// a run may give its own.
+    #[serde(default)]
+    pub amplitude: Option<Amplitude>,
+}
+
+/// `[amplitude]`: the parameters and inputs that drive the deviation from the operating point
+/// (a steering amplitude), scaled by the amplitude ladder with the state. A parameter is scaled
+/// about its operating value (the run's `linearise.params` value, else 0), an input's waveform
+/// about its offset (its amplitude, or a constant's value).
+#[derive(Debug, Clone, Default, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Amplitude {
+    #[serde(default)]
+    pub params: Vec<String>,
+    #[serde(default)]
+    pub inputs: Vec<String>,
+    pub why: String,
 }
 
 /// The tolerance of one quantity comparison: |printed - engine| <= abs + rel * scale, with the
@@ -110,6 +128,9 @@ pub struct RunConfig {
     /// Inputs that replace the run's at a located switch event (see [`crate::sim::events`]).
     #[serde(default)]
     pub switch: Option<SwitchConfig>,
+    /// The run's own `[amplitude]` (replaces the system's).
+    #[serde(default)]
+    pub amplitude: Option<Amplitude>,
 }
 
 /// `[runs.<name>.switch]`: at the event, the named inputs change (the others stay).
@@ -253,6 +274,16 @@ impl Waveform {
             Waveform::Proportional { gain, setpoint, index, .. } => gain * (setpoint - y[index]),
             _ => self.at(t),
         }
+    }
+    /// The law with its deviation from its offset scaled by `eps` (the amplitude ladder): a
+    /// constant's value and a sine's amplitude; a feedback law has no amplitude of its own.
+    pub fn scaled(&self, eps: f64) -> Result<Waveform, String> {
+        Ok(match self.clone() {
+            Waveform::Constant { value } => Waveform::Constant { value: eps * value },
+            Waveform::Sine { amplitude, omega, phase } => Waveform::Sine { amplitude: eps * amplitude, omega, phase },
+            Waveform::OffsetSine { offset, amplitude, omega, phase } => Waveform::OffsetSine { offset, amplitude: eps * amplitude, omega, phase },
+            Waveform::Proportional { .. } => return Err("a feedback law has no amplitude to scale".into()),
+        })
     }
     /// Whether the law reads the state (the engine then maps each RK4 stage's state back).
     pub fn depends_on_state(&self) -> bool {

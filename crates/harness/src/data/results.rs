@@ -9,7 +9,8 @@ use crate::data::traj::Failure;
 use serde::Serialize;
 
 /// Bumped whenever a field of `summary.json` changes meaning or name.
-pub const SCHEMA_VERSION: u32 = 3;
+/// 4: the verdict `approximates`, `results[].amplitude` (the amplitude ladder).
+pub const SCHEMA_VERSION: u32 = 4;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -17,6 +18,9 @@ pub enum Verdict {
     Agrees,
     Disagrees,
     NotComparable,
+    /// A declared approximation whose error shrinks at its predicted order in the amplitude
+    /// (see [`AmplitudeL`]): a success, like `agrees`.
+    Approximates,
 }
 
 impl Verdict {
@@ -26,7 +30,12 @@ impl Verdict {
             Verdict::Agrees => "agrees",
             Verdict::Disagrees => "disagrees",
             Verdict::NotComparable => "not_comparable",
+            Verdict::Approximates => "approximates",
         }
+    }
+    /// Whether the verdict is a success (the exit code and JUnit treat both alike).
+    pub fn holds(self) -> bool {
+        matches!(self, Verdict::Agrees | Verdict::Approximates)
     }
 }
 
@@ -92,6 +101,9 @@ pub struct ResultRow {
     /// L5: eigenvalues and growth rate (runs with a `linearise` section only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub l5: Option<L5>,
+    /// The amplitude ladder (stages that declare an approximation only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<AmplitudeL>,
     /// Against the baseline (`--baseline` runs only): what it expects and what changed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline: Option<Against>,
@@ -161,6 +173,7 @@ impl ResultRow {
             quantity: None,
             penalty: None,
             l5: None,
+            amplitude: None,
             baseline: None,
             series: None,
             seconds: 0.0,
@@ -192,11 +205,15 @@ pub struct L1 {
     pub error: Option<String>,
     #[serde(skip)]
     pub engine_error: Option<Failure>,
+    /// Per component, the engine's largest deviation from the operating point's rate over the
+    /// samples (the amplitude ladder's scale; the plain scale where no offset is given).
+    #[serde(skip)]
+    pub deviation: Vec<f64>,
 }
 
 impl L1 {
     pub fn engine_failed(samples: usize, f: Failure) -> L1 {
-        L1 { samples, seed: 0, components: vec![], pass: false, error: Some(f.message.clone()), engine_error: Some(f) }
+        L1 { samples, seed: 0, components: vec![], pass: false, error: Some(f.message.clone()), engine_error: Some(f), deviation: vec![] }
     }
     /// The failing component; a failing energy (T, V) comes first, since a kinematic defect is
     /// the cause of the acceleration errors that follow from it.
@@ -320,6 +337,79 @@ impl L2 {
         }
         Some(format!("stop events differ: hand {:?}, engine {:?}", self.hand_stop, self.engine_stop))
     }
+}
+
+/// One rung of the amplitude ladder: the run scaled by `eps` about its operating point.
+#[derive(Debug, Clone, Serialize)]
+pub struct AmpRungResult {
+    pub eps: f64,
+    /// L1: the worst component's largest residual over its engine rate's deviation from the
+    /// operating point's.
+    pub l1_rel: f64,
+    pub l1_component: Option<String>,
+    /// Every L1 component within the run's own (exact-dynamics) tolerance.
+    pub l1_within: bool,
+    /// L2: the worst component's largest error over its engine deviation from the operating motion.
+    pub l2_rel: f64,
+    pub l2_component: Option<String>,
+    pub l2_within: bool,
+}
+
+/// The margin on the predicted order, in words for the reports (`checks::amplitude::MARGIN`).
+pub const AMP_MARGIN_WORDS: &str = "0.5";
+
+/// The amplitude ladder of a declared approximation (see `checks::amplitude`).
+#[derive(Debug, Clone, Serialize)]
+pub struct AmplitudeL {
+    /// What the stage neglects: `linear`, `small in th`, `products dropped`.
+    pub approximation: String,
+    /// Where the notes say so.
+    pub seed_lines: String,
+    pub predicted_order: f64,
+    pub why: String,
+    /// The fitted orders must reach `predicted_order - margin`.
+    pub margin: f64,
+    /// What the ladder scales (the state about the operating point, parameters, inputs).
+    pub scaled: String,
+    /// eps = 1 (the run itself), 1/2, 1/4, 1/8.
+    pub rungs: Vec<AmpRungResult>,
+    /// Least-squares slope of ln(error) over ln(eps) on the rungs outside the exact tolerance
+    /// (null: fewer than two such rungs).
+    pub l1_order: Option<f64>,
+    pub l2_order: Option<f64>,
+    pub l1_pass: bool,
+    pub l2_pass: bool,
+    pub pass: bool,
+    /// The run's own amplitude: each state component's largest deviation from the operating
+    /// motion over the engine's run (name, value, unit).
+    pub amplitude: Vec<(String, f64, String)>,
+    pub note: String,
+}
+
+impl AmplitudeL {
+    /// The accuracy at the run's own amplitude, in words: "L1 3.2e-1, L2 1.1e-2 of the deviation
+    /// at th up to 0.035 rad".
+    pub fn accuracy(&self) -> String {
+        let Some(r) = self.rungs.first() else { return String::new() };
+        let amp: Vec<String> = self.amplitude.iter().take(2).map(|(n, v, u)| format!("{n} up to {} {u}", sig(*v))).collect();
+        format!("error {} (L1), {} (L2) of the deviation at the run's amplitude ({})", pct(r.l1_rel), pct(r.l2_rel), amp.join(", "))
+    }
+}
+
+/// A relative figure as a percentage with two significant digits.
+fn pct(x: f64) -> String {
+    if !x.is_finite() {
+        return "inf".into();
+    }
+    format!("{} %", sig(100.0 * x))
+}
+
+fn sig(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let d = (1 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.d$}")
 }
 
 /// One rung of the L3 ladder.
@@ -712,6 +802,8 @@ pub fn chain(system: &str, title: &str, stages: &[&str], rows: &[ResultRow]) -> 
             Verdict::Disagrees
         } else if !mine.is_empty() && mine.iter().all(|r| r.verdict == Verdict::Agrees) {
             Verdict::Agrees
+        } else if !mine.is_empty() && mine.iter().all(|r| r.verdict.holds()) {
+            Verdict::Approximates
         } else {
             Verdict::NotComparable
         };

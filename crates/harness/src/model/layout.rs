@@ -133,6 +133,27 @@ impl StateLayout {
     }
     /// Draws one state of the box into `y` (per coordinate its q then its q', or x's components
     /// in order; a range of zero width is its one value).
+    /// The sampling box with each range scaled by `eps` about the operating point `x_op` (the
+    /// amplitude ladder): the same seed then draws the images of the same states.
+    pub fn scale_sampling(self, s: &Sampling, x_op: &[f64], eps: f64) -> Sampling {
+        let mut out = s.clone();
+        let scale = |r: &mut [f64; 2], op: f64| *r = [op + eps * (r[0] - op), op + eps * (r[1] - op)];
+        match self {
+            StateLayout::SecondOrder(coords) => {
+                let n = coords.len();
+                for (i, c) in coords.iter().enumerate() {
+                    out.q.get_mut(c.name).into_iter().for_each(|r| scale(r, x_op[i]));
+                    out.qd.get_mut(c.name).into_iter().for_each(|r| scale(r, x_op[n + i]));
+                }
+            }
+            StateLayout::FirstOrder(vars) => {
+                for (i, v) in vars.iter().enumerate() {
+                    out.x.get_mut(v.name).into_iter().for_each(|r| scale(r, x_op[i]));
+                }
+            }
+        }
+        out
+    }
     pub fn draw(self, rng: &mut impl Rng, s: &Sampling, y: &mut [f64]) {
         let mut pick = |r: [f64; 2]| if r[0] < r[1] { rng.random_range(r[0]..r[1]) } else { r[0] };
         match self {

@@ -112,10 +112,39 @@ pub enum Slot {
     Vel(usize),
 }
 
+/// What an approximate stage neglects (see [`Approx`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind", content = "in")]
+pub enum ApproxKind {
+    /// Linear about the run's operating point (every term of second order and above dropped).
+    Linear,
+    /// Small in the named components (sin th ~ th, cos th ~ 1).
+    SmallIn(&'static [&'static str]),
+    /// Products of small quantities dropped, the rest kept.
+    ProductsDropped,
+}
+
+/// A stage the notes print as an approximation on purpose (linearised, "th is small", products
+/// dropped). It is judged by the amplitude ladder ([`crate::checks::amplitude`]): its error
+/// relative to the deviation from the operating point must shrink at `order` in the amplitude.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Approx {
+    pub kind: ApproxKind,
+    /// Where the notes say that the stage is approximate.
+    pub seed_lines: &'static str,
+    /// The predicted order in amplitude of the relative error: 1 where quadratic terms are
+    /// neglected, 2 where the system is odd about the operating point (the neglected terms are
+    /// cubic, as in sin th ~ th).
+    pub order: f64,
+    /// Why the order is what it is.
+    pub why: &'static str,
+}
+
 /// A printed stage of a derivation: its name (`newton.coupled`), kind, seed lines and dynamics.
 ///
 /// Declared in one line with [`Stage::printed`], [`Stage::code`] or [`Stage::project`]; the
-/// kind of a printed stage follows from its form.
+/// kind of a printed stage follows from its form. An approximate stage says so with
+/// [`Stage::approximates`].
 pub struct Stage<P> {
     pub name: &'static str,
     pub kind: StageKind,
@@ -124,25 +153,33 @@ pub struct Stage<P> {
     /// One line on what the stage is (shown in reports).
     pub note: &'static str,
     pub form: Form<P>,
+    /// The approximation the stage makes on purpose, if it makes one.
+    pub approx: Option<Approx>,
 }
 
 impl<P> Stage<P> {
     /// A stage the notes print as equations; its kind is the form's ([`Form::kind`]).
     pub fn printed(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: form.kind(), seed_lines, note, form }
+        Stage { name, kind: form.kind(), seed_lines, note, form, approx: None }
     }
     /// The notes' Matlab/Mathematica right-hand side, transcribed.
     pub fn code(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: StageKind::Code, seed_lines, note, form }
+        Stage { name, kind: StageKind::Code, seed_lines, note, form, approx: None }
     }
     /// The suite's own derivation (its module doc says how it was derived).
     pub fn project(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: StageKind::Project, seed_lines, note, form }
+        Stage { name, kind: StageKind::Project, seed_lines, note, form, approx: None }
     }
     /// A printed stage whose printed kind differs from its form's: equations the notes print
     /// coupled but that the transcription solves in the order printed (`Form::FirstOrder`).
     pub fn as_kind(mut self, kind: StageKind) -> Self {
         self.kind = kind;
+        self
+    }
+    /// Declares the stage an approximation: the amplitude ladder judges it instead of the
+    /// exact-dynamics tolerances of L1, L2, L3 and the penalty ladder.
+    pub fn approximates(mut self, approx: Approx) -> Self {
+        self.approx = Some(approx);
         self
     }
 }
@@ -331,6 +368,7 @@ pub struct BoundStage<'a> {
     pub note: &'static str,
     pub form_name: &'static str,
     pub f: Box<dyn StageFn + 'a>,
+    pub approx: Option<Approx>,
 }
 
 /// The type-erased view of a [`System`] the harness works with.
@@ -459,6 +497,7 @@ impl<S: System> BoundParams for Bound<'_, S> {
                 seed_lines: s.seed_lines,
                 note: s.note,
                 form_name: s.form.name(),
+                approx: s.approx,
                 f: s.form.bind(&self.p, n, order),
             })
             .collect()

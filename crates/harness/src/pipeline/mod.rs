@@ -13,7 +13,7 @@ use crate::data::traj::Grid;
 use crate::data::HarnessError;
 use crate::model::layout::StateLayout;
 use crate::model::system::DynSystem;
-use crate::sim::run::{simulate, Prepared, RunSim};
+use crate::sim::run::{simulate, AmpPlan, AmpRung, Prepared, RunSim};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -86,7 +86,71 @@ pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &'s 
     let switch = crate::sim::events::run_switch(sys, run, &waves)?;
     let mut hs = vec![run.timestep];
     hs.extend(ladder.iter().filter(|h| **h != run.timestep));
-    Ok(Prepared { name: run_name, run, layout, tol, bound, y0, waves, sampling, ladder, grid, coarse, hs, switch, l5_bound })
+    let amp = match bound.stages().iter().any(|s| s.approx.is_some()) {
+        true => Some(amp_plan(sys, cfg, run, layout, table, &y0, &waves, sampling)?),
+        false => None,
+    };
+    Ok(Prepared { name: run_name, run, layout, tol, bound, y0, waves, sampling, ladder, grid, coarse, hs, switch, l5_bound, amp })
+}
+
+/// The amplitude ladder of a run (see [`crate::checks::amplitude`]): about the operating point
+/// (the run's `linearise.x_op`, else the origin), each rung's initial state, sampling box, and
+/// the `[amplitude]` parameters and inputs scaled by eps.
+#[allow(clippy::too_many_arguments)]
+fn amp_plan<'s>(
+    sys: &'s dyn DynSystem,
+    cfg: &'s SystemConfig,
+    run: &'s RunConfig,
+    layout: StateLayout,
+    table: &crate::data::config::ParamTable,
+    y0: &[f64],
+    waves: &[Waveform],
+    sampling: &crate::data::config::Sampling,
+) -> Result<AmpPlan<'s>, String> {
+    let names = layout.names();
+    let x_op = match &run.linearise {
+        Some(l) => crate::checks::l5_linearisation::operating_point(l, &names)?,
+        None => vec![0.0; names.len()],
+    };
+    let amp = run.amplitude.as_ref().or(cfg.amplitude.as_ref());
+    let (params, inputs) = amp.map(|a| (&a.params[..], &a.inputs[..])).unwrap_or_default();
+    // Each scaled parameter about its operating value: `linearise.params`' where given, else 0.
+    let mut scaled_params = vec![];
+    for name in params {
+        let value = match table.get(name) {
+            Some(toml::Value::Float(v)) => *v,
+            Some(toml::Value::Integer(v)) => *v as f64,
+            _ => return Err(format!("amplitude.params: `{name}` is not a number of the run's parameter set")),
+        };
+        let op = run.linearise.as_ref().and_then(|l| l.params.as_ref()).and_then(|p| p.get(name)).copied().unwrap_or(0.0);
+        scaled_params.push((name.as_str(), op, value));
+    }
+    let input_index = |name: &str| {
+        sys.inputs().iter().position(|i| i.name == name).ok_or_else(|| format!("amplitude.inputs: `{name}` is not an input of this system"))
+    };
+    let inputs = inputs.iter().map(|n| input_index(n)).collect::<Result<Vec<_>, _>>()?;
+    let mut words = vec![format!("the state about ({})", names.iter().zip(&x_op).map(|(n, v)| format!("{n} = {v}")).collect::<Vec<_>>().join(", "))];
+    words.extend(scaled_params.iter().map(|(n, op, _)| format!("parameter {n} about {op}")));
+    words.extend(inputs.iter().map(|i| format!("input {}", sys.inputs()[*i].name)));
+    let eps_list = std::iter::once(0.0).chain(crate::sim::run::AMP_EPS[1..].iter().copied());
+    let rungs = eps_list
+        .map(|eps| {
+            let y0: Vec<f64> = y0.iter().zip(&x_op).map(|(y, op)| op + eps * (y - op)).collect();
+            let mut w = waves.to_vec();
+            for i in &inputs {
+                w[*i] = waves[*i].scaled(eps).map_err(|e| format!("amplitude.inputs: `{}`: {e}", sys.inputs()[*i].name))?;
+            }
+            let bound = match scaled_params.is_empty() {
+                true => None,
+                false => {
+                    let t = override_params(table, scaled_params.iter().map(|(n, op, v)| (*n, op + eps * (v - op))))?;
+                    Some(sys.bind(&run.params, &t).map_err(|m| format!("amplitude rung {eps}: {m}"))?)
+                }
+            };
+            Ok(AmpRung { eps, y0, waves: w, sampling: layout.scale_sampling(sampling, &x_op, eps), bound })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    Ok(AmpPlan { x_op, scaled: words.join("; "), rungs })
 }
 
 /// One stage of a run through every check; the verdict is the first finding that decides.
@@ -96,7 +160,10 @@ fn judge(cx: &StageCx) -> ResultRow {
     let mut first = None;
     for check in CHECKS {
         let finding = check.stage(cx, &mut row);
-        if first.is_none() && finding.decides() {
+        // A declared approximation fails the exact-dynamics checks by what it neglects: the
+        // amplitude ladder judges it there (a failure to compare still decides).
+        let excused = st.approx.is_some() && check.exact_dynamics_only() && matches!(finding, Finding::Fail { .. });
+        if first.is_none() && finding.decides() && !excused {
             first = Some(finding);
         }
     }
@@ -106,6 +173,13 @@ fn judge(cx: &StageCx) -> ResultRow {
             row.verdict = Verdict::NotComparable;
             row.reason = Some(reason);
         }
+        _ if st.approx.is_some() => match row.amplitude.as_ref().is_some_and(|a| a.pass) {
+            true => row.verdict = Verdict::Approximates,
+            false => {
+                row.verdict = Verdict::NotComparable;
+                row.reason = Some("a declared approximation without an amplitude ladder".into());
+            }
+        },
         _ => row.verdict = Verdict::Agrees,
     }
     row

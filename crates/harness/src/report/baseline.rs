@@ -229,7 +229,8 @@ impl Baseline {
                 out.push((Target::Result(i), format!("{name}: {} -> {}", describe(was), describe(&now))));
                 continue;
             }
-            if now.verdict != Verdict::Agrees {
+            // The figures of a result that holds (agrees or approximates) are gated.
+            if !now.verdict.holds() {
                 continue;
             }
             for (what, f) in figures(r) {

@@ -18,7 +18,7 @@
 //! and largest value; for errors each bucket's largest, so the worst error is always drawn). The
 //! output depends on the summary alone (no dates, no wall time): same summary, same bytes.
 
-use crate::data::results::{InputError, Level, PrintedResult, ResultRow, RunInfo, Series, Summary, SystemSummary, Verdict, L1, L3, L5};
+use crate::data::results::{AmplitudeL, InputError, Level, PrintedResult, ResultRow, RunInfo, Series, Summary, SystemSummary, Verdict, L1, L3, L5};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -100,6 +100,7 @@ fn verdict_class(v: Verdict) -> &'static str {
         Verdict::Agrees => "agrees",
         Verdict::Disagrees => "disagrees",
         Verdict::NotComparable => "nc",
+        Verdict::Approximates => "approx",
     }
 }
 
@@ -127,17 +128,17 @@ th,td{border:1px solid #ccc;padding:2px 7px;text-align:left;vertical-align:top}
 th{background:#eee}td.num{text-align:right;font-family:monospace}
 tr.disagrees td{background:#fdecec}tr.nc td{background:#fff6dd}
 .v{display:inline-block;padding:0 6px;border-radius:4px;font-weight:bold;font-size:.9em}
-.v.agrees{background:#d8f0d8;color:#185c18}.v.disagrees{background:#f8d0d0;color:#8b1010}.v.nc{background:#f5e3b0;color:#6b4b00}
+.v.agrees{background:#d8f0d8;color:#185c18}.v.disagrees{background:#f8d0d0;color:#8b1010}.v.nc{background:#f5e3b0;color:#6b4b00}.v.approx{background:#d6e6f8;color:#17457a}
 ol.chain{list-style:none;padding:0;margin:.4em 0;display:flex;flex-wrap:wrap;align-items:center;gap:4px}
 ol.chain li{display:flex;align-items:center}
 ol.chain li+li::before{content:"\2192";margin:0 6px;color:#888;font-weight:bold}
 .chip{border:2px solid #bbb;border-radius:6px;padding:3px 8px;background:#fafafa}
-.chip.agrees{border-color:#6ab56a}.chip.disagrees{border-color:#d66}.chip.nc{border-color:#d9b44a}
+.chip.agrees{border-color:#6ab56a}.chip.disagrees{border-color:#d66}.chip.nc{border-color:#d9b44a}.chip.approx{border-color:#5a8fd0}
 .chip.first{border-width:3px;border-color:#b00;background:#fff0f0}
 ol.chain .kind{color:#666;font-size:.8em;margin-left:4px}ol.chain .runs{font-size:.8em;margin-left:4px}
 .mark{color:#b00;font-weight:bold;font-size:.85em;margin-left:4px}
 section.cmp{border:1px solid #ddd;border-radius:6px;padding:8px 14px;margin:14px 0}
-section.cmp.disagrees{border-left:6px solid #d66}section.cmp.agrees{border-left:6px solid #6ab56a}section.cmp.nc{border-left:6px solid #d9b44a}
+section.cmp.disagrees{border-left:6px solid #d66}section.cmp.agrees{border-left:6px solid #6ab56a}section.cmp.nc{border-left:6px solid #d9b44a}section.cmp.approx{border-left:6px solid #5a8fd0}
 .meta{color:#555;font-size:.88em;margin:.2em 0}.reason{font-family:monospace;font-size:.88em;background:#f6f6f6;padding:3px 6px}
 figure{margin:6px 0}figcaption{font-size:.85em;color:#555}
 svg{max-width:100%;height:auto;display:block}
@@ -145,7 +146,7 @@ svg text{font-family:sans-serif}svg line.m{stroke:#E1E1E1;stroke-width:1}
 .figs{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
 .top{font-size:.8em;float:right}
 details.cmp{border:1px solid #ddd;border-radius:6px;padding:4px 14px;margin:8px 0}
-details.cmp.disagrees{border-left:6px solid #d66}details.cmp.agrees{border-left:6px solid #6ab56a}details.cmp.nc{border-left:6px solid #d9b44a}
+details.cmp.disagrees{border-left:6px solid #d66}details.cmp.agrees{border-left:6px solid #6ab56a}details.cmp.nc{border-left:6px solid #d9b44a}details.cmp.approx{border-left:6px solid #5a8fd0}
 details.cmp>summary{cursor:pointer;padding:4px 0}
 svg.thumb{display:inline-block;vertical-align:middle;border:1px solid #ddd;margin-left:8px}
 .changed{color:#b00;font-weight:bold}
@@ -195,7 +196,7 @@ fn head(o: &mut String, title: &str) {
 /// The filter bar: one box per verdict, and "changed against the baseline" under `--baseline`.
 fn filters(o: &mut String, s: &Summary) {
     o.push_str("<form class=\"filters\" onchange=\"xvalFilter()\">Show: ");
-    for v in [Verdict::Agrees, Verdict::Disagrees, Verdict::NotComparable] {
+    for v in [Verdict::Agrees, Verdict::Approximates, Verdict::Disagrees, Verdict::NotComparable] {
         let _ = write!(o, "<label><input type=\"checkbox\" data-v=\"{}\" checked> {}</label> ", verdict_class(v), v.word());
     }
     if s.baseline.is_some() {
@@ -204,9 +205,9 @@ fn filters(o: &mut String, s: &Summary) {
     o.push_str("</form>\n");
 }
 
-fn counts(s: &Summary) -> (usize, usize, usize) {
+fn counts(s: &Summary) -> (usize, usize, usize, usize) {
     let c = |v| s.results.iter().filter(|r| r.verdict == v).count();
-    (c(Verdict::Agrees), c(Verdict::Disagrees), c(Verdict::NotComparable))
+    (c(Verdict::Agrees), c(Verdict::Approximates), c(Verdict::Disagrees), c(Verdict::NotComparable))
 }
 
 /// The overview: counts, the baseline line, the stage chains and the results table, each row
@@ -215,12 +216,12 @@ fn counts(s: &Summary) -> (usize, usize, usize) {
 pub fn index_html(s: &Summary) -> String {
     let mut o = String::with_capacity(1 << 20);
     let v = s.mujoco_version;
-    let (na, nd, nn) = counts(s);
+    let (na, nx, nd, nn) = counts(s);
     head(&mut o, "eme121-xval report");
     let _ = writeln!(o, "<h1>eme121-xval: course equations of motion against MuJoCo {}.{}.{}</h1>", v / 100, v / 10 % 10, v % 10);
     let _ = writeln!(
         o,
-        "<p>{} comparisons (system, stage, run): <span class=\"v agrees\">{na} agree</span> <span class=\"v disagrees\">{nd} disagree</span> <span class=\"v nc\">{nn} not comparable</span>; {} input(s) could not be validated. Schema {}.</p>",
+        "<p>{} comparisons (system, stage, run): <span class=\"v agrees\">{na} agree</span> <span class=\"v approx\">{nx} approximate</span> <span class=\"v disagrees\">{nd} disagree</span> <span class=\"v nc\">{nn} not comparable</span>; {} input(s) could not be validated. Schema {}.</p>",
         s.results.len(),
         s.errors.len(),
         s.schema_version
@@ -443,6 +444,7 @@ fn chains(o: &mut String, systems: &[SystemSummary], page: Option<&str>) {
                     Verdict::Agrees => "&#10003;",
                     Verdict::Disagrees => "&#10007;",
                     Verdict::NotComparable => "?",
+                    Verdict::Approximates => "&#8776;",
                 };
                 let _ = write!(o, " <a href=\"{}\" title=\"{}: {}\">{}&nbsp;{sym}</a>", anchor(&c.stage, run), esc(run), Verdict::word(*v), esc(run));
             }
@@ -480,7 +482,7 @@ fn table<'a>(o: &mut String, rows: impl Iterator<Item = &'a ResultRow>, overview
 }
 
 fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
-    let full = r.verdict != Verdict::Agrees || r.changed();
+    let full = !r.verdict.holds() || r.changed();
     let _ = writeln!(
         o,
         "<details class=\"cmp {}\" id=\"{}\" data-verdict=\"{}\" data-changed=\"{}\"{}>",
@@ -515,7 +517,7 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
         let _ = write!(o, "; horizon {} s, timestep {} s; source: {}", i.horizon, i.timestep, esc(&i.source));
     }
     let _ = writeln!(o, "; {} engine steps.</p>", r.engine_steps);
-    if r.verdict != Verdict::Agrees {
+    if !r.verdict.holds() {
         let _ = writeln!(
             o,
             "<p>First failing level <b>{}</b>, component <b><code>{}</code></b>.</p>",
@@ -525,6 +527,9 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
     }
     if let Some(reason) = &r.reason {
         let _ = writeln!(o, "<p class=\"reason\">{}</p>", esc(reason));
+    }
+    if let Some(a) = &r.amplitude {
+        amplitude_table(o, a);
     }
     if let Some(l1) = &r.l1 {
         l1_table(o, l1);
@@ -640,6 +645,40 @@ fn figure(o: &mut String, kind: &str, svg: Result<String, String>, caption: &str
             let _ = writeln!(o, "<p class=\"reason\">the {kind} plot could not be drawn: {}</p>", esc(&e));
         }
     }
+}
+
+/// The amplitude ladder of a declared approximation: the rungs, the orders, the accuracy at the
+/// run's amplitude.
+fn amplitude_table(o: &mut String, a: &AmplitudeL) {
+    let order = |v: Option<f64>| v.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into());
+    let _ = writeln!(
+        o,
+        "<p class=\"meta\"><b>Amplitude ladder</b> {}: {} (seed lines {}), predicted order {} (fitted orders must reach {}): L1 order {}, L2 order {}; {}. Scaled: {}. <i>{}</i></p>",
+        if a.pass { "passes" } else { "fails" },
+        esc(&a.approximation),
+        esc(&a.seed_lines),
+        a.predicted_order,
+        a.predicted_order - a.margin,
+        order(a.l1_order),
+        order(a.l2_order),
+        esc(&a.accuracy()),
+        esc(&a.scaled),
+        esc(&a.why)
+    );
+    o.push_str("<table class=\"amp\"><tr><th>eps</th><th>L1 rel</th><th>component</th><th>L2 rel</th><th>component</th></tr>\n");
+    for g in &a.rungs {
+        let cell = |v: f64, within: bool| format!("{}{}", sci(v), if within { " (exact)" } else { "" });
+        let _ = writeln!(
+            o,
+            "<tr><td class=\"num\">{}</td><td class=\"num\">{}</td><td><code>{}</code></td><td class=\"num\">{}</td><td><code>{}</code></td></tr>",
+            g.eps,
+            cell(g.l1_rel, g.l1_within),
+            esc(g.l1_component.as_deref().unwrap_or("-")),
+            cell(g.l2_rel, g.l2_within),
+            esc(g.l2_component.as_deref().unwrap_or("-"))
+        );
+    }
+    o.push_str("</table>\n");
 }
 
 fn l1_table(o: &mut String, l1: &L1) {

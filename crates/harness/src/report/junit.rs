@@ -28,6 +28,9 @@ fn body(r: &ResultRow) -> String {
     if let Some(reason) = &r.reason {
         b.push_str(&format!("reason: {reason}\n"));
     }
+    if let Some(a) = &r.amplitude {
+        b.push_str(&format!("{}; {}\n", a.note, a.accuracy()));
+    }
     match parts_at(r) {
         Some((t, c)) => b.push_str(&format!("the trajectories part at t = {t:.6} s ({c}, first L2 exceedance)\n")),
         None => b.push_str("the same-step trajectories stay within their tolerance (L2)\n"),
@@ -70,7 +73,7 @@ pub fn to_junit(s: &Summary) -> String {
                     st
                 }
                 (false, _) => match r.verdict {
-                    Verdict::Agrees => TestCaseStatus::success(),
+                    Verdict::Agrees | Verdict::Approximates => TestCaseStatus::success(),
                     Verdict::Disagrees => {
                         let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
                         let at = parts_at(r).map(|(t, _)| format!("; the trajectories part at t = {t:.4} s")).unwrap_or_default();
@@ -94,6 +97,9 @@ pub fn to_junit(s: &Summary) -> String {
                 case.add_property(Property::new("expected_verdict", e.clone()));
             }
             case.add_property(Property::new("verdict", what(r)));
+            if let Some(a) = &r.amplitude {
+                case.add_property(Property::new("amplitude_ladder", format!("{}; {}", a.note, a.accuracy())));
+            }
             suite.add_test_case(case);
         }
         for p in s.printed.iter().filter(|p| p.system == sys.system) {

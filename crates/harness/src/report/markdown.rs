@@ -69,8 +69,9 @@ pub fn to_markdown(s: &Summary) -> String {
     let _ = writeln!(o, "# eme121-xval summary\n");
     let _ = writeln!(
         o,
-        "**{} agree, {} disagree, {} not comparable** of {} comparisons (system, stage, run); {} input error(s); {} of {} printed results not reproduced. MuJoCo {}.{}.{}, schema {}.\n",
+        "**{} agree, {} approximate, {} disagree, {} not comparable** of {} comparisons (system, stage, run); {} input error(s); {} of {} printed results not reproduced. MuJoCo {}.{}.{}, schema {}.\n",
         count(Verdict::Agrees),
+        count(Verdict::Approximates),
         count(Verdict::Disagrees),
         count(Verdict::NotComparable),
         s.results.len(),
@@ -111,6 +112,9 @@ pub fn to_markdown(s: &Summary) -> String {
             None if sys.chain.iter().all(|c| c.verdict == Verdict::Agrees) && !sys.chain.is_empty() => {
                 let _ = writeln!(o, "| `{}` | none: every stage agrees | | | |", sys.system);
             }
+            None if sys.chain.iter().all(|c| c.verdict.holds()) && !sys.chain.is_empty() => {
+                let _ = writeln!(o, "| `{}` | none: every stage agrees or approximates | | | |", sys.system);
+            }
             None => {
                 let _ = writeln!(o, "| `{}` | none, but not every stage could be compared | | | |", sys.system);
             }
@@ -121,6 +125,7 @@ pub fn to_markdown(s: &Summary) -> String {
         let chain: Vec<String> = sys.chain.iter().map(|c| format!("`{}` {}", c.stage, verdict_word(c.verdict))).collect();
         o.push_str(&wrap(&format!("**`{}`**: {}", sys.system, chain.join(" → ")), "- ", "  "));
     }
+    o.push_str(&approximations(s));
     if !s.errors.is_empty() {
         let _ = writeln!(o, "\n## Inputs that could not be validated\n");
         for e in &s.errors {
@@ -128,6 +133,43 @@ pub fn to_markdown(s: &Summary) -> String {
         }
     }
     let _ = writeln!(o, "\nThe full tables (every comparison, quantities, printed results, penalty ladders, L5, sweeps) are in `details.md`; the plots in `index.html`.");
+    o
+}
+
+/// The declared approximations, one line per stage over its runs: how many approximate, the
+/// fitted orders against the prediction, and the error at the runs' own amplitudes.
+fn approximations(s: &Summary) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let mut stages: Vec<(&str, &str)> = vec![];
+    for r in s.results.iter().filter(|r| r.amplitude.is_some()) {
+        if !stages.contains(&(r.system.as_str(), r.stage.as_str())) {
+            stages.push((&r.system, &r.stage));
+        }
+    }
+    if stages.is_empty() {
+        return o;
+    }
+    let _ = writeln!(o, "\n## Approximations (amplitude ladder)\n\nEach declared approximation repeated at 1, 1/2, 1/4, 1/8 of the run's deviation from its operating point: `approximates` where its error relative to the deviation shrinks at the predicted order (less {}); the error at the runs' own amplitude beside it.\n", crate::data::results::AMP_MARGIN_WORDS);
+    let _ = writeln!(o, "| system | stage | approximation | predicted | approximates | L1 order | L2 order | L2 error at the run's amplitude |\n|---|---|---|---|---|---|---|---|");
+    let range = |v: Vec<f64>, f: &dyn Fn(f64) -> String| -> String {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        match (v.is_empty(), lo == hi) {
+            (true, _) => "-".into(),
+            (false, true) => f(lo),
+            (false, false) => format!("{}..{}", f(lo), f(hi)),
+        }
+    };
+    for (sys, st) in stages {
+        let rows: Vec<&ResultRow> = s.results.iter().filter(|r| r.system == sys && r.stage == st && r.amplitude.is_some()).collect();
+        let a = rows[0].amplitude.as_ref().expect("filtered");
+        let n = rows.iter().filter(|r| r.verdict == Verdict::Approximates).count();
+        let orders = |f: &dyn Fn(&crate::data::results::AmplitudeL) -> Option<f64>| range(rows.iter().filter_map(|r| f(r.amplitude.as_ref()?)).collect(), &|v| format!("{v:.2}"));
+        let at = range(rows.iter().filter_map(|r| r.amplitude.as_ref()?.rungs.first().map(|g| g.l2_rel)).collect(), &|v| format!("{:.2} %", 100.0 * v));
+        let _ = writeln!(o, "| `{sys}` | `{st}` | {} | {} | {n} of {} runs | {} | {} | {at} |", a.approximation, a.predicted_order, rows.len(),
+            orders(&|a| a.l1_order), orders(&|a| a.l2_order));
+    }
     o
 }
 

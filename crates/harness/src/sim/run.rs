@@ -38,6 +38,41 @@ pub struct Prepared<'s> {
     pub switch: Option<(usize, Vec<Waveform>)>,
     /// L5's own parameter set (`linearise.params`), bound.
     pub l5_bound: Option<Box<dyn BoundParams + 's>>,
+    /// The amplitude ladder's rungs (runs of a system with an approximate stage).
+    pub amp: Option<AmpPlan<'s>>,
+}
+
+/// The amplitude ladder's scale factors: the run itself, then halving (issue 17's rungs). Four
+/// rungs over a factor 8 fit an order to within the margin of [`crate::checks::amplitude`].
+pub const AMP_EPS: [f64; 4] = [1.0, 0.5, 0.25, 0.125];
+
+/// The amplitude ladder of a run: its operating point and, per rung, the scaled run. The run
+/// itself (eps = 1) is not repeated; rung 0 is eps = 0, the operating motion, against which
+/// every rung's deviation is measured.
+pub struct AmpPlan<'s> {
+    pub x_op: Vec<f64>,
+    /// What the ladder scales, in words (for the reports).
+    pub scaled: String,
+    /// eps = 0, then `AMP_EPS[1..]`.
+    pub rungs: Vec<AmpRung<'s>>,
+}
+
+/// One rung: the state, box, inputs and parameters scaled by `eps` about the operating point.
+pub struct AmpRung<'s> {
+    pub eps: f64,
+    pub y0: Vec<f64>,
+    pub waves: Vec<Waveform>,
+    pub sampling: Sampling,
+    /// The run's parameters with the scaled ones set (none scaled: the run's own).
+    pub bound: Option<Box<dyn BoundParams + 's>>,
+}
+
+/// What one amplitude rung simulated: its engine, the engine's run, and the stages bound to the
+/// rung's parameters.
+pub struct AmpSim<'p> {
+    pub engine: Engine<'p>,
+    pub traj: Trajectory,
+    pub stages: Vec<BoundStage<'p>>,
 }
 
 /// A stage's own integrations: RK4 at the run's timestep and the DOP853 truth.
@@ -64,7 +99,10 @@ pub struct RunSim<'p> {
     /// L5's model and stages where the run binds parameters of its own for L5.
     pub l5_engine: Option<Engine<'p>>,
     pub l5_stages: Option<Vec<BoundStage<'p>>>,
-    /// Every MuJoCo step the run took: its timestep ladder and its penalty ladder.
+    /// The amplitude ladder's rungs, as `Prepared::amp`'s (empty without one).
+    pub amp: Vec<AmpSim<'p>>,
+    /// Every MuJoCo step the run took: its timestep ladder, its penalty ladder and its
+    /// amplitude ladder.
     pub engine_steps: u64,
 }
 
@@ -92,7 +130,6 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
     let stop = p.stops(sys.events());
     let stages = p.bound.stages();
     let (y0, waves, grid) = (&p.y0, &p.waves[..], &p.grid);
-    let nx0 = y0.len();
     let ((trajs, penalty_rungs), hands) = rayon::join(
         || {
             rayon::join(
@@ -106,27 +143,7 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
                 || p.run.penalty.as_ref().map(|l| crate::sim::penalty::simulate(sys, p.run, &cfg.params[&p.run.params], l, mjcf, waves, y0, grid, &stop)),
             )
         },
-        || {
-            stages
-                .par_iter()
-                .map(|st| {
-                    if st.f.closed_form(0.0, y0, &mut vec![0.0; nx0], &mut vec![0.0; nx0]).is_some() {
-                        // A closed form is exact on the grid: its own RK4 and truth.
-                        let exact = closed_trajectory(&*st.f, y0, grid, &stop);
-                        return Hand { rk4: exact.clone(), truth: exact };
-                    }
-                    let mut u0 = [0.0; MAX_INPUTS];
-                    inputs_at(waves, 0.0, y0, &mut u0[..waves.len()]);
-                    let ys = st.f.augmented_initial(0.0, y0, &u0[..waves.len()]).unwrap_or_else(|| y0.clone());
-                    let (hand, exact) = rayon::join(
-                        || rk4(&*st.f, waves, &ys, grid, p.run.timestep, &stop),
-                        || truth(&*st.f, waves, &ys, grid, p.run.timestep, &stop),
-                    );
-                    // Compared on the system's state (x of a second-order stage's [x, x']).
-                    Hand { rk4: hand.head(nx0), truth: exact.head(nx0) }
-                })
-                .collect::<Vec<_>>()
-        },
+        || stages.par_iter().map(|st| hand(st, waves, y0, grid, p.run.timestep, &stop, true)).collect::<Vec<_>>(),
     );
     let trajs = trajs?;
     let penalty = penalty_rungs.transpose()?.map(|r| {
@@ -138,8 +155,45 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
         None => None,
     };
     let l5_stages = p.l5_bound.as_ref().map(|b| b.stages());
+    // The amplitude rungs: each its own model where parameters are scaled, stepped as the run.
+    let amp = match &p.amp {
+        Some(plan) => plan
+            .rungs
+            .par_iter()
+            .map(|r| {
+                let bound = r.bound.as_deref().unwrap_or(&*p.bound);
+                let engine = Engine::load(sys, bound, mjcf, p.run.timestep)?;
+                let traj = engine.simulate(&r.waves, &r.y0, grid, &stop)?;
+                Ok(AmpSim { engine, traj, stages: bound.stages() })
+            })
+            .collect::<Result<Vec<_>, HarnessError>>()?,
+        None => vec![],
+    };
     // A penalty rung that is the run's own model reuses its trajectory and takes no steps.
     let penalty_steps: u64 = penalty.iter().flat_map(|r| r.trajs.iter().zip(&r.reused)).filter(|(_, r)| !**r).map(|(t, _)| t.steps).sum();
-    let engine_steps = trajs.iter().map(|t| t.steps).sum::<u64>() + penalty_steps;
-    Ok(RunSim { engines, trajs, penalty, stages, hands, l5_engine, l5_stages, engine_steps })
+    let amp_steps: u64 = amp.iter().map(|a| a.traj.steps).sum();
+    let engine_steps = trajs.iter().map(|t| t.steps).sum::<u64>() + penalty_steps + amp_steps;
+    Ok(RunSim { engines, trajs, penalty, stages, hands, l5_engine, l5_stages, amp, engine_steps })
+}
+
+/// A stage's own integration from `y0` on `grid`: RK4 at `h` (the input held as MuJoCo holds
+/// it) and, with `with_truth`, the DOP853 truth (else the truth is empty); a closed form is
+/// exact on the grid and is both. Compared on the system's state (x of a second-order stage's
+/// [x, x']).
+pub fn hand(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, h: f64, stop: &SystemStops, with_truth: bool) -> Hand {
+    let nx0 = y0.len();
+    let mut probe = [0.0; crate::model::system::MAX_X];
+    let mut probe_d = [0.0; crate::model::system::MAX_X];
+    if st.f.closed_form(0.0, y0, &mut probe[..nx0], &mut probe_d[..nx0]).is_some() {
+        let exact = closed_trajectory(&*st.f, y0, grid, stop);
+        return Hand { rk4: exact.clone(), truth: exact };
+    }
+    let mut u0 = [0.0; MAX_INPUTS];
+    inputs_at(waves, 0.0, y0, &mut u0[..waves.len()]);
+    let ys = st.f.augmented_initial(0.0, y0, &u0[..waves.len()]).unwrap_or_else(|| y0.to_vec());
+    let (rk, exact) = rayon::join(
+        || rk4(&*st.f, waves, &ys, grid, h, stop),
+        || with_truth.then(|| truth(&*st.f, waves, &ys, grid, h, stop)),
+    );
+    Hand { rk4: rk.head(nx0), truth: exact.map(|e| e.head(nx0)).unwrap_or_else(|| Trajectory { nx: nx0, ..Default::default() }) }
 }

@@ -1,0 +1,309 @@
+//! The amplitude ladder: a stage the notes print as an approximation on purpose (linearised,
+//! "th is small", products dropped; [`crate::model::system::Approx`]) is judged as one.
+//!
+//! At the notes' own amplitude such a stage differs from the exact engine by the terms it
+//! neglects, so the exact-dynamics tolerances of L1, L2, L3 and the penalty ladder cannot tell
+//! it from a wrong equation. What can is the test L3 applies to the timestep, applied to the
+//! amplitude: the run is repeated with its deviation from the operating point scaled by
+//! eps = 1, 1/2, 1/4, 1/8 ([`crate::sim::run::AMP_EPS`]): the initial state, the L1 sampling
+//! box, and the parameters and inputs that drive the deviation (`[amplitude]` in the data
+//! file). The operating point is the run's `linearise.x_op`, else the origin; the operating
+//! motion (eps = 0) is stepped too, and each rung's deviation is measured from it (lab 4's
+//! X = U t is the motion, not a deviation). Every rung is an exact engine run at the run's own
+//! timestep and grid, shared by all the run's declared stages.
+//!
+//! At each rung, two relative errors, the worst component of each:
+//! - L1: the stage's rate against the engine's at the rung's samples (the same seeded draws,
+//!   scaled), over the engine rate's largest deviation from its value at the operating point;
+//! - L2: the stage's RK4 trajectory against the rung's engine run, over the engine's largest
+//!   deviation from the operating motion.
+//!
+//! A component within the run's own (exact-dynamics) tolerance counts as exact at that rung. The
+//! tolerance's absolute part is set for the run's own amplitude, and what it covers (a
+//! penalty's softness, lab 5 no-slip's `l1_abs`) is linear in the deviation: at rung eps it is
+//! eps times as large (else a wrong stage's error, which shrinks with eps in absolute terms,
+//! would fall under an unscaled floor at the small rungs and pass for exact).
+//! A consistent approximation of predicted order p has relative error C eps^p (1 + O(eps));
+//! a wrong coefficient leaves an error that does not shrink (order about 0). Per measure:
+//! - the fitted order (least squares of ln error over ln eps on the rungs outside the exact
+//!   tolerance, where there are two or more) must reach p - [`MARGIN`];
+//! - the smallest rung's error must be within the stage's tolerance there: within the exact
+//!   tolerance, or no more than the predicted order less the margin allows from the run's own
+//!   amplitude, rel(1/8) <= rel(1) (1/8)^(p - MARGIN) (a floor that does not shrink fails
+//!   here even where the steep upper rungs carry the fit).
+//!
+//! Both measures passing is the verdict `approximates`; else the stage `disagrees` at the
+//! level whose measure failed. The error at the run's own amplitude is reported beside it.
+
+use crate::checks::{Check, Figure, Finding, StageCx};
+use crate::data::config::Tolerances;
+use crate::data::metrics::fit_order;
+use crate::data::results::{AmpRungResult, AmplitudeL, Level, ResultRow};
+use crate::data::traj::{compare, Trajectory};
+use crate::checks::l1_residual::{level1_any, L1Run};
+use crate::model::system::ApproxKind;
+use crate::sim::run::{hand, AMP_EPS};
+
+/// The margin on the predicted order. The error C eps^p (1 + c eps) has the local slope
+/// p + log2((1 + c eps)/(1 + c eps/2)) between eps and eps/2; over the rungs 1..1/8 the
+/// least-squares slope stays within 0.5 of p while the next term is below about 60 % of the
+/// leading one at the run's amplitude (|c| < 0.6), and a wrong coefficient gives about 0. It is
+/// L3's margin on RK4's order 4 (`l3_min_order` 3.5) for the same reason.
+pub const MARGIN: f64 = 0.5;
+
+/// The amplitude ladder (module doc).
+pub struct AmplitudeLadder;
+
+impl Check for AmplitudeLadder {
+    fn name(&self) -> &'static str {
+        "amplitude"
+    }
+    fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
+        let Some(approx) = cx.stage.approx else { return Finding::Skipped };
+        let c = cx.run;
+        let (Some(plan), sims) = (c.prepared.amp.as_ref(), &c.sim.amp) else { return Finding::Skipped };
+        if c.engine_traj().failure.is_some() {
+            return Finding::Skipped;
+        }
+        if let Some((r, f)) = plan.rungs.iter().zip(sims).find_map(|(r, s)| s.traj.failure.as_ref().map(|f| (r, f))) {
+            return Finding::NotComparable(format!("amplitude rung eps = {}: engine failed at t = {:.6} s: {}", r.eps, f.time, f.message));
+        }
+        let offset = match c.amp_offset.get_or_init(|| operating_rate(c, plan, &sims[0])) {
+            Ok(o) => o,
+            Err(e) => return Finding::NotComparable(format!("amplitude ladder: the engine at the operating point: {e}")),
+        };
+        let op = &sims[0].traj;
+        let stop = c.prepared.stops(c.sys.events());
+        let mut rungs = vec![];
+        let mut amplitude = vec![];
+        for (k, eps) in AMP_EPS.iter().enumerate() {
+            // k = 0 is the run itself; rung k of the plan (0 is the operating motion) is eps k.
+            let (l1, l2) = if k == 0 {
+                let run = L1Run { offset, ..L1Run::of(c) };
+                let l2 = l2_rung(&c.names, &cx.hand.rk4, c.engine_traj(), op, c.tol, *eps);
+                (level1_any(&run, &*cx.stage.f), l2)
+            } else {
+                let (r, s) = (&plan.rungs[k], &sims[k]);
+                let (samples, settled) = &c.amp_caches[k - 1];
+                let run = L1Run { engine: &s.engine, waves: &r.waves, sampling: &r.sampling, x0: &r.y0, settled, samples, offset, ..L1Run::of(c) };
+                let st = &s.stages[cx.index];
+                let h = hand(st, &r.waves, &r.y0, &c.grid, c.run.timestep, &stop, false);
+                (level1_any(&run, &*st.f), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps))
+            };
+            if let Some(f) = &l1.engine_error {
+                return Finding::NotComparable(format!("amplitude rung eps = {eps}: engine failed at t = {:.6} s: {}", f.time, f.message));
+            }
+            let shrink = (1.0 - eps) * c.tol.l1_abs.value;
+            let (l1_rel, l1_component, l1_within) = worst(
+                l1.components.iter().zip(&l1.deviation).map(|(e, d)| (e.component.as_str(), e.max_abs, *d, e.max_abs <= e.tolerance - shrink)),
+                l1.error.is_none(),
+            );
+            if k == 0 {
+                let units = c.layout.units();
+                amplitude = c.names.iter().zip(&l2.deviation).zip(units).map(|((n, d), u)| (n.clone(), *d, u)).collect();
+            }
+            let (l2_rel, l2_component, l2_within) = (l2.rel, l2.component, l2.within);
+            rungs.push(AmpRungResult { eps: *eps, l1_rel, l1_component, l1_within, l2_rel, l2_component, l2_within });
+        }
+        let p = approx.order;
+        let l1 = judge_ladder(&rungs.iter().map(|r| (r.eps, r.l1_rel, r.l1_within)).collect::<Vec<_>>(), p);
+        let l2 = judge_ladder(&rungs.iter().map(|r| (r.eps, r.l2_rel, r.l2_within)).collect::<Vec<_>>(), p);
+        let approximation = match approx.kind {
+            ApproxKind::Linear => "linear".to_string(),
+            ApproxKind::SmallIn(names) => format!("small in {}", names.join(", ")),
+            ApproxKind::ProductsDropped => "products dropped".to_string(),
+        };
+        // Small-angle components first in the amplitude (the reports show the first two).
+        if let ApproxKind::SmallIn(names) = approx.kind {
+            amplitude.sort_by_key(|(n, _, _)| !names.contains(&n.as_str()));
+        }
+        let pass = l1.pass && l2.pass;
+        let note = format!(
+            "amplitude ladder ({approximation}, predicted order {p} - {MARGIN}): L1 {}; L2 {}: {}",
+            l1.words,
+            l2.words,
+            if pass { "approximates" } else { "does not shrink as its order predicts" }
+        );
+        let last = rungs.last().expect("four rungs");
+        let finding = match (l1.pass, l2.pass) {
+            (true, true) => Finding::Pass,
+            (false, _) => Finding::Fail { level: Level::L1, component: last.l1_component.clone(), reason: Some(note.clone()) },
+            (true, false) => Finding::Fail { level: Level::L2, component: last.l2_component.clone(), reason: Some(note.clone()) },
+        };
+        row.amplitude = Some(AmplitudeL {
+            approximation,
+            seed_lines: approx.seed_lines.into(),
+            predicted_order: p,
+            why: approx.why.into(),
+            margin: MARGIN,
+            scaled: plan.scaled.clone(),
+            rungs,
+            l1_order: l1.order,
+            l2_order: l2.order,
+            l1_pass: l1.pass,
+            l2_pass: l2.pass,
+            pass,
+            amplitude,
+            note,
+        });
+        finding
+    }
+    fn figures(&self, row: &ResultRow, out: &mut Vec<(&'static str, Figure)>) {
+        if let Some(a) = &row.amplitude {
+            out.push(("amp_l1_order", Figure::Order(a.l1_order)));
+            out.push(("amp_l2_order", Figure::Order(a.l2_order)));
+        }
+    }
+}
+
+/// The worst component of one measure at a rung: (relative error, component, all within the
+/// exact tolerance). Components outside the tolerance decide; where all are within, the
+/// largest relative figure is still reported. `ok` false (the stage could not be evaluated)
+/// makes the error infinite.
+fn worst<'a>(comps: impl Iterator<Item = (&'a str, f64, f64, bool)>, ok: bool) -> (f64, Option<String>, bool) {
+    let comps: Vec<(&str, f64, bool)> = comps.map(|(n, abs, dev, pass)| (n, relative(abs, dev), pass)).collect();
+    let within = ok && comps.iter().all(|c| c.2);
+    let pick = comps.iter().filter(|c| within || !c.2).max_by(|a, b| a.1.total_cmp(&b.1));
+    match (ok, pick) {
+        (false, p) => (f64::INFINITY, p.map(|p| p.0.to_string()), false),
+        (true, Some(p)) => (p.1, Some(p.0.to_string()), within),
+        (true, None) => (0.0, None, within),
+    }
+}
+
+/// An error over a deviation; an error where nothing deviates is infinite, none at all is 0.
+fn relative(abs: f64, dev: f64) -> f64 {
+    match (abs, dev) {
+        (a, _) if a.is_nan() => f64::INFINITY,
+        (a, _) if a == 0.0 => 0.0,
+        (a, d) if d > 0.0 => a / d,
+        _ => f64::INFINITY,
+    }
+}
+
+/// L2 at one rung.
+struct L2Rung {
+    rel: f64,
+    component: Option<String>,
+    within: bool,
+    /// Per component, the engine's largest deviation from the operating motion.
+    deviation: Vec<f64>,
+}
+
+/// L2 at rung `eps`: the absolute tolerance scaled by eps (module doc).
+fn l2_rung(names: &[String], hand: &Trajectory, eng: &Trajectory, op: &Trajectory, tol: &Tolerances, eps: f64) -> L2Rung {
+    let comps = compare(names, hand, eng, &eng.scales(), eps * tol.l2_abs.value, tol.l2_rel.value, false);
+    let m = eng.len().min(op.len());
+    let deviation: Vec<f64> =
+        (0..names.len()).map(|i| (0..m).map(|k| (eng.state(k)[i] - op.state(k)[i]).abs()).fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) })).collect();
+    let complete = hand.failure.is_none() && hand.len() == eng.len();
+    let (rel, component, within) = worst(comps.iter().zip(&deviation).map(|(e, d)| (e.component.as_str(), e.max_abs, *d, e.pass)), complete);
+    L2Rung { rel, component, within, deviation }
+}
+
+/// One measure over the rungs.
+#[derive(Debug)]
+pub struct LadderJudgement {
+    pub order: Option<f64>,
+    pub pass: bool,
+    pub words: String,
+}
+
+/// Judges one measure's rungs `(eps, relative error, within the exact tolerance)`, largest eps
+/// first, against the predicted order `p` (module doc: the two conditions).
+pub fn judge_ladder(rungs: &[(f64, f64, bool)], p: f64) -> LadderJudgement {
+    let outside: Vec<&(f64, f64, bool)> = rungs.iter().filter(|r| !r.2).collect();
+    let order = match outside.len() >= 2 {
+        true => fit_order(&outside.iter().map(|r| r.0).collect::<Vec<_>>(), &outside.iter().map(|r| r.1).collect::<Vec<_>>()),
+        false => None,
+    };
+    let finite = rungs.iter().all(|r| r.1.is_finite());
+    let order_ok = match (outside.len() >= 2, order) {
+        (false, _) => true,
+        (true, Some(o)) => o >= p - MARGIN,
+        (true, None) => false,
+    };
+    let (first, last) = (rungs.first().copied().unwrap_or((1.0, 0.0, true)), rungs.last().copied().unwrap_or((1.0, 0.0, true)));
+    let allowed = first.1 * (last.0 / first.0).powf(p - MARGIN);
+    let smallest_ok = last.2 || last.1 <= allowed;
+    let figures: Vec<String> = rungs.iter().map(|r| format!("{:.2e}{}", r.1, if r.2 { "*" } else { "" })).collect();
+    let order_words = match order {
+        Some(o) => format!("order {o:.2}"),
+        None if outside.len() < 2 => "within the exact tolerance (*) from the second rung on".to_string(),
+        None => "no order".to_string(),
+    };
+    let words = format!(
+        "{} at eps 1..1/8, {order_words}{}",
+        figures.join(" "),
+        if !smallest_ok { format!(", smallest rung {:.2e} > {allowed:.2e} allowed", last.1) } else { String::new() }
+    );
+    LadderJudgement { order, pass: finite && order_ok && smallest_ok, words }
+}
+
+/// The engine's rate at the operating point (the eps = 0 model, t = 0): what L1's deviation is
+/// measured from. The operating points are steady motions, so their rate is constant.
+fn operating_rate(c: &crate::checks::RunCx, plan: &crate::sim::run::AmpPlan, sim: &crate::sim::run::AmpSim) -> Result<Vec<f64>, String> {
+    let nx = c.layout.len();
+    let e = &sim.engine;
+    let mut data = e.data(&plan.rungs[0].waves).map_err(|e| e.to_string())?;
+    e.forward_at(&mut data, 0.0, &plan.x_op).map_err(|e| e.to_string())?;
+    let mut out = vec![0.0; nx];
+    match c.layout.is_first_order() {
+        true => e.read_acc(&data, &mut out),
+        false => {
+            let n = c.layout.n();
+            out[..n].copy_from_slice(&plan.x_op[n..nx]);
+            e.read_acc(&data, &mut out[n..nx]);
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rungs(f: impl Fn(f64) -> f64) -> Vec<(f64, f64, bool)> {
+        AMP_EPS.iter().map(|e| (*e, f(*e), false)).collect()
+    }
+
+    #[test]
+    fn a_consistent_approximation_reaches_its_order() {
+        // C eps^2 (1 + 0.3 eps): the next term 30 % of the leading one.
+        let j = judge_ladder(&rungs(|e| 0.2 * e * e * (1.0 + 0.3 * e)), 2.0);
+        assert!(j.pass, "{j:?}");
+        assert!((j.order.unwrap() - 2.0).abs() < 0.25, "{j:?}");
+        let j = judge_ladder(&rungs(|e| 0.05 * e), 1.0);
+        assert!(j.pass && (j.order.unwrap() - 1.0).abs() < 1e-9, "{j:?}");
+    }
+
+    #[test]
+    fn a_wrong_coefficient_does_not_shrink() {
+        let j = judge_ladder(&rungs(|e| 0.35 + 0.01 * e * e), 2.0);
+        assert!(!j.pass && j.order.unwrap().abs() < 0.1, "{j:?}");
+        // A floor under a steep top: the fit alone could pass, the smallest rung does not.
+        let j = judge_ladder(&[(1.0, 1.0, false), (0.5, 0.2, false), (0.25, 0.06, false), (0.125, 0.05, false)], 2.0);
+        assert!(!j.pass, "{j:?}");
+    }
+
+    #[test]
+    fn errors_that_fall_within_the_exact_tolerance_pass() {
+        let j = judge_ladder(&[(1.0, 2e-3, false), (0.5, 1e-4, true), (0.25, 1e-5, true), (0.125, 1e-6, true)], 2.0);
+        assert!(j.pass && j.order.is_none(), "{j:?}");
+        // Exact on every rung: nothing to fit, and nothing wrong.
+        let j = judge_ladder(&[(1.0, 1e-12, true), (0.5, 1e-12, true), (0.25, 1e-12, true), (0.125, 1e-12, true)], 1.0);
+        assert!(j.pass, "{j:?}");
+        // An error that grows as the amplitude shrinks is not an approximation.
+        let j = judge_ladder(&[(1.0, 1e-12, true), (0.5, 1e-12, true), (0.25, 1e-12, true), (0.125, 1e-3, false)], 1.0);
+        assert!(!j.pass, "{j:?}");
+        assert!(!judge_ladder(&rungs(|_| f64::INFINITY), 1.0).pass);
+    }
+
+    #[test]
+    fn relative_errors_of_nothing_and_of_no_deviation() {
+        assert_eq!(relative(0.0, 0.0), 0.0);
+        assert_eq!(relative(1.0, 0.0), f64::INFINITY);
+        assert_eq!(relative(f64::NAN, 1.0), f64::INFINITY);
+        assert_eq!(relative(1.0, 4.0), 0.25);
+    }
+}
