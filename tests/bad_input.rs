@@ -277,7 +277,7 @@ impl Run {
                     .iter()
                     .find(|r| r["run"] == run.as_str() && r["stage"] == *st)
                     .unwrap_or_else(|| panic!("{system}: no result for stage {st}, run {run}"));
-                assert!(["agrees", "disagrees", "not_comparable"].contains(&r["verdict"].as_str().unwrap()), "{r}");
+                assert!(["agrees", "approximates", "disagrees", "not_comparable"].contains(&r["verdict"].as_str().unwrap()), "{r}");
             }
         }
         let info: Vec<&Value> = self.summary()["runs"].as_array().unwrap().iter().filter(|r| r["system"] == system).collect();

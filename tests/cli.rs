@@ -51,7 +51,7 @@ fn prefix_selects_a_system_and_writes_the_summary() {
         for k in ["stage", "run", "verdict", "level", "component", "engine_steps", "l1", "l2", "l3"] {
             assert!(r.get(k).is_some(), "field {k}");
         }
-        assert!(["agrees", "disagrees", "not_comparable"].contains(&r["verdict"].as_str().unwrap()));
+        assert!(["agrees", "approximates", "disagrees", "not_comparable"].contains(&r["verdict"].as_str().unwrap()));
     }
     // Nothing but the report set is left in the folder: its links, `.reports` and the one set
     // folder it points to (no temporary or probe file).

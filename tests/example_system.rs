@@ -64,10 +64,53 @@ fn the_example_pendulum_is_validated_and_its_planted_error_is_found() {
     let chain: Vec<(&str, Verdict)> = sys.chain.iter().map(|c| (c.stage.as_str(), c.verdict)).collect();
     assert_eq!(
         chain,
-        [("printed.explicit", Verdict::Agrees), ("planted.sign_error", Verdict::Disagrees), ("project.energy", Verdict::Agrees)]
+        [
+            ("printed.explicit", Verdict::Agrees),
+            ("planted.sign_error", Verdict::Disagrees),
+            ("printed.small_angle", Verdict::Disagrees),
+            ("planted.small_angle_coefficient", Verdict::Disagrees),
+            ("project.energy", Verdict::Agrees)
+        ]
     );
     let first = sys.first_departing.as_ref().expect("a departing stage");
     assert_eq!((first.stage.as_str(), first.level, first.component.as_deref()), ("planted.sign_error", Some(Level::L1), Some("th''")));
+}
+
+/// The amplitude ladder on a system whose exact model (th'' = -(g/L) sin th) and small-angle
+/// form (th'' = -(g/L) th) are known in closed form: the relative error of sin th ~ th is
+/// th^2/6 + ..., so the fitted order is 2, and a coefficient 5 % off leaves an error that does
+/// not shrink (order about 0).
+#[test]
+fn the_amplitude_ladder_tells_a_small_angle_form_from_a_wrong_coefficient() {
+    let summary = validate_examples();
+    let row = |stage: &str, run: &str| summary.results.iter().find(|r| r.system == "example_pendulum" && r.stage == stage && r.run == run).unwrap();
+    let sound = row("printed.small_angle", "small_swing");
+    assert_eq!(sound.verdict, Verdict::Approximates, "{:?}", sound.reason);
+    let a = sound.amplitude.as_ref().unwrap();
+    for (what, order) in [("L1", a.l1_order), ("L2", a.l2_order)] {
+        let order = order.unwrap_or_else(|| panic!("{what}: no order fitted: {a:?}"));
+        assert!((order - 2.0).abs() < a.margin, "{what}: fitted order {order} against the predicted 2: {}", a.note);
+    }
+    // The error at the run's amplitude (th up to 0.12 rad) is about th^2/6 of th'' (L1, at the
+    // box's corner 0.13 rad: 2.8e-3), and the amplitude is reported beside it.
+    let at = &a.rungs[0];
+    assert!((1e-3..5e-3).contains(&at.l1_rel), "{at:?}");
+    assert!(a.amplitude.iter().any(|(n, v, u)| n == "th" && (v - 0.12).abs() < 1e-3 && u == "rad"), "{:?}", a.amplitude);
+    // Never `agrees`: a declared approximation is judged by its ladder, on every run.
+    for run in ["small_swing", "large_swing"] {
+        for stage in ["printed.small_angle", "planted.small_angle_coefficient"] {
+            assert_ne!(row(stage, run).verdict, Verdict::Agrees, "{stage} {run}");
+        }
+    }
+    // The swing of 1.9 rad is outside the small-angle range the ladder reaches by eps = 1/8.
+    assert_eq!(row("printed.small_angle", "large_swing").verdict, Verdict::Disagrees);
+
+    let wrong = row("planted.small_angle_coefficient", "small_swing");
+    assert_eq!(wrong.verdict, Verdict::Disagrees, "{:?}", wrong.reason);
+    let a = wrong.amplitude.as_ref().unwrap();
+    assert!(!a.pass && a.l1_order.is_some_and(|o| o.abs() < 0.2), "order about 0: {}", a.note);
+    // Still 5 % at an eighth of the amplitude.
+    assert!((0.04..0.06).contains(&a.rungs[3].l1_rel), "{:?}", a.rungs[3]);
 }
 
 /// The examples are not course systems: they stay out of `all()`, so `validate all`'s reports

@@ -57,8 +57,11 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
                 if r.verdict == Verdict::Disagrees {
                     assert!(r.level.is_some() && r.component.is_some(), "{} {stage} {run}: a disagreement names level and component", s.id());
                 }
+                // The project's own derivation must hold: agree, or approximate where it keeps a
+                // declared approximation of the notes (7.2e's linearisation, with k derived anew).
                 if r.kind == StageKind::Project {
-                    assert_eq!(r.verdict, Verdict::Agrees, "{} {stage} {run}: the project's own derivation must agree: {:?}", s.id(), r.reason);
+                    let want = if r.amplitude.is_some() { Verdict::Approximates } else { Verdict::Agrees };
+                    assert_eq!(r.verdict, want, "{} {stage} {run}: the project's own derivation must hold: {:?}", s.id(), r.reason);
                 }
             }
         }
@@ -197,8 +200,13 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
         let c = row("text_p7", "closed_form", run);
         assert_eq!((c.verdict, c.level), (Verdict::Disagrees, Some(Level::L1)), "{run}: D = .../(I3 sqrt(0))");
         assert!(c.reason.as_deref().unwrap_or("").contains("non-finite value of r"), "{run}: {:?}", c.reason);
+        // Linearised in the impulse (p held at Omega), and sound: their error shrinks as
+        // (q0/Omega)^2, order 2 in the amplitude.
         for st in ["coupled", "project.explicit", "project.closed_form"] {
-            assert_eq!(row("text_p7", st, run).verdict, Verdict::Agrees, "{st} {run}");
+            let r = row("text_p7", st, run);
+            assert_eq!(r.verdict, Verdict::Approximates, "{st} {run}: {:?}", r.reason);
+            let order = r.amplitude.as_ref().unwrap().l2_order.unwrap();
+            assert!((order - 2.0).abs() < 0.1, "{st} {run}: L2 order {order}");
         }
     }
     let l4 = row("text_p7", "coupled", "run_a").l4.unwrap();
@@ -233,42 +241,61 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
             assert_eq!(row("lab4", st, run).verdict, Verdict::Agrees, "lab4 {st} {run}");
         }
     }
-    assert_eq!(row("lab4", "state_linear", "run_a").verdict, Verdict::Agrees, "small amplitude: the linear model within its amplitude-scaled tolerance");
+    // The linear stages are declared approximations: on the stable runs (and notes_ku09_m11, whose
+    // growth is slow) their error shrinks at order 2 in the amplitude (the car is odd about
+    // straight running); run_e's box (a spinning car, |r| up to 33 rad/s) is beyond what the
+    // ladder's eighth of it brings into the linear range.
+    for run in ["run_a", "run_b", "run_c", "run_d", "notes_ku09_m09", "notes_ku09_m10", "notes_ku09_m11", "notes_ku10_60mph", "notes_ku11_60mph"] {
+        for st in ["state_linear", "code.rhsLINEAR"] {
+            let r = row("lab4", st, run);
+            assert_eq!(r.verdict, Verdict::Approximates, "lab4 {st} {run}: {:?}", r.reason);
+            let a = r.amplitude.unwrap();
+            assert!((a.l1_order.unwrap() - 2.0).abs() < 0.1, "lab4 {st} {run}: {}", a.note);
+        }
+    }
     let e = row("lab4", "state_linear", "run_e");
     assert_eq!((e.verdict, e.component.as_deref()), (Verdict::Disagrees, Some("r'")), "run_e grows out of the linear model's range");
     let l5 = e.l5.unwrap();
     assert!(l5.pass && l5.hand_max_re.unwrap() > 0.0 && l5.engine_matched_max_re.unwrap() > 0.0, "1.15 Ucrit is unstable on both sides: {l5:?}");
     let row5 = |sys: &str, st: &str, run: &str| summary.results.iter().find(|r| r.system == sys && r.stage == st && r.run == run).unwrap().clone();
-    // lab5_trailer (slip): every printed stage holds at the notes' amplitudes (within the
-    // linearisation's amplitude-scaled tolerances) except the small-th set (15117-15135), which
-    // departs further than the fully linear one, and the code's process on the handout set
-    // (b = 1./(1 + abRatio), 15440); on run_b (th0 = 0.15 rad, unstable) the linear stages leave
-    // their validity while the project's exact model agrees.
+    // lab5_trailer (slip): every printed stage is a declared approximation (the small-angle
+    // assumptions 14970-14978) and approximates at order 2 (the trailer is odd about straight
+    // towing), the small-th set (15117-15135) included, except the code's process on the handout
+    // set (b = 1./(1 + abRatio), 15440: another trailer, order about 0). On the no-slip side the
+    // printed 15248 (- b k delta_s) does not shrink either. run_b (th0 = 0.15 rad) is the large
+    // amplitude: the slip stages still reach their order, the no-slip ones do not by eps = 1/8.
     let gain_runs = ["code_g080", "code_g090", "code_g100", "code_g110", "code_g120", "code_g130", "handout_g080", "handout_g090", "handout_g100", "handout_g110", "handout_g120", "handout_g130"];
+    let approximates = |r: &xval::data::results::ResultRow, what: &str| {
+        assert_eq!(r.verdict, Verdict::Approximates, "{what}: {:?}", r.reason);
+        let a = r.amplitude.as_ref().unwrap();
+        assert!(a.l1_order.is_none_or(|o| (o - 2.0).abs() < 0.5) && a.l2_order.is_none_or(|o| (o - 2.0).abs() < 0.5), "{what}: {}", a.note);
+    };
+    let stays_wrong = |r: &xval::data::results::ResultRow, what: &str| {
+        assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(Level::L1), Some("r'")), "{what}");
+        let o = r.amplitude.as_ref().unwrap().l1_order.unwrap();
+        assert!(o.abs() < 0.3, "{what}: a wrong term gives order about 0, got {o}");
+    };
     for run in gain_runs.iter().chain(&["run_a"]) {
-        for st in ["coupled", "coupled.products_dropped", "state_slip"] {
-            assert_eq!(row5("lab5_trailer", st, run).verdict, Verdict::Agrees, "lab5 {st} {run}");
+        for st in ["coupled", "coupled.small_th", "coupled.products_dropped", "state_slip"] {
+            approximates(&row5("lab5_trailer", st, run), &format!("lab5 {st} {run}"));
         }
         let c = row5("lab5_trailer", "code.process", run);
         if run.starts_with("code") {
-            assert_eq!(c.verdict, Verdict::Agrees, "lab5 code.process {run}");
+            approximates(&c, &format!("lab5 code.process {run}"));
         } else {
-            assert_eq!((c.verdict, c.level, c.component.as_deref()), (Verdict::Disagrees, Some(Level::L1), Some("r'")), "lab5 code.process {run}: process's b");
+            stays_wrong(&c, &format!("lab5 code.process {run}: process's b"));
         }
-        let n = row5("lab5_trailer_noslip", "coupled.15248", run);
-        assert_eq!((n.verdict, n.level, n.component.as_deref()), (Verdict::Disagrees, Some(Level::L1), Some("r'")), "{run}: 15248's - b k delta_s");
+        stays_wrong(&row5("lab5_trailer_noslip", "coupled.15248", run), &format!("{run}: 15248's - b k delta_s"));
         for st in ["coupled.15228", "coupled.15257", "state_noslip"] {
-            assert_eq!(row5("lab5_trailer_noslip", st, run).verdict, Verdict::Agrees, "lab5 noslip {st} {run}");
+            approximates(&row5("lab5_trailer_noslip", st, run), &format!("lab5 noslip {st} {run}"));
         }
         let p = row5("lab5_trailer_noslip", "project", run).penalty.unwrap().order.unwrap();
         assert!((p - 1.0).abs() < 0.1, "{run}: the penalty distance to the constrained model falls at order 1 in 1/N: {p}");
     }
-    let sm = row5("lab5_trailer", "coupled.small_th", "handout_g080");
-    assert_eq!((sm.verdict, sm.level), (Verdict::Disagrees, Some(Level::L2)), "the small-th set keeps Fh th and k delta_s th but not u != U");
     for st in ["coupled", "state_slip", "code.process"] {
-        let r = row5("lab5_trailer", st, "run_b");
-        assert_eq!((r.verdict, r.level), (Verdict::Disagrees, Some(Level::L1)), "run_b is outside the linearisation: {st}");
+        approximates(&row5("lab5_trailer", st, "run_b"), &format!("run_b {st}"));
     }
+    assert_eq!(row5("lab5_trailer_noslip", "state_noslip", "run_b").verdict, Verdict::Disagrees, "no slip at th up to 0.84 rad");
     assert_eq!(row5("lab5_trailer", "project", "run_b").verdict, Verdict::Agrees);
     for (run, unstable) in [("handout_g090", false), ("handout_g110", true), ("code_g130", true)] {
         let l5 = row5("lab5_trailer", "state_slip", run).l5.unwrap();

@@ -16,7 +16,8 @@
 //! - L1: the stage's rate against the engine's at the rung's samples (the same seeded draws,
 //!   scaled), over the engine rate's largest deviation from its value at the operating point;
 //! - L2: the stage's RK4 trajectory against the rung's engine run, over the engine's largest
-//!   deviation from the operating motion.
+//!   deviation from the operating motion, on the ladder's window, the run's first quarter
+//!   ([`crate::sim::run::AMP_WINDOW`] says why), the run itself (eps = 1) included.
 //!
 //! A component within the run's own (exact-dynamics) tolerance counts as exact at that rung. The
 //! tolerance's absolute part is set for the run's own amplitude, and what it covers (a
@@ -39,10 +40,11 @@ use crate::checks::{Check, Figure, Finding, StageCx};
 use crate::data::config::Tolerances;
 use crate::data::metrics::fit_order;
 use crate::data::results::{AmpRungResult, AmplitudeL, Level, ResultRow};
-use crate::data::traj::{compare, Trajectory};
+use crate::data::traj::Trajectory;
 use crate::checks::l1_residual::{level1_any, L1Run};
 use crate::model::system::ApproxKind;
-use crate::sim::run::{hand, AMP_EPS};
+use crate::data::metrics::signal_scale;
+use crate::sim::run::{amp_window, hand, AMP_EPS};
 
 /// The margin on the predicted order. The error C eps^p (1 + c eps) has the local slope
 /// p + log2((1 + c eps)/(1 + c eps/2)) between eps and eps/2; over the rungs 1..1/8 the
@@ -74,21 +76,23 @@ impl Check for AmplitudeLadder {
         };
         let op = &sims[0].traj;
         let stop = c.prepared.stops(c.sys.events());
+        let window = amp_window(&c.grid);
+        let points = window.n + 1;
         let mut rungs = vec![];
         let mut amplitude = vec![];
         for (k, eps) in AMP_EPS.iter().enumerate() {
             // k = 0 is the run itself; rung k of the plan (0 is the operating motion) is eps k.
             let (l1, l2) = if k == 0 {
                 let run = L1Run { offset, ..L1Run::of(c) };
-                let l2 = l2_rung(&c.names, &cx.hand.rk4, c.engine_traj(), op, c.tol, *eps);
+                let l2 = l2_rung(&c.names, &cx.hand.rk4, c.engine_traj(), op, c.tol, *eps, points);
                 (level1_any(&run, &*cx.stage.f), l2)
             } else {
                 let (r, s) = (&plan.rungs[k], &sims[k]);
                 let (samples, settled) = &c.amp_caches[k - 1];
                 let run = L1Run { engine: &s.engine, waves: &r.waves, sampling: &r.sampling, x0: &r.y0, settled, samples, offset, ..L1Run::of(c) };
                 let st = &s.stages[cx.index];
-                let h = hand(st, &r.waves, &r.y0, &c.grid, c.run.timestep, &stop, false);
-                (level1_any(&run, &*st.f), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps))
+                let h = hand(st, &r.waves, &r.y0, &window, c.run.timestep, &stop, false);
+                (level1_any(&run, &*st.f), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps, points))
             };
             if let Some(f) = &l1.engine_error {
                 return Finding::NotComparable(format!("amplitude rung eps = {eps}: engine failed at t = {:.6} s: {}", f.time, f.message));
@@ -125,10 +129,15 @@ impl Check for AmplitudeLadder {
             if pass { "approximates" } else { "does not shrink as its order predicts" }
         );
         let last = rungs.last().expect("four rungs");
+        // A stage that cannot be evaluated says so first: that is no approximation's doing.
+        let reason = match row.l1.as_ref().and_then(|l| l.error.as_ref()) {
+            Some(e) => format!("{e}; {note}"),
+            None => note.clone(),
+        };
         let finding = match (l1.pass, l2.pass) {
             (true, true) => Finding::Pass,
-            (false, _) => Finding::Fail { level: Level::L1, component: last.l1_component.clone(), reason: Some(note.clone()) },
-            (true, false) => Finding::Fail { level: Level::L2, component: last.l2_component.clone(), reason: Some(note.clone()) },
+            (false, _) => Finding::Fail { level: Level::L1, component: last.l1_component.clone(), reason: Some(reason) },
+            (true, false) => Finding::Fail { level: Level::L2, component: last.l2_component.clone(), reason: Some(reason) },
         };
         row.amplitude = Some(AmplitudeL {
             approximation,
@@ -190,14 +199,23 @@ struct L2Rung {
     deviation: Vec<f64>,
 }
 
-/// L2 at rung `eps`: the absolute tolerance scaled by eps (module doc).
-fn l2_rung(names: &[String], hand: &Trajectory, eng: &Trajectory, op: &Trajectory, tol: &Tolerances, eps: f64) -> L2Rung {
-    let comps = compare(names, hand, eng, &eng.scales(), eps * tol.l2_abs.value, tol.l2_rel.value, false);
-    let m = eng.len().min(op.len());
-    let deviation: Vec<f64> =
-        (0..names.len()).map(|i| (0..m).map(|k| (eng.state(k)[i] - op.state(k)[i]).abs()).fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) })).collect();
-    let complete = hand.failure.is_none() && hand.len() == eng.len();
-    let (rel, component, within) = worst(comps.iter().zip(&deviation).map(|(e, d)| (e.component.as_str(), e.max_abs, *d, e.pass)), complete);
+/// L2 at rung `eps` over the window's first `points` output points: per component the largest
+/// error, the exact tolerance (its absolute part scaled by eps, module doc) on the signal's range
+/// over the window, and the engine's largest deviation from the operating motion.
+fn l2_rung(names: &[String], hand: &Trajectory, eng: &Trajectory, op: &Trajectory, tol: &Tolerances, eps: f64, points: usize) -> L2Rung {
+    let m = points.min(hand.len()).min(eng.len()).min(op.len());
+    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) });
+    let mut comps = vec![];
+    let mut deviation = vec![];
+    for (i, name) in names.iter().enumerate() {
+        let err = max(&mut (0..m).map(|k| (hand.state(k)[i] - eng.state(k)[i]).abs()));
+        let range = signal_scale((0..m).map(|k| eng.state(k)[i]), 0.0);
+        let dev = max(&mut (0..m).map(|k| (eng.state(k)[i] - op.state(k)[i]).abs()));
+        comps.push((name.as_str(), err, dev, err <= eps * tol.l2_abs.value + tol.l2_rel.value * range));
+        deviation.push(dev);
+    }
+    let complete = hand.failure.is_none() && m == points;
+    let (rel, component, within) = worst(comps.into_iter(), complete);
     L2Rung { rel, component, within, deviation }
 }
 

@@ -14,6 +14,10 @@ use crate::sim::engine::Engine;
 pub struct L4Invariants;
 
 impl Check for L4Invariants {
+    /// The stage's trajectory conserves the exact energy only as far as its approximation goes.
+    fn exact_dynamics_only(&self) -> bool {
+        true
+    }
     fn name(&self) -> &'static str {
         "L4"
     }

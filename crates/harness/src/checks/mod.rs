@@ -74,7 +74,7 @@ pub trait Check: Sync {
     /// The figures of a row the baseline records (name, figure), none by default.
     fn figures(&self, _row: &ResultRow, _out: &mut Vec<(&'static str, Figure)>) {}
     /// Whether a declared approximation's failure here is its approximation's, judged by the
-    /// amplitude ladder instead ([`amplitude`]): the exact-dynamics tolerances of L1, L2, L3
+    /// amplitude ladder instead ([`amplitude`]): the exact-dynamics tolerances of L1, L2, L3, L4
     /// and the penalty ladder. Such a check still measures and records its figures.
     fn exact_dynamics_only(&self) -> bool {
         false

@@ -355,9 +355,6 @@ pub struct AmpRungResult {
     pub l2_within: bool,
 }
 
-/// The margin on the predicted order, in words for the reports (`checks::amplitude::MARGIN`).
-pub const AMP_MARGIN_WORDS: &str = "0.5";
-
 /// The amplitude ladder of a declared approximation (see `checks::amplitude`).
 #[derive(Debug, Clone, Serialize)]
 pub struct AmplitudeL {

@@ -177,7 +177,7 @@ impl<P> Stage<P> {
         self
     }
     /// Declares the stage an approximation: the amplitude ladder judges it instead of the
-    /// exact-dynamics tolerances of L1, L2, L3 and the penalty ladder.
+    /// exact-dynamics tolerances of L1, L2, L3, L4 and the penalty ladder.
     pub fn approximates(mut self, approx: Approx) -> Self {
         self.approx = Some(approx);
         self

@@ -29,7 +29,7 @@ pub struct Csv;
 /// A comparison without points (a closed-form stage whose run has no same-step trajectory)
 /// gets none: a CSV of a header alone says nothing.
 pub fn wanted(r: &ResultRow, o: &Options) -> bool {
-    r.series.as_ref().is_some_and(|s| !s.t.is_empty()) && (o.csv_all || r.verdict != Verdict::Agrees || r.changed())
+    r.series.as_ref().is_some_and(|s| !s.t.is_empty()) && (o.csv_all || !r.verdict.holds() || r.changed())
 }
 
 /// The file of a row's CSV, relative to the report folder.

@@ -150,7 +150,8 @@ fn approximations(s: &Summary) -> String {
     if stages.is_empty() {
         return o;
     }
-    let _ = writeln!(o, "\n## Approximations (amplitude ladder)\n\nEach declared approximation repeated at 1, 1/2, 1/4, 1/8 of the run's deviation from its operating point: `approximates` where its error relative to the deviation shrinks at the predicted order (less {}); the error at the runs' own amplitude beside it.\n", crate::data::results::AMP_MARGIN_WORDS);
+    let margin = s.results.iter().find_map(|r| r.amplitude.as_ref()).map(|a| a.margin).unwrap_or_default();
+    let _ = writeln!(o, "\n## Approximations (amplitude ladder)\n\nEach declared approximation repeated at 1, 1/2, 1/4, 1/8 of the run's deviation from its operating point: `approximates` where its error relative to the deviation shrinks at the predicted order (less {margin}); the L2 error at the runs' own amplitude (over the ladder's window, the run's first quarter) beside it.\n");
     let _ = writeln!(o, "| system | stage | approximation | predicted | approximates | L1 order | L2 order | L2 error at the run's amplitude |\n|---|---|---|---|---|---|---|---|");
     let range = |v: Vec<f64>, f: &dyn Fn(f64) -> String| -> String {
         let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -229,6 +230,21 @@ pub fn details(s: &Summary) -> String {
                 let _ = writeln!(o, "| {} | `{}` | {} | {} | [{:.4}, {:.4}] | {} | {} |", r.system, r.stage, r.run, m.name,
                     m.engine_range[0], m.engine_range[1], times(&m.engine_sign_changes), times(&m.hand_sign_changes));
             }
+        }
+    }
+    let laddered: Vec<&ResultRow> = s.results.iter().filter(|r| r.amplitude.is_some()).collect();
+    if !laddered.is_empty() {
+        let _ = writeln!(o, "\n## Amplitude ladders\n\nEach declared approximation at 1, 1/2, 1/4, 1/8 of the run's deviation from its operating point: the worst component's error relative to the deviation (L1 over the sampling box, L2 over the run's first quarter; * within the exact tolerance), the fitted orders and the run's amplitude.\n");
+        let _ = writeln!(o, "| system | stage | run | verdict | predicted | L1 per rung | L1 order | L2 per rung | L2 order | amplitude |\n|---|---|---|---|---|---|---|---|---|---|");
+        let order = |v: Option<f64>| v.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into());
+        for r in laddered {
+            let a = r.amplitude.as_ref().expect("filtered");
+            let per = |f: &dyn Fn(&crate::data::results::AmpRungResult) -> (f64, bool)| {
+                a.rungs.iter().map(|g| { let (v, w) = f(g); format!("{v:.1e}{}", if w { "*" } else { "" }) }).collect::<Vec<_>>().join(" ")
+            };
+            let amp: Vec<String> = a.amplitude.iter().take(2).map(|(n, v, u)| format!("{n} {v:.3} {u}")).collect();
+            let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, verdict_word(r.verdict), a.predicted_order,
+                per(&|g| (g.l1_rel, g.l1_within)), order(a.l1_order), per(&|g| (g.l2_rel, g.l2_within)), order(a.l2_order), amp.join(", "));
         }
     }
     o.push_str(&quantities(s));

@@ -46,6 +46,19 @@ pub struct Prepared<'s> {
 /// rungs over a factor 8 fit an order to within the margin of [`crate::checks::amplitude`].
 pub const AMP_EPS: [f64; 4] = [1.0, 0.5, 0.25, 0.125];
 
+/// The amplitude ladder's L2 window, as a fraction of the run's grid: its rungs step the engine
+/// over the run's first quarter only. An approximation's relative error has the same order in
+/// eps on any window that holds its dynamics (a shorter window shows smaller errors, not
+/// another order), while the full horizon would cost four more runs of the engine at the run's
+/// own timestep (lab 5 no-slip's 5e-5 s over 10-20 s: +64 % of the suite's steps, against the
+/// ladder's budget of 20 % of its time). L1 is judged over the whole sampling box.
+pub const AMP_WINDOW: usize = 4;
+
+/// The window's grid: the run's first `1/AMP_WINDOW`.
+pub fn amp_window(grid: &Grid) -> Grid {
+    Grid { dt: grid.dt, n: (grid.n / AMP_WINDOW).max(1) }
+}
+
 /// The amplitude ladder of a run: its operating point and, per rung, the scaled run. The run
 /// itself (eps = 1) is not repeated; rung 0 is eps = 0, the operating motion, against which
 /// every rung's deviation is measured.
@@ -155,7 +168,9 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
         None => None,
     };
     let l5_stages = p.l5_bound.as_ref().map(|b| b.stages());
-    // The amplitude rungs: each its own model where parameters are scaled, stepped as the run.
+    // The amplitude rungs: each its own model where parameters are scaled, stepped as the run
+    // over the ladder's window; the operating motion (eps = 0) only where it is not steady.
+    let window = amp_window(grid);
     let amp = match &p.amp {
         Some(plan) => plan
             .rungs
@@ -163,7 +178,14 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
             .map(|r| {
                 let bound = r.bound.as_deref().unwrap_or(&*p.bound);
                 let engine = Engine::load(sys, bound, mjcf, p.run.timestep)?;
-                let traj = engine.simulate(&r.waves, &r.y0, grid, &stop)?;
+                let steady = match r.eps == 0.0 {
+                    true => steady_motion(&engine, &r.waves, &r.y0, &window, p.layout),
+                    false => None,
+                };
+                let traj = match steady {
+                    Some(t) => t,
+                    None => engine.simulate(&r.waves, &r.y0, &window, &stop)?,
+                };
                 Ok(AmpSim { engine, traj, stages: bound.stages() })
             })
             .collect::<Result<Vec<_>, HarnessError>>()?,
@@ -174,6 +196,45 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
     let amp_steps: u64 = amp.iter().map(|a| a.traj.steps).sum();
     let engine_steps = trajs.iter().map(|t| t.steps).sum::<u64>() + penalty_steps + amp_steps;
     Ok(RunSim { engines, trajs, penalty, stages, hands, l5_engine, l5_stages, amp, engine_steps })
+}
+
+/// The motion from an operating point that is steady (an equilibrium, or lab 4's straight run at
+/// U: every rate constant along it), on `grid`, without stepping: x(t) = x_op + t x'(x_op). It
+/// is steady when the engine's rate at the end of that line, at its time, equals the rate at
+/// x_op to rounding; otherwise `None` (the operating motion is then stepped).
+fn steady_motion(engine: &Engine, waves: &[Waveform], x_op: &[f64], grid: &Grid, layout: crate::model::layout::StateLayout) -> Option<Trajectory> {
+    let nx = x_op.len();
+    let rate = |t: f64, y: &[f64]| -> Option<Vec<f64>> {
+        let mut data = engine.data(waves).ok()?;
+        engine.forward_at(&mut data, t, y).ok()?;
+        let mut f = vec![0.0; nx];
+        match layout.is_first_order() {
+            true => engine.read_acc(&data, &mut f),
+            false => {
+                let n = layout.n();
+                let mut qd = vec![0.0; n];
+                engine.read_acc(&data, &mut qd);
+                f[..n].copy_from_slice(&y[n..nx]);
+                f[n..].copy_from_slice(&qd);
+            }
+        }
+        Some(f)
+    };
+    let f0 = rate(0.0, x_op)?;
+    let t_end = grid.dt * grid.n as f64;
+    let end: Vec<f64> = x_op.iter().zip(&f0).map(|(x, f)| x + t_end * f).collect();
+    let f1 = rate(t_end, &end)?;
+    let scale = f0.iter().fold(0.0f64, |a, f| a.max(f.abs()));
+    if f0.iter().zip(&f1).any(|(a, b)| !((a - b).abs() <= 1e-12 * (1.0 + scale))) {
+        return None;
+    }
+    let mut t = Trajectory::with_capacity(nx, grid.n + 1);
+    for k in 0..=grid.n {
+        let tk = k as f64 * grid.dt;
+        let y: Vec<f64> = x_op.iter().zip(&f0).map(|(x, f)| x + tk * f).collect();
+        t.push(tk, &y);
+    }
+    Some(t)
 }
 
 /// A stage's own integration from `y0` on `grid`: RK4 at `h` (the input held as MuJoCo holds
