@@ -67,7 +67,7 @@ fn the_example_pendulum_is_validated_and_its_planted_error_is_found() {
         [
             ("printed.explicit", Verdict::Agrees),
             ("planted.sign_error", Verdict::Disagrees),
-            ("printed.small_angle", Verdict::Disagrees),
+            ("printed.small_angle", Verdict::Approximates),
             ("planted.small_angle_coefficient", Verdict::Disagrees),
             ("project.energy", Verdict::Agrees)
         ]
@@ -102,8 +102,16 @@ fn the_amplitude_ladder_tells_a_small_angle_form_from_a_wrong_coefficient() {
             assert_ne!(row(stage, run).verdict, Verdict::Agrees, "{stage} {run}");
         }
     }
-    // The swing of 1.9 rad is outside the small-angle range the ladder reaches by eps = 1/8.
-    assert_eq!(row("printed.small_angle", "large_swing").verdict, Verdict::Disagrees);
+    // On the swing of 1.9 rad (box +-3.1 rad) the small-angle form is still sound, its error
+    // shrinking at order 2 toward an eighth of the box, but at the run's own amplitude it is off
+    // by more than the deviation itself: the accuracy beside the verdict says where it stops being
+    // good.
+    let large = row("printed.small_angle", "large_swing");
+    assert_eq!(large.verdict, Verdict::Approximates, "{:?}", large.reason);
+    assert!(large.amplitude.as_ref().unwrap().rungs[0].l2_rel > 0.5, "{:?}", large.amplitude);
+    for run in ["small_swing", "large_swing"] {
+        assert_eq!(row("planted.small_angle_coefficient", run).verdict, Verdict::Disagrees, "{run}");
+    }
 
     let wrong = row("planted.small_angle_coefficient", "small_swing");
     assert_eq!(wrong.verdict, Verdict::Disagrees, "{:?}", wrong.reason);
