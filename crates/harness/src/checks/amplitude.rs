@@ -70,9 +70,10 @@ impl Check for AmplitudeLadder {
         if let Some((r, f)) = plan.rungs.iter().zip(sims).find_map(|(r, s)| s.traj.failure.as_ref().map(|f| (r, f))) {
             return Finding::NotComparable(format!("amplitude rung eps = {}: engine failed at t = {:.6} s: {}", r.eps, f.time, f.message));
         }
-        let offset = match c.amp_offset.get_or_init(|| operating_rate(c, plan, &sims[0])) {
-            Ok(o) => o,
-            Err(e) => return Finding::NotComparable(format!("amplitude ladder: the engine at the operating point: {e}")),
+        let offset = match &sims[0].rate {
+            Some(Ok(o)) => &o[..],
+            Some(Err(e)) => return Finding::NotComparable(format!("amplitude ladder: the engine at the operating point: {e}")),
+            None => &[][..],
         };
         let op = &sims[0].traj;
         let stop = c.prepared.stops(c.sys.events());
@@ -256,25 +257,6 @@ pub fn judge_ladder(rungs: &[(f64, f64, bool)], p: f64) -> LadderJudgement {
         if !smallest_ok { format!(", smallest rung {:.2e} > {allowed:.2e} allowed", last.1) } else { String::new() }
     );
     LadderJudgement { order, pass: finite && order_ok && smallest_ok, words }
-}
-
-/// The engine's rate at the operating point (the eps = 0 model, t = 0): what L1's deviation is
-/// measured from. The operating points are steady motions, so their rate is constant.
-fn operating_rate(c: &crate::checks::RunCx, plan: &crate::sim::run::AmpPlan, sim: &crate::sim::run::AmpSim) -> Result<Vec<f64>, String> {
-    let nx = c.layout.len();
-    let e = &sim.engine;
-    let mut data = e.data(&plan.rungs[0].waves).map_err(|e| e.to_string())?;
-    e.forward_at(&mut data, 0.0, &plan.x_op).map_err(|e| e.to_string())?;
-    let mut out = vec![0.0; nx];
-    match c.layout.is_first_order() {
-        true => e.read_acc(&data, &mut out),
-        false => {
-            let n = c.layout.n();
-            out[..n].copy_from_slice(&plan.x_op[n..nx]);
-            e.read_acc(&data, &mut out[n..nx]);
-        }
-    }
-    Ok(out)
 }
 
 #[cfg(test)]

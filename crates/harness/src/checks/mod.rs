@@ -143,8 +143,6 @@ pub struct RunCx<'a> {
     /// L1's engine side at each amplitude rung below the run's own (eps = 1/2, 1/4, 1/8),
     /// shared by the run's declared stages.
     pub amp_caches: Vec<(l1_residual::SampleCache, l1_residual::SettledCache)>,
-    /// The engine's rate at the amplitude ladder's operating point.
-    pub amp_offset: std::sync::OnceLock<Result<Vec<f64>, String>>,
 }
 
 impl<'a> RunCx<'a> {
@@ -176,7 +174,6 @@ impl<'a> RunCx<'a> {
             samples: Default::default(),
             l5,
             amp_caches: (1..crate::sim::run::AMP_EPS.len()).map(|_| Default::default()).collect(),
-            amp_offset: Default::default(),
         }
     }
     /// The engine's trajectory at the run's own timestep.

@@ -11,7 +11,7 @@
 //! directly): the default set is about 13.8 MB, which keeps a run's reports within a CI
 //! artifact's 30 MB.
 
-use crate::data::results::{ResultRow, Series, Summary, Verdict};
+use crate::data::results::{ResultRow, Series, Summary};
 use crate::report::{Options, Renderer, Sink};
 use std::io::Write as _;
 

@@ -86,6 +86,9 @@ pub struct AmpSim<'p> {
     pub engine: Engine<'p>,
     pub traj: Trajectory,
     pub stages: Vec<BoundStage<'p>>,
+    /// At the operating point (eps = 0) only: the engine's rate there, which L1's deviation is
+    /// measured from (the operating points are steady motions, so their rate is constant).
+    pub rate: Option<Result<Vec<f64>, String>>,
 }
 
 /// A stage's own integrations: RK4 at the run's timestep and the DOP853 truth.
@@ -178,15 +181,16 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
             .map(|r| {
                 let bound = r.bound.as_deref().unwrap_or(&*p.bound);
                 let engine = Engine::load(sys, bound, mjcf, p.run.timestep)?;
-                let steady = match r.eps == 0.0 {
-                    true => steady_motion(&engine, &r.waves, &r.y0, &window, p.layout),
-                    false => None,
+                let rate = (r.eps == 0.0).then(|| engine_rate(&engine, &r.waves, 0.0, &r.y0, p.layout));
+                let steady = match &rate {
+                    Some(Ok(f0)) => steady_motion(&engine, &r.waves, &r.y0, f0, &window, p.layout),
+                    _ => None,
                 };
                 let traj = match steady {
                     Some(t) => t,
                     None => engine.simulate(&r.waves, &r.y0, &window, &stop)?,
                 };
-                Ok(AmpSim { engine, traj, stages: bound.stages() })
+                Ok(AmpSim { engine, traj, stages: bound.stages(), rate })
             })
             .collect::<Result<Vec<_>, HarnessError>>()?,
         None => vec![],
@@ -198,32 +202,35 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
     Ok(RunSim { engines, trajs, penalty, stages, hands, l5_engine, l5_stages, amp, engine_steps })
 }
 
-/// The motion from an operating point that is steady (an equilibrium, or lab 4's straight run at
-/// U: every rate constant along it), on `grid`, without stepping: x(t) = x_op + t x'(x_op). It
-/// is steady when the engine's rate at the end of that line, at its time, equals the rate at
-/// x_op to rounding; otherwise `None` (the operating motion is then stepped).
-fn steady_motion(engine: &Engine, waves: &[Waveform], x_op: &[f64], grid: &Grid, layout: crate::model::layout::StateLayout) -> Option<Trajectory> {
-    let nx = x_op.len();
-    let rate = |t: f64, y: &[f64]| -> Option<Vec<f64>> {
-        let mut data = engine.data(waves).ok()?;
-        engine.forward_at(&mut data, t, y).ok()?;
-        let mut f = vec![0.0; nx];
-        match layout.is_first_order() {
-            true => engine.read_acc(&data, &mut f),
-            false => {
-                let n = layout.n();
-                let mut qd = vec![0.0; n];
-                engine.read_acc(&data, &mut qd);
-                f[..n].copy_from_slice(&y[n..nx]);
-                f[n..].copy_from_slice(&qd);
-            }
+/// The engine's rate y' at state `y` and time `t` after `mj_forward` (`[q', q'']` for a `[q, q']`
+/// layout, x' for a first-order one).
+pub fn engine_rate(engine: &Engine, waves: &[Waveform], t: f64, y: &[f64], layout: crate::model::layout::StateLayout) -> Result<Vec<f64>, String> {
+    let nx = y.len();
+    let mut data = engine.data(waves).map_err(|e| e.to_string())?;
+    engine.forward_at(&mut data, t, y).map_err(|e| e.to_string())?;
+    let mut f = vec![0.0; nx];
+    match layout.is_first_order() {
+        true => engine.read_acc(&data, &mut f),
+        false => {
+            let n = layout.n();
+            f[..n].copy_from_slice(&y[n..nx]);
+            engine.read_acc(&data, &mut f[n..nx]);
         }
-        Some(f)
-    };
-    let f0 = rate(0.0, x_op)?;
+    }
+    Ok(f)
+}
+
+/// The motion from an operating point that is steady (an equilibrium, or lab 4's straight run at
+/// U: every rate constant along it), on `grid`, without stepping: x(t) = x_op + t f0, f0 the
+/// engine's rate at x_op. It is steady when the engine's rate at the end of that line, at its
+/// time, equals f0 to 1e-12 of its size (mj_forward's rounding is ~1e-15 of it; a motion that is
+/// not steady changes its rate by far more over the window); otherwise `None` (the operating
+/// motion is then stepped).
+fn steady_motion(engine: &Engine, waves: &[Waveform], x_op: &[f64], f0: &[f64], grid: &Grid, layout: crate::model::layout::StateLayout) -> Option<Trajectory> {
+    let nx = x_op.len();
     let t_end = grid.dt * grid.n as f64;
-    let end: Vec<f64> = x_op.iter().zip(&f0).map(|(x, f)| x + t_end * f).collect();
-    let f1 = rate(t_end, &end)?;
+    let end: Vec<f64> = x_op.iter().zip(f0).map(|(x, f)| x + t_end * f).collect();
+    let f1 = engine_rate(engine, waves, t_end, &end, layout).ok()?;
     let scale = f0.iter().fold(0.0f64, |a, f| a.max(f.abs()));
     if f0.iter().zip(&f1).any(|(a, b)| !((a - b).abs() <= 1e-12 * (1.0 + scale))) {
         return None;
@@ -231,7 +238,7 @@ fn steady_motion(engine: &Engine, waves: &[Waveform], x_op: &[f64], grid: &Grid,
     let mut t = Trajectory::with_capacity(nx, grid.n + 1);
     for k in 0..=grid.n {
         let tk = k as f64 * grid.dt;
-        let y: Vec<f64> = x_op.iter().zip(&f0).map(|(x, f)| x + tk * f).collect();
+        let y: Vec<f64> = x_op.iter().zip(f0).map(|(x, f)| x + tk * f).collect();
         t.push(tk, &y);
     }
     Some(t)
