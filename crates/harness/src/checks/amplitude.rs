@@ -7,9 +7,9 @@
 //! amplitude: the run is repeated with its deviation from the operating point scaled by
 //! eps = 1, 1/2, 1/4, 1/8 ([`crate::sim::run::AMP_EPS`]): the initial state, the L1 sampling
 //! box, and the parameters and inputs that drive the deviation (`[amplitude]` in the data
-//! file). The operating point is the run's `linearise.x_op`, else the origin; the operating
-//! motion (eps = 0) is stepped too, and each rung's deviation is measured from it (lab 4's
-//! X = U t is the motion, not a deviation). Every rung is an exact engine run at the run's own
+//! file). The operating point is the run's `linearise.x_op`, else the origin; each rung's
+//! deviation is measured from the operating motion (eps = 0; lab 4's X = U t is the motion, not
+//! a deviation), which is stepped only where it is not steady (`sim::run::steady_motion`). Every rung is an exact engine run at the run's own
 //! timestep and grid, shared by all the run's declared stages.
 //!
 //! At each rung, two relative errors, the worst component of each:
