@@ -33,5 +33,7 @@ pub use model::forms::{At, ClosedForm, Energy, Form};
 pub use model::quantity::{Comparison, QuantityStage, Window};
 pub use model::system::{Approx, ApproxKind, Coord, DynSystem, EngineJoint, Input, Invariant, JointKind, Layout, PrintedEigenvalue, Slot, Stage, System, Var};
 pub use num_dual::DualNum;
+pub use model::sym::{Lit, Num, Sym};
+pub use model::terms::Terms;
 pub use data::results::SystemOutcome;
 pub use pipeline::{validate, validate_one, Sources};

@@ -8,31 +8,40 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct Lab1;
 pub static SYSTEM: Lab1 = Lab1;
 
 /// One parameter set (spec table "Parameters"); k is derived as the GUI derives it.
+/// Generic over the number type so the diagnosis sees each number as a named leaf.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Bob mass `data.mass` [kg].
-    pub m: f64,
+    pub m: N,
     /// The GUI's "natural frequency" `data.f` [Hz].
-    pub f: f64,
+    pub f: N,
     /// Spring free length `data.L` [m].
-    pub l0: f64,
+    pub l0: N,
     /// `data.g` [m/s^2].
-    pub g: f64,
+    pub g: N,
 }
 
-impl Params {
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
     /// `data.k = data.mass*(2*pi*data.f)^2;` (9452)
-    pub fn k(&self) -> f64 {
-        self.m * (2.0 * std::f64::consts::PI * self.f).powi(2)
+    pub fn k(&self) -> N {
+        self.m * (TWO_PI * self.f).powi(2)
     }
 }
+
+/// `2*pi`, typed once: inside a form over `N`, `f64 * f64` would resolve to `f64 * N`.
+const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
+/// MATLAB's `2*eps` (eps = 2^-52).
+const TWO_EPS: f64 = 2.0 * f64::EPSILON;
 
 static COORDS: [Coord; 2] = [
     Coord { name: "r", joint: "r", kind: JointKind::Slide, unit: "m", axis: [0.0, 0.0, -1.0] },
@@ -61,11 +70,11 @@ impl System for Lab1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "8939-8953", "F = ma along and across the spring, with T = k (r - l0)", Form::Coupled(coupled)),
-            Stage::printed("explicit", "8943-8964 (eqs. 1, 2)", "eqs. (1) and (2) solved for r'' and th''", Form::Explicit(explicit)),
-            Stage::printed("state.components", "8969-9006", "the component list x1'..x4'", Form::State(state_components)),
-            Stage::printed("state.matrix", "9009-9045 (eq. 3)", "the state-space matrix form, eq. (3), rows as printed", Form::State(state_matrix)),
-            Stage::code("code", "9615-9637 (rhs), 9336, 9452", "the Matlab right-hand side `rhs` of process_eme_121_lab1", Form::State(code)),
+            Stage::printed("coupled", "8939-8953", "F = ma along and across the spring, with T = k (r - l0)", Form::Coupled(coupled)).terms(Terms::coupled(coupled)),
+            Stage::printed("explicit", "8943-8964 (eqs. 1, 2)", "eqs. (1) and (2) solved for r'' and th''", Form::Explicit(explicit)).terms(Terms::explicit(explicit)),
+            Stage::printed("state.components", "8969-9006", "the component list x1'..x4'", Form::State(state_components)).terms(Terms::state(state_components)),
+            Stage::printed("state.matrix", "9009-9045 (eq. 3)", "the state-space matrix form, eq. (3), rows as printed", Form::State(state_matrix)).terms(Terms::state(state_matrix)),
+            Stage::code("code", "9615-9637 (rhs), 9336, 9452", "the Matlab right-hand side `rhs` of process_eme_121_lab1", Form::State(code)).terms(Terms::state(code)),
             Stage::project("project", "8887-8888, 8943 (coordinates, T = k (r - l0))", "the suite's own Lagrangian from the bob's Cartesian position", Form::energy(ProjectEnergy)),
         ]
     }
@@ -76,7 +85,10 @@ impl System for Lab1 {
 /// T = k (r - l0)                                         (8943)
 /// -m g sin(th) = m (r th'' + 2 r' th')                   (8953)
 /// ```
-fn coupled(p: &Params, s: &At, qdd: &[f64], res: &mut [f64]) {
+fn coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, g, k, l0) = (p.m, p.g, p.k(), p.l0);
     let (r, th, rd, thd) = (s.q[0], s.q[1], s.qd[0], s.qd[1]);
     let (rdd, thdd) = (qdd[0], qdd[1]);
@@ -89,7 +101,10 @@ fn coupled(p: &Params, s: &At, qdd: &[f64], res: &mut [f64]) {
 /// r''  = r (th')^2 + g cos(th) - (k/m) (r - l0)          (1)
 /// th'' = -(g/r) sin(th) - 2 r' th' / r                   (2)
 /// ```
-fn explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, g, k, l0) = (p.m, p.g, p.k(), p.l0);
     let (r, th, rd, thd) = (s.q[0], s.q[1], s.qd[0], s.qd[1]);
     qdd[0] = r * thd.powi(2) + g * th.cos() - (k / m) * (r - l0);
@@ -102,7 +117,10 @@ fn explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 /// x3' = x4
 /// x4' = -(g/r) sin(x3) - 2 x2 x4 / x1                    (8984-9006; r = x1 by 8969)
 /// ```
-fn state_components(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn state_components<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, g, k, l0) = (p.m, p.g, p.k(), p.l0);
     let r = x[0];
     dx[0] = x[1];
@@ -115,7 +133,10 @@ fn state_components(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) 
 /// ```text
 /// x4' = (g/r) sin(x3) - 2 x2 x4 / x1                     (9009-9045)
 /// ```
-fn state_matrix(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn state_matrix<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, g, k, l0) = (p.m, p.g, p.k(), p.l0);
     let r = x[0];
     dx[0] = x[1];
@@ -141,11 +162,13 @@ fn state_matrix(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 /// `abs(temp<2*eps)` is `abs` of a logical: true whenever `temp < 2 eps`, so the spring force
 /// is dropped whenever the spring is at or below its free length. The `max_y` update that
 /// follows only sets plot limits (9694–9695) and is left out.
-fn code(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
-    let eps = f64::EPSILON; // MATLAB's eps = 2^-52
+fn code<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let temp = x[0] - p.l0;
-    let logical = if temp < 2.0 * eps { 1.0f64 } else { 0.0 };
-    let term = if logical.abs() != 0.0 { 0.0 } else { p.k() / p.m * temp };
+    let logical = if temp < TWO_EPS { 1.0f64 } else { 0.0 };
+    let term = if logical.abs() != 0.0 { N::from(0.0) } else { p.k() / p.m * temp };
     dx[0] = x[1];
     dx[1] = x[0] * x[3].powi(2) + p.g * x[2].cos() - term;
     dx[2] = x[3];

@@ -24,11 +24,13 @@ use num_dual::{Dual64, DualNum, HyperDual64};
 
 /// The point a stage is evaluated at: time, coordinates, velocities and inputs.
 #[derive(Debug, Clone, Copy)]
-pub struct At<'a> {
-    pub t: f64,
-    pub q: &'a [f64],
-    pub qd: &'a [f64],
-    pub u: &'a [f64],
+///
+/// Generic over the number type for forms written over [`crate::model::sym::Num`] (`At<N>`).
+pub struct At<'a, N = f64> {
+    pub t: N,
+    pub q: &'a [N],
+    pub qd: &'a [N],
+    pub u: &'a [N],
 }
 
 /// `q'' = f(t, q, q', u)`.
@@ -315,6 +317,11 @@ type Vector = SVector<f64, MAX_DOF>;
 /// compiler unrolls without bounds checks: on the padded 8x8 matrix the elimination was 2.4 % of
 /// a suite run (perf). The operations and their order are those of [`solve_generic`] (kept as
 /// the test's reference), so the results are bit-identical.
+/// [`solve`] for the recorded stages ([`crate::model::terms`]).
+pub(crate) fn solve_pub(a: Mat, b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), EvalError> {
+    solve(a, b, n, what, out)
+}
+
 fn solve(a: Mat, b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), EvalError> {
     const _: () = assert!(MAX_DOF == 8, "the dispatch below lists every size up to MAX_DOF");
     match n {

@@ -7,4 +7,6 @@ pub mod events;
 pub mod forms;
 pub mod layout;
 pub mod quantity;
+pub mod sym;
 pub mod system;
+pub mod terms;

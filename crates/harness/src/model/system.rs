@@ -8,6 +8,8 @@ use crate::data::results::StageKind;
 use crate::data::HarnessError;
 use crate::model::events::EventSpec;
 use crate::model::forms::{Form, StageFn};
+use crate::model::sym::Lifted;
+use crate::model::terms::{Recorded, TermsFn};
 use crate::model::quantity::{BoundQuantity, QuantityStage};
 use crate::model::engine_map::EngineMap;
 use mujoco::Model;
@@ -155,20 +157,22 @@ pub struct Stage<P> {
     pub form: Form<P>,
     /// The approximation the stage makes on purpose, if it makes one.
     pub approx: Option<Approx>,
+    /// The form's recording twin, where the form is written over `Num` ([`Stage::terms`]).
+    pub terms: Option<Box<dyn TermsFn<P>>>,
 }
 
 impl<P> Stage<P> {
     /// A stage the notes print as equations; its kind is the form's ([`Form::kind`]).
     pub fn printed(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: form.kind(), seed_lines, note, form, approx: None }
+        Stage { name, kind: form.kind(), seed_lines, note, form, approx: None, terms: None }
     }
     /// The notes' Matlab/Mathematica right-hand side, transcribed.
     pub fn code(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: StageKind::Code, seed_lines, note, form, approx: None }
+        Stage { name, kind: StageKind::Code, seed_lines, note, form, approx: None, terms: None }
     }
     /// The suite's own derivation (its module doc says how it was derived).
     pub fn project(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: StageKind::Project, seed_lines, note, form, approx: None }
+        Stage { name, kind: StageKind::Project, seed_lines, note, form, approx: None, terms: None }
     }
     /// A printed stage whose printed kind differs from its form's: equations the notes print
     /// coupled but that the transcription solves in the order printed (`Form::FirstOrder`).
@@ -180,6 +184,12 @@ impl<P> Stage<P> {
     /// exact-dynamics tolerances of L1, L2, L3, L4 and the penalty ladder.
     pub fn approximates(mut self, approx: Approx) -> Self {
         self.approx = Some(approx);
+        self
+    }
+    /// The form's recording twin (`Terms::state(f)` for `Form::State(f)`, the same generic
+    /// function): the diagnosis sees the stage's terms through it ([`crate::model::terms`]).
+    pub fn terms(mut self, t: Box<dyn TermsFn<P>>) -> Self {
+        self.terms = Some(t);
         self
     }
 }
@@ -369,7 +379,12 @@ pub struct BoundStage<'a> {
     pub form_name: &'static str,
     pub f: Box<dyn StageFn + 'a>,
     pub approx: Option<Approx>,
+    /// Records the stage at a canonical state (t, y, u), where it has a recording twin.
+    pub terms: Option<RecordFn<'a>>,
 }
+
+/// A bound stage's recorder ([`BoundStage::terms`]).
+pub type RecordFn<'a> = Box<dyn Fn(f64, &[f64], &[f64]) -> Result<Recorded, String> + Send + Sync + 'a>;
 
 /// The type-erased view of a [`System`] the harness works with.
 pub trait DynSystem: Send + Sync {
@@ -436,6 +451,8 @@ pub trait BoundParams: Send + Sync {
 struct Bound<'s, S: System> {
     sys: &'s S,
     p: S::Params,
+    /// The set's numbers as named leaves, for the stages' recording twins.
+    lifted: Lifted,
 }
 
 impl<S: System> BoundParams for Bound<'_, S> {
@@ -499,6 +516,13 @@ impl<S: System> BoundParams for Bound<'_, S> {
                 form_name: s.form.name(),
                 approx: s.approx,
                 f: s.form.bind(&self.p, n, order),
+                terms: s.terms.map(|tf| -> RecordFn<'_> {
+                    let lifted = &self.lifted;
+                    Box::new(move |t: f64, y: &[f64], u: &[f64]| {
+                        let tape = tf.trace(lifted, n, order, t, y, u)?;
+                        Ok(Recorded::new(tf.kind(), n, order, tape))
+                    })
+                }),
             })
             .collect()
     }
@@ -531,7 +555,8 @@ impl<S: System> DynSystem for S {
         common_checks(table, S::POSITIVE).map_err(|e| format!("parameter set `{set}`: {e}"))?;
         self.check_params(&p)
             .map_err(|e| format!("parameter set `{set}`: {e}"))?;
-        Ok(Box::new(Bound { sys: self, p }))
+        let lifted = Lifted::of(table)?;
+        Ok(Box::new(Bound { sys: self, p, lifted }))
     }
 }
 

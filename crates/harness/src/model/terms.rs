@@ -1,0 +1,424 @@
+//! A stage's terms: its form recorded as a [`Tape`] ([`crate::model::sym`]), split into the
+//! summands of each equation, and evaluated with one edit applied ([`Edited`]).
+//!
+//! A stage opts in with `.terms(Terms::state(f))` beside its `Form::State(f)`: the same
+//! generic function, instantiated at [`Sym`]. The forms covered are those whose outputs are
+//! the equations themselves: coupled and explicit second-order forms, the notes' state form,
+//! and the first-order forms.
+
+use crate::model::forms::{solve_pub, At, EvalError, StageFn};
+use crate::model::sym::{lift, trace, Fun, Leaf, Lifted, Node, Sym, Tape};
+use crate::model::system::{Slot, MAX_DOF, MAX_X};
+use serde::Deserialize;
+
+/// What a stage's outputs are, and so how the harness turns them into y'.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TermsKind {
+    /// res(t, q, q', q'', u) = 0, linear in q''.
+    Coupled,
+    /// q'' = f(t, q, q', u).
+    Explicit,
+    /// x' = F(t, x, u) in the notes' state order.
+    State,
+    /// x' = F(t, x, u) of a first-order state.
+    FirstOrder,
+    /// res(t, x, x', u) = 0, linear in x'.
+    FirstOrderCoupled,
+}
+
+impl TermsKind {
+    /// Residual forms: an equation's overall sign is free (negating one summand is the same
+    /// edit as negating the rest of its equation).
+    pub fn residual(self) -> bool {
+        matches!(self, TermsKind::Coupled | TermsKind::FirstOrderCoupled)
+    }
+}
+
+/// The recording twin of a stage's form (object-safe; made by the [`Terms`] constructors).
+pub trait TermsFn<P>: Send + Sync {
+    fn kind(&self) -> TermsKind;
+    /// Records the form at canonical state `y` (`[q, q']`, or x), with q'' (or x') = 0.
+    fn trace(&self, l: &Lifted, n: usize, order: &[Slot], t: f64, y: &[f64], u: &[f64]) -> Result<Tape, String>;
+}
+
+/// Constructors of a stage's recording twin.
+pub struct Terms;
+
+type Sy<'a> = At<'a, Sym>;
+
+struct Tw<PV, F> {
+    f: F,
+    kind: TermsKind,
+    _p: std::marker::PhantomData<fn() -> PV>,
+}
+
+fn leaves(mk: impl Fn(usize) -> Leaf, v: &[f64]) -> Vec<Sym> {
+    v.iter().enumerate().map(|(i, x)| Sym::leaf(mk(i), *x)).collect()
+}
+
+fn slot_index(n: usize, s: Slot) -> usize {
+    match s {
+        Slot::Pos(i) => i,
+        Slot::Vel(i) => n + i,
+    }
+}
+
+impl Terms {
+    pub fn coupled<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, &Sy, &[Sym], &mut [Sym])) -> Box<dyn TermsFn<P>> {
+        Box::new(Tw { f, kind: TermsKind::Coupled, _p: Default::default() })
+    }
+    pub fn explicit<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, &Sy, &mut [Sym])) -> Box<dyn TermsFn<P>> {
+        Box::new(Tw { f, kind: TermsKind::Explicit, _p: Default::default() })
+    }
+    pub fn state<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, Sym, &[Sym], &[Sym], &mut [Sym])) -> Box<dyn TermsFn<P>> {
+        Box::new(Tw { f, kind: TermsKind::State, _p: Default::default() })
+    }
+    pub fn first_order<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, Sym, &[Sym], &[Sym], &mut [Sym])) -> Box<dyn TermsFn<P>> {
+        Box::new(Tw { f, kind: TermsKind::FirstOrder, _p: Default::default() })
+    }
+    pub fn first_order_coupled<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, Sym, &[Sym], &[Sym], &[Sym], &mut [Sym])) -> Box<dyn TermsFn<P>> {
+        Box::new(Tw { f, kind: TermsKind::FirstOrderCoupled, _p: Default::default() })
+    }
+}
+
+macro_rules! twin {
+    ($fty:ty, |$s:ident, $p:ident, $n:ident, $order:ident, $t:ident, $y:ident, $u:ident| $body:block) => {
+        impl<P, PV: for<'de> Deserialize<'de> + 'static> TermsFn<P> for Tw<PV, $fty> {
+            fn kind(&self) -> TermsKind {
+                self.kind
+            }
+            fn trace(&self, l: &Lifted, $n: usize, $order: &[Slot], $t: f64, $y: &[f64], $u: &[f64]) -> Result<Tape, String> {
+                let mut err = None;
+                let tape = trace(|| match lift::<PV>(l) {
+                    Ok($p) => {
+                        let $s = self;
+                        $body
+                    }
+                    Err(e) => {
+                        err = Some(e);
+                        vec![]
+                    }
+                });
+                err.map_or(Ok(tape), Err)
+            }
+        }
+    };
+}
+
+twin!(fn(&PV, &Sy, &[Sym], &mut [Sym]), |s, p, n, _o, t, y, u| {
+    let (q, qd) = (leaves(Leaf::Q, &y[..n]), leaves(Leaf::Qd, &y[n..2 * n]));
+    let (u, t) = (leaves(Leaf::U, u), Sym::leaf(Leaf::T, t));
+    let qdd = leaves(Leaf::Qdd, &vec![0.0; n]);
+    let mut r = vec![Sym::from(0.0); n];
+    (s.f)(&p, &At { t, q: &q, qd: &qd, u: &u }, &qdd, &mut r);
+    r
+});
+twin!(fn(&PV, &Sy, &mut [Sym]), |s, p, n, _o, t, y, u| {
+    let (q, qd) = (leaves(Leaf::Q, &y[..n]), leaves(Leaf::Qd, &y[n..2 * n]));
+    let (u, t) = (leaves(Leaf::U, u), Sym::leaf(Leaf::T, t));
+    let mut r = vec![Sym::from(0.0); n];
+    (s.f)(&p, &At { t, q: &q, qd: &qd, u: &u }, &mut r);
+    r
+});
+twin!(fn(&PV, Sym, &[Sym], &[Sym], &mut [Sym]), |s, p, n, order, t, y, u| {
+    // The state form in the notes' order; a first-order form in the state's own.
+    let x: Vec<f64> = match s.kind {
+        TermsKind::State => order.iter().map(|sl| y[slot_index(n, *sl)]).collect(),
+        _ => y[..n].to_vec(),
+    };
+    let x = leaves(Leaf::X, &x);
+    let (u, t) = (leaves(Leaf::U, u), Sym::leaf(Leaf::T, t));
+    let mut r = vec![Sym::from(0.0); x.len()];
+    (s.f)(&p, t, &x, &u, &mut r);
+    r
+});
+twin!(fn(&PV, Sym, &[Sym], &[Sym], &[Sym], &mut [Sym]), |s, p, n, _o, t, y, u| {
+    let x = leaves(Leaf::X, &y[..n]);
+    let dx = leaves(Leaf::Dx, &vec![0.0; n]);
+    let (u, t) = (leaves(Leaf::U, u), Sym::leaf(Leaf::T, t));
+    let mut r = vec![Sym::from(0.0); n];
+    (s.f)(&p, t, &x, &dx, &u, &mut r);
+    r
+});
+
+/// A recorded stage: its tape with every equation split into summands (products and quotients
+/// of a sum distributed over it, so `-m (r'' - r th'^2)` is the two summands `-m r''` and
+/// `+m r th'^2`; the split terms are appended to the tape as nodes of their own).
+#[derive(Debug, Clone)]
+pub struct Recorded {
+    pub kind: TermsKind,
+    pub n: usize,
+    pub order: Vec<Slot>,
+    pub tape: Tape,
+    /// Per equation: (summand node, sign).
+    pub summands: Vec<Vec<(u32, f64)>>,
+}
+
+/// Beyond this many summands an equation is kept as it is written.
+const MAX_SUMMANDS: usize = 48;
+
+impl Recorded {
+    pub fn new(kind: TermsKind, n: usize, order: &[Slot], mut tape: Tape) -> Recorded {
+        let outs = tape.outputs.clone();
+        let summands = outs
+            .iter()
+            .map(|&r| {
+                let mut v = vec![];
+                split(&mut tape, r, 1.0, &mut v);
+                if v.len() > MAX_SUMMANDS {
+                    v = vec![(r, 1.0)];
+                }
+                v
+            })
+            .collect();
+        Recorded { kind, n, order: order.to_vec(), tape, summands }
+    }
+}
+
+fn push(t: &mut Tape, n: Node) -> u32 {
+    let v = n.eval(&t.values, &|_| f64::NAN);
+    t.nodes.push(n);
+    t.values.push(v);
+    (t.nodes.len() - 1) as u32
+}
+
+fn is_sum(t: &Tape, i: u32) -> bool {
+    matches!(t.nodes[i as usize], Node::Add(..) | Node::Sub(..) | Node::Neg(..))
+}
+
+fn split(t: &mut Tape, i: u32, sign: f64, out: &mut Vec<(u32, f64)>) {
+    if out.len() > MAX_SUMMANDS {
+        return;
+    }
+    match t.nodes[i as usize].clone() {
+        Node::Add(a, b) => {
+            split(t, a, sign, out);
+            split(t, b, sign, out);
+        }
+        Node::Sub(a, b) => {
+            split(t, a, sign, out);
+            split(t, b, -sign, out);
+        }
+        Node::Neg(a) => split(t, a, -sign, out),
+        Node::Lit(x) if x == 0.0 => {}
+        Node::Mul(a, b) if is_sum(t, a) || is_sum(t, b) => {
+            let (mut sa, mut sb) = (vec![], vec![]);
+            split(t, a, 1.0, &mut sa);
+            split(t, b, 1.0, &mut sb);
+            for (x, s1) in &sa {
+                for (y, s2) in &sb {
+                    let m = push(t, Node::Mul(*x, *y));
+                    out.push((m, sign * s1 * s2));
+                }
+            }
+        }
+        Node::Div(a, b) if is_sum(t, a) => {
+            let mut sa = vec![];
+            split(t, a, 1.0, &mut sa);
+            for (x, s1) in sa {
+                let m = push(t, Node::Div(x, b));
+                out.push((m, sign * s1));
+            }
+        }
+        _ => out.push((i, sign)),
+    }
+}
+
+/// One edit of a recorded stage, in its tape's node indices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Edit {
+    /// The equation (output) edited.
+    pub eq: usize,
+    /// The summand (node) and its sign in the equation.
+    pub summand: u32,
+    pub sign: f64,
+    pub op: EditOp,
+}
+
+/// The edit vocabulary (issue 16): on the summand itself, or on one node inside it, reached
+/// from the summand by operand positions (`path`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum EditOp {
+    Negate,
+    Delete,
+    Scale(f64),
+    /// Multiply (true) or divide the summand by a parameter (name, value).
+    Param(bool, String, f64),
+    /// Replace the leaf at `path` by another of its kind (its value is read at evaluation).
+    ReplaceLeaf(Vec<u8>, Leaf),
+    /// Replace the function at `path`.
+    SwapFun(Vec<u8>, Fun),
+    /// Raise the node at `path` (a leaf, or the base of an integer power) to this power.
+    Power(Vec<u8>, i32),
+    /// Multiply the summand by sin or cos of a leaf.
+    MulFun(Fun, Leaf),
+}
+
+/// The value of node `i` with the operand at `path` changed by `op`, from a sweep's values.
+fn edited_node(t: &Tape, v: &[f64], i: u32, path: &[u8], op: &EditOp, leaf: &dyn Fn(&Leaf, f64) -> f64) -> f64 {
+    let node = &t.nodes[i as usize];
+    let args = node.args();
+    if let Some((&k, rest)) = path.split_first() {
+        let child = args[k as usize];
+        let cv = edited_node(t, v, child, rest, op, leaf);
+        let mut local: Vec<f64> = args.iter().map(|a| v[*a as usize]).collect();
+        local[k as usize] = cv;
+        return apply(node, &local, v[i as usize]);
+    }
+    match (op, node) {
+        (EditOp::ReplaceLeaf(_, to), _) => leaf(to, f64::NAN),
+        (EditOp::SwapFun(_, f), Node::Fun(_, a)) => f.apply(v[*a as usize]),
+        (EditOp::Power(_, 1), Node::Powi(a, _)) => v[*a as usize],
+        (EditOp::Power(_, k), Node::Powi(a, _)) => v[*a as usize].powi(*k),
+        (EditOp::Power(_, k), _) => v[i as usize].powi(*k),
+        _ => v[i as usize],
+    }
+}
+
+/// A node's value from its operands' values (`own` for a leaf or literal).
+fn apply(node: &Node, a: &[f64], own: f64) -> f64 {
+    match node {
+        Node::Lit(_) | Node::Leaf(_) => own,
+        Node::Add(..) => a[0] + a[1],
+        Node::Sub(..) => a[0] - a[1],
+        Node::Mul(..) => a[0] * a[1],
+        Node::Div(..) => a[0] / a[1],
+        Node::Atan2(..) => a[0].atan2(a[1]),
+        Node::Neg(_) => -a[0],
+        Node::Powi(_, n) => a[0].powi(*n),
+        Node::Powf(_, e) => a[0].powf(*e),
+        Node::Fun(f, _) => f.apply(a[0]),
+    }
+}
+
+impl Edit {
+    /// The edited equation's value, from a sweep `v` of the tape.
+    pub fn output(&self, r: &Recorded, v: &[f64], leaf: &dyn Fn(&Leaf, f64) -> f64) -> f64 {
+        let root = r.tape.outputs[self.eq] as usize;
+        let s = v[self.summand as usize];
+        let new = match &self.op {
+            EditOp::Negate => -s,
+            EditOp::Delete => 0.0,
+            EditOp::Scale(c) => c * s,
+            EditOp::Param(true, _, p) => s * p,
+            EditOp::Param(false, _, p) => s / p,
+            EditOp::MulFun(f, l) => s * f.apply(leaf(l, f64::NAN)),
+            EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => edited_node(&r.tape, v, self.summand, path, &self.op, leaf),
+        };
+        v[root] + self.sign * (new - s)
+    }
+}
+
+/// A recorded stage as a [`StageFn`], with an edit or none: what L1 and L2 judge of an edited
+/// stage. Allocation-free after construction (the sweep buffer is per call on the stack-held
+/// vector reused through a `RefCell`-free path: each call makes one sweep vector).
+pub struct Edited<'a> {
+    pub rec: &'a Recorded,
+    pub edit: Option<Edit>,
+}
+
+impl Edited<'_> {
+    /// The outputs at leaf values given by `leaf`, with the edit.
+    fn outputs(&self, leaf: &dyn Fn(&Leaf, f64) -> f64, buf: &mut Vec<f64>, out: &mut [f64]) {
+        let t = &self.rec.tape;
+        buf.clear();
+        for (node, own) in t.nodes.iter().zip(&t.values) {
+            let x = match node {
+                Node::Leaf(l) => leaf(l, *own),
+                Node::Lit(x) => *x,
+                _ => {
+                    let a: [f64; 2] = match node.args().as_slice() {
+                        [a] => [buf[*a as usize], 0.0],
+                        [a, b] => [buf[*a as usize], buf[*b as usize]],
+                        _ => [0.0; 2],
+                    };
+                    apply(node, &a, *own)
+                }
+            };
+            buf.push(x);
+        }
+        for (k, o) in t.outputs.iter().enumerate() {
+            out[k] = buf[*o as usize];
+        }
+        if let Some(e) = &self.edit {
+            out[e.eq] = e.output(self.rec, buf, leaf);
+        }
+    }
+}
+
+/// A leaf's value at state `y` (canonical layout), inputs `u`, time `t`, with the unknowns
+/// (q'' or x') set to `trial`; parameters keep their recorded value.
+pub fn leaf_value(r: &Recorded, t: f64, y: &[f64], u: &[f64], trial: &[f64], l: &Leaf, own: f64) -> f64 {
+    let n = r.n;
+    match l {
+        Leaf::T => t,
+        Leaf::Q(i) => y[*i],
+        Leaf::Qd(i) => y[n + i],
+        Leaf::Qdd(i) | Leaf::Dx(i) => trial[*i],
+        Leaf::X(k) => match r.kind {
+            TermsKind::State => y[slot_index(n, r.order[*k])],
+            _ => y[*k],
+        },
+        Leaf::U(i) => u[*i],
+        Leaf::Param(_) => own,
+    }
+}
+
+impl StageFn for Edited<'_> {
+    fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
+        let r = self.rec;
+        let n = r.n;
+        let mut buf = Vec::with_capacity(r.tape.nodes.len());
+        let mut out = [0.0; MAX_X];
+        let zero = [0.0; MAX_DOF];
+        let m = r.tape.outputs.len();
+        match r.kind {
+            TermsKind::State | TermsKind::FirstOrder | TermsKind::Explicit => {
+                self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), &mut buf, &mut out[..m]);
+                match r.kind {
+                    TermsKind::State => {
+                        for (k, s) in r.order.iter().enumerate() {
+                            dy[slot_index(n, *s)] = out[k];
+                        }
+                    }
+                    TermsKind::FirstOrder => dy[..n].copy_from_slice(&out[..n]),
+                    _ => {
+                        dy[..n].copy_from_slice(&y[n..2 * n]);
+                        dy[n..2 * n].copy_from_slice(&out[..n]);
+                    }
+                }
+            }
+            TermsKind::Coupled | TermsKind::FirstOrderCoupled => {
+                let mut a = nalgebra::SMatrix::<f64, MAX_DOF, MAX_DOF>::zeros();
+                let mut b = nalgebra::SVector::<f64, MAX_DOF>::zeros();
+                let mut r0 = [0.0; MAX_DOF];
+                self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), &mut buf, &mut r0[..n]);
+                let mut e = [0.0; MAX_DOF];
+                for j in 0..n {
+                    e[j] = 1.0;
+                    self.outputs(&|l, own| leaf_value(r, t, y, u, &e, l, own), &mut buf, &mut out[..n]);
+                    e[j] = 0.0;
+                    for i in 0..n {
+                        a[(i, j)] = out[i] - r0[i];
+                    }
+                }
+                for i in 0..n {
+                    b[i] = -r0[i];
+                }
+                let (what, off) = match r.kind {
+                    TermsKind::Coupled => ("mass", n),
+                    _ => ("first-order residual", 0),
+                };
+                if off > 0 {
+                    dy[..n].copy_from_slice(&y[n..2 * n]);
+                }
+                solve_pub(a, b, n, what, &mut dy[off..off + n])?;
+            }
+        }
+        let len = if r.kind == TermsKind::FirstOrder || r.kind == TermsKind::FirstOrderCoupled { n } else { 2 * n };
+        match dy[..len].iter().position(|v| !v.is_finite()) {
+            Some(component) => Err(EvalError::NonFinite { component }),
+            None => Ok(()),
+        }
+    }
+}
