@@ -108,6 +108,37 @@ fn engine_samples(c: &L1Run) -> Result<Vec<Sample>, Failure> {
         .collect()
 }
 
+/// One shared L1 sample: time, state, and the engine's rate there.
+pub struct SampleRef<'c> {
+    pub t: f64,
+    pub y: &'c [f64],
+    pub eng: &'c [f64],
+}
+
+/// The run's shared L1 samples (as [`level1_any`] draws them for a stage that samples the state
+/// space), filling the run's cache if no stage has yet; `None` for a first-order stage that is
+/// a closed form or second order (its samples are its own).
+pub fn shared_samples<'c>(c: &'c L1Run, f: &dyn StageFn) -> Option<Result<Vec<SampleRef<'c>>, Failure>> {
+    let nx = c.layout.len();
+    if !c.layout.is_first_order() {
+        return Some(match c.samples.get_or_init(|| engine_samples(c)) {
+            Ok(v) => Ok(v.iter().map(|s| SampleRef { t: s.t, y: &s.y[..nx], eng: &s.eng[..nx] }).collect()),
+            Err(e) => Err(e.clone()),
+        });
+    }
+    let n = c.x0.len();
+    let mut probe = [0.0; MAX_X];
+    let closed = f.closed_form(0.0, c.x0, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some();
+    let second = f.augmented_initial(0.0, c.x0, &[0.0; MAX_INPUTS][..c.waves.len()]).is_some();
+    if closed || second {
+        return None;
+    }
+    Some(match c.settled.get_or_init(|| settle_samples(c, c.sampling.settle.as_ref().map(|v| v.value))) {
+        Ok(v) => Ok(v.iter().map(|s| SampleRef { t: s.t, y: &s.y[..n], eng: &s.eng[..n] }).collect()),
+        Err(e) => Err(e.clone()),
+    })
+}
+
 /// L1 of either layout.
 pub fn level1_any(c: &L1Run, f: &dyn StageFn) -> L1 {
     match c.layout.is_first_order() {

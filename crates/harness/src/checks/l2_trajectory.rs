@@ -53,7 +53,7 @@ impl Check for L2Trajectory {
 }
 
 /// L2: our RK4 and MuJoCo's at the same h over the run.
-fn level2(c: &RunCx, hand: &Trajectory, eng: &Trajectory) -> L2 {
+pub(crate) fn level2(c: &RunCx, hand: &Trajectory, eng: &Trajectory) -> L2 {
     let components = compare(&c.names, hand, eng, &eng.scales(), c.tol.l2_abs.value, c.tol.l2_rel.value, true);
     let stop_mismatch = hand.stop.map(|s| s.1) != eng.stop.map(|s| s.1);
     let violation = (!eng.violation.is_empty()).then(|| {

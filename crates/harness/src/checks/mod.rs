@@ -12,6 +12,7 @@
 //! The baseline records and gates every check's figures ([`Check::figures`]).
 
 pub mod amplitude;
+pub mod diagnosis;
 pub mod l1_residual;
 pub mod l2_trajectory;
 pub mod l3_convergence;
@@ -79,6 +80,9 @@ pub trait Check: Sync {
     fn exact_dynamics_only(&self) -> bool {
         false
     }
+    /// After the verdict: what this check explains of the result (the diagnosis of one that
+    /// disagrees), on the run's own data; [`Check::system`] may merge it over the runs.
+    fn explain(&self, _cx: &StageCx, _row: &mut ResultRow) {}
 }
 
 /// Every check, in the order that decides the verdict. The engine's own run comes first: a
@@ -93,6 +97,7 @@ pub static CHECKS: &[&dyn Check] = &[
     &penalty::PenaltyLadder,
     &l5_linearisation::L5Linearisation,
     &quantities::Quantities,
+    &diagnosis::Diagnose,
     &printed::PrintedResults,
     &sweeps::Sweeps,
 ];

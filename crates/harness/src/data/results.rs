@@ -10,7 +10,7 @@ use serde::Serialize;
 
 /// Bumped whenever a field of `summary.json` changes meaning or name.
 /// 4: the verdict `approximates`, `results[].amplitude` (the amplitude ladder).
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -104,6 +104,12 @@ pub struct ResultRow {
     /// The amplitude ladder (stages that declare an approximation only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub amplitude: Option<AmplitudeL>,
+    /// What is wrong, for a result that disagrees ([`Diagnosis`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diagnosis: Option<Diagnosis>,
+    /// This run's part of the stage's diagnosis, merged over its failing runs into `diagnosis`.
+    #[serde(skip)]
+    pub diag_run: Option<RunDiag>,
     /// Against the baseline (`--baseline` runs only): what it expects and what changed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline: Option<Against>,
@@ -114,6 +120,87 @@ pub struct ResultRow {
     /// JUnit's `time`; not in `summary.json`, which is the same bytes on every run).
     #[serde(skip)]
     pub seconds: f64,
+}
+
+/// What is wrong with a disagreeing stage: the single edits of its printed expressions that
+/// repair it (simplest first), or the edit that removes the most residual, and where in state
+/// space the residual lives. Computed by the diagnosis check (`checks::diagnosis`) from the
+/// stage's recorded terms at the L1 samples of every run it fails; the same for each of them.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Diagnosis {
+    /// Set when the stage passes L1 (its residual is within tolerance) and departs later: the
+    /// departure that failed instead; nothing else is searched then.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub after_l1: Option<String>,
+    /// Whether the terms were searched, or why not.
+    pub search: String,
+    /// The failing runs searched, and the candidate edits tried on each.
+    pub runs: Vec<String>,
+    pub candidates: usize,
+    /// Every edit that repairs the stage on every failing run, simplest first.
+    pub repairs: Vec<Repair>,
+    /// When no single edit repairs: the one that removes the most residual.
+    pub partial: Option<Repair>,
+    /// Where the residual lives: a sign condition found from the samples.
+    pub residual_region: Option<String>,
+    /// What the list cannot tell apart (equivalent repairs, a residual form's free sign).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub ambiguity: Vec<String>,
+}
+
+/// One single edit of a stage.
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct Repair {
+    /// The edited equation, named as `results[].component` names the rate it gives.
+    pub component: String,
+    /// One of negate, delete, scale, multiply_param, divide_param, replace_leaf, swap_function,
+    /// power, multiply_function.
+    pub edit: String,
+    /// The summand as recorded from the source, with the notes' names.
+    pub term: String,
+    pub replacement: String,
+    pub seed_lines: String,
+    /// L1's worst relative residual over the failing runs, before and after the edit.
+    pub l1_before: f64,
+    pub l1_after: f64,
+    /// The fraction of the squared residual (over tolerance) the edit removes.
+    pub removes: f64,
+    /// L2 of the edited stage on one failing run (`agrees`/`disagrees`), null where not run.
+    pub l2: Option<String>,
+    /// The run L2 was integrated on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub l2_run: Option<String>,
+}
+
+/// One run's part of a stage's diagnosis (not serialized: merged into [`Diagnosis`]).
+#[derive(Debug, Clone, Default)]
+pub struct RunDiag {
+    /// Why the terms were not searched (`None`: searched).
+    pub search: Option<String>,
+    /// Worst relative L1 residual of the stage on this run.
+    pub l1_before: f64,
+    /// Sum over samples and failing components of (residual / tolerance)^2.
+    pub sse_before: f64,
+    pub candidates: Vec<Candidate>,
+    /// Sign conditions that hold exactly where the residual exceeds its tolerance, simplest
+    /// first; else the best one, with the fraction of samples it classifies rightly.
+    pub regions: Vec<(String, f64)>,
+    /// L2 of this run's simplest repair: (its key, passed).
+    pub l2: Option<(String, bool)>,
+    /// The stage's equations are residuals (= 0), whose overall sign is free.
+    pub residual_form: bool,
+}
+
+/// One candidate edit on one run.
+#[derive(Debug, Clone, Default)]
+pub struct Candidate {
+    /// Identifies the edit across runs: equation, kind, term and replacement.
+    pub key: String,
+    /// Simplicity: (kind rank, term size).
+    pub rank: (u8, usize),
+    pub repair: Repair,
+    pub repairs: bool,
+    pub sse_after: f64,
 }
 
 /// A result (or printed result) against the baseline: what the baseline expects (`None`: not
@@ -174,6 +261,8 @@ impl ResultRow {
             penalty: None,
             l5: None,
             amplitude: None,
+            diagnosis: None,
+            diag_run: None,
             baseline: None,
             series: None,
             seconds: 0.0,

@@ -520,7 +520,7 @@ impl<S: System> BoundParams for Bound<'_, S> {
                     let lifted = &self.lifted;
                     Box::new(move |t: f64, y: &[f64], u: &[f64]| {
                         let tape = tf.trace(lifted, n, order, t, y, u)?;
-                        Ok(Recorded::new(tf.kind(), n, order, tape))
+                        Ok(Recorded::new(tf.kind(), n, order, tape, lifted.params()))
                     })
                 }),
             })

@@ -152,13 +152,15 @@ pub struct Recorded {
     pub tape: Tape,
     /// Per equation: (summand node, sign).
     pub summands: Vec<Vec<(u32, f64)>>,
+    /// Every parameter of the set by name, for edits that bring in one the form does not use.
+    pub params: Vec<(String, f64)>,
 }
 
 /// Beyond this many summands an equation is kept as it is written.
 const MAX_SUMMANDS: usize = 48;
 
 impl Recorded {
-    pub fn new(kind: TermsKind, n: usize, order: &[Slot], mut tape: Tape) -> Recorded {
+    pub fn new(kind: TermsKind, n: usize, order: &[Slot], mut tape: Tape, params: Vec<(String, f64)>) -> Recorded {
         let outs = tape.outputs.clone();
         let summands = outs
             .iter()
@@ -171,7 +173,7 @@ impl Recorded {
                 v
             })
             .collect();
-        Recorded { kind, n, order: order.to_vec(), tape, summands }
+        Recorded { kind, n, order: order.to_vec(), tape, summands, params }
     }
 }
 
@@ -360,6 +362,7 @@ pub fn leaf_value(r: &Recorded, t: f64, y: &[f64], u: &[f64], trial: &[f64], l: 
             _ => y[*k],
         },
         Leaf::U(i) => u[*i],
+        Leaf::Param(p) if own.is_nan() => r.params.iter().find(|(q, _)| q == p).map_or(f64::NAN, |(_, v)| *v),
         Leaf::Param(_) => own,
     }
 }

@@ -182,6 +182,9 @@ fn judge(cx: &StageCx) -> ResultRow {
         },
         _ => row.verdict = Verdict::Agrees,
     }
+    for check in CHECKS {
+        check.explain(cx, &mut row);
+    }
     row
 }
 

@@ -1,0 +1,663 @@
+//! The diagnosis: what is wrong with a stage that disagrees at L1, computed from its terms.
+//!
+//! A stage written over [`crate::model::sym::Num`] is recorded ([`crate::model::terms`]) at
+//! the run's first L1 sample; the recording is used only if it reproduces the stage at every
+//! sample (a code branch taken differently elsewhere would not). Every equation is split into
+//! summands, and a fixed vocabulary of single edits is tried at the run's shared L1 samples,
+//! against the engine's rates there (no engine call: the samples are L1's own):
+//! negate, delete or scale a summand (the factor fitted by least squares, then the nearest
+//! simple fraction p/q), multiply or divide it by a parameter, replace a leaf by another of its
+//! kind, swap sin/cos/tan, change an integer power, multiply by sin or cos of a coordinate.
+//! An edit repairs the run when the edited stage passes L1 at the stage's own tolerance;
+//! [`Check::system`] keeps those that repair every failing run, simplest first, and verifies
+//! the simplest by L2 on one failing run. Nothing here knows any system: no hint, no list.
+//!
+//! Where no single edit repairs, the edit that removes the most squared residual is given with
+//! the fraction it removes. Either way the residual's region is given: the simplest sign
+//! condition, on a state component or on a sub-expression of the failing equation, that holds
+//! exactly at the samples where the residual exceeds its tolerance.
+
+use crate::checks::l1_residual::{level1_any, shared_samples, L1Run, SampleRef};
+use crate::checks::l2_trajectory::level2;
+use crate::checks::{Check, StageCx};
+use crate::data::config::SystemConfig;
+use crate::data::results::{Candidate, Diagnosis, Level, Repair, RunDiag, SystemOutcome, Verdict};
+use crate::model::forms::StageFn;
+use crate::model::sym::{render, Fun, Leaf, Node};
+use crate::model::system::{BoundStage, DynSystem, Slot, MAX_DOF, MAX_INPUTS, MAX_X};
+use crate::model::terms::{leaf_value, Edit, EditOp, Edited, Recorded, TermsKind};
+use crate::sim::integrate::inputs_at;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The diagnosis (module doc).
+pub struct Diagnose;
+
+/// Edit kinds, simplest first (the order the issue lists them in).
+const KINDS: [&str; 9] = ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"];
+
+/// A recording reproduces the stage where every rate agrees to this relative size: both are the
+/// same operations on the same numbers (the tape sweeps them in the recorded order), so they
+/// agree to rounding; 1e-9 leaves room for the sums of a coupled form's solve.
+const REPRODUCES: f64 = 1e-9;
+
+/// Denominators tried for a fitted scale factor p/q.
+const MAX_DEN: i64 = 12;
+
+impl Check for Diagnose {
+    fn name(&self) -> &'static str {
+        "diagnosis"
+    }
+    fn explain(&self, cx: &StageCx, row: &mut crate::data::results::ResultRow) {
+        if row.verdict != Verdict::Disagrees {
+            return;
+        }
+        if row.level != Some(Level::L1) {
+            let what = match (&row.level, &row.component, &row.reason) {
+                (Some(l), c, r) => format!("the L1 residual is within tolerance at every sample; the stage departs at {l:?}{}{}", c.as_ref().map(|c| format!(" in {c}")).unwrap_or_default(), r.as_ref().map(|r| format!(": {r}")).unwrap_or_default()),
+                _ => "departs after L1".into(),
+            };
+            row.diagnosis = Some(Diagnosis { after_l1: Some(what), search: "not searched: L1 holds".into(), ..Default::default() });
+            return;
+        }
+        row.diag_run = Some(run_diag(cx, row));
+    }
+    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, out: &mut SystemOutcome) {
+        merge(out);
+    }
+}
+
+/// The leaf names the reports use: coordinates by name (`th`, `th'`, `th''`), the notes' state
+/// components as x1.., inputs by name, parameters by their data-file names.
+fn leaf_name<'a>(names: &'a [String], inputs: &'a [String], n: usize, kind: TermsKind) -> impl Fn(&Leaf) -> String + 'a {
+    move |l: &Leaf| match l {
+        Leaf::T => "t".into(),
+        Leaf::Q(i) => names.get(*i).cloned().unwrap_or_else(|| format!("q{i}")),
+        Leaf::Qd(i) => names.get(n + i).cloned().unwrap_or_else(|| format!("q{i}'")),
+        Leaf::Qdd(i) => format!("{}'", names.get(n + i).cloned().unwrap_or_else(|| format!("q{i}'"))),
+        Leaf::X(k) if kind == TermsKind::State => format!("x{}", k + 1),
+        Leaf::X(k) => names.get(*k).cloned().unwrap_or_else(|| format!("x{k}")),
+        Leaf::Dx(k) => format!("{}'", names.get(*k).cloned().unwrap_or_else(|| format!("x{k}"))),
+        Leaf::U(i) => inputs.get(*i).cloned().unwrap_or_else(|| format!("u{i}")),
+        Leaf::Param(p) => p.clone(),
+    }
+}
+
+fn slot_index(n: usize, s: Slot) -> usize {
+    match s {
+        Slot::Pos(i) => i,
+        Slot::Vel(i) => n + i,
+    }
+}
+
+/// The canonical rate component equation `eq` of a recording gives (non-residual forms), or
+/// names (residual forms: the coordinate's own equation).
+fn eq_component(r: &Recorded, eq: usize) -> usize {
+    match r.kind {
+        TermsKind::Coupled | TermsKind::Explicit => r.n + eq,
+        TermsKind::State => slot_index(r.n, r.order[eq]),
+        TermsKind::FirstOrder | TermsKind::FirstOrderCoupled => eq,
+    }
+}
+
+/// This run's search: candidates, their L1 on this run, the region, and L2 of the simplest repair.
+fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
+    let c = cx.run;
+    let st = cx.stage;
+    let l1run = L1Run::of(c);
+    let Some(l1) = row.l1.as_ref() else { return RunDiag { search: Some("no L1 figures".into()), ..Default::default() } };
+    let nx = c.layout.len();
+    let tol: Vec<f64> = l1.components.iter().take(nx).map(|k| k.tolerance).collect();
+    let l1_before = worst_rel(l1);
+    let samples = match shared_samples(&l1run, &*st.f) {
+        Some(Ok(s)) => s,
+        Some(Err(e)) => return RunDiag { search: Some(format!("engine failed at the samples: {}", e.message)), l1_before, ..Default::default() },
+        None => return RunDiag { search: Some("the stage's L1 samples are its own (closed or second-order form): not searched".into()), l1_before, ..Default::default() },
+    };
+    let nu = c.waves.len();
+    // The stage's own rates at the samples, and which samples fail.
+    let mut base = vec![[0.0; MAX_X]; samples.len()];
+    let mut u = [0.0; MAX_INPUTS];
+    for (k, s) in samples.iter().enumerate() {
+        inputs_at(c.waves, s.t, s.y, &mut u[..nu]);
+        if st.f.eval(s.t, s.y, &u[..nu], &mut base[k][..nx]).is_err() {
+            base[k][..nx].fill(f64::NAN);
+        }
+    }
+    let bad: Vec<bool> = samples.iter().zip(&base).map(|(s, b)| (0..nx).any(|i| !((b[i] - s.eng[i]).abs() <= tol[i]))).collect();
+    let sse_before = sse(&samples, &base, &tol, nx);
+    let mut out = RunDiag { search: None, l1_before, sse_before, ..Default::default() };
+    let inputs: Vec<String> = c.sys.inputs().iter().map(|i| i.name.to_string()).collect();
+    let rec = match record(st, c, &samples, &base) {
+        Ok((rec, None)) => rec,
+        Ok((rec, Some(e))) => {
+            // A branch elsewhere: its sub-expressions still locate the residual.
+            out.search = Some(e);
+            out.regions = regions(&samples, &bad, c, Some(&rec), &inputs);
+            return out;
+        }
+        Err(e) => {
+            out.search = Some(e);
+            out.regions = regions(&samples, &bad, c, None, &inputs);
+            return out;
+        }
+    };
+    out.regions = regions(&samples, &bad, c, Some(&rec), &inputs);
+    out.residual_form = rec.kind.residual();
+    let name = leaf_name(&c.names, &inputs, rec.n, rec.kind);
+    let deriv = c.layout.derivative_names();
+    let failing: Vec<usize> = (0..nx).filter(|i| !l1.components[*i].pass).collect();
+    let search = Search { rec: &rec, samples: &samples, c: cx, tol: &tol, base: &base, nu };
+    let sweeps = search.sweeps();
+    let mut cands = vec![];
+    for (eq, summands) in rec.summands.iter().enumerate() {
+        // A non-residual equation gives one rate: only a failing one can be repaired by it.
+        if !rec.kind.residual() && !failing.contains(&eq_component(&rec, eq)) {
+            continue;
+        }
+        for &(s, sign) in summands {
+            for (op, kind, repl) in edits(&rec, s, &name, &search, &sweeps, eq, sign) {
+                let e = Edit { eq, summand: s, sign, op };
+                let (passes, sse_after) = search.judge(&sweeps, &e);
+                let term = signed(sign, &render(&rec.tape.nodes, s, &name));
+                let component = deriv.get(eq_component(&rec, eq)).cloned().unwrap_or_default();
+                let key = format!("{component}|{}|{term}|{repl}", KINDS[kind]);
+                cands.push((e, Candidate {
+                    key,
+                    rank: (kind as u8, rec.tape.size(s)),
+                    repair: Repair { component, edit: KINDS[kind].into(), term, replacement: repl, seed_lines: st.seed_lines.into(), l1_before, ..Default::default() },
+                    repairs: passes,
+                    sse_after,
+                }));
+            }
+        }
+    }
+    // The fast screen is confirmed by L1 itself on the edited stage (same samples, same tolerance).
+    for (e, cand) in cands.iter_mut() {
+        if cand.repairs || cand.sse_after < 1e-3 * sse_before {
+            let l1e = level1_any(&l1run, &Edited { rec: &rec, edit: Some(e.clone()) });
+            cand.repairs = l1e.pass;
+            cand.repair.l1_after = worst_rel(&l1e);
+        }
+        cand.repair.removes = if sse_before > 0.0 { 1.0 - cand.sse_after / sse_before } else { 0.0 };
+    }
+    // L2 of this run's simplest repair (the merge uses it where it is the stage's simplest).
+    if let Some((e, cand)) = cands.iter().filter(|(_, c)| c.repairs).min_by(|a, b| (a.1.rank, &a.1.key).cmp(&(b.1.rank, &b.1.key))) {
+        out.l2 = l2_of(cx, &rec, e).map(|pass| (cand.key.clone(), pass));
+    }
+    out.candidates = cands.into_iter().map(|(_, c)| c).collect();
+    out
+}
+
+fn signed(sign: f64, s: &str) -> String {
+    match (sign < 0.0, s.strip_prefix('-')) {
+        (true, Some(rest)) => format!("+ {rest}"),
+        (true, None) => format!("- {s}"),
+        (false, Some(rest)) => format!("- {rest}"),
+        (false, None) => format!("+ {s}"),
+    }
+}
+
+fn worst_rel(l1: &crate::data::results::L1) -> f64 {
+    l1.components.iter().map(|c| c.max_rel).filter(|v| !v.is_nan()).fold(0.0, f64::max)
+}
+
+fn sse(samples: &[SampleRef], dy: &[[f64; MAX_X]], tol: &[f64], nx: usize) -> f64 {
+    let mut s = 0.0;
+    for (k, smp) in samples.iter().enumerate() {
+        for i in 0..nx {
+            let r = (dy[k][i] - smp.eng[i]) / tol[i].max(f64::MIN_POSITIVE);
+            s += if r.is_finite() { r * r } else { 1e300 };
+        }
+    }
+    s
+}
+
+/// Records the stage at the first sample and checks that the recording reproduces it at all
+/// (else it comes with why it cannot be searched).
+fn record(st: &BoundStage, c: &crate::checks::RunCx, samples: &[SampleRef], base: &[[f64; MAX_X]]) -> Result<(Recorded, Option<String>), String> {
+    let Some(rec_fn) = &st.terms else {
+        return Err(format!("the {} form is not recorded (not written over Num)", st.form_name));
+    };
+    let s0 = samples.first().ok_or("no samples")?;
+    let nu = c.waves.len();
+    let mut u = [0.0; MAX_INPUTS];
+    inputs_at(c.waves, s0.t, s0.y, &mut u[..nu]);
+    let rec = rec_fn(s0.t, s0.y, &u[..nu])?;
+    let ed = Edited { rec: &rec, edit: None };
+    let nx = c.layout.len();
+    let mut dy = [0.0; MAX_X];
+    let mut differ = 0;
+    for (k, s) in samples.iter().enumerate() {
+        inputs_at(c.waves, s.t, s.y, &mut u[..nu]);
+        let ok = ed.eval(s.t, s.y, &u[..nu], &mut dy[..nx]).is_ok();
+        let same = ok && (0..nx).all(|i| (dy[i] - base[k][i]).abs() <= REPRODUCES * (1.0 + base[k][i].abs()) || (base[k][i].is_nan() && dy[i].is_nan()));
+        differ += usize::from(!same);
+    }
+    match differ {
+        0 => Ok((rec, None)),
+        d => Ok((rec, Some(format!("the recorded terms differ from the stage at {d} of {} samples (a code branch goes the other way there): not searched", samples.len())))),
+    }
+}
+
+/// The search's shared state on one run.
+struct Search<'a> {
+    rec: &'a Recorded,
+    samples: &'a [SampleRef<'a>],
+    c: &'a StageCx<'a>,
+    tol: &'a [f64],
+    base: &'a [[f64; MAX_X]],
+    nu: usize,
+}
+
+/// A sample's sweeps: the tape's values with the unknowns at 0 and at each unit vector
+/// (residual forms), or once (the others), and the leaf values' inputs.
+struct Sweeps {
+    v: Vec<Vec<Vec<f64>>>,
+    u: Vec<[f64; MAX_INPUTS]>,
+}
+
+impl Search<'_> {
+    fn trials(&self) -> usize {
+        if self.rec.kind.residual() { self.rec.n + 1 } else { 1 }
+    }
+    fn trial(&self, j: usize) -> [f64; MAX_DOF] {
+        let mut e = [0.0; MAX_DOF];
+        if j > 0 {
+            e[j - 1] = 1.0;
+        }
+        e
+    }
+    fn sweeps(&self) -> Sweeps {
+        let mut v = vec![];
+        let mut us = vec![];
+        for s in self.samples {
+            let mut u = [0.0; MAX_INPUTS];
+            inputs_at(self.c.run.waves, s.t, s.y, &mut u[..self.nu]);
+            let per: Vec<Vec<f64>> = (0..self.trials())
+                .map(|j| {
+                    let e = self.trial(j);
+                    let mut out = vec![];
+                    sweep_with_params(self.rec, &|l, own| leaf_value(self.rec, s.t, s.y, &u[..self.nu], &e, l, own), &mut out);
+                    out
+                })
+                .collect();
+            v.push(per);
+            us.push(u);
+        }
+        Sweeps { v, u: us }
+    }
+    /// The edited stage's rates at sample k (only the edited equation changes).
+    fn rates(&self, sw: &Sweeps, e: &Edit, k: usize, dy: &mut [f64; MAX_X]) -> bool {
+        let r = self.rec;
+        let n = r.n;
+        let nx = self.c.run.layout.len();
+        dy[..nx].copy_from_slice(&self.base[k][..nx]);
+        let s = &self.samples[k];
+        let u = sw.u[k];
+        let leaf = |j: usize| {
+            let e = self.trial(j);
+            move |l: &Leaf, own: f64| leaf_value(r, s.t, s.y, &u[..self.nu], &e, l, own)
+        };
+        if !r.kind.residual() {
+            let v = &sw.v[k][0];
+            dy[eq_component(r, e.eq)] = e.output(r, v, &leaf(0));
+            return true;
+        }
+        let mut a = nalgebra::SMatrix::<f64, MAX_DOF, MAX_DOF>::zeros();
+        let mut b = nalgebra::SVector::<f64, MAX_DOF>::zeros();
+        let v0 = &sw.v[k][0];
+        let r0 = |i: usize| if i == e.eq { e.output(r, v0, &leaf(0)) } else { v0[r.tape.outputs[i] as usize] };
+        for j in 0..n {
+            let vj = &sw.v[k][j + 1];
+            for i in 0..n {
+                let rj = if i == e.eq { e.output(r, vj, &leaf(j + 1)) } else { vj[r.tape.outputs[i] as usize] };
+                a[(i, j)] = rj - r0(i);
+            }
+        }
+        for i in 0..n {
+            b[i] = -r0(i);
+        }
+        let off = if r.kind == TermsKind::Coupled { n } else { 0 };
+        crate::model::forms::solve_pub(a, b, n, "edited", &mut dy[off..off + n]).is_ok()
+    }
+    /// Whether the edit passes L1's tolerance at every sample, and its squared residual.
+    fn judge(&self, sw: &Sweeps, e: &Edit) -> (bool, f64) {
+        let nx = self.c.run.layout.len();
+        let mut dy = [0.0; MAX_X];
+        let (mut pass, mut sse) = (true, 0.0);
+        for (k, s) in self.samples.iter().enumerate() {
+            if !self.rates(sw, e, k, &mut dy) {
+                return (false, f64::INFINITY);
+            }
+            for i in 0..nx {
+                let d = dy[i] - s.eng[i];
+                pass &= d.abs() <= self.tol[i];
+                let r = d / self.tol[i].max(f64::MIN_POSITIVE);
+                sse += if r.is_finite() { r * r } else { 1e300 };
+            }
+        }
+        (pass, sse)
+    }
+    /// The least-squares factor c for `Scale(c)` of summand (eq, s): the rates are affine in c
+    /// for a non-residual form, and nearly so near the fit for a residual one (checked after).
+    fn fit_scale(&self, sw: &Sweeps, eq: usize, s: u32, sign: f64) -> Option<f64> {
+        let nx = self.c.run.layout.len();
+        let (mut d0, mut d2) = ([0.0; MAX_X], [0.0; MAX_X]);
+        let (e0, e2) = (Edit { eq, summand: s, sign, op: EditOp::Scale(0.0) }, Edit { eq, summand: s, sign, op: EditOp::Scale(2.0) });
+        let (mut num, mut den) = (0.0, 0.0);
+        for (k, smp) in self.samples.iter().enumerate() {
+            if !self.rates(sw, &e0, k, &mut d0) || !self.rates(sw, &e2, k, &mut d2) {
+                return None;
+            }
+            for i in 0..nx {
+                let w = 1.0 / self.tol[i].max(f64::MIN_POSITIVE);
+                let g = (d2[i] - d0[i]) / 2.0 * w;
+                let r1 = (self.base[k][i] - smp.eng[i]) * w;
+                if g.is_finite() && r1.is_finite() {
+                    num += r1 * g;
+                    den += g * g;
+                }
+            }
+        }
+        (den > 0.0).then(|| 1.0 - num / den)
+    }
+}
+
+/// The nearest simple fraction p/q (q <= MAX_DEN) within 2 % of x, if any.
+pub fn simple_fraction(x: f64) -> Option<(i64, i64)> {
+    (1..=MAX_DEN).find_map(|q| {
+        let p = (x * q as f64).round();
+        let ok = p != 0.0 && ((p / q as f64) - x).abs() <= 0.02 * x.abs() && p.abs() <= 1000.0;
+        ok.then(|| (p as i64, q))
+    })
+}
+
+/// Every candidate edit of summand `s` of equation `eq`: (op, kind index, replacement text).
+fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, search: &Search, sw: &Sweeps, eq: usize, sign: f64) -> Vec<(EditOp, usize, String)> {
+    let nodes = &rec.tape.nodes;
+    let term = render(nodes, s, name);
+    let mut out = vec![
+        (EditOp::Negate, 0, signed(-sign, &term)),
+        (EditOp::Delete, 1, "0".into()),
+    ];
+    if let Some(c) = search.fit_scale(sw, eq, s, sign) {
+        if let Some((p, q)) = simple_fraction(c) {
+            let f = p as f64 / q as f64;
+            if f != 1.0 && f != -1.0 {
+                let txt = if q == 1 { format!("{p}") } else { format!("{p}/{q}") };
+                out.push((EditOp::Scale(f), 2, format!("{txt} ({term})")));
+            }
+        }
+    }
+    for (pname, pv) in &rec.params {
+        out.push((EditOp::Param(true, pname.clone(), *pv), 3, format!("{pname} ({term})")));
+        out.push((EditOp::Param(false, pname.clone(), *pv), 4, format!("({term})/{pname}")));
+    }
+    // Inside the summand: leaves, functions and powers, each by its operand path.
+    let n = rec.n;
+    let nx_leaves = match rec.kind {
+        TermsKind::Coupled | TermsKind::Explicit => n,
+        TermsKind::State => 2 * n,
+        _ => n,
+    };
+    let mut stack: Vec<(u32, Vec<u8>)> = vec![(s, vec![])];
+    let mut seen = 0;
+    while let Some((i, path)) = stack.pop() {
+        seen += 1;
+        if seen > 400 || path.len() > 24 {
+            break;
+        }
+        let node = &nodes[i as usize];
+        match node {
+            Node::Leaf(l) => {
+                let others: Vec<Leaf> = match l {
+                    Leaf::Q(_) => (0..n).map(Leaf::Q).collect(),
+                    Leaf::Qd(_) => (0..n).map(Leaf::Qd).collect(),
+                    Leaf::Qdd(_) => (0..n).map(Leaf::Qdd).collect(),
+                    Leaf::X(_) => (0..nx_leaves).map(Leaf::X).collect(),
+                    Leaf::Dx(_) => (0..n).map(Leaf::Dx).collect(),
+                    Leaf::U(_) => (0..search.nu).map(Leaf::U).collect(),
+                    Leaf::Param(_) => rec.params.iter().map(|(p, _)| Leaf::Param(p.clone())).collect(),
+                    Leaf::T => vec![],
+                };
+                for o in others.into_iter().filter(|o| o != l) {
+                    out.push((EditOp::ReplaceLeaf(path.clone(), o.clone()), 5, format!("{} -> {}", name(l), name(&o))));
+                }
+                if !matches!(l, Leaf::Param(_) | Leaf::T) {
+                    out.push((EditOp::Power(path.clone(), 2), 7, format!("{} -> {}^2", name(l), name(l))));
+                }
+            }
+            Node::Fun(f, _) => {
+                let to: &[Fun] = match f {
+                    Fun::Sin => &[Fun::Cos, Fun::Tan],
+                    Fun::Cos => &[Fun::Sin, Fun::Tan],
+                    Fun::Tan => &[Fun::Sin, Fun::Cos],
+                    _ => &[],
+                };
+                let here = render(nodes, i, name);
+                for t in to {
+                    let arg = here.strip_prefix(f.name()).unwrap_or(&here);
+                    out.push((EditOp::SwapFun(path.clone(), *t), 6, format!("{here} -> {}{arg}", t.name())));
+                }
+            }
+            Node::Powi(_, k) => {
+                let here = render(nodes, i, name);
+                for to in [k - 1, k + 1] {
+                    if to != 0 {
+                        let base = render(nodes, node.args()[0], name);
+                        let txt = if to == 1 { base } else { format!("{}^{to}", base) };
+                        out.push((EditOp::Power(path.clone(), to), 7, format!("{here} -> {txt}")));
+                    }
+                }
+            }
+            _ => {}
+        }
+        for (k, a) in node.args().into_iter().enumerate() {
+            let mut p = path.clone();
+            p.push(k as u8);
+            stack.push((a, p));
+        }
+    }
+    // Times sin or cos of a coordinate (or a state component).
+    let coords: Vec<Leaf> = match rec.kind {
+        TermsKind::Coupled | TermsKind::Explicit => (0..n).map(Leaf::Q).collect(),
+        _ => (0..nx_leaves).map(Leaf::X).collect(),
+    };
+    for l in coords {
+        for f in [Fun::Sin, Fun::Cos] {
+            out.push((EditOp::MulFun(f, l.clone()), 8, format!("({term}) {}({})", f.name(), name(&l))));
+        }
+    }
+    out
+}
+
+/// L2 of the edited stage on this run: integrated by RK4 at the run's timestep beside the
+/// engine's own run, judged as L2 judges a stage. `None` where the engine run failed.
+fn l2_of(cx: &StageCx, rec: &Recorded, e: &Edit) -> Option<bool> {
+    let c = cx.run;
+    let eng = c.engine_traj();
+    if eng.failure.is_some() {
+        return None;
+    }
+    let ed = Edited { rec, edit: Some(e.clone()) };
+    let o = cx.stage;
+    let st = BoundStage { name: o.name, kind: o.kind, seed_lines: o.seed_lines, note: o.note, form_name: o.form_name, f: Box::new(ed), approx: o.approx, terms: None };
+    let p = c.prepared;
+    let stops = p.stops(c.sys.events());
+    let h = crate::sim::run::hand(&st, c.waves, c.y0, &c.grid, c.run.timestep, &stops, false);
+    Some(level2(c, &h.rk4, eng).pass)
+}
+
+/// The region where the residual lives: sign conditions (on a state component, or on a
+/// sub-expression of the recording) that hold exactly at the failing samples, simplest first;
+/// else the best one with the fraction of samples it classifies rightly.
+fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: Option<&Recorded>, inputs: &[String]) -> Vec<(String, f64)> {
+    let m = samples.len();
+    let nbad = bad.iter().filter(|b| **b).count();
+    if nbad == m {
+        return vec![("everywhere (every sample)".into(), 1.0)];
+    }
+    if nbad == 0 {
+        return vec![];
+    }
+    // Features: each state component, then each operation of the recording (by size).
+    let mut feats: Vec<(String, usize, Vec<f64>)> = (0..c.layout.len()).map(|i| (c.names[i].clone(), 1, samples.iter().map(|s| s.y[i]).collect())).collect();
+    if let Some(r) = rec {
+        let name = leaf_name(&c.names, inputs, r.n, r.kind);
+        let mut seen = std::collections::BTreeSet::new();
+        let sw: Vec<Vec<f64>> = samples
+            .iter()
+            .map(|s| {
+                let mut u = [0.0; MAX_INPUTS];
+                inputs_at(c.waves, s.t, s.y, &mut u[..c.waves.len()]);
+                let mut out = vec![];
+                let zero = [0.0; MAX_DOF];
+                sweep_with_params(r, &|l, own| leaf_value(r, s.t, s.y, &u[..c.waves.len()], &zero, l, own), &mut out);
+                out
+            })
+            .collect();
+        for (i, node) in r.tape.nodes.iter().enumerate() {
+            if matches!(node, Node::Leaf(_) | Node::Lit(_)) {
+                continue;
+            }
+            // Only sub-expressions that vary with the state.
+            let vals: Vec<f64> = sw.iter().map(|v| v[i]).collect();
+            let txt = render(&r.tape.nodes, i as u32, &name);
+            if txt.len() > 60 || !seen.insert(txt.clone()) {
+                continue;
+            }
+            feats.push((txt, r.tape.size(i as u32), vals));
+        }
+    }
+    let mut exact = vec![];
+    let mut best: Option<(String, f64)> = None;
+    for (txt, size, vals) in &feats {
+        for (op, pos) in [("> 0", true), ("< 0", false)] {
+            let right = vals.iter().zip(bad).filter(|(v, b)| ((**v > 0.0) == pos && **v != 0.0) == **b).count();
+            let frac = right as f64 / m as f64;
+            if right == m {
+                exact.push((*size, format!("only where {txt} {op}")));
+            } else if best.as_ref().is_none_or(|b| frac > b.1) {
+                best = Some((format!("mostly where {txt} {op}"), frac));
+            }
+        }
+    }
+    exact.sort();
+    match exact.is_empty() {
+        false => exact.into_iter().take(3).map(|(_, t)| (t, 1.0)).collect(),
+        true => best.into_iter().filter(|b| b.1 >= 0.8).map(|(t, f)| (format!("{t} ({:.0} % of samples)", f * 100.0), f)).collect(),
+    }
+}
+
+fn sweep_with_params(r: &Recorded, leaf: &dyn Fn(&Leaf, f64) -> f64, out: &mut Vec<f64>) {
+    out.clear();
+    for (node, own) in r.tape.nodes.iter().zip(&r.tape.values) {
+        let x = match node {
+            Node::Leaf(l) => leaf(l, *own),
+            _ => node.eval(out, &|_| f64::NAN),
+        };
+        out.push(x);
+    }
+}
+
+/// Merges each stage's runs: repairs on every failing run, simplest first; the partial; the
+/// region; L2 of the simplest repair from a run where it was its run's simplest.
+fn merge(out: &mut SystemOutcome) {
+    let mut by_stage: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    for (i, r) in out.rows.iter().enumerate() {
+        if r.diag_run.is_some() {
+            by_stage.entry(r.stage.clone()).or_default().push(i);
+        }
+    }
+    for idx in by_stage.values() {
+        let runs: Vec<&RunDiag> = idx.iter().filter_map(|i| out.rows[*i].diag_run.as_ref()).collect();
+        let names: Vec<String> = idx.iter().map(|i| out.rows[*i].run.clone()).collect();
+        let d = merge_stage(&runs, &names);
+        for i in idx {
+            out.rows[*i].diagnosis = Some(d.clone());
+        }
+    }
+}
+
+fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
+    let mut d = Diagnosis { runs: names.to_vec(), ..Default::default() };
+    if let Some(Some(e)) = runs.iter().map(|r| &r.search).find(|s| s.is_some()) {
+        d.search = e.clone();
+    } else {
+        d.search = "searched".into();
+    }
+    d.candidates = runs.iter().map(|r| r.candidates.len()).max().unwrap_or(0);
+    // Candidates by key, over the runs.
+    let mut all: BTreeMap<&str, Vec<&Candidate>> = BTreeMap::new();
+    for r in runs {
+        for c in &r.candidates {
+            all.entry(c.key.as_str()).or_default().push(c);
+        }
+    }
+    let every = |v: &Vec<&Candidate>| v.len() == runs.len();
+    let sse_before: f64 = runs.iter().map(|r| r.sse_before).sum();
+    let l1_before = runs.iter().map(|r| r.l1_before).fold(0.0, f64::max);
+    let combine = |v: &Vec<&Candidate>| {
+        let mut rep = v[0].repair.clone();
+        rep.l1_before = l1_before;
+        rep.l1_after = v.iter().map(|c| c.repair.l1_after).fold(0.0, f64::max);
+        let after: f64 = v.iter().map(|c| c.sse_after).sum();
+        rep.removes = if sse_before > 0.0 { 1.0 - after / sse_before } else { 0.0 };
+        rep
+    };
+    let mut repairs: Vec<(&(u8, usize), Repair, String)> = all
+        .iter()
+        .filter(|(_, v)| every(v) && v.iter().all(|c| c.repairs))
+        .map(|(k, v)| (&v[0].rank, combine(v), k.to_string()))
+        .collect();
+    repairs.sort_by(|a, b| (a.0, &a.2).cmp(&(b.0, &b.2)));
+    if let Some((_, first, key)) = repairs.first_mut() {
+        for (r, name) in runs.iter().zip(names) {
+            if let Some((k, pass)) = &r.l2 {
+                if k == key {
+                    first.l2 = Some(if *pass { "agrees" } else { "disagrees" }.into());
+                    first.l2_run = Some(name.clone());
+                    break;
+                }
+            }
+        }
+    }
+    // Repairs that leave the same residual on every run are the same edited dynamics.
+    let mut groups: Vec<Vec<usize>> = vec![];
+    for (i, (_, r, _)) in repairs.iter().enumerate() {
+        match groups.iter_mut().find(|g| {
+            let o = &repairs[g[0]].1;
+            (o.l1_after - r.l1_after).abs() <= 1e-9 * o.l1_after.abs().max(1e-300) && (o.removes - r.removes).abs() <= 1e-12
+        }) {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    for g in groups.iter().filter(|g| g.len() > 1) {
+        let what: Vec<String> = g.iter().map(|i| format!("`{}` -> `{}` ({})", repairs[*i].1.term, repairs[*i].1.replacement, repairs[*i].1.edit)).collect();
+        d.ambiguity.push(format!("these repairs leave the same residual and are one edit of the dynamics written differently: {}", what.join("; ")));
+    }
+    if repairs.len() > 1 && groups.len() > 1 {
+        d.ambiguity.push(format!("{} distinct repairs: the samples do not single out one culprit", groups.len()));
+    }
+    d.repairs = repairs.into_iter().map(|(_, r, _)| r).collect();
+    if d.repairs.is_empty() {
+        d.partial = all.iter().filter(|(_, v)| every(v)).map(|(_, v)| combine(v)).filter(|r| r.removes > 0.0).max_by(|a, b| a.removes.total_cmp(&b.removes));
+    }
+    if runs.iter().any(|r| r.residual_form) && d.repairs.iter().any(|r| r.edit == "negate") {
+        d.ambiguity.push("the equations are residuals (= 0): negating one summand is the same edit as negating all the others of its equation".into());
+    }
+    // The region: a condition that holds on every failing run, else the first run's best.
+    let first: Vec<&(String, f64)> = runs.first().map(|r| r.regions.iter().collect()).unwrap_or_default();
+    d.residual_region = first
+        .iter()
+        .find(|(t, f)| *f == 1.0 && runs.iter().all(|r| r.regions.iter().any(|(u, _)| u == t)))
+        .or(first.first())
+        .map(|(t, _)| match runs.len() {
+            1 => t.clone(),
+            _ if runs.iter().all(|r| r.regions.iter().any(|(u, _)| u == t)) => t.clone(),
+            _ => format!("{t} (on run {})", names[0]),
+        });
+    d
+}
