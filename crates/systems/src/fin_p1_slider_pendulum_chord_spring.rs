@@ -29,7 +29,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct FinP1;
 pub static SYSTEM: FinP1 = FinP1;
@@ -37,15 +37,15 @@ pub static SYSTEM: FinP1 = FinP1;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Block mass [kg].
-    pub M: f64,
+    pub M: N,
     /// Bob mass, the notes' m_a (point mass) [kg].
-    pub m: f64,
+    pub m: N,
     /// Rod length P to bob, also P to the anchor A [m].
-    pub L: f64,
+    pub L: N,
     /// Chord spring stiffness, zero free length [N/m].
-    pub k: f64,
+    pub k: N,
 }
 
 static COORDS: [Coord; 2] = [
@@ -70,28 +70,28 @@ impl System for FinP1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "884-887, 1055-1118 (1-5), 1124-1183", "the balances (1)-(3) with alpha from (4), (5) and delta = 2 L sin(th/2); T solved from (1)", Form::Coupled(newton_coupled)),
-            Stage::printed("newton.coupled_a", "1139-1145 (1A), 1164-1170 (2A), 1185 (3A), 1192-1214, 1236-1240", "(1A)-(3A) without alpha; T = 1192-1198 put into (3A) as printed at 1202-1214", Form::Coupled(newton_coupled_a)),
-            Stage::printed("newton.eliminated.expanded", "1216, 1241", "the x equation with T eliminated, expanded (1216); m L th'' from (2A) (1241)", Form::Coupled(newton_eliminated_expanded)),
-            Stage::printed("newton.eliminated.collected", "1218, 1243-1246", "the x equation with x'' terms moved right (1218); th'' = (...)/(m L) (1243-1246)", Form::Coupled(newton_eliminated_collected)),
-            Stage::printed("newton.eliminated.final", "1220-1224, 1249-1259 (7)", "x'' (M + m sin^2 th) = ... (1220-1224) with th'' = -(k/m) sin th - (x''/L) cos th (7)", Form::Coupled(newton_eliminated_final)),
-            Stage::printed("newton.explicit", "1228-1232 (6), 1249-1259 (7), 1270-1285 (B 1, 2)", "x'' from (6), then th'' from (7) (restated as part B's (1), (2))", Form::Explicit(newton_explicit)),
-            Stage::printed("newton.explicit.decoupled", "1270-1274 (B 1), 1289-1303", "part B: x'' from (1) and th'' with (1) substituted into (2)", Form::Explicit(newton_explicit_decoupled)),
-            Stage::printed("newton.state", "1304-1374", "the first-order form in x1..x4 (in the original symbols 1327-1348 and the state variables 1349-1374)", Form::State(newton_state)),
+            Stage::printed("newton.coupled", "884-887, 1055-1118 (1-5), 1124-1183", "the balances (1)-(3) with alpha from (4), (5) and delta = 2 L sin(th/2); T solved from (1)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.coupled_a", "1139-1145 (1A), 1164-1170 (2A), 1185 (3A), 1192-1214, 1236-1240", "(1A)-(3A) without alpha; T = 1192-1198 put into (3A) as printed at 1202-1214", Form::Coupled(newton_coupled_a)).terms(Terms::coupled(newton_coupled_a)),
+            Stage::printed("newton.eliminated.expanded", "1216, 1241", "the x equation with T eliminated, expanded (1216); m L th'' from (2A) (1241)", Form::Coupled(newton_eliminated_expanded)).terms(Terms::coupled(newton_eliminated_expanded)),
+            Stage::printed("newton.eliminated.collected", "1218, 1243-1246", "the x equation with x'' terms moved right (1218); th'' = (...)/(m L) (1243-1246)", Form::Coupled(newton_eliminated_collected)).terms(Terms::coupled(newton_eliminated_collected)),
+            Stage::printed("newton.eliminated.final", "1220-1224, 1249-1259 (7)", "x'' (M + m sin^2 th) = ... (1220-1224) with th'' = -(k/m) sin th - (x''/L) cos th (7)", Form::Coupled(newton_eliminated_final)).terms(Terms::coupled(newton_eliminated_final)),
+            Stage::printed("newton.explicit", "1228-1232 (6), 1249-1259 (7), 1270-1285 (B 1, 2)", "x'' from (6), then th'' from (7) (restated as part B's (1), (2))", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
+            Stage::printed("newton.explicit.decoupled", "1270-1274 (B 1), 1289-1303", "part B: x'' from (1) and th'' with (1) substituted into (2)", Form::Explicit(newton_explicit_decoupled)).terms(Terms::explicit(newton_explicit_decoupled)),
+            Stage::printed("newton.state", "1304-1374", "the first-order form in x1..x4 (in the original symbols 1327-1348 and the state variables 1349-1374)", Form::State(newton_state)).terms(Terms::state(newton_state)),
             Stage::printed("lagrange.energy", "1411-1426, 1444-1450, 1579-1580, 1714-1723", "T from the velocity diagram, V = 1/2 k delta^2 with delta = 2 L sin(th/2), Qx = F, Qth = 0", Form::energy(LagrangeEnergy)),
             Stage::printed("lagrange.energy.expanded", "1428-1440, 1452-1469, 1473-1491", "the expanded Lagrangian Lag = 1/2 m (L^2 th'^2 + x'^2 + 2 L th' x' cos th) + 1/2 M x'^2 - 2 k L^2 sin^2(th/2)", Form::energy(LagrangeEnergyExpanded)),
-            Stage::printed("lagrange.coupled", "1496-1615, 1697-1762", "Lagrange's equations assembled from the printed partial derivatives (1595-1615, 1757-1762)", Form::Coupled(lagrange_coupled)),
-            Stage::printed("lagrange.coupled.expanded", "1617-1626, 1766", "the th equation expanded (1617-1626); x'' (m + M) = ... (1766)", Form::Coupled(lagrange_coupled_expanded)),
-            Stage::printed("lagrange.coupled.reduced", "1628-1637, 1768-1772 (2)", "the th equation with the x' th' terms cancelled (1628-1637); x'' = (...)/(m + M) (2)", Form::Coupled(lagrange_coupled_reduced)),
-            Stage::printed("lagrange.coupled.solved", "1640-1651, 1768-1772 (2)", "th'' = -m L x'' cos th/(m L^2) - 2 k L^2 sin(th/2) cos(th/2)/(m L^2) (1640-1651) with (2)", Form::Coupled(lagrange_coupled_solved)),
-            Stage::printed("lagrange.coupled.grouped", "1653-1675, 1768-1772 (2)", "th'' = -((x''/L) cos th + (k/m) 2 sin(th/2) cos(th/2)) (1653-1675) with (2)", Form::Coupled(lagrange_coupled_grouped)),
-            Stage::printed("lagrange.coupled.final", "1676-1691 (1), 1768-1772 (2)", "\"the equations of motion as given above in Eqs. (1,2)\": (1) th'' = -(x''/L) cos th - (k/m) sin th, (2)", Form::Coupled(lagrange_coupled_final)),
-            Stage::printed("lagrange.x_subst.bracket", "1777-1796, 1682-1691 (1)", "(1) substituted into the right side of (2), th'' still bracketed (1777-1796)", Form::Coupled(lagrange_x_subst_bracket)),
-            Stage::printed("lagrange.x_subst.expanded", "1800-1803, 1682-1691 (1)", "x'' = (F + m L th'^2 sin th + m x'' cos^2 th + L k sin th cos th)/(m + M) (1800-1803)", Form::Coupled(lagrange_x_subst_expanded)),
-            Stage::printed("lagrange.x_subst.collected", "1805, 1682-1691 (1)", "x'' (m + M) - m x'' cos^2 th = F + m L th'^2 sin th + L k sin th cos th (1805)", Form::Coupled(lagrange_x_subst_collected)),
-            Stage::printed("lagrange.x_subst.factored", "1807-1812, 1682-1691 (1)", "x'' (m + M - m cos^2 th) = F + m L th'^2 sin th + L k sin th cos th (1807-1812)", Form::Coupled(lagrange_x_subst_factored)),
-            Stage::printed("lagrange.explicit.cos2", "1814-1817, 1682-1691 (1)", "x'' = (...)/(m + M - m cos^2 th) (1814-1817), then th'' from (1)", Form::Explicit(lagrange_explicit_cos2)),
-            Stage::printed("lagrange.explicit", "1819-1838 (3), 1682-1691 (1)", "\"Eqs. (1,3) above are the equations of motion\": x'' from (3), then th'' from (1)", Form::Explicit(lagrange_explicit)),
+            Stage::printed("lagrange.coupled", "1496-1615, 1697-1762", "Lagrange's equations assembled from the printed partial derivatives (1595-1615, 1757-1762)", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed("lagrange.coupled.expanded", "1617-1626, 1766", "the th equation expanded (1617-1626); x'' (m + M) = ... (1766)", Form::Coupled(lagrange_coupled_expanded)).terms(Terms::coupled(lagrange_coupled_expanded)),
+            Stage::printed("lagrange.coupled.reduced", "1628-1637, 1768-1772 (2)", "the th equation with the x' th' terms cancelled (1628-1637); x'' = (...)/(m + M) (2)", Form::Coupled(lagrange_coupled_reduced)).terms(Terms::coupled(lagrange_coupled_reduced)),
+            Stage::printed("lagrange.coupled.solved", "1640-1651, 1768-1772 (2)", "th'' = -m L x'' cos th/(m L^2) - 2 k L^2 sin(th/2) cos(th/2)/(m L^2) (1640-1651) with (2)", Form::Coupled(lagrange_coupled_solved)).terms(Terms::coupled(lagrange_coupled_solved)),
+            Stage::printed("lagrange.coupled.grouped", "1653-1675, 1768-1772 (2)", "th'' = -((x''/L) cos th + (k/m) 2 sin(th/2) cos(th/2)) (1653-1675) with (2)", Form::Coupled(lagrange_coupled_grouped)).terms(Terms::coupled(lagrange_coupled_grouped)),
+            Stage::printed("lagrange.coupled.final", "1676-1691 (1), 1768-1772 (2)", "\"the equations of motion as given above in Eqs. (1,2)\": (1) th'' = -(x''/L) cos th - (k/m) sin th, (2)", Form::Coupled(lagrange_coupled_final)).terms(Terms::coupled(lagrange_coupled_final)),
+            Stage::printed("lagrange.x_subst.bracket", "1777-1796, 1682-1691 (1)", "(1) substituted into the right side of (2), th'' still bracketed (1777-1796)", Form::Coupled(lagrange_x_subst_bracket)).terms(Terms::coupled(lagrange_x_subst_bracket)),
+            Stage::printed("lagrange.x_subst.expanded", "1800-1803, 1682-1691 (1)", "x'' = (F + m L th'^2 sin th + m x'' cos^2 th + L k sin th cos th)/(m + M) (1800-1803)", Form::Coupled(lagrange_x_subst_expanded)).terms(Terms::coupled(lagrange_x_subst_expanded)),
+            Stage::printed("lagrange.x_subst.collected", "1805, 1682-1691 (1)", "x'' (m + M) - m x'' cos^2 th = F + m L th'^2 sin th + L k sin th cos th (1805)", Form::Coupled(lagrange_x_subst_collected)).terms(Terms::coupled(lagrange_x_subst_collected)),
+            Stage::printed("lagrange.x_subst.factored", "1807-1812, 1682-1691 (1)", "x'' (m + M - m cos^2 th) = F + m L th'^2 sin th + L k sin th cos th (1807-1812)", Form::Coupled(lagrange_x_subst_factored)).terms(Terms::coupled(lagrange_x_subst_factored)),
+            Stage::printed("lagrange.explicit.cos2", "1814-1817, 1682-1691 (1)", "x'' = (...)/(m + M - m cos^2 th) (1814-1817), then th'' from (1)", Form::Explicit(lagrange_explicit_cos2)).terms(Terms::explicit(lagrange_explicit_cos2)),
+            Stage::printed("lagrange.explicit", "1819-1838 (3), 1682-1691 (1)", "\"Eqs. (1,3) above are the equations of motion\": x'' from (3), then th'' from (1)", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
             Stage::project("project", "880-939, 964-973, 1010-1047 (geometry and figure labels)", "the suite's own Lagrangian from the Cartesian positions of block, bob and anchor", Form::energy(ProjectEnergy)),
         ]
     }
@@ -106,7 +106,10 @@ fn chord_spring(m: &mut mujoco::Model, l: f64, k: f64) -> Result<(), HarnessErro
 }
 
 /// The chord, signed as printed (884–887): `delta = 2 L sin(th/2)`.
-fn delta(p: &Params, th: f64) -> f64 {
+fn delta<N: Num>(p: &Params<N>, th: N) -> N
+where
+    f64: Lit<N>,
+{
     2.0 * p.L * (th / 2.0).sin()
 }
 
@@ -122,7 +125,10 @@ fn delta(p: &Params, th: f64) -> f64 {
 /// The substituted forms at 1124–1138, 1149–1163 and 1174–1183 (`k delta ((L/delta)(1 - cos th))`
 /// and so on) are (1)–(3) with (4), (5) inserted verbatim: the same operations as here. T is solved
 /// from (1) and put into (3).
-fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -141,7 +147,10 @@ fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// T = m (L th'^2 - x'' sin th) - k L (1 - cos th)                                           1192-1198
 /// F + ( m (L th'^2 - x'' sin th) - k L (1 - cos th) ) sin th + k L sin th = M x''           1202-1214
 /// ```
-fn newton_coupled_a(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_coupled_a<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -154,7 +163,10 @@ fn newton_coupled_a(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// F + m L th'^2 sin th - m x'' sin^2 th - k L (1 - cos th) sin th + k L sin th = M x''     1216
 /// m L th'' = -k L sin th - m x'' cos th                                                  1241
 /// ```
-fn newton_eliminated_expanded(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_eliminated_expanded<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -167,7 +179,10 @@ fn newton_eliminated_expanded(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// F + m L th'^2 sin th - k L sin th + k L cos th sin th + k L sin th = M x'' + m x'' sin^2 th   1218
 /// th'' = (-k L sin th - m x'' cos th) / (m L)                                                1243-1246
 /// ```
-fn newton_eliminated_collected(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_eliminated_collected<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -180,7 +195,10 @@ fn newton_eliminated_collected(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// F + m L th'^2 sin th + k L cos th sin th = x'' (M + m sin^2 th)        1220-1224
 /// th'' = -(k/m) sin th - (x''/L) cos th                                  (7)  1249-1259
 /// ```
-fn newton_eliminated_final(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_eliminated_final<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -190,7 +208,10 @@ fn newton_eliminated_final(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 
 /// `x'' = (F + m L th'^2 sin th + k L cos th sin th) / (M + m sin^2 th)`, (6) at 1228–1232 and part
 /// B's (1) at 1270–1274.
-fn eq6(p: &Params, th: f64, thd: f64, f: f64) -> f64 {
+fn eq6<N: Num>(p: &Params<N>, th: N, thd: N, f: N) -> N
+where
+    f64: Lit<N>,
+{
     (f + p.m * p.L * thd.powi(2) * th.sin() + p.k * p.L * th.cos() * th.sin()) / (p.M + p.m * th.sin().powi(2))
 }
 
@@ -198,7 +219,10 @@ fn eq6(p: &Params, th: f64, thd: f64, f: f64) -> f64 {
 /// x''  = (F + m L th'^2 sin th + k L cos th sin th) / (M + m sin^2 th)     (6)  1228-1232, (B 1) 1270-1274
 /// th'' = -(k/m) sin th - (x''/L) cos th                                    (7)  1249-1259, (B 2) 1276-1285
 /// ```
-fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn newton_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     qdd[0] = eq6(p, th, thd, f);
     qdd[1] = -(p.k / p.m) * th.sin() - (qdd[0] / p.L) * th.cos();
@@ -208,7 +232,10 @@ fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 /// x''  = (F + m L th'^2 sin th + k L cos th sin th) / (M + m sin^2 th)                                (B 1)  1270-1274
 /// th'' = -(k/m) sin th - (cos th / L) ( (F + m L th'^2 sin th + k L cos th sin th) / (M + m sin^2 th) )     1289-1303
 /// ```
-fn newton_explicit_decoupled(p: &Params, s: &At, qdd: &mut [f64]) {
+fn newton_explicit_decoupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, l, k) = (p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     qdd[0] = eq6(p, th, thd, f);
@@ -225,7 +252,10 @@ fn newton_explicit_decoupled(p: &Params, s: &At, qdd: &mut [f64]) {
 /// x4' = -(k/m) sin x2 - (cos x2 / L) ( (F + m L x4^2 sin x2 + k L cos x2 sin x2) / (M + m sin^2 x2) )
 /// ```
 /// (`x4^2` is the raw `mLx24`, exponent before subscript; th' = x4 in the form above it.)
-fn newton_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn newton_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k, f) = (p.M, p.m, p.L, p.k, u[0]);
     dx[0] = x[2];
     dx[1] = x[3];
@@ -295,7 +325,10 @@ impl Energy<Params> for LagrangeEnergyExpanded {
 /// m (x'' + L th'' cos th - L th'^2 sin th) + M x'' = F                               1757-1762
 /// ```
 /// (1744–1755 labels the x equation's right side `Q_th`; 1757–1762 uses Q_x = F.)
-fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, xd, thd, f) = (s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -310,7 +343,10 @@ fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// m L^2 th'' + m L x'' cos th - m L x' th' sin th + m L th' x' sin th + 2 k L^2 sin(th/2) cos(th/2) = 0   1617-1626
 /// x'' (m + M) = F + m L th'^2 sin th - m L th'' cos th                                                   1766
 /// ```
-fn lagrange_coupled_expanded(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled_expanded<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, xd, thd, f) = (s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -320,7 +356,10 @@ fn lagrange_coupled_expanded(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 }
 
 /// `x'' = (F + m L th'^2 sin th - m L th'' cos th) / (m + M)`, (2) at 1768–1772.
-fn eq2_residual(p: &Params, s: &At, xdd: f64, thdd: f64) -> f64 {
+fn eq2_residual<N: Num>(p: &Params<N>, s: &At<N>, xdd: N, thdd: N) -> N
+where
+    f64: Lit<N>,
+{
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     xdd - (f + p.m * p.L * thd.powi(2) * th.sin() - p.m * p.L * thdd * th.cos()) / (p.m + p.M)
 }
@@ -329,7 +368,10 @@ fn eq2_residual(p: &Params, s: &At, xdd: f64, thdd: f64) -> f64 {
 /// m L^2 th'' + m L x'' cos th + 2 k L^2 sin(th/2) cos(th/2) = 0          1628-1637
 /// x'' = (F + m L th'^2 sin th - m L th'' cos th) / (m + M)               (2)  1768-1772
 /// ```
-fn lagrange_coupled_reduced(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled_reduced<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, l, k) = (p.m, p.L, p.k);
     let th = s.q[1];
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -342,7 +384,10 @@ fn lagrange_coupled_reduced(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// th'' = -m L x'' cos th / (m L^2) - 2 k L^2 sin(th/2) cos(th/2) / (m L^2)     1640-1651
 /// x''  = (F + m L th'^2 sin th - m L th'' cos th) / (m + M)                    (2)  1768-1772
 /// ```
-fn lagrange_coupled_solved(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled_solved<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, l, k) = (p.m, p.L, p.k);
     let th = s.q[1];
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -355,7 +400,10 @@ fn lagrange_coupled_solved(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// th'' = -( (x''/L) cos th + (k/m) 2 sin(th/2) cos(th/2) )                 1653-1675
 /// x''  = (F + m L th'^2 sin th - m L th'' cos th) / (m + M)                (2)  1768-1772
 /// ```
-fn lagrange_coupled_grouped(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled_grouped<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, l, k) = (p.m, p.L, p.k);
     let th = s.q[1];
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -366,7 +414,10 @@ fn lagrange_coupled_grouped(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 
 /// `th'' = -(x''/L) cos th - (k/m) sin th`, (1) at 1682–1691 (after "2 sin θ/2 cos θ/2 = sin θ",
 /// 1676–1680).
-fn eq1(p: &Params, th: f64, xdd: f64) -> f64 {
+fn eq1<N: Num>(p: &Params<N>, th: N, xdd: N) -> N
+where
+    f64: Lit<N>,
+{
     -(xdd / p.L) * th.cos() - (p.k / p.m) * th.sin()
 }
 
@@ -374,7 +425,10 @@ fn eq1(p: &Params, th: f64, xdd: f64) -> f64 {
 /// th'' = -(x''/L) cos th - (k/m) sin th                                    (1)  1682-1691
 /// x''  = (F + m L th'^2 sin th - m L th'' cos th) / (m + M)                (2)  1768-1772
 /// ```
-fn lagrange_coupled_final(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled_final<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (xdd, thdd) = (qdd[0], qdd[1]);
     r[0] = eq2_residual(p, s, xdd, thdd);
     r[1] = thdd - eq1(p, s.q[1], xdd);
@@ -384,7 +438,10 @@ fn lagrange_coupled_final(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x'' = ( F + m L th'^2 sin th - m L ( -(x''/L) cos th - (k/m) sin th ) cos th ) / (m + M)    1777-1796
 /// th'' = -(x''/L) cos th - (k/m) sin th                                                      (1)  1682-1691
 /// ```
-fn lagrange_x_subst_bracket(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_x_subst_bracket<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -396,7 +453,10 @@ fn lagrange_x_subst_bracket(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x'' = (F + m L th'^2 sin th + m x'' cos^2 th + L k sin th cos th) / (m + M)      1800-1803
 /// th'' = -(x''/L) cos th - (k/m) sin th                                           (1)  1682-1691
 /// ```
-fn lagrange_x_subst_expanded(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_x_subst_expanded<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -408,7 +468,10 @@ fn lagrange_x_subst_expanded(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x'' (m + M) - m x'' cos^2 th = F + m L th'^2 sin th + L k sin th cos th        1805
 /// th'' = -(x''/L) cos th - (k/m) sin th                                         (1)  1682-1691
 /// ```
-fn lagrange_x_subst_collected(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_x_subst_collected<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -420,7 +483,10 @@ fn lagrange_x_subst_collected(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x'' (m + M - m cos^2 th) = F + m L th'^2 sin th + L k sin th cos th            1807-1812
 /// th'' = -(x''/L) cos th - (k/m) sin th                                         (1)  1682-1691
 /// ```
-fn lagrange_x_subst_factored(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_x_subst_factored<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -432,7 +498,10 @@ fn lagrange_x_subst_factored(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x''  = (F + m L th'^2 sin th + L k sin th cos th) / (m + M - m cos^2 th)     1814-1817
 /// th'' = -(x''/L) cos th - (k/m) sin th                                       (1)  1682-1691
 /// ```
-fn lagrange_explicit_cos2(p: &Params, s: &At, qdd: &mut [f64]) {
+fn lagrange_explicit_cos2<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     qdd[0] = (f + m * l * thd.powi(2) * th.sin() + l * k * th.sin() * th.cos()) / (m + mm - m * th.cos().powi(2));
@@ -444,7 +513,10 @@ fn lagrange_explicit_cos2(p: &Params, s: &At, qdd: &mut [f64]) {
 /// x''  = (F + m L th'^2 sin th + L k sin th cos th) / (M + m sin^2 th)         (3)  1834-1838
 /// th'' = -(x''/L) cos th - (k/m) sin th                                       (1)  1682-1691
 /// ```
-fn lagrange_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn lagrange_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k) = (p.M, p.m, p.L, p.k);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     qdd[0] = (f + m * l * thd.powi(2) * th.sin() + l * k * th.sin() * th.cos()) / (mm + m * th.sin().powi(2));

@@ -49,7 +49,7 @@
 use serde::Deserialize;
 use xval::{PrintedEigenvalue, edit, EngineMap};
 use xval::EngineJoint;
-use xval::{DualNum, Form, HarnessError, JointKind, Layout, Stage, StageKind, System, Var};
+use xval::{DualNum, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
 
 pub struct ShoppingCartReverse;
 pub static SYSTEM: ShoppingCartReverse = ShoppingCartReverse;
@@ -57,28 +57,28 @@ pub static SYSTEM: ShoppingCartReverse = ShoppingCartReverse;
 /// One parameter set (spec table "Parameters"; all values chosen for this suite).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Cart mass [kg].
-    pub m: f64,
+    pub m: N,
     /// Roll and pitch moments of inertia (Ixx, Iyy); not in the planar motion [kg m^2].
     #[serde(rename = "I1")]
-    pub i1: f64,
+    pub i1: N,
     #[serde(rename = "I2")]
-    pub i2: f64,
+    pub i2: N,
     /// Yaw moment of inertia about the c.g. (Izz) [kg m^2].
     #[serde(rename = "I3")]
-    pub i3: f64,
+    pub i3: N,
     /// Distance from the c.g. to the rear axle [m].
-    pub b: f64,
+    pub b: N,
     /// Longitudinal speed, positive backward [m/s].
     #[serde(rename = "U0")]
-    pub u0: f64,
+    pub u0: N,
     /// Initial heading of body +x from world +X (engine only) [rad].
-    pub psi0: f64,
+    pub psi0: N,
     /// Lateral damping coefficient of the no-slip penalty at the rear axle [N s/m].
-    pub c: f64,
+    pub c: N,
     /// Feedback gain of the speed hold [N s/m].
-    pub kv: f64,
+    pub kv: N,
 }
 
 impl Params {
@@ -168,11 +168,11 @@ impl System for ShoppingCartReverse {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled.1_2_4", "2004-2011 (1), 2189-2191 (2), 2226-2229 (4)", "Yr = m(V' + r U0), b Yr = I3 r', V = -b r: solved as a linear system in V', r', Yr", Form::FirstOrder(coupled_1_2_4)).as_kind(StageKind::Coupled),
-            Stage::printed("coupled.3_4", "2193-2200 (3), 2228-2229 (4)", "b m (V' + r U0) = I3 r' with V' = -b r' from (4)", Form::FirstOrderCoupled(coupled_3_4)),
-            Stage::printed("eom.2232", "2232", "b m (-b r' + r U0) = I3 r'", Form::FirstOrderCoupled(eom_2232)),
-            Stage::printed("eom.2234", "2234", "-m b^2 r' + r b m U0 = I3 r'", Form::FirstOrderCoupled(eom_2234)),
-            Stage::printed("eom.5", "2236-2242 (5)", "r' (I3 + m b^2) - (b m U0) r = 0", Form::FirstOrderCoupled(eom_5)),
+            Stage::printed("coupled.1_2_4", "2004-2011 (1), 2189-2191 (2), 2226-2229 (4)", "Yr = m(V' + r U0), b Yr = I3 r', V = -b r: solved as a linear system in V', r', Yr", Form::FirstOrder(coupled_1_2_4)).terms(Terms::first_order(coupled_1_2_4)).as_kind(StageKind::Coupled),
+            Stage::printed("coupled.3_4", "2193-2200 (3), 2228-2229 (4)", "b m (V' + r U0) = I3 r' with V' = -b r' from (4)", Form::FirstOrderCoupled(coupled_3_4)).terms(Terms::first_order_coupled(coupled_3_4)),
+            Stage::printed("eom.2232", "2232", "b m (-b r' + r U0) = I3 r'", Form::FirstOrderCoupled(eom_2232)).terms(Terms::first_order_coupled(eom_2232)),
+            Stage::printed("eom.2234", "2234", "-m b^2 r' + r b m U0 = I3 r'", Form::FirstOrderCoupled(eom_2234)).terms(Terms::first_order_coupled(eom_2234)),
+            Stage::printed("eom.5", "2236-2242 (5)", "r' (I3 + m b^2) - (b m U0) r = 0", Form::FirstOrderCoupled(eom_5)).terms(Terms::first_order_coupled(eom_5)),
             Stage::printed("characteristic.closed_form", "2244 (r = r̄ e^(st)), 2264-2269 (s)", "r = r(0) e^(s t) with the printed s = b m U0/(I3 + m b^2)", Form::closed(Characteristic)),
         ]
     }
@@ -184,13 +184,16 @@ impl System for ShoppingCartReverse {
 /// V + b*r = 0,  V = -b*r               (4)  2226-2229   (differentiated: V' + b*r' = 0)
 /// ```
 /// The three rows in the unknowns (V', r', Yr), solved by Cramer's rule.
-fn coupled_1_2_4(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn coupled_1_2_4<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, i3, b, u0) = (p.m, p.i3, p.b, p.u0);
     let r = x[0];
     // rows: [coef V', coef r', coef Yr] = rhs
-    let a = [[-m, 0.0, 1.0], [0.0, -i3, b], [1.0, b, 0.0]];
-    let rhs = [m * r * u0, 0.0, 0.0];
-    let det3 = |k: &[[f64; 3]; 3]| {
+    let a = [[-m, N::from(0.0), N::from(1.0)], [N::from(0.0), -i3, b], [N::from(1.0), b, N::from(0.0)]];
+    let rhs = [m * r * u0, N::from(0.0), N::from(0.0)];
+    let det3 = |k: &[[N; 3]; 3]| {
         k[0][0] * (k[1][1] * k[2][2] - k[1][2] * k[2][1]) - k[0][1] * (k[1][0] * k[2][2] - k[1][2] * k[2][0])
             + k[0][2] * (k[1][0] * k[2][1] - k[1][1] * k[2][0])
     };
@@ -205,7 +208,10 @@ fn coupled_1_2_4(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 /// b*m*( V' + r*U0 ) = I3*r'            (3)  2193-2200
 /// V = -b*r                             (4)  2228-2229   (V' = -b*r')
 /// ```
-fn coupled_3_4(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled_3_4<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, i3, b, u0) = (p.m, p.i3, p.b, p.u0);
     let (r, rd) = (x[0], dx[0]);
     let vd = -b * rd;
@@ -213,21 +219,30 @@ fn coupled_3_4(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut
 }
 
 /// `b*m*( -b*r' + r*U0 ) = I3*r'` (2232).
-fn eom_2232(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn eom_2232<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, i3, b, u0) = (p.m, p.i3, p.b, p.u0);
     let (r, rd) = (x[0], dx[0]);
     res[0] = b * m * (-b * rd + r * u0) - i3 * rd;
 }
 
 /// `-m*b^2*r' + r*b*m*U0 = I3*r'` (2234).
-fn eom_2234(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn eom_2234<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, i3, b, u0) = (p.m, p.i3, p.b, p.u0);
     let (r, rd) = (x[0], dx[0]);
     res[0] = -m * b.powi(2) * rd + r * b * m * u0 - i3 * rd;
 }
 
 /// `r'*( I3 + m*b^2 ) - (b*m*U0)*r = 0` (5), 2236-2242.
-fn eom_5(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn eom_5<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, i3, b, u0) = (p.m, p.i3, p.b, p.u0);
     let (r, rd) = (x[0], dx[0]);
     res[0] = rd * (i3 + m * b.powi(2)) - (b * m * u0) * r;

@@ -26,7 +26,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct MidP1;
 pub static SYSTEM: MidP1 = MidP1;
@@ -34,16 +34,16 @@ pub static SYSTEM: MidP1 = MidP1;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Cart mass (point mass) [kg].
-    pub M: f64,
+    pub M: N,
     /// Bob mass (point mass) [kg].
-    pub m: f64,
+    pub m: N,
     /// Radius of the cart's path, O to the cart and pivot [m].
-    pub R: f64,
+    pub R: N,
     /// Rod length, pivot to bob [m].
-    pub L: f64,
-    pub g: f64,
+    pub L: N,
+    pub g: N,
 }
 
 static COORDS: [Coord; 2] = [
@@ -52,7 +52,7 @@ static COORDS: [Coord; 2] = [
 ];
 static STATE: [Slot; 4] = [Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)];
 
-type CoupledFn = fn(&Params, &At, &[f64], &mut [f64]);
+type CoupledFn<N> = fn(&Params<N>, &At<N>, &[N], &mut [N]);
 
 impl System for MidP1 {
     type Params = Params;
@@ -84,15 +84,15 @@ impl System for MidP1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "258-268, 284-294, 314 (3), 318 (4)", "the balances as first printed: (1) and (2) before solving, with (3), (4); T from (1)", Form::Coupled(coupled)),
-            Stage::printed("coupled.1_solved", "269-281 (1), 284-294, 314 (3), 318 (4)", "(1) solved for T as numbered, (2) before solving, (3), (4)", Form::Coupled(coupled_1_solved)),
-            Stage::printed("coupled.2_solved", "258-268, 295-310 (2), 314 (3), 318 (4)", "(1) before solving, (2) solved for ph'' as numbered, (3), (4)", Form::Coupled(coupled_2_solved)),
-            Stage::printed("coupled.numbered", "269-281 (1), 295-310 (2), 314 (3), 318 (4)", "the four numbered equations (1)-(4) the notes hand to Mathematica (320)", Form::Coupled(coupled_numbered)),
-            Stage::printed("state", "322-366 with 258-268, 284-294, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from the `coupled` variant", Form::State(state)),
-            Stage::printed("state.1_solved", "322-366 with 269-281, 284-294, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.1_solved`", Form::State(state_1_solved)),
-            Stage::printed("state.2_solved", "322-366 with 258-268, 295-310, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.2_solved`", Form::State(state_2_solved)),
-            Stage::printed("state.numbered", "322-366 with 269-281, 295-310, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.numbered`", Form::State(state_numbered)),
-            Stage::project("project", "258-318 (balances (1)-(4)), 320", "the suite's explicit solution of (1), (4) and (2) as first printed (284) for th'', ph''", Form::Explicit(project_explicit)),
+            Stage::printed("coupled", "258-268, 284-294, 314 (3), 318 (4)", "the balances as first printed: (1) and (2) before solving, with (3), (4); T from (1)", Form::Coupled(coupled)).terms(Terms::coupled(coupled)),
+            Stage::printed("coupled.1_solved", "269-281 (1), 284-294, 314 (3), 318 (4)", "(1) solved for T as numbered, (2) before solving, (3), (4)", Form::Coupled(coupled_1_solved)).terms(Terms::coupled(coupled_1_solved)),
+            Stage::printed("coupled.2_solved", "258-268, 295-310 (2), 314 (3), 318 (4)", "(1) before solving, (2) solved for ph'' as numbered, (3), (4)", Form::Coupled(coupled_2_solved)).terms(Terms::coupled(coupled_2_solved)),
+            Stage::printed("coupled.numbered", "269-281 (1), 295-310 (2), 314 (3), 318 (4)", "the four numbered equations (1)-(4) the notes hand to Mathematica (320)", Form::Coupled(coupled_numbered)).terms(Terms::coupled(coupled_numbered)),
+            Stage::printed("state", "322-366 with 258-268, 284-294, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from the `coupled` variant", Form::State(state)).terms(Terms::state(state)),
+            Stage::printed("state.1_solved", "322-366 with 269-281, 284-294, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.1_solved`", Form::State(state_1_solved)).terms(Terms::state(state_1_solved)),
+            Stage::printed("state.2_solved", "322-366 with 258-268, 295-310, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.2_solved`", Form::State(state_2_solved)).terms(Terms::state(state_2_solved)),
+            Stage::printed("state.numbered", "322-366 with 269-281, 295-310, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.numbered`", Form::State(state_numbered)).terms(Terms::state(state_numbered)),
+            Stage::project("project", "258-318 (balances (1)-(4)), 320", "the suite's explicit solution of (1), (4) and (2) as first printed (284) for th'', ph''", Form::Explicit(project_explicit)).terms(Terms::explicit(project_explicit)),
             Stage::project("project.energy", "95-111 (geometry), 174-250 (figure labels)", "the suite's own Lagrangian from the Cartesian positions of cart and bob", Form::energy(ProjectEnergy)),
         ]
     }
@@ -100,7 +100,10 @@ impl System for MidP1 {
 
 /// T from (1) as first printed, solved for T:
 /// `m g cos(th + ph) - T = m ( L (ph'^2 + th'^2) + 2 L ph' th' + R th'^2 cos ph - R th'' sin ph )`  258-268
-fn rod_force_258(p: &Params, s: &At, thdd: f64) -> f64 {
+fn rod_force_258<N: Num>(p: &Params<N>, s: &At<N>, thdd: N) -> N
+where
+    f64: Lit<N>,
+{
     let (m, r, l, g) = (p.m, p.R, p.L, p.g);
     let (th, ph, thd, phd) = (s.q[0], s.q[1], s.qd[0], s.qd[1]);
     m * g * (th + ph).cos() - m * (l * (phd.powi(2) + thd.powi(2)) + 2.0 * l * phd * thd + r * thd.powi(2) * ph.cos() - r * thdd * ph.sin())
@@ -108,7 +111,10 @@ fn rod_force_258(p: &Params, s: &At, thdd: f64) -> f64 {
 
 /// (1) as numbered:
 /// `T = m [ g cos(th + ph) - L (ph'^2 + th'^2) - 2 L ph' th' - R th'^2 cos ph + R th'' sin ph ]`  (1)  269-281
-fn rod_force_269(p: &Params, s: &At, thdd: f64) -> f64 {
+fn rod_force_269<N: Num>(p: &Params<N>, s: &At<N>, thdd: N) -> N
+where
+    f64: Lit<N>,
+{
     let (m, r, l, g) = (p.m, p.R, p.L, p.g);
     let (th, ph, thd, phd) = (s.q[0], s.q[1], s.qd[0], s.qd[1]);
     m * (g * (th + ph).cos() - l * (phd.powi(2) + thd.powi(2)) - 2.0 * l * phd * thd - r * thd.powi(2) * ph.cos() + r * thdd * ph.sin())
@@ -116,7 +122,10 @@ fn rod_force_269(p: &Params, s: &At, thdd: f64) -> f64 {
 
 /// (2) as first printed, as a residual:
 /// `m g sin(th + ph) = m ( L (ph'' + th'') + R th'^2 sin ph + R th'' cos ph )`  284-294
-fn tangential_284(p: &Params, s: &At, thdd: f64, phdd: f64) -> f64 {
+fn tangential_284<N: Num>(p: &Params<N>, s: &At<N>, thdd: N, phdd: N) -> N
+where
+    f64: Lit<N>,
+{
     let (m, r, l, g) = (p.m, p.R, p.L, p.g);
     let (th, ph, thd) = (s.q[0], s.q[1], s.qd[0]);
     m * g * (th + ph).sin() - m * (l * (phdd + thdd) + r * thd.powi(2) * ph.sin() + r * thdd * ph.cos())
@@ -124,7 +133,10 @@ fn tangential_284(p: &Params, s: &At, thdd: f64, phdd: f64) -> f64 {
 
 /// (2) as numbered, as a residual (the last term is printed `L th''`):
 /// `ph'' = (g/L) sin(th + ph) - (R/L) ( th'^2 sin ph + th'' cos ph ) - L th''`  (2)  295-310
-fn tangential_295(p: &Params, s: &At, thdd: f64, phdd: f64) -> f64 {
+fn tangential_295<N: Num>(p: &Params<N>, s: &At<N>, thdd: N, phdd: N) -> N
+where
+    f64: Lit<N>,
+{
     let (r, l, g) = (p.R, p.L, p.g);
     let (th, ph, thd) = (s.q[0], s.q[1], s.qd[0]);
     phdd - ((g / l) * (th + ph).sin() - (r / l) * (thd.powi(2) * ph.sin() + thdd * ph.cos()) - l * thdd)
@@ -132,7 +144,10 @@ fn tangential_295(p: &Params, s: &At, thdd: f64, phdd: f64) -> f64 {
 
 /// (4), the cart's tangential balance, as a residual:
 /// `M g sin th - T sin ph = M R th''`  (4)  318
-fn cart_tangential_318(p: &Params, s: &At, t_rod: f64, thdd: f64) -> f64 {
+fn cart_tangential_318<N: Num>(p: &Params<N>, s: &At<N>, t_rod: N, thdd: N) -> N
+where
+    f64: Lit<N>,
+{
     let (th, ph) = (s.q[0], s.q[1]);
     p.M * p.g * th.sin() - t_rod * ph.sin() - p.M * p.R * thdd
 }
@@ -160,7 +175,10 @@ pub fn reactions(p: &Params, q: &[f64], qd: &[f64], qdd: &[f64]) -> (f64, f64) {
 /// N - T cos ph - M g cos th = -M R th'^2                                                         (3)  314
 /// M g sin th - T sin ph = M R th''                                                               (4)  318
 /// ```
-fn coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (thdd, phdd) = (qdd[0], qdd[1]);
     let t_rod = rod_force_258(p, s, thdd);
     r[0] = cart_tangential_318(p, s, t_rod, thdd);
@@ -173,7 +191,10 @@ fn coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// N - T cos ph - M g cos th = -M R th'^2                                                         (3)  314
 /// M g sin th - T sin ph = M R th''                                                               (4)  318
 /// ```
-fn coupled_1_solved(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn coupled_1_solved<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (thdd, phdd) = (qdd[0], qdd[1]);
     let t_rod = rod_force_269(p, s, thdd);
     r[0] = cart_tangential_318(p, s, t_rod, thdd);
@@ -186,7 +207,10 @@ fn coupled_1_solved(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// N - T cos ph - M g cos th = -M R th'^2                                                         (3)  314
 /// M g sin th - T sin ph = M R th''                                                               (4)  318
 /// ```
-fn coupled_2_solved(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn coupled_2_solved<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (thdd, phdd) = (qdd[0], qdd[1]);
     let t_rod = rod_force_258(p, s, thdd);
     r[0] = cart_tangential_318(p, s, t_rod, thdd);
@@ -199,7 +223,10 @@ fn coupled_2_solved(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// N - T cos ph - M g cos th = -M R th'^2                                                         (3)  314
 /// M g sin th - T sin ph = M R th''                                                               (4)  318
 /// ```
-fn coupled_numbered(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn coupled_numbered<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (thdd, phdd) = (qdd[0], qdd[1]);
     let t_rod = rod_force_269(p, s, thdd);
     r[0] = cart_tangential_318(p, s, t_rod, thdd);
@@ -208,15 +235,18 @@ fn coupled_numbered(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 
 /// Solves a coupled variant's two residuals (linear in th'', ph'') by Cramer's rule: column j of
 /// the matrix is r(e_j) - r(0). A singular pair gives NaN, which the harness reports.
-fn solve_pair(f: CoupledFn, p: &Params, s: &At) -> [f64; 2] {
-    let (mut r0, mut ra, mut rb) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-    f(p, s, &[0.0, 0.0], &mut r0);
-    f(p, s, &[1.0, 0.0], &mut ra);
-    f(p, s, &[0.0, 1.0], &mut rb);
+fn solve_pair<N: Num>(f: CoupledFn<N>, p: &Params<N>, s: &At<N>) -> [N; 2]
+where
+    f64: Lit<N>,
+{
+    let (mut r0, mut ra, mut rb) = ([N::from(0.0); 2], [N::from(0.0); 2], [N::from(0.0); 2]);
+    f(p, s, &[N::from(0.0), N::from(0.0)], &mut r0);
+    f(p, s, &[N::from(1.0), N::from(0.0)], &mut ra);
+    f(p, s, &[N::from(0.0), N::from(1.0)], &mut rb);
     let (a00, a01, a10, a11) = (ra[0] - r0[0], rb[0] - r0[0], ra[1] - r0[1], rb[1] - r0[1]);
     let det = a00 * a11 - a01 * a10;
     if det == 0.0 {
-        return [f64::NAN; 2];
+        return [N::from(f64::NAN); 2];
     }
     [(-r0[0] * a11 + r0[1] * a01) / det, (-r0[1] * a00 + r0[0] * a10) / det]
 }
@@ -227,7 +257,10 @@ fn solve_pair(f: CoupledFn, p: &Params, s: &At) -> [f64; 2] {
 /// ```
 /// "Now since the equations are decoupled, the rest follows." (366): th'', ph'' stay symbolic; they
 /// come from the coupled variant named.
-fn state_from(f: CoupledFn, p: &Params, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_from<N: Num>(f: CoupledFn<N>, p: &Params<N>, t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let s = At { t, q: &x[0..2], qd: &x[2..4], u };
     let [thdd, phdd] = solve_pair(f, p, &s);
     dx[0] = x[2];
@@ -237,22 +270,34 @@ fn state_from(f: CoupledFn, p: &Params, t: f64, x: &[f64], u: &[f64], dx: &mut [
 }
 
 /// The first form (322–365) filled from [`coupled`].
-fn state(p: &Params, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state<N: Num>(p: &Params<N>, t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_from(coupled, p, t, x, u, dx);
 }
 
 /// The first form (322–365) filled from [`coupled_1_solved`].
-fn state_1_solved(p: &Params, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_1_solved<N: Num>(p: &Params<N>, t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_from(coupled_1_solved, p, t, x, u, dx);
 }
 
 /// The first form (322–365) filled from [`coupled_2_solved`].
-fn state_2_solved(p: &Params, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_2_solved<N: Num>(p: &Params<N>, t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_from(coupled_2_solved, p, t, x, u, dx);
 }
 
 /// The first form (322–365) filled from [`coupled_numbered`].
-fn state_numbered(p: &Params, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_numbered<N: Num>(p: &Params<N>, t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_from(coupled_numbered, p, t, x, u, dx);
 }
 
@@ -265,7 +310,10 @@ fn state_numbered(p: &Params, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
 /// ```
 /// where ph'' is (2)'s first form (284–294) divided by m L: the numbered form (295–310) prints the
 /// last term `L th''`, which is not dimensionally an angular acceleration.
-fn project_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn project_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, r, l, g) = (p.M, p.m, p.R, p.L, p.g);
     let (th, ph, thd, phd) = (s.q[0], s.q[1], s.qd[0], s.qd[1]);
     let num = mm * g * th.sin() - m * g * ph.sin() * (th + ph).cos() + m * ph.sin() * (l * (thd + phd).powi(2) + r * thd.powi(2) * ph.cos());

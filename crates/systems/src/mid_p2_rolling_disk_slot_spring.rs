@@ -83,7 +83,7 @@
 use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::EngineJoint;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct MidP2;
 pub static SYSTEM: MidP2 = MidP2;
@@ -91,19 +91,19 @@ pub static SYSTEM: MidP2 = MidP2;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Disk mass [kg].
-    pub M: f64,
+    pub M: N,
     /// Disk's moment of inertia about its centre [kg m^2].
-    pub I: f64,
+    pub I: N,
     /// Disk radius [m].
-    pub R: f64,
+    pub R: N,
     /// Slider mass (point mass) [kg].
-    pub m: f64,
+    pub m: N,
     /// Spring stiffness along the slot, relaxed at x = 0 [N/m].
-    pub k: f64,
+    pub k: N,
     /// Gravitational acceleration [m/s^2].
-    pub g: f64,
+    pub g: N,
 }
 
 static COORDS: [Coord; 2] = [
@@ -151,23 +151,23 @@ impl System for MidP2 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "419-456 (balances 1-5 at 425-456)", "Newton's balances (1)-(5) in th'', x'', T, N, Ff: T from (2), Ff from (3) into (5), with (1)", Form::Coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "458-485", "\"Solving for th'', x'' gives\"", Form::Explicit(newton_explicit)),
-            Stage::printed("newton.state", "486-574 (rows in the original symbols at 534-574)", "the first form in the original symbols", Form::State(newton_state)),
-            Stage::printed("newton.state.vars", "575-598", "the first form in the state variables x1..x4", Form::State(newton_state_vars)),
+            Stage::printed("newton.coupled", "419-456 (balances 1-5 at 425-456)", "Newton's balances (1)-(5) in th'', x'', T, N, Ff: T from (2), Ff from (3) into (5), with (1)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "458-485", "\"Solving for th'', x'' gives\"", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
+            Stage::printed("newton.state", "486-574 (rows in the original symbols at 534-574)", "the first form in the original symbols", Form::State(newton_state)).terms(Terms::state(newton_state)),
+            Stage::printed("newton.state.vars", "575-598", "the first form in the state variables x1..x4", Form::State(newton_state_vars)).terms(Terms::state(newton_state_vars)),
             Stage::printed("lagrange.energy", "601-630, 681-686, 756-760, 825", "T as first printed (slider velocity along and across the slot), V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergy)),
             Stage::printed("lagrange.energy.expanded", "631-653, 681-686, 756-760, 825", "T with the slider's square expanded, V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergyExpanded)),
             Stage::printed("lagrange.energy.collected", "654-680, 681-721, 756-760, 825", "T collected in th'^2 (as in Lag = T - V, 690-721), V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergyCollected)),
-            Stage::printed("lagrange.coupled.derivatives", "723-756 (x), 773-801, 806-823 (th)", "d/dt dLag/dq' - dLag/dq = Q from the printed derivatives (729-741; 783-801, 806-809)", Form::Coupled(lagrange_derivatives)),
-            Stage::printed("lagrange.coupled.x_eom", "758 (x), 783-801, 806-823 (th)", "the x equation of motion as printed at 758, with the th equation from its derivatives", Form::Coupled(lagrange_x_eom)),
-            Stage::printed("lagrange.coupled.x_solved", "760-766 (x), 783-801, 806-823 (th)", "x'' solved, first form (762-766), with the th equation from its derivatives", Form::Coupled(lagrange_x_solved)),
-            Stage::printed("lagrange.coupled.x_numbered", "768-772 (x), 783-801, 806-823 (th)", "x'' as numbered, (1) (768-772), with the th equation from its derivatives", Form::Coupled(lagrange_x_numbered)),
-            Stage::printed("lagrange.coupled.th_expanded", "768-772 (x), 802, 806-823 (th)", "d/dt dLag/dth' expanded (802) minus dLag/dth (806-809) = tau, with (1)", Form::Coupled(lagrange_th_expanded)),
-            Stage::printed("lagrange.coupled.th_collected", "768-772 (x), 804, 806-823 (th)", "d/dt dLag/dth' collected (804) minus dLag/dth (806-809) = tau, with (1)", Form::Coupled(lagrange_th_collected)),
-            Stage::printed("lagrange.coupled.th_eom", "768-772 (x), 825-827 (th)", "the th equation of motion as printed at 827, with (1)", Form::Coupled(lagrange_th_eom)),
-            Stage::printed("lagrange.coupled.th_solved", "768-772 (x), 829-835 (th)", "th''(I + 2 x m R cos th + M R^2) = ... as printed at 830-835, with (1)", Form::Coupled(lagrange_th_solved)),
-            Stage::printed("lagrange.coupled.numbered", "768-772 (1), 837-841 (2)", "(1) and (2) as numbered, the pair the notes decouple", Form::Coupled(lagrange_numbered)),
-            Stage::printed("lagrange.explicit", "843-870", "\"substitute (1) into (2), and then (2) into (1) to obtain\"", Form::Explicit(lagrange_explicit)),
+            Stage::printed("lagrange.coupled.derivatives", "723-756 (x), 773-801, 806-823 (th)", "d/dt dLag/dq' - dLag/dq = Q from the printed derivatives (729-741; 783-801, 806-809)", Form::Coupled(lagrange_derivatives)).terms(Terms::coupled(lagrange_derivatives)),
+            Stage::printed("lagrange.coupled.x_eom", "758 (x), 783-801, 806-823 (th)", "the x equation of motion as printed at 758, with the th equation from its derivatives", Form::Coupled(lagrange_x_eom)).terms(Terms::coupled(lagrange_x_eom)),
+            Stage::printed("lagrange.coupled.x_solved", "760-766 (x), 783-801, 806-823 (th)", "x'' solved, first form (762-766), with the th equation from its derivatives", Form::Coupled(lagrange_x_solved)).terms(Terms::coupled(lagrange_x_solved)),
+            Stage::printed("lagrange.coupled.x_numbered", "768-772 (x), 783-801, 806-823 (th)", "x'' as numbered, (1) (768-772), with the th equation from its derivatives", Form::Coupled(lagrange_x_numbered)).terms(Terms::coupled(lagrange_x_numbered)),
+            Stage::printed("lagrange.coupled.th_expanded", "768-772 (x), 802, 806-823 (th)", "d/dt dLag/dth' expanded (802) minus dLag/dth (806-809) = tau, with (1)", Form::Coupled(lagrange_th_expanded)).terms(Terms::coupled(lagrange_th_expanded)),
+            Stage::printed("lagrange.coupled.th_collected", "768-772 (x), 804, 806-823 (th)", "d/dt dLag/dth' collected (804) minus dLag/dth (806-809) = tau, with (1)", Form::Coupled(lagrange_th_collected)).terms(Terms::coupled(lagrange_th_collected)),
+            Stage::printed("lagrange.coupled.th_eom", "768-772 (x), 825-827 (th)", "the th equation of motion as printed at 827, with (1)", Form::Coupled(lagrange_th_eom)).terms(Terms::coupled(lagrange_th_eom)),
+            Stage::printed("lagrange.coupled.th_solved", "768-772 (x), 829-835 (th)", "th''(I + 2 x m R cos th + M R^2) = ... as printed at 830-835, with (1)", Form::Coupled(lagrange_th_solved)).terms(Terms::coupled(lagrange_th_solved)),
+            Stage::printed("lagrange.coupled.numbered", "768-772 (1), 837-841 (2)", "(1) and (2) as numbered, the pair the notes decouple", Form::Coupled(lagrange_numbered)).terms(Terms::coupled(lagrange_numbered)),
+            Stage::printed("lagrange.explicit", "843-870", "\"substitute (1) into (2), and then (2) into (1) to obtain\"", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
             Stage::project("project", "369-371 (caption), 373-417 (figure labels), 419-456 (free-body forces)", "the suite's own Lagrangian from the disk's and the slider's Cartesian positions and the disk's rotation", Form::energy(ProjectEnergy)),
         ]
     }
@@ -187,7 +187,10 @@ impl System for MidP2 {
 /// ```
 /// T is solved from (2) and Ff from (3) (both linear in th'', x'') and put into (5); with (1)
 /// these are the two residuals. N, from (4), enters neither.
-fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, i, rr, m, k, g) = (p.M, p.I, p.R, p.m, p.k, p.g);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -207,9 +210,12 @@ fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 ///             / ( I + M R^2 + m R^2 cos^2 th + m x (2 R cos th + x) )
 /// ```
 /// (The second fraction's numerator is the whole product `R sin th (...)`.)
-fn printed_rows(p: &Params, th: f64, x: f64, thd: f64, xd: f64, tau: f64) -> [f64; 2] {
+fn printed_rows<N: Num>(p: &Params<N>, th: N, x: N, thd: N, xd: N, tau: N) -> [N; 2]
+where
+    f64: Lit<N>,
+{
     let (mm, i, rr, m, k, g) = (p.M, p.I, p.R, p.m, p.k, p.g);
-    let (s, c) = th.sin_cos();
+    let (s, c) = (th.sin(), th.cos()); // f64::sin_cos is (self.sin(), self.cos())
     let den = i + mm * rr * rr + m * rr * rr * c * c + m * x * (2.0 * rr * c + x);
     let thdd = (tau + g * m * rr * c * s + (g * m + rr * k) * x * s - 2.0 * m * (rr * c + x) * xd * thd) / den;
     let xdd = -g * c + x * (thd * thd - k / m) - rr * s * (tau + k * rr * x * s + m * (rr * c + x) * (g * s - 2.0 * xd * thd)) / den;
@@ -218,7 +224,10 @@ fn printed_rows(p: &Params, th: f64, x: f64, thd: f64, xd: f64, tau: f64) -> [f6
 
 /// "Now we have 5 equations and 5 unknowns. Solving for Üθ, Üx gives" (458): 460–463 and
 /// 465–485, see [`printed_rows`].
-fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn newton_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let [thdd, xdd] = printed_rows(p, s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     qdd[0] = thdd;
     qdd[1] = xdd;
@@ -234,7 +243,10 @@ fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 ///       - R sin th ( tau + k R x sin th + m (R cos th + x) (g sin th - 2 x' th') )
 ///         / ( I + M R^2 + m R^2 cos^2 th + m x (2 R cos th + x) )                            555-572
 /// ```
-fn newton_state(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
+fn newton_state<N: Num>(p: &Params<N>, _t: N, xs: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (th, x, thd, xd) = (xs[0], xs[1], xs[2], xs[3]);
     let [thdd, xdd] = printed_rows(p, th, x, thd, xd, u[0]);
     dx[0] = thd;
@@ -255,7 +267,10 @@ fn newton_state(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
 /// ```
 /// 583 prints `m x` in x3''s denominator, where x = x2; 587's raw `x23` is read as x3^2 (the
 /// spec's reading: the extraction prints the exponent before the subscript).
-fn newton_state_vars(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
+fn newton_state_vars<N: Num>(p: &Params<N>, _t: N, xs: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, i, rr, m, k, g) = (p.M, p.I, p.R, p.m, p.k, p.g);
     let (x1, x2, x3, x4, tau) = (xs[0], xs[1], xs[2], xs[3], u[0]);
     let x = x2; // 583's `x`
@@ -361,7 +376,10 @@ impl Energy<Params> for LagrangeEnergyCollected {
 /// d/dt dLag/dx'  = m x'' + m R th'' sin th + m R th'^2 cos th             729-736
 /// dLag/dx        = m th'^2 (x + R cos th) - k x - m g cos th              738-741
 /// ```
-fn x_from_derivatives(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn x_from_derivatives<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (rr, m, k, g) = (p.R, p.m, p.k, p.g);
     let (th, x, thd) = (s.q[0], s.q[1], s.qd[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -374,7 +392,10 @@ fn x_from_derivatives(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 /// ```text
 /// m x'' + m R th'' sin th + m R th'^2 cos th - m th'^2 (x + R cos th) + k x + m g cos th = 0
 /// ```
-fn x_eom_758(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn x_eom_758<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (rr, m, k, g) = (p.R, p.m, p.k, p.g);
     let (th, x, thd) = (s.q[0], s.q[1], s.qd[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -385,7 +406,10 @@ fn x_eom_758(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 /// ```text
 /// x'' = -R th'' sin th - R th'^2 cos th + th'^2 (x + R cos th) - (k/m) x - g cos th
 /// ```
-fn x_solved_762(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn x_solved_762<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (rr, m, k, g) = (p.R, p.m, p.k, p.g);
     let (th, x, thd) = (s.q[0], s.q[1], s.qd[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -396,7 +420,10 @@ fn x_solved_762(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 /// ```text
 /// x'' = -R th'' sin th + th'^2 x - (k/m) x - g cos th                        (1)
 /// ```
-fn x_numbered_1(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn x_numbered_1<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (rr, m, k, g) = (p.R, p.m, p.k, p.g);
     let (th, x, thd) = (s.q[0], s.q[1], s.qd[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -404,7 +431,10 @@ fn x_numbered_1(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 }
 
 /// dLag/dth as printed (806–809): `m R x' th' cos th - m th'^2 x R sin th + m g x sin th`.
-fn dlag_dth_809(p: &Params, s: &At) -> f64 {
+fn dlag_dth_809<N: Num>(p: &Params<N>, s: &At<N>) -> N
+where
+    f64: Lit<N>,
+{
     let (rr, m, g) = (p.R, p.m, p.g);
     let (th, x, thd, xd) = (s.q[0], s.q[1], s.qd[0], s.qd[1]);
     m * rr * xd * thd * th.cos() - m * thd * thd * x * rr * th.sin() + m * g * x * th.sin()
@@ -418,7 +448,10 @@ fn dlag_dth_809(p: &Params, s: &At) -> f64 {
 ///                  + m th' (2 x x' + 2 x' R cos th - 2 x R th' sin th)                                  783-801
 /// dLag/dth       = m R x' th' cos th - m th'^2 x R sin th + m g x sin th                                806-809
 /// ```
-fn th_from_derivatives(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn th_from_derivatives<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (mm, i, rr, m) = (p.M, p.I, p.R, p.m);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -434,7 +467,10 @@ fn th_from_derivatives(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 ///   + 2 m th' x x' + 2 m th' x' R cos th - 2 m x R th'^2 sin th
 /// ```
 /// minus dLag/dth (806–809) = tau.
-fn th_expanded_802(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn th_expanded_802<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (mm, i, rr, m) = (p.M, p.I, p.R, p.m);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -453,7 +489,10 @@ fn th_expanded_802(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 ///   + 2 m th' x x' - 2 m x R th'^2 sin th
 /// ```
 /// minus dLag/dth (806–809) = tau.
-fn th_collected_804(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn th_collected_804<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (mm, i, rr, m) = (p.M, p.I, p.R, p.m);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -471,7 +510,10 @@ fn th_collected_804(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 ///   + 2 m th' x' R cos th - m th'^2 x R sin th + m g x sin th = tau
 /// ```
 /// (804 minus 806–809 gives `- m g x sin th`.)
-fn th_eom_827(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn th_eom_827<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (mm, i, rr, m, g) = (p.M, p.I, p.R, p.m, p.g);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -488,7 +530,10 @@ fn th_eom_827(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 /// ```text
 /// tau - m R x'' sin th + m th'' R^2 + m th'' x^2 + 2 m th' x x' + 2 m th' x' R cos th - m th'^2 x R sin th + m g x sin th
 /// ```
-fn rhs_835(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn rhs_835<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     let (rr, m, g) = (p.R, p.m, p.g);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
@@ -498,7 +543,10 @@ fn rhs_835(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 }
 
 /// The bracket printed at 832 and as (2)'s denominator (840): `I + 2 x m R cos th + M R^2`.
-fn bracket_832(p: &Params, s: &At) -> f64 {
+fn bracket_832<N: Num>(p: &Params<N>, s: &At<N>) -> N
+where
+    f64: Lit<N>,
+{
     let (th, x) = (s.q[0], s.q[1]);
     p.I + 2.0 * x * p.m * p.R * th.cos() + p.M * p.R * p.R
 }
@@ -508,7 +556,10 @@ fn bracket_832(p: &Params, s: &At) -> f64 {
 /// th'' (I + 2 x m R cos th + M R^2)
 ///   = tau - m R x'' sin th + m th'' R^2 + m th'' x^2 + 2 m th' x x' + 2 m th' x' R cos th - m th'^2 x R sin th + m g x sin th
 /// ```
-fn th_solved_830(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn th_solved_830<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     qdd[0] * bracket_832(p, s) - rhs_835(p, s, qdd)
 }
 
@@ -517,67 +568,100 @@ fn th_solved_830(p: &Params, s: &At, qdd: &[f64]) -> f64 {
 /// th'' = ( tau - m R x'' sin th + m th'' R^2 + m th'' x^2 + 2 m th' x x' + 2 m th' x' R cos th
 ///          - m th'^2 x R sin th + m g x sin th ) / ( I + 2 x m R cos th + M R^2 )          (2)
 /// ```
-fn th_numbered_2(p: &Params, s: &At, qdd: &[f64]) -> f64 {
+fn th_numbered_2<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N]) -> N
+where
+    f64: Lit<N>,
+{
     qdd[0] - rhs_835(p, s, qdd) / bracket_832(p, s)
 }
 
 /// x (745–756 from 729–741) with th (812–823 from 783–801, 806–809).
-fn lagrange_derivatives(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_derivatives<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_from_derivatives(p, s, qdd);
     r[1] = x_from_derivatives(p, s, qdd);
 }
 
 /// x: 758 ([`x_eom_758`]); th from its derivatives ([`th_from_derivatives`]).
-fn lagrange_x_eom(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_x_eom<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_from_derivatives(p, s, qdd);
     r[1] = x_eom_758(p, s, qdd);
 }
 
 /// x: 762–766 ([`x_solved_762`]); th from its derivatives.
-fn lagrange_x_solved(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_x_solved<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_from_derivatives(p, s, qdd);
     r[1] = x_solved_762(p, s, qdd);
 }
 
 /// x: (1) at 768–772 ([`x_numbered_1`]); th from its derivatives.
-fn lagrange_x_numbered(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_x_numbered<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_from_derivatives(p, s, qdd);
     r[1] = x_numbered_1(p, s, qdd);
 }
 
 /// th: 802 minus 806–809 ([`th_expanded_802`]); x: (1).
-fn lagrange_th_expanded(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_th_expanded<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_expanded_802(p, s, qdd);
     r[1] = x_numbered_1(p, s, qdd);
 }
 
 /// th: 804 minus 806–809 ([`th_collected_804`]); x: (1).
-fn lagrange_th_collected(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_th_collected<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_collected_804(p, s, qdd);
     r[1] = x_numbered_1(p, s, qdd);
 }
 
 /// th: 827 ([`th_eom_827`]); x: (1).
-fn lagrange_th_eom(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_th_eom<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_eom_827(p, s, qdd);
     r[1] = x_numbered_1(p, s, qdd);
 }
 
 /// th: 830–835 ([`th_solved_830`]); x: (1).
-fn lagrange_th_solved(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_th_solved<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_solved_830(p, s, qdd);
     r[1] = x_numbered_1(p, s, qdd);
 }
 
 /// (1) (768–772) and (2) (837–841), "To decouple Eqs. (1) and (2)" (843).
-fn lagrange_numbered(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_numbered<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     r[0] = th_numbered_2(p, s, qdd);
     r[1] = x_numbered_1(p, s, qdd);
 }
 
 /// "To decouple Eqs. (1) and (2), substitute (1) into (2), and then (2) into (1) to obtain"
 /// (843): 845–848 and 850–870, the same expressions as the Newton rows (see [`printed_rows`]).
-fn lagrange_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn lagrange_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let [thdd, xdd] = printed_rows(p, s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     qdd[0] = thdd;
     qdd[1] = xdd;

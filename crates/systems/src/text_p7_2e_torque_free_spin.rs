@@ -49,7 +49,7 @@ use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::ClosedForm;
 use xval::EngineJoint;
-use xval::{At, DualNum, Approx, ApproxKind, Form, HarnessError, Invariant, JointKind, Layout, Stage, System, Var};
+use xval::{At, DualNum, Approx, ApproxKind, Form, HarnessError, Invariant, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
 
 pub struct TorqueFreeSpin;
 pub static SYSTEM: TorqueFreeSpin = TorqueFreeSpin;
@@ -58,21 +58,21 @@ pub static SYSTEM: TorqueFreeSpin = TorqueFreeSpin;
 /// q(0) = Imp/I2 (8736–8740), so a run gives q(0) and the closed forms read Imp = Iyy q(0).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Principal moment about axis 1, the spin axis [kg m^2].
     #[serde(rename = "I1")]
-    pub i1: f64,
+    pub i1: N,
     /// Principal moment about axis 2, the impulse axis; the notes' Iyy [kg m^2].
     #[serde(rename = "I2")]
-    pub i2: f64,
+    pub i2: N,
     /// Principal moment about axis 3 [kg m^2].
     #[serde(rename = "I3")]
-    pub i3: f64,
+    pub i3: N,
     /// Steady spin rate about axis 1 [rad/s].
     #[serde(rename = "Omega")]
-    pub omega: f64,
+    pub omega: N,
     /// Body mass (MuJoCo only; enters no equation) [kg].
-    pub mass: f64,
+    pub mass: N,
 }
 
 impl Params {
@@ -178,7 +178,7 @@ impl System for TorqueFreeSpin {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "8699-8711 (eqs. 1, 2)", "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega", Form::FirstOrderCoupled(coupled)).approximates(SMALL_RATES),
+            Stage::printed("coupled", "8699-8711 (eqs. 1, 2)", "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega", Form::FirstOrderCoupled(coupled)).terms(Terms::first_order_coupled(coupled)).approximates(SMALL_RATES),
             Stage::printed("explicit", "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))", "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2", Form::SecondOrder { f: explicit_printed, rates0: initial_rates }).approximates(SMALL_RATES),
             Stage::printed("closed_form", "8721-8850 (eqs. 5-8, A, B, C, D), with the printed k (8718-8721)", "q = (Imp/Iyy) cos(sqrt(k) t), r = -((I2-I1)/(I3 sqrt(k))) Omega (Imp/Iyy) sin(sqrt(k) t), printed k", Form::closed(ClosedPrinted { k: K::Printed })).approximates(SMALL_RATES),
             Stage::project("project.explicit", "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815", "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::SecondOrder { f: explicit_project, rates0: initial_rates }).approximates(SMALL_RATES),
@@ -191,7 +191,10 @@ impl System for TorqueFreeSpin {
 /// q'(t) + ((I1 - I3) / I2) Omega r(t) = 0                 (1)  8701-8705
 /// r'(t) + ((I2 - I1) / I3) Omega q(t) = 0                 (2)  8707-8711
 /// ```
-fn coupled(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (i1, i2, i3, om) = (p.i1, p.i2, p.i3, p.omega);
     let (q, r) = (x[0], x[1]);
     let (qd, rd) = (dx[0], dx[1]);

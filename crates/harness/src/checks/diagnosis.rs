@@ -92,7 +92,7 @@ fn slot_index(n: usize, s: Slot) -> usize {
 
 /// The canonical rate component equation `eq` of a recording gives (non-residual forms), or
 /// names (residual forms: the coordinate's own equation).
-fn eq_component(r: &Recorded, eq: usize) -> usize {
+pub fn eq_component(r: &Recorded, eq: usize) -> usize {
     match r.kind {
         TermsKind::Coupled | TermsKind::Explicit => r.n + eq,
         TermsKind::State => slot_index(r.n, r.order[eq]),
@@ -175,7 +175,7 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     // The fast screen is confirmed by L1 itself on the edited stage (same samples, same tolerance).
     for (e, cand) in cands.iter_mut() {
         if cand.repairs || cand.sse_after < 1e-3 * sse_before {
-            let l1e = level1_any(&l1run, &Edited { rec: &rec, edit: Some(e.clone()) });
+            let l1e = level1_any(&l1run, &Edited::new(&rec, Some(e.clone())));
             cand.repairs = l1e.pass;
             cand.repair.l1_after = worst_rel(&l1e);
         }
@@ -224,7 +224,7 @@ fn record(st: &BoundStage, c: &crate::checks::RunCx, samples: &[SampleRef], base
     let mut u = [0.0; MAX_INPUTS];
     inputs_at(c.waves, s0.t, s0.y, &mut u[..nu]);
     let rec = rec_fn(s0.t, s0.y, &u[..nu])?;
-    let ed = Edited { rec: &rec, edit: None };
+    let ed = Edited::new(&rec, None);
     let nx = c.layout.len();
     let mut dy = [0.0; MAX_X];
     let mut differ = 0;
@@ -480,7 +480,7 @@ fn l2_of(cx: &StageCx, rec: &Recorded, e: &Edit) -> Option<bool> {
     if eng.failure.is_some() {
         return None;
     }
-    let ed = Edited { rec, edit: Some(e.clone()) };
+    let ed = Edited::new(rec, Some(e.clone()));
     let o = cx.stage;
     let st = BoundStage { name: o.name, kind: o.kind, seed_lines: o.seed_lines, note: o.note, form_name: o.form_name, f: Box::new(ed), approx: o.approx, terms: None };
     let p = c.prepared;

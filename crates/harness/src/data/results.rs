@@ -148,6 +148,36 @@ pub struct Diagnosis {
     pub ambiguity: Vec<String>,
 }
 
+impl Diagnosis {
+    /// The diagnosis in one sentence, as the reports show it beside the stage chain:
+    /// "`th''` at 9009-9045: `+ g/x1 sin(x3)` -> `- g/x1 sin(x3)` (negate): L1 1.8e0 -> 1.9e-9; L2 agrees".
+    pub fn sentence(&self) -> String {
+        if let Some(a) = &self.after_l1 {
+            return a.clone();
+        }
+        let edit = |r: &Repair| {
+            let l2 = match &r.l2 {
+                Some(v) => format!("; L2 {v}"),
+                None => String::new(),
+            };
+            format!("`{}` at {}: `{}` -> `{}` ({}): L1 {:.1e} -> {:.1e}{l2}", r.component, r.seed_lines, r.term, r.replacement, r.edit, r.l1_before, r.l1_after)
+        };
+        let region = self.residual_region.as_ref().map(|r| format!("; the residual lives {r}")).unwrap_or_default();
+        match (self.repairs.first(), &self.partial) {
+            (Some(r), _) => {
+                let more = match self.repairs.len() {
+                    1 => String::new(),
+                    n => format!(" ({} other repairs, see the diagnosis)", n - 1),
+                };
+                format!("{}{more}", edit(r))
+            }
+            (None, Some(p)) => format!("no single edit repairs it ({} tried); the best, {}, removes {:.0} % of the residual{region}", self.candidates, edit(p), 100.0 * p.removes),
+            (None, None) if self.search == "searched" => format!("no single edit repairs it ({} tried){region}", self.candidates),
+            (None, None) => format!("{}{region}", self.search),
+        }
+    }
+}
+
 /// One single edit of a stage.
 #[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct Repair {
@@ -828,6 +858,9 @@ pub struct ChainLink {
     /// `agrees` only when every run agrees.
     pub verdict: Verdict,
     pub runs: Vec<(String, Verdict)>,
+    /// The diagnosis of its first disagreeing result, in one sentence ([`Diagnosis::sentence`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diagnosis: Option<String>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -908,6 +941,7 @@ pub fn chain(system: &str, title: &str, stages: &[&str], rows: &[ResultRow]) -> 
             seed_lines,
             verdict,
             runs: mine.iter().map(|r| (r.run.clone(), r.verdict)).collect(),
+            diagnosis: mine.iter().filter(|r| r.verdict == Verdict::Disagrees).find_map(|r| r.diagnosis.as_ref()).map(|d| d.sentence()),
         });
     }
     SystemSummary { system: system.into(), title: title.into(), chain: links, first_departing: first }

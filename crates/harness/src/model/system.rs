@@ -508,21 +508,27 @@ impl<S: System> BoundParams for Bound<'_, S> {
         self.sys
             .stages()
             .into_iter()
-            .map(|s| BoundStage {
-                name: s.name,
-                kind: s.kind,
-                seed_lines: s.seed_lines,
-                note: s.note,
-                form_name: s.form.name(),
-                approx: s.approx,
-                f: s.form.bind(&self.p, n, order),
-                terms: s.terms.map(|tf| -> RecordFn<'_> {
+            .map(|s| {
+                let record = s.terms.map(|tf| -> RecordFn<'_> {
                     let lifted = &self.lifted;
                     Box::new(move |t: f64, y: &[f64], u: &[f64]| {
                         let tape = tf.trace(lifted, n, order, t, y, u)?;
                         Ok(Recorded::new(tf.kind(), n, order, tape, lifted.params()))
                     })
-                }),
+                });
+                let form_name = s.form.name();
+                // A test's planted edit (never set by the suite): the stage and its terms carry it.
+                let (f, terms) = match (crate::model::terms::planted(S::ID, s.name), record) {
+                    (Some(edit), Some(rec)) => {
+                        let rec: std::sync::Arc<RecordFn<'_>> = std::sync::Arc::new(rec);
+                        let (r1, r2, e2) = (rec.clone(), rec, edit.clone());
+                        let f: Box<dyn StageFn + '_> = Box::new(crate::model::terms::PlantedStage { record: Box::new(move |t, y, u| r1(t, y, u)), edit, rec: Default::default() });
+                        let terms: RecordFn<'_> = Box::new(move |t, y, u| r2(t, y, u).map(|r| r.planted(&e2)));
+                        (f, Some(terms))
+                    }
+                    (_, record) => (s.form.bind(&self.p, n, order), record),
+                };
+                BoundStage { name: s.name, kind: s.kind, seed_lines: s.seed_lines, note: s.note, form_name, approx: s.approx, f, terms }
             })
             .collect()
     }

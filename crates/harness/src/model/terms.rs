@@ -315,8 +315,14 @@ impl Edit {
 /// stage. Allocation-free after construction (the sweep buffer is per call on the stack-held
 /// vector reused through a `RefCell`-free path: each call makes one sweep vector).
 pub struct Edited<'a> {
-    pub rec: &'a Recorded,
+    pub rec: std::borrow::Cow<'a, Recorded>,
     pub edit: Option<Edit>,
+}
+
+impl<'a> Edited<'a> {
+    pub fn new(rec: &'a Recorded, edit: Option<Edit>) -> Edited<'a> {
+        Edited { rec: std::borrow::Cow::Borrowed(rec), edit }
+    }
 }
 
 impl Edited<'_> {
@@ -343,7 +349,7 @@ impl Edited<'_> {
             out[k] = buf[*o as usize];
         }
         if let Some(e) = &self.edit {
-            out[e.eq] = e.output(self.rec, buf, leaf);
+            out[e.eq] = e.output(&self.rec, buf, leaf);
         }
     }
 }
@@ -369,7 +375,7 @@ pub fn leaf_value(r: &Recorded, t: f64, y: &[f64], u: &[f64], trial: &[f64], l: 
 
 impl StageFn for Edited<'_> {
     fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
-        let r = self.rec;
+        let r: &Recorded = &self.rec;
         let n = r.n;
         let mut buf = Vec::with_capacity(r.tape.nodes.len());
         let mut out = [0.0; MAX_X];
@@ -422,6 +428,126 @@ impl StageFn for Edited<'_> {
         match dy[..len].iter().position(|v| !v.is_finite()) {
             Some(component) => Err(EvalError::NonFinite { component }),
             None => Ok(()),
+        }
+    }
+}
+
+impl Recorded {
+    /// The recording with `e` written into its equation, as a wrong transcription would have it:
+    /// the edited summand is built from new nodes and the equation re-summed from its summands,
+    /// so the edit is part of the terms the diagnosis sees (tests plant errors this way).
+    pub fn planted(&self, e: &Edit) -> Recorded {
+        let mut t = self.tape.clone();
+        let leaf_node = |t: &mut Tape, l: &Leaf| -> u32 {
+            let own = match l {
+                Leaf::Param(p) => self.params.iter().find(|(q, _)| q == p).map_or(f64::NAN, |(_, v)| *v),
+                _ => f64::NAN,
+            };
+            t.nodes.push(Node::Leaf(l.clone()));
+            t.values.push(own);
+            (t.nodes.len() - 1) as u32
+        };
+        fn rebuild(t: &mut Tape, i: u32, path: &[u8], op: &EditOp, leaf_node: &dyn Fn(&mut Tape, &Leaf) -> u32) -> u32 {
+            if let Some((&k, rest)) = path.split_first() {
+                let child = t.nodes[i as usize].args()[k as usize];
+                let c = rebuild(t, child, rest, op, leaf_node);
+                let n = t.nodes[i as usize].with_arg(k as usize, c);
+                return push(t, n);
+            }
+            match (op, t.nodes[i as usize].clone()) {
+                (EditOp::ReplaceLeaf(_, to), _) => leaf_node(t, to),
+                (EditOp::SwapFun(_, f), Node::Fun(_, a)) => push(t, Node::Fun(*f, a)),
+                (EditOp::Power(_, 1), Node::Powi(a, _)) => a,
+                (EditOp::Power(_, k), Node::Powi(a, _)) => push(t, Node::Powi(a, *k)),
+                (EditOp::Power(_, k), _) => push(t, Node::Powi(i, *k)),
+                _ => i,
+            }
+        }
+        let s = e.summand;
+        let new = match &e.op {
+            EditOp::Negate => Some(push(&mut t, Node::Neg(s))),
+            EditOp::Delete => None,
+            EditOp::Scale(c) => {
+                let l = push(&mut t, Node::Lit(*c));
+                Some(push(&mut t, Node::Mul(l, s)))
+            }
+            EditOp::Param(mul, name, _) => {
+                let p = leaf_node(&mut t, &Leaf::Param(name.clone()));
+                Some(push(&mut t, if *mul { Node::Mul(s, p) } else { Node::Div(s, p) }))
+            }
+            EditOp::MulFun(f, l) => {
+                let a = leaf_node(&mut t, l);
+                let fa = push(&mut t, Node::Fun(*f, a));
+                Some(push(&mut t, Node::Mul(s, fa)))
+            }
+            EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => Some(rebuild(&mut t, s, path, &e.op, &leaf_node)),
+        };
+        // The equation re-summed: its summands in order, the edited one replaced.
+        let mut acc: Option<u32> = None;
+        for &(node, sign) in &self.summands[e.eq] {
+            let term = if node == s { new } else { Some(node) };
+            let Some(term) = term else { continue };
+            acc = Some(match (acc, sign < 0.0) {
+                (None, false) => term,
+                (None, true) => push(&mut t, Node::Neg(term)),
+                (Some(a), false) => push(&mut t, Node::Add(a, term)),
+                (Some(a), true) => push(&mut t, Node::Sub(a, term)),
+            });
+        }
+        let out = match acc {
+            Some(a) => a,
+            None => push(&mut t, Node::Lit(0.0)),
+        };
+        t.outputs[e.eq] = out;
+        Recorded::new(self.kind, self.n, &self.order, t, self.params.clone())
+    }
+}
+
+/// An edit planted into a stage at binding, as a test's stand-in for a wrong transcription
+/// ([`plant`]). The suite itself never plants one.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    pub system: String,
+    pub stage: String,
+    pub edit: Edit,
+}
+
+static PLANTS: std::sync::RwLock<Vec<Plant>> = std::sync::RwLock::new(Vec::new());
+
+/// Plants `p` until the guard drops (tests only; tests that plant must not run beside tests
+/// that validate the same system unplanted).
+pub fn plant(p: Plant) -> PlantGuard {
+    PLANTS.write().unwrap_or_else(|e| e.into_inner()).push(p);
+    PlantGuard
+}
+
+pub struct PlantGuard;
+
+impl Drop for PlantGuard {
+    fn drop(&mut self) {
+        PLANTS.write().unwrap_or_else(|e| e.into_inner()).pop();
+    }
+}
+
+/// The edit planted in (system, stage), if any.
+pub fn planted(system: &str, stage: &str) -> Option<Edit> {
+    PLANTS.read().unwrap_or_else(|e| e.into_inner()).iter().find(|p| p.system == system && p.stage == stage).map(|p| p.edit.clone())
+}
+
+/// A stage with a planted edit: recorded at its first evaluation, then evaluated from the
+/// planted recording (the planted stages are branch-free).
+pub struct PlantedStage<'a> {
+    pub record: Box<dyn Fn(f64, &[f64], &[f64]) -> Result<Recorded, String> + Send + Sync + 'a>,
+    pub edit: Edit,
+    pub rec: std::sync::OnceLock<Option<Recorded>>,
+}
+
+impl StageFn for PlantedStage<'_> {
+    fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
+        let rec = self.rec.get_or_init(|| (self.record)(t, y, u).ok().map(|r| r.planted(&self.edit)));
+        match rec {
+            Some(r) => Edited::new(r, None).eval(t, y, u, dy),
+            None => Err(EvalError::NonFinite { component: 0 }),
         }
     }
 }

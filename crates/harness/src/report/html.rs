@@ -140,6 +140,7 @@ ol.chain .kind{color:#666;font-size:.8em;margin-left:4px}ol.chain .runs{font-siz
 section.cmp{border:1px solid #ddd;border-radius:6px;padding:8px 14px;margin:14px 0}
 section.cmp.disagrees{border-left:6px solid #d66}section.cmp.agrees{border-left:6px solid #6ab56a}section.cmp.nc{border-left:6px solid #d9b44a}section.cmp.approx{border-left:6px solid #5a8fd0}
 .meta{color:#555;font-size:.88em;margin:.2em 0}.reason{font-family:monospace;font-size:.88em;background:#f6f6f6;padding:3px 6px}
+.diag{font-size:.85em;color:#7a2e00;margin-left:10px}
 figure{margin:6px 0}figcaption{font-size:.85em;color:#555}
 svg{max-width:100%;height:auto;display:block}
 svg text{font-family:sans-serif}svg line.m{stroke:#E1E1E1;stroke-width:1}
@@ -448,7 +449,12 @@ fn chains(o: &mut String, systems: &[SystemSummary], page: Option<&str>) {
                 };
                 let _ = write!(o, " <a href=\"{}\" title=\"{}: {}\">{}&nbsp;{sym}</a>", anchor(&c.stage, run), esc(run), Verdict::word(*v), esc(run));
             }
-            o.push_str("</span></span></li>\n");
+            o.push_str("</span></span>");
+            // Beside the chain: what is wrong with the stage (issue 16).
+            if let Some(d) = &c.diagnosis {
+                let _ = write!(o, "<div class=\"diag\">{}</div>", code_spans(d));
+            }
+            o.push_str("</li>\n");
         }
         o.push_str("</ol>\n");
     }
@@ -530,6 +536,9 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
     }
     if let Some(a) = &r.amplitude {
         amplitude_table(o, a);
+    }
+    if let Some(d) = &r.diagnosis {
+        diagnosis_block(o, d);
     }
     if let Some(l1) = &r.l1 {
         l1_table(o, l1);
@@ -645,6 +654,30 @@ fn figure(o: &mut String, kind: &str, svg: Result<String, String>, caption: &str
             let _ = writeln!(o, "<p class=\"reason\">the {kind} plot could not be drawn: {}</p>", esc(&e));
         }
     }
+}
+
+/// The diagnosis of a disagreeing result: the sentence, every repair (simplest first), what the
+/// list cannot tell apart, and where the residual lives.
+fn diagnosis_block(o: &mut String, d: &crate::data::results::Diagnosis) {
+    let _ = writeln!(o, "<p class=\"diag\"><b>Diagnosis</b>: {}</p>", code_spans(&d.sentence()));
+    if d.repairs.len() > 1 {
+        o.push_str("<table><tr><th>equation</th><th>edit</th><th>term</th><th>replacement</th><th>L1 after</th><th>L2</th></tr>\n");
+        for r in d.repairs.iter().take(20) {
+            let _ = writeln!(o, "<tr><td><code>{}</code></td><td>{}</td><td><code>{}</code></td><td><code>{}</code></td><td>{:.1e}</td><td>{}</td></tr>", esc(&r.component), esc(&r.edit), esc(&r.term), esc(&r.replacement), r.l1_after, esc(r.l2.as_deref().unwrap_or("not run")));
+        }
+        o.push_str("</table>\n");
+    }
+    for a in &d.ambiguity {
+        let _ = writeln!(o, "<p class=\"meta\">{}</p>", code_spans(a));
+    }
+    if let (Some(r), false) = (&d.residual_region, d.repairs.is_empty()) {
+        let _ = writeln!(o, "<p class=\"meta\">The residual lives {}.</p>", esc(r));
+    }
+}
+
+/// Escapes text and renders its `code` spans.
+fn code_spans(s: &str) -> String {
+    esc(s).split('`').enumerate().map(|(i, p)| if i % 2 == 1 { format!("<code>{p}</code>") } else { p.to_string() }).collect()
 }
 
 /// The amplitude ladder of a declared approximation: the rungs, the orders, the accuracy at the

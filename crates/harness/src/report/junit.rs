@@ -31,6 +31,9 @@ fn body(r: &ResultRow) -> String {
     if let Some(a) = &r.amplitude {
         b.push_str(&format!("{}; {}\n", a.note, a.accuracy()));
     }
+    if let Some(d) = &r.diagnosis {
+        b.push_str(&format!("diagnosis: {}\n", d.sentence()));
+    }
     match parts_at(r) {
         Some((t, c)) => b.push_str(&format!("the trajectories part at t = {t:.6} s ({c}, first L2 exceedance)\n")),
         None => b.push_str("the same-step trajectories stay within their tolerance (L2)\n"),
@@ -77,7 +80,9 @@ pub fn to_junit(s: &Summary) -> String {
                     Verdict::Disagrees => {
                         let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
                         let at = parts_at(r).map(|(t, _)| format!("; the trajectories part at t = {t:.4} s")).unwrap_or_default();
-                        st.set_message(format!("{}{at}", what(r)));
+                        // The message carries the diagnosis too: a CI log shows what is wrong.
+                        let diag = r.diagnosis.as_ref().map(|d| format!("; diagnosis: {}", d.sentence())).unwrap_or_default();
+                        st.set_message(format!("{}{at}{diag}", what(r)));
                         st.set_description(body(r));
                         st.set_type(r.level.map(|l| format!("{l:?}")).unwrap_or_default());
                         st

@@ -124,6 +124,12 @@ pub fn to_markdown(s: &Summary) -> String {
     for sys in &s.systems {
         let chain: Vec<String> = sys.chain.iter().map(|c| format!("`{}` {}", c.stage, verdict_word(c.verdict))).collect();
         o.push_str(&wrap(&format!("**`{}`**: {}", sys.system, chain.join(" → ")), "- ", "  "));
+        // Beside the chain, what is wrong with each stage that disagrees (issue 16).
+        for (k, c) in sys.chain.iter().enumerate() {
+            if let Some(d) = &c.diagnosis {
+                o.push_str(&wrap(&format!("({}) `{}`: {d}", k + 1, c.stage), "  - ", "    "));
+            }
+        }
     }
     o.push_str(&approximations(s));
     if !s.errors.is_empty() {

@@ -1,0 +1,190 @@
+//! The diagnosis finds planted errors (issue 16). Edits of every kind are planted into stages that
+//! agree, in several systems: here, in the test, never in the transcriptions (`xval::model::terms::plant`
+//! writes the edit into the stage's recorded terms, as a wrong transcription would have it). The
+//! search knows nothing of the plant; it must report the planted edit's inverse as a repair, first
+//! or tied first, in the planted equation. `delete` and `multiply_function` have no inverse in the
+//! vocabulary (nothing re-inserts a term or divides by sin): there the search must not claim a
+//! repair and must give the partial edit and the residual's region instead.
+//!
+//! Each validation runs one run of the system, cut to a short horizon (a data file written to a
+//! temporary folder): the search reads only L1's samples, and the repair's L2 runs on that run.
+
+use std::path::Path;
+use xval::checks::diagnosis::eq_component;
+use xval::model::sym::{Fun, Leaf, Node};
+use xval::model::terms::{plant, Edit, EditOp, Plant, Recorded, TermsKind};
+use xval::{DynSystem, Sources, Verdict};
+
+/// The systems planted into, with the run used (its parameters must have no coincidences with
+/// the plants: the parameters planted are checked to differ from 1 and from each other).
+const CASES: [(&str, &str); 3] = [("lab1_spring_pendulum", "run_d"), ("mid_p2_rolling_disk_slot_spring", ""), ("hw_p1_cart_spring_pendulum", "")];
+
+fn sources(dir: &Path, sys: &dyn DynSystem, run: &str) -> (Sources, String) {
+    let src = xval_systems::data_dir().join(format!("{}.toml", sys.id()));
+    let mut doc: toml::Table = std::fs::read_to_string(&src).unwrap().parse().unwrap();
+    let runs = doc["runs"].as_table().unwrap().clone();
+    let name = if run.is_empty() { runs.keys().next().unwrap().clone() } else { run.to_string() };
+    let mut r = runs[&name].as_table().unwrap().clone();
+    // A short horizon: the search needs only L1's samples (drawn in [0, horizon)).
+    let h = r["horizon"].as_float().unwrap();
+    r.insert("horizon".into(), toml::Value::Float(h.min(1.0)));
+    let mut one = toml::Table::new();
+    one.insert(name.clone(), toml::Value::Table(r));
+    doc.insert("runs".into(), toml::Value::Table(one));
+    std::fs::write(dir.join(format!("{}.toml", sys.id())), toml::to_string(&doc).unwrap()).unwrap();
+    let mjcf_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("mjcf");
+    (Sources { mjcf_dir, data_dir: dir.to_path_buf() }, name)
+}
+
+/// The path (operand positions) from `from` to the first node satisfying `want`, depth first.
+fn find(nodes: &[Node], from: u32, want: &dyn Fn(&Node) -> bool) -> Option<Vec<u8>> {
+    if want(&nodes[from as usize]) {
+        return Some(vec![]);
+    }
+    for (k, a) in nodes[from as usize].args().into_iter().enumerate() {
+        if let Some(mut p) = find(nodes, a, want) {
+            p.insert(0, k as u8);
+            return Some(p);
+        }
+    }
+    None
+}
+
+/// One plant: the edit, and what the search must answer (the inverse's kind, or none).
+struct Case {
+    edit: Edit,
+    inverse: Option<&'static str>,
+}
+
+/// Plants of every kind in one recorded stage, where it has a site for them.
+fn plants(rec: &Recorded, params: &[(String, f64)]) -> Vec<Case> {
+    let nodes = &rec.tape.nodes;
+    // The equation with the most summands, and its largest summand that depends on the state.
+    let state_leaf = |n: &Node| matches!(n, Node::Leaf(Leaf::Q(_) | Leaf::Qd(_) | Leaf::X(_)));
+    let (eq, _) = rec.summands.iter().enumerate().max_by_key(|(_, s)| s.len()).unwrap();
+    let &(s, sign) = rec.summands[eq].iter().filter(|(s, _)| find(nodes, *s, &state_leaf).is_some()).max_by_key(|(s, _)| rec.tape.size(*s)).unwrap();
+    let at = |op| Edit { eq, summand: s, sign, op };
+    // A parameter with a generic value (not 1, unlike every other): the plant is visible.
+    let generic: Vec<&(String, f64)> = params.iter().filter(|(_, v)| *v != 1.0 && *v != 0.0 && params.iter().filter(|(_, w)| w == v).count() == 1).collect();
+    let (pn, pv) = generic[0].clone();
+    let mut out = vec![
+        Case { edit: at(EditOp::Negate), inverse: Some("negate") },
+        Case { edit: at(EditOp::Scale(2.0)), inverse: Some("scale") },
+        Case { edit: at(EditOp::Param(true, pn.clone(), pv)), inverse: Some("divide_param") },
+        Case { edit: at(EditOp::Param(false, pn, pv)), inverse: Some("multiply_param") },
+        Case { edit: at(EditOp::Delete), inverse: None },
+        Case { edit: at(EditOp::MulFun(Fun::Cos, match rec.kind { TermsKind::State => Leaf::X(0), _ => Leaf::Q(0) })), inverse: None },
+    ];
+    if let Some(path) = find(nodes, s, &state_leaf) {
+        let to = match &nodes[path_node(nodes, s, &path) as usize] {
+            Node::Leaf(Leaf::Q(i)) => Leaf::Q((i + 1) % rec.n),
+            Node::Leaf(Leaf::Qd(i)) => Leaf::Qd((i + 1) % rec.n),
+            Node::Leaf(Leaf::X(i)) => Leaf::X((i + 1) % (2 * rec.n)),
+            _ => unreachable!(),
+        };
+        out.push(Case { edit: at(EditOp::ReplaceLeaf(path.clone(), to)), inverse: Some("replace_leaf") });
+        out.push(Case { edit: at(EditOp::Power(path, 2)), inverse: Some("power") });
+    }
+    // sin <-> cos wherever the stage has one.
+    for (e, sums) in rec.summands.iter().enumerate() {
+        if let Some((s, sign, path)) = sums.iter().find_map(|(s, sign)| find(nodes, *s, &|n| matches!(n, Node::Fun(Fun::Sin | Fun::Cos, _))).map(|p| (*s, *sign, p))) {
+            let to = match nodes[path_node(nodes, s, &path) as usize] {
+                Node::Fun(Fun::Sin, _) => Fun::Cos,
+                _ => Fun::Sin,
+            };
+            out.push(Case { edit: Edit { eq: e, summand: s, sign, op: EditOp::SwapFun(path, to) }, inverse: Some("swap_function") });
+            break;
+        }
+    }
+    out
+}
+
+fn path_node(nodes: &[Node], mut i: u32, path: &[u8]) -> u32 {
+    for k in path {
+        i = nodes[i as usize].args()[*k as usize];
+    }
+    i
+}
+
+#[test]
+fn planted_edits_of_every_kind_are_found_by_their_inverse() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut kinds = std::collections::BTreeSet::new();
+    let mut checked = 0;
+    for (id, run) in CASES {
+        let sys = xval_systems::all().into_iter().find(|s| s.id() == id).unwrap();
+        let (src, run) = sources(dir.path(), sys, run);
+        // The stages that agree unplanted, and are recorded.
+        let clean = xval::validate_one(sys, &src);
+        assert!(clean.errors.is_empty(), "{id}: {:?}", clean.errors);
+        let cfg = xval::data::config::SystemConfig::load(&src.toml(id)).unwrap();
+        let set = &cfg.runs[&run].params;
+        let bound = sys.bind(set, &cfg.params[set]).unwrap();
+        let layout = xval::model::layout::StateLayout::of(sys);
+        let deriv = layout.derivative_names();
+        let y0 = xval::pipeline::prepare(sys, &cfg, &run).unwrap().y0;
+        let params: Vec<(String, f64)> = xval::model::sym::Lifted::of(&cfg.params[set]).unwrap().params();
+        let mut stages = 0;
+        for st in bound.stages() {
+            let agrees = clean.rows.iter().any(|r| r.stage == st.name && r.verdict == Verdict::Agrees);
+            let Some(record) = st.terms.as_ref().filter(|_| agrees) else { continue };
+            let rec = record(0.0, &y0, &[0.0; 8][..sys.inputs().len()]).unwrap();
+            if stages == 2 {
+                break;
+            }
+            stages += 1;
+            for case in plants(&rec, &params) {
+                let what = format!("{id} {} planted {:?}", st.name, case.edit);
+                let _g = plant(Plant { system: id.into(), stage: st.name.into(), edit: case.edit.clone() });
+                let out = xval::validate_one(sys, &src);
+                let row = out.rows.iter().find(|r| r.stage == st.name).unwrap();
+                assert_eq!(row.verdict, Verdict::Disagrees, "{what}: the plant is not seen");
+                let d = row.diagnosis.as_ref().unwrap_or_else(|| panic!("{what}: no diagnosis"));
+                let component = &deriv[eq_component(&rec, case.edit.eq)];
+                match case.inverse {
+                    Some(inv) => {
+                        let pos = d.repairs.iter().position(|r| r.edit == inv && &r.component == component);
+                        let pos = pos.unwrap_or_else(|| panic!("{what}: {inv} of {component} not among the repairs: {d:#?}"));
+                        // First, or tied first: every repair before it is the same edited dynamics.
+                        let it = &d.repairs[pos];
+                        for r in &d.repairs[..pos] {
+                            assert!((r.l1_after - it.l1_after).abs() <= 1e-6 * it.l1_after.max(1e-300) || r.edit == it.edit, "{what}: {r:?} ranks before the inverse {it:?}");
+                        }
+                        assert!(it.l1_after < it.l1_before, "{what}");
+                        kinds.insert(case.edit_kind());
+                    }
+                    None => {
+                        assert!(d.repairs.is_empty() || d.repairs.iter().all(|r| r.removes > 0.999), "{what}: {d:#?}");
+                        assert!(d.repairs.len() + usize::from(d.partial.is_some()) > 0, "{what}: neither a repair nor a partial: {d:#?}");
+                        kinds.insert(case.edit_kind());
+                    }
+                }
+                checked += 1;
+            }
+        }
+        assert!(stages > 0, "{id}: no agreeing recorded stage to plant into");
+    }
+    for k in ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"] {
+        assert!(kinds.contains(k), "no plant of kind {k} was checked ({checked} plants)");
+    }
+}
+
+trait Kind {
+    fn edit_kind(&self) -> &'static str;
+}
+
+impl Kind for Case {
+    fn edit_kind(&self) -> &'static str {
+        match &self.edit.op {
+            EditOp::Negate => "negate",
+            EditOp::Delete => "delete",
+            EditOp::Scale(_) => "scale",
+            EditOp::Param(true, ..) => "multiply_param",
+            EditOp::Param(false, ..) => "divide_param",
+            EditOp::ReplaceLeaf(..) => "replace_leaf",
+            EditOp::SwapFun(..) => "swap_function",
+            EditOp::Power(..) => "power",
+            EditOp::MulFun(..) => "multiply_function",
+        }
+    }
+}
