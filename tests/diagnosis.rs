@@ -17,7 +17,9 @@ use xval::{DynSystem, Sources, Verdict};
 
 /// The systems planted into, with the run used (its parameters must have no coincidences with
 /// the plants: the parameters planted are checked to differ from 1 and from each other).
-const CASES: [(&str, &str); 3] = [("lab1_spring_pendulum", "run_d"), ("mid_p2_rolling_disk_slot_spring", ""), ("hw_p1_cart_spring_pendulum", "")];
+/// Systems whose L1 tolerance is the rounding floor (1e-6 relative), so a planted edit of any
+/// summand that moves with the state is visible.
+const CASES: [(&str, &str); 3] = [("lab1_spring_pendulum", "run_d"), ("hw_p1_cart_spring_pendulum", ""), ("hw_p3_cart_elastic_pendulum", "")];
 
 fn sources(dir: &Path, sys: &dyn DynSystem, run: &str) -> (Sources, String) {
     let src = xval_systems::data_dir().join(format!("{}.toml", sys.id()));
@@ -85,16 +87,15 @@ fn plants(rec: &Recorded, params: &[(String, f64)]) -> Vec<Case> {
         out.push(Case { edit: at(EditOp::ReplaceLeaf(path.clone(), to)), inverse: Some("replace_leaf") });
         out.push(Case { edit: at(EditOp::Power(path, 2)), inverse: Some("power") });
     }
-    // sin <-> cos wherever the stage has one.
-    for (e, sums) in rec.summands.iter().enumerate() {
-        if let Some((s, sign, path)) = sums.iter().find_map(|(s, sign)| find(nodes, *s, &|n| matches!(n, Node::Fun(Fun::Sin | Fun::Cos, _))).map(|p| (*s, *sign, p))) {
-            let to = match nodes[path_node(nodes, s, &path) as usize] {
-                Node::Fun(Fun::Sin, _) => Fun::Cos,
-                _ => Fun::Sin,
-            };
-            out.push(Case { edit: Edit { eq: e, summand: s, sign, op: EditOp::SwapFun(path, to) }, inverse: Some("swap_function") });
-            break;
-        }
+    // sin <-> cos: in the largest summand that has one.
+    let is_trig = |n: &Node| matches!(n, Node::Fun(Fun::Sin | Fun::Cos, _));
+    let site = rec.summands.iter().enumerate().flat_map(|(e, sums)| sums.iter().map(move |(s, sign)| (e, *s, *sign))).filter_map(|(e, s, sign)| find(nodes, s, &is_trig).map(|p| (e, s, sign, p))).max_by_key(|(_, s, _, _)| rec.tape.size(*s));
+    if let Some((e, s, sign, path)) = site {
+        let to = match nodes[path_node(nodes, s, &path) as usize] {
+            Node::Fun(Fun::Sin, _) => Fun::Cos,
+            _ => Fun::Sin,
+        };
+        out.push(Case { edit: Edit { eq: e, summand: s, sign, op: EditOp::SwapFun(path, to) }, inverse: Some("swap_function") });
     }
     out
 }

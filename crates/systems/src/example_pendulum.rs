@@ -16,22 +16,24 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{Approx, ApproxKind, At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Slot, Stage, System};
+use xval::{Approx, ApproxKind, At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct ExamplePendulum;
 pub static SYSTEM: ExamplePendulum = ExamplePendulum;
 
 /// One parameter set, by its TOML names (`deny_unknown_fields`: a misspelt name is an error).
+/// Generic over the number type (`Params` alone is `Params<f64>`), so that the forms can also be
+/// traced with every parameter a named leaf (`Terms`, beside each stage's `Form`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Bob mass [kg].
-    pub m: f64,
+    pub m: N,
     /// Rod length, pivot to bob [m].
-    pub L: f64,
+    pub L: N,
     /// Gravitational acceleration [m/s^2].
-    pub g: f64,
+    pub g: N,
 }
 
 /// The notes' coordinate and the MJCF joint that realises it.
@@ -54,10 +56,10 @@ impl System for ExamplePendulum {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("printed.explicit", "example (not from the notes)", "th'' = -(g/L) sin th, as a printed explicit form would give it", Form::Explicit(printed_explicit)),
-            Stage::printed("planted.sign_error", "example (not from the notes)", "the same equation with a deliberately planted sign error", Form::Explicit(planted_sign_error)),
-            Stage::printed("printed.small_angle", "example (not from the notes)", "th'' = -(g/L) th: sin th ~ th, as a printed small-angle form would give it", Form::Explicit(printed_small_angle)).approximates(SMALL_ANGLE),
-            Stage::printed("planted.small_angle_coefficient", "example (not from the notes)", "the small-angle equation with a coefficient 5 % off", Form::Explicit(planted_small_angle_coefficient)).approximates(SMALL_ANGLE),
+            Stage::printed("printed.explicit", "example (not from the notes)", "th'' = -(g/L) sin th, as a printed explicit form would give it", Form::Explicit(printed_explicit)).terms(Terms::explicit(printed_explicit)),
+            Stage::printed("planted.sign_error", "example (not from the notes)", "the same equation with a deliberately planted sign error", Form::Explicit(planted_sign_error)).terms(Terms::explicit(planted_sign_error)),
+            Stage::printed("printed.small_angle", "example (not from the notes)", "th'' = -(g/L) th: sin th ~ th, as a printed small-angle form would give it", Form::Explicit(printed_small_angle)).terms(Terms::explicit(printed_small_angle)).approximates(SMALL_ANGLE),
+            Stage::printed("planted.small_angle_coefficient", "example (not from the notes)", "the small-angle equation with a coefficient 5 % off", Form::Explicit(planted_small_angle_coefficient)).terms(Terms::explicit(planted_small_angle_coefficient)).approximates(SMALL_ANGLE),
             Stage::project("project.energy", "example (not from the notes)", "the suite's own Lagrangian from the bob's Cartesian position", Form::energy(ProjectEnergy)),
         ]
     }
@@ -66,7 +68,10 @@ impl System for ExamplePendulum {
 /// ```text
 /// th'' = -(g/L) sin th
 /// ```
-fn printed_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn printed_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     qdd[0] = -(p.g / p.L) * s.q[0].sin();
 }
 
@@ -76,7 +81,10 @@ fn printed_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 /// ```text
 /// th'' = +(g/L) sin th
 /// ```
-fn planted_sign_error(p: &Params, s: &At, qdd: &mut [f64]) {
+fn planted_sign_error<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     qdd[0] = (p.g / p.L) * s.q[0].sin();
 }
 
@@ -92,7 +100,10 @@ const SMALL_ANGLE: Approx = Approx {
 /// ```text
 /// th'' = -(g/L) th
 /// ```
-fn printed_small_angle(p: &Params, s: &At, qdd: &mut [f64]) {
+fn printed_small_angle<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     qdd[0] = -(p.g / p.L) * s.q[0];
 }
 
@@ -102,7 +113,10 @@ fn printed_small_angle(p: &Params, s: &At, qdd: &mut [f64]) {
 /// ```text
 /// th'' = -1.05 (g/L) th
 /// ```
-fn planted_small_angle_coefficient(p: &Params, s: &At, qdd: &mut [f64]) {
+fn planted_small_angle_coefficient<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     qdd[0] = -1.05 * (p.g / p.L) * s.q[0];
 }
 

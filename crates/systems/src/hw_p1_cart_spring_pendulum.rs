@@ -9,7 +9,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP1;
 pub static SYSTEM: HwP1 = HwP1;
@@ -17,16 +17,16 @@ pub static SYSTEM: HwP1 = HwP1;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Cart mass [kg].
-    pub M: f64,
+    pub M: N,
     /// Point mass at the rod tip [kg].
-    pub m: f64,
+    pub m: N,
     /// Rod length O to m [m].
-    pub L: f64,
+    pub L: N,
     /// Wall spring stiffness [N/m].
-    pub k: f64,
-    pub g: f64,
+    pub k: N,
+    pub g: N,
 }
 
 static COORDS: [Coord; 2] = [
@@ -53,15 +53,15 @@ impl System for HwP1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "3447-3577 (final EQM 4, 5 at 3565-3577)", "Newton's laws on cart and mass, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "3578-3642 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)),
-            Stage::printed("newton.state", "3719-3745", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
+            Stage::printed("newton.coupled", "3447-3577 (final EQM 4, 5 at 3565-3577)", "Newton's laws on cart and mass, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "3578-3642 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
+            Stage::printed("newton.state", "3719-3745", "the state-space form in the state variables x1..x4", Form::State(newton_state)).terms(Terms::state(newton_state)),
             Stage::printed("set1_lagrange.energy", "3746-3904", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(LagrangeEnergy)),
-            Stage::printed("set1_lagrange.coupled", "3906-4006 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)),
+            Stage::printed("set1_lagrange.coupled", "3906-4006 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)).terms(Terms::coupled(set1_lagrange_coupled)),
             Stage::printed("lagrange.energy", "6383-6519", "T, V and Qx = F, Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "6519-6621 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "6622-6686 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "6762-6788", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)),
+            Stage::printed("lagrange.coupled", "6519-6621 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "6622-6686 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "6762-6788", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
             Stage::project("project", "3357-3400, 6239-6253 (geometry and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
         ]
     }
@@ -71,7 +71,10 @@ impl System for HwP1 {
 /// x''  = (F(t) - k x - m L th'' cos th + m L (th')^2 sin th) / (M + m)      (4)  3567-3571
 /// th'' = (g sin th - x'' cos th) / L                                        (5)  3573-3577
 /// ```
-fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k, g) = (p.M, p.m, p.L, p.k, p.g);
     let (x, th, thd, f) = (s.q[0], s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -83,7 +86,10 @@ fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x''  = (F(t) - k x - m g sin th cos th + m L (th')^2 sin th) / (M + m - m cos^2 th)                        (4A)
 /// th'' = (g sin th (M + m) - F(t) cos th + k x cos th - m L (th')^2 sin th cos th) / (L (M + m - m cos^2 th))  (5A)
 /// ```
-fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn newton_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k, g) = (p.M, p.m, p.L, p.k, p.g);
     let (x, th, thd, f) = (s.q[0], s.q[1], s.qd[1], s.u[0]);
     let den = mm + m - m * th.cos().powi(2);
@@ -99,17 +105,26 @@ fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 /// x3' = (F(t) - k x1 - m g sin x2 cos x2 + m L x4^2 sin x1) / (M + m - m cos^2 x2)
 /// x4' = (g sin x2 (M + m) - F(t) cos x2 + k x1 cos x2 - m L x4^2 sin x2 cos x2) / (L (M + m - m cos^2 x2))
 /// ```
-fn newton_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn newton_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_rows(p, x, u, dx);
 }
 
 /// The second set prints the same rows (6778–6786), `sin x1` included.
-fn lagrange_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn lagrange_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_rows(p, x, u, dx);
 }
 
 /// The rows both sets print in the state variables (3735–3743 and 6778–6786, identical).
-fn state_rows(p: &Params, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_rows<N: Num>(p: &Params<N>, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k, g, f) = (p.M, p.m, p.L, p.k, p.g, u[0]);
     let den = mm + m - m * x[1].cos().powi(2);
     dx[0] = x[2];
@@ -148,7 +163,10 @@ impl Energy<Params> for LagrangeEnergy {
 /// x''  = (F - m L th'' cos th + m L th'^2 sin th - k x) / (M + m)     (4C)  3933-3937
 /// th'' = (g sin th - x'' cos th) / L                                  (5C)  4002-4006
 /// ```
-fn set1_lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn set1_lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, k, g) = (p.M, p.m, p.L, p.k, p.g);
     let (x, th, thd, f) = (s.q[0], s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -160,7 +178,10 @@ fn set1_lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x''  = (F - m L th'' cos th + m L th'^2 sin th - k x) / (M + m)     (1)  6547-6551
 /// th'' = (g sin th - x'' cos th) / L                                  (2)  6617-6621
 /// ```
-fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     set1_lagrange_coupled(p, s, qdd, r);
 }
 
@@ -168,7 +189,10 @@ fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x''  = (F(t) - k x - m g sin th cos th + m L (th')^2 sin th) / (M + m - m cos^2 th)                        (3)
 /// th'' = (g sin th (M + m) - F(t) cos th + k x cos th - m L (th')^2 sin th cos th) / (L (M + m - m cos^2 th))  (4)
 /// ```
-fn lagrange_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn lagrange_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     newton_explicit(p, s, qdd);
 }
 

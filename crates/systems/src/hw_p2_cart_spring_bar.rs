@@ -16,7 +16,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP2;
 pub static SYSTEM: HwP2 = HwP2;
@@ -24,24 +24,27 @@ pub static SYSTEM: HwP2 = HwP2;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Cart mass [kg].
-    pub M: f64,
+    pub M: N,
     /// Bar mass [kg].
-    pub m: f64,
+    pub m: N,
     /// Pivot O to the bar's centre of gravity [m].
-    pub a: f64,
+    pub a: N,
     /// Bar moment of inertia about its centre of gravity [kg m^2].
-    pub Ig: f64,
+    pub Ig: N,
     /// Wall spring stiffness [N/m].
-    pub k: f64,
-    pub g: f64,
+    pub k: N,
+    pub g: N,
 }
 
-impl Params {
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
     /// Io = m a^2 + Ig (4286–4291, 7091–7096).
     #[allow(non_snake_case)]
-    fn Io(&self) -> f64 {
+    fn Io(&self) -> N {
         self.m * self.a * self.a + self.Ig
     }
 }
@@ -72,15 +75,15 @@ impl System for HwP2 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "4090-4267 (final EQM 4, 5 at 4255-4267)", "Newton's laws on cart and bar, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "4269-4364 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)),
-            Stage::printed("newton.state", "4366-4467 (rows at 4457-4465)", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
+            Stage::printed("newton.coupled", "4090-4267 (final EQM 4, 5 at 4255-4267)", "Newton's laws on cart and bar, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "4269-4364 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
+            Stage::printed("newton.state", "4366-4467 (rows at 4457-4465)", "the state-space form in the state variables x1..x4", Form::State(newton_state)).terms(Terms::state(newton_state)),
             Stage::printed("set1_lagrange.energy", "4468-4580", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(LagrangeEnergy)),
-            Stage::printed("set1_lagrange.coupled", "4582-4701 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)),
+            Stage::printed("set1_lagrange.coupled", "4582-4701 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)).terms(Terms::coupled(set1_lagrange_coupled)),
             Stage::printed("lagrange.energy", "6844-6951", "T, V and Q = (F, 0) of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "6953-7073 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "7074-7165 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "7167-7268 (rows at 7258-7266)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)),
+            Stage::printed("lagrange.coupled", "6953-7073 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "7074-7165 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "7167-7268 (rows at 7258-7266)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
             Stage::project("project", "4010-4064, 6255-6267 (geometry and figure labels)", "the suite's own Lagrangian from the cart's and the bar's Cartesian motion", Form::energy(ProjectEnergy)),
         ]
     }
@@ -91,7 +94,10 @@ impl System for HwP2 {
 /// x''  = (F(t) - k x - m a th'' cos th + m a (th')^2 sin th) / (M + m)      (4)  4257-4261
 /// th'' = (m a g sin th - m a x'' cos th) / (m a^2 + Ig)                     (5)  4263-4267
 /// ```
-fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, a, ig, k, g) = (p.M, p.m, p.a, p.Ig, p.k, p.g);
     let (x, th, thd, f) = (s.q[0], s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -108,12 +114,18 @@ fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 ///        / (Io (M + m) - m^2 a^2 cos^2 th)                                                (5A)  4344-4348
 /// ```
 /// repeated as the final EQM at 4354–4364.
-fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn newton_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     explicit_rows(p, s, qdd);
 }
 
 /// (4A)/(5A) = (3)/(4): both sets print the same decoupled pair.
-fn explicit_rows(p: &Params, s: &At, qdd: &mut [f64]) {
+fn explicit_rows<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, a, k, g, io) = (p.M, p.m, p.a, p.k, p.g, p.Io());
     let (x, th, thd, f) = (s.q[0], s.q[1], s.qd[1], s.u[0]);
     let m2a2 = m * m * a * a;
@@ -133,12 +145,18 @@ fn explicit_rows(p: &Params, s: &At, qdd: &mut [f64]) {
 ///       / (Io (M + m) - m^2 a^2 cos^2 x2)                                                                    4462-4465
 /// ```
 /// (`x` in the x4' row is x1.)
-fn newton_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn newton_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_rows(p, x, u, dx);
 }
 
 /// The rows both sets print in the state variables (4457–4465 and 7258–7266, identical).
-fn state_rows(p: &Params, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_rows<N: Num>(p: &Params<N>, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, a, k, g, io, f) = (p.M, p.m, p.a, p.k, p.g, p.Io(), u[0]);
     let m2a2 = m * m * a * a;
     let (s2, c2) = (x[1].sin(), x[1].cos());
@@ -167,7 +185,10 @@ fn printed_potential<D: DualNum<f64> + Copy>(p: &Params, q: &[D]) -> D {
 /// th'' = (m g a sin th - m x'' a cos th) / (Ig + m a^2)
 ///      = (m a g sin th - m a x'' cos th) / (m a^2 + Ig)                                    (5C)  4692-4701
 /// ```
-fn set1_lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn set1_lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, a, ig, k, g) = (p.M, p.m, p.a, p.Ig, p.k, p.g);
     let (x, th, thd, f) = (s.q[0], s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -205,7 +226,10 @@ impl Energy<Params> for LagrangeEnergy {
 /// th'' = (m g a sin th - m x'' a cos th) / (Ig + m a^2)
 ///      = (m a g sin th - m a x'' cos th) / (m a^2 + Ig)                                    (2)  7064-7073
 /// ```
-fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     set1_lagrange_coupled(p, s, qdd, r);
 }
 
@@ -217,12 +241,18 @@ fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 ///        / (Io (M + m) - m^2 a^2 cos^2 th)                                                (4)  7149-7153
 /// ```
 /// repeated as the final EQM at 7155–7165.
-fn lagrange_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn lagrange_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     explicit_rows(p, s, qdd);
 }
 
 /// The second set prints the same rows (7258–7266) as the first (4457–4465).
-fn lagrange_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn lagrange_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_rows(p, x, u, dx);
 }
 

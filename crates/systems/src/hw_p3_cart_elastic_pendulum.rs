@@ -18,7 +18,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP3;
 pub static SYSTEM: HwP3 = HwP3;
@@ -26,18 +26,18 @@ pub static SYSTEM: HwP3 = HwP3;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Cart mass [kg].
-    pub M: f64,
+    pub M: N,
     /// Pendulum point mass [kg].
-    pub m: f64,
+    pub m: N,
     /// Wall spring stiffness [N/m].
-    pub k: f64,
+    pub k: N,
     /// Pendulum spring stiffness [N/m].
-    pub kp: f64,
+    pub kp: N,
     /// Pendulum spring free length [m].
-    pub l0: f64,
-    pub g: f64,
+    pub l0: N,
+    pub g: N,
 }
 
 static COORDS: [Coord; 3] = [
@@ -67,13 +67,13 @@ impl System for HwP3 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "4799-4879 (1, 2, 3 at 4808-4835)", "Newton's laws on the cart and on the mass (radial and th directions), eqs. (1)-(3)", Form::Coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "4880-5058 (final EQM at 4993-5058)", "\"Decouple the ODE's\": (1A) substituted into (2A), (3A)", Form::Explicit(newton_explicit)),
-            Stage::printed("newton.state", "5060-5246 (rows at 5208-5244)", "the state-space form in the state variables x1..x6", Form::State(newton_state)),
+            Stage::printed("newton.coupled", "4799-4879 (1, 2, 3 at 4808-4835)", "Newton's laws on the cart and on the mass (radial and th directions), eqs. (1)-(3)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "4880-5058 (final EQM at 4993-5058)", "\"Decouple the ODE's\": (1A) substituted into (2A), (3A)", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
+            Stage::printed("newton.state", "5060-5246 (rows at 5208-5244)", "the state-space form in the state variables x1..x6", Form::State(newton_state)).terms(Terms::state(newton_state)),
             Stage::printed("lagrange.energy", "7347-7437, 7467-7471, 7526, 7572", "T, V and Qx = F, Qr = Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "7439-7588 (1, 2, 3)", "Lagrange's equations as printed, (1), (2) and (3)", Form::Coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "7590-7654", "the decoupled equations printed after \"we need to decouple the above equations\"", Form::Explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "7656-7842 (rows at 7804-7840)", "the first-order form in the state variables x1..x6", Form::State(lagrange_state)),
+            Stage::printed("lagrange.coupled", "7439-7588 (1, 2, 3)", "Lagrange's equations as printed, (1), (2) and (3)", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "7590-7654", "the decoupled equations printed after \"we need to decouple the above equations\"", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "7656-7842 (rows at 7804-7840)", "the first-order form in the state variables x1..x6", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
             Stage::project("project", "4709-4797, 6269-6281 (coordinates and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
         ]
     }
@@ -93,7 +93,10 @@ impl System for HwP3 {
 /// th'' = -(g/r) sin th - (2 r'/r) th' - (x''/r) cos th                      (3A)
 /// ```
 /// Residuals in the coordinates' order (x, th, r): (1), (3), (2).
-fn newton_coupled(p: &Params, s: &At, qdd: &[f64], res: &mut [f64]) {
+fn newton_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, k, kp, l0, g) = (p.M, p.m, p.k, p.kp, p.l0, p.g);
     let (x, th, r, f) = (s.q[0], s.q[1], s.q[2], s.u[0]);
     let (thd, rd) = (s.qd[1], s.qd[2]);
@@ -110,13 +113,19 @@ fn newton_coupled(p: &Params, s: &At, qdd: &[f64], res: &mut [f64]) {
 /// th'' = -(g/r) sin th - (2 r'/r) th' - (F(t)/(r M)) cos th + (k/(r M)) x cos th
 ///        + (kp/(r M)) (r - l0) sin th cos th                                                                5034-5058
 /// ```
-fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn newton_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     explicit_rows(p, s, qdd);
 }
 
 /// The decoupled rows both sets print (4995–5058 and 7592–7654, identical), in the
 /// coordinates' order (x'', th'', r'').
-fn explicit_rows(p: &Params, s: &At, qdd: &mut [f64]) {
+fn explicit_rows<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, k, kp, l0, g) = (p.M, p.m, p.k, p.kp, p.l0, p.g);
     let (x, th, r, f) = (s.q[0], s.q[1], s.q[2], s.u[0]);
     let (thd, rd) = (s.qd[1], s.qd[2]);
@@ -141,12 +150,18 @@ fn explicit_rows(p: &Params, s: &At, qdd: &mut [f64]) {
 ///       + x5^2 x3                                                                                         5235-5244
 /// ```
 /// (`r` in the x5' row is x3.)
-fn newton_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn newton_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_rows(p, x, u, dx);
 }
 
 /// The rows both sets print in the state variables (5208–5244 and 7804–7840, identical).
-fn state_rows(p: &Params, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_rows<N: Num>(p: &Params<N>, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, k, kp, l0, g, f) = (p.M, p.m, p.k, p.kp, p.l0, p.g, u[0]);
     let r = x[2];
     let (s2, c2) = (x[1].sin(), x[1].cos());
@@ -194,7 +209,10 @@ impl Energy<Params> for LagrangeEnergy {
 /// r''  = (kp l0 + g m cos th - r (kp - m th'^2) - m x'' sin th) / m                       (2)  7538-7548
 /// th'' = (-g sin th - 2 r' th' - x'' cos th) / r                                          (3)  7583-7588
 /// ```
-fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], res: &mut [f64]) {
+fn lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, k, kp, l0, g) = (p.M, p.m, p.k, p.kp, p.l0, p.g);
     let (x, th, r, f) = (s.q[0], s.q[1], s.q[2], s.u[0]);
     let (thd, rd) = (s.qd[1], s.qd[2]);
@@ -212,13 +230,19 @@ fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], res: &mut [f64]) {
 /// th'' = -(g/r) sin th - (2 r'/r) th' - (F(t)/(r M)) cos th + (k/(r M)) x cos th
 ///        + (kp/(r M)) (r - l0) sin th cos th                                                                7631-7654
 /// ```
-fn lagrange_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn lagrange_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     explicit_rows(p, s, qdd);
 }
 
 /// The second set prints the same rows (7804–7840; `x25x3` at 7840 read as x5^2 x3) as the
 /// first (5208–5244).
-fn lagrange_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn lagrange_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_rows(p, x, u, dx);
 }
 

@@ -17,7 +17,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP4;
 pub static SYSTEM: HwP4 = HwP4;
@@ -25,14 +25,14 @@ pub static SYSTEM: HwP4 = HwP4;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Slider (block) mass [kg].
-    pub M: f64,
+    pub M: N,
     /// Point mass at the rod tip [kg].
-    pub m: f64,
+    pub m: N,
     /// Rod length O to m [m].
-    pub L: f64,
-    pub g: f64,
+    pub L: N,
+    pub g: N,
 }
 
 static COORDS: [Coord; 2] = [
@@ -59,13 +59,13 @@ impl System for HwP4 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "5313-5480 (EQM 5, 4 at 5464-5480)", "Newton's laws on block and mass, R eliminated: \"Therefore, the EQM are\" (5), (4)", Form::Coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "5482-5541 (final EQM at 5526-5541)", "\"Decouple the ODE's\": (5) substituted into (4)", Form::Explicit(newton_explicit)),
-            Stage::printed("newton.state", "5542-5638 (rows at 5625-5636)", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
+            Stage::printed("newton.coupled", "5313-5480 (EQM 5, 4 at 5464-5480)", "Newton's laws on block and mass, R eliminated: \"Therefore, the EQM are\" (5), (4)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "5482-5541 (final EQM at 5526-5541)", "\"Decouple the ODE's\": (5) substituted into (4)", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
+            Stage::printed("newton.state", "5542-5638 (rows at 5625-5636)", "the state-space form in the state variables x1..x4", Form::State(newton_state)).terms(Terms::state(newton_state)),
             Stage::printed("lagrange.energy", "7899-7939, 7958-7962, 7998", "T, V and Qx = F, Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "7941-8024 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "8026-8042", "(1) and (2) decoupled, as printed", Form::Explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "8044-8147 (rows at 8131-8145)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)),
+            Stage::printed("lagrange.coupled", "7941-8024 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "8026-8042", "(1) and (2) decoupled, as printed", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "8044-8147 (rows at 8131-8145)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
             Stage::project("project", "5247-5312, 6282-6293 (coordinates and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
         ]
     }
@@ -79,7 +79,10 @@ impl System for HwP4 {
 /// x''  = (F(t) - g M - m g cos^2 th + m cos th (th')^2 L) / (M + m cos^2 th)      (5)  5466-5469
 /// th'' = (g/L) sin th + (x''/L) sin th                                            (4)  5471-5480
 /// ```
-fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, g) = (p.M, p.m, p.L, p.g);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -94,7 +97,10 @@ fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// th'' = (g/L) sin th + (F(t) sin th - g M sin th - m g cos^2 th sin th + m cos th (th')^2 L sin th)
 ///        / (L (M + m cos^2 th))                                                                  5533-5541
 /// ```
-fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn newton_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, g) = (p.M, p.m, p.L, p.g);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (sn, c) = (th.sin(), th.cos());
@@ -111,7 +117,10 @@ fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 /// x4' = (g/L) sin x2 + (F(t) sin x2 - g M sin x2 - m g cos^2 x2 sin x2 + m cos x2 x4^2 L sin x2)
 ///       / (L (M + m cos^2 x2))                                                                          5630-5636
 /// ```
-fn newton_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn newton_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, g, f) = (p.M, p.m, p.L, p.g, u[0]);
     let (s2, c2) = (x[1].sin(), x[1].cos());
     dx[0] = x[2];
@@ -154,7 +163,10 @@ impl Energy<Params> for LagrangeEnergy {
 /// L m (g sin th + L th'^2 cos th sin th + x'' - L th'' (1 + cos^2 th)) = 0   8001-8009
 /// th'' = (g sin th + L th'^2 cos th sin th + x'') / (L (1 + cos^2 th))       (2)  8020-8024
 /// ```
-fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, g) = (p.M, p.m, p.L, p.g);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -168,7 +180,10 @@ fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x''  = ((F - g (m + M)) (1 + cos^2 th) + m g sin th + L m th'^2 cos th sin th) / (M + (M + m) cos^2 th)   8028-8037
 /// th'' = (F - g (m + M) + g (m + M) sin th + L (m + M) th'^2 cos th sin th) / (L (M + (M + m) cos^2 th))     8039-8042
 /// ```
-fn lagrange_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn lagrange_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, g) = (p.M, p.m, p.L, p.g);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (sn, c) = (th.sin(), th.cos());
@@ -184,7 +199,10 @@ fn lagrange_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 /// x3' = ((F - g (m + M)) (1 + cos^2 x2) + m g sin x2 + L m x4^2 cos x2 sin x2) / (M + (M + m) cos^2 x2)   8131-8140
 /// x4' = (F - g (m + M) + g (m + M) sin x2 + L (m + M) x4^2 cos x2 sin x2) / (L (M + (M + m) cos^2 x2))     8142-8145
 /// ```
-fn lagrange_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn lagrange_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, l, g, f) = (p.M, p.m, p.L, p.g, u[0]);
     let (s2, c2) = (x[1].sin(), x[1].cos());
     let den = mm + (mm + m) * c2.powi(2);

@@ -71,7 +71,7 @@
 use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::EngineJoint;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP5;
 pub static SYSTEM: HwP5 = HwP5;
@@ -79,26 +79,29 @@ pub static SYSTEM: HwP5 = HwP5;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Cart mass [kg].
-    pub M: f64,
+    pub M: N,
     /// Cylinder mass [kg].
-    pub m: f64,
+    pub m: N,
     /// Cylinder radius [m].
-    pub R: f64,
+    pub R: N,
     /// Cylinder's centroidal moment of inertia about its axis [kg m^2].
-    pub Ig: f64,
+    pub Ig: N,
     /// Spring stiffness, axle to post [N/m].
-    pub k: f64,
+    pub k: N,
     /// Damper coefficient, axle to post [N s/m].
-    pub b: f64,
+    pub b: N,
     /// Gravity (sets normal forces only; enters no equation) [m/s^2].
-    pub g: f64,
+    pub g: N,
 }
 
-impl Params {
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
     /// Io = Ig + m R^2 ("Let Ig + mR2 = Io", 5781).
-    fn io(&self) -> f64 {
+    fn io(&self) -> N {
         self.Ig + self.m * self.R * self.R
     }
 }
@@ -159,15 +162,15 @@ impl System for HwP5 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "5728-5813 (final EQM 4, 5 at 5801-5813)", "Newton's laws on cart and cylinder, H eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "5814-5898 (final EQM at 5885-5898)", "\"Decouple the ODE's\": the final EQM", Form::Explicit(newton_explicit)),
-            Stage::printed("newton.state", "5900-5988 (rows in x1..x4 at 5975-5986)", "the state-space form in the state variables x1..x4", Form::State(newton_state)),
+            Stage::printed("newton.coupled", "5728-5813 (final EQM 4, 5 at 5801-5813)", "Newton's laws on cart and cylinder, H eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "5814-5898 (final EQM at 5885-5898)", "\"Decouple the ODE's\": the final EQM", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
+            Stage::printed("newton.state", "5900-5988 (rows in x1..x4 at 5975-5986)", "the state-space form in the state variables x1..x4", Form::State(newton_state)).terms(Terms::state(newton_state)),
             Stage::printed("set1_lagrange.energy", "5989-6068, 6094-6107, 6171-6179", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the Lagrangian check", Form::energy(LagrangeEnergy)),
-            Stage::printed("set1_lagrange.coupled", "6069-6198 (x'' at 6113-6116, th'' at 6190-6198)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(set1_lagrange_coupled)),
+            Stage::printed("set1_lagrange.coupled", "6069-6198 (x'' at 6113-6116, th'' at 6190-6198)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(set1_lagrange_coupled)).terms(Terms::coupled(set1_lagrange_coupled)),
             Stage::printed("lagrange.energy", "8238-8317, 8342-8355, 8419-8427", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "8319-8446 (x'' at 8361-8364, th'' at 8438-8446)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "8448-8461", "\"By decoupling the 2 equations of motion we obtain\"", Form::Explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "8463-8551 (rows in x1..x4 at 8538-8549)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)),
+            Stage::printed("lagrange.coupled", "8319-8446 (x'' at 8361-8364, th'' at 8438-8446)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "8448-8461", "\"By decoupling the 2 equations of motion we obtain\"", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed("lagrange.state", "8463-8551 (rows in x1..x4 at 8538-8549)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
             Stage::project("project", "3352-3356, 6297-6316 (caption and figure labels), 5728-5761 (free-body forces)", "the suite's own Lagrangian from the cart's and the cylinder's positions and rotation", Form::energy(ProjectEnergy)),
         ]
     }
@@ -179,7 +182,10 @@ impl System for HwP5 {
 /// th'' = -(m R x'' + k R^2 th + b R^2 th') / Io                     (5)  5809-5813
 /// ```
 /// (4) follows 5792–5799, `x'' = (F(t) + k R th + b R th' + Ig th''/R) / M`, which has `+ Ig th''`.
-fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn newton_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, rr, ig, k, b) = (p.M, p.m, p.R, p.Ig, p.k, p.b);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -192,14 +198,20 @@ fn newton_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x''  = (Io F(t) + k Io R th + b Io R th' + Ig [k R th + b R th']) / (M Io - Ig m)              5887-5893
 /// th'' = (-m R F(t) - m k R^2 th - m b R^2 th' - M k R^2 th - M b R^2 th') / (M Io - Ig m)       5895-5898
 /// ```
-fn newton_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn newton_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     decoupled_rows(p, th, thd, f, qdd);
 }
 
 /// The printed decoupled rows (5887–5898; 5837–5844 and 5880–5883; 8450–8461; the state rows
 /// 5967–5972, 5981–5986, 8530–8535, 8544–8549 print the same expressions, th = x2, th' = x4).
-fn decoupled_rows(p: &Params, th: f64, thd: f64, f: f64, qdd: &mut [f64]) {
+fn decoupled_rows<N: Num>(p: &Params<N>, th: N, thd: N, f: N, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, rr, ig, k, b) = (p.M, p.m, p.R, p.Ig, p.k, p.b);
     let io = p.io();
     let den = mm * io - ig * m;
@@ -214,19 +226,28 @@ fn decoupled_rows(p: &Params, th: f64, thd: f64, f: f64, qdd: &mut [f64]) {
 /// x3' = (Io F(t) + k Io R x2 + b Io R x4 + Ig [k R x2 + b R x4]) / (M Io - Ig m)
 /// x4' = (-m R F(t) - m k R^2 x2 - m b R^2 x4 - M k R^2 x2 - M b R^2 x4) / (M Io - Ig m)
 /// ```
-fn newton_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn newton_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_rows(p, x, u, dx);
 }
 
 /// The second set prints the same rows (8544–8549).
-fn lagrange_state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn lagrange_state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     state_rows(p, x, u, dx);
 }
 
-fn state_rows(p: &Params, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_rows<N: Num>(p: &Params<N>, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     dx[0] = x[2];
     dx[1] = x[3];
-    let mut acc = [0.0; 2];
+    let mut acc = [N::from(0.0); 2];
     decoupled_rows(p, x[1], x[3], u[0], &mut acc);
     dx[2] = acc[0];
     dx[3] = acc[1];
@@ -286,7 +307,10 @@ impl Energy<Params> for LagrangeEnergy {
 /// evaluates that line with set `solid` only, where it equals 6113–6116 (the unit test
 /// `specialised_x_line_equals_the_symbolic_one_on_set_solid` checks that), so the stage uses the
 /// symbolic line, valid for both sets.
-fn set1_lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn set1_lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (mm, m, rr, ig, k, b) = (p.M, p.m, p.R, p.Ig, p.k, p.b);
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     let (xdd, thdd) = (qdd[0], qdd[1]);
@@ -313,7 +337,10 @@ fn x_dd_solid(p: &Params, th: f64, thd: f64, thdd: f64, f: f64) -> f64 {
 ///      = -(b R^2 th' + k R^2 th + m x'' R) / Io                            8443-8446
 /// ```
 /// (specialised x'' line at 8366–8373: see [`set1_lagrange_coupled`].)
-fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn lagrange_coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     set1_lagrange_coupled(p, s, qdd, r);
 }
 
@@ -324,7 +351,10 @@ fn lagrange_coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// ```
 /// These are the Newton set's rows (5887–5898), not the decoupling of the second set's own
 /// Lagrange equations above.
-fn lagrange_explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn lagrange_explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     decoupled_rows(p, th, thd, f, qdd);
 }

@@ -22,7 +22,7 @@
 use serde::Deserialize;
 use xval::edit;
 use xval::{EventAction, EventSpec};
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct Lab2;
 pub static SYSTEM: Lab2 = Lab2;
@@ -31,29 +31,35 @@ pub static SYSTEM: Lab2 = Lab2;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)] // the notes' symbols: Ig, R_d
-pub struct Params {
+pub struct Params<N = f64> {
     /// Particle mass [kg].
-    pub m: f64,
+    pub m: N,
     /// Disk moment of inertia about O [kg m^2] (`Iд` in the extraction).
-    pub Ig: f64,
+    pub Ig: N,
     /// Perpendicular distance of the slot from O [m].
-    pub a: f64,
+    pub a: N,
     /// Disk radius (the edge event) [m].
-    pub R_d: f64,
+    pub R_d: N,
     /// Natural frequency of the particle on its spring [Hz].
-    pub f_n: f64,
+    pub f_n: N,
 }
 
-impl Params {
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
     /// w_n = 2 pi f_n (9996–9997).
-    pub fn w_n(&self) -> f64 {
-        2.0 * std::f64::consts::PI * self.f_n
+    pub fn w_n(&self) -> N {
+        TWO_PI * self.f_n
     }
     /// k = m w_n^2 (the spec's relation; the notes give f_n, not k).
-    pub fn k(&self) -> f64 {
+    pub fn k(&self) -> N {
         self.m * self.w_n().powi(2)
     }
 }
+
+/// `2*pi`, typed once: inside a form over `N`, `f64 * f64` would resolve to `f64 * N`.
+const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 /// The particle's own rotational inertia in the MJCF [kg m^2]; the disk's Izz is Ig less this,
 /// so MuJoCo's inertia about O is exactly Ig + m (a^2 + y^2).
@@ -107,12 +113,12 @@ impl System for Lab2 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "10134-10176 (eqs. 1, 3 and the slot equation)", "F = ma along a (N, eq. 1) and along the slot, and the disk's moment equation (3), N eliminated by (1)", Form::Coupled(coupled)),
-            Stage::printed("coupled.substituted", "10178-10201, 10151-10165", "eq. (1) substituted into eq. (3), expanded as printed, with the slot equation", Form::Coupled(coupled_substituted)),
-            Stage::printed("explicit", "10203-10215 (eqs. 4, 5)", "the final EQM: th'' from (5), then y'' from (4) with that th''", Form::Explicit(explicit)),
-            Stage::printed("explicit.decoupled", "10218-10229", "eq. (5) substituted into eq. (4): y'' without th''", Form::Explicit(explicit_decoupled)),
-            Stage::printed("state.original", "10281-10323", "the state form's first display, in th, y and their rates", Form::State(state_original)),
-            Stage::printed("state", "10324-10401", "the state form's second display, in x1..x4", Form::State(state)),
+            Stage::printed("coupled", "10134-10176 (eqs. 1, 3 and the slot equation)", "F = ma along a (N, eq. 1) and along the slot, and the disk's moment equation (3), N eliminated by (1)", Form::Coupled(coupled)).terms(Terms::coupled(coupled)),
+            Stage::printed("coupled.substituted", "10178-10201, 10151-10165", "eq. (1) substituted into eq. (3), expanded as printed, with the slot equation", Form::Coupled(coupled_substituted)).terms(Terms::coupled(coupled_substituted)),
+            Stage::printed("explicit", "10203-10215 (eqs. 4, 5)", "the final EQM: th'' from (5), then y'' from (4) with that th''", Form::Explicit(explicit)).terms(Terms::explicit(explicit)),
+            Stage::printed("explicit.decoupled", "10218-10229", "eq. (5) substituted into eq. (4): y'' without th''", Form::Explicit(explicit_decoupled)).terms(Terms::explicit(explicit_decoupled)),
+            Stage::printed("state.original", "10281-10323", "the state form's first display, in th, y and their rates", Form::State(state_original)).terms(Terms::state(state_original)),
+            Stage::printed("state", "10324-10401", "the state form's second display, in x1..x4", Form::State(state)).terms(Terms::state(state)),
             Stage::project("project", "10054-10055 (announced Lagrangian, not printed); 10079-10087 (r = a e1 + y e2)", "the suite's own Lagrangian: T of the disk and of the particle's inertial velocity, V = k y^2 / 2, Q = (tau, 0)", Form::energy(ProjectEnergy)),
         ]
     }
@@ -124,7 +130,10 @@ impl System for Lab2 {
 /// tau + N y + (k y) a = Ig th''                               (3)   10173-10176
 /// ```
 /// Residuals: (3) with (1)'s N, and the slot equation.
-fn coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, ig, a, k) = (p.m, p.Ig, p.a, p.k());
     let (y, thd, yd, tau) = (s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, ydd) = (qdd[0], qdd[1]);
@@ -137,7 +146,10 @@ fn coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// tau - m y a (th')^2 - m y^2 th'' - 2 m th' y y' + k y a = Ig th''      10190-10193
 /// -k y = m ( a th'' + y'' - y (th')^2 )                                   10159-10165
 /// ```
-fn coupled_substituted(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn coupled_substituted<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, ig, a, k) = (p.m, p.Ig, p.a, p.k());
     let (y, thd, yd, tau) = (s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, ydd) = (qdd[0], qdd[1]);
@@ -149,7 +161,10 @@ fn coupled_substituted(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// y''  = -(k/m) y - a th'' + y (th')^2                                    (4)  10205-10209
 /// th'' = ( tau - m y a (th')^2 - 2 m y th' y' + k y a ) / ( m y^2 + Ig )  (5)  10211-10215
 /// ```
-fn explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, ig, a, k) = (p.m, p.Ig, p.a, p.k());
     let (y, thd, yd, tau) = (s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let thdd = (tau - m * y * a * thd.powi(2) - 2.0 * m * y * thd * yd + k * y * a) / (m * y.powi(2) + ig);
@@ -162,7 +177,10 @@ fn explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 /// y'' = -(k/m) y - a ( tau - m y a (th')^2 - 2 m y th' y' + k y a ) / ( m y^2 + Ig ) + y (th')^2
 ///                                                                          10218-10229
 /// ```
-fn explicit_decoupled(p: &Params, s: &At, qdd: &mut [f64]) {
+fn explicit_decoupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, ig, a, k) = (p.m, p.Ig, p.a, p.k());
     let (y, thd, yd, tau) = (s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let num = tau - m * y * a * thd.powi(2) - 2.0 * m * y * thd * yd + k * y * a;
@@ -177,7 +195,10 @@ fn explicit_decoupled(p: &Params, s: &At, qdd: &mut [f64]) {
 /// x4' = -(k/m) y - a ( tau - m y a (th')^2 - 2 m y th' y' + k y a )/(m y^2 + Ig) + y (th')^2
 ///                                                                          10281-10323
 /// ```
-fn state_original(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_original<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, ig, a, k) = (p.m, p.Ig, p.a, p.k());
     let (y, thd, yd, tau) = (x[1], x[2], x[3], u[0]);
     let d = m * y.powi(2) + ig;
@@ -194,7 +215,10 @@ fn state_original(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
 /// x4' = -(k/m) x2 - a [ tau/(m x2^2 + Ig) - m x2 a x3^2/(m x2^2 + Ig) - 2 m x2 x3 x4/(m x2^2 + Ig)
 ///       + k x2 a/(m x2^2 + Ig) ] + x2 x3^2                                 10324-10401
 /// ```
-fn state(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (m, ig, a, k) = (p.m, p.Ig, p.a, p.k());
     let tau = u[0];
     let d = m * x[1].powi(2) + ig;

@@ -33,7 +33,7 @@
 use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::{EventAction, EventSpec};
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, System};
+use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 use xval::EngineJoint;
 
 pub struct Lab3;
@@ -54,57 +54,65 @@ pub const D_IMP: f64 = 0.9999;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)] // the notes' symbols
-pub struct Params {
+#[serde(bound(deserialize = "N: Deserialize<'de> + From<f64>"))]
+pub struct Params<N = f64> {
     /// Cylinder volume [m^3] (`500*0.000001`).
-    pub V: f64,
+    pub V: N,
     /// Piston diameter [m] (`3*.0254`).
-    pub D_p: f64,
+    pub D_p: N,
     /// L / R (the listing's `data.L=3*data.R`; the handout's R/L = 0.75 gives 1/0.75).
-    pub L_over_R: f64,
+    pub L_over_R: N,
     /// Flywheel mass [kg] (GUI `mfwTag`).
-    pub M: f64,
+    pub M: N,
     /// Spring frequency [Hz] (GUI `fTag`).
-    pub f_n: f64,
+    pub f_n: N,
     /// Damping ratio (GUI `zetaTag`).
-    pub zeta: f64,
+    pub zeta: N,
     /// Cut-off speed [rpm] (GUI `rpmTag`).
-    pub max_rpm: f64,
+    pub max_rpm: N,
     /// The engine model's refinement (not the notes'): the rod and slider masses are
     /// `EPS / refine` and the connect's solref time constant `TC / refine`. 1 in every
     /// run; the model ladder (`[runs.X.penalty]`, params = ["refine"]) raises it, each rung at
     /// h = 1e-5 / refine so that tc = 2 h, refsafe's floor. The hand stages do not read it.
     #[serde(default = "one")]
-    pub refine: f64,
+    pub refine: N,
 }
 
-fn one() -> f64 {
-    1.0
+fn one<N: From<f64>>() -> N {
+    N::from(1.0)
 }
 
 /// The derived quantities, as the listing computes them (11602–11623).
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy)]
-pub struct Derived {
-    pub R: f64,
-    pub L: f64,
-    pub I: f64,
-    pub m: f64,
-    pub k: f64,
-    pub b: f64,
+pub struct Derived<N = f64> {
+    pub R: N,
+    pub L: N,
+    pub I: N,
+    pub m: N,
+    pub k: N,
+    pub b: N,
 }
 
-impl Params {
-    pub fn derived(&self) -> Derived {
-        let ap = std::f64::consts::PI / 4.0 * self.D_p.powi(2);
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
+    pub fn derived(&self) -> Derived<N> {
+        let ap = PI_OVER_4 * self.D_p.powi(2);
         let stroke = self.V / ap;
         let r = stroke / 2.0;
         let l = self.L_over_R * r;
         let i = self.M * r * r / 2.0;
         let m = 0.25 * i / r.powi(2);
-        let omega = 2.0 * std::f64::consts::PI * self.f_n;
+        let omega = TWO_PI * self.f_n;
         Derived { R: r, L: l, I: i, m, k: m * omega.powi(2), b: 2.0 * self.zeta * omega * m }
     }
 }
+
+/// `pi/4` and `2*pi`, typed once: inside a form over `N`, `f64 * f64` would resolve to `f64 * N`.
+const PI_OVER_4: f64 = std::f64::consts::PI / 4.0;
+const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 /// MuJoCo 2.2.2's `diagApprox` of each connect row, body_invweight0(rod) + body_invweight0(slider)
 /// (translational, at qpos0: th = phi = 0), for rod and slider masses `eps`: the trace of
@@ -152,7 +160,10 @@ pub fn violation_model(d: &Derived, diag_a: f64, tc: f64, th: f64, thd: f64, pis
 }
 
 /// f(th) and f'(th) (10625–10627, eq. 5).
-fn f_and_df(d: &Derived, th: f64) -> (f64, f64) {
+fn f_and_df<N: Num>(d: &Derived<N>, th: N) -> (N, N)
+where
+    f64: Lit<N>,
+{
     let y = (d.L.powi(2) - d.R.powi(2) * th.cos().powi(2)).sqrt();
     (d.R * th.sin() + y, d.R * th.cos() + d.R.powi(2) * th.cos() * th.sin() / y)
 }
@@ -275,12 +286,12 @@ impl System for Lab3 {
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
             Stage::printed("energy", "10622-10703 (T, V), 10755-10783 (Q_th), 10964-10981 (Q_x), eqs. 2, 5, 6", "T = I th'^2/2 + m x'^2/2, V = k (x - f(th))^2/2, Q_th = tau + F_d f', Q_x = -F_d", Form::energy(NotesEnergy)),
-            Stage::printed("coupled", "10836-10875 (eq. 4 with 5, 6), 10995-11025 (eq. 8 with f, f')", "the EQM for th and x with f and df/dth substituted", Form::Coupled(coupled)),
-            Stage::printed("explicit", "10876-10926 (eq. 7), 11026-11058 (eq. 9)", "the final EQM (7) and (9) as printed", Form::Explicit(explicit)),
-            Stage::printed("state.original", "11112-11182", "the state form's first display, in th and x", Form::State(state_original)),
-            Stage::printed("state", "11184-11249", "the state form's second display, in x1..x4 (b R / I read as in eq. 7)", Form::State(state)),
-            Stage::code("code", "11991-12022 (rhs), 12332-12337 (f), 11596-11628 (data)", "the listing's `rhs`, with `tao` the run's torque", Form::State(code)),
-            Stage::project("project", "10790-10796 (eq. 4), 10798-10834 (eqs. 5, 6); 11026-11058 (eq. 9)", "eq. (7) re-derived from eq. (4): the spring factor is x - R sin th - sqrt(L^2 - R^2 cos^2 th)", Form::Explicit(project)),
+            Stage::printed("coupled", "10836-10875 (eq. 4 with 5, 6), 10995-11025 (eq. 8 with f, f')", "the EQM for th and x with f and df/dth substituted", Form::Coupled(coupled)).terms(Terms::coupled(coupled)),
+            Stage::printed("explicit", "10876-10926 (eq. 7), 11026-11058 (eq. 9)", "the final EQM (7) and (9) as printed", Form::Explicit(explicit)).terms(Terms::explicit(explicit)),
+            Stage::printed("state.original", "11112-11182", "the state form's first display, in th and x", Form::State(state_original)).terms(Terms::state(state_original)),
+            Stage::printed("state", "11184-11249", "the state form's second display, in x1..x4 (b R / I read as in eq. 7)", Form::State(state)).terms(Terms::state(state)),
+            Stage::code("code", "11991-12022 (rhs), 12332-12337 (f), 11596-11628 (data)", "the listing's `rhs`, with `tao` the run's torque", Form::State(code)).terms(Terms::state(code)),
+            Stage::project("project", "10790-10796 (eq. 4), 10798-10834 (eqs. 5, 6); 11026-11058 (eq. 9)", "eq. (7) re-derived from eq. (4): the spring factor is x - R sin th - sqrt(L^2 - R^2 cos^2 th)", Form::Explicit(project)).terms(Terms::explicit(project)),
         ]
     }
 }
@@ -323,7 +334,10 @@ impl Energy<Params> for NotesEnergy {
 /// m x'' + k ( x - ( R sin(th) + sqrt(L^2 - R^2 cos^2(th)) ) )
 ///     = -b ( x' - ( R cos(th) + R^2 cos(th) sin(th) / sqrt(..) ) th' )     10995-11025
 /// ```
-fn coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
+fn coupled<N: Num>(p: &Params<N>, s: &At<N>, qdd: &[N], r: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.derived();
     let (rr, l, i, m, k, b) = (d.R, d.L, d.I, d.m, d.k, d.b);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
@@ -341,7 +355,10 @@ fn coupled(p: &Params, s: &At, qdd: &[f64], r: &mut [f64]) {
 /// x'' = k sqrt(..) / m + k R sin(th) / m - k x / m - b x' / m + b R th' cos(th) / m
 ///     + b th' R^2 cos(th) sin(th) / ( m sqrt(..) )                                                          (9)
 /// ```
-fn explicit(p: &Params, s: &At, qdd: &mut [f64]) {
+fn explicit<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.derived();
     let (rr, l, i, k, b) = (d.R, d.L, d.I, d.k, d.b);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
@@ -352,7 +369,10 @@ fn explicit(p: &Params, s: &At, qdd: &mut [f64]) {
 }
 
 /// Eq. (9) as printed (11026–11058), shared by the stages that print it the same way.
-fn eq9(d: &Derived, th: f64, x: f64, thd: f64, xd: f64) -> f64 {
+fn eq9<N: Num>(d: &Derived<N>, th: N, x: N, thd: N, xd: N) -> N
+where
+    f64: Lit<N>,
+{
     let (rr, l, m, k, b) = (d.R, d.L, d.m, d.k, d.b);
     let root = (l.powi(2) - rr.powi(2) * th.cos().powi(2)).sqrt();
     k * root / m + k * rr * th.sin() / m - k * x / m - b * xd / m + b * rr * thd * th.cos() / m
@@ -364,7 +384,10 @@ fn eq9(d: &Derived, th: f64, x: f64, thd: f64, xd: f64) -> f64 {
 ///       + (b R / I) cos(th) ( 1 + R sin(th) / sqrt(..) ) ( x' - R cos(th) ( 1 + R sin(th) / sqrt(..) ) th' )
 /// x4' = (9)                                                                  11112-11182
 /// ```
-fn state_original(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state_original<N: Num>(p: &Params<N>, _t: N, xs: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.derived();
     let (rr, l, i, k, b) = (d.R, d.L, d.I, d.k, d.b);
     let (th, x, thd, xd, tau) = (xs[0], xs[1], xs[2], xs[3], u[0]);
@@ -383,7 +406,10 @@ fn state_original(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
 /// x4' = k sqrt(..) / m + k R sin(x1) / m - k x2 / m - b x4 / m + b R x3 cos(x1) / m
 ///       + b x3 R^2 cos(x1) sin(x1) / ( m sqrt(..) )                          11184-11249
 /// ```
-fn state(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
+fn state<N: Num>(p: &Params<N>, _t: N, xs: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.derived();
     let (rr, l, i, m, k, b) = (d.R, d.L, d.I, d.m, d.k, d.b);
     let tau = u[0];
@@ -412,7 +438,10 @@ fn state(p: &Params, _t: f64, xs: &[f64], u: &[f64], dx: &mut [f64]) {
 /// ```
 /// The latch `if x(3)/(2*pi)*60>data.maxRPM, data.torque=0; end` is the run's switch event,
 /// applied by the harness to every stage alike, so `tao` is the run's current torque.
-fn code(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+fn code<N: Num>(p: &Params<N>, _t: N, x: &[N], u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.derived();
     let (k, rr, l, i, b, m) = (d.k, d.R, d.L, d.I, d.b, d.m);
     let tao = u[0];
@@ -428,7 +457,10 @@ fn code(p: &Params, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
 /// Eq. (7) re-derived from eq. (4): I th'' = tau + k (x - f) f' + F_d f' with f' = R cos th g,
 /// g = 1 + R sin th / sqrt(..), F_d = b (x' - f' th'); x - f = x - R sin th - sqrt(..).
 /// Eq. (9) re-derived from eq. (8), m x'' = -k (x - f) - F_d, is as printed.
-fn project(p: &Params, s: &At, qdd: &mut [f64]) {
+fn project<N: Num>(p: &Params<N>, s: &At<N>, qdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.derived();
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (f, df) = f_and_df(&d, th);

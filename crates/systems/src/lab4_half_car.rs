@@ -53,7 +53,7 @@ use serde::Deserialize;
 use std::f64::consts::PI;
 use xval::{edit, EngineMap};
 use xval::EngineJoint;
-use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Stage, StageKind, System, Var};
+use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
 
 pub struct HalfCar;
 pub static SYSTEM: HalfCar = HalfCar;
@@ -79,45 +79,47 @@ pub enum Mode {
 
 /// One parameter set: the GUI's inputs (spec tables `nominal_si`, `notes_gui`). Read-only once
 /// made: [`Params::data`] caches the code's derived `data` fields (a clone starts a fresh cache).
+/// Generic over the number type so the diagnosis sees each number as a named leaf.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Params {
+#[serde(bound(deserialize = "N: Deserialize<'de>"))]
+pub struct Params<N = f64> {
     pub units: Units,
     pub mode: Mode,
     /// Wheelbase a + b (`lenTag`).
     #[serde(rename = "L")]
-    pub l: f64,
+    pub l: N,
     /// a/b (`abRatioTag`).
     #[serde(rename = "abRatio")]
-    pub ab_ratio: f64,
+    pub ab_ratio: N,
     /// Mass (`mTag`).
-    pub m: f64,
+    pub m: N,
     /// Front cornering coefficient (`CFTag`; lb/deg entered for `gui`).
     #[serde(rename = "Cf")]
-    pub cf: f64,
+    pub cf: N,
     /// Steering frequency [Hz] (`fTag`).
-    pub f: f64,
+    pub f: N,
     /// Steering amplitude (`deltaZeroTag`; deg entered for `gui`).
     #[serde(rename = "deltaZero")]
-    pub delta_zero: f64,
+    pub delta_zero: N,
     /// Steering-mode parameter (`kuStableTag` / `unstableKuTag`).
-    pub ku: f64,
+    pub ku: N,
     /// Forward speed, understeer mode (`UTag`; mph entered for `gui`).
     #[serde(rename = "U", default)]
-    pub u: Option<f64>,
+    pub u: Option<N>,
     /// Speed multiplier, oversteer mode (`criticalMultiplierTag`).
     #[serde(rename = "criticalMultiplier", default)]
-    pub critical_multiplier: Option<f64>,
+    pub critical_multiplier: Option<N>,
     /// Feedback gain of the engine's speed hold [1/s] (engine only).
-    pub k_u: f64,
+    pub k_u: N,
     /// `run_tag_callback(self)`, made on first use: the stages and the tire callback ask for it
     /// at every evaluation (six times per `coupled` evaluation), 0.6 % of a suite run (perf).
     #[serde(skip)]
-    cache: std::sync::OnceLock<CodeData>,
+    cache: std::sync::OnceLock<CodeData<N>>,
 }
 
-impl Clone for Params {
-    fn clone(&self) -> Params {
+impl<N: Num> Clone for Params<N> {
+    fn clone(&self) -> Params<N> {
         let Params { units, mode, l, ab_ratio, m, cf, f, delta_zero, ku, u, critical_multiplier, k_u, cache: _ } = *self;
         Params { units, mode, l, ab_ratio, m, cf, f, delta_zero, ku, u, critical_multiplier, k_u, cache: Default::default() }
     }
@@ -125,32 +127,37 @@ impl Clone for Params {
 
 /// The code's `data` fields after `runTag_Callback` (13472–13522).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CodeData {
-    pub l: f64,
-    pub ab_ratio: f64,
-    pub m: f64,
-    pub cf: f64,
-    pub f: f64,
-    pub b: f64,
-    pub a: f64,
-    pub ic: f64,
-    pub ku: f64,
-    pub u: f64,
-    pub cr: f64,
+pub struct CodeData<N = f64> {
+    pub l: N,
+    pub ab_ratio: N,
+    pub m: N,
+    pub cf: N,
+    pub f: N,
+    pub b: N,
+    pub a: N,
+    pub ic: N,
+    pub ku: N,
+    pub u: N,
+    pub cr: N,
     /// Set in the oversteer branch only.
-    pub ucrit: Option<f64>,
-    pub delta_zero: f64,
+    pub ucrit: Option<N>,
+    pub delta_zero: N,
 }
 
 /// `MPH=(60*60)/5280;` (13489).
 pub const MPH: f64 = (60.0 * 60.0) / 5280.0;
 /// `FTS=1/MPH;` (13490).
 pub const FTS: f64 = 1.0 / MPH;
+/// `2*pi`, typed once: inside a form over `N`, `f64 * f64` would resolve to `f64 * N`.
+const TWO_PI: f64 = 2.0 * PI;
 
-impl CodeData {
+impl<N: Num> CodeData<N>
+where
+    f64: Lit<N>,
+{
     /// `runTag_Callback`, 13472–13522, line by line (the GUI reads replaced by the set's values;
     /// the entry conversions only for `units = "gui"`).
-    pub fn run_tag_callback(p: &Params) -> CodeData {
+    pub fn run_tag_callback(p: &Params<N>) -> CodeData<N> {
         let gui = p.units == Units::Gui;
         let l = p.l; // data.L=str2num(get(handles.lenTag,'String'));
         let ab_ratio = p.ab_ratio; // data.abRatio=...
@@ -167,9 +174,9 @@ impl CodeData {
         match p.mode {
             Mode::Understeer => {
                 ku = p.ku; // data.ku=get(handles.kuStableTag,'Value');
-                let mut uu = p.u.unwrap_or(f64::NAN); // data.U=str2num(get(handles.UTag,'String'));
+                let mut uu = p.u.unwrap_or(N::from(f64::NAN)); // data.U=str2num(get(handles.UTag,'String'));
                 if gui {
-                    uu *= FTS; // data.U=data.U*FTS; %ft/sec
+                    uu = uu * FTS; // data.U=data.U*FTS; %ft/sec
                 }
                 u = uu;
                 cr = ku * (a / b) * cf; // data.Cr = data.ku*(data.a/data.b)*data.Cf;
@@ -181,7 +188,7 @@ impl CodeData {
                 // data.Ucrit = sqrt( (data.a+data.b)^2*(data.Cf*data.Cr)/(data.m*(data.a*data.Cf-data.b*data.Cr)));
                 let uc = ((a + b).powi(2) * (cf * cr) / (m * (a * cf - b * cr))).sqrt();
                 ucrit = Some(uc);
-                u = p.critical_multiplier.unwrap_or(f64::NAN) * uc; // data.U=data.criticalMultipler*data.Ucrit ;
+                u = p.critical_multiplier.unwrap_or(N::from(f64::NAN)) * uc; // data.U=data.criticalMultipler*data.Ucrit ;
             }
         }
         let mut delta_zero = p.delta_zero; // data.deltaZero=str2num(get(handles.deltaZeroTag,'String'));
@@ -192,19 +199,22 @@ impl CodeData {
     }
 
     /// `delta(t) = delta0 sin(2 pi f t)` (12787, 12834).
-    pub fn delta(&self, t: f64) -> f64 {
-        self.delta_zero * (2.0 * PI * self.f * t).sin()
+    pub fn delta(&self, t: N) -> N {
+        self.delta_zero * (TWO_PI * self.f * t).sin()
     }
 
     /// `Ucrit^2 = (a+b)^2 Cf Cr / ( m (a Cf - b Cr) )` (12816–12825), whatever the branch.
-    pub fn ucrit_printed(&self) -> f64 {
+    pub fn ucrit_printed(&self) -> N {
         let (a, b, cf, cr, m) = (self.a, self.b, self.cf, self.cr, self.m);
         ((a + b).powi(2) * cf * cr / (m * (a * cf - b * cr))).sqrt()
     }
 }
 
-impl Params {
-    pub fn data(&self) -> CodeData {
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
+    pub fn data(&self) -> CodeData<N> {
         *self.cache.get_or_init(|| CodeData::run_tag_callback(self))
     }
 }
@@ -344,13 +354,13 @@ impl System for HalfCar {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "12689-12708 (slip angles, Yf, Yr), 12737-12745 (F = ma, moment); 12770-12773 (th', X', Y')", "m (V' + r U) = Yr + Yf cos(delta), Iz r' = Yf cos(delta) - b Yr (as printed, no a), atan slip angles", Form::FirstOrderCoupled(coupled)),
-            Stage::printed("explicit", "12747-12773, with 12787 (delta), 12805-12828 (Cr, Iz)", "V' = Yf cos(delta)/m + Yr/m - r U, r' = Yf cos(delta)/Iz - b Yr/Iz (as printed, no a)", Form::FirstOrder(explicit)).as_kind(StageKind::Explicit),
-            Stage::printed("state_linear", "12830-12870", "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs", Form::FirstOrder(state_linear)).approximates(LINEAR),
-            Stage::printed("state_nonlinear", "12872-12921", "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz", Form::FirstOrder(state_nonlinear)),
-            Stage::code("code.rhsNONLINEAR", "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsNONLINEAR with the data fields of runTag_Callback", Form::FirstOrder(rhs_nonlinear)),
-            Stage::code("code.rhsLINEAR", "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs", Form::FirstOrder(rhs_linear)).approximates(LINEAR),
-            Stage::project("project", "derived (module doc comment); physical description 12706-12715", "Newton-Euler from the force vectors: moment a Yf cos(delta) - b Yr, atan2 slip angles", Form::FirstOrder(project)),
+            Stage::printed("coupled", "12689-12708 (slip angles, Yf, Yr), 12737-12745 (F = ma, moment); 12770-12773 (th', X', Y')", "m (V' + r U) = Yr + Yf cos(delta), Iz r' = Yf cos(delta) - b Yr (as printed, no a), atan slip angles", Form::FirstOrderCoupled(coupled)).terms(Terms::first_order_coupled(coupled)),
+            Stage::printed("explicit", "12747-12773, with 12787 (delta), 12805-12828 (Cr, Iz)", "V' = Yf cos(delta)/m + Yr/m - r U, r' = Yf cos(delta)/Iz - b Yr/Iz (as printed, no a)", Form::FirstOrder(explicit)).terms(Terms::first_order(explicit)).as_kind(StageKind::Explicit),
+            Stage::printed("state_linear", "12830-12870", "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs", Form::FirstOrder(state_linear)).terms(Terms::first_order(state_linear)).approximates(LINEAR),
+            Stage::printed("state_nonlinear", "12872-12921", "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz", Form::FirstOrder(state_nonlinear)).terms(Terms::first_order(state_nonlinear)),
+            Stage::code("code.rhsNONLINEAR", "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsNONLINEAR with the data fields of runTag_Callback", Form::FirstOrder(rhs_nonlinear)).terms(Terms::first_order(rhs_nonlinear)),
+            Stage::code("code.rhsLINEAR", "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs", Form::FirstOrder(rhs_linear)).terms(Terms::first_order(rhs_linear)).approximates(LINEAR),
+            Stage::project("project", "derived (module doc comment); physical description 12706-12715", "Newton-Euler from the force vectors: moment a Yf cos(delta) - b Yr, atan2 slip angles", Form::FirstOrder(project)).terms(Terms::first_order(project)),
         ]
     }
 }
@@ -364,7 +374,10 @@ impl System for HalfCar {
 /// Iz r' = Yf cos(delta) - b Yr                                   (12745)
 /// th'(t) = r(t);  X'(t) = U cos(th) - V sin(th);  Y'(t) = U sin(th) + V cos(th)   (12770-12773)
 /// ```
-fn coupled(p: &Params, t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled<N: Num>(p: &Params<N>, t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (a, b, m, iz, cf, cr, u) = (d.a, d.b, d.m, d.ic, d.cf, d.cr, d.u);
     let (v, r, th) = (x[0], x[1], x[2]);
@@ -389,13 +402,16 @@ fn coupled(p: &Params, t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64
 /// ```
 /// Yf, Yr and the slip angles as in `coupled` (12689-12708); delta (12787), Cr = ku (a/b) Cf
 /// (12805-12808), Iz = m a b / 2 (12826-12828).
-fn explicit(p: &Params, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn explicit<N: Num>(p: &Params<N>, t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (a, b, m, cf, u) = (d.a, d.b, d.m, d.cf, d.u);
     let cr = d.ku * (a / b) * cf;
     let iz = m * a * b / 2.0;
     let (v, r, th) = (x[0], x[1], x[2]);
-    let delta = d.delta_zero * (2.0 * PI * d.f * t).sin();
+    let delta = d.delta_zero * (TWO_PI * d.f * t).sin();
     let alpha_f = delta - ((v + a * r) / u).atan();
     let alpha_r = ((b * r - v) / u).atan();
     let (yf, yr) = (cf * alpha_f, cr * alpha_r);
@@ -418,13 +434,16 @@ fn explicit(p: &Params, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 /// X'(t) = U cos(th(t)) - V(t) sin(th(t))                          (12869)
 /// Y'(t) = U sin(th(t)) + V(t) cos(th(t))                          (12870)
 /// ```
-fn state_linear(p: &Params, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn state_linear<N: Num>(p: &Params<N>, t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (a, b, m, cf, u) = (d.a, d.b, d.m, d.cf, d.u);
     let cr = d.ku * (a / b) * cf;
     let iz = m * a * b / 2.0;
     let (v, r, th) = (x[0], x[1], x[2]);
-    let delta = d.delta_zero * (2.0 * PI * d.f * t).sin();
+    let delta = d.delta_zero * (TWO_PI * d.f * t).sin();
     let alpha_f = delta - (v + a * r) / u;
     let alpha_r = (b * r - v) / u;
     let yf = cf * alpha_f;
@@ -448,13 +467,16 @@ fn state_linear(p: &Params, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 /// X'(t) = U cos(th(t)) - V(t) sin(th(t))                          (12920)
 /// Y'(t) = U sin(th(t)) + V(t) cos(th(t))                          (12921)
 /// ```
-fn state_nonlinear(p: &Params, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn state_nonlinear<N: Num>(p: &Params<N>, t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (a, b, m, cf, u) = (d.a, d.b, d.m, d.cf, d.u);
     let cr = d.ku * (a / b) * cf;
     let iz = m * a * b / 2.0;
     let (v, r, th) = (x[0], x[1], x[2]);
-    let delta = d.delta_zero * (2.0 * PI * d.f * t).sin();
+    let delta = d.delta_zero * (TWO_PI * d.f * t).sin();
     let alpha_f = delta - ((v + a * r) / u).atan();
     let alpha_r = ((b * r - v) / u).atan();
     let yf = cf * alpha_f;
@@ -485,12 +507,15 @@ fn state_nonlinear(p: &Params, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 /// dy(5) = data.U*sin(theta)+v*cos(theta); %Y
 /// end
 /// ```
-fn rhs_nonlinear(p: &Params, t: f64, y: &[f64], _u: &[f64], dy: &mut [f64]) {
+fn rhs_nonlinear<N: Num>(p: &Params<N>, t: N, y: &[N], _u: &[N], dy: &mut [N])
+where
+    f64: Lit<N>,
+{
     let data = p.data();
     let theta = y[2];
     let r = y[1];
     let v = y[0];
-    let steering = data.delta_zero * (2.0 * PI * data.f * t).sin();
+    let steering = data.delta_zero * (TWO_PI * data.f * t).sin();
     let alphaf = steering - ((v + data.a * r) / data.u).atan();
     let alphar = ((data.b * r - v) / data.u).atan();
     let yf = data.cf * alphaf;
@@ -518,9 +543,12 @@ fn rhs_nonlinear(p: &Params, t: f64, y: &[f64], _u: &[f64], dy: &mut [f64]) {
 /// dy(5)=data.U*sin(y(3))+y(1)*cos(y(3)); %Y
 /// end
 /// ```
-fn rhs_linear(p: &Params, t: f64, y: &[f64], _u: &[f64], dy: &mut [f64]) {
+fn rhs_linear<N: Num>(p: &Params<N>, t: N, y: &[N], _u: &[N], dy: &mut [N])
+where
+    f64: Lit<N>,
+{
     let data = p.data();
-    let alphaf = data.delta_zero * (2.0 * PI * data.f * t).sin() - (y[0] + data.a * y[1]) / data.u;
+    let alphaf = data.delta_zero * (TWO_PI * data.f * t).sin() - (y[0] + data.a * y[1]) / data.u;
     let alphar = (data.b * y[1] - y[0]) / data.u;
     let yf = data.cf * alphaf;
     let yr = data.cr * alphar;
@@ -533,28 +561,31 @@ fn rhs_linear(p: &Params, t: f64, y: &[f64], _u: &[f64], dy: &mut [f64]) {
 
 /// The suite's derivation (module doc comment): Newton–Euler in the body frame from the force
 /// vectors, with u = U held (u' = 0).
-fn project(p: &Params, t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn project<N: Num>(p: &Params<N>, t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (v, r, th) = (x[0], x[1], x[2]);
     let u = d.u;
     let delta = d.delta(t);
     // Axle points and their velocities in the body frame: v_P = (u, V) + r z x p.
-    let (pf, pr) = ([d.a, 0.0], [-d.b, 0.0]);
-    let vel = |p: [f64; 2]| [u - r * p[1], v + r * p[0]];
+    let (pf, pr) = ([d.a, N::from(0.0)], [-d.b, N::from(0.0)]);
+    let vel = |p: [N; 2]| [u - r * p[1], v + r * p[0]];
     let (vf, vr) = (vel(pf), vel(pr));
     // Slip angle: wheel heading minus the direction of the axle's velocity (counter-clockwise).
     let alpha_f = delta - vf[1].atan2(vf[0]);
     let alpha_r = 0.0 - vr[1].atan2(vr[0]);
     // Forces along each wheel's left normal.
     let ff = [-delta.sin() * d.cf * alpha_f, delta.cos() * d.cf * alpha_f];
-    let fr = [0.0, d.cr * alpha_r];
-    let cross = |p: [f64; 2], f: [f64; 2]| p[0] * f[1] - p[1] * f[0];
+    let fr = [N::from(0.0), d.cr * alpha_r];
+    let cross = |p: [N; 2], f: [N; 2]| p[0] * f[1] - p[1] * f[0];
     let fy = ff[1] + fr[1];
     let mz = cross(pf, ff) + cross(pr, fr);
     // Body-frame Newton: m (V' + r u) = F_y; Iz r' = M_z.
     dx[0] = fy / d.m - r * u;
     dx[1] = mz / d.ic;
-    let (s, c) = th.sin_cos();
+    let (s, c) = (th.sin(), th.cos());
     dx[2] = r;
     dx[3] = u * c - v * s;
     dx[4] = u * s + v * c;

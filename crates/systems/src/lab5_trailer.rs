@@ -58,7 +58,7 @@ use serde::Deserialize;
 use std::f64::consts::PI;
 use xval::{edit, EngineMap};
 use xval::EngineJoint;
-use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Stage, System, Var};
+use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
 
 pub struct TrailerSlip;
 pub static SYSTEM: TrailerSlip = TrailerSlip;
@@ -74,49 +74,57 @@ pub enum Set {
 }
 
 /// One parameter set, as entered (spec "Parameters").
+/// Generic over the number type so the diagnosis sees each number as a named leaf.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Params {
+#[serde(bound(deserialize = "N: Deserialize<'de>"))]
+pub struct Params<N = f64> {
     pub set: Set,
     /// Forward speed: m/s (`handout`, `U=50*.45`) or km/hr (`code`, control `u`).
     #[serde(rename = "U")]
-    pub u: f64,
+    pub u: N,
     /// Trailer mass [kg].
-    pub m: f64,
+    pub m: N,
     /// Trailer length [m].
     #[serde(rename = "L")]
-    pub l: f64,
+    pub l: N,
     /// a/b ratio (`ab` / `abRatio`).
-    pub ab: f64,
+    pub ab: N,
     /// Inertia gain (`gain` / `IgGain`).
-    pub gain: f64,
+    pub gain: N,
     /// Cornering stiffness of the rear tire [N/rad].
     #[serde(rename = "Ct")]
-    pub ct: f64,
+    pub ct: N,
     /// Spring frequency [Hz]: k = m (2 pi f)^2 (handout: 2, 14902; code: control `f`).
-    pub f: f64,
+    pub f: N,
     /// No-slip penalty factor N (used by `lab5_trailer_noslip` only: the lateral damper at the
     /// axle is N Ct / U). Absent in the slip runs.
     #[serde(rename = "N", default)]
-    pub n: Option<f64>,
+    pub n: Option<N>,
 }
 
 /// The values the stages and the engine use.
 #[derive(Debug, Clone, Copy)]
-pub struct Data {
-    pub u: f64,
-    pub m: f64,
-    pub a: f64,
-    pub b: f64,
-    pub l: f64,
-    pub ig: f64,
-    pub ct: f64,
-    pub k: f64,
+pub struct Data<N = f64> {
+    pub u: N,
+    pub m: N,
+    pub a: N,
+    pub b: N,
+    pub l: N,
+    pub ig: N,
+    pub ct: N,
+    pub k: N,
 }
 
-impl Params {
+/// `2*pi`, typed once: inside a form over `N`, `f64 * f64` would resolve to `f64 * N`.
+const TWO_PI: f64 = 2.0 * PI;
+
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
     /// The set's own computation (module doc).
-    pub fn data(&self) -> Data {
+    pub fn data(&self) -> Data<N> {
         match self.set {
             Set::Handout => self.handout(),
             Set::Code => self.process(),
@@ -128,12 +136,12 @@ impl Params {
     /// C_t=210.*4.448*180/pi;  k=m*(2*pi*2)^2;          (14901-14902)
     /// ```
     /// (the entries are the set's; `f` = 2 gives the printed `(2*pi*2)`).
-    pub fn handout(&self) -> Data {
+    pub fn handout(&self) -> Data<N> {
         let (u, m, l, ab, gain, c_t) = (self.u, self.m, self.l, self.ab, self.gain, self.ct);
         let b = l / (1.0 + ab);
         let a = l - b;
         let i = gain * m * a * b;
-        let k = m * (2.0 * PI * self.f).powi(2);
+        let k = m * (TWO_PI * self.f).powi(2);
         Data { u, m, a, b, l: a + b, ig: i, ct: c_t, k }
     }
     /// ```mathematica
@@ -143,19 +151,22 @@ impl Params {
     /// ```
     /// `uu0` in km/hr: the code set's `U`, the handout's U x 3.6 (the same speed entered in the
     /// panel's unit).
-    pub fn process(&self) -> Data {
+    pub fn process(&self) -> Data<N> {
         let uu0 = match self.set {
             Set::Code => self.u,
             Set::Handout => self.u * 3.6,
         };
         let (m, l, ab_ratio, ig_gain, c, f) = (self.m, self.l, self.ab, self.gain, self.ct, self.f);
         let b = 1. / (1. + ab_ratio);
-        let k = m * (2. * PI * f).powi(2);
+        let k = m * (TWO_PI * f).powi(2);
         let u0 = uu0 * 1000. / 3600.;
         let a = l - b;
         let ig = ig_gain * m * a * b;
         Data { u: u0, m, a, b, l: a + b, ig, ct: c, k }
     }
+}
+
+impl Params {
     /// Checks shared by both trailer systems.
     pub fn check(&self) -> Result<(), String> {
         for (which, d) in [("the set's", self.data()), ("process's", self.process())] {
@@ -186,13 +197,19 @@ pub fn engine_state(map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> (f64, f64, f
 }
 
 /// The axle's velocity over the ground along the trailer's body y and x (spec).
-pub fn axle_velocity(d: &Data, th: f64, yd: f64, r: f64) -> (f64, f64) {
-    let (s, c) = th.sin_cos();
+pub fn axle_velocity<N: Num>(d: &Data<N>, th: N, yd: N, r: N) -> (N, N)
+where
+    f64: Lit<N>,
+{
+    let (s, c) = (th.sin(), th.cos());
     (-d.u * s + yd * c - d.l * r, d.u * c + yd * s)
 }
 
 /// Generalized forces (on hitch_y, yaw) of a lateral force `ft` along body +y at the axle.
-pub fn axle_qfrc(d: &Data, th: f64, ft: f64) -> [f64; 2] {
+pub fn axle_qfrc<N: Num>(d: &Data<N>, th: N, ft: N) -> [N; 2]
+where
+    f64: Lit<N>,
+{
     [ft * th.cos(), -d.l * ft]
 }
 
@@ -215,8 +232,11 @@ pub fn configure(d: &Data, m: &mut mujoco::Model) -> Result<(), HarnessError> {
 /// The exact model (`project`) in engine coordinates: (y'', th'') from (y, th, r) (the velocity
 /// terms cancel but m a sin th r^2; y' does not enter), with the
 /// lateral force at the axle `ft`, for a state and the hitch spring (module doc).
-pub fn lagrange_acc(d: &Data, y: f64, th: f64, r: f64, ft: f64) -> (f64, f64) {
-    let (s, c) = th.sin_cos();
+pub fn lagrange_acc<N: Num>(d: &Data<N>, y: N, th: N, r: N, ft: N) -> (N, N)
+where
+    f64: Lit<N>,
+{
+    let (s, c) = (th.sin(), th.cos());
     let (m, a) = (d.m, d.a);
     let m11 = m;
     let m12 = -m * a * c;
@@ -303,18 +323,21 @@ impl System for TrailerSlip {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)", "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U", Form::FirstOrderCoupled(coupled)).approximates(FORWARD_SPEED_U),
-            Stage::printed("coupled.small_th", "15117-15135, 15159-15167", "th small: Fh th and k delta_s th kept, Fh from (2)", Form::FirstOrderCoupled(coupled_small_th)).approximates(SMALL_TH),
-            Stage::printed("coupled.products_dropped", "15137-15157, 15160-15167", "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)", Form::FirstOrderCoupled(coupled_products_dropped)).approximates(PRODUCTS_DROPPED),
-            Stage::printed("state_slip", "15180-15208 (1A)-(5A)", "the final linear equations; judged where the linearisation holds", Form::FirstOrder(state_slip)).approximates(LINEAR_TIRE),
-            Stage::code("code.process", "15437-15461 (process, noslip == False), 15383-15431 (controls)", "Mathematica slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)).approximates(LINEAR_TIRE),
-            Stage::project("project", "derived (module doc comment); physical description 14964-15051", "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)", Form::FirstOrder(project)),
+            Stage::printed("coupled", "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)", "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U", Form::FirstOrderCoupled(coupled)).terms(Terms::first_order_coupled(coupled)).approximates(FORWARD_SPEED_U),
+            Stage::printed("coupled.small_th", "15117-15135, 15159-15167", "th small: Fh th and k delta_s th kept, Fh from (2)", Form::FirstOrderCoupled(coupled_small_th)).terms(Terms::first_order_coupled(coupled_small_th)).approximates(SMALL_TH),
+            Stage::printed("coupled.products_dropped", "15137-15157, 15160-15167", "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)", Form::FirstOrderCoupled(coupled_products_dropped)).terms(Terms::first_order_coupled(coupled_products_dropped)).approximates(PRODUCTS_DROPPED),
+            Stage::printed("state_slip", "15180-15208 (1A)-(5A)", "the final linear equations; judged where the linearisation holds", Form::FirstOrder(state_slip)).terms(Terms::first_order(state_slip)).approximates(LINEAR_TIRE),
+            Stage::code("code.process", "15437-15461 (process, noslip == False), 15383-15431 (controls)", "Mathematica slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)).terms(Terms::first_order(code_process)).approximates(LINEAR_TIRE),
+            Stage::project("project", "derived (module doc comment); physical description 14964-15051", "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)", Form::FirstOrder(project)).terms(Terms::first_order(project)),
         ]
     }
 }
 
 /// `Ft = Ct alpha_t , alpha_t = atan( (b r - V) / U )` (15160-15167).
-fn ft_atan(d: &Data, v: f64, r: f64) -> f64 {
+fn ft_atan<N: Num>(d: &Data<N>, v: N, r: N) -> N
+where
+    f64: Lit<N>,
+{
     d.ct * ((d.b * r - v) / d.u).atan()
 }
 
@@ -327,11 +350,14 @@ fn ft_atan(d: &Data, v: f64, r: f64) -> f64 {
 /// "U is constant, hence U' = 0" (15159); Ft = Ct atan((b r - V)/U) (15160-15167)
 /// ```
 /// (2) with U' = 0 is solved for Fh, which (1) and (3) then use.
-fn coupled(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
     let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
-    let (s, c) = th.sin_cos();
+    let (s, c) = (th.sin(), th.cos());
     let ft = ft_atan(&d, v, r);
     let u_dot = 0.0;
     let fh = (m * (u_dot - r * v) - k * ds * s) / c;
@@ -349,7 +375,10 @@ fn coupled(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f6
 /// (5) delta_s' = -(V + U th + a r)                                 (15135)
 /// U' = 0 (15159); Ft = Ct atan((b r - V)/U) (15160-15167)
 /// ```
-fn coupled_small_th(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled_small_th<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
     let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
@@ -370,7 +399,10 @@ fn coupled_small_th(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res:
 /// (5) delta_s' = -(V + U th + a r)                                 (15157)
 /// Ft = Ct alpha_t , alpha_t = atan( (b r - V) / U )                (15160-15167)
 /// ```
-fn coupled_products_dropped(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled_products_dropped<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
     let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
@@ -388,7 +420,10 @@ fn coupled_products_dropped(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f6
 /// (4A) th' = r                                                     (15207)
 /// (5A) delta_s' = -(V + U th + a r)                                (15208)
 /// ```
-fn state_slip(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn state_slip<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (m, a, b, ig, k, u, ct) = (d.m, d.a, d.b, d.ig, d.k, d.u, d.ct);
     let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
@@ -413,7 +448,10 @@ fn state_slip(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 /// ```
 /// with `process`'s b, k, u0 (15437-15444). DSolve is the exact solution of these linear
 /// equations; the harness's reference integrator (DOP853, tight tolerance) stands in for it.
-fn code_process(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn code_process<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let Data { u: u0, m, a, b, ig, ct: c, k, .. } = p.process();
     let (v, r, theta, delta) = (x[0], x[1], x[2], x[3]);
     let f = c * (b * r - v) / u0;
@@ -424,10 +462,13 @@ fn code_process(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 }
 
 /// The suite's derivation (module doc comment).
-fn project(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn project<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
-    let (s, c) = th.sin_cos();
+    let (s, c) = (th.sin(), th.cos());
     let y = -ds;
     let yd = (v + d.u * s + d.a * r) / c;
     let (v_lat, u_ax) = axle_velocity(&d, th, yd, r);

@@ -34,7 +34,7 @@
 
 use crate::lab5_trailer::{axle_qfrc, axle_velocity, configure, engine_state, Data, Params, JOINTS};
 use xval::EngineMap;
-use xval::{Approx, ApproxKind, Form, HarnessError, Layout, Stage, System, Var};
+use xval::{Approx, ApproxKind, Form, HarnessError, Layout, Lit, Num, Stage, System, Terms, Var};
 
 pub struct TrailerNoSlip;
 pub static SYSTEM: TrailerNoSlip = TrailerNoSlip;
@@ -115,18 +115,21 @@ impl System for TrailerNoSlip {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled.15228", "15215-15246, 15255 (V' = b r'), 15272 (3B)", "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r", Form::FirstOrderCoupled(coupled_15228)).approximates(LINEAR),
-            Stage::printed("coupled.15248", "15248-15255, 15272 (3B)", "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)", Form::FirstOrderCoupled(coupled_15248)).approximates(LINEAR),
-            Stage::printed("coupled.15257", "15255-15262, 15272 (3B)", "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0", Form::FirstOrderCoupled(coupled_15257)).approximates(LINEAR),
-            Stage::printed("state_noslip", "15264-15272 (1B)-(3B), 15216 (V = b r)", "the 3 no-slip equations; judged where the linearisation holds", Form::FirstOrder(state_noslip)).approximates(LINEAR),
-            Stage::code("code.process", "15437-15450 (process), 15462-15474 (noslip == True branch)", "Mathematica no-slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)).approximates(LINEAR),
-            Stage::project("project", "derived (module doc comment); no side slip 14888, 15216", "constrained Lagrange (multiplier eliminated), exact kinematics, in (r, th, delta_s)", Form::FirstOrder(project)),
+            Stage::printed("coupled.15228", "15215-15246, 15255 (V' = b r'), 15272 (3B)", "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r", Form::FirstOrderCoupled(coupled_15228)).terms(Terms::first_order_coupled(coupled_15228)).approximates(LINEAR),
+            Stage::printed("coupled.15248", "15248-15255, 15272 (3B)", "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)", Form::FirstOrderCoupled(coupled_15248)).terms(Terms::first_order_coupled(coupled_15248)).approximates(LINEAR),
+            Stage::printed("coupled.15257", "15255-15262, 15272 (3B)", "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0", Form::FirstOrderCoupled(coupled_15257)).terms(Terms::first_order_coupled(coupled_15257)).approximates(LINEAR),
+            Stage::printed("state_noslip", "15264-15272 (1B)-(3B), 15216 (V = b r)", "the 3 no-slip equations; judged where the linearisation holds", Form::FirstOrder(state_noslip)).terms(Terms::first_order(state_noslip)).approximates(LINEAR),
+            Stage::code("code.process", "15437-15450 (process), 15462-15474 (noslip == True branch)", "Mathematica no-slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)).terms(Terms::first_order(code_process)).approximates(LINEAR),
+            Stage::project("project", "derived (module doc comment); no side slip 14888, 15216", "constrained Lagrange (multiplier eliminated), exact kinematics, in (r, th, delta_s)", Form::FirstOrder(project)).terms(Terms::first_order(project)),
         ]
     }
 }
 
 /// (3B) `delta_s' = -(V + U th + a r)` (15272) with V = b r (15216).
-fn delta_rate_3b(d: &Data, r: f64, th: f64) -> f64 {
+fn delta_rate_3b<N: Num>(d: &Data<N>, r: N, th: N) -> N
+where
+    f64: Lit<N>,
+{
     let v = d.b * r;
     -(v + d.u * th + d.a * r)
 }
@@ -136,7 +139,10 @@ fn delta_rate_3b(d: &Data, r: f64, th: f64) -> f64 {
 /// r' = - ( m (V' + r U) - k delta_s ) b / Ig + k delta_s a / Ig    (15228-15246)
 /// "But V' = b r'" (15255); V = b r (15216); th' = r (2B); (3B) (15272)
 /// ```
-fn coupled_15228(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled_15228<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
     let (r, th, ds) = (x[0], x[1], x[2]);
@@ -150,7 +156,10 @@ fn coupled_15228(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &m
 /// r' Ig = - m b (V' + r U) - b k delta_s + k delta_s a             (15248-15253)
 /// "But V' = b r'" (15255); th' = r (2B); (3B) (15272)
 /// ```
-fn coupled_15248(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled_15248<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
     let (r, th, ds) = (x[0], x[1], x[2]);
@@ -164,7 +173,10 @@ fn coupled_15248(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &m
 /// r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0              (15257-15262)
 /// th' = r (2B); (3B) (15272)
 /// ```
-fn coupled_15257(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &mut [f64]) {
+fn coupled_15257<N: Num>(p: &Params<N>, _t: N, x: &[N], dx: &[N], _u: &[N], res: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
     let (r, th, ds) = (x[0], x[1], x[2]);
@@ -178,7 +190,10 @@ fn coupled_15257(p: &Params, _t: f64, x: &[f64], dx: &[f64], _u: &[f64], res: &m
 /// (2B) th' = r                                                     (15271)
 /// (3B) delta_s' = -(V + U th + a r)                                (15272), V = b r (15216)
 /// ```
-fn state_noslip(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn state_noslip<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (m, a, b, ig, k, u) = (d.m, d.a, d.b, d.ig, d.k, d.u);
     let (r, th, ds) = (x[0], x[1], x[2]);
@@ -196,7 +211,10 @@ fn state_noslip(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 /// ```
 /// with `process`'s b, a, k, u0, Ig (15437-15450); DSolve's exact solution is stood in for by
 /// the harness's reference integrator.
-fn code_process(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn code_process<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let Data { u: u0, m, a, b, ig, k, .. } = p.process();
     let (r, theta, delta) = (x[0], x[1], x[2]);
     dx[0] = (-r * (m * b * u0) + (b + a) * k * delta) / (ig + m * b.powi(2));
@@ -205,8 +223,11 @@ fn code_process(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 }
 
 /// r' of the constrained exact model at (r, th, y) (module doc).
-pub fn constrained_r_dot(d: &Data, r: f64, th: f64, y: f64) -> f64 {
-    let (s, c) = th.sin_cos();
+pub fn constrained_r_dot<N: Num>(d: &Data<N>, r: N, th: N, y: N) -> N
+where
+    f64: Lit<N>,
+{
+    let (s, c) = (th.sin(), th.cos());
     let (m, a, l) = (d.m, d.a, d.l);
     let yd = (d.u * s + l * r) / c;
     let (m11, m12, m22) = (m, -m * a * c, m * a * a + d.ig);
@@ -218,7 +239,10 @@ pub fn constrained_r_dot(d: &Data, r: f64, th: f64, y: f64) -> f64 {
 }
 
 /// The suite's derivation (module doc comment).
-fn project(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
+fn project<N: Num>(p: &Params<N>, _t: N, x: &[N], _u: &[N], dx: &mut [N])
+where
+    f64: Lit<N>,
+{
     let d = p.data();
     let (r, th, ds) = (x[0], x[1], x[2]);
     dx[0] = constrained_r_dot(&d, r, th, -ds);

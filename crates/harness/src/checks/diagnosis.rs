@@ -9,8 +9,9 @@
 //! simple fraction p/q), multiply or divide it by a parameter, replace a leaf by another of its
 //! kind, swap sin/cos/tan, change an integer power, multiply by sin or cos of a coordinate.
 //! An edit repairs the run when the edited stage passes L1 at the stage's own tolerance;
-//! [`Check::system`] keeps those that repair every failing run, simplest first, and verifies
-//! the simplest by L2 on one failing run. Nothing here knows any system: no hint, no list.
+//! [`Check::system`] keeps those that repair every failing run, simplest first among those that
+//! leave the least residual (a near fit inside a loose tolerance comes after an exact one), and
+//! verifies the first by L2 on one failing run. Nothing here knows any system: no hint, no list.
 //!
 //! Where no single edit repairs, the edit that removes the most squared residual is given with
 //! the fraction it removes. Either way the residual's region is given: the simplest sign
@@ -158,6 +159,18 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
         for &(s, sign) in summands {
             for (op, kind, repl) in edits(&rec, s, &name, &search, &sweeps, eq, sign) {
                 let e = Edit { eq, summand: s, sign, op };
+                // An edit inside the summand shows the summand as it becomes (which occurrence
+                // of a leaf was replaced, say); the others read as they are listed.
+                let repl = match &e.op {
+                    EditOp::ReplaceLeaf(..) | EditOp::SwapFun(..) | EditOp::Power(..) | EditOp::MulFun(..) => {
+                        let mut t = rec.tape.clone();
+                        match rec.build_edit(&mut t, &e) {
+                            Some(new) => signed(sign, &render(&t.nodes, new, &name)),
+                            None => repl,
+                        }
+                    }
+                    _ => repl,
+                };
                 let (passes, sse_after) = search.judge(&sweeps, &e);
                 let term = signed(sign, &render(&rec.tape.nodes, s, &name));
                 let component = deriv.get(eq_component(&rec, eq)).cloned().unwrap_or_default();
@@ -172,18 +185,37 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
             }
         }
     }
-    // The fast screen is confirmed by L1 itself on the edited stage (same samples, same tolerance).
+    // Two edits that read the same (`x^2^2 -> x^2` from either power) are one candidate.
+    let mut keys = std::collections::BTreeSet::new();
+    cands.retain(|(_, c)| keys.insert(c.key.clone()));
+    // The fast screen is confirmed by L1 itself on the edited stage (same samples, same
+    // tolerance); the few that remove the most residual get their L1 figure too (a partial).
+    let mut by_sse: Vec<f64> = cands.iter().map(|(_, c)| c.sse_after).collect();
+    by_sse.sort_by(f64::total_cmp);
+    let top = by_sse.get(4).copied().unwrap_or(f64::INFINITY);
     for (e, cand) in cands.iter_mut() {
-        if cand.repairs || cand.sse_after < 1e-3 * sse_before {
+        cand.repair.l1_after = f64::NAN;
+        if cand.repairs || cand.sse_after < 1e-3 * sse_before || cand.sse_after <= top {
             let l1e = level1_any(&l1run, &Edited::new(&rec, Some(e.clone())));
+            if std::env::var_os("XVAL_DIAG_DEBUG").is_some() && cand.repairs && !l1e.pass {
+                eprintln!("CONFIRM FAILS {} {:?} {:?}", cand.key, l1e.error, l1e.components.iter().filter(|c| !c.pass).map(|c| (&c.component, c.max_abs, c.tolerance)).collect::<Vec<_>>());
+            }
             cand.repairs = l1e.pass;
             cand.repair.l1_after = worst_rel(&l1e);
         }
         cand.repair.removes = if sse_before > 0.0 { 1.0 - cand.sse_after / sse_before } else { 0.0 };
     }
     // L2 of this run's simplest repair (the merge uses it where it is the stage's simplest).
-    if let Some((e, cand)) = cands.iter().filter(|(_, c)| c.repairs).min_by(|a, b| (a.1.rank, &a.1.key).cmp(&(b.1.rank, &b.1.key))) {
+    // (ordered as the merge orders them: the least residual within a factor 2, then simplest)
+    let best = cands.iter().filter(|(_, c)| c.repairs).map(|(_, c)| c.sse_after).fold(f64::INFINITY, f64::min);
+    let tier = |c: &Candidate| u8::from(c.sse_after > 2.0 * best + 1e-12 * sse_before);
+    if let Some((e, cand)) = cands.iter().filter(|(_, c)| c.repairs).min_by(|a, b| (tier(&a.1), a.1.rank, &a.1.key).cmp(&(tier(&b.1), b.1.rank, &b.1.key))) {
         out.l2 = l2_of(cx, &rec, e).map(|pass| (cand.key.clone(), pass));
+    }
+    if std::env::var_os("XVAL_DIAG_DEBUG").is_some() {
+        for (e, c) in &cands {
+            eprintln!("{} {} pass={} sse={:.3e} {:?}", st.name, c.key, c.repairs, c.sse_after, e.op);
+        }
     }
     out.candidates = cands.into_iter().map(|(_, c)| c).collect();
     out
@@ -404,9 +436,13 @@ fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, search: &Search
     let mut stack: Vec<(u32, Vec<u8>)> = vec![(s, vec![])];
     let mut seen = 0;
     while let Some((i, path)) = stack.pop() {
+        // A bounded walk: a summand's first 400 nodes, 24 operands deep.
         seen += 1;
-        if seen > 400 || path.len() > 24 {
+        if seen > 400 {
             break;
+        }
+        if path.len() > 24 {
+            continue;
         }
         let node = &nodes[i as usize];
         match node {
@@ -523,6 +559,9 @@ fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: O
             }
             // Only sub-expressions that vary with the state.
             let vals: Vec<f64> = sw.iter().map(|v| v[i]).collect();
+            if vals.iter().all(|v| *v == vals[0]) {
+                continue;
+            }
             let txt = render(&r.tape.nodes, i as u32, &name);
             if txt.len() > 60 || !seen.insert(txt.clone()) {
                 continue;
@@ -601,7 +640,8 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
     let combine = |v: &Vec<&Candidate>| {
         let mut rep = v[0].repair.clone();
         rep.l1_before = l1_before;
-        rep.l1_after = v.iter().map(|c| c.repair.l1_after).fold(0.0, f64::max);
+        // Not measured on some run (NaN, null in the JSON): not measured.
+        rep.l1_after = v.iter().map(|c| c.repair.l1_after).fold(0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) });
         let after: f64 = v.iter().map(|c| c.sse_after).sum();
         rep.removes = if sse_before > 0.0 { 1.0 - after / sse_before } else { 0.0 };
         rep
@@ -611,7 +651,13 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
         .filter(|(_, v)| every(v) && v.iter().all(|c| c.repairs))
         .map(|(k, v)| (&v[0].rank, combine(v), k.to_string()))
         .collect();
-    repairs.sort_by(|a, b| (a.0, &a.2).cmp(&(b.0, &b.2)));
+    // Simplest first among those that leave the least residual: a repair that leaves several
+    // times the best one's residual is a near fit inside the tolerance (a fraction p/q near the
+    // true factor, say), listed after the exact ones. Within a factor 2 counts as as good (the
+    // residual left is the stage's own agreement with the engine, not zero).
+    let best_left = repairs.iter().map(|(_, r, _)| 1.0 - r.removes).fold(f64::INFINITY, f64::min);
+    let tier = |r: &Repair| u8::from(1.0 - r.removes > 2.0 * best_left + 1e-12);
+    repairs.sort_by(|a, b| (tier(&a.1), a.0, &a.2).cmp(&(tier(&b.1), b.0, &b.2)));
     if let Some((_, first, key)) = repairs.first_mut() {
         for (r, name) in runs.iter().zip(names) {
             if let Some((k, pass)) = &r.l2 {

@@ -160,7 +160,8 @@ impl Diagnosis {
                 Some(v) => format!("; L2 {v}"),
                 None => String::new(),
             };
-            format!("`{}` at {}: `{}` -> `{}` ({}): L1 {:.1e} -> {:.1e}{l2}", r.component, r.seed_lines, r.term, r.replacement, r.edit, r.l1_before, r.l1_after)
+            let after = if r.l1_after.is_nan() { "(not measured)".to_string() } else { format!("{:.1e}", r.l1_after) };
+            format!("`{}` at {}: `{}` -> `{}` ({}): L1 {:.1e} -> {after}{l2}", r.component, r.seed_lines, r.term, r.replacement, r.edit, r.l1_before)
         };
         let region = self.residual_region.as_ref().map(|r| format!("; the residual lives {r}")).unwrap_or_default();
         match (self.repairs.first(), &self.partial) {
@@ -190,7 +191,8 @@ pub struct Repair {
     pub term: String,
     pub replacement: String,
     pub seed_lines: String,
-    /// L1's worst relative residual over the failing runs, before and after the edit.
+    /// L1's worst relative residual over the failing runs, before and after the edit (null
+    /// where L1 was not run on the edited stage).
     pub l1_before: f64,
     pub l1_after: f64,
     /// The fraction of the squared residual (over tolerance) the edit removes.

@@ -433,11 +433,8 @@ impl StageFn for Edited<'_> {
 }
 
 impl Recorded {
-    /// The recording with `e` written into its equation, as a wrong transcription would have it:
-    /// the edited summand is built from new nodes and the equation re-summed from its summands,
-    /// so the edit is part of the terms the diagnosis sees (tests plant errors this way).
-    pub fn planted(&self, e: &Edit) -> Recorded {
-        let mut t = self.tape.clone();
+    /// The edited summand built into `t` from new nodes (`None`: deleted).
+    pub fn build_edit(&self, t: &mut Tape, e: &Edit) -> Option<u32> {
         let leaf_node = |t: &mut Tape, l: &Leaf| -> u32 {
             let own = match l {
                 Leaf::Param(p) => self.params.iter().find(|(q, _)| q == p).map_or(f64::NAN, |(_, v)| *v),
@@ -464,24 +461,33 @@ impl Recorded {
             }
         }
         let s = e.summand;
-        let new = match &e.op {
-            EditOp::Negate => Some(push(&mut t, Node::Neg(s))),
+        match &e.op {
+            EditOp::Negate => Some(push(t, Node::Neg(s))),
             EditOp::Delete => None,
             EditOp::Scale(c) => {
-                let l = push(&mut t, Node::Lit(*c));
-                Some(push(&mut t, Node::Mul(l, s)))
+                let l = push(t, Node::Lit(*c));
+                Some(push(t, Node::Mul(l, s)))
             }
             EditOp::Param(mul, name, _) => {
-                let p = leaf_node(&mut t, &Leaf::Param(name.clone()));
-                Some(push(&mut t, if *mul { Node::Mul(s, p) } else { Node::Div(s, p) }))
+                let p = leaf_node(t, &Leaf::Param(name.clone()));
+                Some(push(t, if *mul { Node::Mul(s, p) } else { Node::Div(s, p) }))
             }
             EditOp::MulFun(f, l) => {
-                let a = leaf_node(&mut t, l);
-                let fa = push(&mut t, Node::Fun(*f, a));
-                Some(push(&mut t, Node::Mul(s, fa)))
+                let a = leaf_node(t, l);
+                let fa = push(t, Node::Fun(*f, a));
+                Some(push(t, Node::Mul(s, fa)))
             }
-            EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => Some(rebuild(&mut t, s, path, &e.op, &leaf_node)),
-        };
+            EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => Some(rebuild(t, s, path, &e.op, &leaf_node)),
+        }
+    }
+
+    /// The recording with `e` written into its equation, as a wrong transcription would have it:
+    /// the edited summand is built from new nodes and the equation re-summed from its summands,
+    /// so the edit is part of the terms the diagnosis sees (tests plant errors this way).
+    pub fn planted(&self, e: &Edit) -> Recorded {
+        let mut t = self.tape.clone();
+        let s = e.summand;
+        let new = self.build_edit(&mut t, e);
         // The equation re-summed: its summands in order, the edited one replaced.
         let mut acc: Option<u32> = None;
         for &(node, sign) in &self.summands[e.eq] {
