@@ -11,6 +11,8 @@
 //! can only overstate the overhead. `validate all --jobs 1` and `--jobs 2` are timed whole as
 //! well: the speed-up is theirs, and the whole run's own ratio is printed beside the paired one.
 //! Every measurement is repeated; the best (least) time of each counts, since noise only adds time.
+//! `validate all --jobs 2 --no-diagnosis` runs right after each `--jobs 2` run: their difference is
+//! the diagnosis's cost.
 
 use std::process::Command;
 use std::time::Instant;
@@ -20,9 +22,15 @@ use xval::Sources;
 
 /// Seconds of `validate <which> --quiet --jobs <jobs> --out <out>`.
 fn suite(which: &str, jobs: &str, out: &std::path::Path) -> f64 {
+    suite_with(which, jobs, out, &[])
+}
+
+/// [`suite`] with extra flags.
+fn suite_with(which: &str, jobs: &str, out: &std::path::Path, extra: &[&str]) -> f64 {
     let t = Instant::now();
     let st = Command::new(env!("CARGO_BIN_EXE_validate"))
         .args([which, "--quiet", "--jobs", jobs, "--out", out.to_str().unwrap()])
+        .args(extra)
         .status()
         .expect("validate runs");
     assert!(st.success(), "validate {which} --jobs {jobs} failed: {st}");
@@ -102,7 +110,7 @@ fn main() {
     let dir = tempfile::tempdir().expect("temp dir");
     let mut pairs: Vec<Pair> = xval_systems::all().iter().map(|s| Pair { id: s.id(), suite: vec![], bare: vec![], steps: 0 }).collect();
     let mut summaries: Vec<Option<serde_json::Value>> = vec![None; pairs.len()];
-    let (mut t1, mut t2) = (vec![], vec![]);
+    let (mut t1, mut t2, mut t2_nodiag) = (vec![], vec![], vec![]);
     let mut whole_steps = 0;
     for rep in 0..REPS {
         let j1 = dir.path().join(format!("j1-{rep}"));
@@ -129,6 +137,10 @@ fn main() {
         let j2 = dir.path().join(format!("j2-{rep}"));
         t2.push(suite("all", "2", &j2));
         settle(&j2);
+        // The diagnosis's cost (issue 16: at most 10 %): the same run without it, right after.
+        let nd = dir.path().join(format!("nd-{rep}"));
+        t2_nodiag.push(suite_with("all", "2", &nd, &["--no-diagnosis"]));
+        settle(&nd);
         let sum = |f: fn(&Pair) -> &Vec<f64>| pairs.iter().map(|p| f(p)[rep]).sum::<f64>();
         eprintln!(
             "repetition {}: jobs 1 {:.2} s, by system {:.2} s against bare {:.2} s, jobs 2 {:.2} s",
@@ -169,4 +181,7 @@ fn main() {
     println!("overhead ratio of the whole run (validate all --jobs 1 / bare stepping, minutes apart): {:.2}", t1b / bare_b);
     println!("overhead ratio (validate <id> --jobs 1 / its bare stepping, back to back, summed over the systems): {:.2}", suite_by / bare_b);
     println!("parallel speed-up (validate all --jobs 1 / --jobs 2): {:.2}", t1b / t2b);
+    let t2n = best(&t2_nodiag);
+    println!("repetitions: validate all --jobs 2 --no-diagnosis [{}] s", all(&t2_nodiag));
+    println!("diagnosis cost (validate all --jobs 2 with / without it, back to back): {:.2} s of {t2b:.2} s, {:.1} %", t2b - t2n, 100.0 * (t2b - t2n) / t2n);
 }

@@ -86,6 +86,10 @@ struct Cli {
     /// Folder of the systems' data files (default: the systems crate's sources).
     #[arg(long)]
     data_dir: Option<PathBuf>,
+    /// Skip the diagnosis of disagreeing stages (no `diagnosis` in the reports): `make bench`
+    /// times the suite with and without it.
+    #[arg(long)]
+    no_diagnosis: bool,
 }
 
 fn main() {
@@ -158,6 +162,9 @@ fn run() -> Result<i32> {
     // Everything that can fail is checked before the first step: the baseline is read now.
     let baseline = early_baseline(&cli)?;
     on_interrupt(&cli.out, baseline_path(&cli))?;
+    if cli.no_diagnosis {
+        xval::checks::diagnosis::ENABLED.store(false, std::sync::atomic::Ordering::Relaxed);
+    }
     if let Some(j) = cli.jobs {
         rayon::ThreadPoolBuilder::new().num_threads(j).build_global().context("thread pool")?;
     }

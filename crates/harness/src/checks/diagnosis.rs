@@ -24,7 +24,7 @@ use crate::checks::{Check, StageCx};
 use crate::data::config::SystemConfig;
 use crate::data::results::{Candidate, Diagnosis, Level, Repair, RunDiag, SystemOutcome, Verdict};
 use crate::model::forms::StageFn;
-use crate::model::sym::{render, Fun, Leaf, Node};
+use crate::model::sym::{render, without_factor, Fun, Leaf, Node};
 use crate::model::system::{BoundStage, DynSystem, Slot, MAX_DOF, MAX_INPUTS, MAX_X};
 use crate::model::terms::{leaf_value, Edit, EditOp, Edited, Recorded, TermsKind};
 use crate::sim::integrate::inputs_at;
@@ -33,6 +33,13 @@ use std::path::Path;
 
 /// The diagnosis (module doc).
 pub struct Diagnose;
+
+/// Off only for timing the suite without it (`validate --no-diagnosis`, `make bench`).
+pub static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+fn enabled() -> bool {
+    ENABLED.load(std::sync::atomic::Ordering::Relaxed)
+}
 
 /// Edit kinds, simplest first (the order the issue lists them in).
 const KINDS: [&str; 9] = ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"];
@@ -50,7 +57,7 @@ impl Check for Diagnose {
         "diagnosis"
     }
     fn explain(&self, cx: &StageCx, row: &mut crate::data::results::ResultRow) {
-        if row.verdict != Verdict::Disagrees {
+        if row.verdict != Verdict::Disagrees || !enabled() {
             return;
         }
         if row.level != Some(Level::L1) {
@@ -64,7 +71,15 @@ impl Check for Diagnose {
         row.diag_run = Some(run_diag(cx, row));
     }
     fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, out: &mut SystemOutcome) {
+        if !enabled() {
+            return;
+        }
         merge(out);
+        // A printed quantity's formula is compared by the quantities check, not as a stage form:
+        // its terms are not recorded, and the diagnosis says so instead of staying silent.
+        for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none()) {
+            r.diagnosis = Some(Diagnosis { search: format!("the {:?} stage is not recorded (quantity formulas are not written over Num): not searched", r.kind).to_lowercase(), runs: vec![r.run.clone()], ..Default::default() });
+        }
     }
 }
 
@@ -148,7 +163,8 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let name = leaf_name(&c.names, &inputs, rec.n, rec.kind);
     let deriv = c.layout.derivative_names();
     let failing: Vec<usize> = (0..nx).filter(|i| !l1.components[*i].pass).collect();
-    let search = Search { rec: &rec, samples: &samples, c: cx, tol: &tol, base: &base, nu };
+    let scale: Vec<f64> = l1.components.iter().take(nx).map(|k| k.scale).collect();
+    let search = Search { rec: &rec, samples: &samples, c: cx, tol: &tol, scale: &scale, base: &base, nu };
     let sweeps = search.sweeps();
     let mut cands = vec![];
     for (eq, summands) in rec.summands.iter().enumerate() {
@@ -162,6 +178,15 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
                 // An edit inside the summand shows the summand as it becomes (which occurrence
                 // of a leaf was replaced, say); the others read as they are listed.
                 let repl = match &e.op {
+                    // Dividing by a factor the summand has, or multiplying by a divisor it has,
+                    // reads as that factor taken out (`- L th''` -> `- th''`).
+                    EditOp::Param(mul, p, _) => {
+                        let mut t = rec.tape.clone();
+                        match without_factor(&mut t, s, &Node::Leaf(Leaf::Param(p.clone())), *mul) {
+                            Some(new) => signed(sign, &render(&t.nodes, new, &name)),
+                            None => repl,
+                        }
+                    }
                     EditOp::ReplaceLeaf(..) | EditOp::SwapFun(..) | EditOp::Power(..) | EditOp::MulFun(..) => {
                         let mut t = rec.tape.clone();
                         match rec.build_edit(&mut t, &e) {
@@ -171,14 +196,14 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
                     }
                     _ => repl,
                 };
-                let (passes, sse_after) = search.judge(&sweeps, &e);
+                let (passes, sse_after, l1_after) = search.judge(&sweeps, &e);
                 let term = signed(sign, &render(&rec.tape.nodes, s, &name));
                 let component = deriv.get(eq_component(&rec, eq)).cloned().unwrap_or_default();
                 let key = format!("{component}|{}|{term}|{repl}", KINDS[kind]);
                 cands.push((e, Candidate {
                     key,
                     rank: (kind as u8, rec.tape.size(s)),
-                    repair: Repair { component, edit: KINDS[kind].into(), term, replacement: repl, seed_lines: st.seed_lines.into(), l1_before, ..Default::default() },
+                    repair: Repair { component, edit: KINDS[kind].into(), term, replacement: repl, seed_lines: st.seed_lines.into(), l1_before, l1_after, ..Default::default() },
                     repairs: passes,
                     sse_after,
                 }));
@@ -188,14 +213,10 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     // Two edits that read the same (`x^2^2 -> x^2` from either power) are one candidate.
     let mut keys = std::collections::BTreeSet::new();
     cands.retain(|(_, c)| keys.insert(c.key.clone()));
-    // The fast screen is confirmed by L1 itself on the edited stage (same samples, same
-    // tolerance); the few that remove the most residual get their L1 figure too (a partial).
-    let mut by_sse: Vec<f64> = cands.iter().map(|(_, c)| c.sse_after).collect();
-    by_sse.sort_by(f64::total_cmp);
-    let top = by_sse.get(4).copied().unwrap_or(f64::INFINITY);
+    // The fast screen's repairs are confirmed by L1 itself on the edited stage (same samples,
+    // same tolerance, the same figure up to rounding).
     for (e, cand) in cands.iter_mut() {
-        cand.repair.l1_after = f64::NAN;
-        if cand.repairs || cand.sse_after < 1e-3 * sse_before || cand.sse_after <= top {
+        if cand.repairs {
             let l1e = level1_any(&l1run, &Edited::new(&rec, Some(e.clone())));
             if std::env::var_os("XVAL_DIAG_DEBUG").is_some() && cand.repairs && !l1e.pass {
                 eprintln!("CONFIRM FAILS {} {:?} {:?}", cand.key, l1e.error, l1e.components.iter().filter(|c| !c.pass).map(|c| (&c.component, c.max_abs, c.tolerance)).collect::<Vec<_>>());
@@ -278,6 +299,8 @@ struct Search<'a> {
     samples: &'a [SampleRef<'a>],
     c: &'a StageCx<'a>,
     tol: &'a [f64],
+    /// L1's scale per component (the engine rate's largest size).
+    scale: &'a [f64],
     base: &'a [[f64; MAX_X]],
     nu: usize,
 }
@@ -354,22 +377,27 @@ impl Search<'_> {
         crate::model::forms::solve_pub(a, b, n, "edited", &mut dy[off..off + n]).is_ok()
     }
     /// Whether the edit passes L1's tolerance at every sample, and its squared residual.
-    fn judge(&self, sw: &Sweeps, e: &Edit) -> (bool, f64) {
+    /// Whether the edit passes L1's tolerance at every sample, its squared residual over the
+    /// tolerance, and L1's figure for it (the worst component's largest residual over its scale).
+    fn judge(&self, sw: &Sweeps, e: &Edit) -> (bool, f64, f64) {
         let nx = self.c.run.layout.len();
         let mut dy = [0.0; MAX_X];
         let (mut pass, mut sse) = (true, 0.0);
+        let mut max_abs = [0.0f64; MAX_X];
         for (k, s) in self.samples.iter().enumerate() {
             if !self.rates(sw, e, k, &mut dy) {
-                return (false, f64::INFINITY);
+                return (false, f64::INFINITY, f64::INFINITY);
             }
             for i in 0..nx {
                 let d = dy[i] - s.eng[i];
                 pass &= d.abs() <= self.tol[i];
+                max_abs[i] = if d.is_nan() { f64::INFINITY } else { max_abs[i].max(d.abs()) };
                 let r = d / self.tol[i].max(f64::MIN_POSITIVE);
                 sse += if r.is_finite() { r * r } else { 1e300 };
             }
         }
-        (pass, sse)
+        let rel = (0..nx).map(|i| if self.scale[i] > 0.0 { max_abs[i] / self.scale[i] } else { f64::INFINITY }).fold(0.0, f64::max);
+        (pass, sse, rel)
     }
     /// The least-squares factor c for `Scale(c)` of summand (eq, s): the rates are affine in c
     /// for a non-residual form, and nearly so near the fit for a residual one (checked after).

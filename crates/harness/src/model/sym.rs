@@ -421,10 +421,54 @@ pub fn render(nodes: &[Node], i: u32, name: &dyn Fn(&Leaf) -> String) -> String 
 
 fn lit(x: f64) -> String {
     if x == x.trunc() && x.abs() < 1e6 {
-        format!("{}", x as i64)
-    } else {
-        let s = format!("{x:.6}");
-        s.trim_end_matches('0').to_string()
+        return format!("{}", x as i64);
+    }
+    // A simple multiple of pi (2 pi, pi/4) reads as the source wrote it.
+    let r = x / std::f64::consts::PI;
+    if let Some((p, q)) = (1..=12i64).find_map(|q| {
+        let p = (r * q as f64).round();
+        (p != 0.0 && (r * q as f64 - p).abs() <= 1e-12 * (r * q as f64).abs()).then_some((p as i64, q))
+    }) {
+        let num = match p {
+            1 => "pi".to_string(),
+            -1 => "-pi".to_string(),
+            p => format!("{p} pi"),
+        };
+        return if q == 1 { num } else { format!("{num}/{q}") };
+    }
+    format!("{x:.6}").trim_end_matches('0').to_string()
+}
+
+/// Node `i` with one factor `f` taken out of its product chain (`m L th''` less `L` is
+/// `m th''`), built into `t`; `None` where `f` is not a factor of it. With `denominator`, the
+/// factor is taken out of a quotient's divisor instead (`x/L` times `L` is `x`).
+pub fn without_factor(t: &mut Tape, i: u32, f: &Node, denominator: bool) -> Option<u32> {
+    let node = t.nodes[i as usize].clone();
+    let push = |t: &mut Tape, n: Node| {
+        t.nodes.push(n);
+        t.values.push(f64::NAN);
+        (t.nodes.len() - 1) as u32
+    };
+    match node {
+        Node::Neg(a) => without_factor(t, a, f, denominator).map(|a| push(t, Node::Neg(a))),
+        Node::Div(a, b) if denominator => match &t.nodes[b as usize] == f {
+            true => Some(a),
+            false => without_factor(t, b, f, false).map(|b| push(t, Node::Div(a, b))),
+        },
+        Node::Div(a, b) => without_factor(t, a, f, false).map(|a| push(t, Node::Div(a, b))),
+        Node::Mul(a, b) if !denominator => {
+            if &t.nodes[a as usize] == f {
+                Some(b)
+            } else if &t.nodes[b as usize] == f {
+                Some(a)
+            } else if let Some(a2) = without_factor(t, a, f, false) {
+                Some(push(t, Node::Mul(a2, b)))
+            } else {
+                without_factor(t, b, f, false).map(|b2| push(t, Node::Mul(a, b2)))
+            }
+        }
+        Node::Mul(a, b) => without_factor(t, a, f, true).map(|a2| push(t, Node::Mul(a2, b))).or_else(|| without_factor(t, b, f, true).map(|b2| push(t, Node::Mul(a, b2)))),
+        _ => None,
     }
 }
 
