@@ -735,3 +735,24 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
         });
     d
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fitted_factor_reads_as_the_nearest_simple_fraction() {
+        assert_eq!(simple_fraction(0.5004), Some((1, 2)));
+        assert_eq!(simple_fraction(-2.0), Some((-2, 1)));
+        assert_eq!(simple_fraction(3.448), Some((7, 2)));
+        assert_eq!(simple_fraction(0.0), None);
+        assert_eq!(simple_fraction(1e-4), None);
+    }
+
+    #[test]
+    fn a_summand_reads_with_its_sign() {
+        assert_eq!(signed(1.0, "m g"), "+ m g");
+        assert_eq!(signed(-1.0, "m g"), "- m g");
+        assert_eq!(signed(-1.0, "-2 x"), "+ 2 x");
+    }
+}

@@ -490,10 +490,17 @@ fn render_p(nodes: &[Node], i: u32, name: &dyn Fn(&Leaf) -> String, prec: u8) ->
         }
         Node::Sub(a, b) => wrap(format!("{} - {}", r(a, 0), r(b, 1)), 0),
         // A negative literal leads a product without parentheses: `-2 x`.
-        Node::Mul(a, b) => match nodes[*a as usize] {
-            Node::Lit(x) if x < 0.0 => wrap(format!("{} {}", lit(x), r(b, 2)), 1),
-            _ => wrap(format!("{} {}", r(a, 1), r(b, 2)), 1),
-        },
+        // A product's right factor that is itself a product needs no parentheses.
+        Node::Mul(a, b) => {
+            let pb = match nodes[*b as usize] {
+                Node::Mul(c, _) if !matches!(nodes[c as usize], Node::Lit(x) if x < 0.0) => 1,
+                _ => 2,
+            };
+            match nodes[*a as usize] {
+                Node::Lit(x) if x < 0.0 => wrap(format!("{} {}", lit(x), r(b, pb)), 1),
+                _ => wrap(format!("{} {}", r(a, 1), r(b, pb)), 1),
+            }
+        }
         Node::Div(a, b) => wrap(format!("{}/{}", r(a, 1), r(b, 2)), 1),
         Node::Neg(a) => wrap(format!("-{}", r(a, 1)), 0),
         Node::Powi(a, n) => format!("{}^{n}", r(a, 3)),

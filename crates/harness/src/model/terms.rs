@@ -557,3 +557,57 @@ impl StageFn for PlantedStage<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::sym::{render, Num};
+
+    /// `-m (r'' - r th'^2) + g cos(th)` with m = 2: recorded as an explicit-kind tape.
+    fn rec() -> Recorded {
+        let tape = trace(|| {
+            let m = Sym::leaf(Leaf::Param("m".into()), 2.0);
+            let (r, th, thd, rdd) = (Sym::leaf(Leaf::Q(0), 0.5), Sym::leaf(Leaf::Q(1), 0.3), Sym::leaf(Leaf::Qd(1), -1.2), Sym::leaf(Leaf::Qdd(0), 0.0));
+            vec![-m * (rdd - r * thd.powi(2)) + 9.81 * th.cos()]
+        });
+        Recorded::new(TermsKind::Coupled, 2, &[], tape, vec![("m".into(), 2.0)])
+    }
+
+    fn name(l: &Leaf) -> String {
+        match l {
+            Leaf::Q(0) => "r".into(),
+            Leaf::Q(_) => "th".into(),
+            Leaf::Qd(_) => "th'".into(),
+            Leaf::Qdd(_) => "r''".into(),
+            Leaf::Param(p) => p.clone(),
+            _ => "?".into(),
+        }
+    }
+
+    #[test]
+    fn a_product_of_a_sum_is_split_into_its_summands() {
+        let r = rec();
+        let texts: Vec<String> = r.summands[0].iter().map(|(s, sign)| format!("{sign} {}", render(&r.tape.nodes, *s, &name))).collect();
+        assert_eq!(texts, ["-1 m r''", "1 m r th'^2", "1 9.81 cos(th)"]);
+        // The summands add up to the equation.
+        let total: f64 = r.summands[0].iter().map(|(s, sign)| sign * r.tape.values[*s as usize]).sum();
+        assert!((total - r.tape.values[r.tape.outputs[0] as usize]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_edit_evaluates_as_its_planted_recording_does() {
+        let r = rec();
+        let (s, sign) = r.summands[0][2];
+        let e = Edit { eq: 0, summand: s, sign, op: EditOp::SwapFun(vec![1], Fun::Sin) };
+        let planted = r.planted(&e);
+        let mut v = vec![];
+        let leaf = |l: &Leaf, own: f64| leaf_value(&r, 0.0, &[0.5, 0.3, 0.0, -1.2], &[], &[0.0, 0.0], l, own);
+        r.tape.sweep(&|l| leaf(l, f64::NAN).max(if matches!(l, Leaf::Param(_)) { 2.0 } else { f64::MIN }), &mut v);
+        let edited = e.output(&r, &v, &leaf);
+        let want = -2.0 * (0.0 - 0.5 * 1.44) + 9.81 * 0.3f64.sin();
+        assert!((edited - want).abs() < 1e-12, "{edited} {want}");
+        assert!((planted.tape.values.iter().count() > r.tape.values.len()));
+        let text = render(&planted.tape.nodes, planted.tape.outputs[0], &name);
+        assert!(text.ends_with("9.81 sin(th)"), "{text}");
+    }
+}
