@@ -161,7 +161,8 @@ impl Diagnosis {
                 None => String::new(),
             };
             let after = if r.l1_after.is_nan() { "(not measured)".to_string() } else { format!("{:.1e}", r.l1_after) };
-            format!("`{}` at {}: `{}` -> `{}` ({}): L1 {:.1e} -> {after}{l2}", r.component, r.seed_lines, r.term, r.replacement, r.edit, r.l1_before)
+            let (term, repl) = elide_pair(&r.term, &r.replacement);
+            format!("`{}` at {}: `{term}` -> `{repl}` ({}): L1 {:.1e} -> {after}{l2}", r.component, r.seed_lines, r.edit, r.l1_before)
         };
         let region = self.residual_region.as_ref().map(|r| format!("; the residual lives {r}")).unwrap_or_default();
         match (self.repairs.first(), &self.partial) {
@@ -177,6 +178,28 @@ impl Diagnosis {
             (None, None) => format!("{}{region}", self.search),
         }
     }
+}
+
+/// A long term and its replacement as the sentence shows them: what differs, with a little of
+/// what is common around it (`...sin(x1)/(M...` -> `...sin(x2)/(M...`); `summary.json` has both whole.
+fn elide_pair(a: &str, b: &str) -> (String, String) {
+    const LONG: usize = 90;
+    const CONTEXT: usize = 24;
+    if a.chars().count() <= LONG && b.chars().count() <= LONG {
+        return (a.to_string(), b.to_string());
+    }
+    let (ac, bc): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let pre = ac.iter().zip(&bc).take_while(|(x, y)| x == y).count();
+    let max_suf = ac.len().min(bc.len()) - pre;
+    let suf = ac.iter().rev().zip(bc.iter().rev()).take(max_suf).take_while(|(x, y)| x == y).count();
+    let cut = |c: &[char]| {
+        let from = pre.saturating_sub(CONTEXT);
+        let to = (c.len() - suf + CONTEXT).min(c.len());
+        let mid: String = c[from..to].iter().collect();
+        let mid = if mid.chars().count() > 2 * LONG { format!("{}...", mid.chars().take(2 * LONG).collect::<String>()) } else { mid };
+        format!("{}{mid}{}", if from > 0 { "..." } else { "" }, if to < c.len() { "..." } else { "" })
+    };
+    (cut(&ac), cut(&bc))
 }
 
 /// One single edit of a stage.
