@@ -173,46 +173,59 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
             continue;
         }
         for &(s, sign) in summands {
+            let term = signed(sign, &render(&rec.tape.nodes, s, &name));
+            let component = deriv.get(eq_component(&rec, eq)).cloned().unwrap_or_default();
+            let size = rec.tape.size(s);
             for (op, kind, repl) in edits(&rec, s, &name, &search, &sweeps, eq, sign) {
                 let e = Edit { eq, summand: s, sign, op };
-                // An edit inside the summand shows the summand as it becomes (which occurrence
-                // of a leaf was replaced, say); the others read as they are listed.
-                let repl = match &e.op {
-                    // Dividing by a factor the summand has, or multiplying by a divisor it has,
-                    // reads as that factor taken out (`- L th''` -> `- th''`).
-                    EditOp::Param(mul, p, _) => {
-                        let mut t = rec.tape.clone();
-                        match without_factor(&mut t, s, &Node::Leaf(Leaf::Param(p.clone())), *mul) {
-                            Some(new) => signed(sign, &render(&t.nodes, new, &name)),
-                            None => repl,
-                        }
-                    }
-                    EditOp::ReplaceLeaf(..) | EditOp::SwapFun(..) | EditOp::Power(..) | EditOp::MulFun(..) => {
-                        let mut t = rec.tape.clone();
-                        match rec.build_edit(&mut t, &e) {
-                            Some(new) => signed(sign, &render(&t.nodes, new, &name)),
-                            None => repl,
-                        }
-                    }
-                    _ => repl,
-                };
                 let (passes, sse_after, l1_after) = search.judge(&sweeps, &e);
-                let term = signed(sign, &render(&rec.tape.nodes, s, &name));
-                let component = deriv.get(eq_component(&rec, eq)).cloned().unwrap_or_default();
-                let key = format!("{component}|{}|{term}|{repl}", KINDS[kind]);
+                // The key names the edit by its operand path too (two occurrences of a leaf are
+                // two edits); the same code records the same tape on every run, so keys match.
+                let path = match &e.op {
+                    EditOp::ReplaceLeaf(p, _) | EditOp::SwapFun(p, _) | EditOp::Power(p, _) => format!("{p:?}"),
+                    _ => String::new(),
+                };
+                let key = format!("{component}|{}|{term}|{repl}|{path}", KINDS[kind]);
                 cands.push((e, Candidate {
                     key,
-                    rank: (kind as u8, rec.tape.size(s)),
-                    repair: Repair { component, edit: KINDS[kind].into(), term, replacement: repl, seed_lines: st.seed_lines.into(), l1_before, l1_after, ..Default::default() },
+                    rank: (kind as u8, size),
+                    repair: Repair { component: component.clone(), edit: KINDS[kind].into(), term: term.clone(), replacement: repl, seed_lines: st.seed_lines.into(), l1_before, l1_after, ..Default::default() },
                     repairs: passes,
                     sse_after,
+                    full_text: false,
                 }));
             }
         }
     }
-    // Two edits that read the same (`x^2^2 -> x^2` from either power) are one candidate.
+    // A summand written twice alike in one equation gives one candidate per edit.
     let mut keys = std::collections::BTreeSet::new();
     cands.retain(|(_, c)| keys.insert(c.key.clone()));
+    // The replacement as the summand reads after the edit, for what the reports show: the
+    // repairs and the few that remove the most residual (a partial). Built only for those: a
+    // large stage has thousands of candidates, and each text is a copy of its tape.
+    let mut by_sse: Vec<f64> = cands.iter().map(|(_, c)| c.sse_after).collect();
+    by_sse.sort_by(f64::total_cmp);
+    let top = by_sse.get(4).copied().unwrap_or(f64::INFINITY);
+    for (e, c) in cands.iter_mut().filter(|(_, c)| c.repairs || c.sse_after <= top) {
+        let s = e.summand;
+        let text = match &e.op {
+            // Dividing by a factor the summand has, or multiplying by a divisor it has, reads
+            // as that factor taken out (`- L th''` -> `- th''`).
+            EditOp::Param(mul, p, _) => {
+                let mut t = rec.tape.clone();
+                without_factor(&mut t, s, &Node::Leaf(Leaf::Param(p.clone())), *mul).map(|new| signed(e.sign, &render(&t.nodes, new, &name)))
+            }
+            EditOp::ReplaceLeaf(..) | EditOp::SwapFun(..) | EditOp::Power(..) | EditOp::MulFun(..) => {
+                let mut t = rec.tape.clone();
+                rec.build_edit(&mut t, e).map(|new| signed(e.sign, &render(&t.nodes, new, &name)))
+            }
+            _ => None,
+        };
+        if let Some(t) = text {
+            c.repair.replacement = t;
+        }
+        c.full_text = true;
+    }
     // The fast screen's repairs are confirmed by L1 itself on the edited stage (same samples,
     // same tolerance, the same figure up to rounding).
     for (e, cand) in cands.iter_mut() {
@@ -666,7 +679,8 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
     let sse_before: f64 = runs.iter().map(|r| r.sse_before).sum();
     let l1_before = runs.iter().map(|r| r.l1_before).fold(0.0, f64::max);
     let combine = |v: &Vec<&Candidate>| {
-        let mut rep = v[0].repair.clone();
+        // The replacement's text from a run that built it (they read the same on every run).
+        let mut rep = v.iter().find(|c| c.full_text).unwrap_or(&v[0]).repair.clone();
         rep.l1_before = l1_before;
         // Not measured on some run (NaN, null in the JSON): not measured.
         rep.l1_after = v.iter().map(|c| c.repair.l1_after).fold(0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) });
@@ -715,7 +729,9 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
     if repairs.len() > 1 && groups.len() > 1 {
         d.ambiguity.push(format!("{} distinct repairs: the samples do not single out one culprit", groups.len()));
     }
-    d.repairs = repairs.into_iter().map(|(_, r, _)| r).collect();
+    // Two edits that read the same (`x^2^2 -> x^2` from either power) are listed once.
+    let mut seen = std::collections::BTreeSet::new();
+    d.repairs = repairs.into_iter().map(|(_, r, _)| r).filter(|r| seen.insert((r.component.clone(), r.edit.clone(), r.term.clone(), r.replacement.clone()))).collect();
     if d.repairs.is_empty() {
         d.partial = all.iter().filter(|(_, v)| every(v)).map(|(_, v)| combine(v)).filter(|r| r.removes > 0.0).max_by(|a, b| a.removes.total_cmp(&b.removes));
     }

@@ -256,6 +256,8 @@ pub struct Candidate {
     pub repair: Repair,
     pub repairs: bool,
     pub sse_after: f64,
+    /// `repair.replacement` is the edited summand as it reads (else the edit's short form).
+    pub full_text: bool,
 }
 
 /// A result (or printed result) against the baseline: what the baseline expects (`None`: not
