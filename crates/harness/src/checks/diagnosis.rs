@@ -78,7 +78,7 @@ impl Check for Diagnose {
         // A printed quantity's formula is compared by the quantities check, not as a stage form:
         // its terms are not recorded, and the diagnosis says so instead of staying silent.
         for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none()) {
-            r.diagnosis = Some(Diagnosis { search: format!("the {:?} stage is not recorded (quantity formulas are not written over Num): not searched", r.kind).to_lowercase(), runs: vec![r.run.clone()], ..Default::default() });
+            r.diagnosis = Some(Diagnosis { search: format!("the {} stage is not recorded (quantity formulas are not written over Num): not searched", format!("{:?}", r.kind).to_lowercase()), runs: vec![r.run.clone()], ..Default::default() });
         }
     }
 }
@@ -205,7 +205,7 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     // large stage has thousands of candidates, and each text is a copy of its tape.
     let mut by_sse: Vec<f64> = cands.iter().map(|(_, c)| c.sse_after).collect();
     by_sse.sort_by(f64::total_cmp);
-    let top = by_sse.get(4).copied().unwrap_or(f64::INFINITY);
+    let top = by_sse.get(19).copied().unwrap_or(f64::INFINITY);
     for (e, c) in cands.iter_mut().filter(|(_, c)| c.repairs || c.sse_after <= top) {
         let s = e.summand;
         let text = match &e.op {
@@ -231,9 +231,6 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     for (e, cand) in cands.iter_mut() {
         if cand.repairs {
             let l1e = level1_any(&l1run, &Edited::new(&rec, Some(e.clone())));
-            if std::env::var_os("XVAL_DIAG_DEBUG").is_some() && cand.repairs && !l1e.pass {
-                eprintln!("CONFIRM FAILS {} {:?} {:?}", cand.key, l1e.error, l1e.components.iter().filter(|c| !c.pass).map(|c| (&c.component, c.max_abs, c.tolerance)).collect::<Vec<_>>());
-            }
             cand.repairs = l1e.pass;
             cand.repair.l1_after = worst_rel(&l1e);
         }
@@ -245,11 +242,6 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let tier = |c: &Candidate| u8::from(c.sse_after > 2.0 * best + 1e-12 * sse_before);
     if let Some((e, cand)) = cands.iter().filter(|(_, c)| c.repairs).min_by(|a, b| (tier(&a.1), a.1.rank, &a.1.key).cmp(&(tier(&b.1), b.1.rank, &b.1.key))) {
         out.l2 = l2_of(cx, &rec, e).map(|pass| (cand.key.clone(), pass));
-    }
-    if std::env::var_os("XVAL_DIAG_DEBUG").is_some() {
-        for (e, c) in &cands {
-            eprintln!("{} {} pass={} sse={:.3e} {:?}", st.name, c.key, c.repairs, c.sse_after, e.op);
-        }
     }
     out.candidates = cands.into_iter().map(|(_, c)| c).collect();
     out
@@ -594,8 +586,14 @@ fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: O
                 out
             })
             .collect();
+        // Sizes in one pass (a shared operand counted at each use: an upper bound), so only
+        // short sub-expressions are rendered (a condition reads as a few symbols).
+        let mut size = vec![0usize; r.tape.nodes.len()];
         for (i, node) in r.tape.nodes.iter().enumerate() {
-            if matches!(node, Node::Leaf(_) | Node::Lit(_)) {
+            size[i] = 1 + node.args().iter().map(|a| size[*a as usize]).sum::<usize>();
+        }
+        for (i, node) in r.tape.nodes.iter().enumerate() {
+            if matches!(node, Node::Leaf(_) | Node::Lit(_)) || size[i] > 12 {
                 continue;
             }
             // Only sub-expressions that vary with the state.
@@ -607,7 +605,7 @@ fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: O
             if txt.len() > 60 || !seen.insert(txt.clone()) {
                 continue;
             }
-            feats.push((txt, r.tape.size(i as u32), vals));
+            feats.push((txt, size[i], vals));
         }
     }
     let mut exact = vec![];
@@ -631,14 +629,7 @@ fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: O
 }
 
 fn sweep_with_params(r: &Recorded, leaf: &dyn Fn(&Leaf, f64) -> f64, out: &mut Vec<f64>) {
-    out.clear();
-    for (node, own) in r.tape.nodes.iter().zip(&r.tape.values) {
-        let x = match node {
-            Node::Leaf(l) => leaf(l, *own),
-            _ => node.eval(out, &|_| f64::NAN),
-        };
-        out.push(x);
-    }
+    crate::model::terms::sweep_own(&r.tape, leaf, out)
 }
 
 /// Merges each stage's runs: repairs on every failing run, simplest first; the partial; the

@@ -259,11 +259,16 @@ pub enum EditOp {
 /// The value of node `i` with the operand at `path` changed by `op`, from a sweep's values.
 fn edited_node(t: &Tape, v: &[f64], i: u32, path: &[u8], op: &EditOp, leaf: &dyn Fn(&Leaf, f64) -> f64) -> f64 {
     let node = &t.nodes[i as usize];
-    let args = node.args();
     if let Some((&k, rest)) = path.split_first() {
-        let child = args[k as usize];
+        // Operands without a Vec: this runs at every evaluation of an edited stage.
+        let (a, b) = match node {
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Atan2(a, b) => (*a, *b),
+            Node::Neg(a) | Node::Powi(a, _) | Node::Powf(a, _) | Node::Fun(_, a) => (*a, *a),
+            Node::Lit(_) | Node::Leaf(_) => return v[i as usize],
+        };
+        let child = if k == 0 { a } else { b };
         let cv = edited_node(t, v, child, rest, op, leaf);
-        let mut local: Vec<f64> = args.iter().map(|a| v[*a as usize]).collect();
+        let mut local = [v[a as usize], v[b as usize]];
         local[k as usize] = cv;
         return apply(node, &local, v[i as usize]);
     }
@@ -329,22 +334,7 @@ impl Edited<'_> {
     /// The outputs at leaf values given by `leaf`, with the edit.
     fn outputs(&self, leaf: &dyn Fn(&Leaf, f64) -> f64, buf: &mut Vec<f64>, out: &mut [f64]) {
         let t = &self.rec.tape;
-        buf.clear();
-        for (node, own) in t.nodes.iter().zip(&t.values) {
-            let x = match node {
-                Node::Leaf(l) => leaf(l, *own),
-                Node::Lit(x) => *x,
-                _ => {
-                    let a: [f64; 2] = match node.args().as_slice() {
-                        [a] => [buf[*a as usize], 0.0],
-                        [a, b] => [buf[*a as usize], buf[*b as usize]],
-                        _ => [0.0; 2],
-                    };
-                    apply(node, &a, *own)
-                }
-            };
-            buf.push(x);
-        }
+        sweep_own(t, leaf, buf);
         for (k, o) in t.outputs.iter().enumerate() {
             out[k] = buf[*o as usize];
         }
@@ -352,6 +342,34 @@ impl Edited<'_> {
             out[e.eq] = e.output(&self.rec, buf, leaf);
         }
     }
+}
+
+/// Sweeps a tape with leaf values from `leaf` (given each leaf's recorded value), into `v`:
+/// no allocation once `v` has the tape's length (L2 integrates an edited stage this way).
+pub fn sweep_own(t: &Tape, leaf: &dyn Fn(&Leaf, f64) -> f64, v: &mut Vec<f64>) {
+    v.clear();
+    for (node, own) in t.nodes.iter().zip(&t.values) {
+        let g = |i: &u32| v[*i as usize];
+        let x = match node {
+            Node::Leaf(l) => leaf(l, *own),
+            Node::Lit(x) => *x,
+            Node::Add(a, b) => g(a) + g(b),
+            Node::Sub(a, b) => g(a) - g(b),
+            Node::Mul(a, b) => g(a) * g(b),
+            Node::Div(a, b) => g(a) / g(b),
+            Node::Neg(a) => -g(a),
+            Node::Powi(a, n) => g(a).powi(*n),
+            Node::Powf(a, e) => g(a).powf(*e),
+            Node::Atan2(a, b) => g(a).atan2(g(b)),
+            Node::Fun(f, a) => f.apply(g(a)),
+        };
+        v.push(x);
+    }
+}
+
+thread_local! {
+    /// The sweep buffer of [`Edited::eval`], reused across calls on a thread.
+    static BUF: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// A leaf's value at state `y` (canonical layout), inputs `u`, time `t`, with the unknowns
@@ -375,15 +393,24 @@ pub fn leaf_value(r: &Recorded, t: f64, y: &[f64], u: &[f64], trial: &[f64], l: 
 
 impl StageFn for Edited<'_> {
     fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
+        // The thread's sweep buffer, taken for the call and given back after it.
+        let mut buf = BUF.with(|b| std::mem::take(&mut *b.borrow_mut()));
+        let res = self.eval_with(t, y, u, dy, &mut buf);
+        BUF.with(|b| *b.borrow_mut() = buf);
+        res
+    }
+}
+
+impl Edited<'_> {
+    fn eval_with(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64], buf: &mut Vec<f64>) -> Result<(), EvalError> {
         let r: &Recorded = &self.rec;
         let n = r.n;
-        let mut buf = Vec::with_capacity(r.tape.nodes.len());
         let mut out = [0.0; MAX_X];
         let zero = [0.0; MAX_DOF];
         let m = r.tape.outputs.len();
         match r.kind {
             TermsKind::State | TermsKind::FirstOrder | TermsKind::Explicit => {
-                self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), &mut buf, &mut out[..m]);
+                self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), buf, &mut out[..m]);
                 match r.kind {
                     TermsKind::State => {
                         for (k, s) in r.order.iter().enumerate() {
@@ -401,11 +428,11 @@ impl StageFn for Edited<'_> {
                 let mut a = nalgebra::SMatrix::<f64, MAX_DOF, MAX_DOF>::zeros();
                 let mut b = nalgebra::SVector::<f64, MAX_DOF>::zeros();
                 let mut r0 = [0.0; MAX_DOF];
-                self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), &mut buf, &mut r0[..n]);
+                self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), buf, &mut r0[..n]);
                 let mut e = [0.0; MAX_DOF];
                 for j in 0..n {
                     e[j] = 1.0;
-                    self.outputs(&|l, own| leaf_value(r, t, y, u, &e, l, own), &mut buf, &mut out[..n]);
+                    self.outputs(&|l, own| leaf_value(r, t, y, u, &e, l, own), buf, &mut out[..n]);
                     e[j] = 0.0;
                     for i in 0..n {
                         a[(i, j)] = out[i] - r0[i];
