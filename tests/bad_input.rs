@@ -44,6 +44,20 @@ fn real_runs(id: &str) -> Vec<String> {
         .collect()
 }
 
+/// The runs of `id` whose parameter set is `set` (hw_p1's `nominal` runs; its `generic` run,
+/// issue 16's run without coincidences, has a set of its own and survives a broken `nominal`).
+fn runs_of_set(id: &str, set: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(repo().join("crates/systems/src").join(format!("{id}.toml"))).unwrap();
+    let doc: toml::Table = text.parse().unwrap();
+    doc["runs"].as_table().unwrap().iter().filter(|(_, r)| r["params"].as_str() == Some(set)).map(|(k, _)| k.clone()).collect()
+}
+
+/// The runs of `id` whose parameter set is not `set`.
+fn runs_not_of_set(id: &str, set: &str) -> Vec<String> {
+    let of = runs_of_set(id, set);
+    real_runs(id).into_iter().filter(|r| !of.contains(r)).collect()
+}
+
 /// Names in a folder (empty if it does not exist).
 fn names(dir: &Path) -> Vec<String> {
     match std::fs::read_dir(dir) {
@@ -333,6 +347,19 @@ fn broken_toml(from: &str, to: &str, needles: &[&str]) -> String {
     msg
 }
 
+/// Breaks hw_p1's `nominal` parameter set: every run of that set ends with `needles`; the run with
+/// a set of its own (`generic`) and hw_p4 are validated.
+fn broken_nominal(from: &str, to: &str, needles: &[&str]) -> String {
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, from, to);
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    let msg = r.input_error(HW, &f, needles);
+    r.validated(HW, &runs_not_of_set(HW, "nominal"));
+    r.survived(&[HW4]);
+    msg
+}
+
 // ---------------------------------------------------------------------------------------------
 // MJCF files
 
@@ -482,14 +509,14 @@ fn toml_zero_output_interval() {
 
 #[test]
 fn toml_zero_mass() {
-    let msg = broken_toml("M = 1.5", "M = 0.0", &["run `run_a`", "parameter set `nominal`", "M must be positive, got 0"]);
+    let msg = broken_nominal("M = 1.5", "M = 0.0", &["run `run_a`", "parameter set `nominal`", "M must be positive, got 0"]);
     assert!(!msg.contains('\n'), "{msg:?}");
 }
 
 #[test]
 fn toml_mistyped_parameter() {
     // A string for a number inside a parameter set is found when the set is bound (per run).
-    let msg = broken_toml("k = 12.0", "k = \"12\"", &["parameter set `nominal`", "invalid type: string \"12\", expected f64", "`k`"]);
+    let msg = broken_nominal("k = 12.0", "k = \"12\"", &["parameter set `nominal`", "invalid type: string \"12\", expected f64", "`k`"]);
     assert!(!msg.contains('\n'), "one line: {msg:?}");
 }
 
@@ -502,7 +529,7 @@ fn toml_zero_length_and_lab1_survives() {
     let r = c.run(&["hw_p1", "lab1"]);
     r.input_error(HW, &f, &["run `run_a`", "parameter set `nominal`", "L must be positive, got 0"]);
     r.input_error(HW, &f, &["run `run_b`", "L must be positive, got 0"]);
-    r.not_validated(HW);
+    r.validated(HW, &runs_not_of_set(HW, "nominal"));
     r.survived(&[LAB1]);
 }
 
@@ -554,14 +581,15 @@ fn engine_badqacc_from_a_huge_stiffness() {
     let r = c.run(&["hw_p1"]);
     assert_eq!(r.code, Some(0), "a blow-up is a verdict, not an input error; stderr:\n{}", r.stderr);
     r.validated(HW, &real_runs(HW));
-    for row in r.rows(HW) {
+    let nominal = runs_of_set(HW, "nominal");
+    for row in r.rows(HW).filter(|row| nominal.iter().any(|n| row["run"] == n.as_str())) {
         assert_eq!(row["verdict"], "not_comparable", "{}", row["stage"]);
         let reason = row["reason"].as_str().expect("a reason");
         assert_eq!(engine_failure_time(reason), 0.0, "{reason}");
         assert!(reason.contains("BADQACC"), "{reason}");
         println!("exit {:?}; {} {} {}: {reason}", r.code, row["stage"], row["run"], row["verdict"]);
     }
-    for info in r.summary()["runs"].as_array().unwrap() {
+    for info in r.summary()["runs"].as_array().unwrap().iter().filter(|i| nominal.iter().any(|n| i["run"] == n.as_str())) {
         assert_eq!(info["engine_failure"]["side"], "engine", "{info}");
         assert_eq!(info["engine_failure"]["time"], 0.0);
     }
@@ -610,7 +638,8 @@ fn hand_side_non_finite_is_never_agreement() {
     assert_eq!(r.code, Some(0), "stderr:\n{}", r.stderr);
     r.validated(HW, &real_runs(HW));
     let mut hand_failures = 0;
-    for row in r.rows(HW) {
+    let nominal = runs_of_set(HW, "nominal");
+    for row in r.rows(HW).filter(|row| nominal.iter().any(|n| row["run"] == n.as_str())) {
         assert_ne!(row["verdict"], "agrees", "{} {}: {row}", row["stage"], row["run"]);
         assert!(!row["level"].is_null() || row["verdict"] == "not_comparable", "{row}");
         let hf = &row["l2"]["hand_failure"];
@@ -754,7 +783,8 @@ fn a_system_without_agreement_is_not_summarised_as_agreeing() {
     let c = Case::new();
     c.edit(&c.toml(HW), "k = 12.0", "k = 1e12");
     let r = c.run(&["hw_p1"]);
-    assert!(r.rows(HW).all(|r| r["verdict"] == "not_comparable"));
+    let nominal = runs_of_set(HW, "nominal");
+    assert!(r.rows(HW).filter(|row| nominal.iter().any(|n| row["run"] == n.as_str())).all(|r| r["verdict"] == "not_comparable"));
     let md = std::fs::read_to_string(c.out.join("summary.md")).unwrap();
     assert!(!md.contains("Every stage agrees"), "summary.md:\n{md}");
     assert!(!r.stdout.contains("every stage agrees"), "stdout:\n{}", r.stdout);
@@ -797,7 +827,8 @@ fn a_stiff_blow_up_is_reported_promptly() {
         std::thread::sleep(Duration::from_millis(100));
     }
     let s: Value = serde_json::from_slice(&std::fs::read(c.out.join("summary.json")).unwrap()).unwrap();
-    for row in s["results"].as_array().unwrap() {
+    let nominal = runs_of_set(HW, "nominal");
+    for row in s["results"].as_array().unwrap().iter().filter(|row| nominal.iter().any(|n| row["run"] == n.as_str())) {
         assert_eq!(row["verdict"], "not_comparable");
     }
 }
@@ -813,7 +844,7 @@ fn broken_run_b(from: &str, to: &str, needles: &[&str]) {
     let r = c.run(&["hw_p1", "hw_p4"]);
     r.input_error(HW, &f, needles);
     assert_eq!(r.errors().len(), 1, "only run_b fails");
-    r.validated(HW, &["run_a".to_string()]);
+    r.validated(HW, &real_runs(HW).into_iter().filter(|n| n != "run_b").collect::<Vec<_>>());
     r.survived(&[HW4]);
 }
 
