@@ -406,6 +406,10 @@ fn write_reports(out: &std::path::Path, s: &mut Summary, cli: &Cli) -> Result<()
     let dir = staged.path();
     let hook = test_hook();
     let sink = |name: &str, bytes: &[u8]| -> std::io::Result<()> {
+        // Interrupted: the handler is removing the staging folder; write nothing into it.
+        if xval::report::folder::interrupted() {
+            return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"));
+        }
         let path = dir.join(name);
         if let Some(p) = path.parent() {
             std::fs::create_dir_all(p)?;

@@ -43,13 +43,33 @@ static PHASE: Mutex<Phase> = Mutex::new(Phase::Computing);
 /// this run's staging folder (best effort: the next run removes what is left) and says whether
 /// the new set was already swapped in. The phase stays locked, so no swap can start after it.
 pub fn on_interrupt() -> bool {
+    // Writers check this before each file ([`interrupted`]), so none starts after it is set.
+    STOPPED.store(true, std::sync::atomic::Ordering::SeqCst);
     let guard = PHASE.lock().unwrap_or_else(|p| p.into_inner());
     let swapped = matches!(*guard, Phase::Swapped);
     if let Phase::Staging(dir) = &*guard {
-        let _ = std::fs::remove_dir_all(dir);
+        // A writer that passed its check just before the flag may still create a folder or a
+        // file while the staging folder is removed (a rayon renderer): remove until it stays
+        // gone for a few milliseconds (a file write is far shorter).
+        let mut gone = 0;
+        for _ in 0..100 {
+            let _ = std::fs::remove_dir_all(dir);
+            gone = if dir.exists() { 0 } else { gone + 1 };
+            if gone == 3 {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
     }
     std::mem::forget(guard);
     swapped
+}
+
+static STOPPED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether an interrupt is being handled: a writer then writes nothing more.
+pub fn interrupted() -> bool {
+    STOPPED.load(std::sync::atomic::Ordering::SeqCst)
 }
 
 /// A locked report folder.
