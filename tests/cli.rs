@@ -45,7 +45,8 @@ fn prefix_selects_a_system_and_writes_the_summary() {
     assert_eq!(s["mujoco_version"], 222);
     assert!(s["wall_seconds"].as_f64().unwrap() > 0.0);
     let results = s["results"].as_array().unwrap();
-    assert_eq!(results.len(), 10 * 2, "hw_p1: 10 stages x 2 runs");
+    // run_a, run_b and the generic run (issue 16: values without coincidences).
+    assert_eq!(results.len(), 10 * 3, "hw_p1: 10 stages x 3 runs");
     for r in results {
         assert_eq!(r["system"], "hw_p1_cart_spring_pendulum");
         for k in ["stage", "run", "verdict", "level", "component", "engine_steps", "l1", "l2", "l3"] {
