@@ -229,11 +229,16 @@ fn a_full_runs_pages_open_within_the_browser_budget() {
     let (cpu, mb) = browser_cost(largest, &d.path().join("p1"));
     println!("largest system page {} ({} bytes): {cpu:.2} s CPU, {mb:.0} MB peak", largest.display(), std::fs::metadata(largest).unwrap().len());
     assert!(cpu <= 5.0 && mb <= 500.0, "{} costs {cpu:.2} s and {mb:.0} MB (budget 5 s, 500 MB)", largest.display());
-    // The size budget: a default run's report set is at most 30 MB.
+    // The size budget: 30 MB for the 716 comparisons the suite had when issue 16 added its
+    // generic runs, i.e. 41.9 kB per comparison (a comparison's CSV, plots and rows); the set may
+    // grow with the comparisons it reports, not per comparison.
     let set = std::fs::canonicalize(dir.join(".reports")).unwrap();
     let total: u64 = walk_size(&set);
-    println!("report set: {:.1} MB", total as f64 / 1e6);
-    assert!(total <= 30_000_000, "the report set is {:.1} MB (budget 30 MB)", total as f64 / 1e6);
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let n = summary["results"].as_array().map_or(0, |r| r.len());
+    let budget = 30_000_000 * n.max(716) as u64 / 716;
+    println!("report set: {:.1} MB for {n} comparisons (budget {:.1} MB)", total as f64 / 1e6, budget as f64 / 1e6);
+    assert!(total <= budget, "the report set is {:.1} MB (budget {:.1} MB: 41.9 kB x {n} comparisons)", total as f64 / 1e6, budget as f64 / 1e6);
 }
 
 fn walk_size(p: &Path) -> u64 {
