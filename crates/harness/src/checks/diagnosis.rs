@@ -26,7 +26,7 @@ use crate::data::results::{Candidate, Diagnosis, Level, Repair, RunDiag, SystemO
 use crate::model::forms::StageFn;
 use crate::model::sym::{render, without_factor, Fun, Leaf, Node};
 use crate::model::system::{BoundStage, DynSystem, Slot, MAX_DOF, MAX_INPUTS, MAX_X};
-use crate::model::terms::{leaf_value, Edit, EditOp, Edited, Recorded, TermsKind};
+use crate::model::terms::{leaf_value, sweep_own, Edit, EditOp, Edited, Recorded, TermsKind};
 use crate::sim::integrate::inputs_at;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -338,7 +338,7 @@ impl Search<'_> {
                 .map(|j| {
                     let e = self.trial(j);
                     let mut out = vec![];
-                    sweep_with_params(self.rec, &|l, own| leaf_value(self.rec, s.t, s.y, &u[..self.nu], &e, l, own), &mut out);
+                    sweep_own(&self.rec.tape, &|l, own| leaf_value(self.rec, s.t, s.y, &u[..self.nu], &e, l, own), &mut out);
                     out
                 })
                 .collect();
@@ -582,7 +582,7 @@ fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: O
                 inputs_at(c.waves, s.t, s.y, &mut u[..c.waves.len()]);
                 let mut out = vec![];
                 let zero = [0.0; MAX_DOF];
-                sweep_with_params(r, &|l, own| leaf_value(r, s.t, s.y, &u[..c.waves.len()], &zero, l, own), &mut out);
+                sweep_own(&r.tape, &|l, own| leaf_value(r, s.t, s.y, &u[..c.waves.len()], &zero, l, own), &mut out);
                 out
             })
             .collect();
@@ -628,9 +628,7 @@ fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: O
     }
 }
 
-fn sweep_with_params(r: &Recorded, leaf: &dyn Fn(&Leaf, f64) -> f64, out: &mut Vec<f64>) {
-    crate::model::terms::sweep_own(&r.tape, leaf, out)
-}
+
 
 /// Merges each stage's runs: repairs on every failing run, simplest first; the partial; the
 /// region; L2 of the simplest repair from a run where it was its run's simplest.

@@ -349,19 +349,10 @@ impl Edited<'_> {
 pub fn sweep_own(t: &Tape, leaf: &dyn Fn(&Leaf, f64) -> f64, v: &mut Vec<f64>) {
     v.clear();
     for (node, own) in t.nodes.iter().zip(&t.values) {
-        let g = |i: &u32| v[*i as usize];
+        // A leaf reads its value (given its recorded one); an operation is `Node::eval`'s.
         let x = match node {
             Node::Leaf(l) => leaf(l, *own),
-            Node::Lit(x) => *x,
-            Node::Add(a, b) => g(a) + g(b),
-            Node::Sub(a, b) => g(a) - g(b),
-            Node::Mul(a, b) => g(a) * g(b),
-            Node::Div(a, b) => g(a) / g(b),
-            Node::Neg(a) => -g(a),
-            Node::Powi(a, n) => g(a).powi(*n),
-            Node::Powf(a, e) => g(a).powf(*e),
-            Node::Atan2(a, b) => g(a).atan2(g(b)),
-            Node::Fun(f, a) => f.apply(g(a)),
+            _ => node.eval(v, &|_| f64::NAN),
         };
         v.push(x);
     }
