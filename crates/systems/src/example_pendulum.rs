@@ -16,7 +16,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{Approx, ApproxKind, At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{Approx, ApproxKind, At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct ExamplePendulum;
 pub static SYSTEM: ExamplePendulum = ExamplePendulum;
@@ -129,11 +129,18 @@ where
 /// ```
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, _q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, _q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         qd[0] * qd[0] * (0.5 * p.m * p.L * p.L)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         -(q[0].cos() * (p.m * p.g * p.L))
     }
 }

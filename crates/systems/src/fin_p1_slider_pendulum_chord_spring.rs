@@ -29,7 +29,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct FinP1;
 pub static SYSTEM: FinP1 = FinP1;
@@ -273,20 +273,30 @@ where
 /// ```
 struct LagrangeEnergy;
 
-impl Energy<Params> for LagrangeEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, xd, thd) = (q[1], qd[0], qd[1]);
         let perp = thd * p.L + xd * th.cos();
         let along = xd * th.sin();
         (perp * perp + along * along) * (0.5 * p.m) + xd * xd * (0.5 * p.M)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let d = (q[1] * 0.5).sin() * (2.0 * p.L);
         d * d * (0.5 * p.k)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 
@@ -298,18 +308,28 @@ impl Energy<Params> for LagrangeEnergy {
 /// ```
 struct LagrangeEnergyExpanded;
 
-impl Energy<Params> for LagrangeEnergyExpanded {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergyExpanded {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, xd, thd) = (q[1], qd[0], qd[1]);
         (thd * thd * (p.L * p.L) + xd * xd + thd * xd * th.cos() * (2.0 * p.L)) * (0.5 * p.m) + xd * xd * (0.5 * p.M)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let s = (q[1] * 0.5).sin();
         s * s * (2.0 * p.k * p.L * p.L)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 
@@ -530,22 +550,32 @@ where
 /// Q = (F, 0). Lagrange's equations by the harness.
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let th = q[1];
         let vx = -(th.sin() * qd[1] * p.L);
         let vy = qd[0] + th.cos() * qd[1] * p.L;
         qd[0] * qd[0] * (0.5 * p.M) + (vx * vx + vy * vy) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (x, th) = (q[0], q[1]);
         let dx = th.cos() * p.L - p.L;
         let dy = (x + th.sin() * p.L) - x;
         (dx * dx + dy * dy) * (0.5 * p.k)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 

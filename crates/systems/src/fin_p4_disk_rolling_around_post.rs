@@ -98,7 +98,7 @@ use std::sync::OnceLock;
 use xval::EngineMap;
 use xval::{Comparison, QuantityStage, Window};
 use xval::EngineJoint;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Slot, Stage, StageKind, System};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, StageKind, System};
 
 pub struct FinP4;
 pub static SYSTEM: FinP4 = FinP4;
@@ -113,30 +113,36 @@ pub struct Rolling {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
-pub struct Params {
+pub struct Params<N = f64> {
     /// Disk mass [kg] (must match the MJCF's cylinder geom).
-    pub M: f64,
+    pub M: N,
     /// Disk radius, also the height of 0 above the ground [m] (must match the MJCF).
-    pub R: f64,
+    pub R: N,
     /// Disk thickness [m] (must match the MJCF: twice the cylinder's half-length).
-    pub h: f64,
+    pub h: N,
     /// Axle length, 0 to the disk's c.g. [m].
-    pub L: f64,
+    pub L: N,
     /// Gravitational acceleration [m/s^2] (not in the notes' quantities).
-    pub g: f64,
+    pub g: N,
     /// psi(0) and phi(0) of the run that uses this set [rad]: they fix a0 = phi(0) - c1 psi(0).
-    pub psi0: f64,
-    pub phi0: f64,
+    pub psi0: N,
+    pub phi0: N,
     /// c1 and a0 as `configure_model` takes them from the engine (`mj_jac`).
     #[serde(skip)]
     pub rolling: OnceLock<Rolling>,
 }
 
-impl Params {
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
     /// The c.g. moments of a uniform solid disk: about a diameter (x, z) and the axle (y).
-    fn icg(&self) -> (f64, f64) {
+    fn icg(&self) -> (N, N) {
         (self.M * (3.0 * self.R * self.R + self.h * self.h) / 12.0, self.M * self.R * self.R / 2.0)
     }
+}
+
+impl Params {
     fn rolling(&self) -> Rolling {
         self.rolling.get().copied().unwrap_or(Rolling { c1: f64::NAN, a0: f64::NAN })
     }
@@ -771,17 +777,27 @@ fn q_tau_project(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
 /// harness: psi'' = tau_z / (Izg + M L^2 + M L^2/2).
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, _q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, _q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (izg, iyg) = p.icg();
         let c1 = -p.L / p.R;
         let phid = qd[0] * c1;
         qd[0] * qd[0] * (0.5 * (izg + p.M * p.L * p.L)) + phid * phid * (0.5 * iyg)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, _p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, _p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         q[0] * 0.0
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
     }
 }

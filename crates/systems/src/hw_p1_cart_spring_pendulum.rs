@@ -9,7 +9,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP1;
 pub static SYSTEM: HwP1 = HwP1;
@@ -145,17 +145,27 @@ where
 /// ```
 struct LagrangeEnergy;
 
-impl Energy<Params> for LagrangeEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, xd, thd) = (q[1], qd[0], qd[1]);
         xd * xd * (0.5 * p.M) + (xd * xd + (thd * p.L) * (thd * p.L) + xd * thd * th.cos() * (2.0 * p.L)) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         q[0] * q[0] * (0.5 * p.k) + q[1].cos() * (p.m * p.g * p.L)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 
@@ -201,18 +211,28 @@ where
 /// applied force F does virtual work F dx, so Q = (F, 0). Lagrange's equations by the harness.
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let th = q[1];
         let vx = qd[0] + th.cos() * qd[1] * p.L;
         let vy = -(th.sin() * qd[1] * p.L);
         qd[0] * qd[0] * (0.5 * p.M) + (vx * vx + vy * vy) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         q[0] * q[0] * (0.5 * p.k) + q[1].cos() * (p.m * p.g * p.L)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }

@@ -16,7 +16,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP2;
 pub static SYSTEM: HwP2 = HwP2;
@@ -168,7 +168,10 @@ where
 }
 
 /// T as both sets print it (4475–4501, 6848–6874).
-fn printed_kinetic<D: DualNum<f64> + Copy>(p: &Params, q: &[D], qd: &[D]) -> D {
+fn printed_kinetic<N: Num>(p: &Params<N::Const>, q: &[N], qd: &[N]) -> N
+where
+    f64: Lit<N::Const>,
+{
     let (th, xd, thd) = (q[1], qd[0], qd[1]);
     xd * xd * (0.5 * p.M)
         + thd * thd * (0.5 * p.Ig)
@@ -176,7 +179,10 @@ fn printed_kinetic<D: DualNum<f64> + Copy>(p: &Params, q: &[D], qd: &[D]) -> D {
 }
 
 /// U = V = 1/2 k x^2 + m g a cos th as both sets print it (4504–4511, 6877–6880).
-fn printed_potential<D: DualNum<f64> + Copy>(p: &Params, q: &[D]) -> D {
+fn printed_potential<N: Num>(p: &Params<N::Const>, q: &[N]) -> N
+where
+    f64: Lit<N::Const>,
+{
     q[0] * q[0] * (0.5 * p.k) + q[1].cos() * (p.m * p.g * p.a)
 }
 
@@ -208,16 +214,26 @@ where
 /// ```
 struct LagrangeEnergy;
 
-impl Energy<Params> for LagrangeEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         printed_kinetic(p, q, qd)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         printed_potential(p, q)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 
@@ -264,19 +280,29 @@ where
 /// whose x'' denominator prints `cos th` for `cos^2 th`.
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let th = q[1];
         let vx = qd[0] + th.cos() * qd[1] * p.a;
         let vy = -(th.sin() * qd[1] * p.a);
         qd[0] * qd[0] * (0.5 * p.M) + (vx * vx + vy * vy) * (0.5 * p.m) + qd[1] * qd[1] * (0.5 * p.Ig)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         q[0] * q[0] * (0.5 * p.k) + q[1].cos() * (p.m * p.g * p.a)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 

@@ -18,7 +18,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP3;
 pub static SYSTEM: HwP3 = HwP3;
@@ -183,23 +183,33 @@ where
 /// (The expanded Lagrangians at 7379–7437 are the same T and V multiplied out.)
 struct LagrangeEnergy;
 
-impl Energy<Params> for LagrangeEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, r) = (q[1], q[2]);
         let (xd, thd, rd) = (qd[0], qd[1], qd[2]);
         let u = xd * th.cos() + thd * r;
         let w = xd * th.sin() + rd;
         xd * xd * (0.5 * p.M) + (u * u + w * w) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (x, th, r) = (q[0], q[1], q[2]);
         let ext = r - p.l0;
         x * x * (0.5 * p.k) + ext * ext * (0.5 * p.kp) - r * th.cos() * (p.m * p.g)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
-        qf[2] = 0.0;
+        qf[1] = N::from(0.0);
+        qf[2] = N::from(0.0);
     }
 }
 
@@ -253,20 +263,30 @@ where
 /// ones; it is kept as the reference for the decoupled stages, which carry the sign of (1).
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, r) = (q[1], q[2]);
         let vx = qd[0] + qd[2] * th.sin() + r * th.cos() * qd[1];
         let vy = -(qd[2] * th.cos()) + r * th.sin() * qd[1];
         qd[0] * qd[0] * (0.5 * p.M) + (vx * vx + vy * vy) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let ext = q[2] - p.l0;
         q[0] * q[0] * (0.5 * p.k) + ext * ext * (0.5 * p.kp) - q[2] * q[1].cos() * (p.m * p.g)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
-        qf[2] = 0.0;
+        qf[1] = N::from(0.0);
+        qf[2] = N::from(0.0);
     }
 }

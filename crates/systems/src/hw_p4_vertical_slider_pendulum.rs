@@ -17,7 +17,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP4;
 pub static SYSTEM: HwP4 = HwP4;
@@ -139,20 +139,30 @@ where
 /// (The expanded Lagrangian, 7924–7939, multiplies out this T.)
 struct LagrangeEnergy;
 
-impl Energy<Params> for LagrangeEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, xd, thd) = (q[1], qd[0], qd[1]);
         let vert = xd - thd * p.L;
         let horiz = thd * th.cos() * p.L;
         xd * xd * (0.5 * p.M) + (vert * vert + horiz * horiz) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (x, th) = (q[0], q[1]);
         x * (p.M * p.g) + (th.cos() * p.L + x) * (p.m * p.g)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 
@@ -219,19 +229,29 @@ where
 /// `(x' - L th')` by `(x' - L th' sin th)`; the result is the Newton set's (4), (5).
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let th = q[1];
         let vx = th.cos() * qd[1] * p.L;
         let vy = qd[0] - th.sin() * qd[1] * p.L;
         qd[0] * qd[0] * (0.5 * p.M) + (vx * vx + vy * vy) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         q[0] * (p.M * p.g) + (q[0] + q[1].cos() * p.L) * (p.m * p.g)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 

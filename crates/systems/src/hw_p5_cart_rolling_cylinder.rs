@@ -71,7 +71,7 @@
 use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::EngineJoint;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP5;
 pub static SYSTEM: HwP5 = HwP5;
@@ -261,18 +261,27 @@ where
 /// Fth = -(b R th') R dth / dth = -b R^2 th'                                   6171-6179, 8419-8427
 /// ```
 /// (The fraction bars are lost in extraction; these are the values the notes carry forward.)
-fn printed_kinetic<D: DualNum<f64> + Copy>(p: &Params, qd: &[D]) -> D {
+fn printed_kinetic<N: Num>(p: &Params<N::Const>, qd: &[N]) -> N
+where
+    f64: Lit<N::Const>,
+{
     let (xd, thd) = (qd[0], qd[1]);
     let vc = xd + thd * p.R;
     xd * xd * (0.5 * p.M) + vc * vc * (0.5 * p.m) + thd * thd * (0.5 * p.Ig)
 }
 
-fn printed_potential<D: DualNum<f64> + Copy>(p: &Params, q: &[D]) -> D {
+fn printed_potential<N: Num>(p: &Params<N::Const>, q: &[N]) -> N
+where
+    f64: Lit<N::Const>,
+{
     let d = q[1] * p.R;
     d * d * (0.5 * p.k)
 }
 
-fn printed_forces(p: &Params, s: &At, qf: &mut [f64]) {
+fn printed_forces<N: Num>(p: &Params<N>, s: &At<N>, qf: &mut [N])
+where
+    f64: Lit<N>,
+{
     let (th, thd, f) = (s.q[1], s.qd[1], s.u[0]);
     qf[0] = f + p.b * p.R * thd + p.k * p.R * th;
     qf[1] = -p.b * p.R * p.R * thd;
@@ -283,14 +292,24 @@ fn printed_forces(p: &Params, s: &At, qf: &mut [f64]) {
 /// 8344–8355, 8419–8427), identical (see [`printed_kinetic`]).
 struct LagrangeEnergy;
 
-impl Energy<Params> for LagrangeEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, _q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, _q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         printed_kinetic(p, qd)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         printed_potential(p, q)
     }
-    fn generalized_force(&self, p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         printed_forces(p, s, qf);
     }
 }
@@ -371,20 +390,30 @@ where
 /// are combined correctly: their sum gives (M + m) x'' + m R th'' = F.)
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, _q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, _q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         // The axle's velocity: (x' + R th', 0); the cart's: (x', 0); the cylinder turns at th'.
         let vx_axle = qd[0] + qd[1] * p.R;
         qd[0] * qd[0] * (0.5 * p.M) + vx_axle * vx_axle * (0.5 * p.m) + qd[1] * qd[1] * (0.5 * p.Ig)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let post = q[0];
         let axle = q[0] + q[1] * p.R;
         let d = axle - post;
         // Gravity: the axle stays at height R, the cart at 0, so m g R is constant.
         d * d * (0.5 * p.k) + p.m * p.g * p.R
     }
-    fn generalized_force(&self, p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
         qf[1] = -p.b * p.R * p.R * s.qd[1];
     }

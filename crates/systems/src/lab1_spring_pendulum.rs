@@ -8,7 +8,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct Lab1;
 pub static SYSTEM: Lab1 = Lab1;
@@ -181,15 +181,22 @@ where
 /// Lagrange's equations are formed by the harness.
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (r, th) = (q[0], q[1]);
         // velocity of (r sin th, -r cos th)
         let vx = qd[0] * th.sin() + r * th.cos() * qd[1];
         let vy = -(qd[0] * th.cos()) + r * th.sin() * qd[1];
         (vx * vx + vy * vy) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let ext = q[0] - p.l0;
         ext * ext * (0.5 * p.k()) - q[0] * q[1].cos() * (p.m * p.g)
     }

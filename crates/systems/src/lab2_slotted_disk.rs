@@ -22,7 +22,7 @@
 use serde::Deserialize;
 use xval::edit;
 use xval::{EventAction, EventSpec};
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct Lab2;
 pub static SYSTEM: Lab2 = Lab2;
@@ -236,18 +236,28 @@ where
 /// relaxed at y = 0), and tau does virtual work tau d th.
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (y, thd, yd) = (q[1], qd[0], qd[1]);
         let v1 = -(y * thd);
         let v2 = yd + thd * p.a;
         thd * thd * (0.5 * p.Ig) + (v1 * v1 + v2 * v2) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         q[1] * q[1] * (0.5 * p.k())
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }

@@ -33,7 +33,7 @@
 use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::{EventAction, EventSpec};
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 use xval::EngineJoint;
 
 pub struct Lab3;
@@ -307,18 +307,28 @@ impl System for Lab3 {
 /// ```
 struct NotesEnergy;
 
-impl Energy<Params> for NotesEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, _q: &[D], qd: &[D]) -> D {
+impl Energy for NotesEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, _q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let d = p.derived();
         qd[0] * qd[0] * (0.5 * d.I) + qd[1] * qd[1] * (0.5 * d.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let d = p.derived();
         let f = q[0].sin() * d.R + (q[0].cos() * q[0].cos() * (-d.R * d.R) + d.L * d.L).sqrt();
         let delta = q[1] - f;
         delta * delta * (0.5 * d.k)
     }
-    fn generalized_force(&self, p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         let d = p.derived();
         let (_, df) = f_and_df(&d, s.q[0]);
         let fd = d.b * (s.qd[1] - df * s.qd[0]);

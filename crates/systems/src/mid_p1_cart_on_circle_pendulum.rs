@@ -26,7 +26,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct MidP1;
 pub static SYSTEM: MidP1 = MidP1;
@@ -329,15 +329,22 @@ where
 /// harness.
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, ps) = (q[0], q[0] + q[1]);
         let (thd, psd) = (qd[0], qd[0] + qd[1]);
         let (cx, cy) = (th.cos() * thd * p.R, -(th.sin() * thd * p.R));
         let (bx, by) = (cx + ps.cos() * psd * p.L, cy - ps.sin() * psd * p.L);
         (cx * cx + cy * cy) * (0.5 * p.M) + (bx * bx + by * by) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, ps) = (q[0], q[0] + q[1]);
         let y_cart = th.cos() * p.R;
         let y_bob = y_cart + ps.cos() * p.L;

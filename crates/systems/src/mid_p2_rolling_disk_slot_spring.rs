@@ -83,7 +83,7 @@
 use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::EngineJoint;
-use xval::{At, Coord, DualNum, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct MidP2;
 pub static SYSTEM: MidP2 = MidP2;
@@ -288,15 +288,21 @@ where
 // ---------------------------------------------------------------------------------------------
 
 /// V as printed (683–686): `V = 1/2 k x^2 + m g x cos th`.
-fn printed_potential<D: DualNum<f64> + Copy>(p: &Params, q: &[D]) -> D {
+fn printed_potential<N: Num>(p: &Params<N::Const>, q: &[N]) -> N
+where
+    f64: Lit<N::Const>,
+{
     let (th, x) = (q[0], q[1]);
     x * x * (0.5 * p.k) + x * th.cos() * (p.m * p.g)
 }
 
 /// "Since generalized force is zero for x" (760) and "since Qθ = τ" (825): Q = (tau, 0) on (th, x).
-fn printed_forces(s: &At, qf: &mut [f64]) {
+fn printed_forces<N: Num>(s: &At<N>, qf: &mut [N])
+where
+    f64: Lit<N>,
+{
     qf[0] = s.u[0];
-    qf[1] = 0.0;
+    qf[1] = N::from(0.0);
 }
 
 /// `lagrange.energy`: T as first printed (603–630),
@@ -306,18 +312,28 @@ fn printed_forces(s: &At, qf: &mut [f64]) {
 /// with V (683–686) and Q (756–760, 825).
 struct LagrangeEnergy;
 
-impl Energy<Params> for LagrangeEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, x, thd, xd) = (q[0], q[1], qd[0], qd[1]);
         let rthd = thd * p.R;
         let along = xd + rthd * th.sin();
         let across = rthd * th.cos() + x * thd;
         rthd * rthd * (0.5 * p.M) + thd * thd * (0.5 * p.I) + (along * along + across * across) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         printed_potential(p, q)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         printed_forces(s, qf);
     }
 }
@@ -328,18 +344,28 @@ impl Energy<Params> for LagrangeEnergy {
 /// ```
 struct LagrangeEnergyExpanded;
 
-impl Energy<Params> for LagrangeEnergyExpanded {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergyExpanded {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, x, thd, xd) = (q[0], q[1], qd[0], qd[1]);
         let rr = p.R;
         let rthd = thd * rr;
         let bracket = xd * xd + xd * thd * th.sin() * (2.0 * rr) + thd * thd * (rr * rr) + x * x * thd * thd + x * thd * thd * th.cos() * (2.0 * rr);
         rthd * rthd * (0.5 * p.M) + thd * thd * (0.5 * p.I) + bracket * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         printed_potential(p, q)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         printed_forces(s, qf);
     }
 }
@@ -351,8 +377,12 @@ impl Energy<Params> for LagrangeEnergyExpanded {
 /// ```
 struct LagrangeEnergyCollected;
 
-impl Energy<Params> for LagrangeEnergyCollected {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for LagrangeEnergyCollected {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, x, thd, xd) = (q[0], q[1], qd[0], qd[1]);
         let rr = p.R;
         let rthd = thd * rr;
@@ -362,10 +392,16 @@ impl Energy<Params> for LagrangeEnergyCollected {
             + xd * thd * th.sin() * (p.m * rr)
             + thd * thd * (x * x + x * th.cos() * (2.0 * rr) + rr * rr) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         printed_potential(p, q)
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         printed_forces(s, qf);
     }
 }
@@ -680,8 +716,12 @@ where
 /// equations by the harness.
 struct ProjectEnergy;
 
-impl Energy<Params> for ProjectEnergy {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D], qd: &[D]) -> D {
+impl Energy for ProjectEnergy {
+    type Params<C> = Params<C>;
+    fn kinetic<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, x, thd, xd) = (q[0], q[1], qd[0], qd[1]);
         let (s, c) = (th.sin(), th.cos());
         let vc_x = thd * p.R;
@@ -689,14 +729,20 @@ impl Energy<Params> for ProjectEnergy {
         let vp_y = xd * c - x * thd * s;
         vc_x * vc_x * (0.5 * p.M) + thd * thd * (0.5 * p.I) + (vp_x * vp_x + vp_y * vp_y) * (0.5 * p.m)
     }
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &Params, _t: D, q: &[D]) -> D {
+    fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>,
+    {
         let (th, x) = (q[0], q[1]);
         let py = x * th.cos() + p.R;
         x * x * (0.5 * p.k) + py * (p.m * p.g) + p.M * p.g * p.R
     }
-    fn generalized_force(&self, _p: &Params, s: &At, qf: &mut [f64]) {
+    fn generalized_force<N: Num>(&self, _p: &Params<N>, s: &At<N>, qf: &mut [N])
+    where
+        f64: Lit<N>,
+    {
         qf[0] = s.u[0];
-        qf[1] = 0.0;
+        qf[1] = N::from(0.0);
     }
 }
 

@@ -26,7 +26,9 @@ use crate::data::results::{Candidate, Diagnosis, Level, Repair, RunDiag, SystemO
 use crate::model::forms::StageFn;
 use crate::model::sym::{render, without_factor, Fun, Leaf, Node};
 use crate::model::system::{BoundStage, DynSystem, Slot, MAX_DOF, MAX_INPUTS, MAX_X};
-use crate::model::terms::{leaf_value, sweep_own, Edit, EditOp, Edited, Recorded, TermsKind};
+use crate::model::forms::{lagrange_accel, At};
+use crate::model::terms::{energy_part, leaf_hd, leaf_value, sweep_own, Edit, EditOp, Edited, Recorded, TermsKind};
+use num_dual::HyperDual64;
 use crate::sim::integrate::inputs_at;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -108,11 +110,24 @@ fn slot_index(n: usize, s: Slot) -> usize {
 
 /// The canonical rate component equation `eq` of a recording gives (non-residual forms), or
 /// names (residual forms: the coordinate's own equation).
+/// (An energy's outputs T, V and Q move every rate together: they map to none, `usize::MAX`.)
 pub fn eq_component(r: &Recorded, eq: usize) -> usize {
     match r.kind {
         TermsKind::Coupled | TermsKind::Explicit => r.n + eq,
         TermsKind::State => slot_index(r.n, r.order[eq]),
         TermsKind::FirstOrder | TermsKind::FirstOrderCoupled => eq,
+        TermsKind::Energy => usize::MAX,
+    }
+}
+
+/// The edited equation's name in the reports: the rate it gives (or the coordinate whose
+/// equation it is, for residual forms), or T, V and `Q_<coordinate>` for an energy.
+fn eq_name(r: &Recorded, eq: usize, deriv: &[String], names: &[String]) -> String {
+    match (r.kind, eq) {
+        (TermsKind::Energy, 0) => "T".into(),
+        (TermsKind::Energy, 1) => "V".into(),
+        (TermsKind::Energy, i) => format!("Q_{}", names.get(i - 2).map_or("?", |s| s.as_str())),
+        _ => deriv.get(eq_component(r, eq)).cloned().unwrap_or_default(),
     }
 }
 
@@ -169,12 +184,12 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let mut cands = vec![];
     for (eq, summands) in rec.summands.iter().enumerate() {
         // A non-residual equation gives one rate: only a failing one can be repaired by it.
-        if !rec.kind.residual() && !failing.contains(&eq_component(&rec, eq)) {
+        if !rec.kind.residual() && rec.kind != TermsKind::Energy && !failing.contains(&eq_component(&rec, eq)) {
             continue;
         }
+        let component = eq_name(&rec, eq, &deriv, &c.names);
         for &(s, sign) in summands {
             let term = signed(sign, &render(&rec.tape.nodes, s, &name));
-            let component = deriv.get(eq_component(&rec, eq)).cloned().unwrap_or_default();
             let size = rec.tape.size(s);
             for (op, kind, repl) in edits(&rec, s, &name, &search, &sweeps, eq, sign) {
                 let e = Edit { eq, summand: s, sign, op };
@@ -315,6 +330,8 @@ struct Search<'a> {
 struct Sweeps {
     v: Vec<Vec<Vec<f64>>>,
     u: Vec<[f64; MAX_INPUTS]>,
+    /// An energy's hyper-dual sweeps, one per Lagrange seed in [`lagrange_accel`]'s order.
+    h: Vec<Vec<Vec<HyperDual64>>>,
 }
 
 impl Search<'_> {
@@ -331,6 +348,7 @@ impl Search<'_> {
     fn sweeps(&self) -> Sweeps {
         let mut v = vec![];
         let mut us = vec![];
+        let mut h = vec![];
         for s in self.samples {
             let mut u = [0.0; MAX_INPUTS];
             inputs_at(self.c.run.waves, s.t, s.y, &mut u[..self.nu]);
@@ -344,8 +362,27 @@ impl Search<'_> {
                 .collect();
             v.push(per);
             us.push(u);
+            if self.rec.kind == TermsKind::Energy {
+                let r = self.rec;
+                let n = r.n;
+                let (q, qd) = s.y[..2 * n].split_at(n);
+                let mut per = vec![];
+                // The seeds' sweeps, stored; the solve's own result is not needed here.
+                let _ = lagrange_accel(
+                    &At { t: s.t, q, qd, u: &u[..self.nu] },
+                    &[0.0; MAX_DOF][..n],
+                    |th, qh, qdh, _| {
+                        let mut out = vec![];
+                        sweep_own(&r.tape, &|l, own| leaf_hd(r, th, qh, qdh, &u[..self.nu], l, own), &mut out);
+                        per.push(out);
+                        HyperDual64::from(0.0)
+                    },
+                    &mut [0.0; MAX_DOF][..n],
+                );
+                h.push(per);
+            }
         }
-        Sweeps { v, u: us }
+        Sweeps { v, u: us, h }
     }
     /// The edited stage's rates at sample k (only the edited equation changes).
     fn rates(&self, sw: &Sweeps, e: &Edit, k: usize, dy: &mut [f64; MAX_X]) -> bool {
@@ -359,6 +396,24 @@ impl Search<'_> {
             let e = self.trial(j);
             move |l: &Leaf, own: f64| leaf_value(r, s.t, s.y, &u[..self.nu], &e, l, own)
         };
+        if r.kind == TermsKind::Energy {
+            // Q at f64; T and V from the stored seeds' sweeps, in the order the solve asks.
+            let v = &sw.v[k][0];
+            let mut qf = [0.0; MAX_DOF];
+            for (i, q) in qf[..n].iter_mut().enumerate() {
+                *q = if e.eq == 2 + i { e.output(r, v, &leaf(0)) } else { v[r.tape.outputs[2 + i] as usize] };
+            }
+            let (q, qd) = s.y[..2 * n].split_at(n);
+            dy[..n].copy_from_slice(qd);
+            let (hs, uk) = (&sw.h[k], &u[..self.nu]);
+            let mut j = 0;
+            let seeds = |th, qh: &[HyperDual64], qdh: &[HyperDual64], part| {
+                let leaf = |l: &Leaf, own: f64| leaf_hd(r, th, qh, qdh, uk, l, own);
+                j += 1;
+                energy_part(r, Some(e), &hs[j - 1], &leaf, part)
+            };
+            return lagrange_accel(&At { t: s.t, q, qd, u: uk }, &qf[..n], seeds, &mut dy[n..2 * n]).is_ok();
+        }
         if !r.kind.residual() {
             let v = &sw.v[k][0];
             dy[eq_component(r, e.eq)] = e.output(r, v, &leaf(0));
@@ -462,7 +517,7 @@ fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, search: &Search
     // Inside the summand: leaves, functions and powers, each by its operand path.
     let n = rec.n;
     let nx_leaves = match rec.kind {
-        TermsKind::Coupled | TermsKind::Explicit => n,
+        TermsKind::Coupled | TermsKind::Explicit | TermsKind::Energy => n,
         TermsKind::State => 2 * n,
         _ => n,
     };
@@ -530,7 +585,7 @@ fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, search: &Search
     }
     // Times sin or cos of a coordinate (or a state component).
     let coords: Vec<Leaf> = match rec.kind {
-        TermsKind::Coupled | TermsKind::Explicit => (0..n).map(Leaf::Q).collect(),
+        TermsKind::Coupled | TermsKind::Explicit | TermsKind::Energy => (0..n).map(Leaf::Q).collect(),
         _ => (0..nx_leaves).map(Leaf::X).collect(),
     };
     for l in coords {

@@ -20,7 +20,11 @@
 use crate::data::results::StageKind;
 use crate::model::system::{Slot, MAX_DOF, MAX_X};
 use nalgebra::{SMatrix, SVector};
+use crate::model::sym::{Lit, Num, Sym};
+use crate::model::terms::TermsFn;
 use num_dual::{Dual64, DualNum, HyperDual64};
+use serde::Deserialize;
+use std::sync::Arc;
 
 /// The point a stage is evaluated at: time, coordinates, velocities and inputs.
 #[derive(Debug, Clone, Copy)]
@@ -71,14 +75,25 @@ impl<P, C: ClosedForm<P>> ClosedFormDyn<P> for Closed<C> {
 
 /// A stage written as the notes' energies: T(t, q, q'), V(t, q) and generalized forces Q.
 ///
-/// T and V are generic over the number type so the harness can differentiate them. Write
-/// constants on the right of a product (`qd * qd * (0.5 * p.m)`): `DualNum` offers `D * f64`.
-pub trait Energy<P>: Send + Sync + 'static {
-    fn kinetic<D: DualNum<f64> + Copy>(&self, p: &P, t: D, q: &[D], qd: &[D]) -> D;
-    fn potential<D: DualNum<f64> + Copy>(&self, p: &P, t: D, q: &[D]) -> D;
+/// Written over [`Num`] so the harness can differentiate T and V (hyper-dual numbers, whose
+/// parameters are plain `f64`: [`Num::Const`]) and record all three ([`Sym`], whose parameters
+/// are named leaves: the diagnosis sees the terms of T, V and Q). Write constants and
+/// parameters on the right of a product (`qd * qd * (0.5 * p.m)`): num-dual offers `D * f64`.
+pub trait Energy: Send + Sync + 'static {
+    /// The system's parameter set over a number type (`type Params<C> = Params<C>;`).
+    type Params<C>;
+    fn kinetic<N: Num>(&self, p: &Self::Params<N::Const>, t: N, q: &[N], qd: &[N]) -> N
+    where
+        f64: Lit<N::Const>;
+    fn potential<N: Num>(&self, p: &Self::Params<N::Const>, t: N, q: &[N]) -> N
+    where
+        f64: Lit<N::Const>;
     /// Non-conservative generalized forces; zero by default.
-    fn generalized_force(&self, _p: &P, _at: &At, q_force: &mut [f64]) {
-        q_force.fill(0.0);
+    fn generalized_force<N: Num>(&self, _p: &Self::Params<N>, _at: &At<N>, q_force: &mut [N])
+    where
+        f64: Lit<N>,
+    {
+        q_force.fill(N::from(0.0));
     }
 }
 
@@ -115,6 +130,8 @@ pub trait StageFn: Send + Sync {
 pub trait LagrangeForm<P>: Send + Sync {
     fn accel(&self, p: &P, at: &At, qdd: &mut [f64]) -> Result<(), EvalError>;
     fn energies(&self, p: &P, t: f64, q: &[f64], qd: &[f64]) -> (f64, f64);
+    /// The form's recording twin: T, V and Q recorded over [`Sym`].
+    fn twin(&self) -> Box<dyn TermsFn<P>>;
 }
 
 /// The form of a stage.
@@ -146,12 +163,24 @@ impl<P> Form<P> {
             Form::Closed(_) => StageKind::ClosedForm,
         }
     }
+    /// The recording twin a form brings itself (an energy form's T, V and Q); other forms are
+    /// given theirs with [`crate::model::system::Stage::terms`].
+    pub fn twin(&self) -> Option<Box<dyn TermsFn<P>>> {
+        match self {
+            Form::Energy(l) => Some(l.twin()),
+            _ => None,
+        }
+    }
 }
 
 impl<P: Send + Sync + 'static> Form<P> {
-    /// An energy-form stage from its T, V and Q.
-    pub fn energy<E: Energy<P>>(e: E) -> Self {
-        Form::Energy(Box::new(Lagrange(e)))
+    /// An energy-form stage from its T, V and Q (recorded too: [`Form::twin`]).
+    pub fn energy<E>(e: E) -> Self
+    where
+        E: Energy<Params<f64> = P>,
+        E::Params<Sym>: for<'de> Deserialize<'de>,
+    {
+        Form::Energy(Box::new(Lagrange(Arc::new(e))))
     }
     /// A closed-form stage from its solution.
     pub fn closed<C: ClosedForm<P>>(c: C) -> Self {
@@ -460,80 +489,106 @@ fn solve_coupled<P>(f: CoupledFn<P>, p: &P, at: &At, qdd: &mut [f64]) -> Result<
     solve(a, b, n, "coupled-residual", qdd)
 }
 
-struct Lagrange<E>(E);
+struct Lagrange<E>(Arc<E>);
 
-impl<E> Lagrange<E> {
-    fn lagrangian<P>(&self, p: &P, t: HyperDual64, q: &[HyperDual64], qd: &[HyperDual64]) -> HyperDual64
-    where
-        E: Energy<P>,
-    {
-        self.0.kinetic(p, t, q, qd) - self.0.potential(p, t, q)
-    }
+/// What Lagrange's equations read at a seed: T alone, or L = T - V.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Part {
+    Kinetic,
+    Lagrangian,
 }
 
 fn hd(re: f64, e1: f64, e2: f64) -> HyperDual64 {
     HyperDual64::new(re, e1, e2, 0.0)
 }
 
+/// Lagrange's equations d/dt(dL/dq') - dL/dq = Q at `at`, solved for q'': expanded as
+/// M q'' = Q + dL/dq - (d2L/dq'dq) q' - d2L/dq'dt with M = d2L/dq'2. Each second derivative is
+/// the eps1*eps2 part of one hyper-dual evaluation `eval(t, q, q', part)` (of T alone where
+/// the eps1 seed is on q', which V cannot see). The seeds come in a fixed order, so a caller
+/// may evaluate them from stored sweeps (the diagnosis does).
 #[allow(clippy::needless_range_loop)] // q, qd and the seeds are indexed together
-impl<P: Send + Sync, E: Energy<P>> LagrangeForm<P> for Lagrange<E> {
-    /// d/dt(dL/dq') - dL/dq = Q, expanded as M q'' = Q + dL/dq - (d2L/dq'dq) q' - d2L/dq'dt with
-    /// M = d2L/dq'2. Each second derivative is the eps1*eps2 part of one hyper-dual evaluation
-    /// (of T alone where the eps1 seed is on q', which V cannot see).
-    fn accel(&self, p: &P, at: &At, qdd: &mut [f64]) -> Result<(), EvalError> {
-        let n = at.q.len();
-        let mut q = [HyperDual64::from(0.0); MAX_DOF];
-        let mut qd = [HyperDual64::from(0.0); MAX_DOF];
-        let reset = |q: &mut [HyperDual64], qd: &mut [HyperDual64]| {
-            for k in 0..n {
-                q[k] = hd(at.q[k], 0.0, 0.0);
-                qd[k] = hd(at.qd[k], 0.0, 0.0);
-            }
-        };
-        let t0 = hd(at.t, 0.0, 0.0);
-        let mut m = Mat::zeros();
-        for i in 0..n {
-            for j in i..n {
-                reset(&mut q, &mut qd);
-                qd[i].eps1 = 1.0;
-                qd[j].eps2 += 1.0;
-                // V has no q' dependence: d2L/dq'2 is d2T/dq'2 exactly (V's eps1 part is 0).
-                let v = self.0.kinetic(p, t0, &q[..n], &qd[..n]).eps1eps2;
-                m[(i, j)] = v;
-                m[(j, i)] = v;
-            }
+pub(crate) fn lagrange_accel(
+    at: &At,
+    qf: &[f64],
+    mut eval: impl FnMut(HyperDual64, &[HyperDual64], &[HyperDual64], Part) -> HyperDual64,
+    qdd: &mut [f64],
+) -> Result<(), EvalError> {
+    let n = at.q.len();
+    let mut q = [HyperDual64::from(0.0); MAX_DOF];
+    let mut qd = [HyperDual64::from(0.0); MAX_DOF];
+    let reset = |q: &mut [HyperDual64], qd: &mut [HyperDual64]| {
+        for k in 0..n {
+            q[k] = hd(at.q[k], 0.0, 0.0);
+            qd[k] = hd(at.qd[k], 0.0, 0.0);
         }
-        let mut rhs = Vector::zeros();
-        let mut qf = [0.0; MAX_DOF];
-        self.0.generalized_force(p, at, &mut qf[..n]);
-        for i in 0..n {
-            // Mixed term along the motion: q -> q + q' eps2, t -> t + eps2.
+    };
+    let t0 = hd(at.t, 0.0, 0.0);
+    let mut m = Mat::zeros();
+    for i in 0..n {
+        for j in i..n {
             reset(&mut q, &mut qd);
             qd[i].eps1 = 1.0;
-            for k in 0..n {
-                q[k].eps2 = at.qd[k];
-            }
-            // As for M: the eps1 (q') part of V is 0, so L's mixed term is T's.
-            let mixed = self.0.kinetic(p, hd(at.t, 0.0, 1.0), &q[..n], &qd[..n]).eps1eps2;
-            rhs[i] = qf[i] - mixed;
+            qd[j].eps2 += 1.0;
+            // V has no q' dependence: d2L/dq'2 is d2T/dq'2 exactly (V's eps1 part is 0).
+            let v = eval(t0, &q[..n], &qd[..n], Part::Kinetic).eps1eps2;
+            m[(i, j)] = v;
+            m[(j, i)] = v;
         }
-        for i in (0..n).step_by(2) {
-            reset(&mut q, &mut qd);
-            q[i].eps1 = 1.0;
-            if i + 1 < n {
-                q[i + 1].eps2 = 1.0;
-            }
-            let l = self.lagrangian(p, t0, &q[..n], &qd[..n]);
-            rhs[i] += l.eps1;
-            if i + 1 < n {
-                rhs[i + 1] += l.eps2;
-            }
+    }
+    let mut rhs = Vector::zeros();
+    for i in 0..n {
+        // Mixed term along the motion: q -> q + q' eps2, t -> t + eps2.
+        reset(&mut q, &mut qd);
+        qd[i].eps1 = 1.0;
+        for k in 0..n {
+            q[k].eps2 = at.qd[k];
         }
-        solve(m, rhs, n, "Lagrangian mass", qdd)
+        // As for M: the eps1 (q') part of V is 0, so L's mixed term is T's.
+        let mixed = eval(hd(at.t, 0.0, 1.0), &q[..n], &qd[..n], Part::Kinetic).eps1eps2;
+        rhs[i] = qf[i] - mixed;
+    }
+    for i in (0..n).step_by(2) {
+        reset(&mut q, &mut qd);
+        q[i].eps1 = 1.0;
+        if i + 1 < n {
+            q[i + 1].eps2 = 1.0;
+        }
+        let l = eval(t0, &q[..n], &qd[..n], Part::Lagrangian);
+        rhs[i] += l.eps1;
+        if i + 1 < n {
+            rhs[i + 1] += l.eps2;
+        }
+    }
+    solve(m, rhs, n, "Lagrangian mass", qdd)
+}
+
+impl<P: Send + Sync + 'static, E: Energy<Params<f64> = P>> LagrangeForm<P> for Lagrange<E>
+where
+    E::Params<Sym>: for<'de> Deserialize<'de>,
+{
+    fn accel(&self, p: &P, at: &At, qdd: &mut [f64]) -> Result<(), EvalError> {
+        let n = at.q.len();
+        let mut qf = [0.0; MAX_DOF];
+        self.0.generalized_force(p, at, &mut qf[..n]);
+        let e = &*self.0;
+        lagrange_accel(
+            at,
+            &qf[..n],
+            |t, q, qd, part| match part {
+                Part::Kinetic => e.kinetic(p, t, q, qd),
+                Part::Lagrangian => e.kinetic(p, t, q, qd) - e.potential(p, t, q),
+            },
+            qdd,
+        )
     }
 
     fn energies(&self, p: &P, t: f64, q: &[f64], qd: &[f64]) -> (f64, f64) {
         (self.0.kinetic(p, t, q, qd), self.0.potential(p, t, q))
+    }
+
+    fn twin(&self) -> Box<dyn TermsFn<P>> {
+        crate::model::terms::Terms::energy::<P, E>(self.0.clone())
     }
 }
 
@@ -552,19 +607,25 @@ mod tests {
 
     /// A pendulum whose T depends on q, with a time-dependent V: every AD term is exercised.
     struct Pend;
-    struct PP {
-        m: f64,
-        l: f64,
-        g: f64,
+    #[derive(serde::Deserialize)]
+    struct PP<C = f64> {
+        m: C,
+        l: C,
+        g: C,
     }
-    impl Energy<PP> for Pend {
-        fn kinetic<D: DualNum<f64> + Copy>(&self, p: &PP, _t: D, q: &[D], qd: &[D]) -> D {
+    impl Energy for Pend {
+        type Params<C> = PP<C>;
+        fn kinetic<N: Num>(&self, p: &PP<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+        where
+            f64: Lit<N::Const>,
+        {
             // A cart (mass 2) with a pendulum: T = 1/2 (M+m) x'^2 + m l x' th' cos th + 1/2 m l^2 th'^2
-            qd[0] * qd[0] * (0.5 * (2.0 + p.m))
-                + qd[0] * qd[1] * q[1].cos() * (p.m * p.l)
-                + qd[1] * qd[1] * (0.5 * p.m * p.l * p.l)
+            qd[0] * qd[0] * (0.5 * (2.0 + p.m)) + qd[0] * qd[1] * q[1].cos() * (p.m * p.l) + qd[1] * qd[1] * (0.5 * p.m * p.l * p.l)
         }
-        fn potential<D: DualNum<f64> + Copy>(&self, p: &PP, t: D, q: &[D]) -> D {
+        fn potential<N: Num>(&self, p: &PP<N::Const>, t: N, q: &[N]) -> N
+        where
+            f64: Lit<N::Const>,
+        {
             -(q[1].cos() * (p.m * p.g * p.l)) + q[0] * q[0] * t * 0.5
         }
     }

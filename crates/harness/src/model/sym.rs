@@ -15,6 +15,7 @@
 
 use serde::de::{self, Deserialize, Deserializer};
 use serde::Serialize;
+use num_dual::DualNum;
 use std::cell::RefCell;
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -43,7 +44,16 @@ pub trait Num:
     + SubAssign
     + MulAssign
     + DivAssign
+    + Add<<Self as Num>::Const, Output = Self>
+    + Sub<<Self as Num>::Const, Output = Self>
+    + Mul<<Self as Num>::Const, Output = Self>
+    + Div<<Self as Num>::Const, Output = Self>
 {
+    /// The number type of the parameters an energy or closed form reads at this number: the
+    /// number itself (`f64`, and [`Sym`], whose parameters are named leaves), or `f64` for
+    /// the dual numbers the harness differentiates with (parameters are constants there, so
+    /// the hot path multiplies by plain `f64`s as it did before the forms were generic).
+    type Const: Num<Const = Self::Const>;
     fn sin(self) -> Self;
     fn cos(self) -> Self;
     fn tan(self) -> Self;
@@ -75,6 +85,7 @@ pub trait Lit<N>: Mul<N, Output = N> + Add<N, Output = N> + Sub<N, Output = N> +
 impl<N> Lit<N> for f64 where f64: Mul<N, Output = N> + Add<N, Output = N> + Sub<N, Output = N> + Div<N, Output = N> {}
 
 impl Num for f64 {
+    type Const = f64;
     fn sin(self) -> f64 { f64::sin(self) }
     fn cos(self) -> f64 { f64::cos(self) }
     fn tan(self) -> f64 { f64::tan(self) }
@@ -94,6 +105,35 @@ impl Num for f64 {
     fn max(self, o: f64) -> f64 { f64::max(self, o) }
     fn min(self, o: f64) -> f64 { f64::min(self, o) }
 }
+
+/// The dual numbers the harness differentiates energy and closed forms with: parameters stay
+/// `f64` ([`Num::Const`]), and constants go on the right of a product (`x * 2.0`: num-dual
+/// offers `D * f64`, not `f64 * D`).
+macro_rules! dual_num {
+    ($t:ty) => {
+        impl Num for $t {
+            type Const = f64;
+            fn sin(self) -> Self { DualNum::sin(&self) }
+            fn cos(self) -> Self { DualNum::cos(&self) }
+            fn tan(self) -> Self { DualNum::tan(&self) }
+            fn asin(self) -> Self { DualNum::asin(&self) }
+            fn acos(self) -> Self { DualNum::acos(&self) }
+            fn atan(self) -> Self { DualNum::atan(&self) }
+            fn atan2(self, x: Self) -> Self { DualNum::atan2(&self, x) }
+            fn sqrt(self) -> Self { DualNum::sqrt(&self) }
+            fn exp(self) -> Self { DualNum::exp(&self) }
+            fn ln(self) -> Self { DualNum::ln(&self) }
+            fn abs(self) -> Self { num_traits::Signed::abs(&self) }
+            fn signum(self) -> Self { num_traits::Signed::signum(&self) }
+            fn powi(self, n: i32) -> Self { DualNum::powi(&self, n) }
+            fn powf(self, e: f64) -> Self { DualNum::powf(&self, e) }
+            fn tanh(self) -> Self { DualNum::tanh(&self) }
+            fn value(self) -> f64 { self.re }
+        }
+    };
+}
+dual_num!(num_dual::Dual64);
+dual_num!(num_dual::HyperDual64);
 
 /// A named leaf of a stage's expressions.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -125,7 +165,8 @@ pub enum Fun {
 }
 
 impl Fun {
-    pub fn apply(self, a: f64) -> f64 {
+    /// The function at `a`: an `f64`, or a dual number (an edited energy is differentiated).
+    pub fn apply<N: Num>(self, a: N) -> N {
         match self {
             Fun::Sin => a.sin(), Fun::Cos => a.cos(), Fun::Tan => a.tan(), Fun::Asin => a.asin(),
             Fun::Acos => a.acos(), Fun::Atan => a.atan(), Fun::Sqrt => a.sqrt(), Fun::Exp => a.exp(),
@@ -158,11 +199,12 @@ pub enum Node {
 }
 
 impl Node {
-    /// The node's value from its operands' values.
-    pub fn eval(&self, v: &[f64], leaf: &dyn Fn(&Leaf) -> f64) -> f64 {
+    /// The node's value from its operands' values (`f64`, or dual numbers: a tape swept to
+    /// differentiate what it recorded).
+    pub fn eval<N: Num>(&self, v: &[N], leaf: &dyn Fn(&Leaf) -> N) -> N {
         let g = |i: &u32| v[*i as usize];
         match self {
-            Node::Lit(x) => *x,
+            Node::Lit(x) => N::from(*x),
             Node::Leaf(l) => leaf(l),
             Node::Add(a, b) => g(a) + g(b),
             Node::Sub(a, b) => g(a) - g(b),
@@ -328,6 +370,7 @@ impl PartialOrd<f64> for Sym {
 }
 
 impl Num for Sym {
+    type Const = Sym;
     fn sin(self) -> Sym { self.un(Fun::Sin) }
     fn cos(self) -> Sym { self.un(Fun::Cos) }
     fn tan(self) -> Sym { self.un(Fun::Tan) }

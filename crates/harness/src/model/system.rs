@@ -157,22 +157,23 @@ pub struct Stage<P> {
     pub form: Form<P>,
     /// The approximation the stage makes on purpose, if it makes one.
     pub approx: Option<Approx>,
-    /// The form's recording twin, where the form is written over `Num` ([`Stage::terms`]).
+    /// The form's recording twin, where the form is written over `Num`: given with
+    /// [`Stage::terms`], or brought by the form itself (an energy form's, [`Form::twin`]).
     pub terms: Option<Box<dyn TermsFn<P>>>,
 }
 
 impl<P> Stage<P> {
     /// A stage the notes print as equations; its kind is the form's ([`Form::kind`]).
     pub fn printed(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: form.kind(), seed_lines, note, form, approx: None, terms: None }
+        Stage { name, kind: form.kind(), seed_lines, note, terms: form.twin(), form, approx: None }
     }
     /// The notes' Matlab/Mathematica right-hand side, transcribed.
     pub fn code(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: StageKind::Code, seed_lines, note, form, approx: None, terms: None }
+        Stage { name, kind: StageKind::Code, seed_lines, note, terms: form.twin(), form, approx: None }
     }
     /// The suite's own derivation (its module doc says how it was derived).
     pub fn project(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: StageKind::Project, seed_lines, note, form, approx: None, terms: None }
+        Stage { name, kind: StageKind::Project, seed_lines, note, terms: form.twin(), form, approx: None }
     }
     /// A printed stage whose printed kind differs from its form's: equations the notes print
     /// coupled but that the transcription solves in the order printed (`Form::FirstOrder`).

@@ -6,8 +6,10 @@
 //! the equations themselves: coupled and explicit second-order forms, the notes' state form,
 //! and the first-order forms.
 
-use crate::model::forms::{solve_pub, At, EvalError, StageFn};
-use crate::model::sym::{lift, trace, Fun, Leaf, Lifted, Node, Sym, Tape};
+use crate::model::forms::{lagrange_accel, solve_pub, At, Energy, EvalError, Part, StageFn};
+use crate::model::sym::{lift, trace, Fun, Leaf, Lifted, Node, Num, Sym, Tape};
+use num_dual::HyperDual64;
+use std::sync::Arc;
 use crate::model::system::{Slot, MAX_DOF, MAX_X};
 use serde::Deserialize;
 
@@ -24,6 +26,9 @@ pub enum TermsKind {
     FirstOrder,
     /// res(t, x, x', u) = 0, linear in x'.
     FirstOrderCoupled,
+    /// The energies: outputs T, V, then Q per coordinate; Lagrange's equations are formed from
+    /// the (edited) tape by hyper-dual sweeps ([`lagrange_accel`]).
+    Energy,
 }
 
 impl TermsKind {
@@ -78,6 +83,44 @@ impl Terms {
     }
     pub fn first_order_coupled<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, Sym, &[Sym], &[Sym], &[Sym], &mut [Sym])) -> Box<dyn TermsFn<P>> {
         Box::new(Tw { f, kind: TermsKind::FirstOrderCoupled, _p: Default::default() })
+    }
+    /// An energy form's twin (made by [`crate::Form::energy`] itself): T, V and Q recorded.
+    pub fn energy<P, E>(e: Arc<E>) -> Box<dyn TermsFn<P>>
+    where
+        E: Energy,
+        E::Params<Sym>: for<'de> Deserialize<'de>,
+    {
+        Box::new(EnergyTwin(e))
+    }
+}
+
+struct EnergyTwin<E>(Arc<E>);
+
+impl<P, E: Energy> TermsFn<P> for EnergyTwin<E>
+where
+    E::Params<Sym>: for<'de> Deserialize<'de>,
+{
+    fn kind(&self) -> TermsKind {
+        TermsKind::Energy
+    }
+    fn trace(&self, l: &Lifted, n: usize, _order: &[Slot], t: f64, y: &[f64], u: &[f64]) -> Result<Tape, String> {
+        let mut err = None;
+        let tape = trace(|| match lift::<E::Params<Sym>>(l) {
+            Ok(p) => {
+                let (q, qd) = (leaves(Leaf::Q, &y[..n]), leaves(Leaf::Qd, &y[n..2 * n]));
+                let (u, t) = (leaves(Leaf::U, u), Sym::leaf(Leaf::T, t));
+                let mut out = vec![self.0.kinetic(&p, t, &q, &qd), self.0.potential(&p, t, &q)];
+                let mut qf = vec![Sym::from(0.0); n];
+                self.0.generalized_force(&p, &At { t, q: &q, qd: &qd, u: &u }, &mut qf);
+                out.extend(qf);
+                out
+            }
+            Err(e) => {
+                err = Some(e);
+                vec![]
+            }
+        });
+        err.map_or(Ok(tape), Err)
     }
 }
 
@@ -256,8 +299,9 @@ pub enum EditOp {
     MulFun(Fun, Leaf),
 }
 
-/// The value of node `i` with the operand at `path` changed by `op`, from a sweep's values.
-fn edited_node(t: &Tape, v: &[f64], i: u32, path: &[u8], op: &EditOp, leaf: &dyn Fn(&Leaf, f64) -> f64) -> f64 {
+/// The value of node `i` with the operand at `path` changed by `op`, from a sweep's values
+/// (`f64`, or hyper-dual numbers for an energy's derivatives).
+fn edited_node<N: Num>(t: &Tape, v: &[N], i: u32, path: &[u8], op: &EditOp, leaf: &dyn Fn(&Leaf, f64) -> N) -> N {
     let node = &t.nodes[i as usize];
     if let Some((&k, rest)) = path.split_first() {
         // Operands without a Vec: this runs at every evaluation of an edited stage.
@@ -283,7 +327,7 @@ fn edited_node(t: &Tape, v: &[f64], i: u32, path: &[u8], op: &EditOp, leaf: &dyn
 }
 
 /// A node's value from its operands' values (`own` for a leaf or literal).
-fn apply(node: &Node, a: &[f64], own: f64) -> f64 {
+fn apply<N: Num>(node: &Node, a: &[N], own: N) -> N {
     match node {
         Node::Lit(_) | Node::Leaf(_) => own,
         Node::Add(..) => a[0] + a[1],
@@ -300,19 +344,19 @@ fn apply(node: &Node, a: &[f64], own: f64) -> f64 {
 
 impl Edit {
     /// The edited equation's value, from a sweep `v` of the tape.
-    pub fn output(&self, r: &Recorded, v: &[f64], leaf: &dyn Fn(&Leaf, f64) -> f64) -> f64 {
+    pub fn output<N: Num>(&self, r: &Recorded, v: &[N], leaf: &dyn Fn(&Leaf, f64) -> N) -> N {
         let root = r.tape.outputs[self.eq] as usize;
         let s = v[self.summand as usize];
         let new = match &self.op {
             EditOp::Negate => -s,
-            EditOp::Delete => 0.0,
-            EditOp::Scale(c) => c * s,
-            EditOp::Param(true, _, p) => s * p,
-            EditOp::Param(false, _, p) => s / p,
+            EditOp::Delete => N::from(0.0),
+            EditOp::Scale(c) => s * *c,
+            EditOp::Param(true, _, p) => s * *p,
+            EditOp::Param(false, _, p) => s / *p,
             EditOp::MulFun(f, l) => s * f.apply(leaf(l, f64::NAN)),
             EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => edited_node(&r.tape, v, self.summand, path, &self.op, leaf),
         };
-        v[root] + self.sign * (new - s)
+        v[root] + (new - s) * self.sign
     }
 }
 
@@ -346,13 +390,13 @@ impl Edited<'_> {
 
 /// Sweeps a tape with leaf values from `leaf` (given each leaf's recorded value), into `v`:
 /// no allocation once `v` has the tape's length (L2 integrates an edited stage this way).
-pub fn sweep_own(t: &Tape, leaf: &dyn Fn(&Leaf, f64) -> f64, v: &mut Vec<f64>) {
+pub fn sweep_own<N: Num>(t: &Tape, leaf: &dyn Fn(&Leaf, f64) -> N, v: &mut Vec<N>) {
     v.clear();
     for (node, own) in t.nodes.iter().zip(&t.values) {
         // A leaf reads its value (given its recorded one); an operation is `Node::eval`'s.
         let x = match node {
             Node::Leaf(l) => leaf(l, *own),
-            _ => node.eval(v, &|_| f64::NAN),
+            _ => node.eval(v, &|_| N::from(f64::NAN)),
         };
         v.push(x);
     }
@@ -361,6 +405,35 @@ pub fn sweep_own(t: &Tape, leaf: &dyn Fn(&Leaf, f64) -> f64, v: &mut Vec<f64>) {
 thread_local! {
     /// The sweep buffer of [`Edited::eval`], reused across calls on a thread.
     static BUF: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// The hyper-dual sweep buffer of an energy's [`Edited::eval`].
+    static HBUF: std::cell::RefCell<Vec<HyperDual64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// A leaf's hyper-dual value at one of Lagrange's seeds (t, q, q'); inputs and parameters are
+/// constants there.
+pub(crate) fn leaf_hd(r: &Recorded, t: HyperDual64, q: &[HyperDual64], qd: &[HyperDual64], u: &[f64], l: &Leaf, own: f64) -> HyperDual64 {
+    match l {
+        Leaf::T => t,
+        Leaf::Q(i) => q[*i],
+        Leaf::Qd(i) => qd[*i],
+        Leaf::U(i) => HyperDual64::from(u[*i]),
+        Leaf::Param(_) => HyperDual64::from(leaf_value(r, t.re, &[], u, &[], l, own)),
+        // An energy records no accelerations or state components.
+        Leaf::Qdd(_) | Leaf::Dx(_) | Leaf::X(_) => HyperDual64::from(f64::NAN),
+    }
+}
+
+/// What Lagrange's equations read at one seed's sweep `v` of an energy's tape: T, or
+/// L = T - V, with the edit where it is on T or V.
+pub(crate) fn energy_part(r: &Recorded, edit: Option<&Edit>, v: &[HyperDual64], leaf: &dyn Fn(&Leaf, f64) -> HyperDual64, part: Part) -> HyperDual64 {
+    let out = |k: usize| match edit {
+        Some(e) if e.eq == k => e.output(r, v, leaf),
+        _ => v[r.tape.outputs[k] as usize],
+    };
+    match part {
+        Part::Kinetic => out(0),
+        Part::Lagrangian => out(0) - out(1),
+    }
 }
 
 /// A leaf's value at state `y` (canonical layout), inputs `u`, time `t`, with the unknowns
@@ -414,6 +487,28 @@ impl Edited<'_> {
                         dy[n..2 * n].copy_from_slice(&out[..n]);
                     }
                 }
+            }
+            TermsKind::Energy => {
+                // Q at f64 (outputs 2..), edited where the edit is on it; T and V by hyper-dual
+                // sweeps at Lagrange's seeds.
+                self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), buf, &mut out[..m]);
+                let (q, qd) = y[..2 * n].split_at(n);
+                dy[..n].copy_from_slice(qd);
+                let at = At { t, q, qd, u };
+                let mut hbuf = HBUF.with(|b| std::mem::take(&mut *b.borrow_mut()));
+                let edit = self.edit.as_ref();
+                let res = lagrange_accel(
+                    &at,
+                    &out[2..2 + n],
+                    |th, qh, qdh, part| {
+                        let leaf = |l: &Leaf, own: f64| leaf_hd(r, th, qh, qdh, u, l, own);
+                        sweep_own(&r.tape, &leaf, &mut hbuf);
+                        energy_part(r, edit, &hbuf, &leaf, part)
+                    },
+                    &mut dy[n..2 * n],
+                );
+                HBUF.with(|b| *b.borrow_mut() = hbuf);
+                res?;
             }
             TermsKind::Coupled | TermsKind::FirstOrderCoupled => {
                 let mut a = nalgebra::SMatrix::<f64, MAX_DOF, MAX_DOF>::zeros();
@@ -627,5 +722,75 @@ mod tests {
         assert!((planted.tape.values.iter().count() > r.tape.values.len()));
         let text = render(&planted.tape.nodes, planted.tape.outputs[0], &name);
         assert!(text.ends_with("9.81 sin(th)"), "{text}");
+    }
+
+    /// A cart (mass 2) with a pendulum; V depends on t so every Lagrange term is exercised.
+    struct Cart;
+    #[derive(serde::Deserialize, serde::Serialize)]
+    struct Cp<C = f64> {
+        m: C,
+        l: C,
+        g: C,
+    }
+    impl Energy for Cart {
+        type Params<C> = Cp<C>;
+        fn kinetic<N: Num>(&self, p: &Cp<N::Const>, _t: N, q: &[N], qd: &[N]) -> N
+        where
+            f64: crate::model::sym::Lit<N::Const>,
+        {
+            qd[0] * qd[0] * (0.5 * (2.0 + p.m)) + qd[0] * qd[1] * q[1].cos() * (p.m * p.l) + qd[1] * qd[1] * (0.5 * p.m * p.l * p.l)
+        }
+        fn potential<N: Num>(&self, p: &Cp<N::Const>, t: N, q: &[N]) -> N
+        where
+            f64: crate::model::sym::Lit<N::Const>,
+        {
+            -(q[1].cos() * (p.m * p.g * p.l)) + q[0] * q[0] * t * 0.5
+        }
+        fn generalized_force<N: Num>(&self, _p: &Cp<N>, at: &At<N>, qf: &mut [N])
+        where
+            f64: crate::model::sym::Lit<N>,
+        {
+            qf[0] = at.u[0];
+            qf[1] = at.qd[1] * -0.3;
+        }
+    }
+
+    /// An energy's recording evaluates as the energy form does (Lagrange by hyper-dual sweeps of
+    /// the tape), and an edit of V (its gravity term doubled) as the energy with g doubled.
+    #[test]
+    fn a_recorded_energy_gives_the_energy_forms_rates_and_edits_them() {
+        use crate::model::forms::Form;
+        let p = Cp { m: 0.7, l: 1.3, g: 9.81 };
+        static ORDER: [Slot; 4] = [Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)];
+        let order = &ORDER;
+        let (t, y, u) = (0.4, [0.3, 0.9, -0.2, 1.7], [0.6]);
+        let form: Form<Cp> = Form::energy(Cart);
+        let twin = form.twin().expect("an energy form brings its twin");
+        let l = Lifted::of(&p).unwrap();
+        let rec = Recorded::new(twin.kind(), 2, order, twin.trace(&l, 2, order, t, &y, &u).unwrap(), l.params());
+        assert_eq!(rec.tape.outputs.len(), 4, "T, V, Q_x, Q_th");
+        let f = form.bind(&p, 2, order);
+        let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+        f.eval(t, &y, &u, &mut a).unwrap();
+        Edited::new(&rec, None).eval(t, &y, &u, &mut b).unwrap();
+        for i in 0..4 {
+            assert!((a[i] - b[i]).abs() <= 1e-13 * (1.0 + a[i].abs()), "{a:?} vs {b:?}");
+        }
+        // V's first summand is the gravity term: doubled, it is the form with g doubled.
+        let (s0, sign) = rec.summands[1][0];
+        let e = Edit { eq: 1, summand: s0, sign, op: EditOp::Scale(2.0) };
+        let p2 = Cp { g: 2.0 * 9.81, ..p };
+        let f2 = Form::energy(Cart).bind(&p2, 2, order);
+        f2.eval(t, &y, &u, &mut a).unwrap();
+        Edited::new(&rec, Some(e.clone())).eval(t, &y, &u, &mut b).unwrap();
+        for i in 0..4 {
+            assert!((a[i] - b[i]).abs() <= 1e-12 * (1.0 + a[i].abs()), "{a:?} vs {b:?}");
+        }
+        // A planted recording carries the edit in its terms and evaluates the same.
+        let planted = rec.planted(&e);
+        Edited::new(&planted, None).eval(t, &y, &u, &mut a).unwrap();
+        for i in 0..4 {
+            assert!((a[i] - b[i]).abs() <= 1e-12 * (1.0 + a[i].abs()), "{a:?} vs {b:?}");
+        }
     }
 }
