@@ -6,11 +6,14 @@
 //! vocabulary (nothing re-inserts a term or divides by sin): there the search must not claim a
 //! repair and must give the partial edit and the residual's region instead.
 //!
+//! Energy stages are planted into too (one per system, in T, V or Q: the equation with the most
+//! summands): their edited terms reach the rates through Lagrange's equations.
+//!
 //! Each validation runs one run of the system, cut to a short horizon (a data file written to a
 //! temporary folder): the search reads only L1's samples, and the repair's L2 runs on that run.
 
 use std::path::Path;
-use xval::checks::diagnosis::eq_component;
+use xval::checks::diagnosis::eq_name;
 use xval::model::sym::{Fun, Leaf, Node};
 use xval::model::terms::{plant, Edit, EditOp, Plant, Recorded, TermsKind};
 use xval::{DynSystem, Sources, Verdict};
@@ -123,17 +126,20 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
         let bound = sys.bind(set, &cfg.params[set]).unwrap();
         let layout = xval::model::layout::StateLayout::of(sys);
         let deriv = layout.derivative_names();
+        let names = layout.names();
         let y0 = xval::pipeline::prepare(sys, &cfg, &run).unwrap().y0;
         let params: Vec<(String, f64)> = xval::model::sym::Lifted::of(&cfg.params[set]).unwrap().params();
-        let mut stages = 0;
+        // The first two agreeing recorded stages of the equation forms, and the first energy.
+        let (mut stages, mut energies) = (0, 0);
         for st in bound.stages() {
             let agrees = clean.rows.iter().any(|r| r.stage == st.name && r.verdict == Verdict::Agrees);
             let Some(record) = st.terms.as_ref().filter(|_| agrees) else { continue };
             let rec = record(0.0, &y0, &[0.0; 8][..sys.inputs().len()]).unwrap();
-            if stages == 2 {
-                break;
+            let count = if rec.kind == TermsKind::Energy { &mut energies } else { &mut stages };
+            if *count == if rec.kind == TermsKind::Energy { 1 } else { 2 } {
+                continue;
             }
-            stages += 1;
+            *count += 1;
             for case in plants(&rec, &params) {
                 let what = format!("{id} {} planted {:?}", st.name, case.edit);
                 let _g = plant(Plant { system: id.into(), stage: st.name.into(), edit: case.edit.clone() });
@@ -141,7 +147,7 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
                 let row = out.rows.iter().find(|r| r.stage == st.name).unwrap();
                 assert_eq!(row.verdict, Verdict::Disagrees, "{what}: the plant is not seen");
                 let d = row.diagnosis.as_ref().unwrap_or_else(|| panic!("{what}: no diagnosis"));
-                let component = &deriv[eq_component(&rec, case.edit.eq)];
+                let component = &eq_name(&rec, case.edit.eq, &deriv, &names);
                 match case.inverse {
                     Some(inv) => {
                         let pos = d.repairs.iter().position(|r| r.edit == inv && &r.component == component);
@@ -164,6 +170,7 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
             }
         }
         assert!(stages > 0, "{id}: no agreeing recorded stage to plant into");
+        assert!(energies > 0, "{id}: no agreeing energy stage to plant into");
     }
     for k in ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"] {
         assert!(kinds.contains(k), "no plant of kind {k} was checked ({checked} plants)");

@@ -49,7 +49,7 @@
 use serde::Deserialize;
 use xval::{PrintedEigenvalue, edit, EngineMap};
 use xval::EngineJoint;
-use xval::{DualNum, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
+use xval::{Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
 
 pub struct ShoppingCartReverse;
 pub static SYSTEM: ShoppingCartReverse = ShoppingCartReverse;
@@ -81,9 +81,12 @@ pub struct Params<N = f64> {
     pub kv: N,
 }
 
-impl Params {
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
     /// The printed eigenvalue (2264–2269): `s = b*m*U0 / ( I3 + m*b^2 )`.
-    pub fn s_printed(&self) -> f64 {
+    pub fn s_printed(&self) -> N {
         let (b, m, u0, i3) = (self.b, self.m, self.u0, self.i3);
         b * m * u0 / (i3 + m * b.powi(2))
     }
@@ -255,8 +258,12 @@ where
 /// r̄ is r(0).
 struct Characteristic;
 
-impl xval::ClosedForm<Params> for Characteristic {
-    fn solution<D: DualNum<f64> + Copy>(&self, p: &Params, t: D, x0: &[f64], x: &mut [D]) {
+impl xval::ClosedForm for Characteristic {
+    type Params<C> = Params<C>;
+    fn solution<N: Num>(&self, p: &Params<N::Const>, t: N, x0: &[N], x: &mut [N])
+    where
+        f64: Lit<N::Const>,
+    {
         let s = p.s_printed();
         x[0] = (t * s).exp() * x0[0];
     }

@@ -49,7 +49,7 @@ use serde::Deserialize;
 use xval::{edit, EngineMap};
 use xval::ClosedForm;
 use xval::EngineJoint;
-use xval::{At, DualNum, Approx, ApproxKind, Form, HarnessError, Invariant, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
+use xval::{At, Approx, ApproxKind, Form, HarnessError, Invariant, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
 
 pub struct TorqueFreeSpin;
 pub static SYSTEM: TorqueFreeSpin = TorqueFreeSpin;
@@ -75,15 +75,18 @@ pub struct Params<N = f64> {
     pub mass: N,
 }
 
-impl Params {
+impl<N: Num> Params<N>
+where
+    f64: Lit<N>,
+{
     /// k as printed (8718–8721): `k = (I1−I3)(I2−I2)` / `I2I3` / `Ω2`.
     #[allow(clippy::eq_op)] // (I2 - I2) is what the notes print
-    pub fn k_printed(&self) -> f64 {
+    pub fn k_printed(&self) -> N {
         let (i1, i2, i3, om) = (self.i1, self.i2, self.i3, self.omega);
         ((i1 - i3) * (i2 - i2) / (i2 * i3)) * om.powi(2)
     }
     /// k derived anew from (1) and (2) (module doc comment).
-    pub fn k_project(&self) -> f64 {
+    pub fn k_project(&self) -> N {
         let (i1, i2, i3, om) = (self.i1, self.i2, self.i3, self.omega);
         (i1 - i3) * (i1 - i2) * om.powi(2) / (i2 * i3)
     }
@@ -179,9 +182,9 @@ impl System for TorqueFreeSpin {
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
             Stage::printed("coupled", "8699-8711 (eqs. 1, 2)", "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega", Form::FirstOrderCoupled(coupled)).terms(Terms::first_order_coupled(coupled)).approximates(SMALL_RATES),
-            Stage::printed("explicit", "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))", "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2", Form::SecondOrder { f: explicit_printed, rates0: initial_rates }).approximates(SMALL_RATES),
+            Stage::printed("explicit", "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))", "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2", Form::SecondOrder { f: explicit_printed, rates0: initial_rates }).terms(Terms::explicit(explicit_printed)).approximates(SMALL_RATES),
             Stage::printed("closed_form", "8721-8850 (eqs. 5-8, A, B, C, D), with the printed k (8718-8721)", "q = (Imp/Iyy) cos(sqrt(k) t), r = -((I2-I1)/(I3 sqrt(k))) Omega (Imp/Iyy) sin(sqrt(k) t), printed k", Form::closed(ClosedPrinted { k: K::Printed })).approximates(SMALL_RATES),
-            Stage::project("project.explicit", "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815", "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::SecondOrder { f: explicit_project, rates0: initial_rates }).approximates(SMALL_RATES),
+            Stage::project("project.explicit", "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815", "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::SecondOrder { f: explicit_project, rates0: initial_rates }).terms(Terms::explicit(explicit_project)).approximates(SMALL_RATES),
             Stage::project("project.closed_form", "8721-8850 as printed, with k derived anew", "the printed closed form with k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::closed(ClosedPrinted { k: K::Project })).approximates(SMALL_RATES),
         ]
     }
@@ -217,14 +220,20 @@ fn initial_rates(p: &Params, _t: f64, x: &[f64], _u: &[f64], dx: &mut [f64]) {
 /// r''(t) + k r(t) = 0                                      (4)  8716
 /// Where k = ((I1 - I3)(I2 - I2) / (I2 I3)) Omega^2              8718-8721
 /// ```
-fn explicit_printed(p: &Params, s: &At, xdd: &mut [f64]) {
+fn explicit_printed<N: Num>(p: &Params<N>, s: &At<N>, xdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let k = p.k_printed();
     xdd[0] = -k * s.q[0];
     xdd[1] = -k * s.q[1];
 }
 
 /// (3), (4) with k derived anew (module doc comment).
-fn explicit_project(p: &Params, s: &At, xdd: &mut [f64]) {
+fn explicit_project<N: Num>(p: &Params<N>, s: &At<N>, xdd: &mut [N])
+where
+    f64: Lit<N>,
+{
     let k = p.k_project();
     xdd[0] = -k * s.q[0];
     xdd[1] = -k * s.q[1];
@@ -253,17 +262,21 @@ struct ClosedPrinted {
     k: K,
 }
 
-impl ClosedForm<Params> for ClosedPrinted {
-    fn solution<D: DualNum<f64> + Copy>(&self, p: &Params, t: D, x0: &[f64], x: &mut [D]) {
+impl ClosedForm for ClosedPrinted {
+    type Params<C> = Params<C>;
+    fn solution<N: Num>(&self, p: &Params<N::Const>, t: N, x0: &[N], x: &mut [N])
+    where
+        f64: Lit<N::Const>,
+    {
         let (i1, i2, i3, om) = (p.i1, p.i2, p.i3, p.omega);
         let k = match self.k {
             K::Printed => p.k_printed(),
             K::Project => p.k_project(),
         };
         let iyy = i2;
-        let imp = iyy * x0[0];
+        let imp = x0[0] * iyy;
         let sk = k.sqrt();
-        let d = -((i2 - i1) / (i3 * sk)) * om * (imp / iyy);
+        let d = (imp / iyy) * (-((i2 - i1) / (i3 * sk)) * om);
         x[0] = (t * sk).cos() * (imp / iyy);
         x[1] = (t * sk).sin() * d;
     }

@@ -98,6 +98,7 @@ fn leaf_name<'a>(names: &'a [String], inputs: &'a [String], n: usize, kind: Term
         Leaf::Dx(k) => format!("{}'", names.get(*k).cloned().unwrap_or_else(|| format!("x{k}"))),
         Leaf::U(i) => inputs.get(*i).cloned().unwrap_or_else(|| format!("u{i}")),
         Leaf::Param(p) => p.clone(),
+        Leaf::X0(k) => format!("{}(0)", names.get(*k).cloned().unwrap_or_else(|| format!("x{k}"))),
     }
 }
 
@@ -115,18 +116,20 @@ pub fn eq_component(r: &Recorded, eq: usize) -> usize {
     match r.kind {
         TermsKind::Coupled | TermsKind::Explicit => r.n + eq,
         TermsKind::State => slot_index(r.n, r.order[eq]),
-        TermsKind::FirstOrder | TermsKind::FirstOrderCoupled => eq,
+        TermsKind::FirstOrder | TermsKind::FirstOrderCoupled | TermsKind::Closed => eq,
         TermsKind::Energy => usize::MAX,
     }
 }
 
 /// The edited equation's name in the reports: the rate it gives (or the coordinate whose
 /// equation it is, for residual forms), or T, V and `Q_<coordinate>` for an energy.
-fn eq_name(r: &Recorded, eq: usize, deriv: &[String], names: &[String]) -> String {
+pub fn eq_name(r: &Recorded, eq: usize, deriv: &[String], names: &[String]) -> String {
     match (r.kind, eq) {
         (TermsKind::Energy, 0) => "T".into(),
         (TermsKind::Energy, 1) => "V".into(),
         (TermsKind::Energy, i) => format!("Q_{}", names.get(i - 2).map_or("?", |s| s.as_str())),
+        // A second-order stage of a first-order state: x'' (L1's name for its component).
+        (TermsKind::Explicit, i) if deriv.len() == r.n => format!("{}''", names.get(i).map_or("?", |s| s.as_str())),
         _ => deriv.get(eq_component(r, eq)).cloned().unwrap_or_default(),
     }
 }
@@ -143,7 +146,7 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let samples = match shared_samples(&l1run, &*st.f) {
         Some(Ok(s)) => s,
         Some(Err(e)) => return RunDiag { search: Some(format!("engine failed at the samples: {}", e.message)), l1_before, ..Default::default() },
-        None => return RunDiag { search: Some("the stage's L1 samples are its own (closed or second-order form): not searched".into()), l1_before, ..Default::default() },
+        None => return run_diag_direct(cx, &l1run, l1),
     };
     let nu = c.waves.len();
     // The stage's own rates at the samples, and which samples fail.
@@ -175,30 +178,115 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     };
     out.regions = regions(&samples, &bad, c, Some(&rec), &inputs);
     out.residual_form = rec.kind.residual();
-    let name = leaf_name(&c.names, &inputs, rec.n, rec.kind);
-    let deriv = c.layout.derivative_names();
     let failing: Vec<usize> = (0..nx).filter(|i| !l1.components[*i].pass).collect();
     let scale: Vec<f64> = l1.components.iter().take(nx).map(|k| k.scale).collect();
     let search = Search { rec: &rec, samples: &samples, c: cx, tol: &tol, scale: &scale, base: &base, nu };
     let sweeps = search.sweeps();
+    let judge = |e: &Edit| search.judge(&sweeps, e);
+    let fit = |eq: usize, s: u32, sign: f64| search.fit_scale(&sweeps, eq, s, sign);
+    candidates(cx, &rec, &l1run, &failing, &judge, &fit, true, out)
+}
+
+/// The search for a closed or second-order stage, whose L1 samples are its own (a closed form
+/// is judged along its own curve x(t), which an edit moves): each candidate is judged by L1
+/// itself on the edited stage, and the squared residual is L1's (rms^2 times the samples, over
+/// the tolerance). The scale factor is fitted by least squares on that figure, a parabola
+/// through three factors refined once.
+fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -> RunDiag {
+    let c = cx.run;
+    let st = cx.stage;
+    let nx = c.layout.len();
+    let tol: Vec<f64> = l1.components.iter().take(nx).map(|k| k.tolerance).collect();
+    let sse_of = |l: &crate::data::results::L1| -> f64 {
+        let v: f64 = l.components.iter().take(nx).zip(&tol).map(|(k, t)| (k.rms / t.max(f64::MIN_POSITIVE)).powi(2) * l.samples as f64).sum();
+        if v.is_finite() && l.error.is_none() { v } else { 1e300 }
+    };
+    let out = RunDiag { search: None, l1_before: worst_rel(l1), sse_before: sse_of(l1), ..Default::default() };
+    let Some(rec_fn) = &st.terms else {
+        return RunDiag { search: Some(format!("the {} form is not recorded (not written over Num)", st.form_name)), ..out };
+    };
+    // Recorded at t = 0: a closed form from x(0), a second-order stage at [x(0), x'(0)].
+    let nu = c.waves.len();
+    let mut u = [0.0; MAX_INPUTS];
+    inputs_at(c.waves, 0.0, c.y0, &mut u[..nu]);
+    let y = st.f.augmented_initial(0.0, c.y0, &u[..nu]).unwrap_or_else(|| c.y0.to_vec());
+    let rec = match rec_fn(0.0, &y, &u[..nu]) {
+        Ok(r) => r,
+        Err(e) => return RunDiag { search: Some(e), ..out },
+    };
+    // The recording must give the stage's own L1, component by component.
+    let own = level1_any(l1run, &Edited::new(&rec, None).like(&*st.f));
+    let same = |a: f64, b: f64| a == b || (a - b).abs() <= REPRODUCES * (1.0 + a.abs().max(b.abs())) || (a.is_nan() && b.is_nan());
+    if own.components.len() != l1.components.len() || !own.components.iter().zip(&l1.components).all(|(a, b)| same(a.max_abs, b.max_abs)) {
+        return RunDiag { search: Some("the recorded terms do not reproduce the stage's L1 (a code branch goes the other way along the run): not searched".into()), ..out };
+    }
+    let judge_l1 = |e: &Edit| level1_any(l1run, &Edited::new(&rec, Some(e.clone())).like(&*st.f));
+    let judge = |e: &Edit| {
+        let l = judge_l1(e);
+        (l.pass, sse_of(&l), worst_rel(&l))
+    };
+    let fit = |eq: usize, s: u32, sign: f64| -> Option<f64> {
+        let f = |k: f64| judge(&Edit { eq, summand: s, sign, op: EditOp::Scale(k) }).1;
+        // The vertex of the parabola through (a - h, a, a + h).
+        let vertex = |a: f64, h: f64| {
+            let (l, m, r) = (f(a - h), f(a), f(a + h));
+            let curv = l - 2.0 * m + r;
+            (curv > 0.0 && l < 1e299 && r < 1e299).then(|| a + h * (l - r) / (2.0 * curv))
+        };
+        let c1 = vertex(1.0, 1.0)?;
+        let c2 = vertex(c1, 0.05 * c1.abs().max(0.1)).unwrap_or(c1);
+        c2.is_finite().then_some(c2)
+    };
+    let failing: Vec<usize> = (0..nx).filter(|i| !l1.components[*i].pass).collect();
+    candidates(cx, &rec, l1run, &failing, &judge, &fit, false, out)
+}
+
+/// The candidates of one run: every edit of every summand (of the failing equations where an
+/// equation gives one rate), judged by `judge` (pass, squared residual over the tolerance, L1's
+/// figure), the scale factor fitted by `fit`; repairs confirmed by L1 itself where `confirm`
+/// (the judge was a screen); the replacement texts; L2 of the simplest repair.
+#[allow(clippy::too_many_arguments)]
+fn candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usize], judge: &dyn Fn(&Edit) -> (bool, f64, f64), fit: &dyn Fn(usize, u32, f64) -> Option<f64>, confirm: bool, mut out: RunDiag) -> RunDiag {
+    let c = cx.run;
+    let st = cx.stage;
+    let inputs: Vec<String> = c.sys.inputs().iter().map(|i| i.name.to_string()).collect();
+    let name = leaf_name(&c.names, &inputs, rec.n, rec.kind);
+    let deriv = c.layout.derivative_names();
+    let (l1_before, sse_before) = (out.l1_before, out.sse_before);
+    let nu = c.waves.len();
+    // Where the judge evaluates every equation (not the screen), edits of shared nodes too.
+    let uses: Option<Vec<u32>> = (!confirm).then(|| {
+        let mut u = vec![0u32; rec.tape.nodes.len()];
+        for n in &rec.tape.nodes {
+            for a in n.args() {
+                u[a as usize] += 1;
+            }
+        }
+        for o in &rec.tape.outputs {
+            u[*o as usize] += 1;
+        }
+        u
+    });
     let mut cands = vec![];
     for (eq, summands) in rec.summands.iter().enumerate() {
         // A non-residual equation gives one rate: only a failing one can be repaired by it.
-        if !rec.kind.residual() && rec.kind != TermsKind::Energy && !failing.contains(&eq_component(&rec, eq)) {
+        // (A second-order stage of a first-order state gives x'', L1's component eq.)
+        let rate = if deriv.len() == rec.n { eq } else { eq_component(rec, eq) };
+        if !rec.kind.residual() && rec.kind != TermsKind::Energy && !failing.contains(&rate) {
             continue;
         }
-        let component = eq_name(&rec, eq, &deriv, &c.names);
+        let component = eq_name(rec, eq, &deriv, &c.names);
         for &(s, sign) in summands {
             let term = signed(sign, &render(&rec.tape.nodes, s, &name));
             let size = rec.tape.size(s);
-            for (op, kind, repl) in edits(&rec, s, &name, &search, &sweeps, eq, sign) {
+            for (op, kind, repl) in edits(rec, s, &name, nu, fit, eq, sign, uses.as_deref()) {
                 let e = Edit { eq, summand: s, sign, op };
-                let (passes, sse_after, l1_after) = search.judge(&sweeps, &e);
+                let (passes, sse_after, l1_after) = judge(&e);
                 // The key names the edit by its operand path too (two occurrences of a leaf are
                 // two edits); the same code records the same tape on every run, so keys match.
                 let path = match &e.op {
-                    EditOp::ReplaceLeaf(p, _) | EditOp::SwapFun(p, _) | EditOp::Power(p, _) => format!("{p:?}"),
-                    _ => String::new(),
+                    EditOp::Global(_, d) => format!("{:?}@{d}", e.op.path().unwrap_or(&[])),
+                    op => op.path().map(|p| format!("{p:?}")).unwrap_or_default(),
                 };
                 let key = format!("{component}|{}|{term}|{repl}|{path}", KINDS[kind]);
                 cands.push((e, Candidate {
@@ -234,6 +322,12 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
                 let mut t = rec.tape.clone();
                 rec.build_edit(&mut t, e).map(|new| signed(e.sign, &render(&t.nodes, new, &name)))
             }
+            // The summand as it reads after the edit, and that its shared node changes everywhere.
+            EditOp::Global(..) => {
+                let mut t = rec.tape.clone();
+                let tail = c.repair.replacement.split_once(", at every use of ").map(|(_, w)| w.to_string()).unwrap_or_default();
+                rec.build_edit(&mut t, e).map(|new| format!("{}, at every use of {tail}", signed(e.sign, &render(&t.nodes, new, &name))))
+            }
             _ => None,
         };
         if let Some(t) = text {
@@ -244,8 +338,8 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     // The fast screen's repairs are confirmed by L1 itself on the edited stage (same samples,
     // same tolerance, the same figure up to rounding).
     for (e, cand) in cands.iter_mut() {
-        if cand.repairs {
-            let l1e = level1_any(&l1run, &Edited::new(&rec, Some(e.clone())));
+        if cand.repairs && confirm {
+            let l1e = level1_any(l1run, &Edited::new(rec, Some(e.clone())).like(&*st.f));
             cand.repairs = l1e.pass;
             cand.repair.l1_after = worst_rel(&l1e);
         }
@@ -256,7 +350,7 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let best = cands.iter().filter(|(_, c)| c.repairs).map(|(_, c)| c.sse_after).fold(f64::INFINITY, f64::min);
     let tier = |c: &Candidate| u8::from(c.sse_after > 2.0 * best + 1e-12 * sse_before);
     if let Some((e, cand)) = cands.iter().filter(|(_, c)| c.repairs).min_by(|a, b| (tier(&a.1), a.1.rank, &a.1.key).cmp(&(tier(&b.1), b.1.rank, &b.1.key))) {
-        out.l2 = l2_of(cx, &rec, e).map(|pass| (cand.key.clone(), pass));
+        out.l2 = l2_of(cx, rec, e).map(|pass| (cand.key.clone(), pass));
     }
     out.candidates = cands.into_iter().map(|(_, c)| c).collect();
     out
@@ -460,27 +554,47 @@ impl Search<'_> {
         (pass, sse, rel)
     }
     /// The least-squares factor c for `Scale(c)` of summand (eq, s): the rates are affine in c
-    /// for a non-residual form, and nearly so near the fit for a residual one (checked after).
+    /// for a non-residual form, so two evaluations give it. A residual form's rates (solved
+    /// from the edited equations) and an energy's (through Lagrange's mass matrix) are not:
+    /// there Gauss-Newton steps from that first estimate refine it.
     fn fit_scale(&self, sw: &Sweeps, eq: usize, s: u32, sign: f64) -> Option<f64> {
         let nx = self.c.run.layout.len();
-        let (mut d0, mut d2) = ([0.0; MAX_X], [0.0; MAX_X]);
-        let (e0, e2) = (Edit { eq, summand: s, sign, op: EditOp::Scale(0.0) }, Edit { eq, summand: s, sign, op: EditOp::Scale(2.0) });
-        let (mut num, mut den) = (0.0, 0.0);
-        for (k, smp) in self.samples.iter().enumerate() {
-            if !self.rates(sw, &e0, k, &mut d0) || !self.rates(sw, &e2, k, &mut d2) {
-                return None;
+        // (sum r g, sum g^2) of the linearisation between factors a and b, weighted by 1/tol.
+        let step = |a: f64, b: f64| -> Option<(f64, f64)> {
+            let (mut da, mut db) = ([0.0; MAX_X], [0.0; MAX_X]);
+            let (ea, eb) = (Edit { eq, summand: s, sign, op: EditOp::Scale(a) }, Edit { eq, summand: s, sign, op: EditOp::Scale(b) });
+            let (mut num, mut den) = (0.0, 0.0);
+            for (k, smp) in self.samples.iter().enumerate() {
+                if !self.rates(sw, &ea, k, &mut da) || !self.rates(sw, &eb, k, &mut db) {
+                    return None;
+                }
+                for i in 0..nx {
+                    let w = 1.0 / self.tol[i].max(f64::MIN_POSITIVE);
+                    let g = (db[i] - da[i]) / (b - a) * w;
+                    let r = (da[i] - smp.eng[i]) * w;
+                    if g.is_finite() && r.is_finite() {
+                        num += r * g;
+                        den += g * g;
+                    }
+                }
             }
-            for i in 0..nx {
-                let w = 1.0 / self.tol[i].max(f64::MIN_POSITIVE);
-                let g = (d2[i] - d0[i]) / 2.0 * w;
-                let r1 = (self.base[k][i] - smp.eng[i]) * w;
-                if g.is_finite() && r1.is_finite() {
-                    num += r1 * g;
-                    den += g * g;
+            (den > 0.0).then_some((num, den))
+        };
+        let (num, den) = step(0.0, 2.0)?;
+        let mut c = -num / den;
+        if self.rec.kind.residual() || self.rec.kind == TermsKind::Energy {
+            for _ in 0..4 {
+                let h = 1e-4 * c.abs().max(1.0);
+                let Some((num, den)) = step(c, c + h) else { break };
+                let next = c - num / den;
+                let done = (next - c).abs() <= 1e-6 * c.abs().max(1.0);
+                c = next;
+                if done {
+                    break;
                 }
             }
         }
-        (den > 0.0).then(|| 1.0 - num / den)
+        c.is_finite().then_some(c)
     }
 }
 
@@ -494,14 +608,20 @@ pub fn simple_fraction(x: f64) -> Option<(i64, i64)> {
 }
 
 /// Every candidate edit of summand `s` of equation `eq`: (op, kind index, replacement text).
-fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, search: &Search, sw: &Sweeps, eq: usize, sign: f64) -> Vec<(EditOp, usize, String)> {
+///
+/// With `uses` (the direct search, whose judge evaluates every equation), each edit inside a
+/// sub-expression the recording shares also comes made at every use of the deepest shared node
+/// above it ([`EditOp::Global`]): a printed derived value (a k) that several equations use is
+/// one printed line, and its repair one edit.
+#[allow(clippy::too_many_arguments)]
+fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, nu: usize, fit: &dyn Fn(usize, u32, f64) -> Option<f64>, eq: usize, sign: f64, uses: Option<&[u32]>) -> Vec<(EditOp, usize, String)> {
     let nodes = &rec.tape.nodes;
     let term = render(nodes, s, name);
     let mut out = vec![
         (EditOp::Negate, 0, signed(-sign, &term)),
         (EditOp::Delete, 1, "0".into()),
     ];
-    if let Some(c) = search.fit_scale(sw, eq, s, sign) {
+    if let Some(c) = fit(eq, s, sign) {
         if let Some((p, q)) = simple_fraction(c) {
             let f = p as f64 / q as f64;
             if f != 1.0 && f != -1.0 {
@@ -541,14 +661,15 @@ fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, search: &Search
                     Leaf::Qdd(_) => (0..n).map(Leaf::Qdd).collect(),
                     Leaf::X(_) => (0..nx_leaves).map(Leaf::X).collect(),
                     Leaf::Dx(_) => (0..n).map(Leaf::Dx).collect(),
-                    Leaf::U(_) => (0..search.nu).map(Leaf::U).collect(),
+                    Leaf::U(_) => (0..nu).map(Leaf::U).collect(),
                     Leaf::Param(_) => rec.params.iter().map(|(p, _)| Leaf::Param(p.clone())).collect(),
+                    Leaf::X0(_) => (0..n).map(Leaf::X0).collect(),
                     Leaf::T => vec![],
                 };
                 for o in others.into_iter().filter(|o| o != l) {
                     out.push((EditOp::ReplaceLeaf(path.clone(), o.clone()), 5, format!("{} -> {}", name(l), name(&o))));
                 }
-                if !matches!(l, Leaf::Param(_) | Leaf::T) {
+                if !matches!(l, Leaf::Param(_) | Leaf::T | Leaf::X0(_)) {
                     out.push((EditOp::Power(path.clone(), 2), 7, format!("{} -> {}^2", name(l), name(l))));
                 }
             }
@@ -583,9 +704,33 @@ fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, search: &Search
             stack.push((a, p));
         }
     }
+    if let Some(uses) = uses {
+        let mut global = vec![];
+        for (op, kind, txt) in &out {
+            let Some(path) = op.path() else { continue };
+            // The deepest node above the edit's target that is used more than once.
+            let mut at = s;
+            let mut deepest = None;
+            for d in 0..path.len() {
+                if uses[at as usize] > 1 {
+                    deepest = Some((d, at));
+                }
+                at = rec.tape.nodes[at as usize].args()[path[d] as usize];
+            }
+            if let Some((d, node)) = deepest {
+                let here = render(nodes, node, name);
+                let what = if here.len() <= 40 { format!("`{here}`") } else { "the shared sub-expression".into() };
+                global.push((EditOp::Global(Box::new(op.clone()), d as u8), *kind, format!("{txt}, at every use of {what}")));
+            }
+        }
+        out.extend(global);
+    }
     // Times sin or cos of a coordinate (or a state component).
     let coords: Vec<Leaf> = match rec.kind {
-        TermsKind::Coupled | TermsKind::Explicit | TermsKind::Energy => (0..n).map(Leaf::Q).collect(),
+        TermsKind::Coupled | TermsKind::Energy => (0..n).map(Leaf::Q).collect(),
+        // A second-order stage of a first-order state records its x as coordinates.
+        TermsKind::Explicit => (0..n).map(Leaf::Q).collect(),
+        TermsKind::Closed => (0..n).map(Leaf::X0).collect(),
         _ => (0..nx_leaves).map(Leaf::X).collect(),
     };
     for l in coords {
@@ -604,8 +749,8 @@ fn l2_of(cx: &StageCx, rec: &Recorded, e: &Edit) -> Option<bool> {
     if eng.failure.is_some() {
         return None;
     }
-    let ed = Edited::new(rec, Some(e.clone()));
     let o = cx.stage;
+    let ed = Edited::new(rec, Some(e.clone())).like(&*o.f);
     let st = BoundStage { name: o.name, kind: o.kind, seed_lines: o.seed_lines, note: o.note, form_name: o.form_name, f: Box::new(ed), approx: o.approx, terms: None };
     let p = c.prepared;
     let stops = p.stops(c.sys.events());

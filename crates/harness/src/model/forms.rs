@@ -22,7 +22,7 @@ use crate::model::system::{Slot, MAX_DOF, MAX_X};
 use nalgebra::{SMatrix, SVector};
 use crate::model::sym::{Lit, Num, Sym};
 use crate::model::terms::TermsFn;
-use num_dual::{Dual64, DualNum, HyperDual64};
+use num_dual::{Dual64, HyperDual64};
 use serde::Deserialize;
 use std::sync::Arc;
 
@@ -49,27 +49,45 @@ pub type FirstOrderCoupledFn<P> = fn(p: &P, t: f64, x: &[f64], dx: &[f64], u: &[
 
 /// A printed closed-form solution x(t) of a first-order state, from its initial value x(0).
 ///
-/// Generic over the number type so the harness can differentiate it in t (x'(t) for L1).
-pub trait ClosedForm<P>: Send + Sync + 'static {
-    fn solution<D: DualNum<f64> + Copy>(&self, p: &P, t: D, x0: &[f64], x: &mut [D]);
+/// Written over [`Num`] so the harness can differentiate it in t (x'(t) for L1, dual numbers
+/// whose parameters are plain `f64`) and record it ([`Sym`]: the diagnosis sees its terms).
+/// Write parameters on the right of a product (`x0[0] * p.a`): num-dual offers `D * f64`.
+pub trait ClosedForm: Send + Sync + 'static {
+    /// The system's parameter set over a number type (`type Params<C> = Params<C>;`).
+    type Params<C>;
+    fn solution<N: Num>(&self, p: &Self::Params<N::Const>, t: N, x0: &[N], x: &mut [N])
+    where
+        f64: Lit<N::Const>;
 }
 
 /// Object-safe face of a [`ClosedForm`]: x(t) and its exact time derivative.
 pub trait ClosedFormDyn<P>: Send + Sync {
     fn eval(&self, p: &P, t: f64, x0: &[f64], x: &mut [f64], dx: &mut [f64]);
+    /// The form's recording twin: x(t) recorded over [`Sym`].
+    fn twin(&self) -> Box<dyn TermsFn<P>>;
 }
 
-struct Closed<C>(C);
+struct Closed<C>(Arc<C>);
 
-impl<P, C: ClosedForm<P>> ClosedFormDyn<P> for Closed<C> {
+impl<P: 'static, C: ClosedForm<Params<f64> = P>> ClosedFormDyn<P> for Closed<C>
+where
+    C::Params<Sym>: for<'de> Deserialize<'de>,
+{
     fn eval(&self, p: &P, t: f64, x0: &[f64], x: &mut [f64], dx: &mut [f64]) {
         let n = x.len();
         let mut xd = [Dual64::from(0.0); MAX_DOF];
-        self.0.solution(p, Dual64::new(t, 1.0), x0, &mut xd[..n]);
+        let mut x0d = [Dual64::from(0.0); MAX_DOF];
+        for (a, b) in x0d.iter_mut().zip(x0) {
+            *a = Dual64::from(*b);
+        }
+        self.0.solution(p, Dual64::new(t, 1.0), &x0d[..n], &mut xd[..n]);
         for i in 0..n {
             x[i] = xd[i].re;
             dx[i] = xd[i].eps;
         }
+    }
+    fn twin(&self) -> Box<dyn TermsFn<P>> {
+        crate::model::terms::Terms::closed::<P, C>(self.0.clone())
     }
 }
 
@@ -163,11 +181,13 @@ impl<P> Form<P> {
             Form::Closed(_) => StageKind::ClosedForm,
         }
     }
-    /// The recording twin a form brings itself (an energy form's T, V and Q); other forms are
+    /// The recording twin a form brings itself (an energy form's T, V and Q, a closed form's
+    /// x(t)); other forms are
     /// given theirs with [`crate::model::system::Stage::terms`].
     pub fn twin(&self) -> Option<Box<dyn TermsFn<P>>> {
         match self {
             Form::Energy(l) => Some(l.twin()),
+            Form::Closed(c) => Some(c.twin()),
             _ => None,
         }
     }
@@ -182,9 +202,13 @@ impl<P: Send + Sync + 'static> Form<P> {
     {
         Form::Energy(Box::new(Lagrange(Arc::new(e))))
     }
-    /// A closed-form stage from its solution.
-    pub fn closed<C: ClosedForm<P>>(c: C) -> Self {
-        Form::Closed(Box::new(Closed(c)))
+    /// A closed-form stage from its solution (recorded too: [`Form::twin`]).
+    pub fn closed<C>(c: C) -> Self
+    where
+        C: ClosedForm<Params<f64> = P>,
+        C::Params<Sym>: for<'de> Deserialize<'de>,
+    {
+        Form::Closed(Box::new(Closed(Arc::new(c))))
     }
     /// The form's name in `summary.json` (`rates`/`rate` are the first-order forms' names
     /// there, kept for the schema).
@@ -717,8 +741,12 @@ mod tests {
     }
 
     struct Cosine;
-    impl ClosedForm<f64> for Cosine {
-        fn solution<D: DualNum<f64> + Copy>(&self, w: &f64, t: D, x0: &[f64], x: &mut [D]) {
+    impl ClosedForm for Cosine {
+        type Params<C> = C;
+        fn solution<N: Num>(&self, w: &N::Const, t: N, x0: &[N], x: &mut [N])
+        where
+            f64: Lit<N::Const>,
+        {
             x[0] = (t * *w).cos() * x0[0];
         }
     }

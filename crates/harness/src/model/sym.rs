@@ -149,6 +149,8 @@ pub enum Leaf {
     U(usize),
     /// A parameter by its data-file name.
     Param(String),
+    /// State component i's initial value (closed forms: x(t) from x(0)).
+    X0(usize),
 }
 
 impl Leaf {

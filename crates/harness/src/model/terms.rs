@@ -6,9 +6,9 @@
 //! the equations themselves: coupled and explicit second-order forms, the notes' state form,
 //! and the first-order forms.
 
-use crate::model::forms::{lagrange_accel, solve_pub, At, Energy, EvalError, Part, StageFn};
+use crate::model::forms::{lagrange_accel, solve_pub, At, ClosedForm, Energy, EvalError, Part, StageFn};
 use crate::model::sym::{lift, trace, Fun, Leaf, Lifted, Node, Num, Sym, Tape};
-use num_dual::HyperDual64;
+use num_dual::{Dual64, HyperDual64};
 use std::sync::Arc;
 use crate::model::system::{Slot, MAX_DOF, MAX_X};
 use serde::Deserialize;
@@ -29,6 +29,8 @@ pub enum TermsKind {
     /// The energies: outputs T, V, then Q per coordinate; Lagrange's equations are formed from
     /// the (edited) tape by hyper-dual sweeps ([`lagrange_accel`]).
     Energy,
+    /// A closed form: outputs x(t) from leaves t and x(0); x'(t) by a dual sweep.
+    Closed,
 }
 
 impl TermsKind {
@@ -91,6 +93,42 @@ impl Terms {
         E::Params<Sym>: for<'de> Deserialize<'de>,
     {
         Box::new(EnergyTwin(e))
+    }
+    /// A closed form's twin (made by [`crate::Form::closed`] itself): x(t) recorded.
+    pub fn closed<P, C>(c: Arc<C>) -> Box<dyn TermsFn<P>>
+    where
+        C: ClosedForm,
+        C::Params<Sym>: for<'de> Deserialize<'de>,
+    {
+        Box::new(ClosedTwin(c))
+    }
+}
+
+struct ClosedTwin<C>(Arc<C>);
+
+impl<P, C: ClosedForm> TermsFn<P> for ClosedTwin<C>
+where
+    C::Params<Sym>: for<'de> Deserialize<'de>,
+{
+    fn kind(&self) -> TermsKind {
+        TermsKind::Closed
+    }
+    /// Recorded at time `t` from x(0) = `y`.
+    fn trace(&self, l: &Lifted, n: usize, _order: &[Slot], t: f64, y: &[f64], _u: &[f64]) -> Result<Tape, String> {
+        let mut err = None;
+        let tape = trace(|| match lift::<C::Params<Sym>>(l) {
+            Ok(p) => {
+                let x0 = leaves(Leaf::X0, &y[..n]);
+                let mut x = vec![Sym::from(0.0); n];
+                self.0.solution(&p, Sym::leaf(Leaf::T, t), &x0, &mut x);
+                x
+            }
+            Err(e) => {
+                err = Some(e);
+                vec![]
+            }
+        });
+        err.map_or(Ok(tape), Err)
     }
 }
 
@@ -297,6 +335,43 @@ pub enum EditOp {
     Power(Vec<u8>, i32),
     /// Multiply the summand by sin or cos of a leaf.
     MulFun(Fun, Leaf),
+    /// A `ReplaceLeaf`, `SwapFun` or `Power` inside a sub-expression the recording shares (a
+    /// derived value such as a printed k that several equations use): the node `depth` steps
+    /// down the edit's path is edited at every use, the whole tape swept again from it
+    /// ([`global_sweep`]), so every equation that uses it changes.
+    Global(Box<EditOp>, u8),
+}
+
+impl EditOp {
+    /// The operand path of an edit inside its summand, where it has one.
+    pub fn path(&self) -> Option<&[u8]> {
+        match self {
+            EditOp::ReplaceLeaf(p, _) | EditOp::SwapFun(p, _) | EditOp::Power(p, _) => Some(p),
+            EditOp::Global(op, _) => op.path(),
+            _ => None,
+        }
+    }
+}
+
+/// The node a path leads to from node `i`.
+pub fn path_node(t: &Tape, mut i: u32, path: &[u8]) -> u32 {
+    for k in path {
+        i = t.nodes[i as usize].args()[*k as usize];
+    }
+    i
+}
+
+/// The sweep `v` redone with node `j` edited by `op` along `rest` of its path, and every later
+/// node recomputed from it, into `w`.
+pub fn global_sweep<N: Num>(t: &Tape, v: &[N], j: u32, rest: &[u8], op: &EditOp, leaf: &dyn Fn(&Leaf, f64) -> N, w: &mut Vec<N>) {
+    w.clear();
+    w.extend_from_slice(v);
+    w[j as usize] = edited_node(t, v, j, rest, op, leaf);
+    for i in j as usize + 1..t.nodes.len() {
+        if !matches!(t.nodes[i], Node::Leaf(_) | Node::Lit(_)) {
+            w[i] = t.nodes[i].eval(w, &|_| N::from(f64::NAN));
+        }
+    }
 }
 
 /// The value of node `i` with the operand at `path` changed by `op`, from a sweep's values
@@ -316,7 +391,12 @@ fn edited_node<N: Num>(t: &Tape, v: &[N], i: u32, path: &[u8], op: &EditOp, leaf
         local[k as usize] = cv;
         return apply(node, &local, v[i as usize]);
     }
-    match (op, node) {
+    edit_at(t, v, i, op, leaf)
+}
+
+/// Node `i`'s value with `op` made at it (the end of an edit's path).
+fn edit_at<N: Num>(t: &Tape, v: &[N], i: u32, op: &EditOp, leaf: &dyn Fn(&Leaf, f64) -> N) -> N {
+    match (op, &t.nodes[i as usize]) {
         (EditOp::ReplaceLeaf(_, to), _) => leaf(to, f64::NAN),
         (EditOp::SwapFun(_, f), Node::Fun(_, a)) => f.apply(v[*a as usize]),
         (EditOp::Power(_, 1), Node::Powi(a, _)) => v[*a as usize],
@@ -355,8 +435,37 @@ impl Edit {
             EditOp::Param(false, _, p) => s / *p,
             EditOp::MulFun(f, l) => s * f.apply(leaf(l, f64::NAN)),
             EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => edited_node(&r.tape, v, self.summand, path, &self.op, leaf),
+            EditOp::Global(..) => {
+                // Every equation changes: the caller sweeps it ([`Edit::sweep`]); alone, this
+                // equation's value from such a sweep.
+                let mut w = vec![];
+                self.sweep(r, v, leaf, &mut w);
+                return w[root];
+            }
         };
         v[root] + (new - s) * self.sign
+    }
+    /// A global edit's sweep: `v` redone from the edited shared node.
+    pub fn sweep<N: Num>(&self, r: &Recorded, v: &[N], leaf: &dyn Fn(&Leaf, f64) -> N, w: &mut Vec<N>) {
+        let EditOp::Global(op, depth) = &self.op else {
+            w.clear();
+            w.extend_from_slice(v);
+            return;
+        };
+        let path = op.path().unwrap_or(&[]);
+        let d = (*depth as usize).min(path.len());
+        let j = path_node(&r.tape, self.summand, &path[..d]);
+        global_sweep(&r.tape, v, j, &path[d..], op, leaf, w);
+    }
+    /// The values every output reads, edited: `v` itself, or a global edit's sweep in `w`.
+    fn values<'v, N: Num>(&self, r: &Recorded, v: &'v [N], leaf: &dyn Fn(&Leaf, f64) -> N, w: &'v mut Vec<N>) -> Option<&'v [N]> {
+        match &self.op {
+            EditOp::Global(..) => {
+                self.sweep(r, v, leaf, w);
+                Some(w)
+            }
+            _ => None,
+        }
     }
 }
 
@@ -366,11 +475,48 @@ impl Edit {
 pub struct Edited<'a> {
     pub rec: std::borrow::Cow<'a, Recorded>,
     pub edit: Option<Edit>,
+    /// The stage recorded, for what its tape does not hold: a second-order stage's own rule
+    /// for its initial rates ([`StageFn::augmented_initial`]).
+    pub like: Option<&'a dyn StageFn>,
 }
 
 impl<'a> Edited<'a> {
     pub fn new(rec: &'a Recorded, edit: Option<Edit>) -> Edited<'a> {
-        Edited { rec: std::borrow::Cow::Borrowed(rec), edit }
+        Edited { rec: std::borrow::Cow::Borrowed(rec), edit, like: None }
+    }
+    /// The edited stage with `f`'s initial-rate rule (a second-order stage's).
+    pub fn like(mut self, f: &'a dyn StageFn) -> Edited<'a> {
+        self.like = Some(f);
+        self
+    }
+    /// A closed form's x(t) and x'(t) from x(0), edited: one dual sweep in t.
+    fn closed(&self, t: f64, x0: &[f64], x: &mut [f64], dx: &mut [f64]) -> Result<(), EvalError> {
+        let r: &Recorded = &self.rec;
+        let leaf = |l: &Leaf, own: f64| match l {
+            Leaf::T => Dual64::new(t, 1.0),
+            Leaf::X0(i) => Dual64::from(x0[*i]),
+            Leaf::Param(_) => Dual64::from(leaf_value(r, t, &[], &[], &[], l, own)),
+            _ => Dual64::from(f64::NAN),
+        };
+        let mut v = DBUF.with(|b| std::mem::take(&mut *b.borrow_mut()));
+        sweep_own(&r.tape, &leaf, &mut v);
+        let mut w = vec![];
+        let global = self.edit.as_ref().and_then(|e| e.values(r, &v, &leaf, &mut w)).map(|w| w.to_vec());
+        for (k, o) in r.tape.outputs.iter().enumerate() {
+            let xk = match (&self.edit, &global) {
+                (_, Some(w)) => w[*o as usize],
+                (Some(e), None) if e.eq == k => e.output(r, &v, &leaf),
+                _ => v[*o as usize],
+            };
+            x[k] = xk.re;
+            dx[k] = xk.eps;
+        }
+        DBUF.with(|b| *b.borrow_mut() = v);
+        let n = r.n;
+        match x[..n].iter().chain(&dx[..n]).position(|v| !v.is_finite()) {
+            Some(c) => Err(EvalError::NonFinite { component: c % n.max(1) }),
+            None => Ok(()),
+        }
     }
 }
 
@@ -379,6 +525,14 @@ impl Edited<'_> {
     fn outputs(&self, leaf: &dyn Fn(&Leaf, f64) -> f64, buf: &mut Vec<f64>, out: &mut [f64]) {
         let t = &self.rec.tape;
         sweep_own(t, leaf, buf);
+        if let Some(e @ Edit { op: EditOp::Global(..), .. }) = &self.edit {
+            let mut w = vec![];
+            let w = e.values(&self.rec, buf, leaf, &mut w).unwrap_or(buf);
+            for (k, o) in t.outputs.iter().enumerate() {
+                out[k] = w[*o as usize];
+            }
+            return;
+        }
         for (k, o) in t.outputs.iter().enumerate() {
             out[k] = buf[*o as usize];
         }
@@ -405,6 +559,8 @@ pub fn sweep_own<N: Num>(t: &Tape, leaf: &dyn Fn(&Leaf, f64) -> N, v: &mut Vec<N
 thread_local! {
     /// The sweep buffer of [`Edited::eval`], reused across calls on a thread.
     static BUF: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// The dual sweep buffer of a closed form's [`Edited`] x(t).
+    static DBUF: std::cell::RefCell<Vec<Dual64>> = const { std::cell::RefCell::new(Vec::new()) };
     /// The hyper-dual sweep buffer of an energy's [`Edited::eval`].
     static HBUF: std::cell::RefCell<Vec<HyperDual64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
@@ -419,7 +575,7 @@ pub(crate) fn leaf_hd(r: &Recorded, t: HyperDual64, q: &[HyperDual64], qd: &[Hyp
         Leaf::U(i) => HyperDual64::from(u[*i]),
         Leaf::Param(_) => HyperDual64::from(leaf_value(r, t.re, &[], u, &[], l, own)),
         // An energy records no accelerations or state components.
-        Leaf::Qdd(_) | Leaf::Dx(_) | Leaf::X(_) => HyperDual64::from(f64::NAN),
+        Leaf::Qdd(_) | Leaf::Dx(_) | Leaf::X(_) | Leaf::X0(_) => HyperDual64::from(f64::NAN),
     }
 }
 
@@ -452,11 +608,22 @@ pub fn leaf_value(r: &Recorded, t: f64, y: &[f64], u: &[f64], trial: &[f64], l: 
         Leaf::U(i) => u[*i],
         Leaf::Param(p) if own.is_nan() => r.params.iter().find(|(q, _)| q == p).map_or(f64::NAN, |(_, v)| *v),
         Leaf::Param(_) => own,
+        // Only a closed form reads x(0), through its own sweep.
+        Leaf::X0(_) => f64::NAN,
     }
 }
 
 impl StageFn for Edited<'_> {
+    fn augmented_initial(&self, t0: f64, x0: &[f64], u: &[f64]) -> Option<Vec<f64>> {
+        self.like.and_then(|f| f.augmented_initial(t0, x0, u))
+    }
+    fn closed_form(&self, t: f64, x0: &[f64], x: &mut [f64], dx: &mut [f64]) -> Option<Result<(), EvalError>> {
+        (self.rec.kind == TermsKind::Closed).then(|| self.closed(t, x0, x, dx))
+    }
     fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
+        if self.rec.kind == TermsKind::Closed {
+            return Err(EvalError::ClosedForm);
+        }
         // The thread's sweep buffer, taken for the call and given back after it.
         let mut buf = BUF.with(|b| std::mem::take(&mut *b.borrow_mut()));
         let res = self.eval_with(t, y, u, dy, &mut buf);
@@ -473,6 +640,7 @@ impl Edited<'_> {
         let zero = [0.0; MAX_DOF];
         let m = r.tape.outputs.len();
         match r.kind {
+            TermsKind::Closed => return Err(EvalError::ClosedForm),
             TermsKind::State | TermsKind::FirstOrder | TermsKind::Explicit => {
                 self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), buf, &mut out[..m]);
                 match r.kind {
@@ -591,6 +759,8 @@ impl Recorded {
                 Some(push(t, Node::Mul(s, fa)))
             }
             EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => Some(rebuild(t, s, path, &e.op, &leaf_node)),
+            // The summand as it reads with the shared node edited (its other uses alike).
+            EditOp::Global(op, _) => self.build_edit(t, &Edit { op: (**op).clone(), ..e.clone() }),
         }
     }
 
