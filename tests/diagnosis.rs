@@ -193,6 +193,7 @@ impl Kind for Case {
             EditOp::SwapFun(..) => "swap_function",
             EditOp::Power(..) => "power",
             EditOp::MulFun(..) => "multiply_function",
+            EditOp::Global(..) => "global",
         }
     }
 }
