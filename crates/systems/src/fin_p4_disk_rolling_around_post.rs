@@ -192,7 +192,7 @@ fn to_xyz(psi: f64, v: [f64; 3]) -> [f64; 3] {
     [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]]
 }
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+fn cross<N: Num>(a: [N; 3], b: [N; 3]) -> [N; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
@@ -366,38 +366,38 @@ impl System for FinP4 {
     }
     fn quantities(&self) -> Vec<QuantityStage<Params>> {
         use StageKind::{Project as P, Quantity as Q};
-        let st = |name, kind, seed_lines, note, comparisons, eval| QuantityStage { name, kind, seed_lines, note, comparisons, eval };
+        let st = |name, kind, seed_lines, note, comparisons, eval| QuantityStage { name, kind, seed_lines, note, comparisons, eval, record: None };
         vec![
-            st("inertia.cg", Q, "2311-2349", "[Icg] = diag(I1, I2, I3) \"from tables\"", &CMP_ICG, q_icg),
-            st("inertia.0.parallel_axes", Q, "2351-2367", "[I0] = [Icg] + M diag(L^2, 0, L^2)", &CMP_I0, q_i0_parallel),
-            st("inertia.0.substituted", Q, "2369-2400", "[I0] with [Icg]'s entries written out", &CMP_I0, q_i0_substituted),
-            st("inertia.0", Q, "2402-2445", "[I0] = diag(M (R^2/4 + h^2/12 + L^2), M R^2/2, M (R^2/4 + h^2/12 + L^2))", &CMP_I0, q_i0_final),
-            st("kinematics.no_slip", Q, "2462-2467", "R wdisk = L w0", &CMP_SPIN, q_no_slip),
-            st("kinematics.ratio", Q, "2469-2475", "wdisk = (L/R) w0", &CMP_SPIN, q_ratio),
-            st("energy.2494", Q, "2479-2514", "T = 1/2 M (L w0)^2 + 1/2 I2 wdisk^2 + 1/2 I3 w0^2", &CMP_T, q_t_2494),
-            st("energy.2516", Q, "2516-2546", "T = 1/2 M L^2 w0^2 + 1/2 (M R^2/2) wdisk^2 + 1/2 M (R^2/4 + h^2/12 + L^2) w0^2", &CMP_T, q_t_2516),
-            st("energy.2552", Q, "2548-2583", "T with wdisk = (L/R) w0", &CMP_T_NS, q_t_2552),
-            st("energy.2585", Q, "2585-2603", "T = h^2 M w0^2/24 + M L^2 w0^2 + 1/8 M R^2 w0^2 + L^2 M R^2 w0^2/(4 R^2)", &CMP_T_NS, q_t_2585),
-            st("energy.2605", Q, "2605-2615", "T = (M w0^2/24)(h^2 + 30 L^2 + 3 R^2)", &CMP_T_NS, q_t_2605),
-            st("energy.project", P, "2494-2514, 2548-2550", "the first form with wdisk = (L/R) w0: T = (M w0^2/24)(h^2 + 18 L^2 + 3 R^2)", &CMP_T_NS, q_t_project),
-            st("angular_momentum.2631", Q, "2617-2692", "H0 = I0 ω = (0, -(M R^2/2) wdisk, M (R^2/4 + h^2/12 + L^2) w0)", &CMP_H0, q_h0_2631),
-            st("angular_momentum.2694", Q, "2694-2717", "H0 = 0 i - ((M R^2/2) wdisk) j + M (R^2/4 + h^2/12 + L^2) w0 k", &CMP_H0, q_h0_2694),
-            st("angular_momentum.2719", Q, "2719-2748", "|H0| = sqrt(((M R^2/2) wdisk)^2 + (M (R^2/4 + h^2/12 + L^2) w0)^2)", &CMP_H0_NORM, q_h0n_2719),
-            st("angular_momentum.2754", Q, "2749-2784", "|H0| with wdisk = (L/R) w0", &CMP_H0_NORM_NS, q_h0n_2754),
-            st("angular_momentum.2785", Q, "2785-2807", "|H0| = sqrt(M^2 R^2 L^2 w0^2/4 + M^2 (R^2/4 + h^2/12 + L^2)^2 w0^2)", &CMP_H0_NORM_NS, q_h0n_2785),
-            st("angular_momentum.2809", Q, "2809-2827", "|H0| = M w0 sqrt(R^2 L^2/4 + (R^2/4 + h^2/12 + L^2)^2)", &CMP_H0_NORM_NS, q_h0n_2809),
-            st("rate_of_change.2964", Q, "2879-2975", "DeltaH0/Deltat = Hy w0 i, Hy = (M R^2/2) wdisk", &CMP_RATE, q_rate_2964),
-            st("rate_of_change.2980", Q, "2977-3011", "= ((M R^2/2 wdisk) w0, 0, 0)", &CMP_RATE, q_rate_2980),
-            st("rate_of_change.3056", Q, "3052-3099", "= ((M R/2) L w0^2, 0, 0)", &CMP_RATE, q_rate_3056),
-            st("torque.centripetal", Q, "3115-3136", "F = M L w0^2 with moment arm R: tau = M L R w0^2 (magnitude)", &CMP_RATE_NORM, q_tau_centripetal),
-            st("torque.transport.3194", Q, "3170-3226", "tau0 = ((M R/2) L w0^2, 0, 0) + ω × H0 (the determinant)", &CMP_RATE, q_tau_3194),
-            st("torque.transport.3227", Q, "3227-3250", "= ((M R/2) L w0^2, 0, 0) + (w0 (M R^2/2) wdisk, 0, 0)", &CMP_RATE, q_tau_3227),
-            st("torque.transport.3257", Q, "3252-3283", "= ((M R/2) L w0^2, 0, 0) + (w0 (M R^2/2)(L/R) w0, 0, 0)", &CMP_RATE, q_tau_3257),
-            st("torque.transport.3284", Q, "3284-3306", "= ((M R/2) L w0^2, 0, 0) + ((M R/2) L w0^2, 0, 0)", &CMP_RATE, q_tau_3284),
-            st("torque.transport.3308", Q, "3308-3318", "= (M R L w0^2, 0, 0)", &CMP_RATE, q_tau_3308),
-            st("torque.transport.3320", Q, "3320-3323", "tau0 = M R L w0^2 i + 0 j + 0 k", &CMP_RATE, q_tau_3320),
-            st("torque.magnitude.3325", Q, "3325-3330", "tau = M R L w0^2 (magnitude)", &CMP_RATE_NORM, q_tau_3325),
-            st("torque.project", P, "3176-3192", "tau0 = (d/dt H0)_xyz + ω0 z × H0 with (d/dt H0)_xyz = 0 in steady motion", &CMP_RATE, q_tau_project),
+            st("inertia.cg", Q, "2311-2349", "[Icg] = diag(I1, I2, I3) \"from tables\"", &CMP_ICG, q_icg).terms(q_icg),
+            st("inertia.0.parallel_axes", Q, "2351-2367", "[I0] = [Icg] + M diag(L^2, 0, L^2)", &CMP_I0, q_i0_parallel).terms(q_i0_parallel),
+            st("inertia.0.substituted", Q, "2369-2400", "[I0] with [Icg]'s entries written out", &CMP_I0, q_i0_substituted).terms(q_i0_substituted),
+            st("inertia.0", Q, "2402-2445", "[I0] = diag(M (R^2/4 + h^2/12 + L^2), M R^2/2, M (R^2/4 + h^2/12 + L^2))", &CMP_I0, q_i0_final).terms(q_i0_final),
+            st("kinematics.no_slip", Q, "2462-2467", "R wdisk = L w0", &CMP_SPIN, q_no_slip).terms(q_no_slip),
+            st("kinematics.ratio", Q, "2469-2475", "wdisk = (L/R) w0", &CMP_SPIN, q_ratio).terms(q_ratio),
+            st("energy.2494", Q, "2479-2514", "T = 1/2 M (L w0)^2 + 1/2 I2 wdisk^2 + 1/2 I3 w0^2", &CMP_T, q_t_2494).terms(q_t_2494),
+            st("energy.2516", Q, "2516-2546", "T = 1/2 M L^2 w0^2 + 1/2 (M R^2/2) wdisk^2 + 1/2 M (R^2/4 + h^2/12 + L^2) w0^2", &CMP_T, q_t_2516).terms(q_t_2516),
+            st("energy.2552", Q, "2548-2583", "T with wdisk = (L/R) w0", &CMP_T_NS, q_t_2552).terms(q_t_2552),
+            st("energy.2585", Q, "2585-2603", "T = h^2 M w0^2/24 + M L^2 w0^2 + 1/8 M R^2 w0^2 + L^2 M R^2 w0^2/(4 R^2)", &CMP_T_NS, q_t_2585).terms(q_t_2585),
+            st("energy.2605", Q, "2605-2615", "T = (M w0^2/24)(h^2 + 30 L^2 + 3 R^2)", &CMP_T_NS, q_t_2605).terms(q_t_2605),
+            st("energy.project", P, "2494-2514, 2548-2550", "the first form with wdisk = (L/R) w0: T = (M w0^2/24)(h^2 + 18 L^2 + 3 R^2)", &CMP_T_NS, q_t_project).terms(q_t_project),
+            st("angular_momentum.2631", Q, "2617-2692", "H0 = I0 ω = (0, -(M R^2/2) wdisk, M (R^2/4 + h^2/12 + L^2) w0)", &CMP_H0, q_h0_2631).terms(q_h0_2631),
+            st("angular_momentum.2694", Q, "2694-2717", "H0 = 0 i - ((M R^2/2) wdisk) j + M (R^2/4 + h^2/12 + L^2) w0 k", &CMP_H0, q_h0_2694).terms(q_h0_2694),
+            st("angular_momentum.2719", Q, "2719-2748", "|H0| = sqrt(((M R^2/2) wdisk)^2 + (M (R^2/4 + h^2/12 + L^2) w0)^2)", &CMP_H0_NORM, q_h0n_2719).terms(q_h0n_2719),
+            st("angular_momentum.2754", Q, "2749-2784", "|H0| with wdisk = (L/R) w0", &CMP_H0_NORM_NS, q_h0n_2754).terms(q_h0n_2754),
+            st("angular_momentum.2785", Q, "2785-2807", "|H0| = sqrt(M^2 R^2 L^2 w0^2/4 + M^2 (R^2/4 + h^2/12 + L^2)^2 w0^2)", &CMP_H0_NORM_NS, q_h0n_2785).terms(q_h0n_2785),
+            st("angular_momentum.2809", Q, "2809-2827", "|H0| = M w0 sqrt(R^2 L^2/4 + (R^2/4 + h^2/12 + L^2)^2)", &CMP_H0_NORM_NS, q_h0n_2809).terms(q_h0n_2809),
+            st("rate_of_change.2964", Q, "2879-2975", "DeltaH0/Deltat = Hy w0 i, Hy = (M R^2/2) wdisk", &CMP_RATE, q_rate_2964).terms(q_rate_2964),
+            st("rate_of_change.2980", Q, "2977-3011", "= ((M R^2/2 wdisk) w0, 0, 0)", &CMP_RATE, q_rate_2980).terms(q_rate_2980),
+            st("rate_of_change.3056", Q, "3052-3099", "= ((M R/2) L w0^2, 0, 0)", &CMP_RATE, q_rate_3056).terms(q_rate_3056),
+            st("torque.centripetal", Q, "3115-3136", "F = M L w0^2 with moment arm R: tau = M L R w0^2 (magnitude)", &CMP_RATE_NORM, q_tau_centripetal).terms(q_tau_centripetal),
+            st("torque.transport.3194", Q, "3170-3226", "tau0 = ((M R/2) L w0^2, 0, 0) + ω × H0 (the determinant)", &CMP_RATE, q_tau_3194).terms(q_tau_3194),
+            st("torque.transport.3227", Q, "3227-3250", "= ((M R/2) L w0^2, 0, 0) + (w0 (M R^2/2) wdisk, 0, 0)", &CMP_RATE, q_tau_3227).terms(q_tau_3227),
+            st("torque.transport.3257", Q, "3252-3283", "= ((M R/2) L w0^2, 0, 0) + (w0 (M R^2/2)(L/R) w0, 0, 0)", &CMP_RATE, q_tau_3257).terms(q_tau_3257),
+            st("torque.transport.3284", Q, "3284-3306", "= ((M R/2) L w0^2, 0, 0) + ((M R/2) L w0^2, 0, 0)", &CMP_RATE, q_tau_3284).terms(q_tau_3284),
+            st("torque.transport.3308", Q, "3308-3318", "= (M R L w0^2, 0, 0)", &CMP_RATE, q_tau_3308).terms(q_tau_3308),
+            st("torque.transport.3320", Q, "3320-3323", "tau0 = M R L w0^2 i + 0 j + 0 k", &CMP_RATE, q_tau_3320).terms(q_tau_3320),
+            st("torque.magnitude.3325", Q, "3325-3330", "tau = M R L w0^2 (magnitude)", &CMP_RATE_NORM, q_tau_3325).terms(q_tau_3325),
+            st("torque.project", P, "3176-3192", "tau0 = (d/dt H0)_xyz + ω0 z × H0 with (d/dt H0)_xyz = 0 in steady motion", &CMP_RATE, q_tau_project).terms(q_tau_project),
         ]
     }
 }
@@ -435,24 +435,24 @@ static CMP_RATE_NORM: [Comparison; 3] = [
 ];
 
 /// The engine's instantaneous state as the printed forms use it.
-struct Now {
-    w0: f64,
-    wdisk: f64,
+struct Now<N> {
+    w0: N,
+    wdisk: N,
 }
 
-fn now(w: &Window) -> Now {
-    let r = w.cur();
-    Now { w0: r[ch::PSI_D], wdisk: -r[ch::PHI_D] }
+/// The readings as the formula's numbers ([`Window::get`]: named leaves when recorded).
+fn now<N: Num>(w: &Window) -> Now<N> {
+    Now { w0: w.get(ch::PSI_D), wdisk: -w.get::<N>(ch::PHI_D) }
 }
 
 /// The engine's three readings of d/dt H0 in xyz: finite differences of H0 (world) rotated, the
 /// torque sensor plus the weight's moment, the pitch bias plus the weight's moment about x.
-fn engine_rate(p: &Params, w: &Window) -> ([f64; 3], [f64; 3], f64) {
+fn engine_rate<N: Num>(p: &Params<N>, w: &Window) -> ([f64; 3], [f64; 3], f64) {
     let r = w.cur();
     let psi = r[ch::PSI];
     let fd = to_xyz(psi, [w.derivative(ch::H0W), w.derivative(ch::H0W + 1), w.derivative(ch::H0W + 2)]);
     let com = to_xyz(psi, [r[ch::COM], r[ch::COM + 1], r[ch::COM + 2]]);
-    let weight = cross(com, [0.0, 0.0, -p.M * p.g]);
+    let weight = cross(com, [0.0, 0.0, -p.M.value() * p.g.value()]);
     let s = [r[ch::SENSOR], r[ch::SENSOR + 1], r[ch::SENSOR + 2]];
     let sensor = [TORQUE_SENSOR_SIGN * s[0] + weight[0], TORQUE_SENSOR_SIGN * s[1] + weight[1], TORQUE_SENSOR_SIGN * s[2] + weight[2]];
     let bias = r[ch::BIAS_PITCH] + weight[0];
@@ -464,7 +464,7 @@ fn engine_rate(p: &Params, w: &Window) -> ([f64; 3], [f64; 3], f64) {
 /// ([`tests::torque_sensor_sign_in_a_static_configuration`]: +M g L about x at rest).
 const TORQUE_SENSOR_SIGN: f64 = 1.0;
 
-fn write_rate(p: &Params, w: &Window, printed: [f64; 3], a: &mut [f64], b: &mut [f64]) {
+fn write_rate<N: Num>(p: &Params<N>, w: &Window, printed: [N; 3], a: &mut [N], b: &mut [f64]) {
     let (fd, sensor, bias) = engine_rate(p, w);
     a[..3].copy_from_slice(&printed);
     b[..3].copy_from_slice(&fd);
@@ -474,7 +474,7 @@ fn write_rate(p: &Params, w: &Window, printed: [f64; 3], a: &mut [f64], b: &mut 
     b[6] = bias;
 }
 
-fn write_rate_norm(p: &Params, w: &Window, printed: f64, a: &mut [f64], b: &mut [f64]) {
+fn write_rate_norm<N: Num>(p: &Params<N>, w: &Window, printed: N, a: &mut [N], b: &mut [f64]) {
     let (fd, sensor, bias) = engine_rate(p, w);
     a[..3].fill(printed);
     b[0] = norm(fd);
@@ -492,15 +492,26 @@ fn h0_engine(w: &Window) -> [f64; 3] {
 // ---- (a) inertia ----------------------------------------------------------------------------
 
 /// l. 2314–2349: `[Icg] = diag(I1, I2, I3) = diag( 1/12*M*(3*R^2 + h^2) , M*R^2/2 , 1/12*M*(3*R^2 + h^2) )`
-fn printed_icg(p: &Params) -> [f64; 3] {
+fn printed_icg<N: Num>(p: &Params<N>) -> [N; 3]
+where
+    f64: Lit<N>,
+{
     let (m, r, h) = (p.M, p.R, p.h);
-    [1.0 / 12.0 * m * (3.0 * r * r + h * h), m * r * r / 2.0, 1.0 / 12.0 * m * (3.0 * r * r + h * h)]
+    [TWELFTH * m * (3.0 * r * r + h * h), m * r * r / 2.0, TWELFTH * m * (3.0 * r * r + h * h)]
 }
 
-fn q_icg(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
+/// `1/12` and `1/8` as printed, hoisted: in a form over `Num`, `1.0 / 12.0 * m` would read the
+/// literals as numbers of the form's type.
+const TWELFTH: f64 = 1.0 / 12.0;
+const EIGHTH: f64 = 1.0 / 8.0;
+
+fn q_icg<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
     let i = printed_icg(p);
     a[..3].copy_from_slice(&i);
-    a[3] = 0.0;
+    a[3] = N::from(0.0);
     b[..4].copy_from_slice(&w.cur()[ch::ICG..ch::ICG + 4]);
 }
 
@@ -512,10 +523,13 @@ fn i0_engine(w: &Window, b: &mut [f64]) {
 }
 
 /// l. 2354–2367: `[I0] = [Icg] + M*diag( L^2, 0, L^2 )`
-fn q_i0_parallel(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
+fn q_i0_parallel<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
     let icg = printed_icg(p);
     let l2 = p.L * p.L;
-    let shift = [p.M * l2, 0.0, p.M * l2];
+    let shift = [p.M * l2, N::from(0.0), p.M * l2];
     for i in 0..3 {
         a[i] = icg[i] + shift[i];
     }
@@ -523,16 +537,22 @@ fn q_i0_parallel(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
 }
 
 /// l. 2369–2400: `= diag( 1/12*M*(3*R^2 + h^2) , M*R^2/2 , 1/12*M*(3*R^2 + h^2) ) + diag( M*L^2, 0, M*L^2 )`
-fn q_i0_substituted(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
+fn q_i0_substituted<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
-    a[0] = 1.0 / 12.0 * m * (3.0 * r * r + h * h) + m * l * l;
+    a[0] = TWELFTH * m * (3.0 * r * r + h * h) + m * l * l;
     a[1] = m * r * r / 2.0 + 0.0;
-    a[2] = 1.0 / 12.0 * m * (3.0 * r * r + h * h) + m * l * l;
+    a[2] = TWELFTH * m * (3.0 * r * r + h * h) + m * l * l;
     i0_engine(w, b);
 }
 
 /// l. 2402–2445: `[I0] = diag(Ix, Iy, Iz) = diag( M*(R^2/4 + h^2/12 + L^2) , M*R^2/2 , M*(R^2/4 + h^2/12 + L^2) )`
-fn q_i0_final(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
+fn q_i0_final<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = m * (r * r / 4.0 + h * h / 12.0 + l * l);
     a[1] = m * r * r / 2.0;
@@ -543,17 +563,23 @@ fn q_i0_final(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
 // ---- (b) kinematics -------------------------------------------------------------------------
 
 /// l. 2467: `R*wdisk = L*w0`, solved for wdisk at the engine's w0.
-fn q_no_slip(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let n = now(w);
+fn q_no_slip<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let n = now::<N>(w);
     a[0] = p.L * n.w0 / p.R;
-    b[0] = n.wdisk;
+    b[0] = now::<f64>(w).wdisk;
 }
 
 /// l. 2469–2475: `wdisk = (L/R)*w0`
-fn q_ratio(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let n = now(w);
+fn q_ratio<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let n = now::<N>(w);
     a[0] = (p.L / p.R) * n.w0;
-    b[0] = n.wdisk;
+    b[0] = now::<f64>(w).wdisk;
 }
 
 // ---- (c) kinetic energy ---------------------------------------------------------------------
@@ -563,40 +589,55 @@ fn t_engine(w: &Window) -> f64 {
 }
 
 /// l. 2494–2514: `T = 1/2*M*(L*w0)^2 + 1/2*I2*wdisk^2 + 1/2*I3*w0^2` (I2, I3 the c.g. moments of [Icg]).
-fn q_t_2494(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_t_2494<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let [_, i2, i3] = printed_icg(p);
     a[0] = 0.5 * p.M * (p.L * w0).powi(2) + 0.5 * i2 * wdisk * wdisk + 0.5 * i3 * w0 * w0;
     b[0] = t_engine(w);
 }
 
 /// l. 2516–2546: `= 1/2*M*L^2*w0^2 + 1/2*(M*R^2/2)*wdisk^2 + 1/2*M*( R^2/4 + h^2/12 + L^2 )*w0^2`
-fn q_t_2516(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_t_2516<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = 0.5 * m * l * l * w0 * w0 + 0.5 * (m * r * r / 2.0) * wdisk * wdisk + 0.5 * m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0 * w0;
     b[0] = t_engine(w);
 }
 
 /// l. 2552–2583: `T = 1/2*M*L^2*w0^2 + (M*R^2/4)*(L^2/R^2)*w0^2 + 1/2*M*( R^2/4 + h^2/12 + L^2 )*w0^2`
-fn q_t_2552(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_t_2552<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = 0.5 * m * l * l * w0 * w0 + (m * r * r / 4.0) * (l * l / (r * r)) * w0 * w0 + 0.5 * m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0 * w0;
     b[0] = t_engine(w);
 }
 
 /// l. 2585–2603: `= h^2*M*w0^2/24 + M*L^2*w0^2 + 1/8*M*R^2*w0^2 + L^2*M*R^2*w0^2/(4*R^2)`
-fn q_t_2585(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_t_2585<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
-    a[0] = h * h * m * w0 * w0 / 24.0 + m * l * l * w0 * w0 + 1.0 / 8.0 * m * r * r * w0 * w0 + l * l * m * r * r * w0 * w0 / (4.0 * r * r);
+    a[0] = h * h * m * w0 * w0 / 24.0 + m * l * l * w0 * w0 + EIGHTH * m * r * r * w0 * w0 + l * l * m * r * r * w0 * w0 / (4.0 * r * r);
     b[0] = t_engine(w);
 }
 
 /// l. 2605–2615: `T = (M*w0^2/24)*( h^2 + 30*L^2 + 3*R^2 )`
-fn q_t_2605(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_t_2605<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = (m * w0 * w0 / 24.0) * (h * h + 30.0 * l * l + 3.0 * r * r);
     b[0] = t_engine(w);
@@ -606,8 +647,11 @@ fn q_t_2605(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
 /// L w0 plus the rotation about the c.g. with the c.g. moments I2 = M R^2/2, I3 = M (R^2/4 +
 /// h^2/12)) with wdisk = (L/R) w0: 1/2 M L^2 w0^2 + 1/4 M L^2 w0^2 + 1/2 M (R^2/4 + h^2/12) w0^2
 /// = (M w0^2/24)(h^2 + 18 L^2 + 3 R^2). Equivalently 1/2 ω·I0 ω about the fixed point 0.
-fn q_t_project(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_t_project<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = (m * w0 * w0 / 24.0) * (h * h + 18.0 * l * l + 3.0 * r * r);
     b[0] = t_engine(w);
@@ -617,11 +661,14 @@ fn q_t_project(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
 
 /// l. 2631–2692: `H0 = diag( M*(R^2/4 + h^2/12 + L^2) , M*R^2/2 , M*(R^2/4 + h^2/12 + L^2) ) * (0, -wdisk, w0)
 /// = ( 0 , -(M*R^2/2)*wdisk , M*(R^2/4 + h^2/12 + L^2)*w0 )`
-fn q_h0_2631(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_h0_2631<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     let i0 = [m * (r * r / 4.0 + h * h / 12.0 + l * l), m * r * r / 2.0, m * (r * r / 4.0 + h * h / 12.0 + l * l)];
-    let om = [0.0, -wdisk, w0];
+    let om = [N::from(0.0), -wdisk, w0];
     for i in 0..3 {
         a[i] = i0[i] * om[i];
     }
@@ -629,10 +676,13 @@ fn q_h0_2631(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
 }
 
 /// l. 2694–2717: `H0 = 0 i - ( (M*R^2/2)*wdisk ) j + M*( R^2/4 + h^2/12 + L^2 )*w0 k`
-fn q_h0_2694(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_h0_2694<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
-    a[0] = 0.0;
+    a[0] = N::from(0.0);
     a[1] = -((m * r * r / 2.0) * wdisk);
     a[2] = m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0;
     b[..3].copy_from_slice(&h0_engine(w));
@@ -643,32 +693,44 @@ fn h0n_engine(w: &Window) -> f64 {
 }
 
 /// l. 2719–2748: `|H0| = sqrt( ( (M*R^2/2)*wdisk )^2 + ( M*(R^2/4 + h^2/12 + L^2)*w0 )^2 )`
-fn q_h0n_2719(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_h0n_2719<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = (((m * r * r / 2.0) * wdisk).powi(2) + (m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0).powi(2)).sqrt();
     b[0] = h0n_engine(w);
 }
 
 /// l. 2754–2784: `|H0| = sqrt( ( (M*R^2/2)*(L/R)*w0 )^2 + ( M*(R^2/4 + h^2/12 + L^2)*w0 )^2 )`
-fn q_h0n_2754(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_h0n_2754<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = (((m * r * r / 2.0) * (l / r) * w0).powi(2) + (m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0).powi(2)).sqrt();
     b[0] = h0n_engine(w);
 }
 
 /// l. 2785–2807: `|H0| = sqrt( M^2*R^2*L^2*w0^2/4 + M^2*( R^2/4 + h^2/12 + L^2 )^2*w0^2 )`
-fn q_h0n_2785(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_h0n_2785<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = (m * m * r * r * l * l * w0 * w0 / 4.0 + m * m * (r * r / 4.0 + h * h / 12.0 + l * l).powi(2) * w0 * w0).sqrt();
     b[0] = h0n_engine(w);
 }
 
 /// l. 2809–2827: `= M*w0*sqrt( R^2*L^2/4 + ( R^2/4 + h^2/12 + L^2 )^2 )`
-fn q_h0n_2809(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_h0n_2809<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
     a[0] = m * w0 * (r * r * l * l / 4.0 + (r * r / 4.0 + h * h / 12.0 + l * l).powi(2)).sqrt();
     b[0] = h0n_engine(w);
@@ -677,79 +739,112 @@ fn q_h0n_2809(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
 // ---- (e) rate of change of H0 (steady runs) -------------------------------------------------
 
 /// l. 2964–2969 with 2971–2975: `DeltaH0/Deltat = Hy*w0 i`, `Hy = (M*R^2/2)*wdisk`.
-fn q_rate_2964(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_rate_2964<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let hy = (p.M * p.R * p.R / 2.0) * wdisk;
-    write_rate(p, w, [hy * w0, 0.0, 0.0], a, b);
+    write_rate(p, w, [hy * w0, N::from(0.0), N::from(0.0)], a, b);
 }
 
 /// l. 2980–3011: `H0 = ( Hy*w0, 0, 0 ) = ( (M*R^2/2*wdisk)*w0, 0, 0 )`
-fn q_rate_2980(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
-    write_rate(p, w, [(p.M * p.R * p.R / 2.0 * wdisk) * w0, 0.0, 0.0], a, b);
+fn q_rate_2980<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
+    write_rate(p, w, [(p.M * p.R * p.R / 2.0 * wdisk) * w0, N::from(0.0), N::from(0.0)], a, b);
 }
 
 /// l. 3056–3099: `= ( (M*R^2/2*(L/R)*w0)*w0, 0, 0 ) = ( (M*R/2)*L*w0^2, 0, 0 )`
-fn q_rate_3056(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
-    write_rate(p, w, [(p.M * p.R / 2.0) * p.L * w0 * w0, 0.0, 0.0], a, b);
+fn q_rate_3056<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
+    write_rate(p, w, [(p.M * p.R / 2.0) * p.L * w0 * w0, N::from(0.0), N::from(0.0)], a, b);
 }
 
 // ---- (f) torque about 0 (steady runs) -------------------------------------------------------
 
 /// l. 3124–3136: `F = M*ac`, `ac = L*w0^2`, `tau = M*L*R*w0^2` ("the torque magnitude").
-fn q_tau_centripetal(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_tau_centripetal<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let ac = p.L * w0 * w0;
     let f = p.M * ac;
     write_rate_norm(p, w, f * p.R, a, b);
 }
 
 /// l. 3194–3226: `tau0 = ( (M*R/2)*L*w0^2, 0, 0 ) + det| i j k ; 0 0 w0 ; 0 -(M*R^2/2)*wdisk M*(R^2/4 + h^2/12 + L^2)*w0 |`
-fn q_tau_3194(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_tau_3194<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
-    let det = cross([0.0, 0.0, w0], [0.0, -(m * r * r / 2.0) * wdisk, m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0]);
+    let det = cross([N::from(0.0), N::from(0.0), w0], [N::from(0.0), -(m * r * r / 2.0) * wdisk, m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0]);
     let first = (m * r / 2.0) * l * w0 * w0;
     write_rate(p, w, [first + det[0], det[1], det[2]], a, b);
 }
 
 /// l. 3227–3250: `= ( (M*R/2)*L*w0^2, 0, 0 ) + ( w0*(M*R^2/2)*wdisk, 0, 0 )`
-fn q_tau_3227(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_tau_3227<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let (m, r, l) = (p.M, p.R, p.L);
-    write_rate(p, w, [(m * r / 2.0) * l * w0 * w0 + w0 * (m * r * r / 2.0) * wdisk, 0.0, 0.0], a, b);
+    write_rate(p, w, [(m * r / 2.0) * l * w0 * w0 + w0 * (m * r * r / 2.0) * wdisk, N::from(0.0), N::from(0.0)], a, b);
 }
 
 /// l. 3257–3283: `tau0 = ( (M*R/2)*L*w0^2, 0, 0 ) + ( w0*(M*R^2/2)*(L/R)*w0, 0, 0 )`
-fn q_tau_3257(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_tau_3257<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, l) = (p.M, p.R, p.L);
-    write_rate(p, w, [(m * r / 2.0) * l * w0 * w0 + w0 * (m * r * r / 2.0) * (l / r) * w0, 0.0, 0.0], a, b);
+    write_rate(p, w, [(m * r / 2.0) * l * w0 * w0 + w0 * (m * r * r / 2.0) * (l / r) * w0, N::from(0.0), N::from(0.0)], a, b);
 }
 
 /// l. 3284–3306: `= ( (M*R/2)*L*w0^2, 0, 0 ) + ( (M*R/2)*L*w0^2, 0, 0 )`
-fn q_tau_3284(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_tau_3284<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     let (m, r, l) = (p.M, p.R, p.L);
-    write_rate(p, w, [(m * r / 2.0) * l * w0 * w0 + (m * r / 2.0) * l * w0 * w0, 0.0, 0.0], a, b);
+    write_rate(p, w, [(m * r / 2.0) * l * w0 * w0 + (m * r / 2.0) * l * w0 * w0, N::from(0.0), N::from(0.0)], a, b);
 }
 
 /// l. 3308–3318: `= ( M*R*L*w0^2, 0, 0 )`
-fn q_tau_3308(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
-    write_rate(p, w, [p.M * p.R * p.L * w0 * w0, 0.0, 0.0], a, b);
+fn q_tau_3308<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
+    write_rate(p, w, [p.M * p.R * p.L * w0 * w0, N::from(0.0), N::from(0.0)], a, b);
 }
 
 /// l. 3320–3323: `tau0 = M*R*L*w0^2 i + 0 j + 0 k`
-fn q_tau_3320(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
-    write_rate(p, w, [p.M * p.R * p.L * w0 * w0, 0.0, 0.0], a, b);
+fn q_tau_3320<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
+    write_rate(p, w, [p.M * p.R * p.L * w0 * w0, N::from(0.0), N::from(0.0)], a, b);
 }
 
 /// l. 3325–3328: `tau = M*R*L*w0^2` ("the magnitude of the torque").
-fn q_tau_3325(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let w0 = now(w).w0;
+fn q_tau_3325<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let w0 = now::<N>(w).w0;
     write_rate_norm(p, w, p.M * p.R * p.L * w0 * w0, a, b);
 }
 
@@ -757,10 +852,13 @@ fn q_tau_3325(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
 /// rate of the frame xyz). In steady motion H0 = (0, -(M R^2/2) wdisk, Iz0 w0) is constant in xyz,
 /// so the first term vanishes and tau0 = Ω × H0 = (w0 (M R^2/2) wdisk, 0, 0), which with
 /// wdisk = (L/R) w0 is (M R L w0^2 / 2, 0, 0): (e)'s rate, counted once.
-fn q_tau_project(p: &Params, w: &Window, a: &mut [f64], b: &mut [f64]) {
-    let Now { w0, wdisk } = now(w);
+fn q_tau_project<N: Num>(p: &Params<N>, w: &Window, a: &mut [N], b: &mut [f64])
+where
+    f64: Lit<N>,
+{
+    let Now { w0, wdisk } = now::<N>(w);
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
-    let tau = cross([0.0, 0.0, w0], [0.0, -(m * r * r / 2.0) * wdisk, m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0]);
+    let tau = cross([N::from(0.0), N::from(0.0), w0], [N::from(0.0), -(m * r * r / 2.0) * wdisk, m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0]);
     write_rate(p, w, tau, a, b);
 }
 

@@ -39,7 +39,7 @@ pub struct Diagnose;
 /// Off only for timing the suite without it (`validate --no-diagnosis`, `make bench`).
 pub static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
 
-fn enabled() -> bool {
+pub fn enabled() -> bool {
     ENABLED.load(std::sync::atomic::Ordering::Relaxed)
 }
 
@@ -77,10 +77,10 @@ impl Check for Diagnose {
             return;
         }
         merge(out);
-        // A printed quantity's formula is compared by the quantities check, not as a stage form:
-        // its terms are not recorded, and the diagnosis says so instead of staying silent.
+        // A printed quantity whose formula is not written over Num: its terms are not
+        // recorded, and the diagnosis says so instead of staying silent.
         for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none()) {
-            r.diagnosis = Some(Diagnosis { search: format!("the {} stage is not recorded (quantity formulas are not written over Num): not searched", format!("{:?}", r.kind).to_lowercase()), runs: vec![r.run.clone()], ..Default::default() });
+            r.diagnosis = Some(Diagnosis { search: format!("the {} stage is not recorded (its formula is not written over Num): not searched", format!("{:?}", r.kind).to_lowercase()), runs: vec![r.run.clone()], ..Default::default() });
         }
     }
 }
@@ -99,6 +99,7 @@ fn leaf_name<'a>(names: &'a [String], inputs: &'a [String], n: usize, kind: Term
         Leaf::U(i) => inputs.get(*i).cloned().unwrap_or_else(|| format!("u{i}")),
         Leaf::Param(p) => p.clone(),
         Leaf::X0(k) => format!("{}(0)", names.get(*k).cloned().unwrap_or_else(|| format!("x{k}"))),
+        Leaf::Ch(i) => format!("ch{i}"),
     }
 }
 
@@ -116,7 +117,7 @@ pub fn eq_component(r: &Recorded, eq: usize) -> usize {
     match r.kind {
         TermsKind::Coupled | TermsKind::Explicit => r.n + eq,
         TermsKind::State => slot_index(r.n, r.order[eq]),
-        TermsKind::FirstOrder | TermsKind::FirstOrderCoupled | TermsKind::Closed => eq,
+        TermsKind::FirstOrder | TermsKind::FirstOrderCoupled | TermsKind::Closed | TermsKind::Quantity => eq,
         TermsKind::Energy => usize::MAX,
     }
 }
@@ -184,7 +185,7 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let sweeps = search.sweeps();
     let judge = |e: &Edit| search.judge(&sweeps, e);
     let fit = |eq: usize, s: u32, sign: f64| search.fit_scale(&sweeps, eq, s, sign);
-    candidates(cx, &rec, &l1run, &failing, &judge, &fit, true, out)
+    stage_candidates(cx, &rec, &l1run, &failing, &judge, &fit, true, out)
 }
 
 /// The search for a closed or second-order stage, whose L1 samples are its own (a closed form
@@ -225,37 +226,181 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
         let l = judge_l1(e);
         (l.pass, sse_of(&l), worst_rel(&l))
     };
-    let fit = |eq: usize, s: u32, sign: f64| -> Option<f64> {
-        let f = |k: f64| judge(&Edit { eq, summand: s, sign, op: EditOp::Scale(k) }).1;
-        // The vertex of the parabola through (a - h, a, a + h).
-        let vertex = |a: f64, h: f64| {
-            let (l, m, r) = (f(a - h), f(a), f(a + h));
-            let curv = l - 2.0 * m + r;
-            (curv > 0.0 && l < 1e299 && r < 1e299).then(|| a + h * (l - r) / (2.0 * curv))
-        };
-        let c1 = vertex(1.0, 1.0)?;
-        let c2 = vertex(c1, 0.05 * c1.abs().max(0.1)).unwrap_or(c1);
-        c2.is_finite().then_some(c2)
-    };
+    let fit = |eq: usize, s: u32, sign: f64| parabola_fit(&|k: f64| judge(&Edit { eq, summand: s, sign, op: EditOp::Scale(k) }).1);
     let failing: Vec<usize> = (0..nx).filter(|i| !l1.components[*i].pass).collect();
-    candidates(cx, &rec, l1run, &failing, &judge, &fit, false, out)
+    stage_candidates(cx, &rec, l1run, &failing, &judge, &fit, false, out)
 }
 
-/// The candidates of one run: every edit of every summand (of the failing equations where an
-/// equation gives one rate), judged by `judge` (pass, squared residual over the tolerance, L1's
-/// figure), the scale factor fitted by `fit`; repairs confirmed by L1 itself where `confirm`
-/// (the judge was a screen); the replacement texts; L2 of the simplest repair.
+/// The factor c minimising a squared residual `f(c)` that is quadratic in c (exactly, for a
+/// form whose outputs are affine in c) or nearly so: the vertex of the parabola through c = 0,
+/// 1, 2, refined once through three points close to it.
+fn parabola_fit(f: &dyn Fn(f64) -> f64) -> Option<f64> {
+    let vertex = |a: f64, h: f64| {
+        let (l, m, r) = (f(a - h), f(a), f(a + h));
+        let curv = l - 2.0 * m + r;
+        (curv > 0.0 && l < 1e299 && r < 1e299).then(|| a + h * (l - r) / (2.0 * curv))
+    };
+    let c1 = vertex(1.0, 1.0)?;
+    let c2 = vertex(c1, 0.05 * c1.abs().max(0.1)).unwrap_or(c1);
+    c2.is_finite().then_some(c2)
+}
+
+/// The diagnosis of a printed quantity on one run (called by the quantities check for a row
+/// that disagrees): its recorded formula is searched at the run's points against the engine's
+/// readings there, each compared value within its own tolerance (`cols`: the compared values'
+/// columns in the stage's flattened outputs, with their tolerance, scale and name). A value the
+/// formula writes into several comparisons (one printed torque against three readings) is one
+/// equation: an edit of it changes them all. No L2: a quantity is not integrated. The figures
+/// `l1_before`/`l1_after` of a quantity's repairs are the largest |printed - engine| over its
+/// tolerance (level Q's usage): a value's relative error means little where the engine's own
+/// reading is round-off (the y and z of a torque about x).
 #[allow(clippy::too_many_arguments)]
-fn candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usize], judge: &dyn Fn(&Edit) -> (bool, f64, f64), fit: &dyn Fn(usize, u32, f64) -> Option<f64>, confirm: bool, mut out: RunDiag) -> RunDiag {
+pub fn quantity_diag(record: &crate::model::quantity::BoundRecord, w0: &crate::model::quantity::Window, printed: &[f64], engine: &[f64], nv: usize, cols: &[(usize, f64, f64, String)], channels: &[&str], seed_lines: &str) -> RunDiag {
+    use crate::model::quantity::Window;
+    let (t, rows, n) = (w0.t, w0.rows, w0.n);
+    let m = t.len();
+    let mut sse_before = 0.0;
+    let mut l1_before = 0.0f64;
+    let mut failed = vec![false; cols.len()];
+    let mut bad_points = 0;
+    for k in 0..m {
+        let mut bad = false;
+        for (ci, (c, tol, _, _)) in cols.iter().enumerate() {
+            let d = printed[k * nv + c] - engine[k * nv + c];
+            let r = d / tol.max(f64::MIN_POSITIVE);
+            sse_before += if r.is_finite() { r * r } else { 1e300 };
+            l1_before = l1_before.max(if d.is_nan() { f64::INFINITY } else { d.abs() / tol.max(f64::MIN_POSITIVE) });
+            let f = !(d.abs() <= *tol);
+            failed[ci] |= f;
+            bad |= f;
+        }
+        bad_points += usize::from(bad);
+    }
+    let mut out = RunDiag { search: None, l1_before, sse_before, ..Default::default() };
+    if bad_points == m {
+        out.regions = vec![("everywhere (every point of the run)".into(), 1.0)];
+    }
+    let rec = match record(&Window { t, rows, n, k: 0 }) {
+        Ok(r) => r,
+        Err(e) => return RunDiag { search: Some(e), ..out },
+    };
+    let leaf = |k: usize| {
+        let rec = &rec;
+        move |l: &Leaf, own: f64| match l {
+            Leaf::Ch(i) => rows[k * n + i],
+            Leaf::T => t[k],
+            _ => leaf_value(rec, t[k], &[], &[], &[], l, own),
+        }
+    };
+    let sweeps: Vec<Vec<f64>> = (0..m)
+        .map(|k| {
+            let mut v = vec![];
+            sweep_own(&rec.tape, &leaf(k), &mut v);
+            v
+        })
+        .collect();
+    let outs = &rec.tape.outputs;
+    let differ = (0..m).filter(|k| cols.iter().any(|(c, ..)| { let (a, b) = (sweeps[*k][outs[*c] as usize], printed[k * nv + c]); !(a == b || (a - b).abs() <= REPRODUCES * (1.0 + b.abs())) })).count();
+    if differ > 0 {
+        return RunDiag { search: Some(format!("the recorded terms differ from the formula at {differ} of {m} points (a code branch goes the other way there): not searched")), ..out };
+    }
+    let judge = |e: &Edit| -> (bool, f64, f64) {
+        let (mut pass, mut sse) = (true, 0.0);
+        let mut max_rel = 0.0f64;
+        let mut w = vec![];
+        for (k, v) in sweeps.iter().enumerate() {
+            let lf = leaf(k);
+            let global = e.values(&rec, v, &lf, &mut w).is_some();
+            let edited = (!global).then(|| e.output(&rec, v, &lf));
+            for (c, tol, _, _) in cols {
+                let node = outs[*c];
+                let value = match edited {
+                    None => w[node as usize],
+                    Some(x) if node == outs[e.eq] => x,
+                    Some(_) => v[node as usize],
+                };
+                let d = value - engine[k * nv + c];
+                pass &= d.abs() <= *tol;
+                let r = d / tol.max(f64::MIN_POSITIVE);
+                sse += if r.is_finite() { r * r } else { 1e300 };
+                max_rel = max_rel.max(if d.is_nan() { f64::INFINITY } else { d.abs() / tol.max(f64::MIN_POSITIVE) });
+            }
+        }
+        (pass, sse, max_rel)
+    };
+    let fit = |eq: usize, s: u32, sign: f64| parabola_fit(&|k: f64| judge(&Edit { eq, summand: s, sign, op: EditOp::Scale(k) }).1);
+    // One equation per printed value: the first compared column that holds it, named by every
+    // comparison it meets; searched where one of them fails.
+    let component = |eq: usize| -> Option<String> {
+        let same: Vec<usize> = cols.iter().enumerate().filter(|(_, (c, ..))| outs[*c] == outs[eq]).map(|(i, _)| i).collect();
+        let first = *same.first()?;
+        (cols[first].0 == eq && same.iter().any(|i| failed[*i])).then(|| same.iter().map(|i| cols[*i].3.clone()).collect::<Vec<_>>().join(", "))
+    };
+    let name = |l: &Leaf| match l {
+        Leaf::Ch(i) => channels.get(*i).map_or_else(|| format!("ch{i}"), |s| s.to_string()),
+        Leaf::Param(p) => p.clone(),
+        Leaf::T => "t".into(),
+        _ => "?".into(),
+    };
+    let scope = Scope { name: &name, component: &component, seed_lines, nu: 0, confirm: None, l2: None, global: true };
+    candidates(&rec, &scope, &judge, &fit, out)
+}
+
+/// What the candidate search needs of where it runs: leaf and equation names (`None`: the
+/// equation is not searched), the stage's seed lines, how many inputs there are, and an edit's
+/// confirmation (L1's pass and figure) and L2 where there are such.
+struct Scope<'a> {
+    name: &'a dyn Fn(&Leaf) -> String,
+    component: &'a dyn Fn(usize) -> Option<String>,
+    seed_lines: &'a str,
+    nu: usize,
+    confirm: Option<&'a dyn Fn(&Edit) -> (bool, f64)>,
+    l2: Option<&'a dyn Fn(&Edit) -> Option<bool>>,
+    /// The judge evaluates every equation: edits of shared nodes are tried too.
+    global: bool,
+}
+
+/// The scope of a stage's search on one run.
+fn stage_scope<'a>(cx: &'a StageCx<'a>, rec: &'a Recorded, failing: &'a [usize], name: &'a dyn Fn(&Leaf) -> String, deriv: &'a [String]) -> impl Fn(usize) -> Option<String> + 'a {
+    let c = cx.run;
+    move |eq: usize| {
+        // A non-residual equation gives one rate: only a failing one can be repaired by it.
+        // (A second-order stage of a first-order state gives x'', L1's component eq.)
+        let _ = name;
+        let rate = if deriv.len() == rec.n { eq } else { eq_component(rec, eq) };
+        (rec.kind.residual() || rec.kind == TermsKind::Energy || failing.contains(&rate)).then(|| eq_name(rec, eq, deriv, &c.names))
+    }
+}
+
+/// The candidates of one run from a stage, with `judge` and `fit` (see [`candidates`]);
+/// `confirm`: the judge was a screen, and repairs are confirmed by L1 itself.
+#[allow(clippy::too_many_arguments)]
+fn stage_candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usize], judge: &dyn Fn(&Edit) -> (bool, f64, f64), fit: &dyn Fn(usize, u32, f64) -> Option<f64>, confirm: bool, out: RunDiag) -> RunDiag {
     let c = cx.run;
     let st = cx.stage;
     let inputs: Vec<String> = c.sys.inputs().iter().map(|i| i.name.to_string()).collect();
     let name = leaf_name(&c.names, &inputs, rec.n, rec.kind);
     let deriv = c.layout.derivative_names();
+    let component = stage_scope(cx, rec, failing, &name, &deriv);
+    let conf = |e: &Edit| {
+        let l1e = level1_any(l1run, &Edited::new(rec, Some(e.clone())).like(&*st.f));
+        (l1e.pass, worst_rel(&l1e))
+    };
+    let l2 = |e: &Edit| l2_of(cx, rec, e);
+    let scope = Scope { name: &name, component: &component, seed_lines: st.seed_lines, nu: c.waves.len(), confirm: confirm.then_some(&conf as &dyn Fn(&Edit) -> (bool, f64)), l2: Some(&l2), global: !confirm };
+    candidates(rec, &scope, judge, fit, out)
+}
+
+/// The candidates of one run: every edit of every summand of the equations the scope searches,
+/// judged by `judge` (pass, squared residual over the tolerance, L1's figure), the scale factor
+/// fitted by `fit`; repairs confirmed where the scope confirms; the replacement texts; L2 of
+/// the simplest repair where the scope has one.
+fn candidates(rec: &Recorded, scope: &Scope, judge: &dyn Fn(&Edit) -> (bool, f64, f64), fit: &dyn Fn(usize, u32, f64) -> Option<f64>, mut out: RunDiag) -> RunDiag {
+    let name = scope.name;
     let (l1_before, sse_before) = (out.l1_before, out.sse_before);
-    let nu = c.waves.len();
+    let nu = scope.nu;
     // Where the judge evaluates every equation (not the screen), edits of shared nodes too.
-    let uses: Option<Vec<u32>> = (!confirm).then(|| {
+    let uses: Option<Vec<u32>> = scope.global.then(|| {
         let mut u = vec![0u32; rec.tape.nodes.len()];
         for n in &rec.tape.nodes {
             for a in n.args() {
@@ -269,17 +414,11 @@ fn candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usize], ju
     });
     let mut cands = vec![];
     for (eq, summands) in rec.summands.iter().enumerate() {
-        // A non-residual equation gives one rate: only a failing one can be repaired by it.
-        // (A second-order stage of a first-order state gives x'', L1's component eq.)
-        let rate = if deriv.len() == rec.n { eq } else { eq_component(rec, eq) };
-        if !rec.kind.residual() && rec.kind != TermsKind::Energy && !failing.contains(&rate) {
-            continue;
-        }
-        let component = eq_name(rec, eq, &deriv, &c.names);
+        let Some(component) = (scope.component)(eq) else { continue };
         for &(s, sign) in summands {
-            let term = signed(sign, &render(&rec.tape.nodes, s, &name));
+            let term = signed(sign, &render(&rec.tape.nodes, s, name));
             let size = rec.tape.size(s);
-            for (op, kind, repl) in edits(rec, s, &name, nu, fit, eq, sign, uses.as_deref()) {
+            for (op, kind, repl) in edits(rec, s, name, nu, fit, eq, sign, uses.as_deref()) {
                 let e = Edit { eq, summand: s, sign, op };
                 let (passes, sse_after, l1_after) = judge(&e);
                 // The key names the edit by its operand path too (two occurrences of a leaf are
@@ -292,7 +431,7 @@ fn candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usize], ju
                 cands.push((e, Candidate {
                     key,
                     rank: (kind as u8, size),
-                    repair: Repair { component: component.clone(), edit: KINDS[kind].into(), term: term.clone(), replacement: repl, seed_lines: st.seed_lines.into(), l1_before, l1_after, ..Default::default() },
+                    repair: Repair { component: component.clone(), edit: KINDS[kind].into(), term: term.clone(), replacement: repl, seed_lines: scope.seed_lines.into(), l1_before, l1_after, ..Default::default() },
                     repairs: passes,
                     sse_after,
                     full_text: false,
@@ -338,10 +477,10 @@ fn candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usize], ju
     // The fast screen's repairs are confirmed by L1 itself on the edited stage (same samples,
     // same tolerance, the same figure up to rounding).
     for (e, cand) in cands.iter_mut() {
-        if cand.repairs && confirm {
-            let l1e = level1_any(l1run, &Edited::new(rec, Some(e.clone())).like(&*st.f));
-            cand.repairs = l1e.pass;
-            cand.repair.l1_after = worst_rel(&l1e);
+        if let (true, Some(conf)) = (cand.repairs, scope.confirm) {
+            let (pass, l1_after) = conf(e);
+            cand.repairs = pass;
+            cand.repair.l1_after = l1_after;
         }
         cand.repair.removes = if sse_before > 0.0 { 1.0 - cand.sse_after / sse_before } else { 0.0 };
     }
@@ -350,7 +489,7 @@ fn candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usize], ju
     let best = cands.iter().filter(|(_, c)| c.repairs).map(|(_, c)| c.sse_after).fold(f64::INFINITY, f64::min);
     let tier = |c: &Candidate| u8::from(c.sse_after > 2.0 * best + 1e-12 * sse_before);
     if let Some((e, cand)) = cands.iter().filter(|(_, c)| c.repairs).min_by(|a, b| (tier(&a.1), a.1.rank, &a.1.key).cmp(&(tier(&b.1), b.1.rank, &b.1.key))) {
-        out.l2 = l2_of(cx, rec, e).map(|pass| (cand.key.clone(), pass));
+        out.l2 = scope.l2.and_then(|l2| l2(e)).map(|pass| (cand.key.clone(), pass));
     }
     out.candidates = cands.into_iter().map(|(_, c)| c).collect();
     out
@@ -664,6 +803,8 @@ fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, nu: usize, fit:
                     Leaf::U(_) => (0..nu).map(Leaf::U).collect(),
                     Leaf::Param(_) => rec.params.iter().map(|(p, _)| Leaf::Param(p.clone())).collect(),
                     Leaf::X0(_) => (0..n).map(Leaf::X0).collect(),
+                    // Another reading the formula itself takes (a channel is no kind of its own).
+                    Leaf::Ch(_) => (0..n).map(Leaf::Ch).filter(|c| nodes.contains(&Node::Leaf(c.clone()))).collect(),
                     Leaf::T => vec![],
                 };
                 for o in others.into_iter().filter(|o| o != l) {
@@ -731,6 +872,8 @@ fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, nu: usize, fit:
         // A second-order stage of a first-order state records its x as coordinates.
         TermsKind::Explicit => (0..n).map(Leaf::Q).collect(),
         TermsKind::Closed => (0..n).map(Leaf::X0).collect(),
+        // A quantity's leaves are engine readings, not coordinates.
+        TermsKind::Quantity => vec![],
         _ => (0..nx_leaves).map(Leaf::X).collect(),
     };
     for l in coords {

@@ -24,7 +24,7 @@ impl Check for Quantities {
         let n = cx.sys.quantity_channels().len();
         check_config(&stages, n, cx.cfg)?;
         let traj = cx.engine_traj();
-        let rd = Readings { t: &traj.t, rows: &traj.readings, n, failure: traj.failure.as_ref().map(|f| (f.time, f.message.clone())) };
+        let rd = Readings { t: &traj.t, rows: &traj.readings, n, channels: cx.sys.quantity_channels(), failure: traj.failure.as_ref().map(|f| (f.time, f.message.clone())) };
         let steps = (rd.t.len().saturating_sub(1) * cx.grid.steps_per_point(cx.engine.model.timestep())) as u64;
         let mut rows = judge(cx.sys.id(), &stages, cx.cfg, cx.name, &cx.run.params, &rd);
         for r in &mut rows {
@@ -46,6 +46,8 @@ pub struct Readings<'a> {
     pub t: &'a [f64],
     pub rows: &'a [f64],
     pub n: usize,
+    /// The channels' names (the diagnosis names a formula's readings by them).
+    pub channels: &'a [&'static str],
     pub failure: Option<(f64, String)>,
 }
 
@@ -115,6 +117,7 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
         let mut names = vec![];
         let mut idx = vec![];
         let mut tolerance = vec![];
+        let mut cols = vec![];
         let mut units = vec![];
         let mut comparisons = vec![];
         for (i, c, t) in &active {
@@ -131,6 +134,7 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
                 let name = format!("{}.{comp}", c.name);
                 let ce = acc.finish(&name, scale, t.abs.value, t.rel.value);
                 tolerance.push(ce.tolerance);
+                cols.push((col, ce.tolerance, ce.scale, name.clone()));
                 names.push(name);
                 units.push(c.unit.to_string());
                 idx.push(col);
@@ -161,6 +165,11 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
                     w.component, w.max_abs, w.max_rel, w.scale, w.tolerance
                 )),
             );
+        }
+        // The diagnosis of a disagreeing formula that is recorded (it says so where not).
+        if let (Verdict::Disagrees, Some(record), true) = (row.verdict, &st.record, crate::checks::diagnosis::enabled()) {
+            let w = Window { t: rd.t, rows: rd.rows, n: rd.n, k: 0 };
+            row.diag_run = Some(crate::checks::diagnosis::quantity_diag(record, &w, &printed, &engine, nv, &cols, rd.channels, st.seed_lines));
         }
         let pick = |v: &[f64]| -> Vec<f64> { (0..m).flat_map(|k| idx.iter().map(move |c| (k, *c))).map(|(k, c)| v[k * nv + c]).collect() };
         row.series = Some(Series {
@@ -193,6 +202,9 @@ mod tests {
     use super::*;
     use crate::data::results::StageKind;
     use crate::model::quantity::{QuantityFn, QuantityStage};
+
+    /// The (empty) named parameters the test stages bind with: they record nothing.
+    static LIFTED: std::sync::LazyLock<crate::model::sym::Lifted> = std::sync::LazyLock::new(|| crate::model::sym::Lifted::of(&0.0).unwrap());
 
     fn toml(runs: &str) -> SystemConfig {
         SystemConfig::parse(&format!(
@@ -248,7 +260,7 @@ abs = {{ value = 1e-9, why = "t" }}
     }
 
     fn readings() -> Readings<'static> {
-        Readings { t: &[0.0, 0.1, 0.2], rows: &[1.0, 2.0, 3.0], n: 1, failure: None }
+        Readings { t: &[0.0, 0.1, 0.2], rows: &[1.0, 2.0, 3.0], n: 1, channels: &["x"], failure: None }
     }
 
     #[test]
@@ -256,7 +268,7 @@ abs = {{ value = 1e-9, why = "t" }}
         let cfg = toml("");
         let p_ok = 1e-4;
         let p_bad = 1e-2;
-        let st = |p: &'static f64, f: QuantityFn<f64>| QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: f }.bind(p);
+        let st = |p: &'static f64, f: QuantityFn<f64>| QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: f, record: None }.bind(p, &LIFTED);
         let p_ok: &'static f64 = Box::leak(Box::new(p_ok));
         let p_bad: &'static f64 = Box::leak(Box::new(p_bad));
         let rows = judge("s", &[st(p_ok, printed_close), st(p_bad, printed_close), st(p_ok, printed_twice)], &cfg, "a", "p", &readings());
@@ -273,11 +285,11 @@ abs = {{ value = 1e-9, why = "t" }}
     fn a_comparison_limited_to_some_runs_makes_no_row_elsewhere_and_missing_tolerances_are_errors() {
         let cfg = toml("runs = [\"b\"]");
         let p: &'static f64 = Box::leak(Box::new(0.0));
-        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: printed_close }.bind(p)];
+        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: printed_close, record: None }.bind(p, &LIFTED)];
         assert!(judge("s", &st, &cfg, "a", "p", &readings()).is_empty());
         assert_eq!(judge("s", &st, &cfg, "b", "p", &readings()).len(), 1);
         static OTHER: [Comparison; 1] = [Comparison { name: "e", unit: "J", tolerance: "missing", components: &["v"] }];
-        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &OTHER, eval: printed_close }.bind(p)];
+        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &OTHER, eval: printed_close, record: None }.bind(p, &LIFTED)];
         assert!(check_config(&st, 1, &cfg).unwrap_err().contains("[quantities.missing]"));
         assert!(SystemConfig::parse(&"x".repeat(0)).is_err());
     }
@@ -286,10 +298,37 @@ abs = {{ value = 1e-9, why = "t" }}
     fn an_engine_failure_makes_the_stage_not_comparable() {
         let cfg = toml("");
         let p: &'static f64 = Box::leak(Box::new(0.0));
-        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: printed_close }.bind(p)];
+        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: printed_close, record: None }.bind(p, &LIFTED)];
         let rd = Readings { failure: Some((0.5, "boom".into())), ..readings() };
         let rows = judge("s", &st, &cfg, "a", "p", &rd);
         assert_eq!(rows[0].verdict, Verdict::NotComparable);
         assert!(rows[0].reason.as_deref().unwrap().contains("boom"));
+    }
+
+    /// A printed value twice the reading it should equal, written over `Num`.
+    fn doubled<N: crate::model::sym::Num>(_: &N, w: &Window, a: &mut [N], b: &mut [f64])
+    where
+        f64: crate::model::sym::Lit<N>,
+    {
+        a[0] = w.get::<N>(0) * 2.0;
+        b[0] = w.cur()[0];
+    }
+
+    /// A recorded quantity formula that disagrees is searched at the run's points: halving its
+    /// term repairs it, and the search says so (the other edits do not).
+    #[test]
+    fn a_recorded_quantity_formula_is_searched_for_its_repair() {
+        let p: &'static f64 = Box::leak(Box::new(0.7));
+        let l = Box::leak(Box::new(crate::model::sym::Lifted::of(p).unwrap()));
+        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: doubled, record: None }.terms(doubled).bind(p, l)];
+        let rows = judge("s", &st, &toml(""), "a", "p", &readings());
+        assert_eq!(rows[0].verdict, Verdict::Disagrees);
+        let d = rows[0].diag_run.as_ref().expect("a recorded formula that disagrees is searched");
+        assert_eq!(d.search, None, "{d:?}");
+        let repairs: Vec<&str> = d.candidates.iter().filter(|c| c.repairs).map(|c| c.repair.edit.as_str()).collect();
+        assert_eq!(repairs, ["scale"], "{:#?}", d.candidates);
+        let fix = d.candidates.iter().find(|c| c.repairs).unwrap();
+        assert!(fix.repair.replacement.starts_with("1/2"), "{:?}", fix.repair);
+        assert!(fix.repair.l1_after <= 1.0 && fix.repair.l1_before > 1.0, "{:?}", fix.repair);
     }
 }

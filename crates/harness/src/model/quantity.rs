@@ -21,6 +21,9 @@
 //! reading as `engine`) goes into the CSV and plots like an L2 series.
 
 use crate::data::results::StageKind;
+use crate::model::sym::{lift, trace, Lifted, Num, Sym, Tape};
+use crate::model::terms::{Recorded, TermsKind};
+use serde::Deserialize;
 
 /// Most raw channels a system may record per point.
 pub const MAX_CHANNELS: usize = 64;
@@ -52,11 +55,55 @@ pub struct QuantityStage<P> {
     pub note: &'static str,
     pub comparisons: &'static [Comparison],
     pub eval: QuantityFn<P>,
+    /// The printed side's recording twin, where the formula is written over `Num` (reading the
+    /// engine's channels with [`Window::get`]): the diagnosis sees its terms.
+    pub record: Option<Box<dyn QuantityTerms<P>>>,
+}
+
+/// The recording twin of a quantity formula (made by [`QuantityStage::terms`]).
+pub trait QuantityTerms<P>: Send + Sync {
+    /// Records the printed side at point `w` (`nv` values; the engine side is not recorded).
+    fn trace(&self, l: &Lifted, w: &Window, nv: usize) -> Result<Tape, String>;
+}
+
+struct QTwin<PV>(fn(&PV, &Window, &mut [Sym], &mut [f64]));
+
+impl<P, PV: for<'de> Deserialize<'de> + 'static> QuantityTerms<P> for QTwin<PV> {
+    fn trace(&self, l: &Lifted, w: &Window, nv: usize) -> Result<Tape, String> {
+        let mut err = None;
+        let tape = trace(|| match lift::<PV>(l) {
+            Ok(p) => {
+                let mut a = vec![Sym::from(0.0); nv];
+                let mut b = vec![0.0; nv];
+                (self.0)(&p, w, &mut a, &mut b);
+                a
+            }
+            Err(e) => {
+                err = Some(e);
+                vec![]
+            }
+        });
+        err.map_or(Ok(tape), Err)
+    }
 }
 
 impl<P: Send + Sync + 'static> QuantityStage<P> {
-    pub fn bind(self, p: &P) -> BoundQuantity<'_> {
+    /// The stage's printed formula recorded too: `f` is the same generic function as `eval`,
+    /// instantiated at [`Sym`].
+    pub fn terms<PV: for<'de> Deserialize<'de> + 'static>(mut self, f: fn(&PV, &Window, &mut [Sym], &mut [f64])) -> Self {
+        self.record = Some(Box::new(QTwin(f)));
+        self
+    }
+    pub fn bind<'a>(self, p: &'a P, lifted: &'a Lifted) -> BoundQuantity<'a> {
         let f = self.eval;
+        let nv = self.values();
+        let record = self.record.map(|r| -> BoundRecord<'a> {
+            Box::new(move |w: &Window| {
+                let tape = r.trace(lifted, w, nv)?;
+                // A quantity's "coordinates" are the raw channels its formula may read.
+                Ok(Recorded::new(TermsKind::Quantity, w.n, &[], tape, lifted.params()))
+            })
+        });
         BoundQuantity {
             name: self.name,
             kind: self.kind,
@@ -64,6 +111,7 @@ impl<P: Send + Sync + 'static> QuantityStage<P> {
             note: self.note,
             comparisons: self.comparisons,
             eval: Box::new(move |w: &Window, a: &mut [f64], b: &mut [f64]| f(p, w, a, b)),
+            record,
         }
     }
     /// Number of compared values (components over the comparisons).
@@ -73,6 +121,8 @@ impl<P: Send + Sync + 'static> QuantityStage<P> {
 }
 
 type BoundEval<'a> = Box<dyn Fn(&Window, &mut [f64], &mut [f64]) + Send + Sync + 'a>;
+/// Records a bound quantity's printed side at a point.
+pub type BoundRecord<'a> = Box<dyn Fn(&Window) -> Result<Recorded, String> + Send + Sync + 'a>;
 
 /// A quantity stage with its parameters bound.
 pub struct BoundQuantity<'a> {
@@ -82,6 +132,7 @@ pub struct BoundQuantity<'a> {
     pub note: &'static str,
     pub comparisons: &'static [Comparison],
     pub eval: BoundEval<'a>,
+    pub record: Option<BoundRecord<'a>>,
 }
 
 /// The raw readings of a run around one point: `rows` holds `n` channels per point at the
@@ -110,6 +161,11 @@ impl<'a> Window<'a> {
     }
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
+    }
+    /// Channel `ch` at the current point as a form's number: the reading, or a named leaf
+    /// when the formula is recorded ([`Num::channel`]).
+    pub fn get<N: Num>(&self, ch: usize) -> N {
+        N::channel(ch, self.cur()[ch])
     }
     /// Output spacing.
     pub fn dt(&self) -> f64 {

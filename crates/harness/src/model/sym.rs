@@ -71,6 +71,11 @@ pub trait Num:
     fn tanh(self) -> Self;
     /// The value as `f64` (a recorded number's value at the traced point).
     fn value(self) -> f64;
+    /// Engine reading `i` (a quantity channel) of value `v`, as this number: `v` itself, or a
+    /// named leaf when recording ([`crate::model::quantity::Window::get`]).
+    fn channel(_i: usize, v: f64) -> Self {
+        Self::from(v)
+    }
     fn max(self, other: Self) -> Self {
         if self.value() >= other.value() { self } else { other }
     }
@@ -151,6 +156,8 @@ pub enum Leaf {
     Param(String),
     /// State component i's initial value (closed forms: x(t) from x(0)).
     X0(usize),
+    /// Raw engine reading (quantity channel) i at the current point (quantity formulas).
+    Ch(usize),
 }
 
 impl Leaf {
@@ -396,6 +403,9 @@ impl Num for Sym {
     }
     fn value(self) -> f64 {
         self.value
+    }
+    fn channel(i: usize, v: f64) -> Sym {
+        Sym::leaf(Leaf::Ch(i), v)
     }
 }
 

@@ -488,7 +488,7 @@ impl<S: System> BoundParams for Bound<'_, S> {
         self.sys.quantity_reading(&self.p, model, data, out)
     }
     fn quantities(&self) -> Vec<BoundQuantity<'_>> {
-        self.sys.quantities().into_iter().map(|q| q.bind(&self.p)).collect()
+        self.sys.quantities().into_iter().map(|q| q.bind(&self.p, &self.lifted)).collect()
     }
     fn event_value(&self, i: usize, q: &[f64], qd: &[f64]) -> f64 {
         self.sys.event_value(&self.p, i, q, qd)

@@ -31,6 +31,8 @@ pub enum TermsKind {
     Energy,
     /// A closed form: outputs x(t) from leaves t and x(0); x'(t) by a dual sweep.
     Closed,
+    /// A printed quantity's values from the engine's readings at a point (leaves `Ch`).
+    Quantity,
 }
 
 impl TermsKind {
@@ -458,7 +460,7 @@ impl Edit {
         global_sweep(&r.tape, v, j, &path[d..], op, leaf, w);
     }
     /// The values every output reads, edited: `v` itself, or a global edit's sweep in `w`.
-    fn values<'v, N: Num>(&self, r: &Recorded, v: &'v [N], leaf: &dyn Fn(&Leaf, f64) -> N, w: &'v mut Vec<N>) -> Option<&'v [N]> {
+    pub fn values<'v, N: Num>(&self, r: &Recorded, v: &'v [N], leaf: &dyn Fn(&Leaf, f64) -> N, w: &'v mut Vec<N>) -> Option<&'v [N]> {
         match &self.op {
             EditOp::Global(..) => {
                 self.sweep(r, v, leaf, w);
@@ -575,7 +577,7 @@ pub(crate) fn leaf_hd(r: &Recorded, t: HyperDual64, q: &[HyperDual64], qd: &[Hyp
         Leaf::U(i) => HyperDual64::from(u[*i]),
         Leaf::Param(_) => HyperDual64::from(leaf_value(r, t.re, &[], u, &[], l, own)),
         // An energy records no accelerations or state components.
-        Leaf::Qdd(_) | Leaf::Dx(_) | Leaf::X(_) | Leaf::X0(_) => HyperDual64::from(f64::NAN),
+        Leaf::Qdd(_) | Leaf::Dx(_) | Leaf::X(_) | Leaf::X0(_) | Leaf::Ch(_) => HyperDual64::from(f64::NAN),
     }
 }
 
@@ -608,8 +610,8 @@ pub fn leaf_value(r: &Recorded, t: f64, y: &[f64], u: &[f64], trial: &[f64], l: 
         Leaf::U(i) => u[*i],
         Leaf::Param(p) if own.is_nan() => r.params.iter().find(|(q, _)| q == p).map_or(f64::NAN, |(_, v)| *v),
         Leaf::Param(_) => own,
-        // Only a closed form reads x(0), through its own sweep.
-        Leaf::X0(_) => f64::NAN,
+        // Only a closed form reads x(0), and a quantity the engine's channels, through their own sweeps.
+        Leaf::X0(_) | Leaf::Ch(_) => f64::NAN,
     }
 }
 
@@ -641,6 +643,7 @@ impl Edited<'_> {
         let m = r.tape.outputs.len();
         match r.kind {
             TermsKind::Closed => return Err(EvalError::ClosedForm),
+            TermsKind::Quantity => return Err(EvalError::NonFinite { component: 0 }),
             TermsKind::State | TermsKind::FirstOrder | TermsKind::Explicit => {
                 self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), buf, &mut out[..m]);
                 match r.kind {
@@ -962,5 +965,36 @@ mod tests {
         for i in 0..4 {
             assert!((a[i] - b[i]).abs() <= 1e-12 * (1.0 + a[i].abs()), "{a:?} vs {b:?}");
         }
+    }
+
+    /// An edit inside a shared sub-expression (a k both equations use): made locally it changes
+    /// one equation; made at every use ([`EditOp::Global`]) it changes both, as editing the
+    /// printed k would.
+    #[test]
+    fn a_global_edit_changes_every_equation_that_uses_the_shared_node() {
+        let tape = trace(|| {
+            let (a, b, c) = (Sym::leaf(Leaf::Param("a".into()), 0.3), Sym::leaf(Leaf::Param("b".into()), 0.7), Sym::leaf(Leaf::Param("c".into()), 2.0));
+            let x = [Sym::leaf(Leaf::X(0), 0.5), Sym::leaf(Leaf::X(1), -1.5)];
+            #[allow(clippy::eq_op)] // (a - a): the printed slip the edit repairs
+            let k = (b - a) * (a - a) * c;
+            vec![-(k * x[0]), -(k * x[1])]
+        });
+        let params = vec![("a".into(), 0.3), ("b".into(), 0.7), ("c".into(), 2.0)];
+        let rec = Recorded::new(TermsKind::FirstOrder, 2, &[], tape, params);
+        let (s0, sign) = rec.summands[0][0];
+        // The path from summand 0 (k x0) to the first `a` of (a - a): k is operand 0, then
+        // (b - a)(a - a) its operand 0, (a - a) operand 1, and `a` its operand 0.
+        let path = vec![0, 0, 1, 0];
+        assert_eq!(rec.tape.nodes[path_node(&rec.tape, s0, &path) as usize], Node::Leaf(Leaf::Param("a".into())));
+        let op = EditOp::ReplaceLeaf(path, Leaf::Param("b".into()));
+        let y = [0.5, -1.5];
+        let k_fixed = (0.7 - 0.3) * (0.7 - 0.3) * 2.0;
+        let mut dy = [0.0; 2];
+        Edited::new(&rec, Some(Edit { eq: 0, summand: s0, sign, op: op.clone() })).eval(0.0, &y, &[], &mut dy).unwrap();
+        assert!((dy[0] + k_fixed * 0.5).abs() < 1e-15 && dy[1] == 0.0, "{dy:?}");
+        // At every use of k: depth 1 is k itself (the summand -k x0 is depth 0, used once).
+        let global = Edit { eq: 0, summand: s0, sign, op: EditOp::Global(Box::new(op), 1) };
+        Edited::new(&rec, Some(global)).eval(0.0, &y, &[], &mut dy).unwrap();
+        assert!((dy[0] + k_fixed * 0.5).abs() < 1e-15 && (dy[1] - k_fixed * 1.5).abs() < 1e-15, "{dy:?}");
     }
 }
