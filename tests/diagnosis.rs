@@ -7,7 +7,9 @@
 //! repair and must give the partial edit and the residual's region instead.
 //!
 //! Energy stages are planted into too (one per system, in T, V or Q: the equation with the most
-//! summands): their edited terms reach the rates through Lagrange's equations.
+//! summands): their edited terms reach the rates through Lagrange's equations. And a closed
+//! form (fin_p3's), whose L1 samples lie on its own curve: the direct search judges each
+//! candidate by L1 itself.
 //!
 //! Each validation runs one run of the system, cut to a short horizon (a data file written to a
 //! temporary folder): the search reads only L1's samples, and the repair's L2 runs on that run.
@@ -22,7 +24,14 @@ use xval::{DynSystem, Sources, Verdict};
 /// the plants: the parameters planted are checked to differ from 1 and from each other).
 /// Systems whose L1 tolerance is the rounding floor (1e-6 relative), so a planted edit of any
 /// summand that moves with the state is visible.
-const CASES: [(&str, &str); 3] = [("lab1_spring_pendulum", "run_d"), ("hw_p1_cart_spring_pendulum", ""), ("hw_p3_cart_elastic_pendulum", "")];
+/// Each with the kinds of recording that must have been planted into (one energy stage of each
+/// second-order system, and fin_p3's closed form, whose samples are its own: the direct search).
+const CASES: [(&str, &str, &[TermsKind]); 4] = [
+    ("lab1_spring_pendulum", "run_d", &[TermsKind::Energy]),
+    ("hw_p1_cart_spring_pendulum", "", &[TermsKind::Energy]),
+    ("hw_p3_cart_elastic_pendulum", "", &[TermsKind::Energy]),
+    ("fin_p3_shopping_cart_reverse", "", &[TermsKind::Closed]),
+];
 
 fn sources(dir: &Path, sys: &dyn DynSystem, run: &str) -> (Sources, String) {
     let src = xval_systems::data_dir().join(format!("{}.toml", sys.id()));
@@ -65,7 +74,7 @@ struct Case {
 fn plants(rec: &Recorded, params: &[(String, f64)]) -> Vec<Case> {
     let nodes = &rec.tape.nodes;
     // The equation with the most summands, and its largest summand that depends on the state.
-    let state_leaf = |n: &Node| matches!(n, Node::Leaf(Leaf::Q(_) | Leaf::Qd(_) | Leaf::X(_)));
+    let state_leaf = |n: &Node| matches!(n, Node::Leaf(Leaf::Q(_) | Leaf::Qd(_) | Leaf::X(_) | Leaf::X0(_)));
     let (eq, _) = rec.summands.iter().enumerate().max_by_key(|(_, s)| s.len()).unwrap();
     let &(s, sign) = rec.summands[eq].iter().filter(|(s, _)| find(nodes, *s, &state_leaf).is_some()).max_by_key(|(s, _)| rec.tape.size(*s)).unwrap();
     let at = |op| Edit { eq, summand: s, sign, op };
@@ -77,17 +86,39 @@ fn plants(rec: &Recorded, params: &[(String, f64)]) -> Vec<Case> {
         Case { edit: at(EditOp::Scale(2.0)), inverse: Some("scale") },
         Case { edit: at(EditOp::Param(true, pn.clone(), pv)), inverse: Some("divide_param") },
         Case { edit: at(EditOp::Param(false, pn, pv)), inverse: Some("multiply_param") },
-        Case { edit: at(EditOp::Delete), inverse: None },
-        Case { edit: at(EditOp::MulFun(Fun::Cos, match rec.kind { TermsKind::State => Leaf::X(0), _ => Leaf::Q(0) })), inverse: None },
     ];
+    // Delete and multiply_function in a summand free of the unknowns (q'' or x'): deleting the
+    // only term that carries one leaves nothing any edit can solve, so no partial exists.
+    let unknown = |n: &Node| matches!(n, Node::Leaf(Leaf::Qdd(_) | Leaf::Dx(_)));
+    // And only where another summand is non-zero at the recorded state: with none left (a
+    // Cramer quotient whose other products carry a literal 0), no edit can reduce anything.
+    let nonzero = |s: u32| rec.tape.values[s as usize] != 0.0;
+    let free = rec.summands[eq].iter().filter(|(s, _)| nonzero(*s) && find(nodes, *s, &state_leaf).is_some() && find(nodes, *s, &unknown).is_none()).max_by_key(|(s, _)| rec.tape.size(*s)).copied().unwrap_or((s, sign));
+    let others = rec.summands[eq].iter().filter(|(o, _)| *o != free.0 && nonzero(*o)).count();
+    let at_free = |op| Edit { eq, summand: free.0, sign: free.1, op };
+    let fun_leaf = match rec.kind {
+        TermsKind::State => Leaf::X(0),
+        TermsKind::Closed => Leaf::X0(0),
+        _ => Leaf::Q(0),
+    };
+    if others > 0 || rec.summands.len() > 1 {
+        out.push(Case { edit: at_free(EditOp::Delete), inverse: None });
+        out.push(Case { edit: at_free(EditOp::MulFun(Fun::Cos, fun_leaf)), inverse: None });
+    }
     if let Some(path) = find(nodes, s, &state_leaf) {
-        let to = match &nodes[path_node(nodes, s, &path) as usize] {
-            Node::Leaf(Leaf::Q(i)) => Leaf::Q((i + 1) % rec.n),
-            Node::Leaf(Leaf::Qd(i)) => Leaf::Qd((i + 1) % rec.n),
-            Node::Leaf(Leaf::X(i)) => Leaf::X((i + 1) % (2 * rec.n)),
+        // The state form's x has 2n components; a first-order state's n.
+        let nx = if rec.kind == TermsKind::State { 2 * rec.n } else { rec.n };
+        let (from, to) = match &nodes[path_node(nodes, s, &path) as usize] {
+            Node::Leaf(Leaf::Q(i)) => (Leaf::Q(*i), Leaf::Q((i + 1) % rec.n)),
+            Node::Leaf(Leaf::Qd(i)) => (Leaf::Qd(*i), Leaf::Qd((i + 1) % rec.n)),
+            Node::Leaf(Leaf::X(i)) => (Leaf::X(*i), Leaf::X((i + 1) % nx)),
+            Node::Leaf(Leaf::X0(i)) => (Leaf::X0(*i), Leaf::X0((i + 1) % rec.n)),
             _ => unreachable!(),
         };
-        out.push(Case { edit: at(EditOp::ReplaceLeaf(path.clone(), to)), inverse: Some("replace_leaf") });
+        // (A state of one component has no other leaf of its kind.)
+        if from != to {
+            out.push(Case { edit: at(EditOp::ReplaceLeaf(path.clone(), to)), inverse: Some("replace_leaf") });
+        }
         out.push(Case { edit: at(EditOp::Power(path, 2)), inverse: Some("power") });
     }
     // sin <-> cos: in the largest summand that has one.
@@ -115,7 +146,7 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
     let dir = tempfile::tempdir().unwrap();
     let mut kinds = std::collections::BTreeSet::new();
     let mut checked = 0;
-    for (id, run) in CASES {
+    for (id, run, must) in CASES {
         let sys = xval_systems::all().into_iter().find(|s| s.id() == id).unwrap();
         let (src, run) = sources(dir.path(), sys, run);
         // The stages that agree unplanted, and are recorded.
@@ -129,17 +160,23 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
         let names = layout.names();
         let y0 = xval::pipeline::prepare(sys, &cfg, &run).unwrap().y0;
         let params: Vec<(String, f64)> = xval::model::sym::Lifted::of(&cfg.params[set]).unwrap().params();
-        // The first two agreeing recorded stages of the equation forms, and the first energy.
-        let (mut stages, mut energies) = (0, 0);
+        // The first two agreeing recorded stages of the equation forms, and the first energy
+        // and the first closed form.
+        let mut stages = 0;
+        let mut planted: Vec<TermsKind> = vec![];
         for st in bound.stages() {
             let agrees = clean.rows.iter().any(|r| r.stage == st.name && r.verdict == Verdict::Agrees);
             let Some(record) = st.terms.as_ref().filter(|_| agrees) else { continue };
             let rec = record(0.0, &y0, &[0.0; 8][..sys.inputs().len()]).unwrap();
-            let count = if rec.kind == TermsKind::Energy { &mut energies } else { &mut stages };
-            if *count == if rec.kind == TermsKind::Energy { 1 } else { 2 } {
+            let special = matches!(rec.kind, TermsKind::Energy | TermsKind::Closed);
+            if special && planted.contains(&rec.kind) || !special && stages == 2 {
                 continue;
             }
-            *count += 1;
+            if special {
+                planted.push(rec.kind);
+            } else {
+                stages += 1;
+            }
             for case in plants(&rec, &params) {
                 let what = format!("{id} {} planted {:?}", st.name, case.edit);
                 let _g = plant(Plant { system: id.into(), stage: st.name.into(), edit: case.edit.clone() });
@@ -170,7 +207,9 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
             }
         }
         assert!(stages > 0, "{id}: no agreeing recorded stage to plant into");
-        assert!(energies > 0, "{id}: no agreeing energy stage to plant into");
+        for k in must {
+            assert!(planted.contains(k), "{id}: no agreeing {k:?} stage to plant into");
+        }
     }
     for k in ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"] {
         assert!(kinds.contains(k), "no plant of kind {k} was checked ({checked} plants)");

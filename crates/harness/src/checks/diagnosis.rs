@@ -222,11 +222,43 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
         return RunDiag { search: Some("the recorded terms do not reproduce the stage's L1 (a code branch goes the other way along the run): not searched".into()), ..out };
     }
     let judge_l1 = |e: &Edit| level1_any(l1run, &Edited::new(&rec, Some(e.clone())).like(&*st.f));
-    let judge = |e: &Edit| {
+    // A closed form must also start where the run starts: L1 follows the form's own curve, on
+    // which x = 0 (a term deleted) satisfies the dynamics too, but is no solution of this run.
+    let starts = |e: &Edit| {
+        let mut x = [0.0; MAX_X];
+        match Edited::new(&rec, Some(e.clone())).closed_form(0.0, c.y0, &mut x[..nx], &mut [0.0; MAX_X][..nx]) {
+            None => true,
+            Some(Ok(())) => (0..nx).all(|i| (x[i] - c.y0[i]).abs() <= REPRODUCES * (1.0 + c.y0[i].abs())),
+            Some(Err(_)) => false,
+        }
+    };
+    let raw = |e: &Edit| {
         let l = judge_l1(e);
         (l.pass, sse_of(&l), worst_rel(&l))
     };
-    let fit = |eq: usize, s: u32, sign: f64| parabola_fit(&|k: f64| judge(&Edit { eq, summand: s, sign, op: EditOp::Scale(k) }).1);
+    let judge = |e: &Edit| if starts(e) { raw(e) } else { (false, 1e300, f64::INFINITY) };
+    // A closed form's factor is the one that gives x(0) = x(0) of the run where the summand
+    // moves x(0) (the dynamics alone do not fix the size of a linear system's solution); else
+    // the least-squares factor of L1's residual.
+    let x_at0 = |e: &Edit| {
+        let mut x = [0.0; MAX_X];
+        Edited::new(&rec, Some(e.clone())).closed_form(0.0, c.y0, &mut x[..nx], &mut [0.0; MAX_X][..nx]).map(|r| r.map(|_| x))
+    };
+    let fit = |eq: usize, s: u32, sign: f64| {
+        let at = |k: f64| Edit { eq, summand: s, sign, op: EditOp::Scale(k) };
+        if let (Some(Ok(a)), Some(Ok(b))) = (x_at0(&at(0.0)), x_at0(&at(1.0))) {
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..nx {
+                let g = b[i] - a[i];
+                num += (c.y0[i] - a[i]) * g;
+                den += g * g;
+            }
+            if den > 1e-24 * (1.0 + c.y0[..nx].iter().map(|v| v * v).sum::<f64>()) {
+                return Some(num / den);
+            }
+        }
+        parabola_fit(&|k: f64| raw(&at(k)).1)
+    };
     let failing: Vec<usize> = (0..nx).filter(|i| !l1.components[*i].pass).collect();
     stage_candidates(cx, &rec, l1run, &failing, &judge, &fit, false, out)
 }

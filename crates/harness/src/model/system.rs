@@ -523,7 +523,7 @@ impl<S: System> BoundParams for Bound<'_, S> {
                     (Some(edit), Some(rec)) => {
                         let rec: std::sync::Arc<RecordFn<'_>> = std::sync::Arc::new(rec);
                         let (r1, r2, e2) = (rec.clone(), rec, edit.clone());
-                        let f: Box<dyn StageFn + '_> = Box::new(crate::model::terms::PlantedStage { record: Box::new(move |t, y, u| r1(t, y, u)), edit, rec: Default::default() });
+                        let f: Box<dyn StageFn + '_> = Box::new(crate::model::terms::PlantedStage { record: Box::new(move |t, y, u| r1(t, y, u)), edit, rec: Default::default(), closed: s.kind == StageKind::ClosedForm || matches!(s.form, crate::model::forms::Form::Closed(_)) });
                         let terms: RecordFn<'_> = Box::new(move |t, y, u| r2(t, y, u).map(|r| r.planted(&e2)));
                         (f, Some(terms))
                     }

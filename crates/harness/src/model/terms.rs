@@ -597,17 +597,21 @@ pub(crate) fn energy_part(r: &Recorded, edit: Option<&Edit>, v: &[HyperDual64], 
 /// A leaf's value at state `y` (canonical layout), inputs `u`, time `t`, with the unknowns
 /// (q'' or x') set to `trial`; parameters keep their recorded value.
 pub fn leaf_value(r: &Recorded, t: f64, y: &[f64], u: &[f64], trial: &[f64], l: &Leaf, own: f64) -> f64 {
+    // A leaf the state does not have (an edit naming one past its end) reads NaN: the edited
+    // stage then fails at that state instead of the harness panicking.
     let n = r.n;
+    let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
     match l {
         Leaf::T => t,
-        Leaf::Q(i) => y[*i],
-        Leaf::Qd(i) => y[n + i],
-        Leaf::Qdd(i) | Leaf::Dx(i) => trial[*i],
-        Leaf::X(k) => match r.kind {
-            TermsKind::State => y[slot_index(n, r.order[*k])],
-            _ => y[*k],
+        Leaf::Q(i) => at(y, *i),
+        Leaf::Qd(i) => at(y, n + i),
+        Leaf::Qdd(i) | Leaf::Dx(i) => at(trial, *i),
+        Leaf::X(k) => match (r.kind, r.order.get(*k)) {
+            (TermsKind::State, Some(s)) => at(y, slot_index(n, *s)),
+            (TermsKind::State, None) => f64::NAN,
+            _ => at(y, *k),
         },
-        Leaf::U(i) => u[*i],
+        Leaf::U(i) => at(u, *i),
         Leaf::Param(p) if own.is_nan() => r.params.iter().find(|(q, _)| q == p).map_or(f64::NAN, |(_, v)| *v),
         Leaf::Param(_) => own,
         // Only a closed form reads x(0), and a quantity the engine's channels, through their own sweeps.
@@ -832,10 +836,25 @@ pub struct PlantedStage<'a> {
     pub record: Box<dyn Fn(f64, &[f64], &[f64]) -> Result<Recorded, String> + Send + Sync + 'a>,
     pub edit: Edit,
     pub rec: std::sync::OnceLock<Option<Recorded>>,
+    /// A closed form: recorded at t = 0 from the x(0) it is first asked about.
+    pub closed: bool,
 }
 
 impl StageFn for PlantedStage<'_> {
+    fn closed_form(&self, t: f64, x0: &[f64], x: &mut [f64], dx: &mut [f64]) -> Option<Result<(), EvalError>> {
+        if !self.closed {
+            return None;
+        }
+        let rec = self.rec.get_or_init(|| (self.record)(0.0, x0, &[]).ok().map(|r| r.planted(&self.edit)));
+        Some(match rec {
+            Some(r) => Edited::new(r, None).closed(t, x0, x, dx),
+            None => Err(EvalError::NonFinite { component: 0 }),
+        })
+    }
     fn eval(&self, t: f64, y: &[f64], u: &[f64], dy: &mut [f64]) -> Result<(), EvalError> {
+        if self.closed {
+            return Err(EvalError::ClosedForm);
+        }
         let rec = self.rec.get_or_init(|| (self.record)(t, y, u).ok().map(|r| r.planted(&self.edit)));
         match rec {
             Some(r) => Edited::new(r, None).eval(t, y, u, dy),
