@@ -308,7 +308,7 @@ pub fn quantity_diag(record: &crate::model::quantity::BoundRecord, w0: &crate::m
         }
         bad_points += usize::from(bad);
     }
-    let mut out = RunDiag { search: None, l1_before, sse_before, ..Default::default() };
+    let mut out = RunDiag { search: None, l1_before, sse_before, figure: Some("Q usage".into()), ..Default::default() };
     if bad_points == m {
         out.regions = vec![("everywhere (every point of the run)".into(), 1.0)];
     }
@@ -1025,7 +1025,7 @@ fn merge(out: &mut SystemOutcome) {
 }
 
 fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
-    let mut d = Diagnosis { runs: names.to_vec(), ..Default::default() };
+    let mut d = Diagnosis { runs: names.to_vec(), figure: runs.first().and_then(|r| r.figure.clone()), ..Default::default() };
     if let Some(Some(e)) = runs.iter().map(|r| &r.search).find(|s| s.is_some()) {
         d.search = e.clone();
     } else {

@@ -146,6 +146,10 @@ pub struct Diagnosis {
     /// What the list cannot tell apart (equivalent repairs, a residual form's free sign).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub ambiguity: Vec<String>,
+    /// What the repairs' `l1_before`/`l1_after` measure where it is not L1's figure: `"Q usage"`
+    /// for a printed quantity (largest |printed - engine| over its tolerance). Absent: L1's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub figure: Option<String>,
 }
 
 impl Diagnosis {
@@ -162,7 +166,7 @@ impl Diagnosis {
             };
             let after = if r.l1_after.is_nan() { "(not measured)".to_string() } else { format!("{:.1e}", r.l1_after) };
             let (term, repl) = elide_pair(&r.term, &r.replacement);
-            format!("`{}` at {}: `{term}` -> `{repl}` ({}): L1 {:.1e} -> {after}{l2}", r.component, r.seed_lines, r.edit, r.l1_before)
+            format!("`{}` at {}: `{term}` -> `{repl}` ({}): {} {:.1e} -> {after}{l2}", r.component, r.seed_lines, r.edit, self.figure.as_deref().unwrap_or("L1"), r.l1_before)
         };
         let region = self.residual_region.as_ref().map(|r| format!("; the residual lives {r}")).unwrap_or_default();
         match (self.repairs.first(), &self.partial) {
@@ -244,6 +248,8 @@ pub struct RunDiag {
     pub l2: Option<(String, bool)>,
     /// The stage's equations are residuals (= 0), whose overall sign is free.
     pub residual_form: bool,
+    /// [`Diagnosis::figure`].
+    pub figure: Option<String>,
 }
 
 /// One candidate edit on one run.

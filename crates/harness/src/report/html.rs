@@ -661,7 +661,7 @@ fn figure(o: &mut String, kind: &str, svg: Result<String, String>, caption: &str
 fn diagnosis_block(o: &mut String, d: &crate::data::results::Diagnosis) {
     let _ = writeln!(o, "<p class=\"diag\"><b>Diagnosis</b>: {}</p>", code_spans(&d.sentence()));
     if d.repairs.len() > 1 {
-        o.push_str("<table><tr><th>equation</th><th>edit</th><th>term</th><th>replacement</th><th>L1 after</th><th>L2</th></tr>\n");
+        let _ = writeln!(o, "<table><tr><th>equation</th><th>edit</th><th>term</th><th>replacement</th><th>{} after</th><th>L2</th></tr>", esc(d.figure.as_deref().unwrap_or("L1")));
         for r in d.repairs.iter().take(20) {
             let _ = writeln!(o, "<tr><td><code>{}</code></td><td>{}</td><td><code>{}</code></td><td><code>{}</code></td><td>{:.1e}</td><td>{}</td></tr>", esc(&r.component), esc(&r.edit), esc(&r.term), esc(&r.replacement), r.l1_after, esc(r.l2.as_deref().unwrap_or("not run")));
         }
