@@ -185,7 +185,7 @@ fn worst<'a>(comps: impl Iterator<Item = (&'a str, f64, f64, bool)>, ok: bool) -
 fn relative(abs: f64, dev: f64) -> f64 {
     match (abs, dev) {
         (a, _) if a.is_nan() => f64::INFINITY,
-        (a, _) if a == 0.0 => 0.0,
+        (0.0, _) => 0.0,
         (a, d) if d > 0.0 => a / d,
         _ => f64::INFINITY,
     }

@@ -386,11 +386,16 @@ struct Scope<'a> {
     component: &'a dyn Fn(usize) -> Option<String>,
     seed_lines: &'a str,
     nu: usize,
-    confirm: Option<&'a dyn Fn(&Edit) -> (bool, f64)>,
-    l2: Option<&'a dyn Fn(&Edit) -> Option<bool>>,
+    confirm: Option<&'a ConfirmFn<'a>>,
+    l2: Option<&'a L2Fn<'a>>,
     /// The judge evaluates every equation: edits of shared nodes are tried too.
     global: bool,
 }
+
+/// An edit's confirmation: L1's pass and figure on the edited stage.
+type ConfirmFn<'a> = dyn Fn(&Edit) -> (bool, f64) + 'a;
+/// An edit's L2 on one run (`None`: not run).
+type L2Fn<'a> = dyn Fn(&Edit) -> Option<bool> + 'a;
 
 /// The scope of a stage's search on one run.
 fn stage_scope<'a>(cx: &'a StageCx<'a>, rec: &'a Recorded, failing: &'a [usize], name: &'a dyn Fn(&Leaf) -> String, deriv: &'a [String]) -> impl Fn(usize) -> Option<String> + 'a {
@@ -419,7 +424,7 @@ fn stage_candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usiz
         (l1e.pass, worst_rel(&l1e))
     };
     let l2 = |e: &Edit| l2_of(cx, rec, e);
-    let scope = Scope { name: &name, component: &component, seed_lines: st.seed_lines, nu: c.waves.len(), confirm: confirm.then_some(&conf as &dyn Fn(&Edit) -> (bool, f64)), l2: Some(&l2), global: !confirm };
+    let scope = Scope { name: &name, component: &component, seed_lines: st.seed_lines, nu: c.waves.len(), confirm: confirm.then_some(&conf as &ConfirmFn), l2: Some(&l2), global: !confirm };
     candidates(rec, &scope, judge, fit, out)
 }
 
@@ -774,7 +779,7 @@ pub fn simple_fraction(x: f64) -> Option<(i64, i64)> {
     (1..=MAX_DEN).find_map(|q| {
         let p = (x * q as f64).round();
         let ok = p != 0.0 && ((p / q as f64) - x).abs() <= 0.02 * x.abs() && p.abs() <= 1000.0;
-        ok.then(|| (p as i64, q))
+        ok.then_some((p as i64, q))
     })
 }
 
@@ -884,11 +889,11 @@ fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, nu: usize, fit:
             // The deepest node above the edit's target that is used more than once.
             let mut at = s;
             let mut deepest = None;
-            for d in 0..path.len() {
+            for (d, k) in path.iter().enumerate() {
                 if uses[at as usize] > 1 {
                     deepest = Some((d, at));
                 }
-                at = rec.tape.nodes[at as usize].args()[path[d] as usize];
+                at = rec.tape.nodes[at as usize].args()[*k as usize];
             }
             if let Some((d, node)) = deepest {
                 let here = render(nodes, node, name);

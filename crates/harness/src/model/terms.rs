@@ -85,6 +85,7 @@ impl Terms {
     pub fn first_order<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, Sym, &[Sym], &[Sym], &mut [Sym])) -> Box<dyn TermsFn<P>> {
         Box::new(Tw { f, kind: TermsKind::FirstOrder, _p: Default::default() })
     }
+    #[allow(clippy::type_complexity)] // the form's own signature, at Sym
     pub fn first_order_coupled<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, Sym, &[Sym], &[Sym], &[Sym], &mut [Sym])) -> Box<dyn TermsFn<P>> {
         Box::new(Tw { f, kind: TermsKind::FirstOrderCoupled, _p: Default::default() })
     }
@@ -285,7 +286,7 @@ fn split(t: &mut Tape, i: u32, sign: f64, out: &mut Vec<(u32, f64)>) {
             split(t, b, -sign, out);
         }
         Node::Neg(a) => split(t, a, -sign, out),
-        Node::Lit(x) if x == 0.0 => {}
+        Node::Lit(0.0) => {}
         Node::Mul(a, b) if is_sum(t, a) || is_sum(t, b) => {
             let (mut sa, mut sb) = (vec![], vec![]);
             split(t, a, 1.0, &mut sa);
@@ -833,7 +834,7 @@ pub fn planted(system: &str, stage: &str) -> Option<Edit> {
 /// A stage with a planted edit: recorded at its first evaluation, then evaluated from the
 /// planted recording (the planted stages are branch-free).
 pub struct PlantedStage<'a> {
-    pub record: Box<dyn Fn(f64, &[f64], &[f64]) -> Result<Recorded, String> + Send + Sync + 'a>,
+    pub record: crate::model::system::RecordFn<'a>,
     pub edit: Edit,
     pub rec: std::sync::OnceLock<Option<Recorded>>,
     /// A closed form: recorded at t = 0 from the x(0) it is first asked about.
@@ -911,7 +912,7 @@ mod tests {
         let edited = e.output(&r, &v, &leaf);
         let want = -2.0 * (0.0 - 0.5 * 1.44) + 9.81 * 0.3f64.sin();
         assert!((edited - want).abs() < 1e-12, "{edited} {want}");
-        assert!((planted.tape.values.iter().count() > r.tape.values.len()));
+        assert!(planted.tape.values.len() > r.tape.values.len());
         let text = render(&planted.tape.nodes, planted.tape.outputs[0], &name);
         assert!(text.ends_with("9.81 sin(th)"), "{text}");
     }
