@@ -12,7 +12,9 @@
 //! well: the speed-up is theirs, and the whole run's own ratio is printed beside the paired one.
 //! Every measurement is repeated; the best (least) time of each counts, since noise only adds time.
 //! `validate all --jobs 2 --no-diagnosis` runs right after each `--jobs 2` run: their difference is
-//! the diagnosis's cost.
+//! the diagnosis's cost; the run's own `diagnosis_seconds` (thread time inside the diagnosis) is
+//! printed beside it as a share of the run's thread time. `XVAL_BENCH=diagnosis make bench` runs
+//! only that part.
 
 use std::process::Command;
 use std::time::Instant;
@@ -104,13 +106,47 @@ struct Pair {
     steps: u64,
 }
 
+/// `XVAL_BENCH=diagnosis`: only the diagnosis's cost, `validate all --jobs 2` with and without it,
+/// REPS times (a few minutes instead of the whole bench's half hour).
+fn diagnosis_only(dir: &std::path::Path) {
+    let (mut with, mut without, mut inside) = (vec![], vec![], vec![]);
+    for rep in 0..REPS {
+        let j2 = dir.join(format!("j2-{rep}"));
+        with.push(suite("all", "2", &j2));
+        inside.push(summary(&j2)["diagnosis_seconds"].as_f64().unwrap_or(f64::NAN));
+        settle(&j2);
+        let nd = dir.join(format!("nd-{rep}"));
+        without.push(suite_with("all", "2", &nd, &["--no-diagnosis"]));
+        settle(&nd);
+    }
+    report_diagnosis(&with, &without, &inside);
+}
+
+/// The diagnosis's cost, two ways: the difference of whole runs with and without it (back to
+/// back; on this drifting guest it moves by more than the cost itself), and its own thread time
+/// inside each run (`diagnosis_seconds`) as a share of the run's thread time (2 workers x wall).
+fn report_diagnosis(with: &[f64], without: &[f64], inside: &[f64]) {
+    let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let all = |v: &[f64]| v.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(", ");
+    let (t2b, t2n) = (best(with), best(without));
+    println!("repetitions: validate all --jobs 2 [{}] s; --no-diagnosis [{}] s", all(with), all(without));
+    println!("diagnosis cost (validate all --jobs 2 with / without it, back to back): {:.2} s of {t2b:.2} s, {:.1} %", t2b - t2n, 100.0 * (t2b - t2n) / t2n);
+    let shares: Vec<f64> = inside.iter().zip(with).map(|(d, w)| 100.0 * d / (2.0 * w)).collect();
+    println!("diagnosis inside each run: [{}] thread-s, [{}] % of its thread time (2 x wall)", all(inside), all(&shares));
+}
+
 fn main() {
     // `cargo bench` passes --bench; nothing to filter.
+    if std::env::var("XVAL_BENCH").as_deref() == Ok("diagnosis") {
+        let dir = tempfile::tempdir().expect("temp dir");
+        diagnosis_only(dir.path());
+        return;
+    }
     let src = Sources { mjcf_dir: xval_systems::mjcf_dir(), data_dir: xval_systems::data_dir() };
     let dir = tempfile::tempdir().expect("temp dir");
     let mut pairs: Vec<Pair> = xval_systems::all().iter().map(|s| Pair { id: s.id(), suite: vec![], bare: vec![], steps: 0 }).collect();
     let mut summaries: Vec<Option<serde_json::Value>> = vec![None; pairs.len()];
-    let (mut t1, mut t2, mut t2_nodiag) = (vec![], vec![], vec![]);
+    let (mut t1, mut t2, mut t2_nodiag, mut inside) = (vec![], vec![], vec![], vec![]);
     let mut whole_steps = 0;
     for rep in 0..REPS {
         let j1 = dir.path().join(format!("j1-{rep}"));
@@ -136,6 +172,7 @@ fn main() {
         }
         let j2 = dir.path().join(format!("j2-{rep}"));
         t2.push(suite("all", "2", &j2));
+        inside.push(summary(&j2)["diagnosis_seconds"].as_f64().unwrap_or(f64::NAN));
         settle(&j2);
         // The diagnosis's cost (issue 16: at most 10 %): the same run without it, right after.
         let nd = dir.path().join(format!("nd-{rep}"));
@@ -181,7 +218,5 @@ fn main() {
     println!("overhead ratio of the whole run (validate all --jobs 1 / bare stepping, minutes apart): {:.2}", t1b / bare_b);
     println!("overhead ratio (validate <id> --jobs 1 / its bare stepping, back to back, summed over the systems): {:.2}", suite_by / bare_b);
     println!("parallel speed-up (validate all --jobs 1 / --jobs 2): {:.2}", t1b / t2b);
-    let t2n = best(&t2_nodiag);
-    println!("repetitions: validate all --jobs 2 --no-diagnosis [{}] s", all(&t2_nodiag));
-    println!("diagnosis cost (validate all --jobs 2 with / without it, back to back): {:.2} s of {t2b:.2} s, {:.1} %", t2b - t2n, 100.0 * (t2b - t2n) / t2n);
+    report_diagnosis(&t2, &t2_nodiag, &inside);
 }

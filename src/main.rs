@@ -230,6 +230,7 @@ fn run() -> Result<i32> {
         err!("validate: {}", unknown_id(u));
     }
     summary.wall_seconds = start.elapsed().as_secs_f64();
+    summary.diagnosis_seconds = xval::checks::diagnosis::spent();
     // Under --baseline the reports show each result against it (JUnit: a known disagreement
     // passes, a change fails); the gate then prints the same changes.
     let changes = match (&baseline, &cli.baseline, cli.update_baseline) {

@@ -43,6 +43,24 @@ pub fn enabled() -> bool {
     ENABLED.load(std::sync::atomic::Ordering::Relaxed)
 }
 
+/// Thread time spent in the diagnosis since the process started, in nanoseconds: what the
+/// suite reports as `diagnosis_seconds` (its cost, measured inside the run, where the
+/// with/without comparison of two whole runs drowns in this machine's drift).
+static SPENT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Runs `f`, adding its time to [`spent`].
+pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> T {
+    let t = std::time::Instant::now();
+    let out = f();
+    SPENT.fetch_add(t.elapsed().as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
+    out
+}
+
+/// Seconds of thread time the diagnosis has taken in this process (summed over threads).
+pub fn spent() -> f64 {
+    SPENT.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9
+}
+
 /// Edit kinds, simplest first (the order the issue lists them in).
 const KINDS: [&str; 9] = ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"];
 
@@ -70,13 +88,13 @@ impl Check for Diagnose {
             row.diagnosis = Some(Diagnosis { after_l1: Some(what), search: "not searched: L1 holds".into(), ..Default::default() });
             return;
         }
-        row.diag_run = Some(run_diag(cx, row));
+        row.diag_run = Some(timed(|| run_diag(cx, row)));
     }
     fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, out: &mut SystemOutcome) {
         if !enabled() {
             return;
         }
-        merge(out);
+        timed(|| merge(out));
         // A printed quantity whose formula is not written over Num: its terms are not
         // recorded, and the diagnosis says so instead of staying silent.
         for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none()) {

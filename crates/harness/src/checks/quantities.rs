@@ -169,7 +169,7 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
         // The diagnosis of a disagreeing formula that is recorded (it says so where not).
         if let (Verdict::Disagrees, Some(record), true) = (row.verdict, &st.record, crate::checks::diagnosis::enabled()) {
             let w = Window { t: rd.t, rows: rd.rows, n: rd.n, k: 0 };
-            row.diag_run = Some(crate::checks::diagnosis::quantity_diag(record, &w, &printed, &engine, nv, &cols, rd.channels, st.seed_lines));
+            row.diag_run = Some(crate::checks::diagnosis::timed(|| crate::checks::diagnosis::quantity_diag(record, &w, &printed, &engine, nv, &cols, rd.channels, st.seed_lines)));
         }
         let pick = |v: &[f64]| -> Vec<f64> { (0..m).flat_map(|k| idx.iter().map(move |c| (k, *c))).map(|(k, c)| v[k * nv + c]).collect() };
         row.series = Some(Series {

@@ -926,6 +926,8 @@ pub struct Summary {
     pub schema_version: u32,
     pub mujoco_version: i32,
     pub wall_seconds: f64,
+    /// Thread seconds spent in the diagnosis (summed over the worker threads; 0 without it).
+    pub diagnosis_seconds: f64,
     pub systems: Vec<SystemSummary>,
     pub results: Vec<ResultRow>,
     pub runs: Vec<RunInfo>,

@@ -328,6 +328,7 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
         schema_version: results::SCHEMA_VERSION,
         mujoco_version: mujoco::version(),
         wall_seconds: 0.0,
+        diagnosis_seconds: 0.0,
         systems: vec![],
         results: vec![],
         runs: vec![],
