@@ -98,7 +98,8 @@ fn read(p: &std::path::Path) -> String {
     std::fs::read_to_string(p).unwrap()
 }
 
-/// Same inputs, same bytes, whatever the thread count (wall time is the one field excluded).
+/// Same inputs, same bytes, whatever the thread count (the wall time and the diagnosis's thread
+/// time, measurements, are the fields excluded).
 #[test]
 fn reports_are_identical_across_job_counts() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
@@ -109,6 +110,7 @@ fn reports_are_identical_across_job_counts() {
     let strip = |s: String| {
         let mut v: serde_json::Value = serde_json::from_str(&s).unwrap();
         v.as_object_mut().unwrap().remove("wall_seconds");
+        v.as_object_mut().unwrap().remove("diagnosis_seconds");
         v.to_string()
     };
     assert_eq!(strip(read(&a.path().join("summary.json"))), strip(read(&b.path().join("summary.json"))));
