@@ -21,8 +21,8 @@
 //! reading as `engine`) goes into the CSV and plots like an L2 series.
 
 use crate::data::results::StageKind;
-use crate::model::sym::{lift, trace, Lifted, Num, Sym, Tape};
-use crate::model::terms::{Recorded, TermsKind};
+use crate::model::sym::{Lifted, Num, Sym, Tape};
+use crate::model::terms::{trace_lifted, Recorded, TermsKind};
 use serde::Deserialize;
 
 /// Most raw channels a system may record per point.
@@ -70,20 +70,12 @@ struct QTwin<PV>(fn(&PV, &Window, &mut [Sym], &mut [f64]));
 
 impl<P, PV: for<'de> Deserialize<'de> + 'static> QuantityTerms<P> for QTwin<PV> {
     fn trace(&self, l: &Lifted, w: &Window, nv: usize) -> Result<Tape, String> {
-        let mut err = None;
-        let tape = trace(|| match lift::<PV>(l) {
-            Ok(p) => {
-                let mut a = vec![Sym::from(0.0); nv];
-                let mut b = vec![0.0; nv];
-                (self.0)(&p, w, &mut a, &mut b);
-                a
-            }
-            Err(e) => {
-                err = Some(e);
-                vec![]
-            }
-        });
-        err.map_or(Ok(tape), Err)
+        trace_lifted(l, |p: PV| {
+            let mut a = vec![Sym::from(0.0); nv];
+            let mut b = vec![0.0; nv];
+            (self.0)(&p, w, &mut a, &mut b);
+            a
+        })
     }
 }
 

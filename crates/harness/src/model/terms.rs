@@ -50,6 +50,20 @@ pub trait TermsFn<P>: Send + Sync {
     fn trace(&self, l: &Lifted, n: usize, order: &[Slot], t: f64, y: &[f64], u: &[f64]) -> Result<Tape, String>;
 }
 
+/// Traces `f` on a fresh tape with the parameter set lifted to named leaves (`PV` is the
+/// system's `Params<Sym>`); a set that does not lift is an error, not a tape.
+pub fn trace_lifted<PV: for<'de> Deserialize<'de>>(l: &Lifted, f: impl FnOnce(PV) -> Vec<Sym>) -> Result<Tape, String> {
+    let mut err = None;
+    let tape = trace(|| match lift::<PV>(l) {
+        Ok(p) => f(p),
+        Err(e) => {
+            err = Some(e);
+            vec![]
+        }
+    });
+    err.map_or(Ok(tape), Err)
+}
+
 /// Constructors of a stage's recording twin.
 pub struct Terms;
 
@@ -118,20 +132,12 @@ where
     }
     /// Recorded at time `t` from x(0) = `y`.
     fn trace(&self, l: &Lifted, n: usize, _order: &[Slot], t: f64, y: &[f64], _u: &[f64]) -> Result<Tape, String> {
-        let mut err = None;
-        let tape = trace(|| match lift::<C::Params<Sym>>(l) {
-            Ok(p) => {
-                let x0 = leaves(Leaf::X0, &y[..n]);
-                let mut x = vec![Sym::from(0.0); n];
-                self.0.solution(&p, Sym::leaf(Leaf::T, t), &x0, &mut x);
-                x
-            }
-            Err(e) => {
-                err = Some(e);
-                vec![]
-            }
-        });
-        err.map_or(Ok(tape), Err)
+        trace_lifted(l, |p: C::Params<Sym>| {
+            let x0 = leaves(Leaf::X0, &y[..n]);
+            let mut x = vec![Sym::from(0.0); n];
+            self.0.solution(&p, Sym::leaf(Leaf::T, t), &x0, &mut x);
+            x
+        })
     }
 }
 
@@ -145,23 +151,15 @@ where
         TermsKind::Energy
     }
     fn trace(&self, l: &Lifted, n: usize, _order: &[Slot], t: f64, y: &[f64], u: &[f64]) -> Result<Tape, String> {
-        let mut err = None;
-        let tape = trace(|| match lift::<E::Params<Sym>>(l) {
-            Ok(p) => {
-                let (q, qd) = (leaves(Leaf::Q, &y[..n]), leaves(Leaf::Qd, &y[n..2 * n]));
-                let (u, t) = (leaves(Leaf::U, u), Sym::leaf(Leaf::T, t));
-                let mut out = vec![self.0.kinetic(&p, t, &q, &qd), self.0.potential(&p, t, &q)];
-                let mut qf = vec![Sym::from(0.0); n];
-                self.0.generalized_force(&p, &At { t, q: &q, qd: &qd, u: &u }, &mut qf);
-                out.extend(qf);
-                out
-            }
-            Err(e) => {
-                err = Some(e);
-                vec![]
-            }
-        });
-        err.map_or(Ok(tape), Err)
+        trace_lifted(l, |p: E::Params<Sym>| {
+            let (q, qd) = (leaves(Leaf::Q, &y[..n]), leaves(Leaf::Qd, &y[n..2 * n]));
+            let (u, t) = (leaves(Leaf::U, u), Sym::leaf(Leaf::T, t));
+            let mut out = vec![self.0.kinetic(&p, t, &q, &qd), self.0.potential(&p, t, &q)];
+            let mut qf = vec![Sym::from(0.0); n];
+            self.0.generalized_force(&p, &At { t, q: &q, qd: &qd, u: &u }, &mut qf);
+            out.extend(qf);
+            out
+        })
     }
 }
 
@@ -172,18 +170,10 @@ macro_rules! twin {
                 self.kind
             }
             fn trace(&self, l: &Lifted, $n: usize, $order: &[Slot], $t: f64, $y: &[f64], $u: &[f64]) -> Result<Tape, String> {
-                let mut err = None;
-                let tape = trace(|| match lift::<PV>(l) {
-                    Ok($p) => {
-                        let $s = self;
-                        $body
-                    }
-                    Err(e) => {
-                        err = Some(e);
-                        vec![]
-                    }
-                });
-                err.map_or(Ok(tape), Err)
+                trace_lifted(l, |$p: PV| {
+                    let $s = self;
+                    $body
+                })
             }
         }
     };
@@ -504,11 +494,11 @@ impl<'a> Edited<'a> {
         let mut v = DBUF.with(|b| std::mem::take(&mut *b.borrow_mut()));
         sweep_own(&r.tape, &leaf, &mut v);
         let mut w = vec![];
-        let global = self.edit.as_ref().and_then(|e| e.values(r, &v, &leaf, &mut w)).map(|w| w.to_vec());
+        let global = self.edit.as_ref().is_some_and(|e| e.values(r, &v, &leaf, &mut w).is_some());
         for (k, o) in r.tape.outputs.iter().enumerate() {
-            let xk = match (&self.edit, &global) {
-                (_, Some(w)) => w[*o as usize],
-                (Some(e), None) if e.eq == k => e.output(r, &v, &leaf),
+            let xk = match &self.edit {
+                _ if global => w[*o as usize],
+                Some(e) if e.eq == k => e.output(r, &v, &leaf),
                 _ => v[*o as usize],
             };
             x[k] = xk.re;
