@@ -5,11 +5,11 @@
 
 PKGS := libmujoco-dev libclang-dev
 # `make test` only: headless Chromium for the screenshot test of reports/index.html and GNU time
-# for its browser budget (tests/html.rs).
+# for its browser budget (tests/integration/html.rs).
 TEST_PKGS := chromium time
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps validate test bench
+.PHONY: deps validate test bench findings
 
 deps:
 # A package counts only when installed: `dpkg -s` also succeeds for one removed with its config left.
@@ -22,13 +22,25 @@ deps:
 validate: deps
 	cargo run --release --bin validate -- all --out reports
 
-# The tests, then the baseline gate on the committed baseline (exit 1 on any change of verdict or
-# figure), then the browser and size budgets on the gate's full-run reports.
+# Style first (fmt, clippy: seconds, and they fail fast), then the tests, then the baseline gate on
+# the committed baseline (exit 1 on any change of verdict or figure), then the checks that read the
+# gate's fresh full-run reports: the browser and size budgets, the declared approximations, and
+# docs/FINDINGS.md against this run. Tests and gate share one build (profile `quick`: optimised,
+# no fat LTO; the same floating point as release, so the same figures), and the integration tests
+# are one binary, so the workspace is compiled once and linked a few times, not a dozen.
 test: PKGS += $(TEST_PKGS)
 test: deps
-	cargo test --workspace
-	cargo run --release --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json
-	XVAL_REPORTS=target/ci-reports cargo test --test html -- --ignored --nocapture a_full_runs_pages_open_within_the_browser_budget
+	cargo fmt --all --check
+	cargo clippy --profile quick --workspace --all-targets -- -D warnings
+	cargo test --workspace --profile quick
+	cargo run --profile quick --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json
+	XVAL_REPORTS=target/ci-reports cargo test --profile quick --test integration -- --ignored --nocapture full_run
+
+# docs/FINDINGS.md from a full run's summary.json (the test `full_run_findings_doc_is_current`
+# checks it against the gate's run in `make test`).
+findings: deps
+	cargo run --profile quick --bin validate -- all --quiet --out target/findings-reports
+	cargo run --profile quick --bin validate -- findings target/findings-reports/summary.json > docs/FINDINGS.md
 
 # Suite time on 1 and 2 jobs against a bare mj_step loop over the same steps; ratios on the last lines.
 bench: deps

@@ -130,7 +130,11 @@ fn report_diagnosis(with: &[f64], without: &[f64], inside: &[f64]) {
     let all = |v: &[f64]| v.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(", ");
     let (t2b, t2n) = (best(with), best(without));
     println!("repetitions: validate all --jobs 2 [{}] s; --no-diagnosis [{}] s", all(with), all(without));
-    println!("diagnosis cost (validate all --jobs 2 with / without it, back to back): {:.2} s of {t2b:.2} s, {:.1} %", t2b - t2n, 100.0 * (t2b - t2n) / t2n);
+    println!(
+        "diagnosis cost (validate all --jobs 2 with / without it, back to back): {:.2} s of {t2b:.2} s, {:.1} %",
+        t2b - t2n,
+        100.0 * (t2b - t2n) / t2n
+    );
     let shares: Vec<f64> = inside.iter().zip(with).map(|(d, w)| 100.0 * d / (2.0 * w)).collect();
     println!("diagnosis inside each run: [{}] thread-s, [{}] % of its thread time (2 x wall)", all(inside), all(&shares));
 }
@@ -216,7 +220,10 @@ fn main() {
     println!("engine steps: validate all {whole_steps}, bare loop {bare_steps}");
     println!("bare mj_step loop, summed over the systems: {bare_b:.2} s ({:.2} us/step)", bare_b / bare_steps as f64 * 1e6);
     println!("overhead ratio of the whole run (validate all --jobs 1 / bare stepping, minutes apart): {:.2}", t1b / bare_b);
-    println!("overhead ratio (validate <id> --jobs 1 / its bare stepping, back to back, summed over the systems): {:.2}", suite_by / bare_b);
+    println!(
+        "overhead ratio (validate <id> --jobs 1 / its bare stepping, back to back, summed over the systems): {:.2}",
+        suite_by / bare_b
+    );
     println!("parallel speed-up (validate all --jobs 1 / --jobs 2): {:.2}", t1b / t2b);
     report_diagnosis(&t2, &t2_nodiag, &inside);
 }

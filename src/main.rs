@@ -222,11 +222,7 @@ fn run() -> Result<i32> {
     let mut summary = xval::validate(&systems, &src, &done);
     pb.finish_and_clear();
     for u in &unknown {
-        summary.errors.push(InputError {
-            system: u.clone(),
-            file: "(command line)".into(),
-            message: unknown_id(u),
-        });
+        summary.errors.push(InputError { system: u.clone(), file: "(command line)".into(), message: unknown_id(u) });
         err!("validate: {}", unknown_id(u));
     }
     summary.wall_seconds = start.elapsed().as_secs_f64();
@@ -249,7 +245,9 @@ fn unknown_id(u: &str) -> String {
     let well_formed = u.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_');
     match u {
         "" => "an empty system id selects no system (see `validate list`)".into(),
-        _ if !well_formed => format!("`{}` is not a system id: ids are lowercase letters, digits and `_` (see `validate list`)", u.escape_debug()),
+        _ if !well_formed => {
+            format!("`{}` is not a system id: ids are lowercase letters, digits and `_` (see `validate list`)", u.escape_debug())
+        }
         _ => format!("no system id starts with `{u}` (see `validate list`)"),
     }
 }
@@ -288,7 +286,8 @@ fn early_baseline(cli: &Cli) -> Result<Option<Baseline>> {
 fn check_path_lengths(out: &Path, systems: &[&'static dyn DynSystem], src: &Sources) -> Result<()> {
     let out = std::path::absolute(out).unwrap_or_else(|_| out.to_path_buf());
     for s in systems {
-        let runs: Vec<String> = xval::data::config::SystemConfig::load(&src.toml(s.id())).map(|c| c.runs.into_keys().collect()).unwrap_or_default();
+        let runs: Vec<String> =
+            xval::data::config::SystemConfig::load(&src.toml(s.id())).map(|c| c.runs.into_keys().collect()).unwrap_or_default();
         let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
         for stage in &stages {
             for run in &runs {
@@ -420,7 +419,10 @@ fn write_reports(out: &std::path::Path, s: &mut Summary, cli: &Cli) -> Result<()
         Ok(())
     };
     let s = &*s;
-    RENDERERS.par_iter().try_for_each(|r| r.render(s, &opts, &sink)).with_context(|| format!("--out {}: writing the reports", out.display()))?;
+    RENDERERS
+        .par_iter()
+        .try_for_each(|r| r.render(s, &opts, &sink))
+        .with_context(|| format!("--out {}: writing the reports", out.display()))?;
     std::fs::create_dir_all(dir.join("csv")).with_context(|| format!("creating {}", dir.join("csv").display()))?;
     staged.commit().with_context(|| format!("--out {}: swapping the new reports in", out.display()))?;
     hook("(swapped)");
@@ -490,9 +492,35 @@ mod tests {
     use proptest::prelude::*;
 
     const WORDS: &[&str] = &[
-        "all", "list", "lab1", "hw_p1", "hw", "no_such", "", "--out", "--jobs", "0", "1", "2", "-1", "99999999999999999999",
-        "--quiet", "--baseline", "--update-baseline", "--mjcf-dir", "--data-dir", "/nonexistent", "--", "-", "--help", "--version",
-        "--jobs=0", "--out=", "\u{0}", "é", "--format",
+        "all",
+        "list",
+        "lab1",
+        "hw_p1",
+        "hw",
+        "no_such",
+        "",
+        "--out",
+        "--jobs",
+        "0",
+        "1",
+        "2",
+        "-1",
+        "99999999999999999999",
+        "--quiet",
+        "--baseline",
+        "--update-baseline",
+        "--mjcf-dir",
+        "--data-dir",
+        "/nonexistent",
+        "--",
+        "-",
+        "--help",
+        "--version",
+        "--jobs=0",
+        "--out=",
+        "\u{0}",
+        "é",
+        "--format",
     ];
 
     proptest! {

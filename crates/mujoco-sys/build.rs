@@ -12,23 +12,13 @@ fn main() {
     println!("cargo:rerun-if-changed=csrc/shim.c");
     println!("cargo:rerun-if-changed=build.rs");
 
-    let include =
-        PathBuf::from(env::var("MUJOCO_INCLUDE_DIR").unwrap_or_else(|_| "/usr/include".into()));
+    let include = PathBuf::from(env::var("MUJOCO_INCLUDE_DIR").unwrap_or_else(|_| "/usr/include".into()));
     let lib = env::var("MUJOCO_LIB_DIR").unwrap_or_else(|_| "/usr/lib/x86_64-linux-gnu".into());
     let header = include.join("mujoco/mujoco.h");
-    assert!(
-        header.exists(),
-        "MuJoCo header not found at {} (set MUJOCO_INCLUDE_DIR)",
-        header.display()
-    );
+    assert!(header.exists(), "MuJoCo header not found at {} (set MUJOCO_INCLUDE_DIR)", header.display());
 
     // The shim first, so that its static library precedes -lmujoco on the link line.
-    cc::Build::new()
-        .file("csrc/shim.c")
-        .include(&include)
-        .flag_if_supported("-std=c11")
-        .warnings(true)
-        .compile("xval_mujoco_shim");
+    cc::Build::new().file("csrc/shim.c").include(&include).flag_if_supported("-std=c11").warnings(true).compile("xval_mujoco_shim");
 
     println!("cargo:rustc-link-search=native={lib}");
     println!("cargo:rustc-link-lib=dylib=mujoco");

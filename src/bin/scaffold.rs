@@ -35,14 +35,15 @@ struct Cli {
 /// Rust's keywords (strict and reserved, 2021 and 2024 editions) that the id pattern admits:
 /// `pub mod fn;` would not compile.
 const KEYWORDS: &[&str] = &[
-    "abstract", "as", "async", "await", "become", "box", "break", "const", "continue", "crate", "do", "dyn", "else", "enum",
-    "extern", "false", "final", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "macro", "match", "mod", "move",
-    "mut", "override", "priv", "pub", "ref", "return", "self", "static", "struct", "super", "trait", "true", "try",
-    "type", "typeof", "unsafe", "unsized", "use", "virtual", "where", "while", "yield",
+    "abstract", "as", "async", "await", "become", "box", "break", "const", "continue", "crate", "do", "dyn", "else", "enum", "extern",
+    "false", "final", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "macro", "match", "mod", "move", "mut", "override", "priv",
+    "pub", "ref", "return", "self", "static", "struct", "super", "trait", "true", "try", "type", "typeof", "unsafe", "unsized", "use",
+    "virtual", "where", "while", "yield",
 ];
 
 /// Prelude names a struct of the new module must not shadow.
-const PRELUDE: &[&str] = &["Box", "Clone", "Copy", "Default", "Err", "None", "Ok", "Option", "Result", "Send", "Some", "String", "Sync", "Vec"];
+const PRELUDE: &[&str] =
+    &["Box", "Clone", "Copy", "Default", "Err", "None", "Ok", "Option", "Result", "Send", "Some", "String", "Sync", "Vec"];
 
 fn check_id(id: &str) -> Result<(), String> {
     let mut chars = id.chars();
@@ -63,9 +64,8 @@ fn check_id(id: &str) -> Result<(), String> {
 /// Whether `word` occurs in `text` as a whole identifier.
 fn has_word(text: &str, word: &str) -> bool {
     let ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
-    text.match_indices(word).any(|(i, _)| {
-        !text[..i].chars().next_back().is_some_and(ident) && !text[i + word.len()..].chars().next().is_some_and(ident)
-    })
+    text.match_indices(word)
+        .any(|(i, _)| !text[..i].chars().next_back().is_some_and(ident) && !text[i + word.len()..].chars().next().is_some_and(ident))
 }
 
 /// The system's struct name: the id in CamelCase (`hw_p1_cart` -> `HwP1Cart`), with `System`

@@ -17,13 +17,14 @@
 // `!(a <= b)` is deliberate throughout: it is true for NaN, so a non-finite error never passes.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod checks;
 pub mod data;
 pub mod model;
-pub mod sim;
-pub mod checks;
 pub mod pipeline;
 pub mod report;
+pub mod sim;
 
+pub use data::results::SystemOutcome;
 pub use data::results::{Level, StageKind, Summary, Verdict};
 pub use data::HarnessError;
 pub use model::edit;
@@ -31,9 +32,10 @@ pub use model::engine_map::EngineMap;
 pub use model::events::{EventAction, EventSpec};
 pub use model::forms::{At, ClosedForm, Energy, Form};
 pub use model::quantity::{Comparison, QuantityStage, Window};
-pub use model::system::{Approx, ApproxKind, Coord, DynSystem, EngineJoint, Input, Invariant, JointKind, Layout, PrintedEigenvalue, Slot, Stage, System, Var};
-pub use num_dual::DualNum;
 pub use model::sym::{Lit, Num, Sym};
+pub use model::system::{
+    Approx, ApproxKind, Coord, DynSystem, EngineJoint, Input, Invariant, JointKind, Layout, PrintedEigenvalue, Slot, Stage, System, Var,
+};
 pub use model::terms::Terms;
-pub use data::results::SystemOutcome;
+pub use num_dual::DualNum;
 pub use pipeline::{validate, validate_one, Sources};

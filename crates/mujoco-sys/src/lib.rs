@@ -7,12 +7,7 @@
 //!
 //! A longjmp must never cross Rust frames. `mjcb_control` / `mjcb_passive` run Rust code from
 //! inside `mj_step`, so those callbacks must not call MuJoCo functions that can raise `mju_error`.
-#![allow(
-    non_upper_case_globals,
-    non_camel_case_types,
-    non_snake_case,
-    dead_code
-)]
+#![allow(non_upper_case_globals, non_camel_case_types, non_snake_case, dead_code)]
 #![allow(clippy::all)]
 
 include!(concat!(env!("OUT_DIR"), "/bindings.rs"));
@@ -34,28 +29,12 @@ extern "C" {
     /// Copies this thread's most recent warning text.
     pub fn xval_last_warning(buf: *mut c_char, bufsz: c_int);
 
-    pub fn xval_load_xml(
-        file: *const c_char,
-        out: *mut *mut mjModel,
-        err: *mut c_char,
-        errsz: c_int,
-    ) -> c_int;
-    pub fn xval_make_data(
-        m: *const mjModel,
-        out: *mut *mut mjData,
-        err: *mut c_char,
-        errsz: c_int,
-    ) -> c_int;
+    pub fn xval_load_xml(file: *const c_char, out: *mut *mut mjModel, err: *mut c_char, errsz: c_int) -> c_int;
+    pub fn xval_make_data(m: *const mjModel, out: *mut *mut mjData, err: *mut c_char, errsz: c_int) -> c_int;
     pub fn xval_step(m: *const mjModel, d: *mut mjData, err: *mut c_char, errsz: c_int) -> c_int;
     pub fn xval_step_n(m: *const mjModel, d: *mut mjData, n: u64, err: *mut c_char, errsz: c_int) -> c_int;
-    pub fn xval_forward(m: *const mjModel, d: *mut mjData, err: *mut c_char, errsz: c_int)
-        -> c_int;
-    pub fn xval_reset_data(
-        m: *const mjModel,
-        d: *mut mjData,
-        err: *mut c_char,
-        errsz: c_int,
-    ) -> c_int;
+    pub fn xval_forward(m: *const mjModel, d: *mut mjData, err: *mut c_char, errsz: c_int) -> c_int;
+    pub fn xval_reset_data(m: *const mjModel, d: *mut mjData, err: *mut c_char, errsz: c_int) -> c_int;
     /// `mj_setConst` on a scratch `mjData` that the shim frees.
     pub fn xval_set_const(m: *mut mjModel, err: *mut c_char, errsz: c_int) -> c_int;
     /// `mjd_transitionFD`; any of A, B, C, D may be null.

@@ -38,10 +38,7 @@ struct Active<'a> {
 impl<'a> Active<'a> {
     fn set(cb: &'a mut Callbacks<'_>) -> Self {
         let p = (cb as *mut Callbacks<'_>).cast::<Callbacks<'static>>();
-        Active {
-            prev: ACTIVE.with(|a| a.replace(p)),
-            _borrow: PhantomData,
-        }
+        Active { prev: ACTIVE.with(|a| a.replace(p)), _borrow: PhantomData }
     }
 }
 
@@ -71,11 +68,7 @@ unsafe extern "C" fn passive_trampoline(m: *const sys::mjModel, d: *mut sys::mjD
 
 /// Runs the selected closure of the active `Data`, if any. Never unwinds into C: a panic is
 /// stored, and later callbacks of the same call are skipped.
-fn dispatch(
-    m: *const sys::mjModel,
-    d: *mut sys::mjData,
-    pick: for<'a> fn(&'a mut Callbacks<'static>) -> &'a mut Option<HookFn<'static>>,
-) {
+fn dispatch(m: *const sys::mjModel, d: *mut sys::mjData, pick: for<'a> fn(&'a mut Callbacks<'static>) -> &'a mut Option<HookFn<'static>>) {
     let cb = ACTIVE.try_with(|a| a.get()).unwrap_or(null_mut());
     if cb.is_null() || m.is_null() || d.is_null() {
         return;
@@ -86,11 +79,7 @@ fn dispatch(
         return;
     }
     let Some(f) = pick(cb).as_mut() else { return };
-    let mut hook = Hook {
-        m,
-        d,
-        _life: PhantomData,
-    };
+    let mut hook = Hook { m, d, _life: PhantomData };
     if let Err(payload) = catch_unwind(AssertUnwindSafe(|| f(&mut hook))) {
         let message = payload
             .downcast_ref::<&str>()
@@ -176,16 +165,7 @@ impl Hook<'_> {
     pub fn object_velocity(&self, body: usize, local: bool) -> [f64; 6] {
         assert!(body < self.nbody(), "body index {body} out of range");
         let mut res = [0.0; 6];
-        unsafe {
-            sys::mj_objectVelocity(
-                self.m,
-                self.d,
-                sys::mjOBJ_BODY as c_int,
-                body as c_int,
-                res.as_mut_ptr(),
-                local as c_int,
-            )
-        };
+        unsafe { sys::mj_objectVelocity(self.m, self.d, sys::mjOBJ_BODY as c_int, body as c_int, res.as_mut_ptr(), local as c_int) };
         res
     }
 }
@@ -236,23 +216,10 @@ impl<'m> Data<'m> {
         install_trampolines();
         let mut out = null_mut();
         let mut err = [0 as c_char; sys::XVAL_MSG];
-        let rc = unsafe {
-            sys::xval_make_data(
-                model.as_ptr(),
-                &mut out,
-                err.as_mut_ptr(),
-                err.len() as c_int,
-            )
-        };
+        let rc = unsafe { sys::xval_make_data(model.as_ptr(), &mut out, err.as_mut_ptr(), err.len() as c_int) };
         match NonNull::new(out) {
-            Some(ptr) if rc == 0 => Ok(Data {
-                model,
-                ptr,
-                callbacks: Callbacks::default(),
-            }),
-            _ => Err(Error::Engine {
-                message: c_msg(&err),
-            }),
+            Some(ptr) if rc == 0 => Ok(Data { model, ptr, callbacks: Callbacks::default() }),
+            _ => Err(Error::Engine { message: c_msg(&err) }),
         }
     }
 
@@ -376,18 +343,10 @@ impl<'m> Data<'m> {
     pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<()> {
         let (nq, nv) = (self.model.nq(), self.model.nv());
         if qpos.len() != nq {
-            return Err(Error::Size {
-                what: "qpos",
-                expected: nq,
-                got: qpos.len(),
-            });
+            return Err(Error::Size { what: "qpos", expected: nq, got: qpos.len() });
         }
         if qvel.len() != nv {
-            return Err(Error::Size {
-                what: "qvel",
-                expected: nv,
-                got: qvel.len(),
-            });
+            return Err(Error::Size { what: "qvel", expected: nv, got: qvel.len() });
         }
         self.qpos_mut().copy_from_slice(qpos);
         self.qvel_mut().copy_from_slice(qvel);
@@ -441,9 +400,7 @@ impl<'m> Data<'m> {
         let (m, d) = (self.model.as_ptr(), self.ptr.as_ptr());
         match unsafe { sys::xval_reset_data(m, d, err.as_mut_ptr(), err.len() as c_int) } {
             0 => Ok(()),
-            _ => Err(Error::Engine {
-                message: c_msg(&err),
-            }),
+            _ => Err(Error::Engine { message: c_msg(&err) }),
         }
     }
 
@@ -457,30 +414,10 @@ impl<'m> Data<'m> {
         let n = 2 * self.model.nv() + self.model.na();
         let mut a = vec![0.0; n * n];
         let mut b = vec![0.0; n * self.model.nu()];
-        let pa = if a.is_empty() {
-            null_mut()
-        } else {
-            a.as_mut_ptr()
-        };
-        let pb = if b.is_empty() {
-            null_mut()
-        } else {
-            b.as_mut_ptr()
-        };
-        let result = self.guarded(|m, d, e, k| unsafe {
-            sys::xval_transition_fd(
-                m,
-                d,
-                eps,
-                centered as c_int,
-                pa,
-                pb,
-                null_mut(),
-                null_mut(),
-                e,
-                k,
-            )
-        });
+        let pa = if a.is_empty() { null_mut() } else { a.as_mut_ptr() };
+        let pb = if b.is_empty() { null_mut() } else { b.as_mut_ptr() };
+        let result = self
+            .guarded(|m, d, e, k| unsafe { sys::xval_transition_fd(m, d, eps, centered as c_int, pa, pb, null_mut(), null_mut(), e, k) });
         self.set_time(t0);
         result.map(|()| (a, b))
     }
@@ -493,10 +430,7 @@ impl<'m> Data<'m> {
     /// clears all counters) and then sets BADQACC to 1, so a second blow-up would look like "no
     /// change". Zeroing also makes MuJoCo pass every warning's text to the shim (it only prints a
     /// warning whose counter was 0).
-    fn guarded(
-        &mut self,
-        call: impl FnOnce(*const sys::mjModel, *mut sys::mjData, *mut c_char, c_int) -> c_int,
-    ) -> Result<()> {
+    fn guarded(&mut self, call: impl FnOnce(*const sys::mjModel, *mut sys::mjData, *mut c_char, c_int) -> c_int) -> Result<()> {
         let (m, d) = (self.model.as_ptr(), self.ptr.as_ptr());
         let t0 = self.d().time;
         let before = self.warning_counts();
@@ -522,9 +456,7 @@ impl<'m> Data<'m> {
         if rc != 0 {
             // The longjmp skipped MuJoCo's stack releases; nothing on the mjData stack is live now.
             self.d_mut().pstack = 0;
-            return Err(Error::Engine {
-                message: c_msg(&err),
-            });
+            return Err(Error::Engine { message: c_msg(&err) });
         }
         if let Some(message) = panic {
             return Err(Error::Callback { message });
@@ -537,12 +469,7 @@ impl<'m> Data<'m> {
             } else {
                 format!("{kind} warning")
             };
-            return Err(Error::Warning {
-                kind,
-                time: t0,
-                info,
-                message,
-            });
+            return Err(Error::Warning { kind, time: t0, info, message });
         }
         Ok(())
     }

@@ -19,22 +19,13 @@ pub enum Error {
     /// A warning was raised during a step/forward. `time` is the simulation time at the start of
     /// that call: for `BadQacc` MuJoCo has already reset the state (and time) when this returns.
     #[error("MuJoCo warning {kind} at t = {time} (info {info}): {message}")]
-    Warning {
-        kind: Warning,
-        time: f64,
-        info: i32,
-        message: String,
-    },
+    Warning { kind: Warning, time: f64, info: i32, message: String },
     /// A Rust callback panicked during a step; the panic was caught at the FFI boundary.
     #[error("callback panicked: {message}")]
     Callback { message: String },
     /// An input slice had the wrong length.
     #[error("{what}: expected length {expected}, got {got}")]
-    Size {
-        what: &'static str,
-        expected: usize,
-        got: usize,
-    },
+    Size { what: &'static str, expected: usize, got: usize },
     /// A named object does not exist in the model.
     #[error("no {kind} named {name:?} in the model")]
     NotFound { kind: &'static str, name: String },
@@ -96,11 +87,7 @@ impl std::fmt::Display for Warning {
 
 /// Turn a NUL-terminated C buffer into a String (lossy, trailing whitespace trimmed).
 pub(crate) fn c_msg(buf: &[std::os::raw::c_char]) -> String {
-    let bytes: Vec<u8> = buf
-        .iter()
-        .take_while(|&&c| c != 0)
-        .map(|&c| c as u8)
-        .collect();
+    let bytes: Vec<u8> = buf.iter().take_while(|&&c| c != 0).map(|&c| c as u8).collect();
     String::from_utf8_lossy(&bytes).trim_end().to_string()
 }
 

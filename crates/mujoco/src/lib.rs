@@ -21,10 +21,7 @@ pub use mujoco_sys as sys;
 /// The MuJoCo version these bindings were generated and validated for (`mj_version()`).
 pub const REQUIRED_VERSION: i32 = 222;
 
-const _: () = assert!(
-    sys::mjVERSION_HEADER as i32 == REQUIRED_VERSION,
-    "headers are not MuJoCo 2.2.2"
-);
+const _: () = assert!(sys::mjVERSION_HEADER as i32 == REQUIRED_VERSION, "headers are not MuJoCo 2.2.2");
 
 /// Version of the loaded libmujoco (`mj_version()`, e.g. 222).
 pub fn version() -> i32 {
@@ -37,10 +34,7 @@ pub fn check_version() -> Result<()> {
     unsafe { sys::xval_init() };
     match version() {
         REQUIRED_VERSION => Ok(()),
-        found => Err(Error::Version {
-            found,
-            required: REQUIRED_VERSION,
-        }),
+        found => Err(Error::Version { found, required: REQUIRED_VERSION }),
     }
 }
 
@@ -50,9 +44,7 @@ pub fn force_error_for_tests() -> Result<()> {
     let mut err = [0 as std::os::raw::c_char; sys::XVAL_MSG];
     match unsafe { sys::xval_force_error(err.as_mut_ptr(), err.len() as _) } {
         0 => Ok(()),
-        _ => Err(Error::Engine {
-            message: error::c_msg(&err),
-        }),
+        _ => Err(Error::Engine { message: error::c_msg(&err) }),
     }
 }
 
@@ -69,11 +61,6 @@ mod tests {
     #[test]
     fn forced_error_is_an_engine_error() {
         let e = force_error_for_tests().unwrap_err();
-        assert_eq!(
-            e,
-            Error::Engine {
-                message: "forced error for tests".into()
-            }
-        );
+        assert_eq!(e, Error::Engine { message: "forced error for tests".into() });
     }
 }

@@ -93,19 +93,13 @@ impl Clone for Model {
     fn clone(&self) -> Self {
         unsafe { sys::xval_init() };
         let p = unsafe { sys::mj_copyModel(std::ptr::null_mut(), self.ptr.as_ptr()) };
-        Model {
-            ptr: NonNull::new(p).expect("mj_copyModel returned NULL"),
-        }
+        Model { ptr: NonNull::new(p).expect("mj_copyModel returned NULL") }
     }
 }
 
 impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Model")
-            .field("nq", &self.nq())
-            .field("nv", &self.nv())
-            .field("nu", &self.nu())
-            .finish()
+        f.debug_struct("Model").field("nq", &self.nq()).field("nv", &self.nv()).field("nu", &self.nu()).finish()
     }
 }
 
@@ -152,25 +146,14 @@ impl Model {
     pub fn from_xml_file(path: impl AsRef<Path>) -> Result<Model> {
         crate::check_version()?;
         let path = path.as_ref();
-        let load_err = |message: String| Error::Load {
-            path: path.to_path_buf(),
-            message,
-        };
+        let load_err = |message: String| Error::Load { path: path.to_path_buf(), message };
         if let Err(e) = std::fs::metadata(path) {
             return Err(load_err(format!("cannot read model file: {e}")));
         }
-        let cpath = CString::new(path.as_os_str().as_bytes())
-            .map_err(|_| load_err("path contains a NUL byte".into()))?;
+        let cpath = CString::new(path.as_os_str().as_bytes()).map_err(|_| load_err("path contains a NUL byte".into()))?;
         let mut out = std::ptr::null_mut();
         let mut err = [0 as c_char; sys::XVAL_MSG];
-        let rc = unsafe {
-            sys::xval_load_xml(
-                cpath.as_ptr(),
-                &mut out,
-                err.as_mut_ptr(),
-                err.len() as c_int,
-            )
-        };
+        let rc = unsafe { sys::xval_load_xml(cpath.as_ptr(), &mut out, err.as_mut_ptr(), err.len() as c_int) };
         match NonNull::new(out) {
             Some(ptr) if rc == 0 => Ok(Model { ptr }),
             _ => Err(load_err(c_msg(&err))),
@@ -181,18 +164,13 @@ impl Model {
     /// (removed afterwards), so relative asset paths would resolve there: use `from_xml_file`
     /// for models with assets. Errors report the path as `<xml string>`.
     pub fn from_xml_str(xml: &str) -> Result<Model> {
-        let load_err = |message: String| Error::Load {
-            path: PathBuf::from("<xml string>"),
-            message,
-        };
+        let load_err = |message: String| Error::Load { path: PathBuf::from("<xml string>"), message };
         let mut file = tempfile::Builder::new()
             .prefix("xval-mjcf-")
             .suffix(".xml")
             .tempfile_in(std::env::temp_dir())
             .map_err(|e| load_err(format!("cannot create temporary file: {e}")))?;
-        file.write_all(xml.as_bytes())
-            .and_then(|_| file.flush())
-            .map_err(|e| load_err(format!("cannot write temporary file: {e}")))?;
+        file.write_all(xml.as_bytes()).and_then(|_| file.flush()).map_err(|e| load_err(format!("cannot write temporary file: {e}")))?;
         Model::from_xml_file(file.path()).map_err(|e| match e {
             Error::Load { message, .. } => load_err(message),
             other => other,
@@ -222,13 +200,9 @@ impl Model {
     /// editing masses, inertias or `qpos0`.
     pub fn set_const(&mut self) -> Result<()> {
         let mut err = [0 as c_char; sys::XVAL_MSG];
-        match unsafe {
-            sys::xval_set_const(self.ptr.as_ptr(), err.as_mut_ptr(), err.len() as c_int)
-        } {
+        match unsafe { sys::xval_set_const(self.ptr.as_ptr(), err.as_mut_ptr(), err.len() as c_int) } {
             0 => Ok(()),
-            _ => Err(Error::Engine {
-                message: c_msg(&err),
-            }),
+            _ => Err(Error::Engine { message: c_msg(&err) }),
         }
     }
 
@@ -295,8 +269,19 @@ impl Model {
     /// MuJoCo's order (mjmodel.h).
     pub fn nondefault_flags(&self) -> Vec<(&'static str, &'static str)> {
         const DISABLE: [&str; 13] = [
-            "constraint", "equality", "frictionloss", "limit", "contact", "passive", "gravity", "clampctrl", "warmstart",
-            "filterparent", "actuation", "refsafe", "sensor",
+            "constraint",
+            "equality",
+            "frictionloss",
+            "limit",
+            "contact",
+            "passive",
+            "gravity",
+            "clampctrl",
+            "warmstart",
+            "filterparent",
+            "actuation",
+            "refsafe",
+            "sensor",
         ];
         const ENABLE: [&str; 5] = ["override", "energy", "fwdinv", "sensornoise", "multiccd"];
         let (d, e) = (self.raw().opt.disableflags as u32, self.raw().opt.enableflags as u32);
@@ -316,10 +301,7 @@ impl Model {
 
     /// Like [`Model::id`], but a missing name is `Error::NotFound`.
     pub fn require(&self, kind: Obj, name: &str) -> Result<usize> {
-        self.id(kind, name).ok_or_else(|| Error::NotFound {
-            kind: kind.name(),
-            name: name.to_string(),
-        })
+        self.id(kind, name).ok_or_else(|| Error::NotFound { kind: kind.name(), name: name.to_string() })
     }
 
     /// `mj_id2name`; `""` for an unnamed object. Panics if `i` is out of range.
@@ -340,9 +322,7 @@ impl Model {
             return "";
         }
         // Names live in m->names for the model's lifetime.
-        unsafe { std::ffi::CStr::from_ptr(p) }
-            .to_str()
-            .unwrap_or("")
+        unsafe { std::ffi::CStr::from_ptr(p) }.to_str().unwrap_or("")
     }
 
     lookups! {

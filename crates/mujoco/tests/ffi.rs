@@ -58,9 +58,7 @@ fn stack_overflow_in_step_is_an_engine_error() {
         }
         other => panic!("expected a load error, got {other:?}"),
     }
-    let (n, m) = (1..4000)
-        .find_map(|n| Model::from_xml_str(&xml(n)).ok().map(|m| (n, m)))
-        .expect("some nstack loads");
+    let (n, m) = (1..4000).find_map(|n| Model::from_xml_str(&xml(n)).ok().map(|m| (n, m))).expect("some nstack loads");
     let mut d = Data::new(&m).unwrap();
     d.qpos_mut()[2] = 0.05; // box centre below its half-size: in contact
     match d.step() {
@@ -87,12 +85,7 @@ fn huge_force_is_a_reported_blow_up_not_a_silent_reset() {
         assert!(t0 > 0.0);
         d.qfrc_applied_mut()[0] = 1e30;
         match d.step() {
-            Err(Error::Warning {
-                kind,
-                time,
-                info,
-                message,
-            }) => {
+            Err(Error::Warning { kind, time, info, message }) => {
                 assert_eq!(kind, Warning::BadQacc);
                 assert_eq!(time, t0, "time must be the time before the step");
                 assert_eq!(info, 0, "dof index");
@@ -177,12 +170,7 @@ fn passive_callback_force_is_applied() {
         d1.step().unwrap();
         d2.step().unwrap();
     }
-    assert!(
-        (d1.qpos()[0] - d2.qpos()[0]).abs() < 1e-12,
-        "{} vs {}",
-        d1.qpos()[0],
-        d2.qpos()[0]
-    );
+    assert!((d1.qpos()[0] - d2.qpos()[0]).abs() < 1e-12, "{} vs {}", d1.qpos()[0], d2.qpos()[0]);
     assert!(d1.qpos()[0] != 0.3);
 }
 
@@ -230,10 +218,7 @@ fn panicking_callback_is_an_error_not_an_abort() {
 fn malformed_xml_reports_mujoco_parser_message() {
     match Model::from_xml_str("<mujoco><worldbody><body></mujoco>") {
         Err(Error::Load { message, .. }) => {
-            assert!(
-                message.contains("XML_ERROR_MISMATCHED_ELEMENT"),
-                "{message}"
-            );
+            assert!(message.contains("XML_ERROR_MISMATCHED_ELEMENT"), "{message}");
             assert!(message.contains("Line number=1"), "{message}");
         }
         other => panic!("expected Load error, got {other:?}"),
@@ -245,10 +230,7 @@ fn unknown_attribute_is_rejected_with_element_and_line() {
     let xml = "<mujoco>\n<worldbody>\n<body>\n<geom size=\"1\" bogus=\"2\"/>\n</body>\n</worldbody>\n</mujoco>";
     match Model::from_xml_str(xml) {
         Err(Error::Load { message, .. }) => {
-            assert!(
-                message.contains("unrecognized attribute: 'bogus'"),
-                "{message}"
-            );
+            assert!(message.contains("unrecognized attribute: 'bogus'"), "{message}");
             assert!(message.contains("Element 'geom', line 4"), "{message}");
         }
         other => panic!("expected Load error, got {other:?}"),
@@ -275,10 +257,7 @@ fn from_xml_file_loads_and_names_resolve() {
     let p = dir.path().join("slider.xml");
     std::fs::write(&p, SLIDER).unwrap();
     let m = Model::from_xml_file(&p).unwrap();
-    assert_eq!(
-        (m.nq(), m.nv(), m.nu(), m.nbody(), m.njnt(), m.neq()),
-        (1, 1, 1, 2, 1, 0)
-    );
+    assert_eq!((m.nq(), m.nv(), m.nu(), m.nbody(), m.njnt(), m.neq()), (1, 1, 1, 2, 1, 0));
     assert_eq!(m.body_id("cart"), Some(1));
     assert_eq!(m.body_name(1), "cart");
     assert_eq!(m.body_name(0), "world");
@@ -286,19 +265,10 @@ fn from_xml_file_loads_and_names_resolve() {
     assert_eq!(m.actuator_id("push"), Some(0));
     assert_eq!(m.actuator_name(0), "push");
     assert_eq!(m.body_id("nope"), None);
-    assert_eq!(
-        m.require(Obj::Joint, "y"),
-        Err(Error::NotFound {
-            kind: "joint",
-            name: "y".into()
-        })
-    );
+    assert_eq!(m.require(Obj::Joint, "y"), Err(Error::NotFound { kind: "joint", name: "y".into() }));
     assert_eq!(m.jnt_type(0), JointType::Slide);
     assert_eq!(m.jnt_axis(0), [1.0, 0.0, 0.0]);
-    assert_eq!(
-        (m.jnt_qposadr(0), m.jnt_dofadr(0), m.jnt_bodyid(0)),
-        (0, 0, 1)
-    );
+    assert_eq!((m.jnt_qposadr(0), m.jnt_dofadr(0), m.jnt_bodyid(0)), (0, 0, 1));
     assert_eq!(m.body_mass()[1], 2.0);
     assert_eq!(m.dof_damping(), &[0.5]);
     assert_eq!(m.actuator_gear()[0][0], 1.0);
@@ -312,22 +282,8 @@ fn from_xml_file_loads_and_names_resolve() {
 fn set_state_checks_lengths() {
     let m = slider();
     let mut d = Data::new(&m).unwrap();
-    assert_eq!(
-        d.set_state(&[0.0, 1.0], &[0.0]),
-        Err(Error::Size {
-            what: "qpos",
-            expected: 1,
-            got: 2
-        })
-    );
-    assert_eq!(
-        d.set_state(&[0.0], &[]),
-        Err(Error::Size {
-            what: "qvel",
-            expected: 1,
-            got: 0
-        })
-    );
+    assert_eq!(d.set_state(&[0.0, 1.0], &[0.0]), Err(Error::Size { what: "qpos", expected: 1, got: 2 }));
+    assert_eq!(d.set_state(&[0.0], &[]), Err(Error::Size { what: "qvel", expected: 1, got: 0 }));
     assert_eq!(d.qpos(), &[0.0]);
     d.set_state(&[0.25], &[-1.0]).unwrap();
     assert_eq!((d.qpos(), d.qvel()), (&[0.25][..], &[-1.0][..]));
@@ -347,11 +303,7 @@ fn mass_edit_with_set_const_changes_dynamics() {
     // Potential is 0 here (no gravity, no springs); kinetic after setting a velocity.
     d.qvel_mut()[0] = 1.0;
     d.forward().unwrap();
-    assert!(
-        (d.energy()[1] - 2.0).abs() < 1e-9,
-        "energy {:?}",
-        d.energy()
-    );
+    assert!((d.energy()[1] - 2.0).abs() < 1e-9, "energy {:?}", d.energy());
 }
 
 /// A free slider with a force input under RK4: x+ = x + h v + h^2/(2m) u, v+ = v + h u / m.

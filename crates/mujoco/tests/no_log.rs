@@ -20,27 +20,15 @@ fn no_mujoco_log_is_written() {
 
     // A warning (BADQACC) during a step, a trapped engine error, and a warning raised outside
     // any guard (goes to the global handler the shim installed).
-    let m = Model::from_xml_str(
-        "<mujoco><worldbody><body><joint type='slide'/><geom size='.1' mass='1'/></body></worldbody></mujoco>",
-    )
-    .unwrap();
+    let m = Model::from_xml_str("<mujoco><worldbody><body><joint type='slide'/><geom size='.1' mass='1'/></body></worldbody></mujoco>")
+        .unwrap();
     let mut d = Data::new(&m).unwrap();
     d.qfrc_applied_mut()[0] = 1e30;
     assert!(matches!(d.step(), Err(Error::Warning { .. })));
     assert!(mujoco::force_error_for_tests().is_err());
     unsafe { mujoco::sys::mju_warning(c"unguarded warning".as_ptr()) };
 
-    let found: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    assert!(
-        !log.exists(),
-        "MuJoCo wrote {}; directory holds {found:?}",
-        log.display()
-    );
-    assert!(
-        found.is_empty(),
-        "unexpected files in the working directory: {found:?}"
-    );
+    let found: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(!log.exists(), "MuJoCo wrote {}; directory holds {found:?}", log.display());
+    assert!(found.is_empty(), "unexpected files in the working directory: {found:?}");
 }

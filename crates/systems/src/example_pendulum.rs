@@ -56,11 +56,42 @@ impl System for ExamplePendulum {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("printed.explicit", "example (not from the notes)", "th'' = -(g/L) sin th, as a printed explicit form would give it", Form::Explicit(printed_explicit)).terms(Terms::explicit(printed_explicit)),
-            Stage::printed("planted.sign_error", "example (not from the notes)", "the same equation with a deliberately planted sign error", Form::Explicit(planted_sign_error)).terms(Terms::explicit(planted_sign_error)),
-            Stage::printed("printed.small_angle", "example (not from the notes)", "th'' = -(g/L) th: sin th ~ th, as a printed small-angle form would give it", Form::Explicit(printed_small_angle)).terms(Terms::explicit(printed_small_angle)).approximates(SMALL_ANGLE),
-            Stage::printed("planted.small_angle_coefficient", "example (not from the notes)", "the small-angle equation with a coefficient 5 % off", Form::Explicit(planted_small_angle_coefficient)).terms(Terms::explicit(planted_small_angle_coefficient)).approximates(SMALL_ANGLE),
-            Stage::project("project.energy", "example (not from the notes)", "the suite's own Lagrangian from the bob's Cartesian position", Form::energy(ProjectEnergy)),
+            Stage::printed(
+                "printed.explicit",
+                "example (not from the notes)",
+                "th'' = -(g/L) sin th, as a printed explicit form would give it",
+                Form::Explicit(printed_explicit),
+            )
+            .terms(Terms::explicit(printed_explicit)),
+            Stage::printed(
+                "planted.sign_error",
+                "example (not from the notes)",
+                "the same equation with a deliberately planted sign error",
+                Form::Explicit(planted_sign_error),
+            )
+            .terms(Terms::explicit(planted_sign_error)),
+            Stage::printed(
+                "printed.small_angle",
+                "example (not from the notes)",
+                "th'' = -(g/L) th: sin th ~ th, as a printed small-angle form would give it",
+                Form::Explicit(printed_small_angle),
+            )
+            .terms(Terms::explicit(printed_small_angle))
+            .approximates(SMALL_ANGLE),
+            Stage::printed(
+                "planted.small_angle_coefficient",
+                "example (not from the notes)",
+                "the small-angle equation with a coefficient 5 % off",
+                Form::Explicit(planted_small_angle_coefficient),
+            )
+            .terms(Terms::explicit(planted_small_angle_coefficient))
+            .approximates(SMALL_ANGLE),
+            Stage::project(
+                "project.energy",
+                "example (not from the notes)",
+                "the suite's own Lagrangian from the bob's Cartesian position",
+                Form::energy(ProjectEnergy),
+            ),
         ]
     }
 }

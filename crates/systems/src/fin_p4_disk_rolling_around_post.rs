@@ -95,10 +95,10 @@
 
 use serde::Deserialize;
 use std::sync::OnceLock;
-use xval::EngineMap;
-use xval::{Comparison, QuantityStage, Window};
 use xval::EngineJoint;
+use xval::EngineMap;
 use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, StageKind, System};
+use xval::{Comparison, QuantityStage, Window};
 
 pub struct FinP4;
 pub static SYSTEM: FinP4 = FinP4;
@@ -150,10 +150,8 @@ impl Params {
 
 static COORDS: [Coord; 1] = [Coord { name: "psi", joint: "psi", kind: JointKind::Hinge, unit: "rad", axis: [0.0, 0.0, 1.0] }];
 /// The pitch hinge (locked at 0) and the spin, tied to psi by the rolling equality.
-static EXTRA: [EngineJoint; 2] = [
-    EngineJoint { joint: "pitch", kind: JointKind::Hinge },
-    EngineJoint { joint: "phi", kind: JointKind::Hinge },
-];
+static EXTRA: [EngineJoint; 2] =
+    [EngineJoint { joint: "pitch", kind: JointKind::Hinge }, EngineJoint { joint: "phi", kind: JointKind::Hinge }];
 static STATE: [Slot; 2] = [Slot::Pos(0), Slot::Vel(0)];
 static INPUTS: [Input; 1] = [Input { name: "tau_z", actuator: "tau_z" }];
 static MONITORS: [&str; 4] = ["psi'", "phi'", "contact_speed", "pitch"];
@@ -182,8 +180,31 @@ mod ch {
     pub const N: usize = 25;
 }
 static CHANNELS: [&str; ch::N] = [
-    "psi", "psi'", "phi'", "pitch", "T", "H0w_x", "H0w_y", "H0w_z", "sensor_x", "sensor_y", "sensor_z", "bias_pitch", "M_psi_psi",
-    "M_pitch_pitch", "M_phi_phi", "Icg_xx", "Icg_yy", "Icg_zz", "Icg_offdiag", "com_x", "com_y", "com_z", "vc_x", "vc_y", "vc_z",
+    "psi",
+    "psi'",
+    "phi'",
+    "pitch",
+    "T",
+    "H0w_x",
+    "H0w_y",
+    "H0w_z",
+    "sensor_x",
+    "sensor_y",
+    "sensor_z",
+    "bias_pitch",
+    "M_psi_psi",
+    "M_pitch_pitch",
+    "M_phi_phi",
+    "Icg_xx",
+    "Icg_yy",
+    "Icg_zz",
+    "Icg_offdiag",
+    "com_x",
+    "com_y",
+    "com_z",
+    "vc_x",
+    "vc_y",
+    "vc_z",
 ];
 
 /// World vector into xyz at precession angle psi.
@@ -238,7 +259,8 @@ impl System for FinP4 {
     type Params = Params;
     const ID: &'static str = "fin_p4_disk_rolling_around_post";
     const TITLE: &'static str = "Disk on an axle pivoted at a post, rolling in a circle (final problem 4, steady precession quantities)";
-    const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS).extra_joints(&EXTRA).monitors(&MONITORS).quantity_channels(&CHANNELS);
+    const LAYOUT: Layout =
+        Layout::coords(&COORDS, &STATE).inputs(&INPUTS).extra_joints(&EXTRA).monitors(&MONITORS).quantity_channels(&CHANNELS);
     const POSITIVE: &'static [&'static str] = &["M", "R", "h", "L"];
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
         let disk = m.body_id("disk").ok_or_else(|| model_err("no body `disk` in the model".into()))?;
@@ -300,7 +322,9 @@ impl System for FinP4 {
     }
     fn quantity_reading(&self, p: &Params, m: &mujoco::Model, d: &mujoco::Data, out: &mut [f64]) {
         out[..ch::N].fill(f64::NAN);
-        let (Some(psi), Some(pitch), Some(phi), Some(disk)) = (m.joint_id("psi"), m.joint_id("pitch"), m.joint_id("phi"), m.body_id("disk")) else {
+        let (Some(psi), Some(pitch), Some(phi), Some(disk)) =
+            (m.joint_id("psi"), m.joint_id("pitch"), m.joint_id("phi"), m.body_id("disk"))
+        else {
             return;
         };
         let (qpsi, dpsi, dpitch, dphi) = (m.jnt_qposadr(psi), m.jnt_dofadr(psi), m.jnt_dofadr(pitch), m.jnt_dofadr(phi));
@@ -362,42 +386,150 @@ impl System for FinP4 {
         out[ch::ICG + 3] = i_b[0][1].abs().max(i_b[0][2].abs()).max(i_b[1][2].abs());
     }
     fn stages(&self) -> Vec<Stage<Params>> {
-        vec![Stage::project("project", "2447-2476 (rolling), 2625-2627 (0 fixed, axle massless)", "the suite's 1-DOF Lagrangian of the rolling disk in (psi, psi') with tau_z (the notes derive no equation of motion)", Form::energy(ProjectEnergy))]
+        vec![Stage::project(
+            "project",
+            "2447-2476 (rolling), 2625-2627 (0 fixed, axle massless)",
+            "the suite's 1-DOF Lagrangian of the rolling disk in (psi, psi') with tau_z (the notes derive no equation of motion)",
+            Form::energy(ProjectEnergy),
+        )]
     }
     fn quantities(&self) -> Vec<QuantityStage<Params>> {
         use StageKind::{Project as P, Quantity as Q};
-        let st = |name, kind, seed_lines, note, comparisons, eval| QuantityStage { name, kind, seed_lines, note, comparisons, eval, record: None };
+        let st = |name, kind, seed_lines, note, comparisons, eval| QuantityStage {
+            name,
+            kind,
+            seed_lines,
+            note,
+            comparisons,
+            eval,
+            record: None,
+        };
         vec![
             st("inertia.cg", Q, "2311-2349", "[Icg] = diag(I1, I2, I3) \"from tables\"", &CMP_ICG, q_icg).terms(q_icg),
-            st("inertia.0.parallel_axes", Q, "2351-2367", "[I0] = [Icg] + M diag(L^2, 0, L^2)", &CMP_I0, q_i0_parallel).terms(q_i0_parallel),
-            st("inertia.0.substituted", Q, "2369-2400", "[I0] with [Icg]'s entries written out", &CMP_I0, q_i0_substituted).terms(q_i0_substituted),
-            st("inertia.0", Q, "2402-2445", "[I0] = diag(M (R^2/4 + h^2/12 + L^2), M R^2/2, M (R^2/4 + h^2/12 + L^2))", &CMP_I0, q_i0_final).terms(q_i0_final),
+            st("inertia.0.parallel_axes", Q, "2351-2367", "[I0] = [Icg] + M diag(L^2, 0, L^2)", &CMP_I0, q_i0_parallel)
+                .terms(q_i0_parallel),
+            st("inertia.0.substituted", Q, "2369-2400", "[I0] with [Icg]'s entries written out", &CMP_I0, q_i0_substituted)
+                .terms(q_i0_substituted),
+            st(
+                "inertia.0",
+                Q,
+                "2402-2445",
+                "[I0] = diag(M (R^2/4 + h^2/12 + L^2), M R^2/2, M (R^2/4 + h^2/12 + L^2))",
+                &CMP_I0,
+                q_i0_final,
+            )
+            .terms(q_i0_final),
             st("kinematics.no_slip", Q, "2462-2467", "R wdisk = L w0", &CMP_SPIN, q_no_slip).terms(q_no_slip),
             st("kinematics.ratio", Q, "2469-2475", "wdisk = (L/R) w0", &CMP_SPIN, q_ratio).terms(q_ratio),
             st("energy.2494", Q, "2479-2514", "T = 1/2 M (L w0)^2 + 1/2 I2 wdisk^2 + 1/2 I3 w0^2", &CMP_T, q_t_2494).terms(q_t_2494),
-            st("energy.2516", Q, "2516-2546", "T = 1/2 M L^2 w0^2 + 1/2 (M R^2/2) wdisk^2 + 1/2 M (R^2/4 + h^2/12 + L^2) w0^2", &CMP_T, q_t_2516).terms(q_t_2516),
+            st(
+                "energy.2516",
+                Q,
+                "2516-2546",
+                "T = 1/2 M L^2 w0^2 + 1/2 (M R^2/2) wdisk^2 + 1/2 M (R^2/4 + h^2/12 + L^2) w0^2",
+                &CMP_T,
+                q_t_2516,
+            )
+            .terms(q_t_2516),
             st("energy.2552", Q, "2548-2583", "T with wdisk = (L/R) w0", &CMP_T_NS, q_t_2552).terms(q_t_2552),
-            st("energy.2585", Q, "2585-2603", "T = h^2 M w0^2/24 + M L^2 w0^2 + 1/8 M R^2 w0^2 + L^2 M R^2 w0^2/(4 R^2)", &CMP_T_NS, q_t_2585).terms(q_t_2585),
+            st(
+                "energy.2585",
+                Q,
+                "2585-2603",
+                "T = h^2 M w0^2/24 + M L^2 w0^2 + 1/8 M R^2 w0^2 + L^2 M R^2 w0^2/(4 R^2)",
+                &CMP_T_NS,
+                q_t_2585,
+            )
+            .terms(q_t_2585),
             st("energy.2605", Q, "2605-2615", "T = (M w0^2/24)(h^2 + 30 L^2 + 3 R^2)", &CMP_T_NS, q_t_2605).terms(q_t_2605),
-            st("energy.project", P, "2494-2514, 2548-2550", "the first form with wdisk = (L/R) w0: T = (M w0^2/24)(h^2 + 18 L^2 + 3 R^2)", &CMP_T_NS, q_t_project).terms(q_t_project),
-            st("angular_momentum.2631", Q, "2617-2692", "H0 = I0 ω = (0, -(M R^2/2) wdisk, M (R^2/4 + h^2/12 + L^2) w0)", &CMP_H0, q_h0_2631).terms(q_h0_2631),
-            st("angular_momentum.2694", Q, "2694-2717", "H0 = 0 i - ((M R^2/2) wdisk) j + M (R^2/4 + h^2/12 + L^2) w0 k", &CMP_H0, q_h0_2694).terms(q_h0_2694),
-            st("angular_momentum.2719", Q, "2719-2748", "|H0| = sqrt(((M R^2/2) wdisk)^2 + (M (R^2/4 + h^2/12 + L^2) w0)^2)", &CMP_H0_NORM, q_h0n_2719).terms(q_h0n_2719),
+            st(
+                "energy.project",
+                P,
+                "2494-2514, 2548-2550",
+                "the first form with wdisk = (L/R) w0: T = (M w0^2/24)(h^2 + 18 L^2 + 3 R^2)",
+                &CMP_T_NS,
+                q_t_project,
+            )
+            .terms(q_t_project),
+            st(
+                "angular_momentum.2631",
+                Q,
+                "2617-2692",
+                "H0 = I0 ω = (0, -(M R^2/2) wdisk, M (R^2/4 + h^2/12 + L^2) w0)",
+                &CMP_H0,
+                q_h0_2631,
+            )
+            .terms(q_h0_2631),
+            st(
+                "angular_momentum.2694",
+                Q,
+                "2694-2717",
+                "H0 = 0 i - ((M R^2/2) wdisk) j + M (R^2/4 + h^2/12 + L^2) w0 k",
+                &CMP_H0,
+                q_h0_2694,
+            )
+            .terms(q_h0_2694),
+            st(
+                "angular_momentum.2719",
+                Q,
+                "2719-2748",
+                "|H0| = sqrt(((M R^2/2) wdisk)^2 + (M (R^2/4 + h^2/12 + L^2) w0)^2)",
+                &CMP_H0_NORM,
+                q_h0n_2719,
+            )
+            .terms(q_h0n_2719),
             st("angular_momentum.2754", Q, "2749-2784", "|H0| with wdisk = (L/R) w0", &CMP_H0_NORM_NS, q_h0n_2754).terms(q_h0n_2754),
-            st("angular_momentum.2785", Q, "2785-2807", "|H0| = sqrt(M^2 R^2 L^2 w0^2/4 + M^2 (R^2/4 + h^2/12 + L^2)^2 w0^2)", &CMP_H0_NORM_NS, q_h0n_2785).terms(q_h0n_2785),
-            st("angular_momentum.2809", Q, "2809-2827", "|H0| = M w0 sqrt(R^2 L^2/4 + (R^2/4 + h^2/12 + L^2)^2)", &CMP_H0_NORM_NS, q_h0n_2809).terms(q_h0n_2809),
-            st("rate_of_change.2964", Q, "2879-2975", "DeltaH0/Deltat = Hy w0 i, Hy = (M R^2/2) wdisk", &CMP_RATE, q_rate_2964).terms(q_rate_2964),
+            st(
+                "angular_momentum.2785",
+                Q,
+                "2785-2807",
+                "|H0| = sqrt(M^2 R^2 L^2 w0^2/4 + M^2 (R^2/4 + h^2/12 + L^2)^2 w0^2)",
+                &CMP_H0_NORM_NS,
+                q_h0n_2785,
+            )
+            .terms(q_h0n_2785),
+            st(
+                "angular_momentum.2809",
+                Q,
+                "2809-2827",
+                "|H0| = M w0 sqrt(R^2 L^2/4 + (R^2/4 + h^2/12 + L^2)^2)",
+                &CMP_H0_NORM_NS,
+                q_h0n_2809,
+            )
+            .terms(q_h0n_2809),
+            st("rate_of_change.2964", Q, "2879-2975", "DeltaH0/Deltat = Hy w0 i, Hy = (M R^2/2) wdisk", &CMP_RATE, q_rate_2964)
+                .terms(q_rate_2964),
             st("rate_of_change.2980", Q, "2977-3011", "= ((M R^2/2 wdisk) w0, 0, 0)", &CMP_RATE, q_rate_2980).terms(q_rate_2980),
             st("rate_of_change.3056", Q, "3052-3099", "= ((M R/2) L w0^2, 0, 0)", &CMP_RATE, q_rate_3056).terms(q_rate_3056),
-            st("torque.centripetal", Q, "3115-3136", "F = M L w0^2 with moment arm R: tau = M L R w0^2 (magnitude)", &CMP_RATE_NORM, q_tau_centripetal).terms(q_tau_centripetal),
-            st("torque.transport.3194", Q, "3170-3226", "tau0 = ((M R/2) L w0^2, 0, 0) + ω × H0 (the determinant)", &CMP_RATE, q_tau_3194).terms(q_tau_3194),
-            st("torque.transport.3227", Q, "3227-3250", "= ((M R/2) L w0^2, 0, 0) + (w0 (M R^2/2) wdisk, 0, 0)", &CMP_RATE, q_tau_3227).terms(q_tau_3227),
-            st("torque.transport.3257", Q, "3252-3283", "= ((M R/2) L w0^2, 0, 0) + (w0 (M R^2/2)(L/R) w0, 0, 0)", &CMP_RATE, q_tau_3257).terms(q_tau_3257),
-            st("torque.transport.3284", Q, "3284-3306", "= ((M R/2) L w0^2, 0, 0) + ((M R/2) L w0^2, 0, 0)", &CMP_RATE, q_tau_3284).terms(q_tau_3284),
+            st(
+                "torque.centripetal",
+                Q,
+                "3115-3136",
+                "F = M L w0^2 with moment arm R: tau = M L R w0^2 (magnitude)",
+                &CMP_RATE_NORM,
+                q_tau_centripetal,
+            )
+            .terms(q_tau_centripetal),
+            st("torque.transport.3194", Q, "3170-3226", "tau0 = ((M R/2) L w0^2, 0, 0) + ω × H0 (the determinant)", &CMP_RATE, q_tau_3194)
+                .terms(q_tau_3194),
+            st("torque.transport.3227", Q, "3227-3250", "= ((M R/2) L w0^2, 0, 0) + (w0 (M R^2/2) wdisk, 0, 0)", &CMP_RATE, q_tau_3227)
+                .terms(q_tau_3227),
+            st("torque.transport.3257", Q, "3252-3283", "= ((M R/2) L w0^2, 0, 0) + (w0 (M R^2/2)(L/R) w0, 0, 0)", &CMP_RATE, q_tau_3257)
+                .terms(q_tau_3257),
+            st("torque.transport.3284", Q, "3284-3306", "= ((M R/2) L w0^2, 0, 0) + ((M R/2) L w0^2, 0, 0)", &CMP_RATE, q_tau_3284)
+                .terms(q_tau_3284),
             st("torque.transport.3308", Q, "3308-3318", "= (M R L w0^2, 0, 0)", &CMP_RATE, q_tau_3308).terms(q_tau_3308),
             st("torque.transport.3320", Q, "3320-3323", "tau0 = M R L w0^2 i + 0 j + 0 k", &CMP_RATE, q_tau_3320).terms(q_tau_3320),
             st("torque.magnitude.3325", Q, "3325-3330", "tau = M R L w0^2 (magnitude)", &CMP_RATE_NORM, q_tau_3325).terms(q_tau_3325),
-            st("torque.project", P, "3176-3192", "tau0 = (d/dt H0)_xyz + ω0 z × H0 with (d/dt H0)_xyz = 0 in steady motion", &CMP_RATE, q_tau_project).terms(q_tau_project),
+            st(
+                "torque.project",
+                P,
+                "3176-3192",
+                "tau0 = (d/dt H0)_xyz + ω0 z × H0 with (d/dt H0)_xyz = 0 in steady motion",
+                &CMP_RATE,
+                q_tau_project,
+            )
+            .terms(q_tau_project),
         ]
     }
 }
@@ -415,7 +547,8 @@ fn quat_to_mat(q: [f64; 4]) -> [[f64; 3]; 3] {
 // ---- comparisons --------------------------------------------------------------------------
 
 static XYZ: [&str; 3] = ["x", "y", "z"];
-static CMP_ICG: [Comparison; 1] = [Comparison { name: "body_inertia", unit: "kg m^2", tolerance: "inertia_cg", components: &["xx", "yy", "zz", "offdiag"] }];
+static CMP_ICG: [Comparison; 1] =
+    [Comparison { name: "body_inertia", unit: "kg m^2", tolerance: "inertia_cg", components: &["xx", "yy", "zz", "offdiag"] }];
 static CMP_I0: [Comparison; 1] = [Comparison { name: "fullM", unit: "kg m^2", tolerance: "inertia_0", components: &XYZ }];
 static CMP_SPIN: [Comparison; 1] = [Comparison { name: "spin", unit: "rad/s", tolerance: "no_slip", components: &["wdisk"] }];
 static CMP_T: [Comparison; 1] = [Comparison { name: "mj_energy", unit: "J", tolerance: "energy", components: &["T"] }];
@@ -617,7 +750,9 @@ where
 {
     let w0 = now::<N>(w).w0;
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
-    a[0] = 0.5 * m * l * l * w0 * w0 + (m * r * r / 4.0) * (l * l / (r * r)) * w0 * w0 + 0.5 * m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0 * w0;
+    a[0] = 0.5 * m * l * l * w0 * w0
+        + (m * r * r / 4.0) * (l * l / (r * r)) * w0 * w0
+        + 0.5 * m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0 * w0;
     b[0] = t_engine(w);
 }
 
@@ -786,7 +921,8 @@ where
 {
     let Now { w0, wdisk } = now::<N>(w);
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
-    let det = cross([N::from(0.0), N::from(0.0), w0], [N::from(0.0), -(m * r * r / 2.0) * wdisk, m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0]);
+    let det =
+        cross([N::from(0.0), N::from(0.0), w0], [N::from(0.0), -(m * r * r / 2.0) * wdisk, m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0]);
     let first = (m * r / 2.0) * l * w0 * w0;
     write_rate(p, w, [first + det[0], det[1], det[2]], a, b);
 }
@@ -858,7 +994,8 @@ where
 {
     let Now { w0, wdisk } = now::<N>(w);
     let (m, r, h, l) = (p.M, p.R, p.h, p.L);
-    let tau = cross([N::from(0.0), N::from(0.0), w0], [N::from(0.0), -(m * r * r / 2.0) * wdisk, m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0]);
+    let tau =
+        cross([N::from(0.0), N::from(0.0), w0], [N::from(0.0), -(m * r * r / 2.0) * wdisk, m * (r * r / 4.0 + h * h / 12.0 + l * l) * w0]);
     write_rate(p, w, tau, a, b);
 }
 

@@ -53,16 +53,53 @@ impl System for HwP1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "3447-3577 (final EQM 4, 5 at 3565-3577)", "Newton's laws on cart and mass, H and V eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "3578-3642 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
-            Stage::printed("newton.state", "3719-3745", "the state-space form in the state variables x1..x4", Form::State(newton_state)).terms(Terms::state(newton_state)),
-            Stage::printed("set1_lagrange.energy", "3746-3904", "T, U and Q = (F, 0) of the Lagrangian verification", Form::energy(LagrangeEnergy)),
-            Stage::printed("set1_lagrange.coupled", "3906-4006 (4C, 5C)", "Lagrange's equations as printed, (4C) and (5C)", Form::Coupled(set1_lagrange_coupled)).terms(Terms::coupled(set1_lagrange_coupled)),
+            Stage::printed(
+                "newton.coupled",
+                "3447-3577 (final EQM 4, 5 at 3565-3577)",
+                "Newton's laws on cart and mass, H and V eliminated: the final EQM (4), (5)",
+                Form::Coupled(newton_coupled),
+            )
+            .terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "3578-3642 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit))
+                .terms(Terms::explicit(newton_explicit)),
+            Stage::printed("newton.state", "3719-3745", "the state-space form in the state variables x1..x4", Form::State(newton_state))
+                .terms(Terms::state(newton_state)),
+            Stage::printed(
+                "set1_lagrange.energy",
+                "3746-3904",
+                "T, U and Q = (F, 0) of the Lagrangian verification",
+                Form::energy(LagrangeEnergy),
+            ),
+            Stage::printed(
+                "set1_lagrange.coupled",
+                "3906-4006 (4C, 5C)",
+                "Lagrange's equations as printed, (4C) and (5C)",
+                Form::Coupled(set1_lagrange_coupled),
+            )
+            .terms(Terms::coupled(set1_lagrange_coupled)),
             Stage::printed("lagrange.energy", "6383-6519", "T, V and Qx = F, Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "6519-6621 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "6622-6686 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "6762-6788", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
-            Stage::project("project", "3357-3400, 6239-6253 (geometry and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
+            Stage::printed(
+                "lagrange.coupled",
+                "6519-6621 (1, 2)",
+                "Lagrange's equations as printed, (1) and (2)",
+                Form::Coupled(lagrange_coupled),
+            )
+            .terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "6622-6686 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit))
+                .terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed(
+                "lagrange.state",
+                "6762-6788",
+                "the first-order form in the state variables x1..x4",
+                Form::State(lagrange_state),
+            )
+            .terms(Terms::state(lagrange_state)),
+            Stage::project(
+                "project",
+                "3357-3400, 6239-6253 (geometry and figure labels)",
+                "the suite's own Lagrangian from the two masses' Cartesian positions",
+                Form::energy(ProjectEnergy),
+            ),
         ]
     }
 }
@@ -130,8 +167,8 @@ where
     dx[0] = x[2];
     dx[1] = x[3];
     dx[2] = (f - k * x[0] - m * g * x[1].sin() * x[1].cos() + m * l * x[3].powi(2) * x[0].sin()) / den;
-    dx[3] = (g * x[1].sin() * (mm + m) - f * x[1].cos() + k * x[0] * x[1].cos() - m * l * x[3].powi(2) * x[1].sin() * x[1].cos())
-        / (l * den);
+    dx[3] =
+        (g * x[1].sin() * (mm + m) - f * x[1].cos() + k * x[0] * x[1].cos() - m * l * x[3].powi(2) * x[1].sin() * x[1].cos()) / (l * den);
 }
 
 /// Both sets print the same energies and forces (identical texts, one transcription):

@@ -67,14 +67,60 @@ impl System for HwP3 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "4799-4879 (1, 2, 3 at 4808-4835)", "Newton's laws on the cart and on the mass (radial and th directions), eqs. (1)-(3)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "4880-5058 (final EQM at 4993-5058)", "\"Decouple the ODE's\": (1A) substituted into (2A), (3A)", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
-            Stage::printed("newton.state", "5060-5246 (rows at 5208-5244)", "the state-space form in the state variables x1..x6", Form::State(newton_state)).terms(Terms::state(newton_state)),
-            Stage::printed("lagrange.energy", "7347-7437, 7467-7471, 7526, 7572", "T, V and Qx = F, Qr = Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "7439-7588 (1, 2, 3)", "Lagrange's equations as printed, (1), (2) and (3)", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "7590-7654", "the decoupled equations printed after \"we need to decouple the above equations\"", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "7656-7842 (rows at 7804-7840)", "the first-order form in the state variables x1..x6", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
-            Stage::project("project", "4709-4797, 6269-6281 (coordinates and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
+            Stage::printed(
+                "newton.coupled",
+                "4799-4879 (1, 2, 3 at 4808-4835)",
+                "Newton's laws on the cart and on the mass (radial and th directions), eqs. (1)-(3)",
+                Form::Coupled(newton_coupled),
+            )
+            .terms(Terms::coupled(newton_coupled)),
+            Stage::printed(
+                "newton.explicit",
+                "4880-5058 (final EQM at 4993-5058)",
+                "\"Decouple the ODE's\": (1A) substituted into (2A), (3A)",
+                Form::Explicit(newton_explicit),
+            )
+            .terms(Terms::explicit(newton_explicit)),
+            Stage::printed(
+                "newton.state",
+                "5060-5246 (rows at 5208-5244)",
+                "the state-space form in the state variables x1..x6",
+                Form::State(newton_state),
+            )
+            .terms(Terms::state(newton_state)),
+            Stage::printed(
+                "lagrange.energy",
+                "7347-7437, 7467-7471, 7526, 7572",
+                "T, V and Qx = F, Qr = Qth = 0 of the second HW set",
+                Form::energy(LagrangeEnergy),
+            ),
+            Stage::printed(
+                "lagrange.coupled",
+                "7439-7588 (1, 2, 3)",
+                "Lagrange's equations as printed, (1), (2) and (3)",
+                Form::Coupled(lagrange_coupled),
+            )
+            .terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed(
+                "lagrange.explicit",
+                "7590-7654",
+                "the decoupled equations printed after \"we need to decouple the above equations\"",
+                Form::Explicit(lagrange_explicit),
+            )
+            .terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed(
+                "lagrange.state",
+                "7656-7842 (rows at 7804-7840)",
+                "the first-order form in the state variables x1..x6",
+                Form::State(lagrange_state),
+            )
+            .terms(Terms::state(lagrange_state)),
+            Stage::project(
+                "project",
+                "4709-4797, 6269-6281 (coordinates and figure labels)",
+                "the suite's own Lagrangian from the two masses' Cartesian positions",
+                Form::energy(ProjectEnergy),
+            ),
         ]
     }
 }
@@ -131,10 +177,8 @@ where
     let (thd, rd) = (s.qd[1], s.qd[2]);
     let (sn, cs) = (th.sin(), th.cos());
     qdd[0] = f / mm - (k / mm) * x - (kp / mm) * (r - l0) * sn;
-    qdd[2] = g * cs - (kp / m) * (r - l0) - (f / mm) * sn + (k / mm) * x * sn + (kp / mm) * (r - l0) * sn.powi(2)
-        + thd.powi(2) * r;
-    qdd[1] = -(g / r) * sn - (2.0 * rd / r) * thd - (f / (r * mm)) * cs + (k / (r * mm)) * x * cs
-        + (kp / (r * mm)) * (r - l0) * sn * cs;
+    qdd[2] = g * cs - (kp / m) * (r - l0) - (f / mm) * sn + (k / mm) * x * sn + (kp / mm) * (r - l0) * sn.powi(2) + thd.powi(2) * r;
+    qdd[1] = -(g / r) * sn - (2.0 * rd / r) * thd - (f / (r * mm)) * cs + (k / (r * mm)) * x * cs + (kp / (r * mm)) * (r - l0) * sn * cs;
 }
 
 /// The state-variable rows as printed (5184–5246; the last term of x6' is raw `x25x3`, 5244,
@@ -169,10 +213,11 @@ where
     dx[1] = x[4];
     dx[2] = x[5];
     dx[3] = f / mm - (k / mm) * x[0] - (kp / mm) * (x[2] - l0) * s2;
-    dx[4] = -(g / r) * s2 - (2.0 * x[5] / x[2]) * x[4] - (f / (x[2] * mm)) * c2 + (k / (x[2] * mm)) * x[0] * c2
+    dx[4] = -(g / r) * s2 - (2.0 * x[5] / x[2]) * x[4] - (f / (x[2] * mm)) * c2
+        + (k / (x[2] * mm)) * x[0] * c2
         + (kp / (x[2] * mm)) * (x[2] - l0) * s2 * c2;
-    dx[5] = g * c2 - (kp / m) * (x[2] - l0) - (f / mm) * s2 + (k / mm) * x[0] * s2 + (kp / mm) * (x[2] - l0) * s2.powi(2)
-        + x[4].powi(2) * x[2];
+    dx[5] =
+        g * c2 - (kp / m) * (x[2] - l0) - (f / mm) * s2 + (k / mm) * x[0] * s2 + (kp / mm) * (x[2] - l0) * s2.powi(2) + x[4].powi(2) * x[2];
 }
 
 /// ```text

@@ -59,14 +59,55 @@ impl System for HwP4 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "5313-5480 (EQM 5, 4 at 5464-5480)", "Newton's laws on block and mass, R eliminated: \"Therefore, the EQM are\" (5), (4)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "5482-5541 (final EQM at 5526-5541)", "\"Decouple the ODE's\": (5) substituted into (4)", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
-            Stage::printed("newton.state", "5542-5638 (rows at 5625-5636)", "the state-space form in the state variables x1..x4", Form::State(newton_state)).terms(Terms::state(newton_state)),
-            Stage::printed("lagrange.energy", "7899-7939, 7958-7962, 7998", "T, V and Qx = F, Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "7941-8024 (1, 2)", "Lagrange's equations as printed, (1) and (2)", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "8026-8042", "(1) and (2) decoupled, as printed", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "8044-8147 (rows at 8131-8145)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
-            Stage::project("project", "5247-5312, 6282-6293 (coordinates and figure labels)", "the suite's own Lagrangian from the two masses' Cartesian positions", Form::energy(ProjectEnergy)),
+            Stage::printed(
+                "newton.coupled",
+                "5313-5480 (EQM 5, 4 at 5464-5480)",
+                "Newton's laws on block and mass, R eliminated: \"Therefore, the EQM are\" (5), (4)",
+                Form::Coupled(newton_coupled),
+            )
+            .terms(Terms::coupled(newton_coupled)),
+            Stage::printed(
+                "newton.explicit",
+                "5482-5541 (final EQM at 5526-5541)",
+                "\"Decouple the ODE's\": (5) substituted into (4)",
+                Form::Explicit(newton_explicit),
+            )
+            .terms(Terms::explicit(newton_explicit)),
+            Stage::printed(
+                "newton.state",
+                "5542-5638 (rows at 5625-5636)",
+                "the state-space form in the state variables x1..x4",
+                Form::State(newton_state),
+            )
+            .terms(Terms::state(newton_state)),
+            Stage::printed(
+                "lagrange.energy",
+                "7899-7939, 7958-7962, 7998",
+                "T, V and Qx = F, Qth = 0 of the second HW set",
+                Form::energy(LagrangeEnergy),
+            ),
+            Stage::printed(
+                "lagrange.coupled",
+                "7941-8024 (1, 2)",
+                "Lagrange's equations as printed, (1) and (2)",
+                Form::Coupled(lagrange_coupled),
+            )
+            .terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed("lagrange.explicit", "8026-8042", "(1) and (2) decoupled, as printed", Form::Explicit(lagrange_explicit))
+                .terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed(
+                "lagrange.state",
+                "8044-8147 (rows at 8131-8145)",
+                "the first-order form in the state variables x1..x4",
+                Form::State(lagrange_state),
+            )
+            .terms(Terms::state(lagrange_state)),
+            Stage::project(
+                "project",
+                "5247-5312, 6282-6293 (coordinates and figure labels)",
+                "the suite's own Lagrangian from the two masses' Cartesian positions",
+                Form::energy(ProjectEnergy),
+            ),
         ]
     }
 }
@@ -126,8 +167,7 @@ where
     dx[0] = x[2];
     dx[1] = x[3];
     dx[2] = (f - g * mm - m * g * c2.powi(2) + m * c2 * x[3].powi(2) * l) / (mm + m * c2.powi(2));
-    dx[3] = (g / l) * s2
-        + (f * s2 - g * mm * s2 - m * g * c2.powi(2) * s2 + m * c2 * x[3].powi(2) * l * s2) / (l * (mm + m * c2.powi(2)));
+    dx[3] = (g / l) * s2 + (f * s2 - g * mm * s2 - m * g * c2.powi(2) * s2 + m * c2 * x[3].powi(2) * l * s2) / (l * (mm + m * c2.powi(2)));
 }
 
 /// As printed; note `(x' - L th')` where the mass's vertical velocity is x' - L th' sin th:

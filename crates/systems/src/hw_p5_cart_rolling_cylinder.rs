@@ -69,8 +69,8 @@
 //! The `project` stage is the suite's own Lagrangian (see [`ProjectEnergy`]).
 
 use serde::Deserialize;
-use xval::{edit, EngineMap};
 use xval::EngineJoint;
+use xval::{edit, EngineMap};
 use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct HwP5;
@@ -118,7 +118,8 @@ static INPUTS: [Input; 1] = [Input { name: "F", actuator: "F" }];
 impl System for HwP5 {
     type Params = Params;
     const ID: &'static str = "hw_p5_cart_rolling_cylinder";
-    const TITLE: &'static str = "Cart with a cylinder rolling on it, tied to the cart by a spring and damper (HW 1 problem 5, HW 2 problem 5)";
+    const TITLE: &'static str =
+        "Cart with a cylinder rolling on it, tied to the cart by a spring and damper (HW 1 problem 5, HW 2 problem 5)";
     const LAYOUT: Layout = Layout::coords(&COORDS, &STATE).inputs(&INPUTS).extra_joints(&EXTRA);
     // The printed decoupled rows divide by M Io - Ig m = M Ig + m (M R^2 - Ig).
     const POSITIVE: &'static [&'static str] = &["M", "m", "R", "Ig"];
@@ -141,9 +142,7 @@ impl System for HwP5 {
         let dof = m.jnt_dofadr(s);
         m.dof_damping_mut()[dof] = p.b;
         // Rolling without slip: s = 0 + R phi (polycoef in eq_data[0..5]).
-        let e = m
-            .equality_id("rolling")
-            .ok_or_else(|| HarnessError::Model("no equality `rolling` in the model".into()))?;
+        let e = m.equality_id("rolling").ok_or_else(|| HarnessError::Model("no equality `rolling` in the model".into()))?;
         let data = &mut m.eq_data_mut()[e];
         data[..5].copy_from_slice(&[0.0, p.R, 0.0, 0.0, 0.0]);
         edit::gravity(m, p.g);
@@ -162,16 +161,73 @@ impl System for HwP5 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "5728-5813 (final EQM 4, 5 at 5801-5813)", "Newton's laws on cart and cylinder, H eliminated: the final EQM (4), (5)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "5814-5898 (final EQM at 5885-5898)", "\"Decouple the ODE's\": the final EQM", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
-            Stage::printed("newton.state", "5900-5988 (rows in x1..x4 at 5975-5986)", "the state-space form in the state variables x1..x4", Form::State(newton_state)).terms(Terms::state(newton_state)),
-            Stage::printed("set1_lagrange.energy", "5989-6068, 6094-6107, 6171-6179", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the Lagrangian check", Form::energy(LagrangeEnergy)),
-            Stage::printed("set1_lagrange.coupled", "6069-6198 (x'' at 6113-6116, th'' at 6190-6198)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(set1_lagrange_coupled)).terms(Terms::coupled(set1_lagrange_coupled)),
-            Stage::printed("lagrange.energy", "8238-8317, 8342-8355, 8419-8427", "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the second HW set", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.coupled", "8319-8446 (x'' at 8361-8364, th'' at 8438-8446)", "Lagrange's equations as printed, solved for x'' and th''", Form::Coupled(lagrange_coupled)).terms(Terms::coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "8448-8461", "\"By decoupling the 2 equations of motion we obtain\"", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
-            Stage::printed("lagrange.state", "8463-8551 (rows in x1..x4 at 8538-8549)", "the first-order form in the state variables x1..x4", Form::State(lagrange_state)).terms(Terms::state(lagrange_state)),
-            Stage::project("project", "3352-3356, 6297-6316 (caption and figure labels), 5728-5761 (free-body forces)", "the suite's own Lagrangian from the cart's and the cylinder's positions and rotation", Form::energy(ProjectEnergy)),
+            Stage::printed(
+                "newton.coupled",
+                "5728-5813 (final EQM 4, 5 at 5801-5813)",
+                "Newton's laws on cart and cylinder, H eliminated: the final EQM (4), (5)",
+                Form::Coupled(newton_coupled),
+            )
+            .terms(Terms::coupled(newton_coupled)),
+            Stage::printed(
+                "newton.explicit",
+                "5814-5898 (final EQM at 5885-5898)",
+                "\"Decouple the ODE's\": the final EQM",
+                Form::Explicit(newton_explicit),
+            )
+            .terms(Terms::explicit(newton_explicit)),
+            Stage::printed(
+                "newton.state",
+                "5900-5988 (rows in x1..x4 at 5975-5986)",
+                "the state-space form in the state variables x1..x4",
+                Form::State(newton_state),
+            )
+            .terms(Terms::state(newton_state)),
+            Stage::printed(
+                "set1_lagrange.energy",
+                "5989-6068, 6094-6107, 6171-6179",
+                "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the Lagrangian check",
+                Form::energy(LagrangeEnergy),
+            ),
+            Stage::printed(
+                "set1_lagrange.coupled",
+                "6069-6198 (x'' at 6113-6116, th'' at 6190-6198)",
+                "Lagrange's equations as printed, solved for x'' and th''",
+                Form::Coupled(set1_lagrange_coupled),
+            )
+            .terms(Terms::coupled(set1_lagrange_coupled)),
+            Stage::printed(
+                "lagrange.energy",
+                "8238-8317, 8342-8355, 8419-8427",
+                "T, V and Qx = F + b R th' + k R th, Fth = -b R^2 th' of the second HW set",
+                Form::energy(LagrangeEnergy),
+            ),
+            Stage::printed(
+                "lagrange.coupled",
+                "8319-8446 (x'' at 8361-8364, th'' at 8438-8446)",
+                "Lagrange's equations as printed, solved for x'' and th''",
+                Form::Coupled(lagrange_coupled),
+            )
+            .terms(Terms::coupled(lagrange_coupled)),
+            Stage::printed(
+                "lagrange.explicit",
+                "8448-8461",
+                "\"By decoupling the 2 equations of motion we obtain\"",
+                Form::Explicit(lagrange_explicit),
+            )
+            .terms(Terms::explicit(lagrange_explicit)),
+            Stage::printed(
+                "lagrange.state",
+                "8463-8551 (rows in x1..x4 at 8538-8549)",
+                "the first-order form in the state variables x1..x4",
+                Form::State(lagrange_state),
+            )
+            .terms(Terms::state(lagrange_state)),
+            Stage::project(
+                "project",
+                "3352-3356, 6297-6316 (caption and figure labels), 5728-5761 (free-body forces)",
+                "the suite's own Lagrangian from the cart's and the cylinder's positions and rotation",
+                Form::energy(ProjectEnergy),
+            ),
         ]
     }
 }
@@ -486,10 +542,7 @@ mod tests {
                 //   M x''              - H   = F + k R th + b R th'      5739
                 //   m x'' + m R th''   + H   = -k R th - b R th'         5748
                 //           Ig th''    - R H = 0   (-H R = -Ig th'')     5752
-                let [xdd, thdd, _h] = solve3(
-                    [[p.M, 0.0, -1.0], [p.m, p.m * p.R, 1.0], [0.0, p.Ig, -p.R]],
-                    [force + s, -s, 0.0],
-                );
+                let [xdd, thdd, _h] = solve3([[p.M, 0.0, -1.0], [p.m, p.m * p.R, 1.0], [0.0, p.Ig, -p.R]], [force + s, -s, 0.0]);
                 assert!((dy[2] - xdd).abs() <= 1e-12 * xdd.abs().max(1.0), "{set_name}: x'' {} vs {xdd}", dy[2]);
                 assert!((dy[3] - thdd).abs() <= 1e-12 * thdd.abs().max(1.0), "{set_name}: th'' {} vs {thdd}", dy[3]);
             }

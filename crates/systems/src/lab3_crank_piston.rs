@@ -31,10 +31,10 @@
 //! seconds" needs.
 
 use serde::Deserialize;
-use xval::{edit, EngineMap};
-use xval::{EventAction, EventSpec};
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 use xval::EngineJoint;
+use xval::{edit, EngineMap};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{EventAction, EventSpec};
 
 pub struct Lab3;
 pub static SYSTEM: Lab3 = Lab3;
@@ -178,7 +178,8 @@ static STATE: [Slot; 4] = [Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1
 
 static INPUTS: [Input; 1] = [Input { name: "tau", actuator: "tau" }];
 
-static EXTRA: [EngineJoint; 2] = [EngineJoint { joint: "phi", kind: JointKind::Hinge }, EngineJoint { joint: "xe", kind: JointKind::Slide }];
+static EXTRA: [EngineJoint; 2] =
+    [EngineJoint { joint: "phi", kind: JointKind::Hinge }, EngineJoint { joint: "xe", kind: JointKind::Slide }];
 
 /// The cut-off: a switch (the run's `switch` turns the torque off); a run without one stops here.
 /// The listing's g for the acceleration in g (12140).
@@ -285,13 +286,49 @@ impl System for Lab3 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("energy", "10622-10703 (T, V), 10755-10783 (Q_th), 10964-10981 (Q_x), eqs. 2, 5, 6", "T = I th'^2/2 + m x'^2/2, V = k (x - f(th))^2/2, Q_th = tau + F_d f', Q_x = -F_d", Form::energy(NotesEnergy)),
-            Stage::printed("coupled", "10836-10875 (eq. 4 with 5, 6), 10995-11025 (eq. 8 with f, f')", "the EQM for th and x with f and df/dth substituted", Form::Coupled(coupled)).terms(Terms::coupled(coupled)),
-            Stage::printed("explicit", "10876-10926 (eq. 7), 11026-11058 (eq. 9)", "the final EQM (7) and (9) as printed", Form::Explicit(explicit)).terms(Terms::explicit(explicit)),
-            Stage::printed("state.original", "11112-11182", "the state form's first display, in th and x", Form::State(state_original)).terms(Terms::state(state_original)),
-            Stage::printed("state", "11184-11249", "the state form's second display, in x1..x4 (b R / I read as in eq. 7)", Form::State(state)).terms(Terms::state(state)),
-            Stage::code("code", "11991-12022 (rhs), 12332-12337 (f), 11596-11628 (data)", "the listing's `rhs`, with `tao` the run's torque", Form::State(code)).terms(Terms::state(code)),
-            Stage::project("project", "10790-10796 (eq. 4), 10798-10834 (eqs. 5, 6); 11026-11058 (eq. 9)", "eq. (7) re-derived from eq. (4): the spring factor is x - R sin th - sqrt(L^2 - R^2 cos^2 th)", Form::Explicit(project)).terms(Terms::explicit(project)),
+            Stage::printed(
+                "energy",
+                "10622-10703 (T, V), 10755-10783 (Q_th), 10964-10981 (Q_x), eqs. 2, 5, 6",
+                "T = I th'^2/2 + m x'^2/2, V = k (x - f(th))^2/2, Q_th = tau + F_d f', Q_x = -F_d",
+                Form::energy(NotesEnergy),
+            ),
+            Stage::printed(
+                "coupled",
+                "10836-10875 (eq. 4 with 5, 6), 10995-11025 (eq. 8 with f, f')",
+                "the EQM for th and x with f and df/dth substituted",
+                Form::Coupled(coupled),
+            )
+            .terms(Terms::coupled(coupled)),
+            Stage::printed(
+                "explicit",
+                "10876-10926 (eq. 7), 11026-11058 (eq. 9)",
+                "the final EQM (7) and (9) as printed",
+                Form::Explicit(explicit),
+            )
+            .terms(Terms::explicit(explicit)),
+            Stage::printed("state.original", "11112-11182", "the state form's first display, in th and x", Form::State(state_original))
+                .terms(Terms::state(state_original)),
+            Stage::printed(
+                "state",
+                "11184-11249",
+                "the state form's second display, in x1..x4 (b R / I read as in eq. 7)",
+                Form::State(state),
+            )
+            .terms(Terms::state(state)),
+            Stage::code(
+                "code",
+                "11991-12022 (rhs), 12332-12337 (f), 11596-11628 (data)",
+                "the listing's `rhs`, with `tao` the run's torque",
+                Form::State(code),
+            )
+            .terms(Terms::state(code)),
+            Stage::project(
+                "project",
+                "10790-10796 (eq. 4), 10798-10834 (eqs. 5, 6); 11026-11058 (eq. 9)",
+                "eq. (7) re-derived from eq. (4): the spring factor is x - R sin th - sqrt(L^2 - R^2 cos^2 th)",
+                Form::Explicit(project),
+            )
+            .terms(Terms::explicit(project)),
         ]
     }
 }
@@ -374,7 +411,8 @@ where
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let root = (l.powi(2) - rr.powi(2) * th.cos().powi(2)).sqrt();
     let g = 1.0 + rr * th.sin() / root;
-    qdd[0] = tau / i + (k * rr / i) * th.cos() * g * (root - rr * th.sin() + x) + (b * rr / i) * th.cos() * g * (xd - rr * th.cos() * g * thd);
+    qdd[0] =
+        tau / i + (k * rr / i) * th.cos() * g * (root - rr * th.sin() + x) + (b * rr / i) * th.cos() * g * (xd - rr * th.cos() * g * thd);
     qdd[1] = eq9(&d, th, x, thd, xd);
 }
 
@@ -385,7 +423,8 @@ where
 {
     let (rr, l, m, k, b) = (d.R, d.L, d.m, d.k, d.b);
     let root = (l.powi(2) - rr.powi(2) * th.cos().powi(2)).sqrt();
-    k * root / m + k * rr * th.sin() / m - k * x / m - b * xd / m + b * rr * thd * th.cos() / m
+    k * root / m + k * rr * th.sin() / m - k * x / m - b * xd / m
+        + b * rr * thd * th.cos() / m
         + b * thd * rr.powi(2) * th.cos() * th.sin() / (m * root)
 }
 
@@ -428,8 +467,12 @@ where
     dx[1] = xs[3];
     dx[2] = tau / i
         + (k * rr / i) * xs[0].cos() * (1.0 + rr * xs[0].sin() / root) * (root - rr * xs[0].sin() + xs[1])
-        + (b * rr / i) * xs[0].cos() * (1.0 + rr * xs[0].sin() / root) * (xs[3] - rr * xs[0].cos() * (1.0 + rr * xs[0].sin() / root) * xs[2]);
-    dx[3] = k * root / m + k * rr * xs[0].sin() / m - k * xs[1] / m - b * xs[3] / m + b * rr * xs[2] * xs[0].cos() / m
+        + (b * rr / i)
+            * xs[0].cos()
+            * (1.0 + rr * xs[0].sin() / root)
+            * (xs[3] - rr * xs[0].cos() * (1.0 + rr * xs[0].sin() / root) * xs[2]);
+    dx[3] = k * root / m + k * rr * xs[0].sin() / m - k * xs[1] / m - b * xs[3] / m
+        + b * rr * xs[2] * xs[0].cos() / m
         + b * xs[2] * rr.powi(2) * xs[0].cos() * xs[0].sin() / (m * root);
 }
 
@@ -458,9 +501,11 @@ where
     let y = (l.powi(2) - rr.powi(2) * (x[0].cos()).powi(2)).sqrt();
     dx[0] = x[2];
     dx[1] = x[3];
-    dx[2] = tao / i + (k * rr / i) * x[0].cos() * (1.0 + rr * x[0].sin() / y) * (-y - rr * x[0].sin() + x[1])
+    dx[2] = tao / i
+        + (k * rr / i) * x[0].cos() * (1.0 + rr * x[0].sin() / y) * (-y - rr * x[0].sin() + x[1])
         + b * rr / i * x[0].cos() * (1.0 + (rr * x[0].sin() / y)) * (x[3] - rr * x[0].cos() * (1.0 + (rr * x[0].sin() / y)) * x[2]);
-    dx[3] = k * y / m + k * rr * x[0].sin() / m - k * x[1] / m - b * x[3] / m + b * rr * x[2] * x[0].cos() / m
+    dx[3] = k * y / m + k * rr * x[0].sin() / m - k * x[1] / m - b * x[3] / m
+        + b * rr * x[2] * x[0].cos() / m
         + b * x[2] * rr.powi(2) * x[0].cos() * x[0].sin() / (m * y);
 }
 

@@ -51,8 +51,8 @@
 
 use serde::Deserialize;
 use std::f64::consts::PI;
-use xval::{edit, EngineMap};
 use xval::EngineJoint;
+use xval::{edit, EngineMap};
 use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
 
 pub struct HalfCar;
@@ -185,7 +185,7 @@ where
             Mode::Oversteer => {
                 ku = p.ku; // data.ku=get(handles.unstableKuTag,'Value');
                 cr = ku * (a / b) * cf; // data.Cr = data.ku*(data.a/data.b)*data.Cf;
-                // data.Ucrit = sqrt( (data.a+data.b)^2*(data.Cf*data.Cr)/(data.m*(data.a*data.Cf-data.b*data.Cr)));
+                                        // data.Ucrit = sqrt( (data.a+data.b)^2*(data.Cf*data.Cr)/(data.m*(data.a*data.Cf-data.b*data.Cr)));
                 let uc = ((a + b).powi(2) * (cf * cr) / (m * (a * cf - b * cr))).sqrt();
                 ucrit = Some(uc);
                 u = p.critical_multiplier.unwrap_or(N::from(f64::NAN)) * uc; // data.U=data.criticalMultipler*data.Ucrit ;
@@ -354,13 +354,58 @@ impl System for HalfCar {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "12689-12708 (slip angles, Yf, Yr), 12737-12745 (F = ma, moment); 12770-12773 (th', X', Y')", "m (V' + r U) = Yr + Yf cos(delta), Iz r' = Yf cos(delta) - b Yr (as printed, no a), atan slip angles", Form::FirstOrderCoupled(coupled)).terms(Terms::first_order_coupled(coupled)),
-            Stage::printed("explicit", "12747-12773, with 12787 (delta), 12805-12828 (Cr, Iz)", "V' = Yf cos(delta)/m + Yr/m - r U, r' = Yf cos(delta)/Iz - b Yr/Iz (as printed, no a)", Form::FirstOrder(explicit)).terms(Terms::first_order(explicit)).as_kind(StageKind::Explicit),
-            Stage::printed("state_linear", "12830-12870", "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs", Form::FirstOrder(state_linear)).terms(Terms::first_order(state_linear)).approximates(LINEAR),
-            Stage::printed("state_nonlinear", "12872-12921", "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz", Form::FirstOrder(state_nonlinear)).terms(Terms::first_order(state_nonlinear)),
-            Stage::code("code.rhsNONLINEAR", "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsNONLINEAR with the data fields of runTag_Callback", Form::FirstOrder(rhs_nonlinear)).terms(Terms::first_order(rhs_nonlinear)),
-            Stage::code("code.rhsLINEAR", "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)", "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs", Form::FirstOrder(rhs_linear)).terms(Terms::first_order(rhs_linear)).approximates(LINEAR),
-            Stage::project("project", "derived (module doc comment); physical description 12706-12715", "Newton-Euler from the force vectors: moment a Yf cos(delta) - b Yr, atan2 slip angles", Form::FirstOrder(project)).terms(Terms::first_order(project)),
+            Stage::printed(
+                "coupled",
+                "12689-12708 (slip angles, Yf, Yr), 12737-12745 (F = ma, moment); 12770-12773 (th', X', Y')",
+                "m (V' + r U) = Yr + Yf cos(delta), Iz r' = Yf cos(delta) - b Yr (as printed, no a), atan slip angles",
+                Form::FirstOrderCoupled(coupled),
+            )
+            .terms(Terms::first_order_coupled(coupled)),
+            Stage::printed(
+                "explicit",
+                "12747-12773, with 12787 (delta), 12805-12828 (Cr, Iz)",
+                "V' = Yf cos(delta)/m + Yr/m - r U, r' = Yf cos(delta)/Iz - b Yr/Iz (as printed, no a)",
+                Form::FirstOrder(explicit),
+            )
+            .terms(Terms::first_order(explicit))
+            .as_kind(StageKind::Explicit),
+            Stage::printed(
+                "state_linear",
+                "12830-12870",
+                "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs",
+                Form::FirstOrder(state_linear),
+            )
+            .terms(Terms::first_order(state_linear))
+            .approximates(LINEAR),
+            Stage::printed(
+                "state_nonlinear",
+                "12872-12921",
+                "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz",
+                Form::FirstOrder(state_nonlinear),
+            )
+            .terms(Terms::first_order(state_nonlinear)),
+            Stage::code(
+                "code.rhsNONLINEAR",
+                "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)",
+                "lab4Main.m rhsNONLINEAR with the data fields of runTag_Callback",
+                Form::FirstOrder(rhs_nonlinear),
+            )
+            .terms(Terms::first_order(rhs_nonlinear)),
+            Stage::code(
+                "code.rhsLINEAR",
+                "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)",
+                "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs",
+                Form::FirstOrder(rhs_linear),
+            )
+            .terms(Terms::first_order(rhs_linear))
+            .approximates(LINEAR),
+            Stage::project(
+                "project",
+                "derived (module doc comment); physical description 12706-12715",
+                "Newton-Euler from the force vectors: moment a Yf cos(delta) - b Yr, atan2 slip angles",
+                Form::FirstOrder(project),
+            )
+            .terms(Terms::first_order(project)),
         ]
     }
 }
@@ -621,7 +666,17 @@ mod tests {
         let d = si(0.9, Mode::Oversteer).data();
         assert!((d.cr - 63360.0).abs() < 1e-8);
         assert!((d.u - 1.15 * d.ucrit.unwrap()).abs() < 1e-12);
-        let gui = Params { units: Units::Gui, l: 8.5, m: 3200.0, cf: 158.0, f: 0.3, delta_zero: 1.5, ku: 0.9, critical_multiplier: Some(1.0), ..si(0.9, Mode::Oversteer) };
+        let gui = Params {
+            units: Units::Gui,
+            l: 8.5,
+            m: 3200.0,
+            cf: 158.0,
+            f: 0.3,
+            delta_zero: 1.5,
+            ku: 0.9,
+            critical_multiplier: Some(1.0),
+            ..si(0.9, Mode::Oversteer)
+        };
         let d = gui.data();
         // The printed critical speed 13.46 mph (12951-12952), written by the code as Ucrit*MPH.
         assert!((d.ucrit.unwrap() * MPH - 13.46).abs() < 5e-3, "{}", d.ucrit.unwrap() * MPH);
@@ -756,5 +811,4 @@ mod tests {
         assert!(order(&per_stage)[0] > 3.5, "per stage converges at RK4's order: {per_stage:?}");
         assert!(per_step[3] > 1e6 * per_stage[3], "at h = 5e-4 s: {per_step:?} vs {per_stage:?}");
     }
-
 }

@@ -3,7 +3,11 @@
 //! exact models. `cargo test --release -p xval-systems lab5_derivation -- --ignored --nocapture`
 //! prints one `RUN` line per run, from which `lab5_toml_gen.py` writes both TOML files (their tolerances and `why`s).
 
-use crate::lab5_trailer::{axle_velocity, lagrange_acc, tests::{code, handout}, Params};
+use crate::lab5_trailer::{
+    axle_velocity, lagrange_acc,
+    tests::{code, handout},
+    Params,
+};
 use crate::lab5_trailer_noslip::damper;
 use xval::System;
 
@@ -76,10 +80,12 @@ fn grid(box_: &[(f64, f64)], per: usize) -> Vec<Vec<f64>> {
 }
 
 fn widen(r: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    r.iter().map(|(a, b)| {
-        let s = (b - a).max(1e-6);
-        (a - 0.1 * s, b + 0.1 * s)
-    }).collect()
+    r.iter()
+        .map(|(a, b)| {
+            let s = (b - a).max(1e-6);
+            (a - 0.1 * s, b + 0.1 * s)
+        })
+        .collect()
 }
 
 /// The penalty model in engine coordinates z = (y, th, y', r).

@@ -56,8 +56,8 @@
 
 use serde::Deserialize;
 use std::f64::consts::PI;
-use xval::{edit, EngineMap};
 use xval::EngineJoint;
+use xval::{edit, EngineMap};
 use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
 
 pub struct TrailerSlip;
@@ -171,25 +171,22 @@ impl Params {
     pub fn check(&self) -> Result<(), String> {
         for (which, d) in [("the set's", self.data()), ("process's", self.process())] {
             if !(d.a > 0.0 && d.b > 0.0) {
-                return Err(format!("{which} geometry needs a = L - b > 0 and b > 0 (the hitch ahead of the c.g.), got a = {}, b = {}", d.a, d.b));
+                return Err(format!(
+                    "{which} geometry needs a = L - b > 0 and b > 0 (the hitch ahead of the c.g.), got a = {}, b = {}",
+                    d.a, d.b
+                ));
             }
         }
         Ok(())
     }
 }
 
-static STATE: [Var; 4] = [
-    Var { name: "V", unit: "m/s" },
-    Var { name: "r", unit: "rad/s" },
-    Var { name: "th", unit: "rad" },
-    Var { name: "delta_s", unit: "m" },
-];
+static STATE: [Var; 4] =
+    [Var { name: "V", unit: "m/s" }, Var { name: "r", unit: "rad/s" }, Var { name: "th", unit: "rad" }, Var { name: "delta_s", unit: "m" }];
 
 /// The engine's joints, in the MJCF's order (qpos = (y, th), qvel = (y', r)).
-pub static JOINTS: [EngineJoint; 2] = [
-    EngineJoint { joint: "hitch_y", kind: JointKind::Slide },
-    EngineJoint { joint: "yaw", kind: JointKind::Hinge },
-];
+pub static JOINTS: [EngineJoint; 2] =
+    [EngineJoint { joint: "hitch_y", kind: JointKind::Slide }, EngineJoint { joint: "yaw", kind: JointKind::Hinge }];
 
 /// (y, th, y', r) of an engine state.
 pub fn engine_state(map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> (f64, f64, f64, f64) {
@@ -260,14 +257,16 @@ const FORWARD_SPEED_U: Approx = Approx {
     order: 2.0,
     why: SMALL_ANGLE_WHY,
 };
-const SMALL_TH: Approx = Approx { kind: ApproxKind::SmallIn(&["th"]), seed_lines: "15117 (θ is small), 14970", order: 2.0, why: SMALL_ANGLE_WHY };
+const SMALL_TH: Approx =
+    Approx { kind: ApproxKind::SmallIn(&["th"]), seed_lines: "15117 (θ is small), 14970", order: 2.0, why: SMALL_ANGLE_WHY };
 const PRODUCTS_DROPPED: Approx = Approx {
     kind: ApproxKind::ProductsDropped,
     seed_lines: "15137-15138 (Fh θ and δs θ dropped), 14972-14974",
     order: 2.0,
     why: SMALL_ANGLE_WHY,
 };
-const LINEAR_TIRE: Approx = Approx { kind: ApproxKind::Linear, seed_lines: "15178 (small slip angle), 14978", order: 2.0, why: SMALL_ANGLE_WHY };
+const LINEAR_TIRE: Approx =
+    Approx { kind: ApproxKind::Linear, seed_lines: "15178 (small slip angle), 14978", order: 2.0, why: SMALL_ANGLE_WHY };
 
 impl System for TrailerSlip {
     type Params = Params;
@@ -323,12 +322,53 @@ impl System for TrailerSlip {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)", "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U", Form::FirstOrderCoupled(coupled)).terms(Terms::first_order_coupled(coupled)).approximates(FORWARD_SPEED_U),
-            Stage::printed("coupled.small_th", "15117-15135, 15159-15167", "th small: Fh th and k delta_s th kept, Fh from (2)", Form::FirstOrderCoupled(coupled_small_th)).terms(Terms::first_order_coupled(coupled_small_th)).approximates(SMALL_TH),
-            Stage::printed("coupled.products_dropped", "15137-15157, 15160-15167", "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)", Form::FirstOrderCoupled(coupled_products_dropped)).terms(Terms::first_order_coupled(coupled_products_dropped)).approximates(PRODUCTS_DROPPED),
-            Stage::printed("state_slip", "15180-15208 (1A)-(5A)", "the final linear equations; judged where the linearisation holds", Form::FirstOrder(state_slip)).terms(Terms::first_order(state_slip)).approximates(LINEAR_TIRE),
-            Stage::code("code.process", "15437-15461 (process, noslip == False), 15383-15431 (controls)", "Mathematica slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)).terms(Terms::first_order(code_process)).approximates(LINEAR_TIRE),
-            Stage::project("project", "derived (module doc comment); physical description 14964-15051", "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)", Form::FirstOrder(project)).terms(Terms::first_order(project)),
+            Stage::printed(
+                "coupled",
+                "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)",
+                "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U",
+                Form::FirstOrderCoupled(coupled),
+            )
+            .terms(Terms::first_order_coupled(coupled))
+            .approximates(FORWARD_SPEED_U),
+            Stage::printed(
+                "coupled.small_th",
+                "15117-15135, 15159-15167",
+                "th small: Fh th and k delta_s th kept, Fh from (2)",
+                Form::FirstOrderCoupled(coupled_small_th),
+            )
+            .terms(Terms::first_order_coupled(coupled_small_th))
+            .approximates(SMALL_TH),
+            Stage::printed(
+                "coupled.products_dropped",
+                "15137-15157, 15160-15167",
+                "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)",
+                Form::FirstOrderCoupled(coupled_products_dropped),
+            )
+            .terms(Terms::first_order_coupled(coupled_products_dropped))
+            .approximates(PRODUCTS_DROPPED),
+            Stage::printed(
+                "state_slip",
+                "15180-15208 (1A)-(5A)",
+                "the final linear equations; judged where the linearisation holds",
+                Form::FirstOrder(state_slip),
+            )
+            .terms(Terms::first_order(state_slip))
+            .approximates(LINEAR_TIRE),
+            Stage::code(
+                "code.process",
+                "15437-15461 (process, noslip == False), 15383-15431 (controls)",
+                "Mathematica slip branch with process's b = 1./(1 + abRatio)",
+                Form::FirstOrder(code_process),
+            )
+            .terms(Terms::first_order(code_process))
+            .approximates(LINEAR_TIRE),
+            Stage::project(
+                "project",
+                "derived (module doc comment); physical description 14964-15051",
+                "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)",
+                Form::FirstOrder(project),
+            )
+            .terms(Terms::first_order(project)),
         ]
     }
 }
@@ -485,7 +525,17 @@ pub(crate) mod tests {
     use super::*;
 
     pub fn handout(gain: f64) -> Params {
-        Params { set: Set::Handout, u: 22.5, m: 1800.0 / 2.2, l: 7.0 * 0.3048, ab: 0.85, gain, ct: 210.0 * 4.448 * 180.0 / PI, f: 2.0, n: None }
+        Params {
+            set: Set::Handout,
+            u: 22.5,
+            m: 1800.0 / 2.2,
+            l: 7.0 * 0.3048,
+            ab: 0.85,
+            gain,
+            ct: 210.0 * 4.448 * 180.0 / PI,
+            f: 2.0,
+            n: None,
+        }
     }
     pub fn code(gain: f64) -> Params {
         Params { set: Set::Code, u: 79.2, f: 1.0, ..handout(gain) }
@@ -535,7 +585,9 @@ pub(crate) mod tests {
             let reference = jac("state_slip");
             for name in ["coupled", "coupled.small_th", "coupled.products_dropped", "project", "code.process"] {
                 let j = jac(name);
-                let diff = (0..16).map(|i| (j[i / 4][i % 4] - reference[i / 4][i % 4]).abs() / (1.0 + reference[i / 4][i % 4].abs())).fold(0.0, f64::max);
+                let diff = (0..16)
+                    .map(|i| (j[i / 4][i % 4] - reference[i / 4][i % 4]).abs() / (1.0 + reference[i / 4][i % 4].abs()))
+                    .fold(0.0, f64::max);
                 if name == "code.process" && p.set == Set::Handout {
                     assert!(diff > 1e-2, "process's b on the handout set differs: {diff}");
                 } else {
@@ -643,12 +695,15 @@ mod derivation {
             for g in [0.5, 0.8, 0.9, 1.0, 1.1, 1.15, 1.2, 1.3, 1.5, 2.0, 3.0] {
                 let p = mk(g);
                 let slip = jac(&|x, dx| state_slip(&p, 0.0, x, &[], dx), 4);
-                let ns = jac(&|x, dx| {
-                    let d = p.data();
-                    dx[0] = (-x[0] * (d.m * d.b * d.u) + (d.b + d.a) * d.k * x[2]) / (d.ig + d.m * d.b * d.b);
-                    dx[1] = x[0];
-                    dx[2] = -(d.b * x[0] + d.u * x[1] + d.a * x[0]);
-                }, 3);
+                let ns = jac(
+                    &|x, dx| {
+                        let d = p.data();
+                        dx[0] = (-x[0] * (d.m * d.b * d.u) + (d.b + d.a) * d.k * x[2]) / (d.ig + d.m * d.b * d.b);
+                        dx[1] = x[0];
+                        dx[2] = -(d.b * x[0] + d.u * x[1] + d.a * x[0]);
+                    },
+                    3,
+                );
                 let es = xval::checks::l5_linearisation::eigenvalues(&slip, 4);
                 let en = xval::checks::l5_linearisation::eigenvalues(&ns, 3);
                 let d = p.data();

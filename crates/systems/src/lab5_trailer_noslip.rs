@@ -115,12 +115,53 @@ impl System for TrailerNoSlip {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled.15228", "15215-15246, 15255 (V' = b r'), 15272 (3B)", "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r", Form::FirstOrderCoupled(coupled_15228)).terms(Terms::first_order_coupled(coupled_15228)).approximates(LINEAR),
-            Stage::printed("coupled.15248", "15248-15255, 15272 (3B)", "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)", Form::FirstOrderCoupled(coupled_15248)).terms(Terms::first_order_coupled(coupled_15248)).approximates(LINEAR),
-            Stage::printed("coupled.15257", "15255-15262, 15272 (3B)", "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0", Form::FirstOrderCoupled(coupled_15257)).terms(Terms::first_order_coupled(coupled_15257)).approximates(LINEAR),
-            Stage::printed("state_noslip", "15264-15272 (1B)-(3B), 15216 (V = b r)", "the 3 no-slip equations; judged where the linearisation holds", Form::FirstOrder(state_noslip)).terms(Terms::first_order(state_noslip)).approximates(LINEAR),
-            Stage::code("code.process", "15437-15450 (process), 15462-15474 (noslip == True branch)", "Mathematica no-slip branch with process's b = 1./(1 + abRatio)", Form::FirstOrder(code_process)).terms(Terms::first_order(code_process)).approximates(LINEAR),
-            Stage::project("project", "derived (module doc comment); no side slip 14888, 15216", "constrained Lagrange (multiplier eliminated), exact kinematics, in (r, th, delta_s)", Form::FirstOrder(project)).terms(Terms::first_order(project)),
+            Stage::printed(
+                "coupled.15228",
+                "15215-15246, 15255 (V' = b r'), 15272 (3B)",
+                "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r",
+                Form::FirstOrderCoupled(coupled_15228),
+            )
+            .terms(Terms::first_order_coupled(coupled_15228))
+            .approximates(LINEAR),
+            Stage::printed(
+                "coupled.15248",
+                "15248-15255, 15272 (3B)",
+                "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)",
+                Form::FirstOrderCoupled(coupled_15248),
+            )
+            .terms(Terms::first_order_coupled(coupled_15248))
+            .approximates(LINEAR),
+            Stage::printed(
+                "coupled.15257",
+                "15255-15262, 15272 (3B)",
+                "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0",
+                Form::FirstOrderCoupled(coupled_15257),
+            )
+            .terms(Terms::first_order_coupled(coupled_15257))
+            .approximates(LINEAR),
+            Stage::printed(
+                "state_noslip",
+                "15264-15272 (1B)-(3B), 15216 (V = b r)",
+                "the 3 no-slip equations; judged where the linearisation holds",
+                Form::FirstOrder(state_noslip),
+            )
+            .terms(Terms::first_order(state_noslip))
+            .approximates(LINEAR),
+            Stage::code(
+                "code.process",
+                "15437-15450 (process), 15462-15474 (noslip == True branch)",
+                "Mathematica no-slip branch with process's b = 1./(1 + abRatio)",
+                Form::FirstOrder(code_process),
+            )
+            .terms(Terms::first_order(code_process))
+            .approximates(LINEAR),
+            Stage::project(
+                "project",
+                "derived (module doc comment); no side slip 14888, 15216",
+                "constrained Lagrange (multiplier eliminated), exact kinematics, in (r, th, delta_s)",
+                Form::FirstOrder(project),
+            )
+            .terms(Terms::first_order(project)),
         ]
     }
 }

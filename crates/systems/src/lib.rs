@@ -6,26 +6,26 @@
 //! (CONTRIBUTING.md walks through it; `cargo run --bin scaffold -- <id>` writes the three files
 //! from the teaching example in [`examples`]).
 
+pub mod example_pendulum;
+pub mod fin_p1_slider_pendulum_chord_spring;
+pub mod fin_p3_shopping_cart_reverse;
+pub mod fin_p4_disk_rolling_around_post;
 pub mod hw_p1_cart_spring_pendulum;
 pub mod hw_p2_cart_spring_bar;
 pub mod hw_p3_cart_elastic_pendulum;
 pub mod hw_p4_vertical_slider_pendulum;
+pub mod hw_p5_cart_rolling_cylinder;
 pub mod lab1_spring_pendulum;
 pub mod lab2_slotted_disk;
 pub mod lab3_crank_piston;
-pub mod fin_p1_slider_pendulum_chord_spring;
-pub mod mid_p1_cart_on_circle_pendulum;
-pub mod hw_p5_cart_rolling_cylinder;
-pub mod mid_p2_rolling_disk_slot_spring;
-pub mod text_p7_2e_torque_free_spin;
-pub mod fin_p4_disk_rolling_around_post;
-pub mod fin_p3_shopping_cart_reverse;
 pub mod lab4_half_car;
-pub mod lab5_trailer;
-pub mod lab5_trailer_noslip;
-pub mod example_pendulum;
 #[cfg(test)]
 mod lab5_derivation;
+pub mod lab5_trailer;
+pub mod lab5_trailer_noslip;
+pub mod mid_p1_cart_on_circle_pendulum;
+pub mod mid_p2_rolling_disk_slot_spring;
+pub mod text_p7_2e_torque_free_spin;
 
 use xval::DynSystem;
 

@@ -84,16 +84,75 @@ impl System for MidP1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "258-268, 284-294, 314 (3), 318 (4)", "the balances as first printed: (1) and (2) before solving, with (3), (4); T from (1)", Form::Coupled(coupled)).terms(Terms::coupled(coupled)),
-            Stage::printed("coupled.1_solved", "269-281 (1), 284-294, 314 (3), 318 (4)", "(1) solved for T as numbered, (2) before solving, (3), (4)", Form::Coupled(coupled_1_solved)).terms(Terms::coupled(coupled_1_solved)),
-            Stage::printed("coupled.2_solved", "258-268, 295-310 (2), 314 (3), 318 (4)", "(1) before solving, (2) solved for ph'' as numbered, (3), (4)", Form::Coupled(coupled_2_solved)).terms(Terms::coupled(coupled_2_solved)),
-            Stage::printed("coupled.numbered", "269-281 (1), 295-310 (2), 314 (3), 318 (4)", "the four numbered equations (1)-(4) the notes hand to Mathematica (320)", Form::Coupled(coupled_numbered)).terms(Terms::coupled(coupled_numbered)),
-            Stage::printed("state", "322-366 with 258-268, 284-294, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from the `coupled` variant", Form::State(state)).terms(Terms::state(state)),
-            Stage::printed("state.1_solved", "322-366 with 269-281, 284-294, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.1_solved`", Form::State(state_1_solved)).terms(Terms::state(state_1_solved)),
-            Stage::printed("state.2_solved", "322-366 with 258-268, 295-310, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.2_solved`", Form::State(state_2_solved)).terms(Terms::state(state_2_solved)),
-            Stage::printed("state.numbered", "322-366 with 269-281, 295-310, 318", "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.numbered`", Form::State(state_numbered)).terms(Terms::state(state_numbered)),
-            Stage::project("project", "258-318 (balances (1)-(4)), 320", "the suite's explicit solution of (1), (4) and (2) as first printed (284) for th'', ph''", Form::Explicit(project_explicit)).terms(Terms::explicit(project_explicit)),
-            Stage::project("project.energy", "95-111 (geometry), 174-250 (figure labels)", "the suite's own Lagrangian from the Cartesian positions of cart and bob", Form::energy(ProjectEnergy)),
+            Stage::printed(
+                "coupled",
+                "258-268, 284-294, 314 (3), 318 (4)",
+                "the balances as first printed: (1) and (2) before solving, with (3), (4); T from (1)",
+                Form::Coupled(coupled),
+            )
+            .terms(Terms::coupled(coupled)),
+            Stage::printed(
+                "coupled.1_solved",
+                "269-281 (1), 284-294, 314 (3), 318 (4)",
+                "(1) solved for T as numbered, (2) before solving, (3), (4)",
+                Form::Coupled(coupled_1_solved),
+            )
+            .terms(Terms::coupled(coupled_1_solved)),
+            Stage::printed(
+                "coupled.2_solved",
+                "258-268, 295-310 (2), 314 (3), 318 (4)",
+                "(1) before solving, (2) solved for ph'' as numbered, (3), (4)",
+                Form::Coupled(coupled_2_solved),
+            )
+            .terms(Terms::coupled(coupled_2_solved)),
+            Stage::printed(
+                "coupled.numbered",
+                "269-281 (1), 295-310 (2), 314 (3), 318 (4)",
+                "the four numbered equations (1)-(4) the notes hand to Mathematica (320)",
+                Form::Coupled(coupled_numbered),
+            )
+            .terms(Terms::coupled(coupled_numbered)),
+            Stage::printed(
+                "state",
+                "322-366 with 258-268, 284-294, 318",
+                "x' = (x3, x4, th'', ph'') with th'', ph'' from the `coupled` variant",
+                Form::State(state),
+            )
+            .terms(Terms::state(state)),
+            Stage::printed(
+                "state.1_solved",
+                "322-366 with 269-281, 284-294, 318",
+                "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.1_solved`",
+                Form::State(state_1_solved),
+            )
+            .terms(Terms::state(state_1_solved)),
+            Stage::printed(
+                "state.2_solved",
+                "322-366 with 258-268, 295-310, 318",
+                "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.2_solved`",
+                Form::State(state_2_solved),
+            )
+            .terms(Terms::state(state_2_solved)),
+            Stage::printed(
+                "state.numbered",
+                "322-366 with 269-281, 295-310, 318",
+                "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.numbered`",
+                Form::State(state_numbered),
+            )
+            .terms(Terms::state(state_numbered)),
+            Stage::project(
+                "project",
+                "258-318 (balances (1)-(4)), 320",
+                "the suite's explicit solution of (1), (4) and (2) as first printed (284) for th'', ph''",
+                Form::Explicit(project_explicit),
+            )
+            .terms(Terms::explicit(project_explicit)),
+            Stage::project(
+                "project.energy",
+                "95-111 (geometry), 174-250 (figure labels)",
+                "the suite's own Lagrangian from the Cartesian positions of cart and bob",
+                Form::energy(ProjectEnergy),
+            ),
         ]
     }
 }
@@ -316,7 +375,8 @@ where
 {
     let (mm, m, r, l, g) = (p.M, p.m, p.R, p.L, p.g);
     let (th, ph, thd, phd) = (s.q[0], s.q[1], s.qd[0], s.qd[1]);
-    let num = mm * g * th.sin() - m * g * ph.sin() * (th + ph).cos() + m * ph.sin() * (l * (thd + phd).powi(2) + r * thd.powi(2) * ph.cos());
+    let num =
+        mm * g * th.sin() - m * g * ph.sin() * (th + ph).cos() + m * ph.sin() * (l * (thd + phd).powi(2) + r * thd.powi(2) * ph.cos());
     let thdd = num / (r * (mm + m * ph.sin().powi(2)));
     qdd[0] = thdd;
     qdd[1] = (g / l) * (th + ph).sin() - (r / l) * (thd.powi(2) * ph.sin() + thdd * ph.cos()) - thdd;

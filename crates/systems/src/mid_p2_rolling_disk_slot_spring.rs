@@ -81,8 +81,8 @@
 //! The `project` stage is the suite's own Lagrangian (see [`ProjectEnergy`]).
 
 use serde::Deserialize;
-use xval::{edit, EngineMap};
 use xval::EngineJoint;
+use xval::{edit, EngineMap};
 use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 
 pub struct MidP2;
@@ -130,9 +130,7 @@ impl System for MidP2 {
         m.body_pos_mut()[disk] = [0.0, 0.0, p.R];
         edit::joint_spring(m, "x", p.k, 0.0)?;
         // Rolling without slip: xc = 0 + R th (polycoef in eq_data[0..5]).
-        let e = m
-            .equality_id("rolling")
-            .ok_or_else(|| HarnessError::Model("no equality `rolling` in the model".into()))?;
+        let e = m.equality_id("rolling").ok_or_else(|| HarnessError::Model("no equality `rolling` in the model".into()))?;
         let data = &mut m.eq_data_mut()[e];
         data[..5].copy_from_slice(&[0.0, p.R, 0.0, 0.0, 0.0]);
         edit::gravity(m, p.g);
@@ -151,24 +149,118 @@ impl System for MidP2 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("newton.coupled", "419-456 (balances 1-5 at 425-456)", "Newton's balances (1)-(5) in th'', x'', T, N, Ff: T from (2), Ff from (3) into (5), with (1)", Form::Coupled(newton_coupled)).terms(Terms::coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "458-485", "\"Solving for th'', x'' gives\"", Form::Explicit(newton_explicit)).terms(Terms::explicit(newton_explicit)),
-            Stage::printed("newton.state", "486-574 (rows in the original symbols at 534-574)", "the first form in the original symbols", Form::State(newton_state)).terms(Terms::state(newton_state)),
-            Stage::printed("newton.state.vars", "575-598", "the first form in the state variables x1..x4", Form::State(newton_state_vars)).terms(Terms::state(newton_state_vars)),
-            Stage::printed("lagrange.energy", "601-630, 681-686, 756-760, 825", "T as first printed (slider velocity along and across the slot), V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergy)),
-            Stage::printed("lagrange.energy.expanded", "631-653, 681-686, 756-760, 825", "T with the slider's square expanded, V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergyExpanded)),
-            Stage::printed("lagrange.energy.collected", "654-680, 681-721, 756-760, 825", "T collected in th'^2 (as in Lag = T - V, 690-721), V, Qx = 0, Qth = tau", Form::energy(LagrangeEnergyCollected)),
-            Stage::printed("lagrange.coupled.derivatives", "723-756 (x), 773-801, 806-823 (th)", "d/dt dLag/dq' - dLag/dq = Q from the printed derivatives (729-741; 783-801, 806-809)", Form::Coupled(lagrange_derivatives)).terms(Terms::coupled(lagrange_derivatives)),
-            Stage::printed("lagrange.coupled.x_eom", "758 (x), 783-801, 806-823 (th)", "the x equation of motion as printed at 758, with the th equation from its derivatives", Form::Coupled(lagrange_x_eom)).terms(Terms::coupled(lagrange_x_eom)),
-            Stage::printed("lagrange.coupled.x_solved", "760-766 (x), 783-801, 806-823 (th)", "x'' solved, first form (762-766), with the th equation from its derivatives", Form::Coupled(lagrange_x_solved)).terms(Terms::coupled(lagrange_x_solved)),
-            Stage::printed("lagrange.coupled.x_numbered", "768-772 (x), 783-801, 806-823 (th)", "x'' as numbered, (1) (768-772), with the th equation from its derivatives", Form::Coupled(lagrange_x_numbered)).terms(Terms::coupled(lagrange_x_numbered)),
-            Stage::printed("lagrange.coupled.th_expanded", "768-772 (x), 802, 806-823 (th)", "d/dt dLag/dth' expanded (802) minus dLag/dth (806-809) = tau, with (1)", Form::Coupled(lagrange_th_expanded)).terms(Terms::coupled(lagrange_th_expanded)),
-            Stage::printed("lagrange.coupled.th_collected", "768-772 (x), 804, 806-823 (th)", "d/dt dLag/dth' collected (804) minus dLag/dth (806-809) = tau, with (1)", Form::Coupled(lagrange_th_collected)).terms(Terms::coupled(lagrange_th_collected)),
-            Stage::printed("lagrange.coupled.th_eom", "768-772 (x), 825-827 (th)", "the th equation of motion as printed at 827, with (1)", Form::Coupled(lagrange_th_eom)).terms(Terms::coupled(lagrange_th_eom)),
-            Stage::printed("lagrange.coupled.th_solved", "768-772 (x), 829-835 (th)", "th''(I + 2 x m R cos th + M R^2) = ... as printed at 830-835, with (1)", Form::Coupled(lagrange_th_solved)).terms(Terms::coupled(lagrange_th_solved)),
-            Stage::printed("lagrange.coupled.numbered", "768-772 (1), 837-841 (2)", "(1) and (2) as numbered, the pair the notes decouple", Form::Coupled(lagrange_numbered)).terms(Terms::coupled(lagrange_numbered)),
-            Stage::printed("lagrange.explicit", "843-870", "\"substitute (1) into (2), and then (2) into (1) to obtain\"", Form::Explicit(lagrange_explicit)).terms(Terms::explicit(lagrange_explicit)),
-            Stage::project("project", "369-371 (caption), 373-417 (figure labels), 419-456 (free-body forces)", "the suite's own Lagrangian from the disk's and the slider's Cartesian positions and the disk's rotation", Form::energy(ProjectEnergy)),
+            Stage::printed(
+                "newton.coupled",
+                "419-456 (balances 1-5 at 425-456)",
+                "Newton's balances (1)-(5) in th'', x'', T, N, Ff: T from (2), Ff from (3) into (5), with (1)",
+                Form::Coupled(newton_coupled),
+            )
+            .terms(Terms::coupled(newton_coupled)),
+            Stage::printed("newton.explicit", "458-485", "\"Solving for th'', x'' gives\"", Form::Explicit(newton_explicit))
+                .terms(Terms::explicit(newton_explicit)),
+            Stage::printed(
+                "newton.state",
+                "486-574 (rows in the original symbols at 534-574)",
+                "the first form in the original symbols",
+                Form::State(newton_state),
+            )
+            .terms(Terms::state(newton_state)),
+            Stage::printed("newton.state.vars", "575-598", "the first form in the state variables x1..x4", Form::State(newton_state_vars))
+                .terms(Terms::state(newton_state_vars)),
+            Stage::printed(
+                "lagrange.energy",
+                "601-630, 681-686, 756-760, 825",
+                "T as first printed (slider velocity along and across the slot), V, Qx = 0, Qth = tau",
+                Form::energy(LagrangeEnergy),
+            ),
+            Stage::printed(
+                "lagrange.energy.expanded",
+                "631-653, 681-686, 756-760, 825",
+                "T with the slider's square expanded, V, Qx = 0, Qth = tau",
+                Form::energy(LagrangeEnergyExpanded),
+            ),
+            Stage::printed(
+                "lagrange.energy.collected",
+                "654-680, 681-721, 756-760, 825",
+                "T collected in th'^2 (as in Lag = T - V, 690-721), V, Qx = 0, Qth = tau",
+                Form::energy(LagrangeEnergyCollected),
+            ),
+            Stage::printed(
+                "lagrange.coupled.derivatives",
+                "723-756 (x), 773-801, 806-823 (th)",
+                "d/dt dLag/dq' - dLag/dq = Q from the printed derivatives (729-741; 783-801, 806-809)",
+                Form::Coupled(lagrange_derivatives),
+            )
+            .terms(Terms::coupled(lagrange_derivatives)),
+            Stage::printed(
+                "lagrange.coupled.x_eom",
+                "758 (x), 783-801, 806-823 (th)",
+                "the x equation of motion as printed at 758, with the th equation from its derivatives",
+                Form::Coupled(lagrange_x_eom),
+            )
+            .terms(Terms::coupled(lagrange_x_eom)),
+            Stage::printed(
+                "lagrange.coupled.x_solved",
+                "760-766 (x), 783-801, 806-823 (th)",
+                "x'' solved, first form (762-766), with the th equation from its derivatives",
+                Form::Coupled(lagrange_x_solved),
+            )
+            .terms(Terms::coupled(lagrange_x_solved)),
+            Stage::printed(
+                "lagrange.coupled.x_numbered",
+                "768-772 (x), 783-801, 806-823 (th)",
+                "x'' as numbered, (1) (768-772), with the th equation from its derivatives",
+                Form::Coupled(lagrange_x_numbered),
+            )
+            .terms(Terms::coupled(lagrange_x_numbered)),
+            Stage::printed(
+                "lagrange.coupled.th_expanded",
+                "768-772 (x), 802, 806-823 (th)",
+                "d/dt dLag/dth' expanded (802) minus dLag/dth (806-809) = tau, with (1)",
+                Form::Coupled(lagrange_th_expanded),
+            )
+            .terms(Terms::coupled(lagrange_th_expanded)),
+            Stage::printed(
+                "lagrange.coupled.th_collected",
+                "768-772 (x), 804, 806-823 (th)",
+                "d/dt dLag/dth' collected (804) minus dLag/dth (806-809) = tau, with (1)",
+                Form::Coupled(lagrange_th_collected),
+            )
+            .terms(Terms::coupled(lagrange_th_collected)),
+            Stage::printed(
+                "lagrange.coupled.th_eom",
+                "768-772 (x), 825-827 (th)",
+                "the th equation of motion as printed at 827, with (1)",
+                Form::Coupled(lagrange_th_eom),
+            )
+            .terms(Terms::coupled(lagrange_th_eom)),
+            Stage::printed(
+                "lagrange.coupled.th_solved",
+                "768-772 (x), 829-835 (th)",
+                "th''(I + 2 x m R cos th + M R^2) = ... as printed at 830-835, with (1)",
+                Form::Coupled(lagrange_th_solved),
+            )
+            .terms(Terms::coupled(lagrange_th_solved)),
+            Stage::printed(
+                "lagrange.coupled.numbered",
+                "768-772 (1), 837-841 (2)",
+                "(1) and (2) as numbered, the pair the notes decouple",
+                Form::Coupled(lagrange_numbered),
+            )
+            .terms(Terms::coupled(lagrange_numbered)),
+            Stage::printed(
+                "lagrange.explicit",
+                "843-870",
+                "\"substitute (1) into (2), and then (2) into (1) to obtain\"",
+                Form::Explicit(lagrange_explicit),
+            )
+            .terms(Terms::explicit(lagrange_explicit)),
+            Stage::project(
+                "project",
+                "369-371 (caption), 373-417 (figure labels), 419-456 (free-body forces)",
+                "the suite's own Lagrangian from the disk's and the slider's Cartesian positions and the disk's rotation",
+                Form::energy(ProjectEnergy),
+            ),
         ]
     }
 }
@@ -353,7 +445,8 @@ impl Energy for LagrangeEnergyExpanded {
         let (th, x, thd, xd) = (q[0], q[1], qd[0], qd[1]);
         let rr = p.R;
         let rthd = thd * rr;
-        let bracket = xd * xd + xd * thd * th.sin() * (2.0 * rr) + thd * thd * (rr * rr) + x * x * thd * thd + x * thd * thd * th.cos() * (2.0 * rr);
+        let bracket =
+            xd * xd + xd * thd * th.sin() * (2.0 * rr) + thd * thd * (rr * rr) + x * x * thd * thd + x * thd * thd * th.cos() * (2.0 * rr);
         rthd * rthd * (0.5 * p.M) + thd * thd * (0.5 * p.I) + bracket * (0.5 * p.m)
     }
     fn potential<N: Num>(&self, p: &Params<N::Const>, _t: N, q: &[N]) -> N
@@ -491,7 +584,10 @@ where
     let (mm, i, rr, m) = (p.M, p.I, p.R, p.m);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
-    let ddt = mm * rr * rr * thdd + i * thdd + m * rr * xdd * th.sin() + m * rr * xd * thd * th.cos()
+    let ddt = mm * rr * rr * thdd
+        + i * thdd
+        + m * rr * xdd * th.sin()
+        + m * rr * xd * thd * th.cos()
         + m * thdd * (rr * rr + x * x + 2.0 * x * rr * th.cos())
         + m * thd * (2.0 * x * xd + 2.0 * xd * rr * th.cos() - 2.0 * x * rr * thd * th.sin());
     ddt - dlag_dth_809(p, s) - tau
@@ -510,7 +606,11 @@ where
     let (mm, i, rr, m) = (p.M, p.I, p.R, p.m);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
-    let ddt = mm * rr * rr * thdd + i * thdd + m * rr * xdd * th.sin() + m * rr * xd * thd * th.cos() + m * thdd * rr * rr
+    let ddt = mm * rr * rr * thdd
+        + i * thdd
+        + m * rr * xdd * th.sin()
+        + m * rr * xd * thd * th.cos()
+        + m * thdd * rr * rr
         + m * thdd * x * x
         + 2.0 * m * thdd * x * rr * th.cos()
         + 2.0 * m * thd * x * xd
@@ -532,7 +632,11 @@ where
     let (mm, i, rr, m) = (p.M, p.I, p.R, p.m);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
-    let ddt = mm * rr * rr * thdd + i * thdd + m * rr * xdd * th.sin() + 3.0 * m * rr * xd * thd * th.cos() + m * thdd * rr * rr
+    let ddt = mm * rr * rr * thdd
+        + i * thdd
+        + m * rr * xdd * th.sin()
+        + 3.0 * m * rr * xd * thd * th.cos()
+        + m * thdd * rr * rr
         + m * thdd * x * x
         + 2.0 * m * thdd * x * rr * th.cos()
         + 2.0 * m * thd * x * xd
@@ -553,7 +657,11 @@ where
     let (mm, i, rr, m, g) = (p.M, p.I, p.R, p.m, p.g);
     let (th, x, thd, xd, tau) = (s.q[0], s.q[1], s.qd[0], s.qd[1], s.u[0]);
     let (thdd, xdd) = (qdd[0], qdd[1]);
-    mm * rr * rr * thdd + i * thdd + m * rr * xdd * th.sin() + m * thdd * rr * rr + m * thdd * x * x
+    mm * rr * rr * thdd
+        + i * thdd
+        + m * rr * xdd * th.sin()
+        + m * thdd * rr * rr
+        + m * thdd * x * x
         + 2.0 * x * m * thdd * rr * th.cos()
         + 2.0 * m * thd * x * xd
         + 2.0 * m * thd * xd * rr * th.cos()

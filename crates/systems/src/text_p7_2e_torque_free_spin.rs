@@ -46,10 +46,10 @@
 //! the full motion and by (1), (2): it is checked on the hand trajectory mapped into the engine.
 
 use serde::Deserialize;
-use xval::{edit, EngineMap};
 use xval::ClosedForm;
 use xval::EngineJoint;
-use xval::{At, Approx, ApproxKind, Form, HarnessError, Invariant, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
+use xval::{edit, EngineMap};
+use xval::{Approx, ApproxKind, At, Form, HarnessError, Invariant, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
 
 pub struct TorqueFreeSpin;
 pub static SYSTEM: TorqueFreeSpin = TorqueFreeSpin;
@@ -96,10 +96,8 @@ static STATE: [Var; 2] = [Var { name: "q", unit: "rad/s" }, Var { name: "r", uni
 
 static JOINTS: [EngineJoint; 1] = [EngineJoint { joint: "ball", kind: JointKind::Ball }];
 
-static INVARIANTS: [Invariant; 2] = [
-    Invariant { name: "H_world", dim: 3, on_hand: false },
-    Invariant { name: "2I1T-|H|^2", dim: 1, on_hand: true },
-];
+static INVARIANTS: [Invariant; 2] =
+    [Invariant { name: "H_world", dim: 3, on_hand: false }, Invariant { name: "2I1T-|H|^2", dim: 1, on_hand: true }];
 
 /// Eqs. (1), (2) (8699-8711) hold the axis-1 rate at Omega: q and r are small. Euler's
 /// I1 p' = (I2 - I3) q r moves p by O(q^2) (even in the amplitude), which multiplies the
@@ -181,11 +179,44 @@ impl System for TorqueFreeSpin {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "8699-8711 (eqs. 1, 2)", "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega", Form::FirstOrderCoupled(coupled)).terms(Terms::first_order_coupled(coupled)).approximates(SMALL_RATES),
-            Stage::printed("explicit", "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))", "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2", Form::SecondOrder { f: explicit_printed, rates0: initial_rates }).terms(Terms::explicit(explicit_printed)).approximates(SMALL_RATES),
-            Stage::printed("closed_form", "8721-8850 (eqs. 5-8, A, B, C, D), with the printed k (8718-8721)", "q = (Imp/Iyy) cos(sqrt(k) t), r = -((I2-I1)/(I3 sqrt(k))) Omega (Imp/Iyy) sin(sqrt(k) t), printed k", Form::closed(ClosedPrinted { k: K::Printed })).approximates(SMALL_RATES),
-            Stage::project("project.explicit", "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815", "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::SecondOrder { f: explicit_project, rates0: initial_rates }).terms(Terms::explicit(explicit_project)).approximates(SMALL_RATES),
-            Stage::project("project.closed_form", "8721-8850 as printed, with k derived anew", "the printed closed form with k = (I1-I3)(I1-I2) Omega^2/(I2 I3)", Form::closed(ClosedPrinted { k: K::Project })).approximates(SMALL_RATES),
+            Stage::printed(
+                "coupled",
+                "8699-8711 (eqs. 1, 2)",
+                "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega",
+                Form::FirstOrderCoupled(coupled),
+            )
+            .terms(Terms::first_order_coupled(coupled))
+            .approximates(SMALL_RATES),
+            Stage::printed(
+                "explicit",
+                "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))",
+                "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2",
+                Form::SecondOrder { f: explicit_printed, rates0: initial_rates },
+            )
+            .terms(Terms::explicit(explicit_printed))
+            .approximates(SMALL_RATES),
+            Stage::printed(
+                "closed_form",
+                "8721-8850 (eqs. 5-8, A, B, C, D), with the printed k (8718-8721)",
+                "q = (Imp/Iyy) cos(sqrt(k) t), r = -((I2-I1)/(I3 sqrt(k))) Omega (Imp/Iyy) sin(sqrt(k) t), printed k",
+                Form::closed(ClosedPrinted { k: K::Printed }),
+            )
+            .approximates(SMALL_RATES),
+            Stage::project(
+                "project.explicit",
+                "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815",
+                "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)",
+                Form::SecondOrder { f: explicit_project, rates0: initial_rates },
+            )
+            .terms(Terms::explicit(explicit_project))
+            .approximates(SMALL_RATES),
+            Stage::project(
+                "project.closed_form",
+                "8721-8850 as printed, with k derived anew",
+                "the printed closed form with k = (I1-I3)(I1-I2) Omega^2/(I2 I3)",
+                Form::closed(ClosedPrinted { k: K::Project }),
+            )
+            .approximates(SMALL_RATES),
         ]
     }
 }

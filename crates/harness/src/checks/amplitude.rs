@@ -36,14 +36,14 @@
 //! Both measures passing is the verdict `approximates`; else the stage `disagrees` at the
 //! level whose measure failed. The error at the run's own amplitude is reported beside it.
 
+use crate::checks::l1_residual::{level1_any, L1Run};
 use crate::checks::{Check, Figure, Finding, StageCx};
 use crate::data::config::Tolerances;
 use crate::data::metrics::fit_order;
+use crate::data::metrics::signal_scale;
 use crate::data::results::{AmpRungResult, AmplitudeL, Level, ResultRow};
 use crate::data::traj::Trajectory;
-use crate::checks::l1_residual::{level1_any, L1Run};
 use crate::model::system::ApproxKind;
-use crate::data::metrics::signal_scale;
 use crate::sim::run::{amp_window, hand, AMP_EPS};
 
 /// The margin on the predicted order. The error C eps^p (1 + c eps) has the local slope
@@ -90,7 +90,16 @@ impl Check for AmplitudeLadder {
             } else {
                 let (r, s) = (&plan.rungs[k], &sims[k]);
                 let (samples, settled) = &c.amp_caches[k - 1];
-                let run = L1Run { engine: &s.engine, waves: &r.waves, sampling: &r.sampling, x0: &r.y0, settled, samples, offset, ..L1Run::of(c) };
+                let run = L1Run {
+                    engine: &s.engine,
+                    waves: &r.waves,
+                    sampling: &r.sampling,
+                    x0: &r.y0,
+                    settled,
+                    samples,
+                    offset,
+                    ..L1Run::of(c)
+                };
                 let st = &s.stages[cx.index];
                 let h = hand(st, &r.waves, &r.y0, &window, c.run.timestep, &stop, false);
                 (level1_any(&run, &*st.f), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps, points))
@@ -100,7 +109,10 @@ impl Check for AmplitudeLadder {
             }
             let shrink = (1.0 - eps) * c.tol.l1_abs.value;
             let (l1_rel, l1_component, l1_within) = worst(
-                l1.components.iter().zip(&l1.deviation).map(|(e, d)| (e.component.as_str(), e.max_abs, *d, e.max_abs <= e.tolerance - shrink)),
+                l1.components
+                    .iter()
+                    .zip(&l1.deviation)
+                    .map(|(e, d)| (e.component.as_str(), e.max_abs, *d, e.max_abs <= e.tolerance - shrink)),
                 l1.error.is_none(),
             );
             if k == 0 {

@@ -24,12 +24,12 @@ use crate::checks::{Check, StageCx};
 use crate::data::config::SystemConfig;
 use crate::data::results::{Candidate, Diagnosis, Level, Repair, RunDiag, SystemOutcome, Verdict};
 use crate::model::forms::StageFn;
+use crate::model::forms::{lagrange_accel, At};
 use crate::model::sym::{render, without_factor, Fun, Leaf, Node};
 use crate::model::system::{BoundStage, DynSystem, Slot, MAX_DOF, MAX_INPUTS, MAX_X};
-use crate::model::forms::{lagrange_accel, At};
 use crate::model::terms::{energy_part, leaf_hd, leaf_value, sweep_own, Edit, EditOp, Edited, Recorded, TermsKind};
-use num_dual::HyperDual64;
 use crate::sim::integrate::inputs_at;
+use num_dual::HyperDual64;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -62,7 +62,8 @@ pub fn spent() -> f64 {
 }
 
 /// Edit kinds, simplest first (the order the issue lists them in).
-const KINDS: [&str; 9] = ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"];
+const KINDS: [&str; 9] =
+    ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"];
 
 /// A recording reproduces the stage where every rate agrees to this relative size: both are the
 /// same operations on the same numbers (the tape sweeps them in the recorded order), so they
@@ -82,7 +83,11 @@ impl Check for Diagnose {
         }
         if row.level != Some(Level::L1) {
             let what = match (&row.level, &row.component, &row.reason) {
-                (Some(l), c, r) => format!("the L1 residual is within tolerance at every sample; the stage departs at {l:?}{}{}", c.as_ref().map(|c| format!(" in {c}")).unwrap_or_default(), r.as_ref().map(|r| format!(": {r}")).unwrap_or_default()),
+                (Some(l), c, r) => format!(
+                    "the L1 residual is within tolerance at every sample; the stage departs at {l:?}{}{}",
+                    c.as_ref().map(|c| format!(" in {c}")).unwrap_or_default(),
+                    r.as_ref().map(|r| format!(": {r}")).unwrap_or_default()
+                ),
                 _ => "departs after L1".into(),
             };
             row.diagnosis = Some(Diagnosis { after_l1: Some(what), search: "not searched: L1 holds".into(), ..Default::default() });
@@ -98,7 +103,14 @@ impl Check for Diagnose {
         // A printed quantity whose formula is not written over Num: its terms are not
         // recorded, and the diagnosis says so instead of staying silent.
         for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none()) {
-            r.diagnosis = Some(Diagnosis { search: format!("the {} stage is not recorded (its formula is not written over Num): not searched", format!("{:?}", r.kind).to_lowercase()), runs: vec![r.run.clone()], ..Default::default() });
+            r.diagnosis = Some(Diagnosis {
+                search: format!(
+                    "the {} stage is not recorded (its formula is not written over Num): not searched",
+                    format!("{:?}", r.kind).to_lowercase()
+                ),
+                runs: vec![r.run.clone()],
+                ..Default::default()
+            });
         }
     }
 }
@@ -164,7 +176,9 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let l1_before = worst_rel(l1);
     let samples = match shared_samples(&l1run, &*st.f) {
         Some(Ok(s)) => s,
-        Some(Err(e)) => return RunDiag { search: Some(format!("engine failed at the samples: {}", e.message)), l1_before, ..Default::default() },
+        Some(Err(e)) => {
+            return RunDiag { search: Some(format!("engine failed at the samples: {}", e.message)), l1_before, ..Default::default() }
+        }
         None => return run_diag_direct(cx, &l1run, l1),
     };
     let nu = c.waves.len();
@@ -217,8 +231,13 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
     let nx = c.layout.len();
     let tol: Vec<f64> = l1.components.iter().take(nx).map(|k| k.tolerance).collect();
     let sse_of = |l: &crate::data::results::L1| -> f64 {
-        let v: f64 = l.components.iter().take(nx).zip(&tol).map(|(k, t)| (k.rms / t.max(f64::MIN_POSITIVE)).powi(2) * l.samples as f64).sum();
-        if v.is_finite() && l.error.is_none() { v } else { 1e300 }
+        let v: f64 =
+            l.components.iter().take(nx).zip(&tol).map(|(k, t)| (k.rms / t.max(f64::MIN_POSITIVE)).powi(2) * l.samples as f64).sum();
+        if v.is_finite() && l.error.is_none() {
+            v
+        } else {
+            1e300
+        }
     };
     let out = RunDiag { search: None, l1_before: worst_rel(l1), sse_before: sse_of(l1), ..Default::default() };
     let Some(rec_fn) = &st.terms else {
@@ -237,7 +256,12 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
     let own = level1_any(l1run, &Edited::new(&rec, None).like(&*st.f));
     let same = |a: f64, b: f64| a == b || (a - b).abs() <= REPRODUCES * (1.0 + a.abs().max(b.abs())) || (a.is_nan() && b.is_nan());
     if own.components.len() != l1.components.len() || !own.components.iter().zip(&l1.components).all(|(a, b)| same(a.max_abs, b.max_abs)) {
-        return RunDiag { search: Some("the recorded terms do not reproduce the stage's L1 (a code branch goes the other way along the run): not searched".into()), ..out };
+        return RunDiag {
+            search: Some(
+                "the recorded terms do not reproduce the stage's L1 (a code branch goes the other way along the run): not searched".into(),
+            ),
+            ..out
+        };
     }
     let judge_l1 = |e: &Edit| level1_any(l1run, &Edited::new(&rec, Some(e.clone())).like(&*st.f));
     // A closed form must also start where the run starts: L1 follows the form's own curve, on
@@ -305,7 +329,16 @@ fn parabola_fit(f: &dyn Fn(f64) -> f64) -> Option<f64> {
 /// tolerance (level Q's usage): a value's relative error means little where the engine's own
 /// reading is round-off (the y and z of a torque about x).
 #[allow(clippy::too_many_arguments)]
-pub fn quantity_diag(record: &crate::model::quantity::BoundRecord, w0: &crate::model::quantity::Window, printed: &[f64], engine: &[f64], nv: usize, cols: &[(usize, f64, f64, String)], channels: &[&str], seed_lines: &str) -> RunDiag {
+pub fn quantity_diag(
+    record: &crate::model::quantity::BoundRecord,
+    w0: &crate::model::quantity::Window,
+    printed: &[f64],
+    engine: &[f64],
+    nv: usize,
+    cols: &[(usize, f64, f64, String)],
+    channels: &[&str],
+    seed_lines: &str,
+) -> RunDiag {
     use crate::model::quantity::Window;
     let (t, rows, n) = (w0.t, w0.rows, w0.n);
     let m = t.len();
@@ -350,7 +383,14 @@ pub fn quantity_diag(record: &crate::model::quantity::BoundRecord, w0: &crate::m
         })
         .collect();
     let outs = &rec.tape.outputs;
-    let differ = (0..m).filter(|k| cols.iter().any(|(c, ..)| { let (a, b) = (sweeps[*k][outs[*c] as usize], printed[k * nv + c]); !(a == b || (a - b).abs() <= REPRODUCES * (1.0 + b.abs())) })).count();
+    let differ = (0..m)
+        .filter(|k| {
+            cols.iter().any(|(c, ..)| {
+                let (a, b) = (sweeps[*k][outs[*c] as usize], printed[k * nv + c]);
+                !(a == b || (a - b).abs() <= REPRODUCES * (1.0 + b.abs()))
+            })
+        })
+        .count();
     if differ > 0 {
         return RunDiag { search: Some(format!("the recorded terms differ from the formula at {differ} of {m} points (a code branch goes the other way there): not searched")), ..out };
     }
@@ -384,7 +424,8 @@ pub fn quantity_diag(record: &crate::model::quantity::BoundRecord, w0: &crate::m
     let component = |eq: usize| -> Option<String> {
         let same: Vec<usize> = cols.iter().enumerate().filter(|(_, (c, ..))| outs[*c] == outs[eq]).map(|(i, _)| i).collect();
         let first = *same.first()?;
-        (cols[first].0 == eq && same.iter().any(|i| failed[*i])).then(|| same.iter().map(|i| cols[*i].3.clone()).collect::<Vec<_>>().join(", "))
+        (cols[first].0 == eq && same.iter().any(|i| failed[*i]))
+            .then(|| same.iter().map(|i| cols[*i].3.clone()).collect::<Vec<_>>().join(", "))
     };
     let name = |l: &Leaf| match l {
         Leaf::Ch(i) => channels.get(*i).map_or_else(|| format!("ch{i}"), |s| s.to_string()),
@@ -416,7 +457,13 @@ type ConfirmFn<'a> = dyn Fn(&Edit) -> (bool, f64) + 'a;
 type L2Fn<'a> = dyn Fn(&Edit) -> Option<bool> + 'a;
 
 /// The scope of a stage's search on one run.
-fn stage_scope<'a>(cx: &'a StageCx<'a>, rec: &'a Recorded, failing: &'a [usize], name: &'a dyn Fn(&Leaf) -> String, deriv: &'a [String]) -> impl Fn(usize) -> Option<String> + 'a {
+fn stage_scope<'a>(
+    cx: &'a StageCx<'a>,
+    rec: &'a Recorded,
+    failing: &'a [usize],
+    name: &'a dyn Fn(&Leaf) -> String,
+    deriv: &'a [String],
+) -> impl Fn(usize) -> Option<String> + 'a {
     let c = cx.run;
     move |eq: usize| {
         // A non-residual equation gives one rate: only a failing one can be repaired by it.
@@ -430,7 +477,16 @@ fn stage_scope<'a>(cx: &'a StageCx<'a>, rec: &'a Recorded, failing: &'a [usize],
 /// The candidates of one run from a stage, with `judge` and `fit` (see [`candidates`]);
 /// `confirm`: the judge was a screen, and repairs are confirmed by L1 itself.
 #[allow(clippy::too_many_arguments)]
-fn stage_candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usize], judge: &dyn Fn(&Edit) -> (bool, f64, f64), fit: &dyn Fn(usize, u32, f64) -> Option<f64>, confirm: bool, out: RunDiag) -> RunDiag {
+fn stage_candidates(
+    cx: &StageCx,
+    rec: &Recorded,
+    l1run: &L1Run,
+    failing: &[usize],
+    judge: &dyn Fn(&Edit) -> (bool, f64, f64),
+    fit: &dyn Fn(usize, u32, f64) -> Option<f64>,
+    confirm: bool,
+    out: RunDiag,
+) -> RunDiag {
     let c = cx.run;
     let st = cx.stage;
     let inputs: Vec<String> = c.sys.inputs().iter().map(|i| i.name.to_string()).collect();
@@ -442,7 +498,15 @@ fn stage_candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usiz
         (l1e.pass, worst_rel(&l1e))
     };
     let l2 = |e: &Edit| l2_of(cx, rec, e);
-    let scope = Scope { name: &name, component: &component, seed_lines: st.seed_lines, nu: c.waves.len(), confirm: confirm.then_some(&conf as &ConfirmFn), l2: Some(&l2), global: !confirm };
+    let scope = Scope {
+        name: &name,
+        component: &component,
+        seed_lines: st.seed_lines,
+        nu: c.waves.len(),
+        confirm: confirm.then_some(&conf as &ConfirmFn),
+        l2: Some(&l2),
+        global: !confirm,
+    };
     candidates(rec, &scope, judge, fit, out)
 }
 
@@ -450,7 +514,13 @@ fn stage_candidates(cx: &StageCx, rec: &Recorded, l1run: &L1Run, failing: &[usiz
 /// judged by `judge` (pass, squared residual over the tolerance, L1's figure), the scale factor
 /// fitted by `fit`; repairs confirmed where the scope confirms; the replacement texts; L2 of
 /// the simplest repair where the scope has one.
-fn candidates(rec: &Recorded, scope: &Scope, judge: &dyn Fn(&Edit) -> (bool, f64, f64), fit: &dyn Fn(usize, u32, f64) -> Option<f64>, mut out: RunDiag) -> RunDiag {
+fn candidates(
+    rec: &Recorded,
+    scope: &Scope,
+    judge: &dyn Fn(&Edit) -> (bool, f64, f64),
+    fit: &dyn Fn(usize, u32, f64) -> Option<f64>,
+    mut out: RunDiag,
+) -> RunDiag {
     let name = scope.name;
     let (l1_before, sse_before) = (out.l1_before, out.sse_before);
     let nu = scope.nu;
@@ -483,14 +553,26 @@ fn candidates(rec: &Recorded, scope: &Scope, judge: &dyn Fn(&Edit) -> (bool, f64
                     op => op.path().map(|p| format!("{p:?}")).unwrap_or_default(),
                 };
                 let key = format!("{component}|{}|{term}|{repl}|{path}", KINDS[kind]);
-                cands.push((e, Candidate {
-                    key,
-                    rank: (kind as u8, size),
-                    repair: Repair { component: component.clone(), edit: KINDS[kind].into(), term: term.clone(), replacement: repl, seed_lines: scope.seed_lines.into(), l1_before, l1_after, ..Default::default() },
-                    repairs: passes,
-                    sse_after,
-                    full_text: false,
-                }));
+                cands.push((
+                    e,
+                    Candidate {
+                        key,
+                        rank: (kind as u8, size),
+                        repair: Repair {
+                            component: component.clone(),
+                            edit: KINDS[kind].into(),
+                            term: term.clone(),
+                            replacement: repl,
+                            seed_lines: scope.seed_lines.into(),
+                            l1_before,
+                            l1_after,
+                            ..Default::default()
+                        },
+                        repairs: passes,
+                        sse_after,
+                        full_text: false,
+                    },
+                ));
             }
         }
     }
@@ -510,7 +592,8 @@ fn candidates(rec: &Recorded, scope: &Scope, judge: &dyn Fn(&Edit) -> (bool, f64
             // as that factor taken out (`- L th''` -> `- th''`).
             EditOp::Param(mul, p, _) => {
                 let mut t = rec.tape.clone();
-                without_factor(&mut t, s, &Node::Leaf(Leaf::Param(p.clone())), *mul).map(|new| signed(e.sign, &render(&t.nodes, new, &name)))
+                without_factor(&mut t, s, &Node::Leaf(Leaf::Param(p.clone())), *mul)
+                    .map(|new| signed(e.sign, &render(&t.nodes, new, &name)))
             }
             EditOp::ReplaceLeaf(..) | EditOp::SwapFun(..) | EditOp::Power(..) | EditOp::MulFun(..) => {
                 let mut t = rec.tape.clone();
@@ -543,7 +626,9 @@ fn candidates(rec: &Recorded, scope: &Scope, judge: &dyn Fn(&Edit) -> (bool, f64
     // (ordered as the merge orders them: the least residual within a factor 2, then simplest)
     let best = cands.iter().filter(|(_, c)| c.repairs).map(|(_, c)| c.sse_after).fold(f64::INFINITY, f64::min);
     let tier = |c: &Candidate| u8::from(c.sse_after > 2.0 * best + 1e-12 * sse_before);
-    if let Some((e, cand)) = cands.iter().filter(|(_, c)| c.repairs).min_by(|a, b| (tier(&a.1), a.1.rank, &a.1.key).cmp(&(tier(&b.1), b.1.rank, &b.1.key))) {
+    if let Some((e, cand)) =
+        cands.iter().filter(|(_, c)| c.repairs).min_by(|a, b| (tier(&a.1), a.1.rank, &a.1.key).cmp(&(tier(&b.1), b.1.rank, &b.1.key)))
+    {
         out.l2 = scope.l2.and_then(|l2| l2(e)).map(|pass| (cand.key.clone(), pass));
     }
     out.candidates = cands.into_iter().map(|(_, c)| c).collect();
@@ -576,7 +661,12 @@ fn sse(samples: &[SampleRef], dy: &[[f64; MAX_X]], tol: &[f64], nx: usize) -> f6
 
 /// Records the stage at the first sample and checks that the recording reproduces it at all
 /// (else it comes with why it cannot be searched).
-fn record(st: &BoundStage, c: &crate::checks::RunCx, samples: &[SampleRef], base: &[[f64; MAX_X]]) -> Result<(Recorded, Option<String>), String> {
+fn record(
+    st: &BoundStage,
+    c: &crate::checks::RunCx,
+    samples: &[SampleRef],
+    base: &[[f64; MAX_X]],
+) -> Result<(Recorded, Option<String>), String> {
     let Some(rec_fn) = &st.terms else {
         return Err(format!("the {} form is not recorded (not written over Num)", st.form_name));
     };
@@ -592,12 +682,20 @@ fn record(st: &BoundStage, c: &crate::checks::RunCx, samples: &[SampleRef], base
     for (k, s) in samples.iter().enumerate() {
         inputs_at(c.waves, s.t, s.y, &mut u[..nu]);
         let ok = ed.eval(s.t, s.y, &u[..nu], &mut dy[..nx]).is_ok();
-        let same = ok && (0..nx).all(|i| (dy[i] - base[k][i]).abs() <= REPRODUCES * (1.0 + base[k][i].abs()) || (base[k][i].is_nan() && dy[i].is_nan()));
+        let same = ok
+            && (0..nx)
+                .all(|i| (dy[i] - base[k][i]).abs() <= REPRODUCES * (1.0 + base[k][i].abs()) || (base[k][i].is_nan() && dy[i].is_nan()));
         differ += usize::from(!same);
     }
     match differ {
         0 => Ok((rec, None)),
-        d => Ok((rec, Some(format!("the recorded terms differ from the stage at {d} of {} samples (a code branch goes the other way there): not searched", samples.len())))),
+        d => Ok((
+            rec,
+            Some(format!(
+                "the recorded terms differ from the stage at {d} of {} samples (a code branch goes the other way there): not searched",
+                samples.len()
+            )),
+        )),
     }
 }
 
@@ -624,7 +722,11 @@ struct Sweeps {
 
 impl Search<'_> {
     fn trials(&self) -> usize {
-        if self.rec.kind.residual() { self.rec.n + 1 } else { 1 }
+        if self.rec.kind.residual() {
+            self.rec.n + 1
+        } else {
+            1
+        }
     }
     fn trial(&self, j: usize) -> [f64; MAX_DOF] {
         let mut e = [0.0; MAX_DOF];
@@ -808,13 +910,19 @@ pub fn simple_fraction(x: f64) -> Option<(i64, i64)> {
 /// above it ([`EditOp::Global`]): a printed derived value (a k) that several equations use is
 /// one printed line, and its repair one edit.
 #[allow(clippy::too_many_arguments)]
-fn edits(rec: &Recorded, s: u32, name: &dyn Fn(&Leaf) -> String, nu: usize, fit: &dyn Fn(usize, u32, f64) -> Option<f64>, eq: usize, sign: f64, uses: Option<&[u32]>) -> Vec<(EditOp, usize, String)> {
+fn edits(
+    rec: &Recorded,
+    s: u32,
+    name: &dyn Fn(&Leaf) -> String,
+    nu: usize,
+    fit: &dyn Fn(usize, u32, f64) -> Option<f64>,
+    eq: usize,
+    sign: f64,
+    uses: Option<&[u32]>,
+) -> Vec<(EditOp, usize, String)> {
     let nodes = &rec.tape.nodes;
     let term = render(nodes, s, name);
-    let mut out = vec![
-        (EditOp::Negate, 0, signed(-sign, &term)),
-        (EditOp::Delete, 1, "0".into()),
-    ];
+    let mut out = vec![(EditOp::Negate, 0, signed(-sign, &term)), (EditOp::Delete, 1, "0".into())];
     if let Some(c) = fit(eq, s, sign) {
         if let Some((p, q)) = simple_fraction(c) {
             let f = p as f64 / q as f64;
@@ -949,7 +1057,16 @@ fn l2_of(cx: &StageCx, rec: &Recorded, e: &Edit) -> Option<bool> {
     }
     let o = cx.stage;
     let ed = Edited::new(rec, Some(e.clone())).like(&*o.f);
-    let st = BoundStage { name: o.name, kind: o.kind, seed_lines: o.seed_lines, note: o.note, form_name: o.form_name, f: Box::new(ed), approx: o.approx, terms: None };
+    let st = BoundStage {
+        name: o.name,
+        kind: o.kind,
+        seed_lines: o.seed_lines,
+        note: o.note,
+        form_name: o.form_name,
+        f: Box::new(ed),
+        approx: o.approx,
+        terms: None,
+    };
     let p = c.prepared;
     let stops = p.stops(c.sys.events());
     let h = crate::sim::run::hand(&st, c.waves, c.y0, &c.grid, c.run.timestep, &stops, false);
@@ -969,7 +1086,8 @@ fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: O
         return vec![];
     }
     // Features: each state component, then each operation of the recording (by size).
-    let mut feats: Vec<(String, usize, Vec<f64>)> = (0..c.layout.len()).map(|i| (c.names[i].clone(), 1, samples.iter().map(|s| s.y[i]).collect())).collect();
+    let mut feats: Vec<(String, usize, Vec<f64>)> =
+        (0..c.layout.len()).map(|i| (c.names[i].clone(), 1, samples.iter().map(|s| s.y[i]).collect())).collect();
     if let Some(r) = rec {
         let name = leaf_name(&c.names, inputs, r.n, r.kind);
         let mut seen = std::collections::BTreeSet::new();
@@ -1026,8 +1144,6 @@ fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: O
     }
 }
 
-
-
 /// Merges each stage's runs: repairs on every failing run, simplest first; the partial; the
 /// region; L2 of the simplest repair from a run where it was its run's simplest.
 fn merge(out: &mut SystemOutcome) {
@@ -1075,11 +1191,8 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
         rep.removes = if sse_before > 0.0 { 1.0 - after / sse_before } else { 0.0 };
         rep
     };
-    let mut repairs: Vec<(&(u8, usize), Repair, String)> = all
-        .iter()
-        .filter(|(_, v)| every(v) && v.iter().all(|c| c.repairs))
-        .map(|(k, v)| (&v[0].rank, combine(v), k.to_string()))
-        .collect();
+    let mut repairs: Vec<(&(u8, usize), Repair, String)> =
+        all.iter().filter(|(_, v)| every(v) && v.iter().all(|c| c.repairs)).map(|(k, v)| (&v[0].rank, combine(v), k.to_string())).collect();
     // Simplest first among those that leave the least residual: a repair that leaves several
     // times the best one's residual is a near fit inside the tolerance (a fraction p/q near the
     // true factor, say), listed after the exact ones. Within a factor 2 counts as as good (the
@@ -1110,32 +1223,46 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
         }
     }
     for g in groups.iter().filter(|g| g.len() > 1) {
-        let what: Vec<String> = g.iter().map(|i| format!("`{}` -> `{}` ({})", repairs[*i].1.term, repairs[*i].1.replacement, repairs[*i].1.edit)).collect();
-        d.ambiguity.push(format!("these repairs leave the same residual and are one edit of the dynamics written differently: {}", what.join("; ")));
+        let what: Vec<String> =
+            g.iter().map(|i| format!("`{}` -> `{}` ({})", repairs[*i].1.term, repairs[*i].1.replacement, repairs[*i].1.edit)).collect();
+        d.ambiguity.push(format!(
+            "these repairs leave the same residual and are one edit of the dynamics written differently: {}",
+            what.join("; ")
+        ));
     }
     if repairs.len() > 1 && groups.len() > 1 {
         d.ambiguity.push(format!("{} distinct repairs: the samples do not single out one culprit", groups.len()));
     }
     // Two edits that read the same (`x^2^2 -> x^2` from either power) are listed once.
     let mut seen = std::collections::BTreeSet::new();
-    d.repairs = repairs.into_iter().map(|(_, r, _)| r).filter(|r| seen.insert((r.component.clone(), r.edit.clone(), r.term.clone(), r.replacement.clone()))).collect();
+    d.repairs = repairs
+        .into_iter()
+        .map(|(_, r, _)| r)
+        .filter(|r| seen.insert((r.component.clone(), r.edit.clone(), r.term.clone(), r.replacement.clone())))
+        .collect();
     if d.repairs.is_empty() {
-        d.partial = all.iter().filter(|(_, v)| every(v)).map(|(_, v)| combine(v)).filter(|r| r.removes > 0.0).max_by(|a, b| a.removes.total_cmp(&b.removes));
+        d.partial = all
+            .iter()
+            .filter(|(_, v)| every(v))
+            .map(|(_, v)| combine(v))
+            .filter(|r| r.removes > 0.0)
+            .max_by(|a, b| a.removes.total_cmp(&b.removes));
     }
     if runs.iter().any(|r| r.residual_form) && d.repairs.iter().any(|r| r.edit == "negate") {
-        d.ambiguity.push("the equations are residuals (= 0): negating one summand is the same edit as negating all the others of its equation".into());
+        d.ambiguity.push(
+            "the equations are residuals (= 0): negating one summand is the same edit as negating all the others of its equation".into(),
+        );
     }
     // The region: a condition that holds on every failing run, else the first run's best.
     let first: Vec<&(String, f64)> = runs.first().map(|r| r.regions.iter().collect()).unwrap_or_default();
-    d.residual_region = first
-        .iter()
-        .find(|(t, f)| *f == 1.0 && runs.iter().all(|r| r.regions.iter().any(|(u, _)| u == t)))
-        .or(first.first())
-        .map(|(t, _)| match runs.len() {
-            1 => t.clone(),
-            _ if runs.iter().all(|r| r.regions.iter().any(|(u, _)| u == t)) => t.clone(),
-            _ => format!("{t} (on run {})", names[0]),
-        });
+    d.residual_region =
+        first.iter().find(|(t, f)| *f == 1.0 && runs.iter().all(|r| r.regions.iter().any(|(u, _)| u == t))).or(first.first()).map(
+            |(t, _)| match runs.len() {
+                1 => t.clone(),
+                _ if runs.iter().all(|r| r.regions.iter().any(|(u, _)| u == t)) => t.clone(),
+                _ => format!("{t} (on run {})", names[0]),
+            },
+        );
     d
 }
 

@@ -193,12 +193,8 @@ fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
             deviation[nx + 1] = scale[nx + 1];
         }
     }
-    let components: Vec<ComponentError> = names
-        .iter()
-        .zip(&acc)
-        .zip(&scale)
-        .map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value))
-        .collect();
+    let components: Vec<ComponentError> =
+        names.iter().zip(&acc).zip(&scale).map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value)).collect();
     let pass = error.is_none() && components.iter().all(|c| c.pass);
     L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None, deviation }
 }
@@ -399,12 +395,8 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
             deviation[i] = deviation[i].max((eng[i] - offset.get(i).copied().unwrap_or(0.0)).abs());
         }
     }
-    let components: Vec<ComponentError> = names
-        .iter()
-        .zip(&acc)
-        .zip(&scale)
-        .map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value))
-        .collect();
+    let components: Vec<ComponentError> =
+        names.iter().zip(&acc).zip(&scale).map(|((name, a), sc)| a.finish(name, *sc, c.tol.l1_abs.value, c.tol.l1_rel.value)).collect();
     let pass = error.is_none() && components.iter().all(|c| c.pass);
     L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None, deviation }
 }

@@ -102,11 +102,7 @@ fn monitors(c: &RunCx, f: &dyn StageFn, hand: &Trajectory, eng: &Trajectory) -> 
         c.engine.bound.monitor_hand(hand.state(k), &dy[n..nx], &mut out[..m]);
         vals.extend_from_slice(&out[..m]);
     }
-    names
-        .iter()
-        .enumerate()
-        .map(|(i, name)| Monitor::new(name, &hand.t[..points], &vals, &eng.monitors[..points * m], m, i))
-        .collect()
+    names.iter().enumerate().map(|(i, name)| Monitor::new(name, &hand.t[..points], &vals, &eng.monitors[..points * m], m, i)).collect()
 }
 
 fn series(c: &RunCx, hand: &Trajectory, eng: &Trajectory, l2: &L2) -> Series {

@@ -61,17 +61,17 @@ fn level3(c: &RunCx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Tra
         })
         .collect();
     let above: Vec<&Rung> = rungs.iter().filter(|r| !(r.max_rel_error <= floor)).collect();
-    let order = fit_order(
-        &above.iter().map(|r| r.h).collect::<Vec<_>>(),
-        &above.iter().map(|r| r.max_rel_error).collect::<Vec<_>>(),
-    );
+    let order = fit_order(&above.iter().map(|r| r.h).collect::<Vec<_>>(), &above.iter().map(|r| r.max_rel_error).collect::<Vec<_>>());
     let finest_component = rungs.last().and_then(|r| r.component.clone());
     let (pass, note) = if let Some(f) = &refr.failure {
         (false, format!("the reference could not be integrated: {} at t = {:.6} s", f.message, f.time))
     } else if rungs.iter().any(|r| r.max_rel_error.is_infinite()) {
         (false, "a rung did not complete".to_string())
     } else if above.len() < 2 {
-        (true, format!("errors at the round-off floor ({floor:e}) on {} of {} rungs; no order fitted", rungs.len() - above.len(), rungs.len()))
+        (
+            true,
+            format!("errors at the round-off floor ({floor:e}) on {} of {} rungs; no order fitted", rungs.len() - above.len(), rungs.len()),
+        )
     } else {
         let p = order.unwrap_or(0.0);
         let ok = p >= min_order;
@@ -83,13 +83,5 @@ fn level3(c: &RunCx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Tra
         };
         (ok, format!("fitted order {shown} (least {min_order}): {what}"))
     };
-    L3 {
-        rungs,
-        order,
-        min_order,
-        floor,
-        pass,
-        component: if pass { None } else { finest_component },
-        note,
-    }
+    L3 { rungs, order, min_order, floor, pass, component: if pass { None } else { finest_component }, note }
 }

@@ -31,7 +31,11 @@ impl Check for L4Invariants {
         let mut l4 = level4(c, truth);
         l4.invariants = invariant_drifts(c.sys, c.engine, c.tol, eng, truth);
         let finding = if !l4.pass {
-            Finding::Fail { level: Level::L4, component: Some("energy".into()), reason: Some(format!("energy drift {:.3e} of its scale", l4.rel)) }
+            Finding::Fail {
+                level: Level::L4,
+                component: Some("energy".into()),
+                reason: Some(format!("energy drift {:.3e} of its scale", l4.rel)),
+            }
         } else if let Some(i) = l4.invariants.iter().find(|i| !i.pass) {
             let reason = match (&i.error, i.tolerance) {
                 (Some(e), _) => e.clone(),
@@ -104,7 +108,13 @@ fn drifts(inv: &[Invariant], rows: &[f64], width: usize) -> Vec<f64> {
 /// L4 on the declared invariants: the engine run's own drift, and the hand reference's mapped
 /// into the engine (invariants `on_hand` only), each against the invariant's tolerance (a missing
 /// tolerance fails, as a missing `violation` tolerance does).
-pub fn invariant_drifts(sys: &dyn DynSystem, engine: &Engine, tol: &Tolerances, eng: &Trajectory, hand: &Trajectory) -> Vec<InvariantDrift> {
+pub fn invariant_drifts(
+    sys: &dyn DynSystem,
+    engine: &Engine,
+    tol: &Tolerances,
+    eng: &Trajectory,
+    hand: &Trajectory,
+) -> Vec<InvariantDrift> {
     let inv = sys.invariants();
     let width = invariant_width(inv);
     if width == 0 {

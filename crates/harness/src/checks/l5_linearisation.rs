@@ -136,7 +136,8 @@ fn rel(a: Eig, b: Eig) -> f64 {
 
 /// Least-squares slope of ln|x| against t over the points with t >= t_from and x != 0.
 pub fn growth_rate(t: &[f64], x: &[f64], t_from: f64) -> Option<f64> {
-    let pts: Vec<(f64, f64)> = t.iter().zip(x).filter(|(t, x)| **t >= t_from && **x != 0.0 && x.is_finite()).map(|(t, x)| (*t, x.abs().ln())).collect();
+    let pts: Vec<(f64, f64)> =
+        t.iter().zip(x).filter(|(t, x)| **t >= t_from && **x != 0.0 && x.is_finite()).map(|(t, x)| (*t, x.abs().ln())).collect();
     if pts.len() < 2 {
         return None;
     }
@@ -231,7 +232,9 @@ pub fn hand_side_block(f: &dyn StageFn, x_op: &[f64], eps: f64, block: &[usize])
 pub fn block_indices(block: &[String], names: &[String]) -> Result<Vec<usize>, String> {
     block
         .iter()
-        .map(|b| names.iter().position(|n| n == b).ok_or_else(|| format!("linearise.block names `{b}`, which is not a component of the state")))
+        .map(|b| {
+            names.iter().position(|n| n == b).ok_or_else(|| format!("linearise.block names `{b}`, which is not a component of the state"))
+        })
         .collect()
 }
 
@@ -285,23 +288,42 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
         let expected = hand_max_re.unwrap_or(f64::NAN);
         let rel_error = ((engine_rate - expected) / expected).abs();
         let tolerance = g.tolerance.value;
-        Some(Growth { component: g.component.clone(), t_from: g.t_from, engine_rate, hand_rate, expected, rel_error, tolerance, pass: rel_error <= tolerance })
+        Some(Growth {
+            component: g.component.clone(),
+            t_from: g.t_from,
+            engine_rate,
+            hand_rate,
+            expected,
+            rel_error,
+            tolerance,
+            pass: rel_error <= tolerance,
+        })
     });
     if let Some(e) = &c5.engine.error {
         notes.push(format!("mjd_transitionFD failed: {e}"));
     }
     if let Some(m) = matches.iter().find(|m| !m.pass) {
-        notes.push(format!("eigenvalue {:.6}{:+.6}i of the stage against the engine's {:.6}{:+.6}i: {:.3e} > {tol:.1e}", m.hand[0], m.hand[1], m.engine[0], m.engine[1], m.rel_error));
+        notes.push(format!(
+            "eigenvalue {:.6}{:+.6}i of the stage against the engine's {:.6}{:+.6}i: {:.3e} > {tol:.1e}",
+            m.hand[0], m.hand[1], m.engine[0], m.engine[1], m.rel_error
+        ));
     }
     if !sign_agrees {
         notes.push("the largest real part has the other sign in the engine".into());
     }
     if let Some(g) = growth.as_ref().filter(|g| !g.pass) {
-        notes.push(format!("growth rate of {} on the engine run {:.6} against {:.6}: {:.3e} > {:.1e}", g.component, g.engine_rate, g.expected, g.rel_error, g.tolerance));
+        notes.push(format!(
+            "growth rate of {} on the engine run {:.6} against {:.6}: {:.3e} > {:.1e}",
+            g.component, g.engine_rate, g.expected, g.rel_error, g.tolerance
+        ));
     }
     let pass = notes.is_empty();
     if pass {
-        notes.push(format!("{} eigenvalue(s) matched, largest real part {}", matches.len(), hand_max_re.map(|x| format!("{x:.6}")).unwrap_or_else(|| "-".into())));
+        notes.push(format!(
+            "{} eigenvalue(s) matched, largest real part {}",
+            matches.len(),
+            hand_max_re.map(|x| format!("{x:.6}")).unwrap_or_else(|| "-".into())
+        ));
     }
     L5 {
         x_op: c5.names.iter().cloned().zip(c5.x_op.iter().copied()).collect(),

@@ -23,7 +23,7 @@ pub mod printed;
 pub mod quantities;
 pub mod sweeps;
 
-use crate::data::config::{Sampling, SystemConfig, Tolerances, Waveform, RunConfig};
+use crate::data::config::{RunConfig, Sampling, SystemConfig, Tolerances, Waveform};
 use crate::data::results::{EngineL5, Level, ResultRow, RunOutcome, SystemOutcome};
 use crate::data::traj::{Grid, Trajectory};
 use crate::model::layout::StateLayout;
@@ -40,7 +40,11 @@ pub enum Finding {
     Skipped,
     Pass,
     /// The stage departs at `level`, in `component`.
-    Fail { level: Level, component: Option<String>, reason: Option<String> },
+    Fail {
+        level: Level,
+        component: Option<String>,
+        reason: Option<String>,
+    },
     /// Nothing to compare the stage with (the engine failed).
     NotComparable(String),
 }

@@ -72,13 +72,7 @@ pub fn judge(l: &Ladder, names: &[String], refr: &Trajectory, trajs: &[Trajector
         .zip(trajs)
         .map(|((v, h), t)| {
             let (max_rel_error, component) = rung_distance(names, t, refr, scales);
-            PenaltyRung {
-                value: *v,
-                timestep: *h,
-                max_rel_error,
-                component,
-                engine_steps: t.steps,
-            }
+            PenaltyRung { value: *v, timestep: *h, max_rel_error, component, engine_steps: t.steps }
         })
         .collect();
     let inv: Vec<f64> = rungs.iter().map(|r| 1.0 / r.value).collect();
@@ -90,8 +84,16 @@ pub fn judge(l: &Ladder, names: &[String], refr: &Trajectory, trajs: &[Trajector
     } else {
         match order {
             None => (false, "no order could be fitted (fewer than two nonzero distances)".to_string()),
-            Some(p) if p >= min_order => (true, format!("distance to the stage shrinks at order {p:.3} in 1/{} (least {min_order})", l.params.join(","))),
-            Some(p) => (false, format!("penalty plateau: order {p:.3} in 1/{} (least {min_order}): the penalty limit is not this stage", l.params.join(","))),
+            Some(p) if p >= min_order => {
+                (true, format!("distance to the stage shrinks at order {p:.3} in 1/{} (least {min_order})", l.params.join(",")))
+            }
+            Some(p) => (
+                false,
+                format!(
+                    "penalty plateau: order {p:.3} in 1/{} (least {min_order}): the penalty limit is not this stage",
+                    l.params.join(",")
+                ),
+            ),
         }
     };
     let component = if pass { None } else { rungs.last().and_then(|r| r.component.clone()) };

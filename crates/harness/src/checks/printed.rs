@@ -172,7 +172,16 @@ pub fn peak_growth(t: &[f64], x: &[f64]) -> Option<f64> {
 
 /// A claim measured on the engine's trajectory and each stage's hand trajectory.
 #[allow(clippy::too_many_arguments)]
-pub fn evaluate(system: &str, order: usize, c: &Claim, names: &[String], monitors: &[&str], horizon: f64, engine: &Trajectory, hands: &[(&str, &Trajectory)]) -> PrintedResult {
+pub fn evaluate(
+    system: &str,
+    order: usize,
+    c: &Claim,
+    names: &[String],
+    monitors: &[&str],
+    horizon: f64,
+    engine: &Trajectory,
+    hands: &[(&str, &Trajectory)],
+) -> PrintedResult {
     let suite = if engine.failure.is_some() { None } else { measure(&c.measure, names, monitors, engine, horizon) };
     let tolerance = c.tolerance.as_ref().map(|t| t.value);
     let (rel_diff, status) = match (&c.printed, &c.measure) {
@@ -202,7 +211,10 @@ pub fn evaluate(system: &str, order: usize, c: &Claim, names: &[String], monitor
         engine_stop: engine.stop.map(|(t, e)| (t, e.to_string())),
         hand: hands
             .iter()
-            .map(|(stage, t)| HandValue { stage: stage.to_string(), value: if t.failure.is_some() { None } else { measure(&c.measure, names, monitors, t, horizon) } })
+            .map(|(stage, t)| HandValue {
+                stage: stage.to_string(),
+                value: if t.failure.is_some() { None } else { measure(&c.measure, names, monitors, t, horizon) },
+            })
             .collect(),
         note: c.note.clone(),
         relation: c.relation,
@@ -254,7 +266,17 @@ mod tests {
             assert!((g - s).abs() < 2e-3, "{s}: {g}");
         }
         assert!(peak_growth(&t[..100], &vec![1.0; 100]).is_none(), "no sign change: no value");
-        let c = Claim { quantity: "q".into(), seed_lines: "1".into(), printed: Printed::Text("unstable".into()), unit: "1/s".into(), run: "r".into(), measure: Measure::PeakGrowth { signal: "y".into() }, tolerance: None, note: String::new(), relation: Relation::Equals };
+        let c = Claim {
+            quantity: "q".into(),
+            seed_lines: "1".into(),
+            printed: Printed::Text("unstable".into()),
+            unit: "1/s".into(),
+            run: "r".into(),
+            measure: Measure::PeakGrowth { signal: "y".into() },
+            tolerance: None,
+            note: String::new(),
+            relation: Relation::Equals,
+        };
         let mut runs = BTreeMap::new();
         runs.insert("r".to_string(), toml::from_str::<RunConfig>("params = \"p\"\nsource = \"s\"\nhorizon = 1.0\ntimestep = 0.1").unwrap());
         assert!(c.check(&runs).is_ok());
@@ -265,13 +287,24 @@ mod tests {
         let names = vec!["y".to_string()];
         let mut t = sine(0.8, 10.0, 1e-3);
         let tol = Some(Tol { value: 0.01, why: "test".into() });
-        let c = Claim { quantity: "f".into(), seed_lines: "1".into(), printed: Printed::Number(0.805), unit: "Hz".into(), run: "r".into(), measure: Measure::CrossingFrequency { signal: "y".into() }, tolerance: tol.clone(), note: String::new(), relation: Relation::Equals };
+        let c = Claim {
+            quantity: "f".into(),
+            seed_lines: "1".into(),
+            printed: Printed::Number(0.805),
+            unit: "Hz".into(),
+            run: "r".into(),
+            measure: Measure::CrossingFrequency { signal: "y".into() },
+            tolerance: tol.clone(),
+            note: String::new(),
+            relation: Relation::Equals,
+        };
         assert_eq!(evaluate("s", 0, &c, &names, &[], 10.0, &t, &[]).status, Status::Reproduced);
         let far = Claim { printed: Printed::Number(0.9), ..c.clone() };
         let r = evaluate("s", 0, &far, &names, &[], 10.0, &t, &[("st", &t)]);
         assert_eq!(r.status, Status::NotReproduced);
         assert!((r.rel_diff.unwrap() + 0.1 / 0.9).abs() < 1e-5 && r.hand[0].value.is_some());
-        let fell = Claim { printed: Printed::Text("fell".into()), measure: Measure::EventTime { event: "fell".into() }, tolerance: None, ..c };
+        let fell =
+            Claim { printed: Printed::Text("fell".into()), measure: Measure::EventTime { event: "fell".into() }, tolerance: None, ..c };
         assert_eq!(evaluate("s", 0, &fell, &names, &[], 10.0, &t, &[]).status, Status::NotReproduced);
         t.stop = Some((4.5, "fell"));
         let r = evaluate("s", 0, &fell, &names, &[], 10.0, &t, &[]);

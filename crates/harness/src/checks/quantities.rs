@@ -24,7 +24,13 @@ impl Check for Quantities {
         let n = cx.sys.quantity_channels().len();
         check_config(&stages, n, cx.cfg)?;
         let traj = cx.engine_traj();
-        let rd = Readings { t: &traj.t, rows: &traj.readings, n, channels: cx.sys.quantity_channels(), failure: traj.failure.as_ref().map(|f| (f.time, f.message.clone())) };
+        let rd = Readings {
+            t: &traj.t,
+            rows: &traj.readings,
+            n,
+            channels: cx.sys.quantity_channels(),
+            failure: traj.failure.as_ref().map(|f| (f.time, f.message.clone())),
+        };
         let steps = (rd.t.len().saturating_sub(1) * cx.grid.steps_per_point(cx.engine.model.timestep())) as u64;
         let mut rows = judge(cx.sys.id(), &stages, cx.cfg, cx.name, &cx.run.params, &rd);
         for r in &mut rows {
@@ -86,13 +92,8 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
     let applies = |t: &QuantityTol| t.runs.as_ref().is_none_or(|r| r.iter().any(|x| x == run));
     let mut rows = vec![];
     for st in stages {
-        let active: Vec<(usize, &Comparison, &QuantityTol)> = st
-            .comparisons
-            .iter()
-            .enumerate()
-            .map(|(i, c)| (i, c, &cfg.quantities[c.tolerance]))
-            .filter(|(_, _, t)| applies(t))
-            .collect();
+        let active: Vec<(usize, &Comparison, &QuantityTol)> =
+            st.comparisons.iter().enumerate().map(|(i, c)| (i, c, &cfg.quantities[c.tolerance])).filter(|(_, _, t)| applies(t)).collect();
         if active.is_empty() {
             continue;
         }
@@ -169,26 +170,16 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
         // The diagnosis of a disagreeing formula that is recorded (it says so where not).
         if let (Verdict::Disagrees, Some(record), true) = (row.verdict, &st.record, crate::checks::diagnosis::enabled()) {
             let w = Window { t: rd.t, rows: rd.rows, n: rd.n, k: 0 };
-            row.diag_run = Some(crate::checks::diagnosis::timed(|| crate::checks::diagnosis::quantity_diag(record, &w, &printed, &engine, nv, &cols, rd.channels, st.seed_lines)));
+            row.diag_run = Some(crate::checks::diagnosis::timed(|| {
+                crate::checks::diagnosis::quantity_diag(record, &w, &printed, &engine, nv, &cols, rd.channels, st.seed_lines)
+            }));
         }
         let pick = |v: &[f64]| -> Vec<f64> { (0..m).flat_map(|k| idx.iter().map(move |c| (k, *c))).map(|(k, c)| v[k * nv + c]).collect() };
-        row.series = Some(Series {
-            names,
-            units,
-            t: rd.t.to_vec(),
-            hand: pick(&printed),
-            engine: pick(&engine),
-            tolerance,
-            violation: vec![],
-        });
+        row.series =
+            Some(Series { names, units, t: rd.t.to_vec(), hand: pick(&printed), engine: pick(&engine), tolerance, violation: vec![] });
         row.quantity = Some(QuantityResult {
             points: m,
-            not_in_this_run: st
-                .comparisons
-                .iter()
-                .filter(|c| !applies(&cfg.quantities[c.tolerance]))
-                .map(|c| c.name.to_string())
-                .collect(),
+            not_in_this_run: st.comparisons.iter().filter(|c| !applies(&cfg.quantities[c.tolerance])).map(|c| c.name.to_string()).collect(),
             comparisons,
             pass,
         });
@@ -204,7 +195,8 @@ mod tests {
     use crate::model::quantity::{QuantityFn, QuantityStage};
 
     /// The (empty) named parameters the test stages bind with: they record nothing.
-    static LIFTED: std::sync::LazyLock<crate::model::sym::Lifted> = std::sync::LazyLock::new(|| crate::model::sym::Lifted::of(&0.0).unwrap());
+    static LIFTED: std::sync::LazyLock<crate::model::sym::Lifted> =
+        std::sync::LazyLock::new(|| crate::model::sym::Lifted::of(&0.0).unwrap());
 
     fn toml(runs: &str) -> SystemConfig {
         SystemConfig::parse(&format!(
@@ -268,7 +260,10 @@ abs = {{ value = 1e-9, why = "t" }}
         let cfg = toml("");
         let p_ok = 1e-4;
         let p_bad = 1e-2;
-        let st = |p: &'static f64, f: QuantityFn<f64>| QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: f, record: None }.bind(p, &LIFTED);
+        let st = |p: &'static f64, f: QuantityFn<f64>| {
+            QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: f, record: None }
+                .bind(p, &LIFTED)
+        };
         let p_ok: &'static f64 = Box::leak(Box::new(p_ok));
         let p_bad: &'static f64 = Box::leak(Box::new(p_bad));
         let rows = judge("s", &[st(p_ok, printed_close), st(p_bad, printed_close), st(p_ok, printed_twice)], &cfg, "a", "p", &readings());
@@ -285,11 +280,29 @@ abs = {{ value = 1e-9, why = "t" }}
     fn a_comparison_limited_to_some_runs_makes_no_row_elsewhere_and_missing_tolerances_are_errors() {
         let cfg = toml("runs = [\"b\"]");
         let p: &'static f64 = Box::leak(Box::new(0.0));
-        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: printed_close, record: None }.bind(p, &LIFTED)];
+        let st = vec![QuantityStage {
+            name: "q",
+            kind: StageKind::Quantity,
+            seed_lines: "1",
+            note: "",
+            comparisons: &CMP,
+            eval: printed_close,
+            record: None,
+        }
+        .bind(p, &LIFTED)];
         assert!(judge("s", &st, &cfg, "a", "p", &readings()).is_empty());
         assert_eq!(judge("s", &st, &cfg, "b", "p", &readings()).len(), 1);
         static OTHER: [Comparison; 1] = [Comparison { name: "e", unit: "J", tolerance: "missing", components: &["v"] }];
-        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &OTHER, eval: printed_close, record: None }.bind(p, &LIFTED)];
+        let st = vec![QuantityStage {
+            name: "q",
+            kind: StageKind::Quantity,
+            seed_lines: "1",
+            note: "",
+            comparisons: &OTHER,
+            eval: printed_close,
+            record: None,
+        }
+        .bind(p, &LIFTED)];
         assert!(check_config(&st, 1, &cfg).unwrap_err().contains("[quantities.missing]"));
         assert!(SystemConfig::parse(&"x".repeat(0)).is_err());
     }
@@ -298,7 +311,16 @@ abs = {{ value = 1e-9, why = "t" }}
     fn an_engine_failure_makes_the_stage_not_comparable() {
         let cfg = toml("");
         let p: &'static f64 = Box::leak(Box::new(0.0));
-        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: printed_close, record: None }.bind(p, &LIFTED)];
+        let st = vec![QuantityStage {
+            name: "q",
+            kind: StageKind::Quantity,
+            seed_lines: "1",
+            note: "",
+            comparisons: &CMP,
+            eval: printed_close,
+            record: None,
+        }
+        .bind(p, &LIFTED)];
         let rd = Readings { failure: Some((0.5, "boom".into())), ..readings() };
         let rows = judge("s", &st, &cfg, "a", "p", &rd);
         assert_eq!(rows[0].verdict, Verdict::NotComparable);
@@ -320,7 +342,17 @@ abs = {{ value = 1e-9, why = "t" }}
     fn a_recorded_quantity_formula_is_searched_for_its_repair() {
         let p: &'static f64 = Box::leak(Box::new(0.7));
         let l = Box::leak(Box::new(crate::model::sym::Lifted::of(p).unwrap()));
-        let st = vec![QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: doubled, record: None }.terms(doubled).bind(p, l)];
+        let st = vec![QuantityStage {
+            name: "q",
+            kind: StageKind::Quantity,
+            seed_lines: "1",
+            note: "",
+            comparisons: &CMP,
+            eval: doubled,
+            record: None,
+        }
+        .terms(doubled)
+        .bind(p, l)];
         let rows = judge("s", &st, &toml(""), "a", "p", &readings());
         assert_eq!(rows[0].verdict, Verdict::Disagrees);
         let d = rows[0].diag_run.as_ref().expect("a recorded formula that disagrees is searched");

@@ -228,7 +228,9 @@ pub struct TolOverrides {
 #[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Waveform {
-    Constant { value: f64 },
+    Constant {
+        value: f64,
+    },
     Sine {
         amplitude: f64,
         omega: f64,
@@ -281,7 +283,9 @@ impl Waveform {
         Ok(match self.clone() {
             Waveform::Constant { value } => Waveform::Constant { value: eps * value },
             Waveform::Sine { amplitude, omega, phase } => Waveform::Sine { amplitude: eps * amplitude, omega, phase },
-            Waveform::OffsetSine { offset, amplitude, omega, phase } => Waveform::OffsetSine { offset, amplitude: eps * amplitude, omega, phase },
+            Waveform::OffsetSine { offset, amplitude, omega, phase } => {
+                Waveform::OffsetSine { offset, amplitude: eps * amplitude, omega, phase }
+            }
             Waveform::Proportional { .. } => return Err("a feedback law has no amplitude to scale".into()),
         })
     }
@@ -535,9 +539,7 @@ fn check_tolerances(t: &Tolerances) -> Result<(), String> {
 
 impl RunConfig {
     pub fn ladder(&self) -> Vec<f64> {
-        self.ladder
-            .clone()
-            .unwrap_or_else(|| vec![4.0 * self.timestep, 2.0 * self.timestep, self.timestep])
+        self.ladder.clone().unwrap_or_else(|| vec![4.0 * self.timestep, 2.0 * self.timestep, self.timestep])
     }
     /// The system's tolerances with this run's replacements.
     pub fn tolerances(&self, base: &Tolerances) -> Tolerances {
@@ -627,9 +629,9 @@ impl Measure {
     /// The estimator in words (reports print it beside the number).
     pub fn describe(&self) -> String {
         match self {
-            Measure::CrossingFrequency { signal } => format!(
-                "sign changes of `{signal}` (linear interpolation between output samples), f = (N_c - 1) / (2 (t_last - t_first))"
-            ),
+            Measure::CrossingFrequency { signal } => {
+                format!("sign changes of `{signal}` (linear interpolation between output samples), f = (N_c - 1) / (2 (t_last - t_first))")
+            }
             Measure::CrossingCount { signal } => format!("sign changes of `{signal}`, f = N_c / (2 T_run)"),
             Measure::EventTime { event } => format!("time of the event \"{event}\""),
             Measure::Amplitude { signal } => format!("max abs({signal}) over the run"),
@@ -679,7 +681,12 @@ impl Claim {
                 }
             }
             (Printed::Text(_), Measure::EventTime { .. } | Measure::Amplitude { .. } | Measure::PeakGrowth { .. }) => {}
-            (Printed::Text(_), _) => return Err("a printed text is an event (`event_time`), a qualitative size (`amplitude`) or a stability claim (`peak_growth`)".into()),
+            (Printed::Text(_), _) => {
+                return Err(
+                    "a printed text is an event (`event_time`), a qualitative size (`amplitude`) or a stability claim (`peak_growth`)"
+                        .into(),
+                )
+            }
         }
         Ok(())
     }
@@ -766,7 +773,8 @@ l3_min_order = { value = 0.0, why = "t" }
 l3_floor = { value = 0.0, why = "t" }
 l4_rel = { value = 0.0, why = "t" }
 "#;
-        let ok = format!("{base}[quantities.k]\nrel = {{ value = 1e-3, why = \"t\" }}\nabs = {{ value = 1e-9, why = \"t\" }}\nruns = [\"a\"]\n");
+        let ok =
+            format!("{base}[quantities.k]\nrel = {{ value = 1e-3, why = \"t\" }}\nabs = {{ value = 1e-9, why = \"t\" }}\nruns = [\"a\"]\n");
         assert_eq!(SystemConfig::parse(&ok).unwrap().quantities["k"].runs.as_deref(), Some(&["a".to_string()][..]));
         let bad_run = ok.replace("runs = [\"a\"]", "runs = [\"zz\"]");
         assert!(SystemConfig::parse(&bad_run).unwrap_err().contains("quantities.k.runs names `zz`"));

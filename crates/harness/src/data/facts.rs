@@ -71,11 +71,7 @@ impl ModelFacts {
             })
             .collect();
         let equalities = (0..m.neq())
-            .map(|e| EqualityFact {
-                name: m.equality_name(e).to_string(),
-                solref: m.eq_solref()[e],
-                solimp: m.eq_solimp()[e],
-            })
+            .map(|e| EqualityFact { name: m.equality_name(e).to_string(), solref: m.eq_solref()[e], solimp: m.eq_solimp()[e] })
             .collect();
         let tendons = (0..m.ntendon())
             .map(|t| TendonFact {

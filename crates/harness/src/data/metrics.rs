@@ -65,9 +65,7 @@ impl ErrorAcc {
 
 /// The component that fails first by relative excess (largest max_abs / tolerance), if any fails.
 pub fn worst_failing(c: &[ComponentError]) -> Option<&ComponentError> {
-    c.iter()
-        .filter(|c| !c.pass)
-        .max_by(|a, b| excess(a).total_cmp(&excess(b)))
+    c.iter().filter(|c| !c.pass).max_by(|a, b| excess(a).total_cmp(&excess(b)))
 }
 
 fn excess(c: &ComponentError) -> f64 {
@@ -81,12 +79,8 @@ fn excess(c: &ComponentError) -> f64 {
 /// Least-squares slope of ln(error) against ln(h): the observed order of convergence.
 /// Needs at least two points with positive, finite errors.
 pub fn fit_order(hs: &[f64], errs: &[f64]) -> Option<f64> {
-    let pts: Vec<(f64, f64)> = hs
-        .iter()
-        .zip(errs)
-        .filter(|(h, e)| **h > 0.0 && **e > 0.0 && e.is_finite())
-        .map(|(h, e)| (h.ln(), e.ln()))
-        .collect();
+    let pts: Vec<(f64, f64)> =
+        hs.iter().zip(errs).filter(|(h, e)| **h > 0.0 && **e > 0.0 && e.is_finite()).map(|(h, e)| (h.ln(), e.ln())).collect();
     if pts.len() < 2 {
         return None;
     }
@@ -112,7 +106,11 @@ pub fn signal_scale(values: impl Iterator<Item = f64>, floor: f64) -> f64 {
     }
     let range = hi - lo;
     let s = if range > 1e-12 * mag { range } else { mag };
-    if s.is_finite() { s.max(floor) } else { floor }
+    if s.is_finite() {
+        s.max(floor)
+    } else {
+        floor
+    }
 }
 
 /// Times where a sampled signal changes sign, by linear interpolation.
@@ -147,10 +145,13 @@ pub fn energy_scale(e: &[[f64; 2]]) -> f64 {
 /// Largest error over tolerance among components (the baseline's figure of a level): infinite
 /// for a zero tolerance, capped at `f64::MAX` so JSON can hold it.
 pub fn usage(c: &[ComponentError]) -> Option<f64> {
-    c.iter()
-        .map(|c| if c.tolerance > 0.0 { c.max_abs / c.tolerance } else { f64::INFINITY })
-        .reduce(f64::max)
-        .map(|u| if u.is_finite() { u } else { f64::MAX })
+    c.iter().map(|c| if c.tolerance > 0.0 { c.max_abs / c.tolerance } else { f64::INFINITY }).reduce(f64::max).map(|u| {
+        if u.is_finite() {
+            u
+        } else {
+            f64::MAX
+        }
+    })
 }
 
 #[cfg(test)]
@@ -163,7 +164,6 @@ mod tests {
         assert_eq!(sign_changes(&t, &[1.0, -1.0, -2.0, 2.0]), vec![0.5, 2.5]);
         assert!(sign_changes(&t, &[1.0, 2.0, 3.0, 0.5]).is_empty());
     }
-
 
     #[test]
     fn order_of_a_power_law_is_recovered() {

@@ -166,7 +166,14 @@ impl Diagnosis {
             };
             let after = if r.l1_after.is_nan() { "(not measured)".to_string() } else { format!("{:.1e}", r.l1_after) };
             let (term, repl) = elide_pair(&r.term, &r.replacement);
-            format!("`{}` at {}: `{term}` -> `{repl}` ({}): {} {:.1e} -> {after}{l2}", r.component, r.seed_lines, r.edit, self.figure.as_deref().unwrap_or("L1"), r.l1_before)
+            format!(
+                "`{}` at {}: `{term}` -> `{repl}` ({}): {} {:.1e} -> {after}{l2}",
+                r.component,
+                r.seed_lines,
+                r.edit,
+                self.figure.as_deref().unwrap_or("L1"),
+                r.l1_before
+            )
         };
         let region = self.residual_region.as_ref().map(|r| format!("; the residual lives {r}")).unwrap_or_default();
         match (self.repairs.first(), &self.partial) {
@@ -177,7 +184,12 @@ impl Diagnosis {
                 };
                 format!("{}{more}", edit(r))
             }
-            (None, Some(p)) => format!("no single edit repairs it ({} tried); the best, {}, removes {:.0} % of the residual{region}", self.candidates, edit(p), 100.0 * p.removes),
+            (None, Some(p)) => format!(
+                "no single edit repairs it ({} tried); the best, {}, removes {:.0} % of the residual{region}",
+                self.candidates,
+                edit(p),
+                100.0 * p.removes
+            ),
             (None, None) if self.search == "searched" => format!("no single edit repairs it ({} tried){region}", self.candidates),
             (None, None) => format!("{}{region}", self.search),
         }
@@ -433,7 +445,13 @@ impl Monitor {
         let col = |v: &[f64]| -> Vec<f64> { v.chunks(m).map(|r| r[i]).collect() };
         let (h, e) = (col(hand), col(engine));
         let range = |v: &[f64]| [v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)];
-        Monitor { name: name.into(), hand_range: range(&h), engine_range: range(&e), hand_sign_changes: sign_changes(t, &h), engine_sign_changes: sign_changes(t, &e) }
+        Monitor {
+            name: name.into(),
+            hand_range: range(&h),
+            engine_range: range(&e),
+            hand_sign_changes: sign_changes(t, &h),
+            engine_sign_changes: sign_changes(t, &e),
+        }
     }
 }
 
@@ -472,7 +490,9 @@ impl L2 {
                 None => "the model reports a constraint violation but the data file gives no `violation` tolerance".into(),
             });
         }
-        if let Some(e) = self.event.as_ref().filter(|e| !e.pass && self.hand_stop.as_ref().map(|s| &s.1) == self.engine_stop.as_ref().map(|s| &s.1)) {
+        if let Some(e) =
+            self.event.as_ref().filter(|e| !e.pass && self.hand_stop.as_ref().map(|s| &s.1) == self.engine_stop.as_ref().map(|s| &s.1))
+        {
             return Some(format!(
                 "event \"{}\": hand t = {:?}, engine t = {:?}, difference {:?} s > tolerance {:?} s",
                 e.name, e.hand, e.engine, e.difference, e.tolerance

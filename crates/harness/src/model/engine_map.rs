@@ -50,7 +50,8 @@ fn find_joint(model: &Model, joint: &str, kind: JointKind, what: &str) -> Result
 /// the system needs them"); energy on is required, below; collision filtering and the solver's
 /// warm start do not change a contact-free model's dynamics, and solver statistics are only
 /// recorded.
-const HARMLESS_FLAGS: &[(&str, &str)] = &[("contact", "disable"), ("energy", "enable"), ("filterparent", "disable"), ("warmstart", "disable"), ("fwdinv", "enable")];
+const HARMLESS_FLAGS: &[(&str, &str)] =
+    &[("contact", "disable"), ("energy", "enable"), ("filterparent", "disable"), ("warmstart", "disable"), ("fwdinv", "enable")];
 
 /// The model's own settings that the comparison depends on, checked before any step, so that a
 /// model set up otherwise is an input error naming the attribute, not a verdict on the notes:
@@ -150,9 +151,7 @@ impl EngineMap {
             ));
         }
         for i in sys.inputs() {
-            let a = model
-                .actuator_id(i.actuator)
-                .ok_or_else(|| format!("no actuator `{}` (the notes' input `{}`)", i.actuator, i.name))?;
+            let a = model.actuator_id(i.actuator).ok_or_else(|| format!("no actuator `{}` (the notes' input `{}`)", i.actuator, i.name))?;
             map.ctrl.push(a);
         }
         Ok(map)

@@ -18,10 +18,10 @@
 //!   (dual numbers) for L1.
 
 use crate::data::results::StageKind;
-use crate::model::system::{Slot, MAX_DOF, MAX_X};
-use nalgebra::{SMatrix, SVector};
 use crate::model::sym::{Lit, Num, Sym};
+use crate::model::system::{Slot, MAX_DOF, MAX_X};
 use crate::model::terms::TermsFn;
+use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual64, HyperDual64};
 use serde::Deserialize;
 use std::sync::Arc;
@@ -164,7 +164,10 @@ pub enum Form<P> {
     FirstOrder(StateFn<P>),
     /// First-order state: x'' = f(t, x, x', u) (written with `At { q: x, qd: x' }`), integrated
     /// from x'(0) = `rates0(x(0))`, the stage's own printed rule for the initial rates.
-    SecondOrder { f: ExplicitFn<P>, rates0: StateFn<P> },
+    SecondOrder {
+        f: ExplicitFn<P>,
+        rates0: StateFn<P>,
+    },
     /// First-order state: a closed-form solution.
     Closed(Box<dyn ClosedFormDyn<P>>),
 }

@@ -13,9 +13,9 @@
 //! the form (a code branch) would have gone the other way, which the diagnosis checks
 //! against the `f64` form at every sample before it uses a tape.
 
+use num_dual::DualNum;
 use serde::de::{self, Deserialize, Deserializer};
 use serde::Serialize;
-use num_dual::DualNum;
 use std::cell::RefCell;
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -77,10 +77,18 @@ pub trait Num:
         Self::from(v)
     }
     fn max(self, other: Self) -> Self {
-        if self.value() >= other.value() { self } else { other }
+        if self.value() >= other.value() {
+            self
+        } else {
+            other
+        }
     }
     fn min(self, other: Self) -> Self {
-        if self.value() <= other.value() { self } else { other }
+        if self.value() <= other.value() {
+            self
+        } else {
+            other
+        }
     }
 }
 
@@ -91,24 +99,60 @@ impl<N> Lit<N> for f64 where f64: Mul<N, Output = N> + Add<N, Output = N> + Sub<
 
 impl Num for f64 {
     type Const = f64;
-    fn sin(self) -> f64 { f64::sin(self) }
-    fn cos(self) -> f64 { f64::cos(self) }
-    fn tan(self) -> f64 { f64::tan(self) }
-    fn asin(self) -> f64 { f64::asin(self) }
-    fn acos(self) -> f64 { f64::acos(self) }
-    fn atan(self) -> f64 { f64::atan(self) }
-    fn atan2(self, x: f64) -> f64 { f64::atan2(self, x) }
-    fn sqrt(self) -> f64 { f64::sqrt(self) }
-    fn exp(self) -> f64 { f64::exp(self) }
-    fn ln(self) -> f64 { f64::ln(self) }
-    fn abs(self) -> f64 { f64::abs(self) }
-    fn signum(self) -> f64 { f64::signum(self) }
-    fn powi(self, n: i32) -> f64 { f64::powi(self, n) }
-    fn powf(self, e: f64) -> f64 { f64::powf(self, e) }
-    fn tanh(self) -> f64 { f64::tanh(self) }
-    fn value(self) -> f64 { self }
-    fn max(self, o: f64) -> f64 { f64::max(self, o) }
-    fn min(self, o: f64) -> f64 { f64::min(self, o) }
+    fn sin(self) -> f64 {
+        f64::sin(self)
+    }
+    fn cos(self) -> f64 {
+        f64::cos(self)
+    }
+    fn tan(self) -> f64 {
+        f64::tan(self)
+    }
+    fn asin(self) -> f64 {
+        f64::asin(self)
+    }
+    fn acos(self) -> f64 {
+        f64::acos(self)
+    }
+    fn atan(self) -> f64 {
+        f64::atan(self)
+    }
+    fn atan2(self, x: f64) -> f64 {
+        f64::atan2(self, x)
+    }
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+    fn exp(self) -> f64 {
+        f64::exp(self)
+    }
+    fn ln(self) -> f64 {
+        f64::ln(self)
+    }
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+    fn signum(self) -> f64 {
+        f64::signum(self)
+    }
+    fn powi(self, n: i32) -> f64 {
+        f64::powi(self, n)
+    }
+    fn powf(self, e: f64) -> f64 {
+        f64::powf(self, e)
+    }
+    fn tanh(self) -> f64 {
+        f64::tanh(self)
+    }
+    fn value(self) -> f64 {
+        self
+    }
+    fn max(self, o: f64) -> f64 {
+        f64::max(self, o)
+    }
+    fn min(self, o: f64) -> f64 {
+        f64::min(self, o)
+    }
 }
 
 /// The dual numbers the harness differentiates energy and closed forms with: parameters stay
@@ -118,22 +162,54 @@ macro_rules! dual_num {
     ($t:ty) => {
         impl Num for $t {
             type Const = f64;
-            fn sin(self) -> Self { DualNum::sin(&self) }
-            fn cos(self) -> Self { DualNum::cos(&self) }
-            fn tan(self) -> Self { DualNum::tan(&self) }
-            fn asin(self) -> Self { DualNum::asin(&self) }
-            fn acos(self) -> Self { DualNum::acos(&self) }
-            fn atan(self) -> Self { DualNum::atan(&self) }
-            fn atan2(self, x: Self) -> Self { DualNum::atan2(&self, x) }
-            fn sqrt(self) -> Self { DualNum::sqrt(&self) }
-            fn exp(self) -> Self { DualNum::exp(&self) }
-            fn ln(self) -> Self { DualNum::ln(&self) }
-            fn abs(self) -> Self { num_traits::Signed::abs(&self) }
-            fn signum(self) -> Self { num_traits::Signed::signum(&self) }
-            fn powi(self, n: i32) -> Self { DualNum::powi(&self, n) }
-            fn powf(self, e: f64) -> Self { DualNum::powf(&self, e) }
-            fn tanh(self) -> Self { DualNum::tanh(&self) }
-            fn value(self) -> f64 { self.re }
+            fn sin(self) -> Self {
+                DualNum::sin(&self)
+            }
+            fn cos(self) -> Self {
+                DualNum::cos(&self)
+            }
+            fn tan(self) -> Self {
+                DualNum::tan(&self)
+            }
+            fn asin(self) -> Self {
+                DualNum::asin(&self)
+            }
+            fn acos(self) -> Self {
+                DualNum::acos(&self)
+            }
+            fn atan(self) -> Self {
+                DualNum::atan(&self)
+            }
+            fn atan2(self, x: Self) -> Self {
+                DualNum::atan2(&self, x)
+            }
+            fn sqrt(self) -> Self {
+                DualNum::sqrt(&self)
+            }
+            fn exp(self) -> Self {
+                DualNum::exp(&self)
+            }
+            fn ln(self) -> Self {
+                DualNum::ln(&self)
+            }
+            fn abs(self) -> Self {
+                num_traits::Signed::abs(&self)
+            }
+            fn signum(self) -> Self {
+                num_traits::Signed::signum(&self)
+            }
+            fn powi(self, n: i32) -> Self {
+                DualNum::powi(&self, n)
+            }
+            fn powf(self, e: f64) -> Self {
+                DualNum::powf(&self, e)
+            }
+            fn tanh(self) -> Self {
+                DualNum::tanh(&self)
+            }
+            fn value(self) -> f64 {
+                self.re
+            }
         }
     };
 }
@@ -170,23 +246,52 @@ impl Leaf {
 /// A function of one argument.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Fun {
-    Sin, Cos, Tan, Asin, Acos, Atan, Sqrt, Exp, Ln, Abs, Signum, Tanh,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sqrt,
+    Exp,
+    Ln,
+    Abs,
+    Signum,
+    Tanh,
 }
 
 impl Fun {
     /// The function at `a`: an `f64`, or a dual number (an edited energy is differentiated).
     pub fn apply<N: Num>(self, a: N) -> N {
         match self {
-            Fun::Sin => a.sin(), Fun::Cos => a.cos(), Fun::Tan => a.tan(), Fun::Asin => a.asin(),
-            Fun::Acos => a.acos(), Fun::Atan => a.atan(), Fun::Sqrt => a.sqrt(), Fun::Exp => a.exp(),
-            Fun::Ln => a.ln(), Fun::Abs => a.abs(), Fun::Signum => a.signum(), Fun::Tanh => a.tanh(),
+            Fun::Sin => a.sin(),
+            Fun::Cos => a.cos(),
+            Fun::Tan => a.tan(),
+            Fun::Asin => a.asin(),
+            Fun::Acos => a.acos(),
+            Fun::Atan => a.atan(),
+            Fun::Sqrt => a.sqrt(),
+            Fun::Exp => a.exp(),
+            Fun::Ln => a.ln(),
+            Fun::Abs => a.abs(),
+            Fun::Signum => a.signum(),
+            Fun::Tanh => a.tanh(),
         }
     }
     pub fn name(self) -> &'static str {
         match self {
-            Fun::Sin => "sin", Fun::Cos => "cos", Fun::Tan => "tan", Fun::Asin => "asin", Fun::Acos => "acos",
-            Fun::Atan => "atan", Fun::Sqrt => "sqrt", Fun::Exp => "exp", Fun::Ln => "ln", Fun::Abs => "abs",
-            Fun::Signum => "sign", Fun::Tanh => "tanh",
+            Fun::Sin => "sin",
+            Fun::Cos => "cos",
+            Fun::Tan => "tan",
+            Fun::Asin => "asin",
+            Fun::Acos => "acos",
+            Fun::Atan => "atan",
+            Fun::Sqrt => "sqrt",
+            Fun::Exp => "exp",
+            Fun::Ln => "ln",
+            Fun::Abs => "abs",
+            Fun::Signum => "sign",
+            Fun::Tanh => "tanh",
         }
     }
 }
@@ -239,7 +344,11 @@ impl Node {
         let mut n = self.clone();
         match &mut n {
             Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Atan2(a, b) => {
-                if k == 0 { *a = to } else { *b = to }
+                if k == 0 {
+                    *a = to
+                } else {
+                    *b = to
+                }
             }
             Node::Neg(a) | Node::Powi(a, _) | Node::Powf(a, _) | Node::Fun(_, a) => *a = to,
             Node::Lit(_) | Node::Leaf(_) => {}
@@ -380,21 +489,45 @@ impl PartialOrd<f64> for Sym {
 
 impl Num for Sym {
     type Const = Sym;
-    fn sin(self) -> Sym { self.un(Fun::Sin) }
-    fn cos(self) -> Sym { self.un(Fun::Cos) }
-    fn tan(self) -> Sym { self.un(Fun::Tan) }
-    fn asin(self) -> Sym { self.un(Fun::Asin) }
-    fn acos(self) -> Sym { self.un(Fun::Acos) }
-    fn atan(self) -> Sym { self.un(Fun::Atan) }
+    fn sin(self) -> Sym {
+        self.un(Fun::Sin)
+    }
+    fn cos(self) -> Sym {
+        self.un(Fun::Cos)
+    }
+    fn tan(self) -> Sym {
+        self.un(Fun::Tan)
+    }
+    fn asin(self) -> Sym {
+        self.un(Fun::Asin)
+    }
+    fn acos(self) -> Sym {
+        self.un(Fun::Acos)
+    }
+    fn atan(self) -> Sym {
+        self.un(Fun::Atan)
+    }
     fn atan2(self, x: Sym) -> Sym {
         Sym::push(Node::Atan2(self.id, x.id), self.value.atan2(x.value))
     }
-    fn sqrt(self) -> Sym { self.un(Fun::Sqrt) }
-    fn exp(self) -> Sym { self.un(Fun::Exp) }
-    fn ln(self) -> Sym { self.un(Fun::Ln) }
-    fn abs(self) -> Sym { self.un(Fun::Abs) }
-    fn signum(self) -> Sym { self.un(Fun::Signum) }
-    fn tanh(self) -> Sym { self.un(Fun::Tanh) }
+    fn sqrt(self) -> Sym {
+        self.un(Fun::Sqrt)
+    }
+    fn exp(self) -> Sym {
+        self.un(Fun::Exp)
+    }
+    fn ln(self) -> Sym {
+        self.un(Fun::Ln)
+    }
+    fn abs(self) -> Sym {
+        self.un(Fun::Abs)
+    }
+    fn signum(self) -> Sym {
+        self.un(Fun::Signum)
+    }
+    fn tanh(self) -> Sym {
+        self.un(Fun::Tanh)
+    }
     fn powi(self, n: i32) -> Sym {
         Sym::push(Node::Powi(self.id, n), self.value.powi(n))
     }
@@ -522,7 +655,9 @@ pub fn without_factor(t: &mut Tape, i: u32, f: &Node, denominator: bool) -> Opti
                 without_factor(t, b, f, false).map(|b2| push(t, Node::Mul(a, b2)))
             }
         }
-        Node::Mul(a, b) => without_factor(t, a, f, true).map(|a2| push(t, Node::Mul(a2, b))).or_else(|| without_factor(t, b, f, true).map(|b2| push(t, Node::Mul(a, b2)))),
+        Node::Mul(a, b) => without_factor(t, a, f, true)
+            .map(|a2| push(t, Node::Mul(a2, b)))
+            .or_else(|| without_factor(t, b, f, true).map(|b2| push(t, Node::Mul(a, b2)))),
         _ => None,
     }
 }
@@ -612,9 +747,20 @@ mod tests {
         });
         assert_eq!(tape.values[tape.outputs[0] as usize], want);
         let mut v = vec![];
-        tape.sweep(&|l| match l { Leaf::X(0) => 0.25, Leaf::X(1) => -1.0, _ => 3.0 }, &mut v);
+        tape.sweep(
+            &|l| match l {
+                Leaf::X(0) => 0.25,
+                Leaf::X(1) => -1.0,
+                _ => 3.0,
+            },
+            &mut v,
+        );
         assert_eq!(v[tape.outputs[0] as usize], f(3.0, &[0.25, -1.0]));
-        let name = |l: &Leaf| match l { Leaf::X(i) => format!("x{}", i + 1), Leaf::Param(p) => p.clone(), _ => "?".into() };
+        let name = |l: &Leaf| match l {
+            Leaf::X(i) => format!("x{}", i + 1),
+            Leaf::Param(p) => p.clone(),
+            _ => "?".into(),
+        };
         assert_eq!(render(&tape.nodes, tape.outputs[0], &name), "-2 x1 x2^2 + k cos(x1) - x2/k");
     }
 

@@ -6,12 +6,12 @@
 use crate::data::config::ParamTable;
 use crate::data::results::StageKind;
 use crate::data::HarnessError;
+use crate::model::engine_map::EngineMap;
 use crate::model::events::EventSpec;
 use crate::model::forms::{Form, StageFn};
-use crate::model::sym::Lifted;
-use crate::model::terms::{Recorded, TermsFn};
 use crate::model::quantity::{BoundQuantity, QuantityStage};
-use crate::model::engine_map::EngineMap;
+use crate::model::sym::Lifted;
+use crate::model::terms::{Plant, Recorded, TermsFn};
 use mujoco::Model;
 use serde::de::DeserializeOwned;
 
@@ -398,7 +398,12 @@ pub trait DynSystem: Send + Sync {
     /// The parameters the common checks require positive.
     fn positive(&self) -> &'static [&'static str];
     /// Parses and checks one parameter set, returning a handle the other calls take.
-    fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
+    fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String> {
+        self.bind_with(set, table, &[])
+    }
+    /// [`DynSystem::bind`] with edits planted into stages (tests only: see
+    /// [`crate::model::terms::Planted`]; the suite itself never plants one).
+    fn bind_with(&self, set: &str, table: &ParamTable, plants: &[Plant]) -> Result<Box<dyn BoundParams + '_>, String>;
     fn coords(&self) -> &'static [Coord] {
         self.layout().coords
     }
@@ -454,6 +459,8 @@ struct Bound<'s, S: System> {
     p: S::Params,
     /// The set's numbers as named leaves, for the stages' recording twins.
     lifted: Lifted,
+    /// Edits planted into stages (tests only).
+    plants: Vec<Plant>,
 }
 
 impl<S: System> BoundParams for Bound<'_, S> {
@@ -519,11 +526,16 @@ impl<S: System> BoundParams for Bound<'_, S> {
                 });
                 let form_name = s.form.name();
                 // A test's planted edit (never set by the suite): the stage and its terms carry it.
-                let (f, terms) = match (crate::model::terms::planted(S::ID, s.name), record) {
+                let (f, terms) = match (crate::model::terms::planted(&self.plants, S::ID, s.name), record) {
                     (Some(edit), Some(rec)) => {
                         let rec: std::sync::Arc<RecordFn<'_>> = std::sync::Arc::new(rec);
                         let (r1, r2, e2) = (rec.clone(), rec, edit.clone());
-                        let f: Box<dyn StageFn + '_> = Box::new(crate::model::terms::PlantedStage { record: Box::new(move |t, y, u| r1(t, y, u)), edit, rec: Default::default(), closed: s.kind == StageKind::ClosedForm || matches!(s.form, crate::model::forms::Form::Closed(_)) });
+                        let f: Box<dyn StageFn + '_> = Box::new(crate::model::terms::PlantedStage {
+                            record: Box::new(move |t, y, u| r1(t, y, u)),
+                            edit,
+                            rec: Default::default(),
+                            closed: s.kind == StageKind::ClosedForm || matches!(s.form, crate::model::forms::Form::Closed(_)),
+                        });
                         let terms: RecordFn<'_> = Box::new(move |t, y, u| r2(t, y, u).map(|r| r.planted(&e2)));
                         (f, Some(terms))
                     }
@@ -554,16 +566,12 @@ impl<S: System> DynSystem for S {
     fn positive(&self) -> &'static [&'static str] {
         S::POSITIVE
     }
-    fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String> {
-        let p: S::Params = table
-            .clone()
-            .try_into()
-            .map_err(|e| format!("parameter set `{set}`: {}", one_line(&e.to_string())))?;
+    fn bind_with(&self, set: &str, table: &ParamTable, plants: &[Plant]) -> Result<Box<dyn BoundParams + '_>, String> {
+        let p: S::Params = table.clone().try_into().map_err(|e| format!("parameter set `{set}`: {}", one_line(&e.to_string())))?;
         common_checks(table, S::POSITIVE).map_err(|e| format!("parameter set `{set}`: {e}"))?;
-        self.check_params(&p)
-            .map_err(|e| format!("parameter set `{set}`: {e}"))?;
+        self.check_params(&p).map_err(|e| format!("parameter set `{set}`: {e}"))?;
         let lifted = Lifted::of(table)?;
-        Ok(Box::new(Bound { sys: self, p, lifted }))
+        Ok(Box::new(Bound { sys: self, p, lifted, plants: plants.to_vec() }))
     }
 }
 

@@ -8,10 +8,11 @@
 
 use crate::model::forms::{lagrange_accel, solve_pub, At, ClosedForm, Energy, EvalError, Part, StageFn};
 use crate::model::sym::{lift, trace, Fun, Leaf, Lifted, Node, Num, Sym, Tape};
+use crate::data::config::ParamTable;
+use crate::model::system::{BoundParams, DynSystem, Layout, Slot, MAX_DOF, MAX_X};
 use num_dual::{Dual64, HyperDual64};
-use std::sync::Arc;
-use crate::model::system::{Slot, MAX_DOF, MAX_X};
 use serde::Deserialize;
+use std::sync::Arc;
 
 /// What a stage's outputs are, and so how the harness turns them into y'.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,7 +101,9 @@ impl Terms {
         Box::new(Tw { f, kind: TermsKind::FirstOrder, _p: Default::default() })
     }
     #[allow(clippy::type_complexity)] // the form's own signature, at Sym
-    pub fn first_order_coupled<P, PV: for<'de> Deserialize<'de> + 'static>(f: fn(&PV, Sym, &[Sym], &[Sym], &[Sym], &mut [Sym])) -> Box<dyn TermsFn<P>> {
+    pub fn first_order_coupled<P, PV: for<'de> Deserialize<'de> + 'static>(
+        f: fn(&PV, Sym, &[Sym], &[Sym], &[Sym], &mut [Sym]),
+    ) -> Box<dyn TermsFn<P>> {
         Box::new(Tw { f, kind: TermsKind::FirstOrderCoupled, _p: Default::default() })
     }
     /// An energy form's twin (made by [`crate::Form::energy`] itself): T, V and Q recorded.
@@ -427,7 +430,9 @@ impl Edit {
             EditOp::Param(true, _, p) => s * *p,
             EditOp::Param(false, _, p) => s / *p,
             EditOp::MulFun(f, l) => s * f.apply(leaf(l, f64::NAN)),
-            EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => edited_node(&r.tape, v, self.summand, path, &self.op, leaf),
+            EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => {
+                edited_node(&r.tape, v, self.summand, path, &self.op, leaf)
+            }
             EditOp::Global(..) => {
                 // Every equation changes: the caller sweeps it ([`Edit::sweep`]); alone, this
                 // equation's value from such a sweep.
@@ -574,7 +579,13 @@ pub(crate) fn leaf_hd(r: &Recorded, t: HyperDual64, q: &[HyperDual64], qd: &[Hyp
 
 /// What Lagrange's equations read at one seed's sweep `v` of an energy's tape: T, or
 /// L = T - V, with the edit where it is on T or V.
-pub(crate) fn energy_part(r: &Recorded, edit: Option<&Edit>, v: &[HyperDual64], leaf: &dyn Fn(&Leaf, f64) -> HyperDual64, part: Part) -> HyperDual64 {
+pub(crate) fn energy_part(
+    r: &Recorded,
+    edit: Option<&Edit>,
+    v: &[HyperDual64],
+    leaf: &dyn Fn(&Leaf, f64) -> HyperDual64,
+    part: Part,
+) -> HyperDual64 {
     let out = |k: usize| match edit {
         Some(e) if e.eq == k => e.output(r, v, leaf),
         _ => v[r.tape.outputs[k] as usize],
@@ -756,7 +767,9 @@ impl Recorded {
                 let fa = push(t, Node::Fun(*f, a));
                 Some(push(t, Node::Mul(s, fa)))
             }
-            EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => Some(rebuild(t, s, path, &e.op, &leaf_node)),
+            EditOp::ReplaceLeaf(path, _) | EditOp::SwapFun(path, _) | EditOp::Power(path, _) => {
+                Some(rebuild(t, s, path, &e.op, &leaf_node))
+            }
             // The summand as it reads with the shared node edited (its other uses alike).
             EditOp::Global(op, _) => self.build_edit(t, &Edit { op: (**op).clone(), ..e.clone() }),
         }
@@ -799,26 +812,49 @@ pub struct Plant {
     pub edit: Edit,
 }
 
-static PLANTS: std::sync::RwLock<Vec<Plant>> = std::sync::RwLock::new(Vec::new());
-
-/// Plants `p` until the guard drops (tests only; tests that plant must not run beside tests
-/// that validate the same system unplanted).
-pub fn plant(p: Plant) -> PlantGuard {
-    PLANTS.write().unwrap_or_else(|e| e.into_inner()).push(p);
-    PlantGuard
+/// A system with edits planted into some of its stages: a test's stand-in for a wrong
+/// transcription. It is the system it wraps in every other respect; the edits are bound with the
+/// parameters ([`DynSystem::bind_with`]), so nothing outside the wrapper can see them and tests
+/// that plant may run beside tests that validate the same system unplanted.
+pub struct Planted<'s> {
+    pub inner: &'s dyn DynSystem,
+    pub plants: Vec<Plant>,
 }
 
-pub struct PlantGuard;
-
-impl Drop for PlantGuard {
-    fn drop(&mut self) {
-        PLANTS.write().unwrap_or_else(|e| e.into_inner()).pop();
+impl<'s> Planted<'s> {
+    pub fn new(inner: &'s dyn DynSystem, plants: Vec<Plant>) -> Planted<'s> {
+        Planted { inner, plants }
     }
 }
 
-/// The edit planted in (system, stage), if any.
-pub fn planted(system: &str, stage: &str) -> Option<Edit> {
-    PLANTS.read().unwrap_or_else(|e| e.into_inner()).iter().find(|p| p.system == system && p.stage == stage).map(|p| p.edit.clone())
+impl DynSystem for Planted<'_> {
+    fn id(&self) -> &'static str {
+        self.inner.id()
+    }
+    fn title(&self) -> &'static str {
+        self.inner.title()
+    }
+    fn layout(&self) -> &'static Layout {
+        self.inner.layout()
+    }
+    fn stage_names(&self) -> Vec<&'static str> {
+        self.inner.stage_names()
+    }
+    fn quantity_names(&self) -> Vec<&'static str> {
+        self.inner.quantity_names()
+    }
+    fn positive(&self) -> &'static [&'static str] {
+        self.inner.positive()
+    }
+    fn bind_with(&self, set: &str, table: &ParamTable, plants: &[Plant]) -> Result<Box<dyn BoundParams + '_>, String> {
+        let all: Vec<Plant> = self.plants.iter().chain(plants).cloned().collect();
+        self.inner.bind_with(set, table, &all)
+    }
+}
+
+/// The edit planted in `stage` among `plants`, if any.
+pub fn planted(plants: &[Plant], system: &str, stage: &str) -> Option<Edit> {
+    plants.iter().find(|p| p.system == system && p.stage == stage).map(|p| p.edit.clone())
 }
 
 /// A stage with a planted edit: recorded at its first evaluation, then evaluated from the
@@ -863,7 +899,8 @@ mod tests {
     fn rec() -> Recorded {
         let tape = trace(|| {
             let m = Sym::leaf(Leaf::Param("m".into()), 2.0);
-            let (r, th, thd, rdd) = (Sym::leaf(Leaf::Q(0), 0.5), Sym::leaf(Leaf::Q(1), 0.3), Sym::leaf(Leaf::Qd(1), -1.2), Sym::leaf(Leaf::Qdd(0), 0.0));
+            let (r, th, thd, rdd) =
+                (Sym::leaf(Leaf::Q(0), 0.5), Sym::leaf(Leaf::Q(1), 0.3), Sym::leaf(Leaf::Qd(1), -1.2), Sym::leaf(Leaf::Qdd(0), 0.0));
             vec![-m * (rdd - r * thd.powi(2)) + 9.81 * th.cos()]
         });
         Recorded::new(TermsKind::Coupled, 2, &[], tape, vec![("m".into(), 2.0)])
@@ -983,7 +1020,8 @@ mod tests {
     #[test]
     fn a_global_edit_changes_every_equation_that_uses_the_shared_node() {
         let tape = trace(|| {
-            let (a, b, c) = (Sym::leaf(Leaf::Param("a".into()), 0.3), Sym::leaf(Leaf::Param("b".into()), 0.7), Sym::leaf(Leaf::Param("c".into()), 2.0));
+            let (a, b, c) =
+                (Sym::leaf(Leaf::Param("a".into()), 0.3), Sym::leaf(Leaf::Param("b".into()), 0.7), Sym::leaf(Leaf::Param("c".into()), 2.0));
             let x = [Sym::leaf(Leaf::X(0), 0.5), Sym::leaf(Leaf::X(1), -1.5)];
             #[allow(clippy::eq_op)] // (a - a): the printed slip the edit repairs
             let k = (b - a) * (a - a) * c;

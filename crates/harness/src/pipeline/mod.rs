@@ -129,7 +129,8 @@ fn amp_plan<'s>(
         sys.inputs().iter().position(|i| i.name == name).ok_or_else(|| format!("amplitude.inputs: `{name}` is not an input of this system"))
     };
     let inputs = inputs.iter().map(|n| input_index(n)).collect::<Result<Vec<_>, _>>()?;
-    let mut words = vec![format!("the state about ({})", names.iter().zip(&x_op).map(|(n, v)| format!("{n} = {v}")).collect::<Vec<_>>().join(", "))];
+    let mut words =
+        vec![format!("the state about ({})", names.iter().zip(&x_op).map(|(n, v)| format!("{n} = {v}")).collect::<Vec<_>>().join(", "))];
     words.extend(scaled_params.iter().map(|(n, op, _)| format!("parameter {n} about {op}")));
     words.extend(inputs.iter().map(|i| format!("input {}", sys.inputs()[*i].name)));
     let eps_list = std::iter::once(0.0).chain(crate::sim::run::AMP_EPS[1..].iter().copied());
@@ -243,7 +244,13 @@ fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
         conservative: run.conservative,
         inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(p.waves.iter().cloned()).collect(),
         engine_steps: sim.engine_steps,
-        engine_rungs: p.hs.iter().zip(&sim.trajs).map(|(h, t)| EngineRung { timestep: *h, steps: t.steps, penalty: None }).chain(penalty_rungs).collect(),
+        engine_rungs: p
+            .hs
+            .iter()
+            .zip(&sim.trajs)
+            .map(|(h, t)| EngineRung { timestep: *h, steps: t.steps, penalty: None })
+            .chain(penalty_rungs)
+            .collect(),
         facts: ModelFacts::read(&sim.engine().model),
         engine_energy_drift: if run.conservative { energy_drift } else { vec![] },
         engine_stop: sim.traj().stop.map(|(t, e)| (t, e.to_string())),

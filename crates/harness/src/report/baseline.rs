@@ -157,19 +157,27 @@ impl Baseline {
                 serde_json::Value::Bool(_) => "a boolean",
                 _ => "null",
             };
-            return Err(format!("not a baseline: the top level is {what}, not an object with `schema_version` and `entries` (--update-baseline writes one)"));
+            return Err(format!(
+                "not a baseline: the top level is {what}, not an object with `schema_version` and `entries` (--update-baseline writes one)"
+            ));
         }
         let b: Baseline = serde_json::from_value(v).map_err(|e| format!("not a baseline: {e}"))?;
         if b.schema_version != BASELINE_SCHEMA {
             return Err(format!("baseline schema {} (this build reads {BASELINE_SCHEMA})", b.schema_version));
         }
-        fn conflict<'a, T: PartialEq, K: Ord + std::fmt::Debug>(items: &'a [T], key: impl Fn(&'a T) -> K, what: &str) -> Result<(), String> {
+        fn conflict<'a, T: PartialEq, K: Ord + std::fmt::Debug>(
+            items: &'a [T],
+            key: impl Fn(&'a T) -> K,
+            what: &str,
+        ) -> Result<(), String> {
             let mut seen: BTreeMap<K, &T> = BTreeMap::new();
             for e in items {
                 let k = key(e);
                 match seen.get(&k) {
                     Some(first) if *first != e => {
-                        return Err(format!("two different {what} entries for {k:?}: a baseline holds one per comparison (--update-baseline rewrites it)"));
+                        return Err(format!(
+                            "two different {what} entries for {k:?}: a baseline holds one per comparison (--update-baseline rewrites it)"
+                        ));
                     }
                     _ => {
                         seen.insert(k, e);
@@ -259,7 +267,9 @@ impl Baseline {
             let name = format!("{} printed \"{}\" ({})", now.system, now.quantity, now.run);
             match self.printed.iter().find(|e| e.key() == now.key()) {
                 None => out.push((Target::Printed(i), format!("{name}: not in the baseline (--update-baseline records it)"))),
-                Some(was) if was.status != now.status => out.push((Target::Printed(i), format!("{name}: {:?} -> {:?}", was.status, now.status))),
+                Some(was) if was.status != now.status => {
+                    out.push((Target::Printed(i), format!("{name}: {:?} -> {:?}", was.status, now.status)))
+                }
                 Some(was) => {
                     if let (Some(a), Some(b)) = (was.usage, now.usage) {
                         if now.status == Status::Reproduced && b > a + FIGURE_SLACK {
@@ -271,7 +281,10 @@ impl Baseline {
         }
         for e in self.printed.iter().filter(|e| mine(&e.system)) {
             if !s.printed.iter().any(|r| PrintedEntry::of(r).key() == e.key()) {
-                out.push((Target::Other, format!("{} printed \"{}\" ({}): in the baseline but no longer produced", e.system, e.quantity, e.run)));
+                out.push((
+                    Target::Other,
+                    format!("{} printed \"{}\" ({}): in the baseline but no longer produced", e.system, e.quantity, e.run),
+                ));
             }
         }
         for w in &s.sweeps {
@@ -280,7 +293,16 @@ impl Baseline {
             match self.sweeps.iter().find(|e| (&e.system, &e.name) == (&now.system, &now.name)) {
                 None => out.push((Target::Other, format!("{name}: not in the baseline (--update-baseline records it)"))),
                 Some(was) if was.pass != now.pass || was.thresholds.len() != now.thresholds.len() => {
-                    out.push((Target::Other, format!("{name}: pass {} with {} threshold(s) -> pass {} with {}", was.pass, was.thresholds.len(), now.pass, now.thresholds.len())));
+                    out.push((
+                        Target::Other,
+                        format!(
+                            "{name}: pass {} with {} threshold(s) -> pass {} with {}",
+                            was.pass,
+                            was.thresholds.len(),
+                            now.pass,
+                            now.thresholds.len()
+                        ),
+                    ));
                 }
                 Some(was) => {
                     for ((side, a, wa), (side_now, b, wb)) in was.thresholds.iter().zip(&now.thresholds) {

@@ -152,7 +152,8 @@ impl Staged<'_> {
         // (so a first set appears at once); anything else (the plain files and `csv/` folder of a
         // report folder written by an older version) is replaced after it.
         let mut legacy = vec![];
-        let mut names: Vec<String> = std::fs::read_dir(self.path())?.map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned())).collect::<io::Result<_>>()?;
+        let mut names: Vec<String> =
+            std::fs::read_dir(self.path())?.map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned())).collect::<io::Result<_>>()?;
         names.sort();
         for n in &names {
             let target = Path::new(CURRENT).join(n);
@@ -267,10 +268,12 @@ mod tests {
         }
         let csvs: Vec<_> = std::fs::read_dir(d.path().join("csv")).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(csvs, vec!["two.csv"], "the earlier sets' CSVs are gone");
-        let mut names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let mut names: Vec<String> =
+            std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         names.sort();
         let set = std::fs::read_link(d.path().join(CURRENT)).unwrap().to_string_lossy().into_owned();
-        let mut want: Vec<String> = ["baseline.json", CURRENT, &set].iter().map(|s| s.to_string()).chain(SET.iter().map(|s| s.to_string())).collect();
+        let mut want: Vec<String> =
+            ["baseline.json", CURRENT, &set].iter().map(|s| s.to_string()).chain(SET.iter().map(|s| s.to_string())).collect();
         want.sort();
         assert_eq!(names, want, "one set, the links, and the files that are not reports");
     }

@@ -18,7 +18,9 @@
 //! and largest value; for errors each bucket's largest, so the worst error is always drawn). The
 //! output depends on the summary alone (no dates, no wall time): same summary, same bytes.
 
-use crate::data::results::{AmplitudeL, InputError, Level, PrintedResult, ResultRow, RunInfo, Series, Summary, SystemSummary, Verdict, L1, L3, L5};
+use crate::data::results::{
+    AmplitudeL, InputError, Level, PrintedResult, ResultRow, RunInfo, Series, Summary, SystemSummary, Verdict, L1, L3, L5,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -88,7 +90,11 @@ fn sci(x: f64) -> String {
 /// A fitted order, `-0.00` (a plateau fitted a hair below zero) shown as `0.00`.
 fn order(p: f64) -> String {
     let s = format!("{p:.2}");
-    if s == "-0.00" { "0.00".into() } else { s }
+    if s == "-0.00" {
+        "0.00".into()
+    } else {
+        s
+    }
 }
 
 fn level_word(l: Option<Level>) -> String {
@@ -235,8 +241,15 @@ pub fn index_html(s: &Summary) -> String {
          Each system's page holds its comparisons and plots.</p>\n",
     );
     let printed = if s.printed.is_empty() && s.sweeps.is_empty() { "" } else { " · <a href=\"#printed\">Printed results</a>" };
-    let _ = writeln!(o, "<nav><a href=\"#chains\">Stage chains</a> · <a href=\"#results\">Results</a>{printed} · systems: {}</nav>",
-        s.systems.iter().map(|x| format!("<a href=\"{}\">{}</a>", esc(&system_page(&x.system)), esc(&x.system))).collect::<Vec<_>>().join(" "));
+    let _ = writeln!(
+        o,
+        "<nav><a href=\"#chains\">Stage chains</a> · <a href=\"#results\">Results</a>{printed} · systems: {}</nav>",
+        s.systems
+            .iter()
+            .map(|x| format!("<a href=\"{}\">{}</a>", esc(&system_page(&x.system)), esc(&x.system)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
     chains(&mut o, &s.systems, None);
     o.push_str("<h2 id=\"results\">Results <a class=\"top\" href=\"#top\">back to top</a></h2>\n");
     filters(&mut o, s);
@@ -251,10 +264,19 @@ fn baseline_line(o: &mut String, s: &Summary) {
     match &s.baseline {
         None => o.push_str("<p class=\"meta\">No baseline given: every disagreement is shown, known or not.</p>\n"),
         Some(b) if b.changes.is_empty() => {
-            let _ = writeln!(o, "<p>Against the baseline <code>{}</code>: <b>no change</b>; every disagreement is one it expects.</p>", esc(&b.file));
+            let _ = writeln!(
+                o,
+                "<p>Against the baseline <code>{}</code>: <b>no change</b>; every disagreement is one it expects.</p>",
+                esc(&b.file)
+            );
         }
         Some(b) => {
-            let _ = writeln!(o, "<p>Against the baseline <code>{}</code>: <b class=\"changed\">{} change(s)</b>:</p>\n<ul>", esc(&b.file), b.changes.len());
+            let _ = writeln!(
+                o,
+                "<p>Against the baseline <code>{}</code>: <b class=\"changed\">{} change(s)</b>:</p>\n<ul>",
+                esc(&b.file),
+                b.changes.len()
+            );
             for c in &b.changes {
                 let _ = writeln!(o, "<li>{}</li>", esc(c));
             }
@@ -266,7 +288,9 @@ fn baseline_line(o: &mut String, s: &Summary) {
 fn errors<'a>(o: &mut String, errors: impl Iterator<Item = &'a InputError>) {
     let errors: Vec<&InputError> = errors.collect();
     if !errors.is_empty() {
-        o.push_str("<h2 id=\"errors\">Inputs that could not be validated</h2>\n<table><tr><th>system</th><th>file</th><th>problem</th></tr>\n");
+        o.push_str(
+            "<h2 id=\"errors\">Inputs that could not be validated</h2>\n<table><tr><th>system</th><th>file</th><th>problem</th></tr>\n",
+        );
         for e in errors {
             let _ = writeln!(o, "<tr><td>{}</td><td><code>{}</code></td><td>{}</td></tr>", esc(&e.system), esc(&e.file), esc(&e.message));
         }
@@ -289,7 +313,13 @@ pub fn system_html(s: &Summary, system: &str) -> String {
     let mut o = String::with_capacity(1 << 20);
     let sys = s.systems.iter().find(|x| x.system == system).expect("a system of the summary");
     head(&mut o, &format!("eme121-xval: {system}"));
-    let _ = writeln!(o, "<p><a href=\"../index.html\">&larr; all systems</a></p>\n<h1 id=\"{}\">{} <span class=\"meta\">{}</span></h1>", esc(system), esc(system), esc(&sys.title));
+    let _ = writeln!(
+        o,
+        "<p><a href=\"../index.html\">&larr; all systems</a></p>\n<h1 id=\"{}\">{} <span class=\"meta\">{}</span></h1>",
+        esc(system),
+        esc(system),
+        esc(&sys.title)
+    );
     baseline_line(&mut o, s);
     chains(&mut o, std::slice::from_ref(sys), Some(system));
     let rows: Vec<&ResultRow> = s.results.iter().filter(|r| r.system == system).collect();
@@ -367,7 +397,12 @@ fn printed_results(o: &mut String, s: &Summary) {
         o.push_str("<h3>Threshold sweeps</h3>\n<table><tr><th>system</th><th>sweep</th><th>stage</th><th>hand threshold</th><th>engine threshold</th><th>printed</th><th>result</th></tr>\n");
         for w in &s.sweeps {
             let side = |name: &str| {
-                w.thresholds.iter().filter(|t| t.side == name).map(|t| format!("{} = {:.9} {}", w.param, t.value, w.unit)).collect::<Vec<_>>().join(", ")
+                w.thresholds
+                    .iter()
+                    .filter(|t| t.side == name)
+                    .map(|t| format!("{} = {:.9} {}", w.param, t.value, w.unit))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             };
             let printed = w.printed.as_ref().map(|p| format!("{} {}", p.value, w.unit)).unwrap_or_else(|| w.claim.clone());
             // pass: hand and engine signs agree at every point and each threshold matches a printed value.
@@ -447,7 +482,14 @@ fn chains(o: &mut String, systems: &[SystemSummary], page: Option<&str>) {
                     Verdict::NotComparable => "?",
                     Verdict::Approximates => "&#8776;",
                 };
-                let _ = write!(o, " <a href=\"{}\" title=\"{}: {}\">{}&nbsp;{sym}</a>", anchor(&c.stage, run), esc(run), Verdict::word(*v), esc(run));
+                let _ = write!(
+                    o,
+                    " <a href=\"{}\" title=\"{}: {}\">{}&nbsp;{sym}</a>",
+                    anchor(&c.stage, run),
+                    esc(run),
+                    Verdict::word(*v),
+                    esc(run)
+                );
             }
             o.push_str("</span></span>");
             // Beside the chain: what is wrong with the stage (issue 16).
@@ -518,7 +560,14 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
             (None, true) => {}
         }
     }
-    let _ = write!(o, "<p class=\"meta\">{:?} stage, form {}, seed lines {}; parameters {}", r.kind, esc(&r.form), esc(&r.seed_lines), esc(&r.params));
+    let _ = write!(
+        o,
+        "<p class=\"meta\">{:?} stage, form {}, seed lines {}; parameters {}",
+        r.kind,
+        esc(&r.form),
+        esc(&r.seed_lines),
+        esc(&r.params)
+    );
     if let Some(i) = info {
         let _ = write!(o, "; horizon {} s, timestep {} s; source: {}", i.horizon, i.timestep, esc(&i.source));
     }
@@ -544,7 +593,13 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
         l1_table(o, l1);
     }
     if let Some(l2) = &r.l2 {
-        let _ = write!(o, "<p class=\"meta\"><b>L2</b> {}: timestep {} s, {} grid points", if l2.pass { "passes" } else { "fails" }, l2.timestep, l2.points);
+        let _ = write!(
+            o,
+            "<p class=\"meta\"><b>L2</b> {}: timestep {} s, {} grid points",
+            if l2.pass { "passes" } else { "fails" },
+            l2.timestep,
+            l2.points
+        );
         if let Some((t, e)) = &l2.hand_stop {
             let _ = write!(o, "; hand side stopped at t = {t:.6} s ({})", esc(e));
         }
@@ -661,9 +716,22 @@ fn figure(o: &mut String, kind: &str, svg: Result<String, String>, caption: &str
 fn diagnosis_block(o: &mut String, d: &crate::data::results::Diagnosis) {
     let _ = writeln!(o, "<p class=\"diag\"><b>Diagnosis</b>: {}</p>", code_spans(&d.sentence()));
     if d.repairs.len() > 1 {
-        let _ = writeln!(o, "<table><tr><th>equation</th><th>edit</th><th>term</th><th>replacement</th><th>{} after</th><th>L2</th></tr>", esc(d.figure.as_deref().unwrap_or("L1")));
+        let _ = writeln!(
+            o,
+            "<table><tr><th>equation</th><th>edit</th><th>term</th><th>replacement</th><th>{} after</th><th>L2</th></tr>",
+            esc(d.figure.as_deref().unwrap_or("L1"))
+        );
         for r in d.repairs.iter().take(20) {
-            let _ = writeln!(o, "<tr><td><code>{}</code></td><td>{}</td><td><code>{}</code></td><td><code>{}</code></td><td>{:.1e}</td><td>{}</td></tr>", esc(&r.component), esc(&r.edit), esc(&r.term), esc(&r.replacement), r.l1_after, esc(r.l2.as_deref().unwrap_or("not run")));
+            let _ = writeln!(
+                o,
+                "<tr><td><code>{}</code></td><td>{}</td><td><code>{}</code></td><td><code>{}</code></td><td>{:.1e}</td><td>{}</td></tr>",
+                esc(&r.component),
+                esc(&r.edit),
+                esc(&r.term),
+                esc(&r.replacement),
+                r.l1_after,
+                esc(r.l2.as_deref().unwrap_or("not run"))
+            );
         }
         o.push_str("</table>\n");
     }
@@ -813,7 +881,11 @@ fn tick(v: f64, span: f64) -> String {
     }
     let s = format!("{v:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.to_string() }
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
 }
 
 /// A tick of the eigenvalue plot's symlog axes: 0 where the value is a rounding of it, a short
@@ -840,14 +912,15 @@ fn log_tick(v: f64) -> String {
 /// A linear axis range that holds `vals` (and the engine's range, which a diverging hand side may
 /// exceed by at most twice its span: the rest is clipped to the frame).
 fn lin_range(engine: &[f64], hand: &[f64]) -> (f64, f64) {
-    let fin = |v: &[f64]| {
-        v.iter().filter(|x| x.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)))
-    };
+    let fin = |v: &[f64]| v.iter().filter(|x| x.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
     let (el, eh) = fin(engine);
     let (hl, hh) = fin(hand);
     let (mut lo, mut hi) = if el.is_finite() {
         let span = (eh - el).max(1e-12 * el.abs().max(eh.abs())).max(1e-300);
-        (if hl.is_finite() { hl.max(el - 2.0 * span).min(el) } else { el }, if hh.is_finite() { hh.min(eh + 2.0 * span).max(eh) } else { eh })
+        (
+            if hl.is_finite() { hl.max(el - 2.0 * span).min(el) } else { el },
+            if hh.is_finite() { hh.min(eh + 2.0 * span).max(eh) } else { eh },
+        )
     } else if hl.is_finite() {
         (hl, hh)
     } else {
@@ -1003,7 +1076,10 @@ fn l2_svg(s: &Series, fails: &[bool], firsts: &[Option<f64>]) -> Result<String, 
                 .x_labels(8)
                 .y_labels(5)
                 .x_desc("t [s]")
-                .y_desc(match s.units.get(i).filter(|u| !u.is_empty()) { Some(u) => format!("{name} [{u}]"), None => name.to_string() })
+                .y_desc(match s.units.get(i).filter(|u| !u.is_empty()) {
+                    Some(u) => format!("{name} [{u}]"),
+                    None => name.to_string(),
+                })
                 .x_label_formatter(&|v| tick(*v, t1 - t0))
                 .y_label_formatter(&|v| tick(*v, hi - lo))
                 .label_style((FONT, 12))
@@ -1033,7 +1109,10 @@ fn l2_svg(s: &Series, fails: &[bool], firsts: &[Option<f64>]) -> Result<String, 
                 .x_labels(8)
                 .y_labels(6)
                 .x_desc("t [s]")
-                .y_desc(match s.units.get(i).filter(|u| !u.is_empty()) { Some(u) => format!("|hand - engine| [{u}]"), None => "|hand - engine|".to_string() })
+                .y_desc(match s.units.get(i).filter(|u| !u.is_empty()) {
+                    Some(u) => format!("|hand - engine| [{u}]"),
+                    None => "|hand - engine|".to_string(),
+                })
                 .x_label_formatter(&|v| tick(*v, t1 - t0))
                 .y_label_formatter(&|v| log_tick(*v))
                 .label_style((FONT, 12))
@@ -1064,7 +1143,8 @@ fn l2_svg(s: &Series, fails: &[bool], firsts: &[Option<f64>]) -> Result<String, 
 /// The L3 figure: the engine's error against the stage's reference per ladder timestep, log-log,
 /// with the round-off floor and a line of the least accepted order through the coarsest rung.
 fn l3_svg(l3: &L3) -> Result<String, String> {
-    let rungs: Vec<(f64, f64)> = l3.rungs.iter().filter(|g| g.h > 0.0 && g.max_rel_error.is_finite()).map(|g| (g.h, g.max_rel_error)).collect();
+    let rungs: Vec<(f64, f64)> =
+        l3.rungs.iter().filter(|g| g.h > 0.0 && g.max_rel_error.is_finite()).map(|g| (g.h, g.max_rel_error)).collect();
     let (w, h) = (720u32, 330u32);
     let mut buf = String::new();
     let res: PlotResult = (|| {
@@ -1146,7 +1226,8 @@ fn symlog(x: f64) -> f64 {
 fn l5_svg(l5: &L5) -> Result<String, String> {
     let (w, h) = (720u32, 330u32);
     let pt = |e: &[f64; 2]| (symlog(e[0]), symlog(e[1]));
-    let all: Vec<(f64, f64)> = l5.hand.iter().chain(&l5.engine.eigenvalues).map(pt).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+    let all: Vec<(f64, f64)> =
+        l5.hand.iter().chain(&l5.engine.eigenvalues).map(pt).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
     let (mut x0, mut x1) = all.iter().fold((-0.5f64, 0.5f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
     let (mut y0, mut y1) = all.iter().fold((-0.5f64, 0.5f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
     let (px, py) = (0.08 * (x1 - x0), 0.08 * (y1 - y0));
@@ -1212,7 +1293,11 @@ mod tests {
             x_op: vec![("r".into(), 0.0)],
             tolerance: 8e-5,
             hand: vec![[0.839, 0.0]],
-            engine: EngineL5 { timestep: 2.5e-5, eigenvalues: vec![[0.839, 0.0], [0.0, 0.0], [-555.6, 0.0], [-10881.0, 0.0], [-3.0, 2.0], [-3.0, -2.0]], error: None },
+            engine: EngineL5 {
+                timestep: 2.5e-5,
+                eigenvalues: vec![[0.839, 0.0], [0.0, 0.0], [-555.6, 0.0], [-10881.0, 0.0], [-3.0, 2.0], [-3.0, -2.0]],
+                error: None,
+            },
             matches: vec![],
             hand_max_re: Some(0.839),
             engine_matched_max_re: Some(0.839),
@@ -1241,7 +1326,8 @@ mod tests {
 
     #[test]
     fn compacting_keeps_the_drawing() {
-        let svg = r#"<polyline fill="none" opacity="1" points="1,1 1,1 2,2 3,3 3,5 3,4 7,4 "/><text font-size="10.483870967741936">a</text>"#;
+        let svg =
+            r#"<polyline fill="none" opacity="1" points="1,1 1,1 2,2 3,3 3,5 3,4 7,4 "/><text font-size="10.483870967741936">a</text>"#;
         assert_eq!(compact(svg.into()), r#"<polyline fill="none" points="1,1 3,3 3,5 3,4 7,4 "/><text font-size="10.5">a</text>"#);
         assert_eq!(simplify_points("1.5,2 3,4"), None);
     }

@@ -45,7 +45,11 @@ pub fn wrap(text: &str, first: &str, indent: &str) -> String {
     let mut out = String::new();
     let mut line = first.to_string();
     for w in text.split_whitespace() {
-        let w: String = if w.chars().count() > MAX_LINE - indent.len() - 1 { w.chars().take(MAX_LINE - indent.len() - 2).collect::<String>() + "…" } else { w.to_string() };
+        let w: String = if w.chars().count() > MAX_LINE - indent.len() - 1 {
+            w.chars().take(MAX_LINE - indent.len() - 2).collect::<String>() + "…"
+        } else {
+            w.to_string()
+        };
         if line.chars().count() + 1 + w.chars().count() > MAX_LINE && !line.trim().is_empty() {
             out.push_str(line.trim_end());
             out.push('\n');
@@ -88,7 +92,8 @@ pub fn to_markdown(s: &Summary) -> String {
             let _ = writeln!(o, "No baseline given (`--baseline`): every disagreement is listed, known or not.\n");
         }
         Some(b) if b.changes.is_empty() => {
-            let _ = writeln!(o, "**Against the baseline `{}`: no change.** Every disagreement below is one the baseline expects.\n", b.file);
+            let _ =
+                writeln!(o, "**Against the baseline `{}`: no change.** Every disagreement below is one the baseline expects.\n", b.file);
         }
         Some(b) => {
             let _ = writeln!(o, "**Against the baseline `{}`: {} change(s).**\n", b.file, b.changes.len());
@@ -106,8 +111,15 @@ pub fn to_markdown(s: &Summary) -> String {
     for sys in &s.systems {
         match &sys.first_departing {
             Some(d) => {
-                let _ = writeln!(o, "| `{}` | **`{}`** | {} | {} | `{}` |", sys.system, d.stage, d.run,
-                    d.level.map(|l| format!("{l:?}")).unwrap_or_default(), d.component.clone().unwrap_or_default());
+                let _ = writeln!(
+                    o,
+                    "| `{}` | **`{}`** | {} | {} | `{}` |",
+                    sys.system,
+                    d.stage,
+                    d.run,
+                    d.level.map(|l| format!("{l:?}")).unwrap_or_default(),
+                    d.component.clone().unwrap_or_default()
+                );
             }
             None if sys.chain.iter().all(|c| c.verdict == Verdict::Agrees) && !sys.chain.is_empty() => {
                 let _ = writeln!(o, "| `{}` | none: every stage agrees | | | |", sys.system);
@@ -172,10 +184,21 @@ fn approximations(s: &Summary) -> String {
         let rows: Vec<&ResultRow> = s.results.iter().filter(|r| r.system == sys && r.stage == st && r.amplitude.is_some()).collect();
         let a = rows[0].amplitude.as_ref().expect("filtered");
         let n = rows.iter().filter(|r| r.verdict == Verdict::Approximates).count();
-        let orders = |f: &dyn Fn(&crate::data::results::AmplitudeL) -> Option<f64>| range(rows.iter().filter_map(|r| f(r.amplitude.as_ref()?)).collect(), &|v| format!("{v:.2}"));
-        let at = range(rows.iter().filter_map(|r| r.amplitude.as_ref()?.rungs.first().map(|g| g.l2_rel)).collect(), &|v| format!("{:.2} %", 100.0 * v));
-        let _ = writeln!(o, "| `{sys}` | `{st}` | {} | {} | {n} of {} runs | {} | {} | {at} |", a.approximation, a.predicted_order, rows.len(),
-            orders(&|a| a.l1_order), orders(&|a| a.l2_order));
+        let orders = |f: &dyn Fn(&crate::data::results::AmplitudeL) -> Option<f64>| {
+            range(rows.iter().filter_map(|r| f(r.amplitude.as_ref()?)).collect(), &|v| format!("{v:.2}"))
+        };
+        let at = range(rows.iter().filter_map(|r| r.amplitude.as_ref()?.rungs.first().map(|g| g.l2_rel)).collect(), &|v| {
+            format!("{:.2} %", 100.0 * v)
+        });
+        let _ = writeln!(
+            o,
+            "| `{sys}` | `{st}` | {} | {} | {n} of {} runs | {} | {} | {at} |",
+            a.approximation,
+            a.predicted_order,
+            rows.len(),
+            orders(&|a| a.l1_order),
+            orders(&|a| a.l2_order)
+        );
     }
     o
 }
@@ -197,7 +220,15 @@ pub fn details(s: &Summary) -> String {
                 let _ = writeln!(o, "{row}");
             } else {
                 let n = c.runs.iter().filter(|(_, v)| *v == Verdict::Disagrees).count();
-                let _ = writeln!(o, "| `{}` | {} | {} | {} | {} runs, {n} disagree |", c.stage, kind, c.seed_lines, verdict_word(c.verdict), c.runs.len());
+                let _ = writeln!(
+                    o,
+                    "| `{}` | {} | {} | {} | {} runs, {n} disagree |",
+                    c.stage,
+                    kind,
+                    c.seed_lines,
+                    verdict_word(c.verdict),
+                    c.runs.len()
+                );
             }
         }
         let _ = writeln!(o);
@@ -211,13 +242,33 @@ pub fn details(s: &Summary) -> String {
             Some(t) => format!("{:.2e} (tol {t:.1e})", v.max_abs),
             None => format!("{:.2e}", v.max_abs),
         });
-        let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.system, r.stage, r.run, verdict_word(r.verdict),
+        let _ = writeln!(
+            o,
+            "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.system,
+            r.stage,
+            r.run,
+            verdict_word(r.verdict),
             r.level.map(|l| format!("{l:?}")).unwrap_or_else(|| "-".into()),
             r.component.clone().map(|c| format!("`{c}`")).unwrap_or_else(|| "-".into()),
-            sci(r.l1.as_ref().map(|l| l.max_rel())), sci(l2), violation.unwrap_or_else(|| "-".into()),
-            r.l3.as_ref().map(|l| l.order.map(|p| { let s = format!("{p:.2}"); if s == "-0.00" { "0.00".into() } else { s } }).unwrap_or_else(|| "floor".into())).unwrap_or_else(|| "-".into()),
-            sci(r.l4.as_ref().map(|l| l.rel)));
+            sci(r.l1.as_ref().map(|l| l.max_rel())),
+            sci(l2),
+            violation.unwrap_or_else(|| "-".into()),
+            r.l3.as_ref()
+                .map(|l| l
+                    .order
+                    .map(|p| {
+                        let s = format!("{p:.2}");
+                        if s == "-0.00" {
+                            "0.00".into()
+                        } else {
+                            s
+                        }
+                    })
+                    .unwrap_or_else(|| "floor".into()))
+                .unwrap_or_else(|| "-".into()),
+            sci(r.l4.as_ref().map(|l| l.rel))
+        );
     }
     let reasons: Vec<&ResultRow> = s.results.iter().filter(|r| r.reason.is_some()).collect();
     if !reasons.is_empty() {
@@ -230,11 +281,22 @@ pub fn details(s: &Summary) -> String {
     if !watched.is_empty() {
         let _ = writeln!(o, "\n## Watched quantities: when they change sign\n\nA unilateral contact's normal force that changes sign means the real system would lift off there.\n");
         let _ = writeln!(o, "| system | stage | run | quantity | engine range | engine sign changes [s] | hand sign changes [s] |\n|---|---|---|---|---|---|---|");
-        let times = |v: &[f64]| if v.is_empty() { "none".to_string() } else { v.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(", ") };
+        let times =
+            |v: &[f64]| if v.is_empty() { "none".to_string() } else { v.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(", ") };
         for r in watched {
             for m in &r.l2.as_ref().expect("filtered").monitors {
-                let _ = writeln!(o, "| {} | `{}` | {} | {} | [{:.4}, {:.4}] | {} | {} |", r.system, r.stage, r.run, m.name,
-                    m.engine_range[0], m.engine_range[1], times(&m.engine_sign_changes), times(&m.hand_sign_changes));
+                let _ = writeln!(
+                    o,
+                    "| {} | `{}` | {} | {} | [{:.4}, {:.4}] | {} | {} |",
+                    r.system,
+                    r.stage,
+                    r.run,
+                    m.name,
+                    m.engine_range[0],
+                    m.engine_range[1],
+                    times(&m.engine_sign_changes),
+                    times(&m.hand_sign_changes)
+                );
             }
         }
     }
@@ -246,11 +308,30 @@ pub fn details(s: &Summary) -> String {
         for r in laddered {
             let a = r.amplitude.as_ref().expect("filtered");
             let per = |f: &dyn Fn(&crate::data::results::AmpRungResult) -> (f64, bool)| {
-                a.rungs.iter().map(|g| { let (v, w) = f(g); format!("{v:.1e}{}", if w { "*" } else { "" }) }).collect::<Vec<_>>().join(" ")
+                a.rungs
+                    .iter()
+                    .map(|g| {
+                        let (v, w) = f(g);
+                        format!("{v:.1e}{}", if w { "*" } else { "" })
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" ")
             };
             let amp: Vec<String> = a.amplitude.iter().take(2).map(|(n, v, u)| format!("{n} {v:.3} {u}")).collect();
-            let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, verdict_word(r.verdict), a.predicted_order,
-                per(&|g| (g.l1_rel, g.l1_within)), order(a.l1_order), per(&|g| (g.l2_rel, g.l2_within)), order(a.l2_order), amp.join(", "));
+            let _ = writeln!(
+                o,
+                "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} |",
+                r.system,
+                r.stage,
+                r.run,
+                verdict_word(r.verdict),
+                a.predicted_order,
+                per(&|g| (g.l1_rel, g.l1_within)),
+                order(a.l1_order),
+                per(&|g| (g.l2_rel, g.l2_within)),
+                order(a.l2_order),
+                amp.join(", ")
+            );
         }
     }
     o.push_str(&quantities(s));
@@ -262,8 +343,17 @@ pub fn details(s: &Summary) -> String {
         for r in laddered {
             let p = r.penalty.as_ref().expect("filtered");
             let rungs: Vec<String> = p.rungs.iter().map(|g| format!("{:.0e}: {:.3e}", g.value, g.max_rel_error)).collect();
-            let _ = writeln!(o, "| {} | `{}` | {} | {} | {} | {} | {} |", r.system, r.stage, r.run, p.params.join(", "), rungs.join("; "),
-                p.order.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into()), p.min_order);
+            let _ = writeln!(
+                o,
+                "| {} | `{}` | {} | {} | {} | {} | {} |",
+                r.system,
+                r.stage,
+                r.run,
+                p.params.join(", "),
+                rungs.join("; "),
+                p.order.map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into()),
+                p.min_order
+            );
         }
         // The order each run's ladder was predicted to show (the data file's reason for `least`).
         let mut seen = std::collections::BTreeSet::new();
@@ -285,9 +375,26 @@ pub fn details(s: &Summary) -> String {
             let hand: Vec<String> = l.hand.iter().map(z).collect();
             let matched: Vec<String> = l.matches.iter().map(|m| format!("{} ({:.2e})", z(&m.engine), m.rel_error)).collect();
             let all: Vec<String> = l.engine.eigenvalues.iter().map(z).collect();
-            let growth = l.growth.as_ref().map(|g| format!("{:.7} / {:.7} ({:.2e})", g.engine_rate, g.hand_rate, g.rel_error)).unwrap_or_else(|| "-".into());
-            o.push_str(&wrap(&format!("{} `{}` {}: stage {}; engine matched {}; engine all {}; growth {}; pass: {}", r.system, r.stage, r.run, hand.join(", "), matched.join(", "),
-                all.join(", "), growth, if l.pass { "yes" } else { "**no**" }), "- ", "  "));
+            let growth = l
+                .growth
+                .as_ref()
+                .map(|g| format!("{:.7} / {:.7} ({:.2e})", g.engine_rate, g.hand_rate, g.rel_error))
+                .unwrap_or_else(|| "-".into());
+            o.push_str(&wrap(
+                &format!(
+                    "{} `{}` {}: stage {}; engine matched {}; engine all {}; growth {}; pass: {}",
+                    r.system,
+                    r.stage,
+                    r.run,
+                    hand.join(", "),
+                    matched.join(", "),
+                    all.join(", "),
+                    growth,
+                    if l.pass { "yes" } else { "**no**" }
+                ),
+                "- ",
+                "  ",
+            ));
         }
     }
     o.push_str(&sweeps(&s.sweeps));
@@ -309,11 +416,26 @@ fn quantities(s: &Summary) -> String {
         return o;
     }
     let _ = writeln!(o, "\n## Quantity comparisons\n\nPrinted quantities evaluated at the engine's states against the engine's own reading (level Q): the largest |printed - engine| per component over the run, its share of the engine's largest magnitude, and the tolerance abs + rel * scale.\n");
-    let _ = writeln!(o, "| system | stage | run | comparison | component | max abs | rel | tolerance | pass |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        o,
+        "| system | stage | run | comparison | component | max abs | rel | tolerance | pass |\n|---|---|---|---|---|---|---|---|---|"
+    );
     for r in rows {
         for c in &r.quantity.as_ref().expect("filtered").comparisons {
             for e in &c.components {
-                let _ = writeln!(o, "| {} | `{}` | {} | {} | `{}` | {:.3e} | {:.2e} | {:.2e} | {} |", r.system, r.stage, r.run, c.name, e.component, e.max_abs, e.max_rel, e.tolerance, if e.pass { "yes" } else { "**no**" });
+                let _ = writeln!(
+                    o,
+                    "| {} | `{}` | {} | {} | `{}` | {:.3e} | {:.2e} | {:.2e} | {} |",
+                    r.system,
+                    r.stage,
+                    r.run,
+                    c.name,
+                    e.component,
+                    e.max_abs,
+                    e.max_rel,
+                    e.tolerance,
+                    if e.pass { "yes" } else { "**no**" }
+                );
             }
         }
     }
@@ -361,7 +483,19 @@ fn printed(rows: &[PrintedResult]) -> String {
             format!("{}..{} ({} of {})", num(lo), num(hi), vals.len(), r.hand.len())
         };
         let cell = |s: &str| s.replace('|', "/");
-        let _ = writeln!(o, "| {} | {} | {} | {} | {} | {} | {} | {} | {} |", r.system, cell(&r.quantity), r.seed_lines, r.run, cell(&printed), suite, rel, status, hand);
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.system,
+            cell(&r.quantity),
+            r.seed_lines,
+            r.run,
+            cell(&printed),
+            suite,
+            rel,
+            status,
+            hand
+        );
     }
     let _ = writeln!(o, "\nEstimators:\n");
     let mut seen = std::collections::BTreeSet::new();
@@ -397,24 +531,53 @@ fn sweeps(sweeps: &[SweepResult]) -> String {
         let _ = writeln!(o, "| {} [{}] | hand max Re | engine max Re | hand | engine |\n|---|---|---|---|---|", s.param, s.unit);
         let word = |u: bool| if u { "unstable" } else { "stable" };
         for p in &s.points {
-            let _ = writeln!(o, "| {} | {:.6e} | {:.6e} | {} | {} |", p.value, p.hand_max_re, p.engine_max_re, word(p.hand_unstable), word(p.engine_unstable));
+            let _ = writeln!(
+                o,
+                "| {} | {:.6e} | {:.6e} | {} | {} |",
+                p.value,
+                p.hand_max_re,
+                p.engine_max_re,
+                word(p.hand_unstable),
+                word(p.engine_unstable)
+            );
         }
         if s.thresholds.is_empty() {
             let _ = writeln!(o, "\nNo sign change over the sweep on either side.");
         }
         for t in &s.thresholds {
             let printed = match (&s.printed, t.matches_printed) {
-                (Some(p), Some(m)) => format!(" against the printed {} ({}, tolerance {}): {}", p.value, p.source, p.tolerance.value, if m { "matches" } else { "**differs**" }),
+                (Some(p), Some(m)) => format!(
+                    " against the printed {} ({}, tolerance {}): {}",
+                    p.value,
+                    p.source,
+                    p.tolerance.value,
+                    if m { "matches" } else { "**differs**" }
+                ),
                 _ => String::new(),
             };
             o.push('\n');
-            o.push_str(&wrap(&format!("Threshold ({}): {} = {:.9} {} (bracket [{:.9}, {:.9}], {} halvings){printed}.", t.side, s.param, t.value, s.unit, t.lo, t.hi, t.iterations), "", ""));
+            o.push_str(&wrap(
+                &format!(
+                    "Threshold ({}): {} = {:.9} {} (bracket [{:.9}, {:.9}], {} halvings){printed}.",
+                    t.side, s.param, t.value, s.unit, t.lo, t.hi, t.iterations
+                ),
+                "",
+                "",
+            ));
         }
         if let Some(e) = &s.error {
             o.push('\n');
             o.push_str(&wrap(&format!("Sweep could not be completed: {e}"), "", ""));
         }
-        let _ = writeln!(o, "\nResult: {}\n", if s.pass { "hand and engine agree at every point" } else { "**hand and engine differ, or a threshold differs from the printed value**" });
+        let _ = writeln!(
+            o,
+            "\nResult: {}\n",
+            if s.pass {
+                "hand and engine agree at every point"
+            } else {
+                "**hand and engine differ, or a threshold differs from the printed value**"
+            }
+        );
     }
     o
 }

@@ -89,7 +89,11 @@ mod tests {
             assert!(close || (back.is_nan() && v[k].is_nan()), "{} -> {}", v[k], row[1]);
             let err: f64 = row[3].parse().unwrap();
             let want = v[k] - 3.0 * v[k];
-            assert!((err - want).abs() <= 5e-3 * want.abs() || err == want || (err.is_nan() && want.is_nan()), "error {want} -> {}", row[3]);
+            assert!(
+                (err - want).abs() <= 5e-3 * want.abs() || err == want || (err.is_nan() && want.is_nan()),
+                "error {want} -> {}",
+                row[3]
+            );
             assert_eq!(row.len(), 4, "t, hand, engine, error: the constant tolerance is in the header");
         }
     }

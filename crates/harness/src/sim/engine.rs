@@ -384,7 +384,6 @@ mod tests {
         }
     }
 
-
     const XML: &str = r#"<mujoco><option timestep="0.002"/><worldbody><body><joint type="slide"/><geom size="0.1" mass="1"/></body></worldbody></mujoco>"#;
 
     #[test]

@@ -80,18 +80,23 @@ impl StopCheck for SystemStops<'_> {
 /// (the run's own, with the switch's named inputs replaced).
 pub fn run_switch(sys: &dyn DynSystem, run: &RunConfig, waves: &[Waveform]) -> Result<Option<(usize, Vec<Waveform>)>, String> {
     let Some(sw) = &run.switch else { return Ok(None) };
-    let i = sys
-        .events()
-        .iter()
-        .position(|e| e.name == sw.event && e.action == EventAction::Switch)
-        .ok_or_else(|| {
-            let names: Vec<String> = sys.events().iter().filter(|e| e.action == EventAction::Switch).map(|e| format!("\"{}\"", e.name)).collect();
-            format!("switch: \"{}\" is not a switch event of this system (its switch events: {})", sw.event, if names.is_empty() { "none".into() } else { names.join(", ") })
-        })?;
+    let i = sys.events().iter().position(|e| e.name == sw.event && e.action == EventAction::Switch).ok_or_else(|| {
+        let names: Vec<String> =
+            sys.events().iter().filter(|e| e.action == EventAction::Switch).map(|e| format!("\"{}\"", e.name)).collect();
+        format!(
+            "switch: \"{}\" is not a switch event of this system (its switch events: {})",
+            sw.event,
+            if names.is_empty() { "none".into() } else { names.join(", ") }
+        )
+    })?;
     let names = StateLayout::of(sys).names();
     let mut after = waves.to_vec();
     for (name, w) in &sw.inputs {
-        let k = sys.inputs().iter().position(|x| x.name == name.as_str()).ok_or_else(|| format!("switch: input `{name}` is not an input of this system"))?;
+        let k = sys
+            .inputs()
+            .iter()
+            .position(|x| x.name == name.as_str())
+            .ok_or_else(|| format!("switch: input `{name}` is not an input of this system"))?;
         let mut w = w.clone();
         w.resolve(&names).map_err(|e| format!("switch: input `{name}`: {e}"))?;
         after[k] = w;
@@ -152,7 +157,13 @@ pub fn locate(stop: &dyn StopCheck, i: usize, y0: &[f64], f0: &[f64], y1: &[f64]
 type Stopped<'a> = Option<(f64, &'a str)>;
 
 /// The comparison of a run's located events, if either side ended at one.
-pub fn compare<'a>(specs: &[EventSpec], hand: Stopped<'a>, engine: Stopped<'a>, reference: Stopped<'a>, tolerance: Option<f64>) -> Option<EventTimes> {
+pub fn compare<'a>(
+    specs: &[EventSpec],
+    hand: Stopped<'a>,
+    engine: Stopped<'a>,
+    reference: Stopped<'a>,
+    tolerance: Option<f64>,
+) -> Option<EventTimes> {
     let is_located = |n: &str| specs.iter().any(|e| e.name == n);
     let name = [hand, engine].into_iter().flatten().find(|(_, n)| is_located(n))?.1.to_string();
     let at = |s: Stopped| s.filter(|(_, n)| *n == name).map(|(t, _)| t);

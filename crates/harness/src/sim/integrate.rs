@@ -213,7 +213,15 @@ pub fn truth(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h0: f64, 
 }
 
 /// One reference pass, on a solver state of the stage's own size (see [`V`]).
-fn reference_pass(f: &dyn StageFn, w: &[Waveform], switch: Option<(f64, usize, &[Waveform])>, y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
+fn reference_pass(
+    f: &dyn StageFn,
+    w: &[Waveform],
+    switch: Option<(f64, usize, &[Waveform])>,
+    y0: &[f64],
+    grid: &Grid,
+    h0: f64,
+    stop: StopFn,
+) -> Trajectory {
     const _: () = assert!(MAX_X == 16, "the dispatch below lists every state size up to MAX_X");
     match y0.len() {
         1 => reference_sized::<2>(f, w, switch, y0, grid, h0, stop),
@@ -235,12 +243,21 @@ fn reference_pass(f: &dyn StageFn, w: &[Waveform], switch: Option<(f64, usize, &
     }
 }
 
-fn reference_sized<const N: usize>(f: &dyn StageFn, w: &[Waveform], switch: Option<(f64, usize, &[Waveform])>, y0: &[f64], grid: &Grid, h0: f64, stop: StopFn) -> Trajectory {
+fn reference_sized<const N: usize>(
+    f: &dyn StageFn,
+    w: &[Waveform],
+    switch: Option<(f64, usize, &[Waveform])>,
+    y0: &[f64],
+    grid: &Grid,
+    h0: f64,
+    stop: StopFn,
+) -> Trajectory {
     let nx = y0.len();
     debug_assert_eq!(nx + 1, N);
     let mut yv = V::<N>::zeros();
     yv.as_mut_slice()[..nx].copy_from_slice(y0);
-    let rhs = Rhs { f, w, switch: switch.map(|(t, _, a)| (t, a)), nx, err: Cell::new(None), h0, accepted: Cell::new(0), crawl: Cell::new(None) };
+    let rhs =
+        Rhs { f, w, switch: switch.map(|(t, _, a)| (t, a)), nx, err: Cell::new(None), h0, accepted: Cell::new(0), crawl: Cell::new(None) };
     let done = switch.map(|(_, i, _)| i);
     // ode_solvers 0.6 extrapolates its last dense point with stale coefficients, so integrate one
     // output interval past the horizon and keep the points up to it.
@@ -335,11 +352,8 @@ fn reference_sized<const N: usize>(f: &dyn StageFn, w: &[Waveform], switch: Opti
     } else if let Err(e) = res {
         traj.failure = Some(Failure { side: Side::Hand, time: traj.last_time(), message: format!("DOP853: {e}") });
     } else if traj.stop.is_none() && traj.switched.is_none() && traj.len() < grid.len() {
-        traj.failure = Some(Failure {
-            side: Side::Hand,
-            time: traj.last_time(),
-            message: "reference stopped early (non-finite state)".into(),
-        });
+        traj.failure =
+            Some(Failure { side: Side::Hand, time: traj.last_time(), message: "reference stopped early (non-finite state)".into() });
     }
     traj
 }
@@ -394,7 +408,8 @@ mod tests {
 
     /// The located event y = 1 on y = 1 - cos t: it happens at t = pi/2.
     struct ReachesOne;
-    static REACHES_ONE: [crate::model::events::EventSpec; 1] = [crate::model::events::EventSpec { name: "y reaches 1", action: crate::model::events::EventAction::Stop }];
+    static REACHES_ONE: [crate::model::events::EventSpec; 1] =
+        [crate::model::events::EventSpec { name: "y reaches 1", action: crate::model::events::EventAction::Stop }];
     impl StopCheck for ReachesOne {
         fn unlocated(&self, _y: &[f64]) -> Option<&'static str> {
             None
@@ -456,7 +471,8 @@ mod tests {
 
     /// y'' = u with u = 1 until y' reaches 1 (at t = 1), then u = 0: a latch.
     struct Latch(Vec<Waveform>);
-    static LATCH: [crate::model::events::EventSpec; 1] = [crate::model::events::EventSpec { name: "y' reaches 1", action: crate::model::events::EventAction::Switch }];
+    static LATCH: [crate::model::events::EventSpec; 1] =
+        [crate::model::events::EventSpec { name: "y' reaches 1", action: crate::model::events::EventAction::Switch }];
     impl StopCheck for Latch {
         fn unlocated(&self, _y: &[f64]) -> Option<&'static str> {
             None

@@ -46,8 +46,11 @@ pub fn simulate(
 /// The rungs' trajectories, the run's own engine trajectory `base` in the rungs [`simulate`] left
 /// to it, and which rungs those were.
 pub fn share(rungs: Vec<Option<Trajectory>>, base: &Trajectory) -> (Vec<Trajectory>, Vec<bool>) {
-    rungs.into_iter().map(|r| match r {
-        Some(t) => (t, false),
-        None => (base.clone(), true),
-    }).unzip()
+    rungs
+        .into_iter()
+        .map(|r| match r {
+            Some(t) => (t, false),
+            None => (base.clone(), true),
+        })
+        .unzip()
 }

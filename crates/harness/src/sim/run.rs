@@ -156,7 +156,12 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
                         .map(|(i, e)| e.simulate(waves, y0, if i == 0 { grid } else { &p.coarse }, &stop))
                         .collect::<Result<Vec<_>, _>>()
                 },
-                || p.run.penalty.as_ref().map(|l| crate::sim::penalty::simulate(sys, p.run, &cfg.params[&p.run.params], l, mjcf, waves, y0, grid, &stop)),
+                || {
+                    p.run
+                        .penalty
+                        .as_ref()
+                        .map(|l| crate::sim::penalty::simulate(sys, p.run, &cfg.params[&p.run.params], l, mjcf, waves, y0, grid, &stop))
+                },
             )
         },
         || stages.par_iter().map(|st| hand(st, waves, y0, grid, p.run.timestep, &stop, true)).collect::<Vec<_>>(),
@@ -204,7 +209,13 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
 
 /// The engine's rate y' at state `y` and time `t` after `mj_forward` (`[q', q'']` for a `[q, q']`
 /// layout, x' for a first-order one).
-pub fn engine_rate(engine: &Engine, waves: &[Waveform], t: f64, y: &[f64], layout: crate::model::layout::StateLayout) -> Result<Vec<f64>, String> {
+pub fn engine_rate(
+    engine: &Engine,
+    waves: &[Waveform],
+    t: f64,
+    y: &[f64],
+    layout: crate::model::layout::StateLayout,
+) -> Result<Vec<f64>, String> {
     let nx = y.len();
     let mut data = engine.data(waves).map_err(|e| e.to_string())?;
     engine.forward_at(&mut data, t, y).map_err(|e| e.to_string())?;
@@ -226,7 +237,14 @@ pub fn engine_rate(engine: &Engine, waves: &[Waveform], t: f64, y: &[f64], layou
 /// time, equals f0 to 1e-12 of its size (mj_forward's rounding is ~1e-15 of it; a motion that is
 /// not steady changes its rate by far more over the window); otherwise `None` (the operating
 /// motion is then stepped).
-fn steady_motion(engine: &Engine, waves: &[Waveform], x_op: &[f64], f0: &[f64], grid: &Grid, layout: crate::model::layout::StateLayout) -> Option<Trajectory> {
+fn steady_motion(
+    engine: &Engine,
+    waves: &[Waveform],
+    x_op: &[f64],
+    f0: &[f64],
+    grid: &Grid,
+    layout: crate::model::layout::StateLayout,
+) -> Option<Trajectory> {
     let nx = x_op.len();
     let t_end = grid.dt * grid.n as f64;
     let end: Vec<f64> = x_op.iter().zip(f0).map(|(x, f)| x + t_end * f).collect();
@@ -259,9 +277,7 @@ pub fn hand(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, h: f64
     let mut u0 = [0.0; MAX_INPUTS];
     inputs_at(waves, 0.0, y0, &mut u0[..waves.len()]);
     let ys = st.f.augmented_initial(0.0, y0, &u0[..waves.len()]).unwrap_or_else(|| y0.to_vec());
-    let (rk, exact) = rayon::join(
-        || rk4(&*st.f, waves, &ys, grid, h, stop),
-        || with_truth.then(|| truth(&*st.f, waves, &ys, grid, h, stop)),
-    );
+    let (rk, exact) =
+        rayon::join(|| rk4(&*st.f, waves, &ys, grid, h, stop), || with_truth.then(|| truth(&*st.f, waves, &ys, grid, h, stop)));
     Hand { rk4: rk.head(nx0), truth: exact.map(|e| e.head(nx0)).unwrap_or_else(|| Trajectory { nx: nx0, ..Default::default() }) }
 }

@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const EXAMPLE_RS: &str = include_str!("../crates/systems/src/example_pendulum.rs");
-const EXAMPLE_TOML: &str = include_str!("../crates/systems/src/example_pendulum.toml");
-const EXAMPLE_XML: &str = include_str!("../mjcf/example_pendulum.xml");
+const EXAMPLE_RS: &str = include_str!("../../crates/systems/src/example_pendulum.rs");
+const EXAMPLE_TOML: &str = include_str!("../../crates/systems/src/example_pendulum.toml");
+const EXAMPLE_XML: &str = include_str!("../../mjcf/example_pendulum.xml");
 
 /// A temporary folder laid out like the workspace root (the two folders the scaffold writes into).
 fn root() -> tempfile::TempDir {

@@ -5,9 +5,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use xval::data::config::SystemConfig;
+use xval::data::traj::Grid;
 use xval::sim::engine::Engine;
 use xval::sim::integrate::rk4;
-use xval::data::traj::Grid;
 
 struct Counting;
 

@@ -55,7 +55,11 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
                 assert!(r.l1.is_some() && r.l2.is_some() && r.l3.is_some(), "{} {stage} {run}: every level measured", s.id());
                 assert!(r.engine_steps > 0);
                 if r.verdict == Verdict::Disagrees {
-                    assert!(r.level.is_some() && r.component.is_some(), "{} {stage} {run}: a disagreement names level and component", s.id());
+                    assert!(
+                        r.level.is_some() && r.component.is_some(),
+                        "{} {stage} {run}: a disagreement names level and component",
+                        s.id()
+                    );
                 }
                 // The project's own derivation must hold: agree, or approximate where it keeps a
                 // declared approximation of the notes (7.2e's linearisation, with k derived anew).
@@ -78,7 +82,14 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
                     assert!(r.component.is_some());
                 }
                 if r.kind == StageKind::Project {
-                    assert_eq!(r.verdict, Verdict::Agrees, "{} {stage} {}: the project's own quantity must agree: {:?}", s.id(), r.run, r.reason);
+                    assert_eq!(
+                        r.verdict,
+                        Verdict::Agrees,
+                        "{} {stage} {}: the project's own quantity must agree: {:?}",
+                        s.id(),
+                        r.run,
+                        r.reason
+                    );
                 }
             }
         }
@@ -127,7 +138,10 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     assert_eq!(row("fin_p4", "rate_of_change.3056", "run_b").verdict, Verdict::Agrees);
     let f = row("fin_p4", "torque.transport.3308", "run_b");
     assert_eq!((f.verdict, f.level), (Verdict::Disagrees, Some(xval::Level::Q)), "M R L w0^2 is twice the rate");
-    assert!(!summary.results.iter().any(|r| r.system.starts_with("fin_p4") && r.stage.starts_with("torque") && r.run == "run_c"), "(f) only in the steady runs");
+    assert!(
+        !summary.results.iter().any(|r| r.system.starts_with("fin_p4") && r.stage.starts_with("torque") && r.run == "run_c"),
+        "(f) only in the steady runs"
+    );
     let p4 = row("fin_p4", "project", "run_c").l2.unwrap().violation.unwrap();
     assert!(p4.pass && p4.max_abs > 0.0, "the rolling equality's violation is measured: {p4:?}");
     // lab2: every printed F = ma stage agrees; the P-controlled n = 0.99 run leaves the disk, located on both
@@ -151,7 +165,11 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     for run in ["A_soft_spinup", "B_stiff_spinup", "C_coast"] {
         for st in ["explicit", "state.original", "state"] {
             let r = row("lab3", st, run);
-            assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::Level::L1), Some("th''")), "lab3 {st} {run}");
+            assert_eq!(
+                (r.verdict, r.level, r.component.as_deref()),
+                (Verdict::Disagrees, Some(xval::Level::L1), Some("th''")),
+                "lab3 {st} {run}"
+            );
         }
         for st in ["energy", "coupled", "code", "project"] {
             assert_eq!(row("lab3", st, run).verdict, Verdict::Agrees, "lab3 {st} {run}");
@@ -172,7 +190,8 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     // The peak-force and peak-acceleration claims carry the hand side's value (each stage's L2 monitor range).
     for q in ["largest force on the piston", "acceleration of almost 1000g"] {
         let r = summary.printed.iter().find(|r| r.system.starts_with("lab3") && r.quantity.contains(q)).unwrap();
-        let hand = r.hand.iter().find(|h| h.stage == "project").and_then(|h| h.value).unwrap_or_else(|| panic!("{q}: no hand value: {r:?}"));
+        let hand =
+            r.hand.iter().find(|h| h.stage == "project").and_then(|h| h.value).unwrap_or_else(|| panic!("{q}: no hand value: {r:?}"));
         let suite = r.suite.unwrap();
         assert!((hand / suite - 1.0).abs() < 0.01, "{q}: hand {hand}, engine {suite} (the connect's 1e-2 model difference)");
     }
@@ -234,9 +253,24 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     // lab4_half_car: the printed moment equation without the lever arm a (12745, 12759-12765).
     for st in ["coupled", "explicit"] {
         let r = row("lab4", st, "run_a");
-        assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(xval::Level::L1), Some("r'")), "{st}: Iz r' = Yf cos(delta) - b Yr");
+        assert_eq!(
+            (r.verdict, r.level, r.component.as_deref()),
+            (Verdict::Disagrees, Some(xval::Level::L1), Some("r'")),
+            "{st}: Iz r' = Yf cos(delta) - b Yr"
+        );
     }
-    for run in ["run_a", "run_b", "run_c", "run_d", "run_e", "notes_ku09_m09", "notes_ku09_m10", "notes_ku09_m11", "notes_ku10_60mph", "notes_ku11_60mph"] {
+    for run in [
+        "run_a",
+        "run_b",
+        "run_c",
+        "run_d",
+        "run_e",
+        "notes_ku09_m09",
+        "notes_ku09_m10",
+        "notes_ku09_m11",
+        "notes_ku10_60mph",
+        "notes_ku11_60mph",
+    ] {
         for st in ["state_nonlinear", "code.rhsNONLINEAR", "project"] {
             assert_eq!(row("lab4", st, run).verdict, Verdict::Agrees, "lab4 {st} {run}");
         }
@@ -245,7 +279,9 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     // growth is slow) their error shrinks at order 2 in the amplitude (the car is odd about
     // straight running); run_e's box (a spinning car, |r| up to 33 rad/s) is beyond what the
     // ladder's eighth of it brings into the linear range.
-    for run in ["run_a", "run_b", "run_c", "run_d", "notes_ku09_m09", "notes_ku09_m10", "notes_ku09_m11", "notes_ku10_60mph", "notes_ku11_60mph"] {
+    for run in
+        ["run_a", "run_b", "run_c", "run_d", "notes_ku09_m09", "notes_ku09_m10", "notes_ku09_m11", "notes_ku10_60mph", "notes_ku11_60mph"]
+    {
         for st in ["state_linear", "code.rhsLINEAR"] {
             let r = row("lab4", st, run);
             assert_eq!(r.verdict, Verdict::Approximates, "lab4 {st} {run}: {:?}", r.reason);
@@ -256,15 +292,32 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     let e = row("lab4", "state_linear", "run_e");
     assert_eq!((e.verdict, e.component.as_deref()), (Verdict::Disagrees, Some("r'")), "run_e grows out of the linear model's range");
     let l5 = e.l5.unwrap();
-    assert!(l5.pass && l5.hand_max_re.unwrap() > 0.0 && l5.engine_matched_max_re.unwrap() > 0.0, "1.15 Ucrit is unstable on both sides: {l5:?}");
-    let row5 = |sys: &str, st: &str, run: &str| summary.results.iter().find(|r| r.system == sys && r.stage == st && r.run == run).unwrap().clone();
+    assert!(
+        l5.pass && l5.hand_max_re.unwrap() > 0.0 && l5.engine_matched_max_re.unwrap() > 0.0,
+        "1.15 Ucrit is unstable on both sides: {l5:?}"
+    );
+    let row5 =
+        |sys: &str, st: &str, run: &str| summary.results.iter().find(|r| r.system == sys && r.stage == st && r.run == run).unwrap().clone();
     // lab5_trailer (slip): every printed stage is a declared approximation (the small-angle
     // assumptions 14970-14978) and approximates at order 2 (the trailer is odd about straight
     // towing), the small-th set (15117-15135) included, except the code's process on the handout
     // set (b = 1./(1 + abRatio), 15440: another trailer, order about 0). On the no-slip side the
     // printed 15248 (- b k delta_s) does not shrink either. run_b (th0 = 0.15 rad) is the large
     // amplitude: the slip stages still reach their order, the no-slip ones do not by eps = 1/8.
-    let gain_runs = ["code_g080", "code_g090", "code_g100", "code_g110", "code_g120", "code_g130", "handout_g080", "handout_g090", "handout_g100", "handout_g110", "handout_g120", "handout_g130"];
+    let gain_runs = [
+        "code_g080",
+        "code_g090",
+        "code_g100",
+        "code_g110",
+        "code_g120",
+        "code_g130",
+        "handout_g080",
+        "handout_g090",
+        "handout_g100",
+        "handout_g110",
+        "handout_g120",
+        "handout_g130",
+    ];
     let approximates = |r: &xval::data::results::ResultRow, what: &str| {
         assert_eq!(r.verdict, Verdict::Approximates, "{what}: {:?}", r.reason);
         let a = r.amplitude.as_ref().unwrap();
@@ -302,23 +355,35 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
         assert!(l5.pass && l5.matches.len() == 4, "{run}: {l5:?}");
         assert_eq!(l5.engine_matched_max_re.unwrap() > 0.0, unstable, "{run}: {l5:?}");
         let l5 = row5("lab5_trailer_noslip", "state_noslip", run).l5.unwrap();
-        assert!(l5.pass && l5.matches.len() == 3 && l5.engine.eigenvalues.len() == 4, "{run}: the penalty's fast mode is left unmatched: {l5:?}");
+        assert!(
+            l5.pass && l5.matches.len() == 3 && l5.engine.eigenvalues.len() == 4,
+            "{run}: the penalty's fast mode is left unmatched: {l5:?}"
+        );
     }
     let sweep = |n: &str| summary.sweeps.iter().find(|s| s.name == n).unwrap_or_else(|| panic!("sweep {n}"));
     let t: Vec<f64> = sweep("gain_handout_slip").thresholds.iter().filter(|t| t.side == "engine").map(|t| t.value).collect();
-    assert!(t.len() == 2 && (t[0] - 1.0).abs() < 1e-5 && (t[1] - 1.5243).abs() < 1e-3, "slip, handout: unstable only for 1 < Ig/mab < 1.52: {t:?}");
+    assert!(
+        t.len() == 2 && (t[0] - 1.0).abs() < 1e-5 && (t[1] - 1.5243).abs() < 1e-3,
+        "slip, handout: unstable only for 1 < Ig/mab < 1.52: {t:?}"
+    );
     for n in ["gain_code_slip", "gain_handout_noslip", "gain_code_noslip"] {
         let s = sweep(n);
         assert!(s.pass && s.thresholds.len() == 2, "{n}: {s:?}");
         assert!(s.thresholds.iter().all(|t| (t.value - 1.0).abs() < 1e-5), "{n}: Ig = m a b on both sides: {s:?}");
     }
     let w = sweep("gain_handout_noslip_15248");
-    assert!(!w.pass && w.points.iter().all(|p| p.hand_unstable) && w.thresholds.iter().all(|t| t.side == "engine"), "15248 is unstable at every gain: {w:?}");
+    assert!(
+        !w.pass && w.points.iter().all(|p| p.hand_unstable) && w.thresholds.iter().all(|t| t.side == "engine"),
+        "15248 is unstable at every gain: {w:?}"
+    );
     // index.html carries the printed results and the sweeps beside the suite's values.
     let page = xval::report::html::index_html(&summary);
     let from = page.find("<h2 id=\"printed\">").expect("a printed-results section");
     let printed = &page[from..from + page[from..].find("<p><a href=\"#top\">back to top</a>").unwrap()];
-    assert!(printed.contains("mass fell off the edge") && printed.contains("critical_speed_notes_gui_linear"), "printed results and sweeps in index.html");
+    assert!(
+        printed.contains("mass fell off the edge") && printed.contains("critical_speed_notes_gui_linear"),
+        "printed results and sweeps in index.html"
+    );
     assert_eq!(printed.matches("<tr>").count(), 2 + summary.printed.len() + summary.sweeps.len(), "one row per printed result and sweep");
     // Each printed result carries the hand side's value too (lab3's cut-off time: the project stage's located event).
     assert!(printed.contains("hand (stages)") && printed.contains("project: 0.1"), "hand values beside the suite's in index.html");
@@ -327,5 +392,4 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     for t in &sw.thresholds {
         assert!((t.value - 13.457).abs() < 1e-3 && t.matches_printed == Some(true), "the printed 13.46 mph: {t:?}");
     }
-
 }

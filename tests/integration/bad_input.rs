@@ -38,10 +38,7 @@ fn system(id: &str) -> &'static dyn DynSystem {
 /// The run names of a system's real data file (`[runs.<name>]` headers), in file order.
 fn real_runs(id: &str) -> Vec<String> {
     let text = std::fs::read_to_string(repo().join("crates/systems/src").join(format!("{id}.toml"))).unwrap();
-    text.lines()
-        .filter_map(|l| l.trim().strip_prefix("[runs.").and_then(|r| r.strip_suffix(']')))
-        .map(str::to_string)
-        .collect()
+    text.lines().filter_map(|l| l.trim().strip_prefix("[runs.").and_then(|r| r.strip_suffix(']'))).map(str::to_string).collect()
 }
 
 /// The runs of `id` whose parameter set is `set` (hw_p1's `nominal` runs; its `generic` run,
@@ -250,9 +247,7 @@ impl Case {
 
 impl Run {
     fn summary(&self) -> &Value {
-        self.summary
-            .as_ref()
-            .unwrap_or_else(|| panic!("no summary.json (exit {:?}); stderr:\n{}", self.code, self.stderr))
+        self.summary.as_ref().unwrap_or_else(|| panic!("no summary.json (exit {:?}); stderr:\n{}", self.code, self.stderr))
     }
 
     fn errors(&self) -> &Vec<Value> {
@@ -488,7 +483,11 @@ fn toml_zero_timestep() {
 #[test]
 fn toml_absurd_horizon_is_refused_not_a_panic() {
     // 1e300 s overflowed the step count (a panic that lost every report); 3e6 s ran for hours.
-    broken_toml("horizon = 3.0", "horizon = 1e300", &["run `run_a`", "horizon 1e300 s at timestep", "steps, more than the 1e7 a run may take"]);
+    broken_toml(
+        "horizon = 3.0",
+        "horizon = 1e300",
+        &["run `run_a`", "horizon 1e300 s at timestep", "steps, more than the 1e7 a run may take"],
+    );
 }
 
 #[test]
@@ -568,7 +567,8 @@ fn toml_first_order_state_missing_component_ends_only_its_run() {
 
 /// `reason` = "engine failed at t = T s: ..." with the time parsed out.
 fn engine_failure_time(reason: &str) -> f64 {
-    let rest = reason.strip_prefix("engine failed at t = ").unwrap_or_else(|| panic!("reason {reason:?} does not name the engine and the time"));
+    let rest =
+        reason.strip_prefix("engine failed at t = ").unwrap_or_else(|| panic!("reason {reason:?} does not name the engine and the time"));
     rest.split_whitespace().next().unwrap().parse().unwrap()
 }
 
@@ -1029,12 +1029,24 @@ fn model_settings_the_comparison_depends_on() {
     for (from, to, needle) in [
         (r#"integrator="RK4""#, r#"integrator="Euler""#, r#"<option integrator="Euler">"#),
         (r#"integrator="RK4""#, r#"integrator="implicit""#, r#"<option integrator="Implicit">"#),
-        (r#"<flag energy="enable" contact="disable"/>"#, r#"<flag energy="enable" contact="disable" gravity="disable"/>"#, r#"<flag gravity="disable"/>"#),
-        (r#"<flag energy="enable" contact="disable"/>"#, r#"<flag energy="enable" contact="disable" passive="disable"/>"#, r#"<flag passive="disable"/>"#),
+        (
+            r#"<flag energy="enable" contact="disable"/>"#,
+            r#"<flag energy="enable" contact="disable" gravity="disable"/>"#,
+            r#"<flag gravity="disable"/>"#,
+        ),
+        (
+            r#"<flag energy="enable" contact="disable"/>"#,
+            r#"<flag energy="enable" contact="disable" passive="disable"/>"#,
+            r#"<flag passive="disable"/>"#,
+        ),
         (r#"<flag energy="enable" contact="disable"/>"#, r#"<flag contact="disable"/>"#, r#"<flag energy="enable"/> is missing"#),
         (r#"ctrllimited="false""#, r#"ctrllimited="true" ctrlrange="-1 1""#, r#"<actuator name="F" ctrllimited="true">"#),
         // A flipped hinge flips th's sign: the map's sign convention, not the notes, is wrong.
-        (r#"name="th" type="hinge" axis="0 1 0""#, r#"name="th" type="hinge" axis="0 -1 0""#, r#"<joint name="th" axis="0 -1 0">: the system's coordinate `th` is along axis="0 1 0""#),
+        (
+            r#"name="th" type="hinge" axis="0 1 0""#,
+            r#"name="th" type="hinge" axis="0 -1 0""#,
+            r#"<joint name="th" axis="0 -1 0">: the system's coordinate `th` is along axis="0 1 0""#,
+        ),
         (r#"name="x" type="slide" axis="1 0 0""#, r#"name="x" type="slide" axis="0 0 1""#, r#"<joint name="x" axis="0 0 1">"#),
     ] {
         let msg = broken_mjcf(|c, f| c.edit(f, from, to), &[needle]);
@@ -1095,7 +1107,9 @@ fn baselines_that_cannot_be_gated_against() {
     std::fs::remove_dir_all(&c.out).unwrap();
     let r = c.run_cmd(validate_cmd(&c, &["hw_p4", "--quiet", "--baseline", b.to_str().unwrap()]));
     refused_early(&r, &c, &[&format!("baseline {}: two different comparison entries for", b.display())]);
-    for (text, needle) in [("[1,2,3]", "the top level is an array"), ("\"x\"", "the top level is a string"), ("{}", "not a baseline: missing field")] {
+    for (text, needle) in
+        [("[1,2,3]", "the top level is an array"), ("\"x\"", "the top level is a string"), ("{}", "not a baseline: missing field")]
+    {
         std::fs::write(&b, text).unwrap();
         let r = c.run_cmd(validate_cmd(&c, &["hw_p4", "--quiet", "--baseline", b.to_str().unwrap()]));
         refused_early(&r, &c, &[needle]);
@@ -1163,7 +1177,10 @@ fn stale_reports_and_temporaries_are_removed() {
     // Each CSV is one result's, and summary.json lists every file of the set.
     let files: Vec<&str> = r.summary()["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();
     for f in walk(&c.out.join("csv").join(HW4)) {
-        assert!(r.rows(HW4).any(|x| format!("{}__{}.csv.gz", x["stage"].as_str().unwrap(), x["run"].as_str().unwrap()) == f), "stale CSV {f}");
+        assert!(
+            r.rows(HW4).any(|x| format!("{}__{}.csv.gz", x["stage"].as_str().unwrap(), x["run"].as_str().unwrap()) == f),
+            "stale CSV {f}"
+        );
         assert!(files.contains(&format!("csv/{HW4}/{f}").as_str()), "{f} is not listed in summary.json");
     }
     assert!(!c.out.join(".reports.1-4294967295").exists() && !c.out.join(".baseline.json.tmp4294967295").exists());
@@ -1192,8 +1209,7 @@ fn set_systems(out: &Path) -> [Vec<String>; 3] {
     let s: Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let summary: Vec<String> = s["systems"].as_array().unwrap().iter().map(|x| x["system"].as_str().unwrap().to_string()).collect();
     let junit = std::fs::read_to_string(out.join("junit.xml")).unwrap();
-    let suites: Vec<String> =
-        junit.split("<testsuite name=\"").skip(1).map(|x| x.split('"').next().unwrap().to_string()).collect();
+    let suites: Vec<String> = junit.split("<testsuite name=\"").skip(1).map(|x| x.split('"').next().unwrap().to_string()).collect();
     let csv = names(&out.join("csv"));
     [summary, suites, csv]
 }
@@ -1265,7 +1281,12 @@ fn write_phase_interrupted_anywhere_leaves_one_whole_set() {
             let said = rest.iter().find(|l| l.contains("interrupted")).cloned().unwrap_or_default();
             assert!(said.contains(if swapped { "after the new reports were written" } else { "are unchanged" }), "{said}");
         }
-        println!("{signal} after {}: exit {:?}; the {} set stands whole", if swapped { "the swap".into() } else { format!("{after} files") }, status.code(), if swapped { "new" } else { "old" });
+        println!(
+            "{signal} after {}: exit {:?}; the {} set stands whole",
+            if swapped { "the swap".into() } else { format!("{after} files") },
+            status.code(),
+            if swapped { "new" } else { "old" }
+        );
         // After a swap, a plain hw_p4 run writes the "old" set of the next point.
         if swapped {
             assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));

@@ -1,5 +1,5 @@
-//! The diagnosis finds planted errors (issue 16). Edits of every kind are planted into stages that
-//! agree, in several systems: here, in the test, never in the transcriptions (`xval::model::terms::plant`
+//! The diagnosis finds planted errors. Edits of every kind are planted into stages that
+//! agree, in several systems: here, in the test, never in the transcriptions (`xval::model::terms::Planted`, a wrapping system,
 //! writes the edit into the stage's recorded terms, as a wrong transcription would have it). The
 //! search knows nothing of the plant; it must report the planted edit's inverse as a repair, first
 //! or tied first, in the planted equation. `delete` and `multiply_function` have no inverse in the
@@ -17,7 +17,7 @@
 use std::path::Path;
 use xval::checks::diagnosis::eq_name;
 use xval::model::sym::{Fun, Leaf, Node};
-use xval::model::terms::{plant, Edit, EditOp, Plant, Recorded, TermsKind};
+use xval::model::terms::{Edit, EditOp, Plant, Planted, Recorded, TermsKind};
 use xval::{DynSystem, Sources, Verdict};
 
 /// The systems planted into, with the run used (its parameters must have no coincidences with
@@ -76,10 +76,12 @@ fn plants(rec: &Recorded, params: &[(String, f64)]) -> Vec<Case> {
     // The equation with the most summands, and its largest summand that depends on the state.
     let state_leaf = |n: &Node| matches!(n, Node::Leaf(Leaf::Q(_) | Leaf::Qd(_) | Leaf::X(_) | Leaf::X0(_)));
     let (eq, _) = rec.summands.iter().enumerate().max_by_key(|(_, s)| s.len()).unwrap();
-    let &(s, sign) = rec.summands[eq].iter().filter(|(s, _)| find(nodes, *s, &state_leaf).is_some()).max_by_key(|(s, _)| rec.tape.size(*s)).unwrap();
+    let &(s, sign) =
+        rec.summands[eq].iter().filter(|(s, _)| find(nodes, *s, &state_leaf).is_some()).max_by_key(|(s, _)| rec.tape.size(*s)).unwrap();
     let at = |op| Edit { eq, summand: s, sign, op };
     // A parameter with a generic value (not 1, unlike every other): the plant is visible.
-    let generic: Vec<&(String, f64)> = params.iter().filter(|(_, v)| *v != 1.0 && *v != 0.0 && params.iter().filter(|(_, w)| w == v).count() == 1).collect();
+    let generic: Vec<&(String, f64)> =
+        params.iter().filter(|(_, v)| *v != 1.0 && *v != 0.0 && params.iter().filter(|(_, w)| w == v).count() == 1).collect();
     let (pn, pv) = generic[0].clone();
     let mut out = vec![
         Case { edit: at(EditOp::Negate), inverse: Some("negate") },
@@ -93,7 +95,12 @@ fn plants(rec: &Recorded, params: &[(String, f64)]) -> Vec<Case> {
     // And only where another summand is non-zero at the recorded state: with none left (a
     // Cramer quotient whose other products carry a literal 0), no edit can reduce anything.
     let nonzero = |s: u32| rec.tape.values[s as usize] != 0.0;
-    let free = rec.summands[eq].iter().filter(|(s, _)| nonzero(*s) && find(nodes, *s, &state_leaf).is_some() && find(nodes, *s, &unknown).is_none()).max_by_key(|(s, _)| rec.tape.size(*s)).copied().unwrap_or((s, sign));
+    let free = rec.summands[eq]
+        .iter()
+        .filter(|(s, _)| nonzero(*s) && find(nodes, *s, &state_leaf).is_some() && find(nodes, *s, &unknown).is_none())
+        .max_by_key(|(s, _)| rec.tape.size(*s))
+        .copied()
+        .unwrap_or((s, sign));
     let others = rec.summands[eq].iter().filter(|(o, _)| *o != free.0 && nonzero(*o)).count();
     let at_free = |op| Edit { eq, summand: free.0, sign: free.1, op };
     let fun_leaf = match rec.kind {
@@ -123,7 +130,13 @@ fn plants(rec: &Recorded, params: &[(String, f64)]) -> Vec<Case> {
     }
     // sin <-> cos: in the largest summand that has one.
     let is_trig = |n: &Node| matches!(n, Node::Fun(Fun::Sin | Fun::Cos, _));
-    let site = rec.summands.iter().enumerate().flat_map(|(e, sums)| sums.iter().map(move |(s, sign)| (e, *s, *sign))).filter_map(|(e, s, sign)| find(nodes, s, &is_trig).map(|p| (e, s, sign, p))).max_by_key(|(_, s, _, _)| rec.tape.size(*s));
+    let site = rec
+        .summands
+        .iter()
+        .enumerate()
+        .flat_map(|(e, sums)| sums.iter().map(move |(s, sign)| (e, *s, *sign)))
+        .filter_map(|(e, s, sign)| find(nodes, s, &is_trig).map(|p| (e, s, sign, p)))
+        .max_by_key(|(_, s, _, _)| rec.tape.size(*s));
     if let Some((e, s, sign, path)) = site {
         let to = match nodes[path_node(nodes, s, &path) as usize] {
             Node::Fun(Fun::Sin, _) => Fun::Cos,
@@ -179,8 +192,8 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
             }
             for case in plants(&rec, &params) {
                 let what = format!("{id} {} planted {:?}", st.name, case.edit);
-                let _g = plant(Plant { system: id.into(), stage: st.name.into(), edit: case.edit.clone() });
-                let out = xval::validate_one(sys, &src);
+                let planted = Planted::new(sys, vec![Plant { system: id.into(), stage: st.name.into(), edit: case.edit.clone() }]);
+                let out = xval::validate_one(&planted, &src);
                 let row = out.rows.iter().find(|r| r.stage == st.name).unwrap();
                 assert_eq!(row.verdict, Verdict::Disagrees, "{what}: the plant is not seen");
                 let d = row.diagnosis.as_ref().unwrap_or_else(|| panic!("{what}: no diagnosis"));
@@ -192,7 +205,10 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
                         // First, or tied first: every repair before it is the same edited dynamics.
                         let it = &d.repairs[pos];
                         for r in &d.repairs[..pos] {
-                            assert!((r.l1_after - it.l1_after).abs() <= 1e-6 * it.l1_after.max(1e-300) || r.edit == it.edit, "{what}: {r:?} ranks before the inverse {it:?}");
+                            assert!(
+                                (r.l1_after - it.l1_after).abs() <= 1e-6 * it.l1_after.max(1e-300) || r.edit == it.edit,
+                                "{what}: {r:?} ranks before the inverse {it:?}"
+                            );
                         }
                         assert!(it.l1_after < it.l1_before, "{what}");
                         kinds.insert(case.edit_kind());
@@ -211,7 +227,8 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
             assert!(planted.contains(k), "{id}: no agreeing {k:?} stage to plant into");
         }
     }
-    for k in ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"] {
+    for k in ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"]
+    {
         assert!(kinds.contains(k), "no plant of kind {k} was checked ({checked} plants)");
     }
 }

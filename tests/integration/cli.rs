@@ -57,10 +57,13 @@ fn prefix_selects_a_system_and_writes_the_summary() {
     // Nothing but the report set is left in the folder: its links, `.reports` and the one set
     // folder it points to (no temporary or probe file).
     let set = std::fs::read_link(d.path().join(".reports")).unwrap().to_string_lossy().into_owned();
-    let mut names: Vec<String> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> =
+        std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
-    let mut want: Vec<String> =
-        ["csv", "details.md", "index.html", "junit.xml", "summary.json", "summary.md", "systems", ".reports", &set].iter().map(|s| s.to_string()).collect();
+    let mut want: Vec<String> = ["csv", "details.md", "index.html", "junit.xml", "summary.json", "summary.md", "systems", ".reports", &set]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     want.sort();
     assert_eq!(names, want);
 }
@@ -126,7 +129,13 @@ fn reports_are_identical_across_job_counts() {
         o + rest
     };
     assert_eq!(untimed(read(&a.path().join("junit.xml"))), untimed(read(&b.path().join("junit.xml"))));
-    for f in ["index.html", "summary.md", "details.md", "systems/hw_p1_cart_spring_pendulum.html", "csv/hw_p1_cart_spring_pendulum/newton.state__run_b.csv.gz"] {
+    for f in [
+        "index.html",
+        "summary.md",
+        "details.md",
+        "systems/hw_p1_cart_spring_pendulum.html",
+        "csv/hw_p1_cart_spring_pendulum/newton.state__run_b.csv.gz",
+    ] {
         assert_eq!(std::fs::read(a.path().join(f)).unwrap(), std::fs::read(b.path().join(f)).unwrap(), "{f}");
     }
 }
@@ -170,10 +179,8 @@ fn interrupted_run_leaves_previous_reports_whole() {
     for sig in ["-INT", "-TERM"] {
         let d = tempfile::tempdir().unwrap();
         std::fs::write(d.path().join("summary.json"), "previous").unwrap();
-        let mut child = Command::new(env!("CARGO_BIN_EXE_validate"))
-            .args(["all", "--quiet", "--out", d.path().to_str().unwrap()])
-            .spawn()
-            .unwrap();
+        let mut child =
+            Command::new(env!("CARGO_BIN_EXE_validate")).args(["all", "--quiet", "--out", d.path().to_str().unwrap()]).spawn().unwrap();
         std::thread::sleep(std::time::Duration::from_millis(1500));
         let st = Command::new("kill").args([sig, &child.id().to_string()]).status().unwrap();
         assert!(st.success());
@@ -210,7 +217,10 @@ fn junit_tells_known_disagreements_from_changes() {
     assert!(disagree > 0);
     assert_eq!(failures(&plain), disagree, "no baseline: every disagreement fails");
     assert!(timed(&plain), "every test case has a time");
-    assert!(plain.contains("the trajectories part at t = ") && plain.contains("report: systems/hw_p1_cart_spring_pendulum.html#cmp-"), "failure bodies");
+    assert!(
+        plain.contains("the trajectories part at t = ") && plain.contains("report: systems/hw_p1_cart_spring_pendulum.html#cmp-"),
+        "failure bodies"
+    );
 
     let (code, gated) = junit(&["--baseline", committed]);
     assert_eq!(code, Some(0));
@@ -219,7 +229,12 @@ fn junit_tells_known_disagreements_from_changes() {
     assert!(gated.contains("name=\"expected_verdict\" value=\"disagrees (L1 x&apos;&apos;)\""), "the expected verdict is a property");
 
     let mut b: serde_json::Value = serde_json::from_str(&read(std::path::Path::new(committed))).unwrap();
-    let e = b["entries"].as_array_mut().unwrap().iter_mut().find(|e| e["system"] == "hw_p1_cart_spring_pendulum" && e["stage"] == "newton.state" && e["run"] == "run_a").unwrap();
+    let e = b["entries"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|e| e["system"] == "hw_p1_cart_spring_pendulum" && e["stage"] == "newton.state" && e["run"] == "run_a")
+        .unwrap();
     e["verdict"] = "agrees".into();
     e["level"] = serde_json::Value::Null;
     e["component"] = serde_json::Value::Null;

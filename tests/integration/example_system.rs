@@ -83,7 +83,9 @@ fn the_example_pendulum_is_validated_and_its_planted_error_is_found() {
 #[test]
 fn the_amplitude_ladder_tells_a_small_angle_form_from_a_wrong_coefficient() {
     let summary = validate_examples();
-    let row = |stage: &str, run: &str| summary.results.iter().find(|r| r.system == "example_pendulum" && r.stage == stage && r.run == run).unwrap();
+    let row = |stage: &str, run: &str| {
+        summary.results.iter().find(|r| r.system == "example_pendulum" && r.stage == stage && r.run == run).unwrap()
+    };
     let sound = row("printed.small_angle", "small_swing");
     assert_eq!(sound.verdict, Verdict::Approximates, "{:?}", sound.reason);
     let a = sound.amplitude.as_ref().unwrap();

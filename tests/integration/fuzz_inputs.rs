@@ -7,17 +7,46 @@ use proptest::prelude::*;
 use xval::data::config::SystemConfig;
 
 const HOSTILE: &[&str] = &[
-    "0", "-0.0", "-1", "1e300", "-1e300", "1e-300", "nan", "inf", "-inf", "\"x\"", "[]", "{}", "true", "99999999999999999999",
-    "1e8", "3", "0.001", "[1.0, 0.5]", "[0.5, 1.0, 2.0]", "[]", "{ kind = \"sine\" }", "{ kind = \"constant\", value = 1e308 }",
+    "0",
+    "-0.0",
+    "-1",
+    "1e300",
+    "-1e300",
+    "1e-300",
+    "nan",
+    "inf",
+    "-inf",
+    "\"x\"",
+    "[]",
+    "{}",
+    "true",
+    "99999999999999999999",
+    "1e8",
+    "3",
+    "0.001",
+    "[1.0, 0.5]",
+    "[0.5, 1.0, 2.0]",
+    "[]",
+    "{ kind = \"sine\" }",
+    "{ kind = \"constant\", value = 1e308 }",
 ];
 
 #[derive(Debug, Clone)]
 enum Mutation {
     /// Replace the value of line `line` (text after `=`) by a hostile one.
-    Value { line: usize, with: usize },
-    Drop { line: usize },
-    Duplicate { line: usize },
-    Truncate { at: usize },
+    Value {
+        line: usize,
+        with: usize,
+    },
+    Drop {
+        line: usize,
+    },
+    Duplicate {
+        line: usize,
+    },
+    Truncate {
+        at: usize,
+    },
 }
 
 fn mutation() -> impl Strategy<Value = Mutation> {

@@ -126,7 +126,11 @@ fn index_html_renders_its_table_chains_and_plots_in_headless_chromium() {
     assert_eq!(sys_html.matches("data-plot=\"l2\"").count(), full.len());
     assert_eq!(sys_html.matches("data-plot=\"l3\"").count(), l3);
     assert_eq!(sys_html.matches("<svg class=\"thumb\"").count(), agree);
-    assert_eq!(sys_html.matches("<details class=\"cmp").count() - sys_html.matches("\" open>").count(), agree, "agreeing sections start closed");
+    assert_eq!(
+        sys_html.matches("<details class=\"cmp").count() - sys_html.matches("\" open>").count(),
+        agree,
+        "agreeing sections start closed"
+    );
     let signals = results[0]["l2"]["components"].as_array().unwrap().len();
     assert!(sys_html.matches("<polyline").count() >= full.len() * signals * 4);
     assert!(sys_html.contains("L3 ladder: fitted order"));
@@ -196,7 +200,19 @@ fn index_html_renders_its_table_chains_and_plots_in_headless_chromium() {
 /// the window, by GNU time.
 fn browser_cost(page: &Path, profile: &Path) -> (f64, f64) {
     let o = Command::new("/usr/bin/time")
-        .args(["-f", "xval-cost %U %S %M", CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars"])
+        .args([
+            "-f",
+            "xval-cost %U %S %M",
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--hide-scrollbars",
+        ])
         .arg(format!("--window-size={WIDTH},{HEIGHT}"))
         .arg(format!("--screenshot={}", profile.with_extension("png").display()))
         .arg(format!("--user-data-dir={}", profile.display()))
@@ -227,7 +243,11 @@ fn a_full_runs_pages_open_within_the_browser_budget() {
     pages.sort_by_key(|p| std::cmp::Reverse(std::fs::metadata(p).unwrap().len()));
     let largest = &pages[0];
     let (cpu, mb) = browser_cost(largest, &d.path().join("p1"));
-    println!("largest system page {} ({} bytes): {cpu:.2} s CPU, {mb:.0} MB peak", largest.display(), std::fs::metadata(largest).unwrap().len());
+    println!(
+        "largest system page {} ({} bytes): {cpu:.2} s CPU, {mb:.0} MB peak",
+        largest.display(),
+        std::fs::metadata(largest).unwrap().len()
+    );
     assert!(cpu <= 5.0 && mb <= 500.0, "{} costs {cpu:.2} s and {mb:.0} MB (budget 5 s, 500 MB)", largest.display());
     // The size budget: 30 MB for the 716 comparisons the suite had when issue 16 added its
     // generic runs, i.e. 41.9 kB per comparison (a comparison's CSV, plots and rows); the set may
@@ -238,11 +258,20 @@ fn a_full_runs_pages_open_within_the_browser_budget() {
     let n = summary["results"].as_array().map_or(0, |r| r.len());
     let budget = 30_000_000 * n.max(716) as u64 / 716;
     println!("report set: {:.1} MB for {n} comparisons (budget {:.1} MB)", total as f64 / 1e6, budget as f64 / 1e6);
-    assert!(total <= budget, "the report set is {:.1} MB (budget {:.1} MB: 41.9 kB x {n} comparisons)", total as f64 / 1e6, budget as f64 / 1e6);
+    assert!(
+        total <= budget,
+        "the report set is {:.1} MB (budget {:.1} MB: 41.9 kB x {n} comparisons)",
+        total as f64 / 1e6,
+        budget as f64 / 1e6
+    );
 }
 
 fn walk_size(p: &Path) -> u64 {
-    std::fs::read_dir(p).unwrap().map(|e| e.unwrap().path()).map(|p| if p.is_dir() { walk_size(&p) } else { std::fs::metadata(&p).unwrap().len() }).sum()
+    std::fs::read_dir(p)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| if p.is_dir() { walk_size(&p) } else { std::fs::metadata(&p).unwrap().len() })
+        .sum()
 }
 
 #[test]
