@@ -33,14 +33,13 @@ test: deps
 	cargo fmt --all --check
 	cargo clippy --profile quick --workspace --all-targets -- -D warnings
 	cargo test --workspace --profile quick
-	cargo run --profile quick --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json
-	XVAL_REPORTS=target/ci-reports cargo test --profile quick --test integration -- --ignored --nocapture full_run
+	cargo run --profile quick --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json --findings target/ci-findings.md
+	XVAL_REPORTS=target/ci-reports XVAL_FINDINGS=target/ci-findings.md cargo test --profile quick --test integration -- --ignored --nocapture full_run
 
 # docs/FINDINGS.md from a full run's summary.json (the test `full_run_findings_doc_is_current`
 # checks it against the gate's run in `make test`).
 findings: deps
-	cargo run --profile quick --bin validate -- all --quiet --out target/findings-reports
-	cargo run --profile quick --bin validate -- findings target/findings-reports/summary.json > docs/FINDINGS.md
+	cargo run --profile quick --bin validate -- all --quiet --out target/findings-reports --findings docs/FINDINGS.md
 
 # Suite time on 1 and 2 jobs against a bare mj_step loop over the same steps; ratios on the last lines.
 bench: deps

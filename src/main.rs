@@ -6,8 +6,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use xval::data::results::{InputError, Level, Summary, Verdict};
-use xval::report::baseline::Baseline;
+use xval::analysis::baseline::Baseline;
+use xval::data::results::{InputError, Summary};
 use xval::report::{write_atomic, RENDERERS};
 use xval::{DynSystem, Sources, SystemOutcome};
 
@@ -86,6 +86,10 @@ struct Cli {
     /// Folder of the systems' data files (default: the systems crate's sources).
     #[arg(long)]
     data_dir: Option<PathBuf>,
+    /// Also write `docs/FINDINGS.md`-style findings of this run to FILE (outside the report set;
+    /// the text after its generated part is kept).
+    #[arg(long, value_name = "FILE")]
+    findings: Option<PathBuf>,
     /// Skip the diagnosis of disagreeing stages (no `diagnosis` in the reports): `make bench`
     /// times the suite with and without it.
     #[arg(long)]
@@ -186,20 +190,7 @@ fn run() -> Result<i32> {
     let quiet = cli.quiet;
     let done = |s: &dyn DynSystem, o: &SystemOutcome| {
         if !quiet {
-            let lines: Vec<String> = o
-                .rows
-                .iter()
-                .map(|r| {
-                    format!(
-                        "{:<28} {:<22} {:<6} {:<14} {}",
-                        s.id(),
-                        r.stage,
-                        r.run,
-                        r.verdict.word(),
-                        r.level.map(|l| format!("{l:?} {}", r.component.clone().unwrap_or_default())).unwrap_or_default()
-                    )
-                })
-                .collect();
+            let lines: Vec<String> = o.rows.iter().map(|r| xval::report::text::progress_line(s.id(), r)).collect();
             if bar {
                 for l in lines {
                     pb.println(l);
@@ -227,15 +218,31 @@ fn run() -> Result<i32> {
     }
     summary.wall_seconds = start.elapsed().as_secs_f64();
     summary.diagnosis_seconds = xval::checks::diagnosis::spent();
-    // Under --baseline the reports show each result against it (JUnit: a known disagreement
-    // passes, a change fails); the gate then prints the same changes.
-    let changes = match (&baseline, &cli.baseline, cli.update_baseline) {
-        (Some(b), Some(p), false) => Some(b.annotate(&mut summary, &p.display().to_string())),
+    // The summary is made final before anything renders: counted, and under --baseline each
+    // result annotated against it (JUnit: a known disagreement passes, a change fails); the gate
+    // then prints the same changes.
+    let file = cli.baseline.as_ref().map(|p| p.display().to_string());
+    let gate_with = match (&baseline, &file, cli.update_baseline) {
+        (Some(b), Some(f), false) => Some(xval::analysis::Gate { baseline: b, file: f }),
         _ => None,
     };
-    write_reports(&cli.out, &mut summary, &cli)?;
+    let gated = gate_with.is_some();
+    let changes = xval::analysis::finish(&mut summary, gate_with);
+    let changes = gated.then_some(changes);
+    let opts = xval::report::Options { csv_all: cli.csv == "all" };
+    summary.files = xval::report::files(&summary, &opts);
+    let summary = summary;
+    write_reports(&cli.out, &summary, &opts)?;
+    if let Some(f) = &cli.findings {
+        let old = std::fs::read_to_string(f).ok();
+        let doc = xval::report::findings::document(&summary, old.as_deref().and_then(xval::report::findings::kept));
+        write_atomic(f, doc.as_bytes()).with_context(|| format!("--findings {}", f.display()))?;
+    }
     if !quiet {
-        print_table(&summary);
+        for line in xval::report::text::console(&summary) {
+            out!("{line}");
+        }
+        out!("reports: {}", cli.out.join("index.html").display());
     }
     let gate = gate(&cli, baseline, changes, &summary)?;
     Ok(if !summary.errors.is_empty() { EXIT_INPUT } else { gate })
@@ -395,11 +402,9 @@ fn writable(dir: &Path) -> std::io::Result<()> {
 /// `--out` waits here). The renderers run in parallel on the run's `--jobs` threads, each
 /// writing its files as it makes them; the first error is returned and leaves the previous set.
 /// `summary.json` lists every file of the set.
-fn write_reports(out: &std::path::Path, s: &mut Summary, cli: &Cli) -> Result<()> {
+fn write_reports(out: &std::path::Path, s: &Summary, opts: &xval::report::Options) -> Result<()> {
     use rayon::prelude::*;
     use xval::report::folder::Folder;
-    let opts = xval::report::Options { csv_all: cli.csv == "all" };
-    s.files = xval::report::files(s, &opts);
     let folder = Folder::lock(out, || err!("validate: waiting for another run to finish writing to {}", out.display()))
         .with_context(|| format!("--out {}: cannot lock", out.display()))?;
     let staged = folder.stage().with_context(|| format!("--out {}: cannot create a staging folder", out.display()))?;
@@ -418,10 +423,9 @@ fn write_reports(out: &std::path::Path, s: &mut Summary, cli: &Cli) -> Result<()
         hook(name);
         Ok(())
     };
-    let s = &*s;
     RENDERERS
         .par_iter()
-        .try_for_each(|r| r.render(s, &opts, &sink))
+        .try_for_each(|r| r.render(s, opts, &sink))
         .with_context(|| format!("--out {}: writing the reports", out.display()))?;
     std::fs::create_dir_all(dir.join("csv")).with_context(|| format!("creating {}", dir.join("csv").display()))?;
     staged.commit().with_context(|| format!("--out {}: swapping the new reports in", out.display()))?;
@@ -440,50 +444,6 @@ fn test_hook() -> impl Fn(&str) + Sync {
             std::thread::sleep(std::time::Duration::from_millis(ms));
         }
     }
-}
-
-fn print_table(s: &Summary) {
-    let (mut a, mut x, mut d, mut n) = (0, 0, 0, 0);
-    for r in &s.results {
-        match r.verdict {
-            Verdict::Agrees => a += 1,
-            Verdict::Approximates => x += 1,
-            Verdict::Disagrees => d += 1,
-            Verdict::NotComparable => n += 1,
-        }
-    }
-    out!();
-    let mut not_validated = 0;
-    for sys in &s.systems {
-        // A system stopped by an input error has no results: its stages were not compared at
-        // all, which the chain's `[not_comparable]` would misstate.
-        if !s.results.iter().any(|r| r.system == sys.system) && s.errors.iter().any(|e| e.system == sys.system) {
-            not_validated += 1;
-            out!("{}: not validated (input error, see above)", sys.system);
-            continue;
-        }
-        let chain: Vec<String> = sys.chain.iter().map(|c| format!("{} [{}]", c.stage, c.verdict.word())).collect();
-        out!("{}: {}", sys.system, chain.join(" -> "));
-        let all_agree = !sys.chain.is_empty() && sys.chain.iter().all(|c| c.verdict.holds());
-        match &sys.first_departing {
-            None if !all_agree => out!("  not every stage could be compared (see the errors and reasons)"),
-            Some(dep) => out!(
-                "  first departing stage: {} (run {}, {:?}, {})",
-                dep.stage,
-                dep.run,
-                dep.level.unwrap_or(Level::L0),
-                dep.component.clone().unwrap_or_default()
-            ),
-            None if sys.chain.iter().all(|c| c.verdict == Verdict::Agrees) => out!("  every stage agrees"),
-            None => out!("  every stage agrees or approximates"),
-        }
-    }
-    let systems = if not_validated == 1 { "system" } else { "systems" };
-    out!(
-        "{a} agree, {x} approximate, {d} disagree, {n} not comparable; {not_validated} {systems} not validated; {} input errors; {:.1} s",
-        s.errors.len(),
-        s.wall_seconds
-    );
 }
 
 #[cfg(test)]

@@ -1197,8 +1197,11 @@ fn messages_say_what_is_wrong_once() {
     assert_eq!(r.code, Some(2));
     let line = r.stderr.lines().find(|l| l.contains(HW)).unwrap();
     assert_eq!(line.matches(&f.display().to_string()).count(), 1, "the path once: {line}");
-    let count = r.stdout.lines().last().unwrap();
+    // The count line, then the report path, end the output.
+    let lines: Vec<&str> = r.stdout.lines().collect();
+    let (count, path) = (lines[lines.len() - 2], lines[lines.len() - 1]);
     assert!(count.contains("1 system not validated"), "{count}");
+    assert!(path.starts_with("reports: ") && path.ends_with("index.html"), "{path}");
     assert!(r.stdout.contains(&format!("{HW}: not validated")), "{}", r.stdout);
     println!("exit {:?}; {line}; {count}", r.code);
 }

@@ -12,6 +12,7 @@ mod bad_input;
 mod cli;
 mod diagnosis;
 mod example_system;
+mod full_run;
 mod fuzz_inputs;
 mod generic_runs;
 mod html;

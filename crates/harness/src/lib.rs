@@ -12,11 +12,14 @@
 //! 3. [`sim`]: the engine side, the hand-side integrators, events, and every rung of a run;
 //! 4. [`checks`]: one unit per check behind [`checks::Check`], registered in [`checks::CHECKS`];
 //! 5. [`pipeline`]: prepare, simulate, judge, collect;
-//! 6. [`report`]: one renderer per output behind [`report::Renderer`]; no check renders.
+//! 6. [`analysis`]: the summary made final before anything renders: counts, the baseline gate;
+//! 7. [`report`]: one renderer per output behind [`report::Renderer`], every sentence written
+//!    in [`report::text`]; no check renders and no renderer changes the summary.
 
 // `!(a <= b)` is deliberate throughout: it is true for NaN, so a non-finite error never passes.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod analysis;
 pub mod checks;
 pub mod data;
 pub mod model;

@@ -220,11 +220,12 @@ where
 }
 
 static STATE: [Var; 5] = [
-    Var { name: "V", unit: "m/s (ft/s for notes_gui)" },
+    // The `nominal_si` runs' units; the `notes_gui` runs give ft and ft/s (`state_units`).
+    Var { name: "V", unit: "m/s" },
     Var { name: "r", unit: "rad/s" },
     Var { name: "th", unit: "rad" },
-    Var { name: "X", unit: "m (ft)" },
-    Var { name: "Y", unit: "m (ft)" },
+    Var { name: "X", unit: "m" },
+    Var { name: "Y", unit: "m" },
 ];
 
 static JOINTS: [EngineJoint; 3] = [

@@ -116,7 +116,7 @@ impl Check for AmplitudeLadder {
                 l1.error.is_none(),
             );
             if k == 0 {
-                let units = c.layout.units();
+                let units = c.layout.run_units(c.run).expect("checked in prepare");
                 amplitude = c.names.iter().zip(&l2.deviation).zip(units).map(|((n, d), u)| (n.clone(), *d, u)).collect();
             }
             let (l2_rel, l2_component, l2_within) = (l2.rel, l2.component, l2.within);

@@ -110,7 +110,7 @@ fn series(c: &RunCx, hand: &Trajectory, eng: &Trajectory, l2: &L2) -> Series {
     let nx = hand.nx;
     Series {
         names: c.names.clone(),
-        units: c.layout.units(),
+        units: c.layout.run_units(c.run).expect("checked in prepare"),
         t: eng.t[..m].to_vec(),
         hand: hand.y[..m * nx].to_vec(),
         engine: eng.y[..m * nx].to_vec(),

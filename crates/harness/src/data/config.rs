@@ -131,6 +131,10 @@ pub struct RunConfig {
     /// The run's own `[amplitude]` (replaces the system's).
     #[serde(default)]
     pub amplitude: Option<Amplitude>,
+    /// Units of state components where this run's differ from those the system declares, by
+    /// component name: a parameter set in other units (lab 4's `notes_gui`, in ft and ft/s).
+    #[serde(default)]
+    pub state_units: BTreeMap<String, String>,
 }
 
 /// `[runs.<name>.switch]`: at the event, the named inputs change (the others stay).

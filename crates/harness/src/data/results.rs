@@ -52,6 +52,21 @@ pub enum Level {
     Q,
 }
 
+impl Level {
+    /// The level as the reports name it (`L1`, `Q`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Level::L0 => "L0",
+            Level::L1 => "L1",
+            Level::L2 => "L2",
+            Level::L3 => "L3",
+            Level::L4 => "L4",
+            Level::L5 => "L5",
+            Level::Q => "Q",
+        }
+    }
+}
+
 /// The kind of a stage: what the notes print (or `Project`, the suite's own derivation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -150,72 +165,6 @@ pub struct Diagnosis {
     /// for a printed quantity (largest |printed - engine| over its tolerance). Absent: L1's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub figure: Option<String>,
-}
-
-impl Diagnosis {
-    /// The diagnosis in one sentence, as the reports show it beside the stage chain:
-    /// "`th''` at 9009-9045: `+ g/x1 sin(x3)` -> `- g/x1 sin(x3)` (negate): L1 1.8e0 -> 1.9e-9; L2 agrees".
-    pub fn sentence(&self) -> String {
-        if let Some(a) = &self.after_l1 {
-            return a.clone();
-        }
-        let edit = |r: &Repair| {
-            let l2 = match &r.l2 {
-                Some(v) => format!("; L2 {v}"),
-                None => String::new(),
-            };
-            let after = if r.l1_after.is_nan() { "(not measured)".to_string() } else { format!("{:.1e}", r.l1_after) };
-            let (term, repl) = elide_pair(&r.term, &r.replacement);
-            format!(
-                "`{}` at {}: `{term}` -> `{repl}` ({}): {} {:.1e} -> {after}{l2}",
-                r.component,
-                r.seed_lines,
-                r.edit,
-                self.figure.as_deref().unwrap_or("L1"),
-                r.l1_before
-            )
-        };
-        let region = self.residual_region.as_ref().map(|r| format!("; the residual lives {r}")).unwrap_or_default();
-        match (self.repairs.first(), &self.partial) {
-            (Some(r), _) => {
-                let more = match self.repairs.len() {
-                    1 => String::new(),
-                    n => format!(" ({} other repairs, see the diagnosis)", n - 1),
-                };
-                format!("{}{more}", edit(r))
-            }
-            (None, Some(p)) => format!(
-                "no single edit repairs it ({} tried); the best, {}, removes {:.0} % of the residual{region}",
-                self.candidates,
-                edit(p),
-                100.0 * p.removes
-            ),
-            (None, None) if self.search == "searched" => format!("no single edit repairs it ({} tried){region}", self.candidates),
-            (None, None) => format!("{}{region}", self.search),
-        }
-    }
-}
-
-/// A long term and its replacement as the sentence shows them: what differs, with a little of
-/// what is common around it (`...sin(x1)/(M...` -> `...sin(x2)/(M...`); `summary.json` has both whole.
-fn elide_pair(a: &str, b: &str) -> (String, String) {
-    const LONG: usize = 90;
-    const CONTEXT: usize = 24;
-    if a.chars().count() <= LONG && b.chars().count() <= LONG {
-        return (a.to_string(), b.to_string());
-    }
-    let (ac, bc): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
-    let pre = ac.iter().zip(&bc).take_while(|(x, y)| x == y).count();
-    let max_suf = ac.len().min(bc.len()) - pre;
-    let suf = ac.iter().rev().zip(bc.iter().rev()).take(max_suf).take_while(|(x, y)| x == y).count();
-    let cut = |c: &[char]| {
-        let from = pre.saturating_sub(CONTEXT);
-        let to = (c.len() - suf + CONTEXT).min(c.len());
-        let mid: String = c[from..to].iter().collect();
-        let mid = if mid.chars().count() > 2 * LONG { format!("{}...", mid.chars().take(2 * LONG).collect::<String>()) } else { mid };
-        format!("{}{mid}{}", if from > 0 { "..." } else { "" }, if to < c.len() { "..." } else { "" })
-    };
-    (cut(&ac), cut(&bc))
 }
 
 /// One single edit of a stage.
@@ -555,32 +504,6 @@ pub struct AmplitudeL {
     pub note: String,
 }
 
-impl AmplitudeL {
-    /// The accuracy at the run's own amplitude, in words: "L1 3.2e-1, L2 1.1e-2 of the deviation
-    /// at th up to 0.035 rad".
-    pub fn accuracy(&self) -> String {
-        let Some(r) = self.rungs.first() else { return String::new() };
-        let amp: Vec<String> = self.amplitude.iter().take(2).map(|(n, v, u)| format!("{n} up to {} {u}", sig(*v))).collect();
-        format!("error {} (L1), {} (L2) of the deviation at the run's amplitude ({})", pct(r.l1_rel), pct(r.l2_rel), amp.join(", "))
-    }
-}
-
-/// A relative figure as a percentage with two significant digits.
-fn pct(x: f64) -> String {
-    if !x.is_finite() {
-        return "inf".into();
-    }
-    format!("{} %", sig(100.0 * x))
-}
-
-fn sig(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let d = (1 - x.abs().log10().floor() as i32).max(0) as usize;
-    format!("{x:.d$}")
-}
-
 /// One rung of the L3 ladder.
 #[derive(Debug, Clone, Serialize)]
 pub struct Rung {
@@ -911,9 +834,10 @@ pub struct ChainLink {
     /// `agrees` only when every run agrees.
     pub verdict: Verdict,
     pub runs: Vec<(String, Verdict)>,
-    /// The diagnosis of its first disagreeing result, in one sentence ([`Diagnosis::sentence`]).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub diagnosis: Option<String>,
+    /// The diagnosis of its first disagreeing result; `summary.json` shows it as one sentence
+    /// (`report::text::sentence`), the renderers as theirs.
+    #[serde(skip)]
+    pub diagnosis: Option<Diagnosis>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -964,6 +888,42 @@ pub struct Summary {
     /// Every file of the report set, relative to the report folder (`summary.json` among them):
     /// the folder holds these and nothing else.
     pub files: Vec<String>,
+    /// The verdicts counted once, when the summary is made final (`analysis::finish`); every
+    /// renderer reads them from here.
+    #[serde(skip)]
+    pub counts: Counts,
+}
+
+/// How many results have each verdict, and how many systems were not validated at all.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub agrees: usize,
+    pub approximates: usize,
+    pub disagrees: usize,
+    pub not_comparable: usize,
+    /// Systems stopped by an input error before any result: listed, never compared.
+    pub not_validated: usize,
+    /// Printed results the run does not reproduce.
+    pub not_reproduced: usize,
+}
+
+impl Counts {
+    pub fn of(s: &Summary) -> Counts {
+        let n = |v: Verdict| s.results.iter().filter(|r| r.verdict == v).count();
+        let not_validated = s
+            .systems
+            .iter()
+            .filter(|sys| !s.results.iter().any(|r| r.system == sys.system) && s.errors.iter().any(|e| e.system == sys.system))
+            .count();
+        Counts {
+            agrees: n(Verdict::Agrees),
+            approximates: n(Verdict::Approximates),
+            disagrees: n(Verdict::Disagrees),
+            not_comparable: n(Verdict::NotComparable),
+            not_validated,
+            not_reproduced: s.printed.iter().filter(|p| p.status == Status::NotReproduced).count(),
+        }
+    }
 }
 
 /// The stage chain of a system from its rows (stages in derivation order).
@@ -996,7 +956,7 @@ pub fn chain(system: &str, title: &str, stages: &[&str], rows: &[ResultRow]) -> 
             seed_lines,
             verdict,
             runs: mine.iter().map(|r| (r.run.clone(), r.verdict)).collect(),
-            diagnosis: mine.iter().filter(|r| r.verdict == Verdict::Disagrees).find_map(|r| r.diagnosis.as_ref()).map(|d| d.sentence()),
+            diagnosis: mine.iter().filter(|r| r.verdict == Verdict::Disagrees).find_map(|r| r.diagnosis.clone()),
         });
     }
     SystemSummary { system: system.into(), title: title.into(), chain: links, first_departing: first }

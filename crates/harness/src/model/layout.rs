@@ -62,6 +62,20 @@ impl StateLayout {
             StateLayout::FirstOrder(x) => x.iter().map(|v| v.unit.to_string()).collect(),
         }
     }
+    /// Units of the components on one run: the declared ones, with the run's `state_units`
+    /// where it gives them (each must name a component).
+    pub fn run_units(self, run: &RunConfig) -> Result<Vec<String>, String> {
+        let names = self.names();
+        let mut units = self.units();
+        for (name, unit) in &run.state_units {
+            let i = names
+                .iter()
+                .position(|n| n == name)
+                .ok_or_else(|| format!("state_units: `{name}` is not a state component ({})", names.join(", ")))?;
+            units[i] = unit.clone();
+        }
+        Ok(units)
+    }
     /// Names of the components' derivatives (what L1 compares).
     pub fn derivative_names(self) -> Vec<String> {
         self.names().into_iter().map(|s| format!("{s}'")).collect()

@@ -6,9 +6,9 @@
 //! the equations themselves: coupled and explicit second-order forms, the notes' state form,
 //! and the first-order forms.
 
+use crate::data::config::ParamTable;
 use crate::model::forms::{lagrange_accel, solve_pub, At, ClosedForm, Energy, EvalError, Part, StageFn};
 use crate::model::sym::{lift, trace, Fun, Leaf, Lifted, Node, Num, Sym, Tape};
-use crate::data::config::ParamTable;
 use crate::model::system::{BoundParams, DynSystem, Layout, Slot, MAX_DOF, MAX_X};
 use num_dual::{Dual64, HyperDual64};
 use serde::Deserialize;

@@ -60,6 +60,7 @@ pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &'s 
     let table = cfg.params.get(&run.params).ok_or_else(|| format!("unknown parameter set `{}`", run.params))?;
     let bound = sys.bind(&run.params, table)?;
     let y0 = layout.initial_state(run)?;
+    layout.run_units(run)?;
     let waves = waveforms(sys, layout, run)?;
     let sampling = run.sampling.as_ref().unwrap_or(&cfg.sampling);
     layout.check_sampling(sampling)?;
@@ -344,6 +345,8 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
         sweeps: vec![],
         baseline: None,
         files: vec![],
+        // Counted when the summary is made final (`analysis::finish`).
+        counts: Default::default(),
     };
     for (s, o) in systems.iter().zip(outcomes) {
         let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();

@@ -21,6 +21,7 @@
 use crate::data::results::{
     AmplitudeL, InputError, Level, PrintedResult, ResultRow, RunInfo, Series, Summary, SystemSummary, Verdict, L1, L3, L5,
 };
+use crate::report::text::{accuracy, anchor, sentence, system_page};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -51,23 +52,6 @@ pub fn esc(s: &str) -> String {
             '"' => o.push_str("&quot;"),
             '\'' => o.push_str("&#39;"),
             c => o.push(c),
-        }
-    }
-    o
-}
-
-/// The anchor of a comparison: `cmp-<system>-<stage>-<run>`, each part with every byte outside
-/// `[A-Za-z0-9._]` written `~hh`, so distinct comparisons get distinct ids that need no URL escaping.
-pub fn anchor(system: &str, stage: &str, run: &str) -> String {
-    let mut o = String::from("cmp");
-    for part in [system, stage, run] {
-        o.push('-');
-        for b in part.bytes() {
-            if b.is_ascii_alphanumeric() || b == b'.' || b == b'_' {
-                o.push(b as char);
-            } else {
-                let _ = write!(o, "~{b:02x}");
-            }
         }
     }
     o
@@ -164,11 +148,6 @@ nav{font-size:.9em;margin:.4em 0}
 /// The whole page. Deterministic: the same summary gives the same bytes (wall time is left out).
 pub struct Html;
 
-/// A system's page, relative to the report folder.
-pub fn system_page(system: &str) -> String {
-    format!("systems/{system}.html")
-}
-
 impl crate::report::Renderer for Html {
     fn files(&self, s: &Summary, _: &crate::report::Options) -> Vec<String> {
         std::iter::once("index.html".to_string()).chain(s.systems.iter().map(|x| system_page(&x.system))).collect()
@@ -212,18 +191,14 @@ fn filters(o: &mut String, s: &Summary) {
     o.push_str("</form>\n");
 }
 
-fn counts(s: &Summary) -> (usize, usize, usize, usize) {
-    let c = |v| s.results.iter().filter(|r| r.verdict == v).count();
-    (c(Verdict::Agrees), c(Verdict::Approximates), c(Verdict::Disagrees), c(Verdict::NotComparable))
-}
-
 /// The overview: counts, the baseline line, the stage chains and the results table, each row
 /// linked to its system page. No plot: the pages hold them. Deterministic: the same summary
 /// gives the same bytes (wall time is left out).
 pub fn index_html(s: &Summary) -> String {
     let mut o = String::with_capacity(1 << 20);
     let v = s.mujoco_version;
-    let (na, nx, nd, nn) = counts(s);
+    let c = &s.counts;
+    let (na, nx, nd, nn) = (c.agrees, c.approximates, c.disagrees, c.not_comparable);
     head(&mut o, "eme121-xval report");
     let _ = writeln!(o, "<h1>eme121-xval: course equations of motion against MuJoCo {}.{}.{}</h1>", v / 100, v / 10 % 10, v % 10);
     let _ = writeln!(
@@ -492,9 +467,9 @@ fn chains(o: &mut String, systems: &[SystemSummary], page: Option<&str>) {
                 );
             }
             o.push_str("</span></span>");
-            // Beside the chain: what is wrong with the stage (issue 16).
+            // Beside the chain: what is wrong with the stage.
             if let Some(d) = &c.diagnosis {
-                let _ = write!(o, "<div class=\"diag\">{}</div>", code_spans(d));
+                let _ = write!(o, "<div class=\"diag\">{}</div>", code_spans(&sentence(d)));
             }
             o.push_str("</li>\n");
         }
@@ -522,7 +497,7 @@ fn table<'a>(o: &mut String, rows: impl Iterator<Item = &'a ResultRow>, overview
             r.component.as_deref().map(|c| format!("<code>{}</code>", esc(c))).unwrap_or_else(|| "-".into()),
             r.l1.as_ref().map(|l| sci(l.max_rel())).unwrap_or_else(|| "-".into()),
             l2.map(sci).unwrap_or_else(|| "-".into()),
-            r.l3.as_ref().map(|l| l.order.map(order).unwrap_or_else(|| "none".into())).unwrap_or_else(|| "-".into()),
+            crate::report::text::l3_order(r),
             r.l4.as_ref().map(|l| sci(l.rel)).unwrap_or_else(|| "-".into()),
         );
     }
@@ -714,7 +689,7 @@ fn figure(o: &mut String, kind: &str, svg: Result<String, String>, caption: &str
 /// The diagnosis of a disagreeing result: the sentence, every repair (simplest first), what the
 /// list cannot tell apart, and where the residual lives.
 fn diagnosis_block(o: &mut String, d: &crate::data::results::Diagnosis) {
-    let _ = writeln!(o, "<p class=\"diag\"><b>Diagnosis</b>: {}</p>", code_spans(&d.sentence()));
+    let _ = writeln!(o, "<p class=\"diag\"><b>Diagnosis</b>: {}</p>", code_spans(&sentence(d)));
     if d.repairs.len() > 1 {
         let _ = writeln!(
             o,
@@ -762,7 +737,7 @@ fn amplitude_table(o: &mut String, a: &AmplitudeL) {
         a.predicted_order - a.margin,
         order(a.l1_order),
         order(a.l2_order),
-        esc(&a.accuracy()),
+        esc(&accuracy(a)),
         esc(&a.scaled),
         esc(&a.why)
     );

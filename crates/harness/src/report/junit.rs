@@ -2,7 +2,7 @@
 //! input error (of a system, or of the command line, such as an unknown id).
 
 use crate::data::results::{ResultRow, Status, Summary, Verdict};
-use crate::report::html::{anchor, system_page};
+use crate::report::text::{accuracy, anchor, plain, sentence, system_page};
 use crate::report::{Options, Renderer, Sink};
 
 pub struct Junit;
@@ -26,13 +26,13 @@ fn parts_at(r: &ResultRow) -> Option<(f64, String)> {
 fn body(r: &ResultRow) -> String {
     let mut b = String::new();
     if let Some(reason) = &r.reason {
-        b.push_str(&format!("reason: {reason}\n"));
+        b.push_str(&format!("reason: {}\n", plain(reason)));
     }
     if let Some(a) = &r.amplitude {
-        b.push_str(&format!("{}; {}\n", a.note, a.accuracy()));
+        b.push_str(&format!("{}\n", plain(&format!("{}; {}", a.note, accuracy(a)))));
     }
     if let Some(d) = &r.diagnosis {
-        b.push_str(&format!("diagnosis: {}\n", d.sentence()));
+        b.push_str(&format!("diagnosis: {}\n", plain(&sentence(d))));
     }
     match parts_at(r) {
         Some((t, c)) => b.push_str(&format!("the trajectories part at t = {t:.6} s ({c}, first L2 exceedance)\n")),
@@ -45,8 +45,8 @@ fn body(r: &ResultRow) -> String {
 /// The level and component, once (`L1 th''`).
 fn what(r: &ResultRow) -> String {
     match (r.level, &r.component) {
-        (Some(l), Some(c)) => format!("{l:?} {c}"),
-        (Some(l), None) => format!("{l:?}"),
+        (Some(l), Some(c)) => format!("{} {c}", l.name()),
+        (Some(l), None) => l.name().to_string(),
         _ => r.verdict.word().to_string(),
     }
 }
@@ -81,7 +81,7 @@ pub fn to_junit(s: &Summary) -> String {
                         let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
                         let at = parts_at(r).map(|(t, _)| format!("; the trajectories part at t = {t:.4} s")).unwrap_or_default();
                         // The message carries the diagnosis too: a CI log shows what is wrong.
-                        let diag = r.diagnosis.as_ref().map(|d| format!("; diagnosis: {}", d.sentence())).unwrap_or_default();
+                        let diag = r.diagnosis.as_ref().map(|d| format!("; diagnosis: {}", plain(&sentence(d)))).unwrap_or_default();
                         st.set_message(format!("{}{at}{diag}", what(r)));
                         st.set_description(body(r));
                         st.set_type(r.level.map(|l| format!("{l:?}")).unwrap_or_default());
@@ -89,7 +89,7 @@ pub fn to_junit(s: &Summary) -> String {
                     }
                     Verdict::NotComparable => {
                         let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
-                        st.set_message(r.reason.clone().unwrap_or_default());
+                        st.set_message(plain(r.reason.as_deref().unwrap_or_default()));
                         st.set_description(body(r));
                         st
                     }
@@ -101,9 +101,12 @@ pub fn to_junit(s: &Summary) -> String {
             if let Some(e) = against.and_then(|b| b.expected.as_ref()) {
                 case.add_property(Property::new("expected_verdict", e.clone()));
             }
-            case.add_property(Property::new("verdict", what(r)));
+            case.add_property(Property::new("verdict", r.verdict.word()));
+            if r.level.is_some() {
+                case.add_property(Property::new("first_failing", what(r)));
+            }
             if let Some(a) = &r.amplitude {
-                case.add_property(Property::new("amplitude_ladder", format!("{}; {}", a.note, a.accuracy())));
+                case.add_property(Property::new("amplitude_ladder", plain(&format!("{}; {}", a.note, accuracy(a)))));
             }
             suite.add_test_case(case);
         }

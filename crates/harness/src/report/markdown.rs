@@ -6,6 +6,7 @@
 
 use crate::data::config::{Printed, Relation};
 use crate::data::results::{PrintedResult, ResultRow, Status, Summary, SweepResult, Verdict};
+use crate::report::text::sentence;
 use crate::report::{Options, Renderer, Sink};
 
 /// Longest line either file has (a CI job summary and a terminal show it whole).
@@ -68,19 +69,18 @@ pub fn wrap(text: &str, first: &str, indent: &str) -> String {
 pub fn to_markdown(s: &Summary) -> String {
     use std::fmt::Write as _;
     let mut o = String::new();
-    let count = |v: Verdict| s.results.iter().filter(|r| r.verdict == v).count();
-    let not_reproduced = s.printed.iter().filter(|p| p.status == Status::NotReproduced).count();
+    let c = &s.counts;
     let _ = writeln!(o, "# eme121-xval summary\n");
     let _ = writeln!(
         o,
         "**{} agree, {} approximate, {} disagree, {} not comparable** of {} comparisons (system, stage, run); {} input error(s); {} of {} printed results not reproduced. MuJoCo {}.{}.{}, schema {}.\n",
-        count(Verdict::Agrees),
-        count(Verdict::Approximates),
-        count(Verdict::Disagrees),
-        count(Verdict::NotComparable),
+        c.agrees,
+        c.approximates,
+        c.disagrees,
+        c.not_comparable,
         s.results.len(),
         s.errors.len(),
-        not_reproduced,
+        c.not_reproduced,
         s.printed.len(),
         s.mujoco_version / 100,
         s.mujoco_version / 10 % 10,
@@ -136,10 +136,10 @@ pub fn to_markdown(s: &Summary) -> String {
     for sys in &s.systems {
         let chain: Vec<String> = sys.chain.iter().map(|c| format!("`{}` {}", c.stage, verdict_word(c.verdict))).collect();
         o.push_str(&wrap(&format!("**`{}`**: {}", sys.system, chain.join(" → ")), "- ", "  "));
-        // Beside the chain, what is wrong with each stage that disagrees (issue 16).
+        // Beside the chain, what is wrong with each stage that disagrees.
         for (k, c) in sys.chain.iter().enumerate() {
             if let Some(d) = &c.diagnosis {
-                o.push_str(&wrap(&format!("({}) `{}`: {d}", k + 1, c.stage), "  - ", "    "));
+                o.push_str(&wrap(&format!("({}) `{}`: {}", k + 1, c.stage, sentence(d)), "  - ", "    "));
             }
         }
     }
@@ -150,7 +150,7 @@ pub fn to_markdown(s: &Summary) -> String {
             o.push_str(&wrap(&format!("`{}`: `{}`: {}", e.system, e.file, e.message), "- ", "  "));
         }
     }
-    let _ = writeln!(o, "\nThe full tables (every comparison, quantities, printed results, penalty ladders, L5, sweeps) are in `details.md`; the plots in `index.html`.");
+    let _ = writeln!(o, "\nThe full tables (every comparison, quantities, printed results, penalty ladders, L5, sweeps) are in `details.md`; the plots on each system's page, `systems/<id>.html`, linked from `index.html`.");
     o
 }
 
@@ -169,7 +169,9 @@ fn approximations(s: &Summary) -> String {
         return o;
     }
     let margin = s.results.iter().find_map(|r| r.amplitude.as_ref()).map(|a| a.margin).unwrap_or_default();
-    let _ = writeln!(o, "\n## Approximations (amplitude ladder)\n\nEach declared approximation repeated at 1, 1/2, 1/4, 1/8 of the run's deviation from its operating point: `approximates` where its error relative to the deviation shrinks at the predicted order (less {margin}); the L2 error at the runs' own amplitude (over the ladder's window, the run's first quarter) beside it.\n");
+    let _ = writeln!(o, "\n## Approximations (amplitude ladder)\n");
+    o.push_str(&wrap(&format!("Each declared approximation repeated at 1, 1/2, 1/4, 1/8 of the run's deviation from its operating point: `approximates` where its error relative to the deviation shrinks at the predicted order (less {margin}); the L2 error at the runs' own amplitude (over the ladder's window, the run's first quarter) beside it."), "", ""));
+    o.push('\n');
     let _ = writeln!(o, "| system | stage | approximation | predicted | approximates | L1 order | L2 order | L2 error at the run's amplitude |\n|---|---|---|---|---|---|---|---|");
     let range = |v: Vec<f64>, f: &dyn Fn(f64) -> String| -> String {
         let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -254,19 +256,7 @@ pub fn details(s: &Summary) -> String {
             sci(r.l1.as_ref().map(|l| l.max_rel())),
             sci(l2),
             violation.unwrap_or_else(|| "-".into()),
-            r.l3.as_ref()
-                .map(|l| l
-                    .order
-                    .map(|p| {
-                        let s = format!("{p:.2}");
-                        if s == "-0.00" {
-                            "0.00".into()
-                        } else {
-                            s
-                        }
-                    })
-                    .unwrap_or_else(|| "floor".into()))
-                .unwrap_or_else(|| "-".into()),
+            crate::report::text::l3_order(r),
             sci(r.l4.as_ref().map(|l| l.rel))
         );
     }

@@ -2,13 +2,14 @@
 //! [`RENDERERS`]; the binary writes every file they render into a staged report set
 //! ([`folder`]) and swaps it in whole.
 
-pub mod baseline;
 pub mod csv;
+pub mod findings;
 pub mod folder;
 pub mod html;
 pub mod json;
 pub mod junit;
 pub mod markdown;
+pub mod text;
 
 use crate::data::results::Summary;
 use std::io::Write;

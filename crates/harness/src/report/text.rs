@@ -1,0 +1,230 @@
+//! Every sentence a report shows, written here from plain data: the diagnosis in one sentence,
+//! the amplitude ladder's accuracy, a departure, the console's lines and the counts. The
+//! renderers (terminal, markdown, HTML, JUnit, JSON) call these, so each reads the same.
+
+use crate::data::results::{AmplitudeL, Counts, Departure, Diagnosis, Level, Repair, ResultRow, Summary, Verdict};
+use std::fmt::Write as _;
+
+/// The diagnosis in one sentence, as the reports show it beside the stage chain:
+/// "`th''` at 9009-9045: `+ g/x1 sin(x3)` -> `- g/x1 sin(x3)` (negate): L1 1.8e0 -> 1.9e-9; L2 agrees".
+pub fn sentence(d: &Diagnosis) -> String {
+    if let Some(a) = &d.after_l1 {
+        return a.clone();
+    }
+    let edit = |r: &Repair| {
+        let l2 = match &r.l2 {
+            Some(v) => format!("; L2 {v}"),
+            None => String::new(),
+        };
+        let after = if r.l1_after.is_nan() { "(not measured)".to_string() } else { format!("{:.1e}", r.l1_after) };
+        let (term, repl) = elide_pair(&r.term, &r.replacement);
+        format!(
+            "`{}` at {}: `{term}` -> `{repl}` ({}): {} {:.1e} -> {after}{l2}",
+            r.component,
+            r.seed_lines,
+            r.edit,
+            d.figure.as_deref().unwrap_or("L1"),
+            r.l1_before
+        )
+    };
+    let region = d.residual_region.as_ref().map(|r| format!("; the residual lives {r}")).unwrap_or_default();
+    match (d.repairs.first(), &d.partial) {
+        (Some(r), _) => {
+            let more = match d.repairs.len() {
+                1 => String::new(),
+                2 => " (1 other repair, see the diagnosis)".to_string(),
+                n => format!(" ({} other repairs, see the diagnosis)", n - 1),
+            };
+            format!("{}{more}", edit(r))
+        }
+        (None, Some(p)) => format!(
+            "no single edit repairs it ({} tried); the best, {}, removes {:.0} % of the residual{region}",
+            d.candidates,
+            edit(p),
+            100.0 * p.removes
+        ),
+        (None, None) if d.search == "searched" => format!("no single edit repairs it ({} tried){region}", d.candidates),
+        (None, None) => format!("{}{region}", d.search),
+    }
+}
+
+/// A long term and its replacement as the sentence shows them: what differs, with a little of
+/// what is common around it (`...sin(x1)/(M...` -> `...sin(x2)/(M...`); `summary.json` has both whole.
+fn elide_pair(a: &str, b: &str) -> (String, String) {
+    const LONG: usize = 90;
+    const CONTEXT: usize = 24;
+    if a.chars().count() <= LONG && b.chars().count() <= LONG {
+        return (a.to_string(), b.to_string());
+    }
+    let (ac, bc): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let pre = ac.iter().zip(&bc).take_while(|(x, y)| x == y).count();
+    let max_suf = ac.len().min(bc.len()) - pre;
+    let suf = ac.iter().rev().zip(bc.iter().rev()).take(max_suf).take_while(|(x, y)| x == y).count();
+    let cut = |c: &[char]| {
+        let from = pre.saturating_sub(CONTEXT);
+        let to = (c.len() - suf + CONTEXT).min(c.len());
+        let mid: String = c[from..to].iter().collect();
+        let mid = if mid.chars().count() > 2 * LONG { format!("{}...", mid.chars().take(2 * LONG).collect::<String>()) } else { mid };
+        format!("{}{mid}{}", if from > 0 { "..." } else { "" }, if to < c.len() { "..." } else { "" })
+    };
+    (cut(&ac), cut(&bc))
+}
+
+/// The accuracy at the run's own amplitude, in words: "L1 3.2e-1, L2 1.1e-2 of the deviation
+/// at th up to 0.035 rad".
+pub fn accuracy(a: &AmplitudeL) -> String {
+    let Some(r) = a.rungs.first() else { return String::new() };
+    let amp: Vec<String> = a.amplitude.iter().take(2).map(|(n, v, u)| format!("{n} up to {} {u}", sig(*v))).collect();
+    format!("error {} (L1), {} (L2) of the deviation at the run's amplitude ({})", pct(r.l1_rel), pct(r.l2_rel), amp.join(", "))
+}
+
+/// A relative figure as a percentage with two significant digits.
+fn pct(x: f64) -> String {
+    if !x.is_finite() {
+        return "inf".into();
+    }
+    format!("{} %", sig(100.0 * x))
+}
+
+fn sig(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let d = (1 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.d$}")
+}
+
+/// A figure in scientific notation with two significant digits and a two-digit exponent
+/// (`1.9e-09`, `4.3e+01`), as the tables show it.
+pub fn sci(x: f64) -> String {
+    if x.is_nan() {
+        return "NaN".into();
+    }
+    let t = format!("{x:.1e}");
+    let Some(k) = t.find('e') else { return t };
+    let (m, e) = (&t[..k], &t[k + 1..]);
+    let (sign, digits) = match e.strip_prefix('-') {
+        Some(d) => ("-", d),
+        None => ("+", e),
+    };
+    format!("{m}e{sign}{digits:0>2}")
+}
+
+/// Where a departure is: "run run_a, L1, `th''`".
+pub fn departure_at(d: &Departure) -> String {
+    let mut o = format!("run {}, {}", d.run, d.level.unwrap_or(Level::L0).name());
+    if let Some(c) = &d.component {
+        let _ = write!(o, ", `{c}`");
+    }
+    o
+}
+
+/// The count line: "12 agree, 3 approximate, 5 disagree, 0 not comparable".
+pub fn counts(c: &Counts) -> String {
+    format!("{} agree, {} approximate, {} disagree, {} not comparable", c.agrees, c.approximates, c.disagrees, c.not_comparable)
+}
+
+/// A sentence without its markdown: code spans' backticks dropped (JUnit messages and
+/// properties are plain text, shown as they are by CI viewers).
+pub fn plain(s: &str) -> String {
+    s.replace('`', "")
+}
+
+/// One (system, stage, run) as the terminal prints it while the run goes on.
+pub fn progress_line(system: &str, r: &ResultRow) -> String {
+    format!(
+        "{:<28} {:<22} {:<6} {:<14} {}",
+        system,
+        r.stage,
+        r.run,
+        r.verdict.word(),
+        r.level.map(|l| format!("{} {}", l.name(), r.component.clone().unwrap_or_default())).unwrap_or_default()
+    )
+}
+
+/// The terminal's closing lines: each system's stage chain with its first departing stage and
+/// that stage's diagnosis, then the counts.
+pub fn console(s: &Summary) -> Vec<String> {
+    let mut out = vec![String::new()];
+    for sys in &s.systems {
+        // A system stopped by an input error has no results: its stages were not compared at
+        // all, which the chain's `[not_comparable]` would misstate.
+        if !s.results.iter().any(|r| r.system == sys.system) && s.errors.iter().any(|e| e.system == sys.system) {
+            out.push(format!("{}: not validated (input error, see above)", sys.system));
+            continue;
+        }
+        let chain: Vec<String> = sys.chain.iter().map(|c| format!("{} [{}]", c.stage, c.verdict.word())).collect();
+        out.push(format!("{}: {}", sys.system, chain.join(" -> ")));
+        let all_agree = !sys.chain.is_empty() && sys.chain.iter().all(|c| c.verdict.holds());
+        match &sys.first_departing {
+            None if !all_agree => out.push("  not every stage could be compared (see the errors and reasons)".into()),
+            Some(dep) => {
+                out.push(format!(
+                    "  first departing stage: {} (run {}, {:?}, {})",
+                    dep.stage,
+                    dep.run,
+                    dep.level.unwrap_or(Level::L0),
+                    dep.component.clone().unwrap_or_default()
+                ));
+                if let Some(d) = sys.chain.iter().find(|c| c.stage == dep.stage).and_then(|c| c.diagnosis.as_ref()) {
+                    out.push(format!("  diagnosis: {}", plain(&sentence(d))));
+                }
+            }
+            None if sys.chain.iter().all(|c| c.verdict == Verdict::Agrees) => out.push("  every stage agrees".into()),
+            None => out.push("  every stage agrees or approximates".into()),
+        }
+    }
+    let c = &s.counts;
+    let systems = if c.not_validated == 1 { "system" } else { "systems" };
+    out.push(format!(
+        "{}; {} {systems} not validated; {} input errors; {:.1} s",
+        counts(c),
+        c.not_validated,
+        s.errors.len(),
+        s.wall_seconds
+    ));
+    out
+}
+
+/// The anchor of a comparison: `cmp-<system>-<stage>-<run>`, each part with every byte outside
+/// `[A-Za-z0-9._]` written `~hh`, so distinct comparisons get distinct ids that need no URL escaping.
+pub fn anchor(system: &str, stage: &str, run: &str) -> String {
+    let mut o = String::from("cmp");
+    for part in [system, stage, run] {
+        o.push('-');
+        for b in part.bytes() {
+            if b.is_ascii_alphanumeric() || b == b'.' || b == b'_' {
+                o.push(b as char);
+            } else {
+                let _ = write!(o, "~{b:02x}");
+            }
+        }
+    }
+    o
+}
+
+/// A system's page, relative to the report folder.
+pub fn system_page(system: &str) -> String {
+    format!("systems/{system}.html")
+}
+
+/// A fitted order with two decimals (`-0.00` read as `0.00`).
+pub fn order(p: f64) -> String {
+    let s = format!("{p:.2}");
+    if s == "-0.00" {
+        "0.00".into()
+    } else {
+        s
+    }
+}
+
+/// L3's order as a table cell: `-` where L3 did not run, `floor` where every rung was at the
+/// rounding floor. A declared approximation's L3 order measures its neglected terms, not the
+/// engine's convergence (the amplitude ladder judges it), so it is not shown as an order.
+pub fn l3_order(r: &ResultRow) -> String {
+    match &r.l3 {
+        None => "-".into(),
+        Some(_) if r.amplitude.is_some() => "n/a (approximation)".into(),
+        Some(l) => l.order.map(order).unwrap_or_else(|| "floor".into()),
+    }
+}
