@@ -28,12 +28,15 @@ validate: deps
 # docs/FINDINGS.md against this run. Tests and gate share one build (profile `quick`: optimised,
 # no fat LTO; the same floating point as release, so the same figures), and the integration tests
 # are one binary, so the workspace is compiled once and linked a few times, not a dozen.
+# The binary the integration tests were built with: `cargo run` would build it again, since the
+# test build's dev-dependencies unify other features into the shared crates.
+QUICK_BIN := $(or $(CARGO_TARGET_DIR),target)/quick/validate
 test: PKGS += $(TEST_PKGS)
 test: deps
 	cargo fmt --all --check
 	cargo clippy --profile quick --workspace --all-targets -- -D warnings
 	cargo test --workspace --profile quick
-	cargo run --profile quick --bin validate -- all --quiet --out target/ci-reports --baseline reports/baseline.json --findings target/ci-findings.md
+	$(QUICK_BIN) all --quiet --out target/ci-reports --baseline reports/baseline.json --findings target/ci-findings.md
 	XVAL_REPORTS=target/ci-reports XVAL_FINDINGS=target/ci-findings.md cargo test --profile quick --test integration -- --ignored --nocapture full_run
 
 # docs/FINDINGS.md from a full run's summary.json (the test `full_run_findings_doc_is_current`

@@ -166,9 +166,6 @@ fn run() -> Result<i32> {
     // Everything that can fail is checked before the first step: the baseline is read now.
     let baseline = early_baseline(&cli)?;
     on_interrupt(&cli.out, baseline_path(&cli))?;
-    if cli.no_diagnosis {
-        xval::checks::diagnosis::ENABLED.store(false, std::sync::atomic::Ordering::Relaxed);
-    }
     if let Some(j) = cli.jobs {
         rayon::ThreadPoolBuilder::new().num_threads(j).build_global().context("thread pool")?;
     }
@@ -210,14 +207,14 @@ fn run() -> Result<i32> {
         });
         pb.inc(1);
     };
-    let mut summary = xval::validate(&systems, &src, &done);
+    let opts = xval::checks::Options { diagnosis: !cli.no_diagnosis };
+    let mut summary = xval::validate(&systems, &src, &opts, &done);
     pb.finish_and_clear();
     for u in &unknown {
         summary.errors.push(InputError { system: u.clone(), file: "(command line)".into(), message: unknown_id(u) });
         err!("validate: {}", unknown_id(u));
     }
     summary.wall_seconds = start.elapsed().as_secs_f64();
-    summary.diagnosis_seconds = xval::checks::diagnosis::spent();
     // The summary is made final before anything renders: counted, and under --baseline each
     // result annotated against it (JUnit: a known disagreement passes, a change fails); the gate
     // then prints the same changes.

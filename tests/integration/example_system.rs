@@ -10,7 +10,7 @@ fn validate_examples() -> Summary {
     for s in &systems {
         xval::model::system::check_layout(*s).unwrap();
     }
-    xval::validate(&systems, &src, &|_, _| {})
+    xval::validate(&systems, &src, &Default::default(), &|_, _| {})
 }
 
 #[test]

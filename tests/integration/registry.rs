@@ -43,7 +43,7 @@ fn every_system_has_a_sound_layout_and_loadable_files() {
 fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     let src = sources();
     let systems = xval_systems::all();
-    let summary = xval::validate(&systems, &src, &|_, _| {});
+    let summary = xval::validate(&systems, &src, &Default::default(), &|_, _| {});
     assert!(summary.errors.is_empty(), "input errors: {:?}", summary.errors);
     for s in &systems {
         let cfg = SystemConfig::load(&src.toml(s.id())).unwrap();

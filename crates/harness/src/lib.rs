@@ -37,8 +37,9 @@ pub use model::forms::{At, ClosedForm, Energy, Form};
 pub use model::quantity::{Comparison, QuantityStage, Window};
 pub use model::sym::{Lit, Num, Sym};
 pub use model::system::{
-    Approx, ApproxKind, Coord, DynSystem, EngineJoint, Input, Invariant, JointKind, Layout, PrintedEigenvalue, Slot, Stage, System, Var,
+    Approx, ApproxKind, CodeValue, Coord, DynSystem, EngineJoint, Input, Invariant, JointKind, Layout, PrintedEigenvalue, Slot, Stage,
+    System, Var,
 };
 pub use model::terms::Terms;
 pub use num_dual::DualNum;
-pub use pipeline::{validate, validate_one, Sources};
+pub use pipeline::{validate, validate_one, validate_one_with, Sources};

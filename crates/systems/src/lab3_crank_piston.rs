@@ -33,7 +33,7 @@
 use serde::Deserialize;
 use xval::EngineJoint;
 use xval::{edit, EngineMap};
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{At, CodeValue, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
 use xval::{EventAction, EventSpec};
 
 pub struct Lab3;
@@ -107,6 +107,35 @@ where
         let m = 0.25 * i / r.powi(2);
         let omega = TWO_PI * self.f_n;
         Derived { R: r, L: l, I: i, m, k: m * omega.powi(2), b: 2.0 * self.zeta * omega * m }
+    }
+}
+
+impl Params {
+    /// The engine side's values, from the spec's relations ("Parameters": A_p = pi D_p^2/4,
+    /// R = stroke/2 = V/(2 A_p), L = (L/R) R, I = M R^2/2, m R^2 = 0.25 I, k = m w_n^2,
+    /// b = 2 zeta w_n m), computed apart from the listing's `data` lines ([`Params::derived`],
+    /// which the stages use) in expressions of their own, so an error there shows in the stages
+    /// and in the code values instead of moving the model with it.
+    pub fn physical(&self) -> Derived {
+        let r = 2.0 * self.V / (std::f64::consts::PI * self.D_p * self.D_p);
+        let i = 0.5 * self.M * r * r;
+        // m R^2 = 0.25 I = M R^2 / 8.
+        let m = self.M / 8.0;
+        let w = 2.0 * std::f64::consts::PI * self.f_n;
+        Derived { R: r, L: self.L_over_R * r, I: i, m, k: m * w * w, b: 2.0 * self.zeta * w * m }
+    }
+
+    /// The listing's derived values beside the engine's.
+    pub fn code_values(&self) -> Vec<CodeValue> {
+        let (d, e) = (self.derived(), self.physical());
+        vec![
+            CodeValue { name: "R (data.R)", seed_lines: "11602-11604", unit: "m", code: d.R, spec: e.R },
+            CodeValue { name: "L (data.L)", seed_lines: "11605", unit: "m", code: d.L, spec: e.L },
+            CodeValue { name: "I (data.I)", seed_lines: "11606", unit: "kg m^2", code: d.I, spec: e.I },
+            CodeValue { name: "m (data.m)", seed_lines: "11609", unit: "kg", code: d.m, spec: e.m },
+            CodeValue { name: "k (data.k)", seed_lines: "11620", unit: "N/m", code: d.k, spec: e.k },
+            CodeValue { name: "b (data.b)", seed_lines: "11623", unit: "N s/m", code: d.b, spec: e.b },
+        ]
     }
 }
 
@@ -208,7 +237,7 @@ impl System for Lab3 {
         Ok(())
     }
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
-        let d = p.derived();
+        let d = p.physical();
         let s = (d.L.powi(2) - d.R.powi(2)).sqrt();
         let missing = |what: &str| HarnessError::Model(format!("no {what} in the model"));
         edit::body_mass(m, "flywheel", p.M)?;
@@ -243,7 +272,7 @@ impl System for Lab3 {
     }
     /// The rod angle and rod end from th, at position and velocity level (spec "Initial state").
     fn to_engine(&self, p: &Params, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
-        let d = p.derived();
+        let d = p.physical();
         map.write_coords(y, qpos, qvel);
         let (th, thd) = (y[0], y[2]);
         let root = (d.L.powi(2) - d.R.powi(2) * th.cos().powi(2)).sqrt();
@@ -255,7 +284,7 @@ impl System for Lab3 {
     }
     /// The linkage error x_e - f(th) [m].
     fn violation(&self, p: &Params, map: &EngineMap, qpos: &[f64], _qvel: &[f64]) -> Option<f64> {
-        let (f, _) = f_and_df(&p.derived(), qpos[map.qpos[0]]);
+        let (f, _) = f_and_df(&p.physical(), qpos[map.qpos[0]]);
         Some(qpos[map.extra_qpos[1]] - f)
     }
     /// The listing's outputs (12053-12140): the link's extension in mm, the force on the piston
@@ -275,7 +304,7 @@ impl System for Lab3 {
             out[..3].fill(f64::NAN);
             return;
         };
-        let (f, _) = f_and_df(&p.derived(), data.qpos()[th]);
+        let (f, _) = f_and_df(&p.physical(), data.qpos()[th]);
         out[0] = 1000.0 * (data.qpos()[x] - f);
         out[1] = data.qfrc_passive()[xdof];
         out[2] = data.qacc()[xdof] / G_LISTING;
@@ -283,6 +312,9 @@ impl System for Lab3 {
     /// `x(3)/(2*pi)*60>data.maxRPM` (12004): g = th' 60 / (2 pi) - maxRPM.
     fn event_value(&self, p: &Params, _i: usize, _q: &[f64], qd: &[f64]) -> f64 {
         qd[0] / (2.0 * std::f64::consts::PI) * 60.0 - p.max_rpm
+    }
+    fn code_values(&self, p: &Params) -> Vec<CodeValue> {
+        p.code_values()
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![

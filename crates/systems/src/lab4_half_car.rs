@@ -53,7 +53,7 @@ use serde::Deserialize;
 use std::f64::consts::PI;
 use xval::EngineJoint;
 use xval::{edit, EngineMap};
-use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
+use xval::{Approx, ApproxKind, CodeValue, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
 
 pub struct HalfCar;
 pub static SYSTEM: HalfCar = HalfCar;
@@ -116,12 +116,30 @@ pub struct Params<N = f64> {
     /// at every evaluation (six times per `coupled` evaluation), 0.6 % of a suite run (perf).
     #[serde(skip)]
     cache: std::sync::OnceLock<CodeData<N>>,
+    /// [`Physical::of`], made on first use (the tire callback asks for it at every RK4 stage).
+    #[serde(skip)]
+    physical: std::sync::OnceLock<Physical>,
 }
 
 impl<N: Num> Clone for Params<N> {
     fn clone(&self) -> Params<N> {
-        let Params { units, mode, l, ab_ratio, m, cf, f, delta_zero, ku, u, critical_multiplier, k_u, cache: _ } = *self;
-        Params { units, mode, l, ab_ratio, m, cf, f, delta_zero, ku, u, critical_multiplier, k_u, cache: Default::default() }
+        let Params { units, mode, l, ab_ratio, m, cf, f, delta_zero, ku, u, critical_multiplier, k_u, cache: _, physical: _ } = *self;
+        Params {
+            units,
+            mode,
+            l,
+            ab_ratio,
+            m,
+            cf,
+            f,
+            delta_zero,
+            ku,
+            u,
+            critical_multiplier,
+            k_u,
+            cache: Default::default(),
+            physical: Default::default(),
+        }
     }
 }
 
@@ -219,6 +237,91 @@ where
     }
 }
 
+/// The engine side's values, from the spec's physical description ("The system": L = a + b with
+/// a/b = abRatio, Iz = m a b / 2, Cr = ku (a/b) Cf, delta(t) = delta0 sin(2 pi f t), the
+/// GUI entries' units converted: lb/deg to lb/rad, mph to ft/s, deg to rad), written apart from
+/// the notes' code ([`CodeData`]) in expressions of its own. Every value the engine takes
+/// (`configure_model`, the tire forces, the map of the state) comes from here, so an error in the
+/// code's computation shows in the stages that use it and in the code values
+/// ([`System::code_values`]) instead of moving the model with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Physical {
+    pub m: f64,
+    pub a: f64,
+    pub b: f64,
+    pub iz: f64,
+    pub cf: f64,
+    pub cr: f64,
+    pub u: f64,
+    pub delta_zero: f64,
+    pub f: f64,
+    /// The critical speed of the linear model (oversteer sets only, where U is a multiple of it).
+    pub ucrit: Option<f64>,
+}
+
+impl Physical {
+    pub fn of(p: &Params) -> Physical {
+        let gui = p.units == Units::Gui;
+        // The GUI's entries in the units the code works in (spec, "Set notes_gui").
+        let cf = if gui { p.cf * (180.0 / PI) } else { p.cf }; // lb/deg x deg/rad
+        let delta_zero = if gui { p.delta_zero.to_radians() } else { p.delta_zero };
+        // L = a + b, a/b = abRatio.
+        let b = p.l / (1.0 + p.ab_ratio);
+        let a = p.ab_ratio * b;
+        let iz = 0.5 * p.m * a * b;
+        let cr = p.ku * p.ab_ratio * cf;
+        let (u, ucrit) = match p.mode {
+            Mode::Understeer => {
+                let u = p.u.unwrap_or(f64::NAN);
+                (if gui { u * 5280.0 / 3600.0 } else { u }, None)
+            }
+            Mode::Oversteer => {
+                let uc = critical_speed(p.m, a, b, cf, cr);
+                (p.critical_multiplier.unwrap_or(f64::NAN) * uc, Some(uc))
+            }
+        };
+        Physical { m: p.m, a, b, iz, cf, cr, u, delta_zero, f: p.f, ucrit }
+    }
+
+    /// `delta(t) = delta0 sin(2 pi f t)` (spec "Steering").
+    pub fn delta(&self, t: f64) -> f64 {
+        self.delta_zero * (2.0 * PI * self.f * t).sin()
+    }
+}
+
+/// The speed at which the linear model's (V, r) system loses stability, derived here from the
+/// spec's force model rather than taken from the notes (12816): with the slip angles linear,
+/// m (V' + U r) = -(Cf + Cr) V/U + (b Cr - a Cf) r/U and Iz r' = (b Cr - a Cf) V/U -
+/// (a^2 Cf + b^2 Cr) r/U; the determinant of that system vanishes where
+/// U^2 = ((Cf + Cr)(a^2 Cf + b^2 Cr) - (b Cr - a Cf)^2) / (m (a Cf - b Cr)), independent of Iz.
+fn critical_speed(m: f64, a: f64, b: f64, cf: f64, cr: f64) -> f64 {
+    (((cf + cr) * (a * a * cf + b * b * cr) - (b * cr - a * cf).powi(2)) / (m * (a * cf - b * cr))).sqrt()
+}
+
+/// The code's derived values beside the engine's (the notes' runTag_Callback against the spec).
+pub fn code_values(d: &CodeData, e: &Physical) -> Vec<CodeValue> {
+    let mut v = vec![
+        CodeValue { name: "b (data.b)", seed_lines: "13480", unit: "m or ft", code: d.b, spec: e.b },
+        CodeValue { name: "a (data.a)", seed_lines: "13481", unit: "m or ft", code: d.a, spec: e.a },
+        CodeValue { name: "Iz (data.Ic)", seed_lines: "13482", unit: "kg m^2 or slug ft^2", code: d.ic, spec: e.iz },
+        CodeValue { name: "Cf (data.Cf)", seed_lines: "13476", unit: "N/rad or lb/rad", code: d.cf, spec: e.cf },
+        CodeValue { name: "Cr (data.Cr)", seed_lines: "13496, 13500", unit: "N/rad or lb/rad", code: d.cr, spec: e.cr },
+        CodeValue { name: "U (data.U)", seed_lines: "13493-13495, 13504", unit: "m/s or ft/s", code: d.u, spec: e.u },
+        CodeValue { name: "deltaZero (data.deltaZero)", seed_lines: "13511-13520", unit: "rad", code: d.delta_zero, spec: e.delta_zero },
+    ];
+    if let (Some(c), Some(s)) = (d.ucrit, e.ucrit) {
+        v.push(CodeValue { name: "Ucrit (data.Ucrit)", seed_lines: "13501-13503", unit: "m/s or ft/s", code: c, spec: s });
+    }
+    v
+}
+
+impl Params {
+    /// The engine side's values ([`Physical`]), computed once.
+    pub fn physical(&self) -> Physical {
+        *self.physical.get_or_init(|| Physical::of(self))
+    }
+}
+
 static STATE: [Var; 5] = [
     // The `nominal_si` runs' units; the `notes_gui` runs give ft and ft/s (`state_units`).
     Var { name: "V", unit: "m/s" },
@@ -245,7 +348,7 @@ fn body_velocity(map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> (f64, f64, f64,
 /// The engine's generalized forces on (X, Y, th) at a state and time (module doc comment):
 /// the tire forces from the axle velocities and the speed hold, each a world force at its site,
 /// with the moment (p - x_cg) x F about the hinge.
-pub fn tire_qfrc(d: &CodeData, k_u: f64, map: &EngineMap, qpos: &[f64], qvel: &[f64], t: f64) -> [f64; 3] {
+pub fn tire_qfrc(d: &Physical, k_u: f64, map: &EngineMap, qpos: &[f64], qvel: &[f64], t: f64) -> [f64; 3] {
     let (u, v, r, th) = body_velocity(map, qpos, qvel);
     let (s, c) = th.sin_cos();
     let delta = d.delta(t);
@@ -304,15 +407,15 @@ impl System for HalfCar {
         Ok(())
     }
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
-        let d = p.data();
+        let d = p.physical();
         edit::body_mass(m, "car", d.m)?;
-        edit::body_inertia(m, "car", [d.ic, d.ic, d.ic])?;
+        edit::body_inertia(m, "car", [d.iz, d.iz, d.iz])?;
         edit::site_pos(m, "front", [d.a, 0.0, 0.0])?;
         edit::site_pos(m, "rear", [-d.b, 0.0, 0.0])?;
         Ok(())
     }
     fn to_engine(&self, p: &Params, map: &EngineMap, x: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
-        let u = p.data().u;
+        let u = p.physical().u;
         let (v, r, th) = (x[0], x[1], x[2]);
         let (s, c) = th.sin_cos();
         qpos[map.extra_qpos[0]] = x[3];
@@ -342,16 +445,19 @@ impl System for HalfCar {
     /// The speed hold's violation u - U [m/s or ft/s].
     fn violation(&self, p: &Params, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64> {
         let (u, ..) = body_velocity(map, qpos, qvel);
-        Some(u - p.data().u)
+        Some(u - p.physical().u)
     }
     fn has_passive(&self) -> bool {
         true
     }
     fn passive(&self, p: &Params, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]) {
-        let f = tire_qfrc(&p.data(), p.k_u, map, hook.qpos(), hook.qvel(), hook.time());
+        let f = tire_qfrc(&p.physical(), p.k_u, map, hook.qpos(), hook.qvel(), hook.time());
         for (k, v) in f.iter().enumerate() {
             qfrc[map.extra_dof[k]] = *v;
         }
+    }
+    fn code_values(&self, p: &Params) -> Vec<CodeValue> {
+        code_values(&p.data(), &p.physical())
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
@@ -656,7 +762,42 @@ mod tests {
             critical_multiplier: (mode == Mode::Oversteer).then_some(1.15),
             k_u: 50.0,
             cache: Default::default(),
+            physical: Default::default(),
         }
+    }
+
+    /// The engine side is computed apart from the notes' code: on every parameter set of the
+    /// data file the two agree to rounding, and a geometry error planted in the code's values
+    /// (`a = L + b` for `a = L - b`, the case that once went unseen) leaves the model's values as
+    /// they were and shows as a code value that is not reproduced.
+    #[test]
+    fn a_geometry_error_in_the_code_moves_the_code_values_not_the_model() {
+        let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("lab4_half_car.toml")).unwrap();
+        for (name, table) in &cfg.params {
+            let p: Params = table.clone().try_into().unwrap();
+            for v in code_values(&p.data(), &p.physical()) {
+                assert!((v.code - v.spec).abs() <= 1e-12 * v.spec.abs(), "{name}: {v:?}");
+            }
+        }
+        let p = si(1.1, Mode::Understeer);
+        let engine = p.physical();
+        let mut planted = CodeData::run_tag_callback(&p);
+        planted.a = planted.l + planted.b;
+        // Planted into the cache the stages and the hooks read: the hooks read the engine side.
+        p.cache.set(planted).unwrap();
+        assert_eq!(p.physical(), engine, "the engine's values do not move with the code's");
+        let off: Vec<&str> = code_values(&p.data(), &p.physical())
+            .iter()
+            .filter(|v| (v.code - v.spec).abs() > 1e-12 * v.spec.abs())
+            .map(|v| v.name)
+            .collect();
+        assert_eq!(off, ["a (data.a)"], "the planted value is the one reported");
+        // And a stage that uses it moves (L1 then sees it against the unmoved engine).
+        let x = [0.3, 0.2, 0.1, 0.0, 0.0];
+        let (mut planted_dx, mut clean_dx) = ([0.0; 5], [0.0; 5]);
+        state_nonlinear(&p, 0.3, &x, &[], &mut planted_dx);
+        state_nonlinear(&si(1.1, Mode::Understeer), 0.3, &x, &[], &mut clean_dx);
+        assert!((planted_dx[1] - clean_dx[1]).abs() > 1e-3 * clean_dx[1].abs(), "{planted_dx:?} {clean_dx:?}");
     }
 
     #[test]
@@ -767,7 +908,6 @@ mod tests {
             }
         }
         let reference = x;
-        let d = p.data();
         let err = |y: &[f64]| (0..5).map(|i| (y[i] - reference[i]).abs()).fold(0.0, f64::max);
         let (mut per_stage, mut per_step) = (vec![], vec![]);
         let hs = [4.0e-3, 2.0e-3, 1.0e-3, 5.0e-4, 2.5e-4];
@@ -787,7 +927,7 @@ mod tests {
             let mut data = mujoco::Data::new(&e.model).unwrap();
             e.forward_at(&mut data, 0.0, &x0).unwrap();
             for _ in 0..steps {
-                let q = tire_qfrc(&d, p.k_u, &e.map, data.qpos(), data.qvel(), data.time());
+                let q = tire_qfrc(&p.physical(), p.k_u, &e.map, data.qpos(), data.qvel(), data.time());
                 for (k, v) in q.iter().enumerate() {
                     data.qfrc_applied_mut()[e.map.extra_dof[k]] = *v;
                 }

@@ -3,7 +3,7 @@
 //! exact models. `cargo test --release -p xval-systems lab5_derivation -- --ignored --nocapture`
 //! prints one `RUN` line per run, from which `lab5_toml_gen.py` writes both TOML files (their tolerances and `why`s).
 
-use crate::lab5_trailer::{
+use crate::lab5_common::{
     axle_velocity, lagrange_acc,
     tests::{code, handout},
     Params,

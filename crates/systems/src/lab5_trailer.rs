@@ -54,195 +54,20 @@
 //! modes, all the notes' dynamics); the gain sweeps (`[sweeps]` in the TOML, module `xval::checks::sweeps`)
 //! locate the threshold in Ig/(m a b) on each side.
 
-use serde::Deserialize;
-use std::f64::consts::PI;
-use xval::EngineJoint;
-use xval::{edit, EngineMap};
-use xval::{Approx, ApproxKind, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
+use crate::lab5_common::{axle_qfrc, axle_velocity, configure, engine_state, lagrange_acc, Data, Params, JOINTS};
+use xval::EngineMap;
+use xval::{Approx, ApproxKind, CodeValue, Form, HarnessError, Layout, Lit, Num, Stage, System, Terms, Var};
 
 pub struct TrailerSlip;
 pub static SYSTEM: TrailerSlip = TrailerSlip;
 
-/// Which printed parameter computation a set follows.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum Set {
-    /// The handout's Matlab lines (14892–14903); `U` in m/s.
-    Handout,
-    /// The Mathematica panel's entries, converted by `process` (15437–15450); `U` in km/hr.
-    Code,
-}
-
-/// One parameter set, as entered (spec "Parameters").
-/// Generic over the number type so the diagnosis sees each number as a named leaf.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[serde(bound(deserialize = "N: Deserialize<'de>"))]
-pub struct Params<N = f64> {
-    pub set: Set,
-    /// Forward speed: m/s (`handout`, `U=50*.45`) or km/hr (`code`, control `u`).
-    #[serde(rename = "U")]
-    pub u: N,
-    /// Trailer mass [kg].
-    pub m: N,
-    /// Trailer length [m].
-    #[serde(rename = "L")]
-    pub l: N,
-    /// a/b ratio (`ab` / `abRatio`).
-    pub ab: N,
-    /// Inertia gain (`gain` / `IgGain`).
-    pub gain: N,
-    /// Cornering stiffness of the rear tire [N/rad].
-    #[serde(rename = "Ct")]
-    pub ct: N,
-    /// Spring frequency [Hz]: k = m (2 pi f)^2 (handout: 2, 14902; code: control `f`).
-    pub f: N,
-    /// No-slip penalty factor N (used by `lab5_trailer_noslip` only: the lateral damper at the
-    /// axle is N Ct / U). Absent in the slip runs.
-    #[serde(rename = "N", default)]
-    pub n: Option<N>,
-}
-
-/// The values the stages and the engine use.
-#[derive(Debug, Clone, Copy)]
-pub struct Data<N = f64> {
-    pub u: N,
-    pub m: N,
-    pub a: N,
-    pub b: N,
-    pub l: N,
-    pub ig: N,
-    pub ct: N,
-    pub k: N,
-}
-
-/// `2*pi`, typed once: inside a form over `N`, `f64 * f64` would resolve to `f64 * N`.
-const TWO_PI: f64 = 2.0 * PI;
-
-impl<N: Num> Params<N>
-where
-    f64: Lit<N>,
-{
-    /// The set's own computation (module doc).
-    pub fn data(&self) -> Data<N> {
-        match self.set {
-            Set::Handout => self.handout(),
-            Set::Code => self.process(),
-        }
-    }
-    /// ```matlab
-    /// U=50*.45;  m=1800/2.2;  L=7*.3048;  ab=.85;      (14893-14896)
-    /// b=L/(1+ab);  a=L-b;  I=gain*m*a*b;               (14897-14899)
-    /// C_t=210.*4.448*180/pi;  k=m*(2*pi*2)^2;          (14901-14902)
-    /// ```
-    /// (the entries are the set's; `f` = 2 gives the printed `(2*pi*2)`).
-    pub fn handout(&self) -> Data<N> {
-        let (u, m, l, ab, gain, c_t) = (self.u, self.m, self.l, self.ab, self.gain, self.ct);
-        let b = l / (1.0 + ab);
-        let a = l - b;
-        let i = gain * m * a * b;
-        let k = m * (TWO_PI * self.f).powi(2);
-        Data { u, m, a, b, l: a + b, ig: i, ct: c_t, k }
-    }
-    /// ```mathematica
-    /// Module[{b = 1./(1 + abRatio), a, k = m*(2.*Pi*f)^2, u0 = uu0*1000/3600., ...},
-    /// a = L - b;
-    /// Ig = IgGain m a b;                               (15437-15450)
-    /// ```
-    /// `uu0` in km/hr: the code set's `U`, the handout's U x 3.6 (the same speed entered in the
-    /// panel's unit).
-    pub fn process(&self) -> Data<N> {
-        let uu0 = match self.set {
-            Set::Code => self.u,
-            Set::Handout => self.u * 3.6,
-        };
-        let (m, l, ab_ratio, ig_gain, c, f) = (self.m, self.l, self.ab, self.gain, self.ct, self.f);
-        let b = 1. / (1. + ab_ratio);
-        let k = m * (TWO_PI * f).powi(2);
-        let u0 = uu0 * 1000. / 3600.;
-        let a = l - b;
-        let ig = ig_gain * m * a * b;
-        Data { u: u0, m, a, b, l: a + b, ig, ct: c, k }
-    }
-}
-
-impl Params {
-    /// Checks shared by both trailer systems.
-    pub fn check(&self) -> Result<(), String> {
-        for (which, d) in [("the set's", self.data()), ("process's", self.process())] {
-            if !(d.a > 0.0 && d.b > 0.0) {
-                return Err(format!(
-                    "{which} geometry needs a = L - b > 0 and b > 0 (the hitch ahead of the c.g.), got a = {}, b = {}",
-                    d.a, d.b
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
 static STATE: [Var; 4] =
     [Var { name: "V", unit: "m/s" }, Var { name: "r", unit: "rad/s" }, Var { name: "th", unit: "rad" }, Var { name: "delta_s", unit: "m" }];
-
-/// The engine's joints, in the MJCF's order (qpos = (y, th), qvel = (y', r)).
-pub static JOINTS: [EngineJoint; 2] =
-    [EngineJoint { joint: "hitch_y", kind: JointKind::Slide }, EngineJoint { joint: "yaw", kind: JointKind::Hinge }];
-
-/// (y, th, y', r) of an engine state.
-pub fn engine_state(map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> (f64, f64, f64, f64) {
-    (qpos[map.extra_qpos[0]], qpos[map.extra_qpos[1]], qvel[map.extra_dof[0]], qvel[map.extra_dof[1]])
-}
-
-/// The axle's velocity over the ground along the trailer's body y and x (spec).
-pub fn axle_velocity<N: Num>(d: &Data<N>, th: N, yd: N, r: N) -> (N, N)
-where
-    f64: Lit<N>,
-{
-    let (s, c) = (th.sin(), th.cos());
-    (-d.u * s + yd * c - d.l * r, d.u * c + yd * s)
-}
-
-/// Generalized forces (on hitch_y, yaw) of a lateral force `ft` along body +y at the axle.
-pub fn axle_qfrc<N: Num>(d: &Data<N>, th: N, ft: N) -> [N; 2]
-where
-    f64: Lit<N>,
-{
-    [ft * th.cos(), -d.l * ft]
-}
 
 /// The slip tire's generalized forces at an engine state (module doc).
 pub fn tire_qfrc(d: &Data, th: f64, yd: f64, r: f64) -> [f64; 2] {
     let (v_lat, u_ax) = axle_velocity(d, th, yd, r);
     axle_qfrc(d, th, d.ct * (-v_lat).atan2(u_ax))
-}
-
-/// Configures the shared MJCF for a set's data.
-pub fn configure(d: &Data, m: &mut mujoco::Model) -> Result<(), HarnessError> {
-    edit::body_mass(m, "trailer", d.m)?;
-    edit::body_ipos(m, "trailer", [-d.a, 0.0, 0.0])?;
-    edit::body_inertia(m, "trailer", [d.ig, d.ig, d.ig])?;
-    edit::joint_spring(m, "hitch_y", d.k, 0.0)?;
-    edit::site_pos(m, "axle", [-d.l, 0.0, 0.0])?;
-    Ok(())
-}
-
-/// The exact model (`project`) in engine coordinates: (y'', th'') from (y, th, r) (the velocity
-/// terms cancel but m a sin th r^2; y' does not enter), with the
-/// lateral force at the axle `ft`, for a state and the hitch spring (module doc).
-pub fn lagrange_acc<N: Num>(d: &Data<N>, y: N, th: N, r: N, ft: N) -> (N, N)
-where
-    f64: Lit<N>,
-{
-    let (s, c) = (th.sin(), th.cos());
-    let (m, a) = (d.m, d.a);
-    let m11 = m;
-    let m12 = -m * a * c;
-    let m22 = m * a * a + d.ig;
-    let q = axle_qfrc(d, th, ft);
-    let rhs1 = -d.k * y + q[0] - m * a * s * r * r;
-    let rhs2 = q[1];
-    let det = m11 * m22 - m12 * m12;
-    ((m22 * rhs1 - m12 * rhs2) / det, (m11 * rhs2 - m12 * rhs1) / det)
 }
 
 /// Every printed stage of the slip model rests on the small-angle assumptions (14958-14978). The
@@ -283,10 +108,10 @@ impl System for TrailerSlip {
         Ok(())
     }
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
-        configure(&p.data(), m)
+        configure(&p.physical(), m)
     }
     fn to_engine(&self, p: &Params, map: &EngineMap, x: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
-        let d = p.data();
+        let d = p.physical();
         let (v, r, th, ds) = (x[0], x[1], x[2], x[3]);
         qpos[map.extra_qpos[0]] = -ds;
         qpos[map.extra_qpos[1]] = th;
@@ -294,7 +119,7 @@ impl System for TrailerSlip {
         qvel[map.extra_dof[1]] = r;
     }
     fn from_engine(&self, p: &Params, map: &EngineMap, qpos: &[f64], qvel: &[f64], x: &mut [f64]) {
-        let d = p.data();
+        let d = p.physical();
         let (y, th, yd, r) = engine_state(map, qpos, qvel);
         x[0] = -d.u * th.sin() + yd * th.cos() - d.a * r;
         x[1] = r;
@@ -302,7 +127,7 @@ impl System for TrailerSlip {
         x[3] = -y;
     }
     fn acc_from_engine(&self, p: &Params, map: &EngineMap, qpos: &[f64], qvel: &[f64], qacc: &[f64], dx: &mut [f64]) {
-        let d = p.data();
+        let d = p.physical();
         let (_, th, yd, r) = engine_state(map, qpos, qvel);
         let (ydd, rd) = (qacc[map.extra_dof[0]], qacc[map.extra_dof[1]]);
         let (s, c) = th.sin_cos();
@@ -316,9 +141,12 @@ impl System for TrailerSlip {
     }
     fn passive(&self, p: &Params, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]) {
         let (_, th, yd, r) = engine_state(map, hook.qpos(), hook.qvel());
-        let f = tire_qfrc(&p.data(), th, yd, r);
+        let f = tire_qfrc(&p.physical(), th, yd, r);
         qfrc[map.extra_dof[0]] = f[0];
         qfrc[map.extra_dof[1]] = f[1];
+    }
+    fn code_values(&self, p: &Params) -> Vec<CodeValue> {
+        p.code_values()
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
@@ -521,25 +349,10 @@ where
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-
-    pub fn handout(gain: f64) -> Params {
-        Params {
-            set: Set::Handout,
-            u: 22.5,
-            m: 1800.0 / 2.2,
-            l: 7.0 * 0.3048,
-            ab: 0.85,
-            gain,
-            ct: 210.0 * 4.448 * 180.0 / PI,
-            f: 2.0,
-            n: None,
-        }
-    }
-    pub fn code(gain: f64) -> Params {
-        Params { set: Set::Code, u: 79.2, f: 1.0, ..handout(gain) }
-    }
+    use crate::lab5_common::tests::{code, handout};
+    use crate::lab5_common::Set;
 
     #[test]
     fn the_sets_follow_their_printed_computations() {
@@ -668,8 +481,8 @@ pub(crate) mod tests {
 /// --ignored --nocapture`): eigenvalues of the printed linear models per run, the thresholds.
 #[cfg(test)]
 mod derivation {
-    use super::tests::{code, handout};
     use super::*;
+    use crate::lab5_common::tests::{code, handout};
 
     fn jac(f: &dyn Fn(&[f64], &mut [f64]), n: usize) -> Vec<f64> {
         let eps = 1e-7;

@@ -32,9 +32,9 @@
 //!   of the constraint gives y'' = (L r' + U c r + y' s r)/c. At th = 0 this is (1B) exactly.
 //!   delta_s' = -y' = -(U s + L r)/c.
 
-use crate::lab5_trailer::{axle_qfrc, axle_velocity, configure, engine_state, Data, Params, JOINTS};
+use crate::lab5_common::{axle_qfrc, axle_velocity, configure, engine_state, Data, Params, JOINTS};
 use xval::EngineMap;
-use xval::{Approx, ApproxKind, Form, HarnessError, Layout, Lit, Num, Stage, System, Terms, Var};
+use xval::{Approx, ApproxKind, CodeValue, Form, HarnessError, Layout, Lit, Num, Stage, System, Terms, Var};
 
 pub struct TrailerNoSlip;
 pub static SYSTEM: TrailerNoSlip = TrailerNoSlip;
@@ -77,10 +77,10 @@ impl System for TrailerNoSlip {
         }
     }
     fn configure_model(&self, p: &Params, m: &mut mujoco::Model) -> Result<(), HarnessError> {
-        configure(&p.data(), m)
+        configure(&p.physical(), m)
     }
     fn to_engine(&self, p: &Params, map: &EngineMap, x: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
-        let d = p.data();
+        let d = p.physical();
         let (r, th, ds) = (x[0], x[1], x[2]);
         qpos[map.extra_qpos[0]] = -ds;
         qpos[map.extra_qpos[1]] = th;
@@ -102,16 +102,19 @@ impl System for TrailerNoSlip {
     /// The axle's lateral velocity over the ground, v_lat [m/s].
     fn violation(&self, p: &Params, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64> {
         let (_, th, yd, r) = engine_state(map, qpos, qvel);
-        Some(axle_velocity(&p.data(), th, yd, r).0)
+        Some(axle_velocity(&p.physical(), th, yd, r).0)
     }
     fn has_passive(&self) -> bool {
         true
     }
     fn passive(&self, p: &Params, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]) {
         let (_, th, yd, r) = engine_state(map, hook.qpos(), hook.qvel());
-        let f = penalty_qfrc(p, &p.data(), th, yd, r);
+        let f = penalty_qfrc(p, &p.physical(), th, yd, r);
         qfrc[map.extra_dof[0]] = f[0];
         qfrc[map.extra_dof[1]] = f[1];
+    }
+    fn code_values(&self, p: &Params) -> Vec<CodeValue> {
+        p.code_values()
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
@@ -294,7 +297,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lab5_trailer::tests::{code, handout};
+    use crate::lab5_common::tests::{code, handout};
 
     fn eval(name: &str, p: &Params, x: &[f64; 3]) -> [f64; 3] {
         let st = SYSTEM.stages().into_iter().find(|s| s.name == name).unwrap();
@@ -329,7 +332,7 @@ mod tests {
     }
 
     /// The constrained model's multiplier: with the engine's Lagrange accelerations
-    /// (lab5_trailer::lagrange_acc) under the tire force that keeps v_lat' = 0, the yaw
+    /// (lab5_common::lagrange_acc) under the tire force that keeps v_lat' = 0, the yaw
     /// acceleration is `constrained_r_dot` (the null-space elimination is the multiplier's).
     #[test]
     fn null_space_elimination_is_the_multiplier() {
@@ -338,13 +341,13 @@ mod tests {
         let (s, c) = th.sin_cos();
         let yd = (d.u * s + d.l * r) / c;
         let vlat_dot = |ft: f64| {
-            let (ydd, rd) = crate::lab5_trailer::lagrange_acc(&d, y, th, r, ft);
+            let (ydd, rd) = crate::lab5_common::lagrange_acc(&d, y, th, r, ft);
             -d.u * c * r + ydd * c - yd * s * r - d.l * rd
         };
         // v_lat' is affine in Ft: solve it for zero.
         let (f0, f1) = (vlat_dot(0.0), vlat_dot(1.0));
         let ft = -f0 / (f1 - f0);
-        let (_, rd) = crate::lab5_trailer::lagrange_acc(&d, y, th, r, ft);
+        let (_, rd) = crate::lab5_common::lagrange_acc(&d, y, th, r, ft);
         let rd2 = constrained_r_dot(&d, r, th, y);
         assert!((rd - rd2).abs() < 1e-10 * (1.0 + rd.abs()), "{rd} vs {rd2}");
     }

@@ -19,6 +19,7 @@ pub mod lab1_spring_pendulum;
 pub mod lab2_slotted_disk;
 pub mod lab3_crank_piston;
 pub mod lab4_half_car;
+pub mod lab5_common;
 #[cfg(test)]
 mod lab5_derivation;
 pub mod lab5_trailer;

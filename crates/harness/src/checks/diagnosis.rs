@@ -36,29 +36,13 @@ use std::path::Path;
 /// The diagnosis (module doc).
 pub struct Diagnose;
 
-/// Off only for timing the suite without it (`validate --no-diagnosis`, `make bench`).
-pub static ENABLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
-
-pub fn enabled() -> bool {
-    ENABLED.load(std::sync::atomic::Ordering::Relaxed)
-}
-
-/// Thread time spent in the diagnosis since the process started, in nanoseconds: what the
-/// suite reports as `diagnosis_seconds` (its cost, measured inside the run, where the
-/// with/without comparison of two whole runs drowns in this machine's drift).
-static SPENT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-
-/// Runs `f`, adding its time to [`spent`].
-pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> T {
+/// Runs `f` and says how long it took: the diagnosis's thread time, which the rows and the
+/// system's outcome carry and the pipeline sums into `diagnosis_seconds` (its cost, measured
+/// inside the run, where the with/without comparison of two whole runs drowns in drift).
+pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let t = std::time::Instant::now();
     let out = f();
-    SPENT.fetch_add(t.elapsed().as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
-    out
-}
-
-/// Seconds of thread time the diagnosis has taken in this process (summed over threads).
-pub fn spent() -> f64 {
-    SPENT.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9
+    (out, t.elapsed().as_secs_f64())
 }
 
 /// Edit kinds, simplest first (the order the issue lists them in).
@@ -78,7 +62,7 @@ impl Check for Diagnose {
         "diagnosis"
     }
     fn explain(&self, cx: &StageCx, row: &mut crate::data::results::ResultRow) {
-        if row.verdict != Verdict::Disagrees || !enabled() {
+        if row.verdict != Verdict::Disagrees || !cx.run.opts.diagnosis {
             return;
         }
         if row.level != Some(Level::L1) {
@@ -93,13 +77,16 @@ impl Check for Diagnose {
             row.diagnosis = Some(Diagnosis { after_l1: Some(what), search: "not searched: L1 holds".into(), ..Default::default() });
             return;
         }
-        row.diag_run = Some(timed(|| run_diag(cx, row)));
+        let (d, secs) = timed(|| run_diag(cx, row));
+        row.diag_run = Some(d);
+        row.diagnosis_seconds += secs;
     }
-    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, out: &mut SystemOutcome) {
-        if !enabled() {
+    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, opts: &crate::checks::Options, out: &mut SystemOutcome) {
+        if !opts.diagnosis {
             return;
         }
-        timed(|| merge(out));
+        let ((), secs) = timed(|| merge(out));
+        out.diagnosis_seconds += secs;
         // A printed quantity whose formula is not written over Num: its terms are not
         // recorded, and the diagnosis says so instead of staying silent.
         for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none()) {

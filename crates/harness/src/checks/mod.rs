@@ -63,6 +63,21 @@ pub enum Figure {
     Order(Option<f64>),
 }
 
+/// What the command line chose about the checks, passed to every check through [`RunCx`] and
+/// [`Check::system`] (never kept in a static: two validations in one process may differ).
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Search the terms of every disagreeing stage (`validate --no-diagnosis` turns it off, to
+    /// time the suite without it).
+    pub diagnosis: bool,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options { diagnosis: true }
+    }
+}
+
 /// One check (module doc).
 pub trait Check: Sync {
     fn name(&self) -> &'static str;
@@ -75,7 +90,7 @@ pub trait Check: Sync {
         Ok(())
     }
     /// Adds a system's results once all its runs are in `out`.
-    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, _out: &mut SystemOutcome) {}
+    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, _opts: &Options, _out: &mut SystemOutcome) {}
     /// The figures of a row the baseline records (name, figure), none by default.
     fn figures(&self, _row: &ResultRow, _out: &mut Vec<(&'static str, Figure)>) {}
     /// Whether a declared approximation's failure here is its approximation's, judged by the
@@ -143,6 +158,7 @@ pub struct RunCx<'a> {
     pub engine: &'a Engine<'a>,
     pub prepared: &'a Prepared<'a>,
     pub sim: &'a RunSim<'a>,
+    pub opts: Options,
     /// L1's settled samples of a first-order penalty run, shared by its stages.
     pub settled: l1_residual::SettledCache,
     /// L1's engine side of a second-order run, shared by its stages.
@@ -155,7 +171,7 @@ pub struct RunCx<'a> {
 }
 
 impl<'a> RunCx<'a> {
-    pub fn new(sys: &'a dyn DynSystem, cfg: &'a SystemConfig, p: &'a Prepared<'a>, sim: &'a RunSim<'a>) -> RunCx<'a> {
+    pub fn new(sys: &'a dyn DynSystem, cfg: &'a SystemConfig, p: &'a Prepared<'a>, sim: &'a RunSim<'a>, opts: Options) -> RunCx<'a> {
         let layout = p.layout;
         let names = layout.names();
         let l5 = p.run.linearise.as_ref().map(|l| {
@@ -179,6 +195,7 @@ impl<'a> RunCx<'a> {
             engine: sim.engine(),
             prepared: p,
             sim,
+            opts,
             settled: Default::default(),
             samples: Default::default(),
             l5,

@@ -39,6 +39,7 @@ impl Check for PrintedResults {
         "printed"
     }
     fn run(&self, cx: &RunCx, out: &mut RunOutcome) -> Result<(), String> {
+        code_values(cx, out);
         let hands: Vec<(&str, &Trajectory)> = cx.sim.stages.iter().zip(&cx.sim.hands).map(|(st, h)| (st.name, &h.rk4)).collect();
         for (k, c) in cx.cfg.reference.iter().enumerate().filter(|(_, c)| c.run == cx.name) {
             out.printed.push(evaluate(cx.sys.id(), k, c, &cx.names, cx.sys.monitors(), cx.run.horizon, cx.engine_traj(), &hands));
@@ -77,10 +78,46 @@ impl Check for PrintedResults {
         }
         Ok(())
     }
-    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, out: &mut SystemOutcome) {
+    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, _opts: &crate::checks::Options, out: &mut SystemOutcome) {
         out.printed.sort_by_key(|r| r.order);
         fill_hand_peaks(&mut out.printed, &out.rows);
         fill_hand_eigenvalues(&mut out.printed, &out.rows);
+    }
+}
+
+/// Two evaluations of one real number in double precision through different, algebraically equal
+/// expressions (the notes' code's and the engine side's) differ by a few units in the last place;
+/// 1e-12 relative leaves room for thousands of them, while any error of a formula is far larger.
+const CODE_VALUE_REL: f64 = 1e-12;
+
+/// The run's code values ([`crate::model::system::CodeValue`]): each a result of its own, the
+/// notes' code's value against the engine's, in the printed results (after the data file's
+/// references and the eigenvalues).
+fn code_values(cx: &RunCx, out: &mut RunOutcome) {
+    for (i, v) in cx.prepared.bound.code_values().iter().enumerate() {
+        let rel = (v.code - v.spec).abs() / v.spec.abs();
+        let reproduced = rel <= CODE_VALUE_REL || v.code == v.spec;
+        out.printed.push(PrintedResult {
+            system: cx.sys.id().into(),
+            quantity: format!("code value {}", v.name),
+            seed_lines: v.seed_lines.into(),
+            run: cx.name.into(),
+            unit: v.unit.into(),
+            printed: Printed::Number(v.code),
+            estimator: "the engine's value of the same quantity, computed on the engine side from the spec's physical parameters (the model never takes the code's)".into(),
+            suite: Some(v.spec),
+            rel_diff: Some((v.code - v.spec) / v.spec.abs()),
+            tolerance: Some(CODE_VALUE_REL),
+            status: if reproduced { Status::Reproduced } else { Status::NotReproduced },
+            engine_stop: None,
+            hand: vec![],
+            note: "a value the notes' code derives for this parameter set; 1e-12 relative: the rounding of two equal expressions".into(),
+            relation: Relation::Equals,
+            baseline: None,
+            order: 10_000 + i,
+            monitor: None,
+            eigenvalue: None,
+        });
     }
 }
 

@@ -32,7 +32,7 @@ impl Check for Quantities {
             failure: traj.failure.as_ref().map(|f| (f.time, f.message.clone())),
         };
         let steps = (rd.t.len().saturating_sub(1) * cx.grid.steps_per_point(cx.engine.model.timestep())) as u64;
-        let mut rows = judge(cx.sys.id(), &stages, cx.cfg, cx.name, &cx.run.params, &rd);
+        let mut rows = judge(cx.sys.id(), &stages, cx.cfg, cx.name, &cx.run.params, &rd, cx.opts.diagnosis);
         for r in &mut rows {
             r.engine_steps = steps;
         }
@@ -88,7 +88,16 @@ fn row_for(system: &str, st: &BoundQuantity, run: &str, params: &str) -> ResultR
 
 /// Judges every quantity stage on one run's readings: one row per stage that has a comparison
 /// in this run.
-pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &str, params: &str, rd: &Readings<'_>) -> Vec<ResultRow> {
+/// `diagnose`: a disagreeing recorded formula is searched ([`Options::diagnosis`](crate::checks::Options)).
+pub fn judge(
+    system: &str,
+    stages: &[BoundQuantity],
+    cfg: &SystemConfig,
+    run: &str,
+    params: &str,
+    rd: &Readings<'_>,
+    diagnose: bool,
+) -> Vec<ResultRow> {
     let applies = |t: &QuantityTol| t.runs.as_ref().is_none_or(|r| r.iter().any(|x| x == run));
     let mut rows = vec![];
     for st in stages {
@@ -168,11 +177,13 @@ pub fn judge(system: &str, stages: &[BoundQuantity], cfg: &SystemConfig, run: &s
             );
         }
         // The diagnosis of a disagreeing formula that is recorded (it says so where not).
-        if let (Verdict::Disagrees, Some(record), true) = (row.verdict, &st.record, crate::checks::diagnosis::enabled()) {
+        if let (Verdict::Disagrees, Some(record), true) = (row.verdict, &st.record, diagnose) {
             let w = Window { t: rd.t, rows: rd.rows, n: rd.n, k: 0 };
-            row.diag_run = Some(crate::checks::diagnosis::timed(|| {
+            let (d, secs) = crate::checks::diagnosis::timed(|| {
                 crate::checks::diagnosis::quantity_diag(record, &w, &printed, &engine, nv, &cols, rd.channels, st.seed_lines)
-            }));
+            });
+            row.diag_run = Some(d);
+            row.diagnosis_seconds += secs;
         }
         let pick = |v: &[f64]| -> Vec<f64> { (0..m).flat_map(|k| idx.iter().map(move |c| (k, *c))).map(|(k, c)| v[k * nv + c]).collect() };
         row.series =
@@ -266,7 +277,8 @@ abs = {{ value = 1e-9, why = "t" }}
         };
         let p_ok: &'static f64 = Box::leak(Box::new(p_ok));
         let p_bad: &'static f64 = Box::leak(Box::new(p_bad));
-        let rows = judge("s", &[st(p_ok, printed_close), st(p_bad, printed_close), st(p_ok, printed_twice)], &cfg, "a", "p", &readings());
+        let rows =
+            judge("s", &[st(p_ok, printed_close), st(p_bad, printed_close), st(p_ok, printed_twice)], &cfg, "a", "p", &readings(), true);
         assert_eq!(rows.len(), 3);
         assert_eq!(rows[0].verdict, Verdict::Agrees);
         assert_eq!((rows[1].verdict, rows[1].level, rows[1].component.as_deref()), (Verdict::Disagrees, Some(Level::Q), Some("e.v")));
@@ -290,8 +302,8 @@ abs = {{ value = 1e-9, why = "t" }}
             record: None,
         }
         .bind(p, &LIFTED)];
-        assert!(judge("s", &st, &cfg, "a", "p", &readings()).is_empty());
-        assert_eq!(judge("s", &st, &cfg, "b", "p", &readings()).len(), 1);
+        assert!(judge("s", &st, &cfg, "a", "p", &readings(), true).is_empty());
+        assert_eq!(judge("s", &st, &cfg, "b", "p", &readings(), true).len(), 1);
         static OTHER: [Comparison; 1] = [Comparison { name: "e", unit: "J", tolerance: "missing", components: &["v"] }];
         let st = vec![QuantityStage {
             name: "q",
@@ -322,7 +334,7 @@ abs = {{ value = 1e-9, why = "t" }}
         }
         .bind(p, &LIFTED)];
         let rd = Readings { failure: Some((0.5, "boom".into())), ..readings() };
-        let rows = judge("s", &st, &cfg, "a", "p", &rd);
+        let rows = judge("s", &st, &cfg, "a", "p", &rd, true);
         assert_eq!(rows[0].verdict, Verdict::NotComparable);
         assert!(rows[0].reason.as_deref().unwrap().contains("boom"));
     }
@@ -353,7 +365,7 @@ abs = {{ value = 1e-9, why = "t" }}
         }
         .terms(doubled)
         .bind(p, l)];
-        let rows = judge("s", &st, &toml(""), "a", "p", &readings());
+        let rows = judge("s", &st, &toml(""), "a", "p", &readings(), true);
         assert_eq!(rows[0].verdict, Verdict::Disagrees);
         let d = rows[0].diag_run.as_ref().expect("a recorded formula that disagrees is searched");
         assert_eq!(d.search, None, "{d:?}");

@@ -27,7 +27,7 @@ impl Check for Sweeps {
     fn name(&self) -> &'static str {
         "sweep"
     }
-    fn system(&self, sys: &dyn DynSystem, cfg: &SystemConfig, mjcf: &Path, out: &mut SystemOutcome) {
+    fn system(&self, sys: &dyn DynSystem, cfg: &SystemConfig, mjcf: &Path, _opts: &crate::checks::Options, out: &mut SystemOutcome) {
         out.sweeps = run_all(sys, cfg, mjcf);
     }
 }

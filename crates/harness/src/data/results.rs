@@ -128,6 +128,10 @@ pub struct ResultRow {
     /// Against the baseline (`--baseline` runs only): what it expects and what changed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline: Option<Against>,
+    /// Thread seconds the diagnosis took on this row (not part of `summary.json`, which sums
+    /// them into `diagnosis_seconds`).
+    #[serde(skip)]
+    pub diagnosis_seconds: f64,
     /// The L2 time series (for CSV and plots; not part of `summary.json`).
     #[serde(skip)]
     pub series: Option<Series>,
@@ -287,6 +291,7 @@ impl ResultRow {
             amplitude: None,
             diagnosis: None,
             diag_run: None,
+            diagnosis_seconds: 0.0,
             baseline: None,
             series: None,
             seconds: 0.0,
@@ -979,4 +984,6 @@ pub struct SystemOutcome {
     pub errors: Vec<InputError>,
     pub printed: Vec<PrintedResult>,
     pub sweeps: Vec<SweepResult>,
+    /// Thread seconds the diagnosis took over the runs (merging them), beside the rows' own.
+    pub diagnosis_seconds: f64,
 }

@@ -281,6 +281,24 @@ pub struct PrintedEigenvalue {
     pub value: [f64; 2],
 }
 
+/// A value the notes' own code derives from a parameter set (a lever arm, an inertia, a speed),
+/// beside the value the engine takes for the same physical quantity, which engine-side code
+/// computes from the spec's physical parameters ([`System::code_values`]). The engine never
+/// takes a number the notes' code computes, so an error in that code shows here (and in the
+/// stages that use it) instead of moving the model with it.
+#[derive(Debug, Clone, Copy)]
+pub struct CodeValue {
+    /// The quantity and the code's name for it (`a (data.a)`).
+    pub name: &'static str,
+    /// Where the code computes it.
+    pub seed_lines: &'static str,
+    pub unit: &'static str,
+    /// The notes' code's value.
+    pub code: f64,
+    /// The engine's value, from the spec.
+    pub spec: f64,
+}
+
 /// A system, written once per course problem in `xval-systems`, typed by its parameters.
 ///
 /// It says what it is in constants (id, title, layout, the parameters that must be positive)
@@ -359,6 +377,12 @@ pub trait System: Send + Sync + 'static {
     /// name: judged by the printed-results check against the engine's linearisation (runs
     /// with a `linearise` section), never as part of a stage.
     fn printed_eigenvalues(&self, _p: &Self::Params) -> Vec<PrintedEigenvalue> {
+        vec![]
+    }
+    /// The values the notes' code derives for this parameter set, each beside the engine's value
+    /// for the same quantity (see [`CodeValue`]): a system whose runs are defined through the
+    /// notes' code lists them; the printed-results check reports each.
+    fn code_values(&self, _p: &Self::Params) -> Vec<CodeValue> {
         vec![]
     }
     /// The raw readings after `mj_forward` at a state of the engine's run (sensors, energies,
@@ -452,6 +476,7 @@ pub trait BoundParams: Send + Sync {
     fn has_passive(&self) -> bool;
     fn passive(&self, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]);
     fn printed_eigenvalues(&self) -> Vec<PrintedEigenvalue>;
+    fn code_values(&self) -> Vec<CodeValue>;
 }
 
 struct Bound<'s, S: System> {
@@ -508,6 +533,9 @@ impl<S: System> BoundParams for Bound<'_, S> {
     }
     fn printed_eigenvalues(&self) -> Vec<PrintedEigenvalue> {
         self.sys.printed_eigenvalues(&self.p)
+    }
+    fn code_values(&self) -> Vec<CodeValue> {
+        self.sys.code_values(&self.p)
     }
     fn stages(&self) -> Vec<BoundStage<'_>> {
         // A first-order state of n components is bound as n "coordinates" of its own forms.

@@ -4,7 +4,7 @@
 //! facts, printed results and sweeps into the system's outcome. Systems run in parallel and are
 //! merged in the given order, so the summary never depends on the thread count.
 
-use crate::checks::{Finding, RunCx, StageCx, CHECKS};
+use crate::checks::{Finding, Options, RunCx, StageCx, CHECKS};
 use crate::data::config::{override_params, RunConfig, SystemConfig, Waveform};
 use crate::data::facts::ModelFacts;
 use crate::data::metrics::energy_drift;
@@ -191,12 +191,19 @@ fn judge(cx: &StageCx) -> ResultRow {
 }
 
 /// Runs every check of a system on one named run.
-pub fn validate_run(sys: &dyn DynSystem, cfg: &SystemConfig, toml: &Path, mjcf: &Path, run_name: &str) -> Result<RunOutcome, HarnessError> {
+pub fn validate_run(
+    sys: &dyn DynSystem,
+    cfg: &SystemConfig,
+    toml: &Path,
+    mjcf: &Path,
+    run_name: &str,
+    opts: &Options,
+) -> Result<RunOutcome, HarnessError> {
     let bad = |message: String| HarnessError::Input { file: toml.to_path_buf(), message: format!("run `{run_name}`: {message}") };
     let p = prepare(sys, cfg, run_name).map_err(bad)?;
     let t0 = std::time::Instant::now();
     let sim = simulate(sys, cfg, &p, mjcf)?;
-    let cx = RunCx::new(sys, cfg, &p, &sim);
+    let cx = RunCx::new(sys, cfg, &p, &sim, *opts);
     let share = t0.elapsed().as_secs_f64() / sim.stages.len().max(1) as f64;
     let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows: vec![], printed: vec![] };
     out.rows = sim
@@ -263,7 +270,12 @@ fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
 /// Validates one system; a bad input ends only the run (or system) it belongs to, and a panic
 /// inside it (a bug) is reported as that system's error instead of losing every report.
 pub fn validate_one(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| validate_system(sys, src))) {
+    validate_one_with(sys, src, &Options::default())
+}
+
+/// [`validate_one`] with the run's options.
+pub fn validate_one_with(sys: &dyn DynSystem, src: &Sources, opts: &Options) -> SystemOutcome {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| validate_system(sys, src, opts))) {
         Ok(o) => o,
         Err(p) => {
             let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
@@ -280,7 +292,7 @@ pub fn validate_one(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
 }
 
 /// Every run of a system (in the data file's order), then the checks' system-wide results.
-fn validate_system(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
+fn validate_system(sys: &dyn DynSystem, src: &Sources, opts: &Options) -> SystemOutcome {
     let mut out = SystemOutcome::default();
     let toml = src.toml(sys.id());
     let mjcf = src.mjcf(sys.id());
@@ -300,7 +312,7 @@ fn validate_system(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
         return out;
     }
     let names: Vec<&String> = cfg.runs.keys().collect();
-    let runs: Vec<Result<RunOutcome, HarnessError>> = names.par_iter().map(|r| validate_run(sys, &cfg, &toml, &mjcf, r)).collect();
+    let runs: Vec<Result<RunOutcome, HarnessError>> = names.par_iter().map(|r| validate_run(sys, &cfg, &toml, &mjcf, r, opts)).collect();
     for r in runs {
         match r {
             Ok(o) => {
@@ -313,7 +325,7 @@ fn validate_system(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
         }
     }
     for check in CHECKS {
-        check.system(sys, &cfg, &mjcf, &mut out);
+        check.system(sys, &cfg, &mjcf, opts, &mut out);
     }
     // A broken model fails every run the same way: say it once.
     let mut seen = std::collections::BTreeSet::new();
@@ -323,11 +335,16 @@ fn validate_system(sys: &dyn DynSystem, src: &Sources) -> SystemOutcome {
 
 /// Validates systems in parallel, merging in the given order so the summary never depends on
 /// the thread count; `done` sees each system's outcome as it finishes.
-pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn DynSystem, &SystemOutcome) + Sync)) -> Summary {
+pub fn validate(
+    systems: &[&dyn DynSystem],
+    src: &Sources,
+    opts: &Options,
+    done: &(dyn Fn(&dyn DynSystem, &SystemOutcome) + Sync),
+) -> Summary {
     let outcomes: Vec<SystemOutcome> = systems
         .par_iter()
         .map(|s| {
-            let o = validate_one(*s, src);
+            let o = validate_one_with(*s, src, opts);
             done(*s, &o);
             o
         })
@@ -351,6 +368,7 @@ pub fn validate(systems: &[&dyn DynSystem], src: &Sources, done: &(dyn Fn(&dyn D
     for (s, o) in systems.iter().zip(outcomes) {
         let stages: Vec<&str> = s.stage_names().into_iter().chain(s.quantity_names()).collect();
         summary.systems.push(results::chain(s.id(), s.title(), &stages, &o.rows));
+        summary.diagnosis_seconds += o.diagnosis_seconds + o.rows.iter().map(|r| r.diagnosis_seconds).sum::<f64>();
         summary.results.extend(o.rows);
         summary.runs.extend(o.runs);
         summary.errors.extend(o.errors);

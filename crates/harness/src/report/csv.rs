@@ -12,7 +12,7 @@
 //! artifact's 30 MB.
 
 use crate::data::results::{ResultRow, Series, Summary};
-use crate::report::{Options, Renderer, Sink};
+use crate::report::render::{Options, Renderer, Sink};
 use std::io::Write as _;
 
 /// Significant digits of the hand and engine values: a relative rounding of 5e-10, below the

@@ -148,11 +148,11 @@ nav{font-size:.9em;margin:.4em 0}
 /// The whole page. Deterministic: the same summary gives the same bytes (wall time is left out).
 pub struct Html;
 
-impl crate::report::Renderer for Html {
-    fn files(&self, s: &Summary, _: &crate::report::Options) -> Vec<String> {
+impl crate::report::render::Renderer for Html {
+    fn files(&self, s: &Summary, _: &crate::report::render::Options) -> Vec<String> {
         std::iter::once("index.html".to_string()).chain(s.systems.iter().map(|x| system_page(&x.system))).collect()
     }
-    fn render(&self, s: &Summary, _: &crate::report::Options, sink: &crate::report::Sink) -> std::io::Result<()> {
+    fn render(&self, s: &Summary, _: &crate::report::render::Options, sink: &crate::report::render::Sink) -> std::io::Result<()> {
         use rayon::prelude::*;
         sink("index.html", index_html(s).as_bytes())?;
         s.systems.par_iter().try_for_each(|x| sink(&system_page(&x.system), system_html(s, &x.system).as_bytes()))
@@ -430,7 +430,7 @@ fn chains(o: &mut String, systems: &[SystemSummary], page: Option<&str>) {
             let _ = write!(
                 o,
                 "<li id=\"{}\"><span class=\"chip {}{}\">",
-                crate::report::html::anchor(&sys.system, &c.stage, "").replacen("cmp-", "stage-", 1).trim_end_matches('-'),
+                crate::report::text::anchor(&sys.system, &c.stage, "").replacen("cmp-", "stage-", 1).trim_end_matches('-'),
                 verdict_class(c.verdict),
                 if first { " first" } else { "" }
             );

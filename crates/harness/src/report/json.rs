@@ -6,8 +6,8 @@
 use crate::data::results::{
     BaselineRun, ChainLink, Departure, InputError, PrintedResult, ResultRow, RunInfo, Summary, SweepResult, SystemSummary,
 };
+use crate::report::render::{Options, Renderer, Sink};
 use crate::report::text::sentence;
-use crate::report::{Options, Renderer, Sink};
 use serde::Serialize;
 
 pub struct Json;

@@ -2,8 +2,8 @@
 //! input error (of a system, or of the command line, such as an unknown id).
 
 use crate::data::results::{ResultRow, Status, Summary, Verdict};
+use crate::report::render::{Options, Renderer, Sink};
 use crate::report::text::{accuracy, anchor, plain, sentence, system_page};
-use crate::report::{Options, Renderer, Sink};
 
 pub struct Junit;
 

@@ -6,8 +6,8 @@
 
 use crate::data::config::{Printed, Relation};
 use crate::data::results::{PrintedResult, ResultRow, Status, Summary, SweepResult, Verdict};
+use crate::report::render::{Options, Renderer, Sink};
 use crate::report::text::sentence;
-use crate::report::{Options, Renderer, Sink};
 
 /// Longest line either file has (a CI job summary and a terminal show it whole).
 pub const MAX_LINE: usize = 300;

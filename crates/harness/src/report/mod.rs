@@ -1,4 +1,4 @@
-//! Layer 6: reports. Each output is one [`Renderer`] of the [`Summary`], listed in
+//! Layer 7: reports. Each output is one [`Renderer`] of the [`Summary`], listed in
 //! [`RENDERERS`]; the binary writes every file they render into a staged report set
 //! ([`folder`]) and swaps it in whole.
 
@@ -9,33 +9,17 @@ pub mod html;
 pub mod json;
 pub mod junit;
 pub mod markdown;
+pub mod render;
 pub mod text;
+
+pub use render::{Options, Renderer, Sink};
 
 use crate::data::results::Summary;
 use std::io::Write;
 use std::path::Path;
 
-/// What the command line chose about the report set.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Options {
-    /// `--csv all`: a CSV for every comparison, not only those that disagree or changed.
-    pub csv_all: bool,
-}
-
-/// Where a renderer puts a file: its path relative to the report folder, and its bytes.
-pub type Sink<'a> = dyn Fn(&str, &[u8]) -> std::io::Result<()> + Sync + 'a;
-
-/// One output of a run's summary: one file or several (`index.html` and a page per system).
-pub trait Renderer: Sync {
-    /// The files it will write, relative to the report folder, known before rendering so that
-    /// `summary.json` lists every file of the set ([`Summary::files`]).
-    fn files(&self, s: &Summary, o: &Options) -> Vec<String>;
-    /// Renders every file of [`Renderer::files`] into `sink`.
-    fn render(&self, s: &Summary, o: &Options, sink: &Sink) -> std::io::Result<()>;
-}
-
 /// Every renderer of the report set, in the order they are listed in the README. The baseline
-/// ([`baseline`]) is a record the gate reads, written only on `--update-baseline`.
+/// (`analysis::baseline`) is a record the gate reads, written only on `--update-baseline`.
 pub static RENDERERS: &[&dyn Renderer] = &[&json::Json, &markdown::Markdown, &html::Html, &junit::Junit, &csv::Csv];
 
 /// Every file the renderers will write, in their order.
