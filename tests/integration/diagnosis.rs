@@ -168,7 +168,7 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
         let cfg = xval::data::config::SystemConfig::load(&src.toml(id)).unwrap();
         let set = &cfg.runs[&run].params;
         let bound = sys.bind(set, &cfg.params[set]).unwrap();
-        let layout = xval::model::layout::StateLayout::of(sys);
+        let layout = xval::model::layout::StateLayout::of(sys.layout());
         let deriv = layout.derivative_names();
         let names = layout.names();
         let y0 = xval::pipeline::prepare(sys, &cfg, &run).unwrap().y0;

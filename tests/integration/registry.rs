@@ -17,7 +17,7 @@ fn every_system_has_a_sound_layout_and_loadable_files() {
         xval::model::system::check_layout(s).unwrap();
         let cfg = SystemConfig::load(&src.toml(s.id())).unwrap();
         let model = mujoco::Model::from_xml_file(src.mjcf(s.id())).unwrap();
-        xval::EngineMap::new(s, &model).unwrap_or_else(|e| panic!("{}: {e}", s.id()));
+        xval::EngineMap::new(s.layout(), &model).unwrap_or_else(|e| panic!("{}: {e}", s.id()));
         assert_eq!(model.integrator(), mujoco::Integrator::RK4, "{}: validation models use RK4", s.id());
         assert!(model.energy_enabled(), "{}: energy flag", s.id());
         for (set, table) in &cfg.params {

@@ -68,7 +68,7 @@ fn evaluate(sys: &dyn DynSystem, sc: &SystemConfig, cfg: &SweepConfig, mjcf: &Pa
     let base = sc.params.get(&cfg.params).ok_or_else(|| format!("no parameter set `{}`", cfg.params))?;
     let table = point_table(base, cfg, value)?;
     let bound = sys.bind(&cfg.params, &table).map_err(|m| format!("{} = {value}: {m}", cfg.param))?;
-    let names = StateLayout::of(sys).names();
+    let names = StateLayout::of(sys.layout()).names();
     let x_op: Vec<f64> =
         names.iter().map(|n| cfg.x_op.get(n).copied().ok_or_else(|| format!("x_op has no value for `{n}`"))).collect::<Result<_, _>>()?;
     let block = block_indices(&cfg.block, &names)?;

@@ -1,7 +1,7 @@
 //! The map between the notes' state and MuJoCo's `qpos/qvel/ctrl`: which joint realises each
 //! coordinate and which actuator each input, checked against the compiled model.
 
-use crate::model::system::{DynSystem, JointKind};
+use crate::model::layout::{Coord, JointKind, Layout};
 use mujoco::{JointType, Model};
 
 /// Where each notes coordinate (and each extra joint) lives in `qpos`/`qvel`, and each input
@@ -66,7 +66,7 @@ const HARMLESS_FLAGS: &[(&str, &str)] =
 ///   is all zeros without it.
 /// - no input's actuator clamps its control (`ctrllimited`): the notes' inputs are applied as
 ///   printed, and a clamp would cut them off unseen.
-pub fn check_settings(sys: &dyn DynSystem, model: &Model) -> Result<(), String> {
+pub fn check_settings(sys: &Layout, model: &Model) -> Result<(), String> {
     if model.integrator() != mujoco::Integrator::RK4 {
         return Err(format!(
             "<option integrator=\"{:?}\">: the harness compares against MuJoCo's RK4 (L3 expects order 4 and the inputs are set at every RK4 stage); set integrator=\"RK4\"",
@@ -82,7 +82,7 @@ pub fn check_settings(sys: &dyn DynSystem, model: &Model) -> Result<(), String> 
     if !flags.contains(&("energy", "enable")) {
         return Err("<flag energy=\"enable\"/> is missing: L1 and L4 compare the notes' energies with MuJoCo's, which it computes only when enabled".into());
     }
-    for i in sys.inputs() {
+    for i in sys.inputs {
         if let Some(a) = model.actuator_id(i.actuator) {
             if model.actuator_ctrllimited(a) {
                 return Err(format!(
@@ -97,7 +97,7 @@ pub fn check_settings(sys: &dyn DynSystem, model: &Model) -> Result<(), String> 
 
 /// The coordinate's joint has the axis the system declares (both normalised; MuJoCo's compiler
 /// normalises `axis`), to 1e-9: the axes are exact small numbers in both files.
-fn check_axis(model: &Model, c: &crate::model::system::Coord) -> Result<(), String> {
+fn check_axis(model: &Model, c: &Coord) -> Result<(), String> {
     let Some(j) = model.joint_id(c.joint) else { return Ok(()) };
     let got = model.jnt_axis(j);
     let norm = |a: [f64; 3]| {
@@ -122,18 +122,18 @@ fn check_axis(model: &Model, c: &crate::model::system::Coord) -> Result<(), Stri
 impl EngineMap {
     /// Checks the model against the system's coordinates and extra joints: every joint
     /// present, of the declared type, and no degree of freedom the system does not account for.
-    pub fn new(sys: &dyn DynSystem, model: &Model) -> Result<EngineMap, String> {
+    pub fn new(sys: &Layout, model: &Model) -> Result<EngineMap, String> {
         check_settings(sys, model)?;
         let mut map = EngineMap { qpos: vec![], dof: vec![], extra_qpos: vec![], extra_dof: vec![], ctrl: vec![] };
         let mut dofs = 0;
-        for c in sys.coords() {
+        for c in sys.coords {
             let (q, d) = find_joint(model, c.joint, c.kind, &format!("the system's coordinate `{}`", c.name))?;
             check_axis(model, c)?;
             map.qpos.push(q);
             map.dof.push(d);
             dofs += c.kind.dofs();
         }
-        for e in sys.extra_joints() {
+        for e in sys.extra_joints {
             let (q, d) = find_joint(model, e.joint, e.kind, "the system's extra joint")?;
             map.extra_qpos.push(q);
             map.extra_dof.push(d);
@@ -146,11 +146,11 @@ impl EngineMap {
             return Err(format!(
                 "the model has {} degrees of freedom, the system's state map has {} coordinates and {} extra joints ({dofs} degrees of freedom)",
                 model.nv(),
-                sys.coords().len(),
-                sys.extra_joints().len()
+                sys.coords.len(),
+                sys.extra_joints.len()
             ));
         }
-        for i in sys.inputs() {
+        for i in sys.inputs {
             let a = model.actuator_id(i.actuator).ok_or_else(|| format!("no actuator `{}` (the notes' input `{}`)", i.actuator, i.name))?;
             map.ctrl.push(a);
         }

@@ -1,11 +1,187 @@
 //! The state layout: the one place that knows what a system's state vector is, `[q, q']` over
 //! its coordinates or a first-order x of its own components: its names, its initial value from
 //! a run, its sampling box, how a sample is drawn, and how it splits into (q, q') for the
-//! system's own hooks (a first-order state is all "q'": q is empty, as [`crate::System`] says).
+//! system's own hooks (a first-order state is all "q'": q is empty, as [`crate::System`] says);
+//! and the declarations it is read from ([`Layout`], [`Coord`], [`Var`], [`Slot`], ...), which a
+//! system states as constants.
 
 use crate::data::config::{RunConfig, Sampling};
-use crate::model::system::{Coord, DynSystem, Var};
+use crate::model::events::EventSpec;
 use rand::Rng;
+
+/// Largest number of generalized coordinates a system may have; fixed-size scratch space keeps
+/// every evaluation allocation-free.
+pub const MAX_DOF: usize = 8;
+
+/// Largest first-order state (positions and velocities).
+pub const MAX_X: usize = 2 * MAX_DOF;
+
+/// Most inputs, monitors and invariant components a system may declare: fixed scratch space, so
+/// no evaluation allocates; [`check_layout`] refuses a system that declares more.
+pub const MAX_INPUTS: usize = 8;
+pub const MAX_MONITORS: usize = 8;
+pub const MAX_INVARIANT_WIDTH: usize = 16;
+
+/// Total number of invariant components a system declares.
+pub fn invariant_width(inv: &[Invariant]) -> usize {
+    inv.iter().map(|i| i.dim).sum()
+}
+
+/// The MuJoCo joint type a coordinate maps onto.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    Slide,
+    Hinge,
+    Ball,
+    Free,
+}
+
+impl JointKind {
+    /// Degrees of freedom (entries of `qvel`).
+    pub fn dofs(self) -> usize {
+        match self {
+            JointKind::Slide | JointKind::Hinge => 1,
+            JointKind::Ball => 3,
+            JointKind::Free => 6,
+        }
+    }
+}
+
+/// An MJCF joint that is not one of the notes' coordinates: a degree of freedom a constraint
+/// removes (rolling), or one the notes describe with other variables (a ball joint's
+/// quaternion for Euler angles). The system's `to_engine`/`from_engine` fill and read it.
+#[derive(Debug, Clone, Copy)]
+pub struct EngineJoint {
+    pub joint: &'static str,
+    pub kind: JointKind,
+}
+
+/// One generalized coordinate of the notes and the one-DOF MJCF joint that realises it.
+#[derive(Debug, Clone, Copy)]
+pub struct Coord {
+    /// The notes' name (`x`, `th`, `r`).
+    pub name: &'static str,
+    /// The joint's name in the MJCF file.
+    pub joint: &'static str,
+    pub kind: JointKind,
+    /// Unit of the coordinate (`m`, `rad`).
+    pub unit: &'static str,
+    /// The joint's axis in its body's frame, as the spec's sign convention puts it (a hinge
+    /// turns positively about it, a slide moves along it). The map refuses a model whose joint
+    /// has another axis: a flipped axis would flip the coordinate's sign and every stage would
+    /// "disagree", blaming the notes for the model.
+    pub axis: [f64; 3],
+}
+
+/// One component of a first-order state (a body rate): the notes' name and its unit.
+#[derive(Debug, Clone, Copy)]
+pub struct Var {
+    pub name: &'static str,
+    pub unit: &'static str,
+}
+
+/// A quantity conserved by the system's dynamics (world-frame angular momentum of a
+/// torque-free body), computed from MuJoCo's state after `mj_forward`; L4 reports its drift.
+#[derive(Debug, Clone, Copy)]
+pub struct Invariant {
+    pub name: &'static str,
+    /// Number of components (3 for a vector); the drift is measured on the vector's norm.
+    pub dim: usize,
+    /// Whether it is determined by the notes' state alone, so that it is meaningful on a hand
+    /// trajectory mapped into the engine (`false`: the engine run only, e.g. a world-frame
+    /// vector that needs an orientation the notes' state does not hold).
+    pub on_hand: bool,
+}
+
+/// One input of the notes (an applied force, a torque) and the MJCF actuator that applies it.
+#[derive(Debug, Clone, Copy)]
+pub struct Input {
+    pub name: &'static str,
+    pub actuator: &'static str,
+}
+
+/// Which slot of the canonical state `[q, q']` a component of the notes' state vector is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Slot {
+    Pos(usize),
+    Vel(usize),
+}
+
+/// What a system's state is and how it meets the engine: static data, declared once.
+///
+/// A system's state is either `[q, q']` over its coordinates ([`Layout::coords`]) or a
+/// first-order state x of its own components ([`Layout::first_order`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Layout {
+    /// The notes' generalized coordinates, in the harness's order.
+    pub coords: &'static [Coord],
+    /// The notes' first-order state vector, as slots of `[q, q']`.
+    pub state_order: &'static [Slot],
+    /// The notes' state when it is first order (body rates, no positions): its components in
+    /// order. A system that declares one has no `coords` and no `state_order`; its MJCF joints
+    /// are all `extra_joints`, its `to_engine`/`from_engine` write and read x itself (`y` is x),
+    /// and its `acc_from_engine` gives x' from `qacc` (the slice it fills has x's length).
+    /// Its runs give `x0`, its sampling box `x`; its stages are first-order forms
+    /// (`Form::FirstOrderCoupled`, `Form::FirstOrder`), second-order ones (`Form::SecondOrder`)
+    /// or closed forms.
+    pub first_order: &'static [Var],
+    pub inputs: &'static [Input],
+    /// MJCF joints beyond the coordinates' own (see [`EngineJoint`]).
+    pub extra_joints: &'static [EngineJoint],
+    /// Names of quantities watched along both sides' runs whose sign matters (a unilateral
+    /// contact's normal force): the times each changes sign are reported; they decide no verdict.
+    pub monitors: &'static [&'static str],
+    /// Conserved quantities L4 checks on conservative runs (see [`Invariant`]).
+    pub invariants: &'static [Invariant],
+    /// Located events (see [`crate::sim::events`]): each happens where its `event_value` crosses
+    /// zero from below, found to within the step on both sides.
+    pub events: &'static [EventSpec],
+    /// Names of the raw engine readings a system's quantity comparisons use (see
+    /// [`crate::model::quantity`]): recorded at every output point of the run's own engine
+    /// trajectory.
+    pub quantity_channels: &'static [&'static str],
+}
+
+impl Layout {
+    const EMPTY: Layout = Layout {
+        coords: &[],
+        state_order: &[],
+        first_order: &[],
+        inputs: &[],
+        extra_joints: &[],
+        monitors: &[],
+        invariants: &[],
+        events: &[],
+        quantity_channels: &[],
+    };
+    /// State `[q, q']` over `coords`; the notes' state vector is `state_order`.
+    pub const fn coords(coords: &'static [Coord], state_order: &'static [Slot]) -> Layout {
+        Layout { coords, state_order, ..Layout::EMPTY }
+    }
+    /// A first-order state x of the components `vars`.
+    pub const fn first_order(vars: &'static [Var]) -> Layout {
+        Layout { first_order: vars, ..Layout::EMPTY }
+    }
+    pub const fn inputs(self, inputs: &'static [Input]) -> Layout {
+        Layout { inputs, ..self }
+    }
+    pub const fn extra_joints(self, extra_joints: &'static [EngineJoint]) -> Layout {
+        Layout { extra_joints, ..self }
+    }
+    pub const fn monitors(self, monitors: &'static [&'static str]) -> Layout {
+        Layout { monitors, ..self }
+    }
+    pub const fn invariants(self, invariants: &'static [Invariant]) -> Layout {
+        Layout { invariants, ..self }
+    }
+    pub const fn events(self, events: &'static [EventSpec]) -> Layout {
+        Layout { events, ..self }
+    }
+    pub const fn quantity_channels(self, quantity_channels: &'static [&'static str]) -> Layout {
+        Layout { quantity_channels, ..self }
+    }
+}
 
 /// A system's state vector.
 #[derive(Debug, Clone, Copy)]
@@ -17,9 +193,9 @@ pub enum StateLayout {
 }
 
 impl StateLayout {
-    pub fn of(sys: &dyn DynSystem) -> StateLayout {
-        match sys.first_order_state() {
-            [] => StateLayout::SecondOrder(sys.coords()),
+    pub fn of(layout: &Layout) -> StateLayout {
+        match layout.first_order {
+            [] => StateLayout::SecondOrder(layout.coords),
             x => StateLayout::FirstOrder(x),
         }
     }

@@ -55,7 +55,7 @@ fn waveforms(sys: &dyn DynSystem, layout: StateLayout, run: &RunConfig) -> Resul
 /// the problem in words.
 pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &'s str) -> Result<Prepared<'s>, String> {
     let run = cfg.runs.get(run_name).ok_or_else(|| "no such run".to_string())?;
-    let layout = StateLayout::of(sys);
+    let layout = StateLayout::of(sys.layout());
     let tol = run.tolerances(&cfg.tolerances);
     let table = cfg.params.get(&run.params).ok_or_else(|| format!("unknown parameter set `{}`", run.params))?;
     let bound = sys.bind(&run.params, table)?;

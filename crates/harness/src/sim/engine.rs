@@ -59,7 +59,7 @@ impl<'b> Engine<'b> {
     pub fn load(sys: &dyn DynSystem, bound: &'b dyn BoundParams, mjcf: &Path, h: f64) -> Result<Engine<'b>, HarnessError> {
         let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message };
         let mut model = parsed(mjcf).map_err(bad)?;
-        let map = EngineMap::new(sys, &model).map_err(bad)?;
+        let map = EngineMap::new(sys.layout(), &model).map_err(bad)?;
         bound.configure_model(&mut model).map_err(|e| bad(e.to_string()))?;
         model.set_timestep(h);
         model.set_const().map_err(|e| bad(e.to_string()))?;

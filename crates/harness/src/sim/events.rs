@@ -89,7 +89,7 @@ pub fn run_switch(sys: &dyn DynSystem, run: &RunConfig, waves: &[Waveform]) -> R
             if names.is_empty() { "none".into() } else { names.join(", ") }
         )
     })?;
-    let names = StateLayout::of(sys).names();
+    let names = StateLayout::of(sys.layout()).names();
     let mut after = waves.to_vec();
     for (name, w) in &sw.inputs {
         let k = sys
