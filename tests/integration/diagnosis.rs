@@ -16,8 +16,10 @@
 
 use std::path::Path;
 use xval::checks::diagnosis::eq_name;
+use xval::model::forms::TermsKind;
+use xval::model::plant::Planted;
 use xval::model::sym::{Fun, Leaf, Node};
-use xval::model::terms::{Edit, EditOp, Plant, Planted, Recorded, TermsKind};
+use xval::model::terms::{Edit, EditOp, Plant, Recorded};
 use xval::{DynSystem, Sources, Verdict};
 
 /// The systems planted into, with the run used (its parameters must have no coincidences with

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 /// The layers, bottom first: the top-level modules of `crates/harness/src`.
-const LAYERS: &[&str] = &["data", "model", "sim", "checks", "pipeline", "analysis", "report"];
+const LAYERS: &[&str] = &["data", "math", "model", "sim", "checks", "pipeline", "analysis", "report"];
 
 fn rank(layer: &str) -> Option<usize> {
     LAYERS.iter().position(|l| *l == layer)

@@ -7,13 +7,14 @@
 //!
 //! 1. [`data`]: plain data: the data file's configuration, trajectories, metrics, and the
 //!    verdict and finding types every check fills and every renderer reads;
-//! 2. [`model`]: what a system is: the [`System`] trait, stages and their forms, the state
+//! 2. [`math`]: the dense solves and Lagrange's equations by automatic differentiation;
+//! 3. [`model`]: what a system is: the [`System`] trait, stages and their forms, the state
 //!    layout, the map onto the engine;
-//! 3. [`sim`]: the engine side, the hand-side integrators, events, and every rung of a run;
-//! 4. [`checks`]: one unit per check behind [`checks::Check`], registered in [`checks::CHECKS`];
-//! 5. [`pipeline`]: prepare, simulate, judge, collect;
-//! 6. [`analysis`]: the summary made final before anything renders: counts, the baseline gate;
-//! 7. [`report`]: one renderer per output behind [`report::Renderer`], every sentence written
+//! 4. [`sim`]: the engine side, the hand-side integrators, events, and every rung of a run;
+//! 5. [`checks`]: one unit per check behind [`checks::Check`], registered in [`checks::CHECKS`];
+//! 6. [`pipeline`]: prepare, simulate, judge, collect;
+//! 7. [`analysis`]: the summary made final before anything renders: counts, the baseline gate;
+//! 8. [`report`]: one renderer per output behind [`report::Renderer`], every sentence written
 //!    in [`report::text`]; no check renders and no renderer changes the summary.
 
 // `!(a <= b)` is deliberate throughout: it is true for NaN, so a non-finite error never passes.
@@ -22,6 +23,7 @@
 pub mod analysis;
 pub mod checks;
 pub mod data;
+pub mod math;
 pub mod model;
 pub mod pipeline;
 pub mod report;
@@ -30,10 +32,11 @@ pub mod sim;
 pub use data::results::SystemOutcome;
 pub use data::results::{Level, StageKind, Summary, Verdict};
 pub use data::HarnessError;
+pub use model::bind::Form;
 pub use model::edit;
 pub use model::engine_map::EngineMap;
 pub use model::events::{EventAction, EventSpec};
-pub use model::forms::{At, ClosedForm, Energy, Form};
+pub use model::forms::{At, ClosedForm, Energy};
 pub use model::quantity::{Comparison, QuantityStage, Window};
 pub use model::sym::{Lit, Num, Sym};
 pub use model::system::{

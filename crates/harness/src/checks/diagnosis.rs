@@ -23,11 +23,12 @@ use crate::checks::l2_trajectory::level2;
 use crate::checks::{Check, StageCx};
 use crate::data::config::SystemConfig;
 use crate::data::results::{Candidate, Diagnosis, Level, Repair, RunDiag, SystemOutcome, Verdict};
+use crate::math::{lagrange_accel, Point};
 use crate::model::forms::StageFn;
-use crate::model::forms::{lagrange_accel, At};
+use crate::model::forms::TermsKind;
 use crate::model::sym::{render, without_factor, Fun, Leaf, Node};
 use crate::model::system::{BoundStage, DynSystem, Slot, MAX_DOF, MAX_INPUTS, MAX_X};
-use crate::model::terms::{energy_part, leaf_hd, leaf_value, sweep_own, Edit, EditOp, Edited, Recorded, TermsKind};
+use crate::model::terms::{energy_part, leaf_hd, leaf_value, sweep_own, Edit, EditOp, Edited, Recorded};
 use crate::sim::integrate::inputs_at;
 use num_dual::HyperDual64;
 use std::collections::BTreeMap;
@@ -120,20 +121,13 @@ fn leaf_name<'a>(names: &'a [String], inputs: &'a [String], n: usize, kind: Term
     }
 }
 
-fn slot_index(n: usize, s: Slot) -> usize {
-    match s {
-        Slot::Pos(i) => i,
-        Slot::Vel(i) => n + i,
-    }
-}
-
 /// The canonical rate component equation `eq` of a recording gives (non-residual forms), or
 /// names (residual forms: the coordinate's own equation).
 /// (An energy's outputs T, V and Q move every rate together: they map to none, `usize::MAX`.)
 pub fn eq_component(r: &Recorded, eq: usize) -> usize {
     match r.kind {
         TermsKind::Coupled | TermsKind::Explicit => r.n + eq,
-        TermsKind::State => slot_index(r.n, r.order[eq]),
+        TermsKind::State => Slot::index(r.n, r.order[eq]),
         TermsKind::FirstOrder | TermsKind::FirstOrderCoupled | TermsKind::Closed | TermsKind::Quantity => eq,
         TermsKind::Energy => usize::MAX,
     }
@@ -746,7 +740,7 @@ impl Search<'_> {
                 let mut per = vec![];
                 // The seeds' sweeps, stored; the solve's own result is not needed here.
                 let _ = lagrange_accel(
-                    &At { t: s.t, q, qd, u: &u[..self.nu] },
+                    &Point { t: s.t, q, qd },
                     &[0.0; MAX_DOF][..n],
                     |th, qh, qdh, _| {
                         let mut out = vec![];
@@ -789,7 +783,7 @@ impl Search<'_> {
                 j += 1;
                 energy_part(r, Some(e), &hs[j - 1], &leaf, part)
             };
-            return lagrange_accel(&At { t: s.t, q, qd, u: uk }, &qf[..n], seeds, &mut dy[n..2 * n]).is_ok();
+            return lagrange_accel(&Point { t: s.t, q, qd }, &qf[..n], seeds, &mut dy[n..2 * n]).is_ok();
         }
         if !r.kind.residual() {
             let v = &sw.v[k][0];
@@ -811,7 +805,7 @@ impl Search<'_> {
             b[i] = -r0(i);
         }
         let off = if r.kind == TermsKind::Coupled { n } else { 0 };
-        crate::model::forms::solve_pub(a, b, n, "edited", &mut dy[off..off + n]).is_ok()
+        crate::math::solve(a, b, n, "edited", &mut dy[off..off + n]).is_ok()
     }
     /// Whether the edit passes L1's tolerance at every sample, and its squared residual.
     /// Whether the edit passes L1's tolerance at every sample, its squared residual over the

@@ -11,7 +11,7 @@ use rand::Rng;
 
 /// Largest number of generalized coordinates a system may have; fixed-size scratch space keeps
 /// every evaluation allocation-free.
-pub const MAX_DOF: usize = 8;
+pub const MAX_DOF: usize = crate::math::MAX_N;
 
 /// Largest first-order state (positions and velocities).
 pub const MAX_X: usize = 2 * MAX_DOF;
@@ -106,6 +106,16 @@ pub struct Input {
 pub enum Slot {
     Pos(usize),
     Vel(usize),
+}
+
+impl Slot {
+    /// The slot's index in the canonical state `y = [q, q']` of `n` coordinates.
+    pub fn index(n: usize, s: Slot) -> usize {
+        match s {
+            Slot::Pos(i) => i,
+            Slot::Vel(i) => n + i,
+        }
+    }
 }
 
 /// What a system's state is and how it meets the engine: static data, declared once.

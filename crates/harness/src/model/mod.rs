@@ -1,11 +1,13 @@
 //! Layer 2: what a system is: its state layout, its map onto the engine, its stages and their
 //! forms, its events and printed quantities. Declarations only: nothing here steps a model.
 
+pub mod bind;
 pub mod edit;
 pub mod engine_map;
 pub mod events;
 pub mod forms;
 pub mod layout;
+pub mod plant;
 pub mod quantity;
 pub mod sym;
 pub mod system;

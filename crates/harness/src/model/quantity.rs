@@ -21,8 +21,9 @@
 //! reading as `engine`) goes into the CSV and plots like an L2 series.
 
 use crate::data::results::StageKind;
+use crate::model::forms::{trace_lifted, TermsKind};
 use crate::model::sym::{Lifted, Num, Sym, Tape};
-use crate::model::terms::{trace_lifted, Recorded, TermsKind};
+use crate::model::terms::Recorded;
 use serde::Deserialize;
 
 /// Most raw channels a system may record per point.

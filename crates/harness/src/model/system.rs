@@ -6,16 +6,18 @@
 use crate::data::config::ParamTable;
 use crate::data::results::StageKind;
 use crate::data::HarnessError;
+use crate::model::bind::Form;
 use crate::model::engine_map::EngineMap;
 use crate::model::events::EventSpec;
-use crate::model::forms::{Form, StageFn};
+use crate::model::forms::{StageFn, TermsFn};
 pub use crate::model::layout::{
     invariant_width, Coord, EngineJoint, Input, Invariant, JointKind, Layout, Slot, Var, MAX_DOF, MAX_INPUTS, MAX_INVARIANT_WIDTH,
     MAX_MONITORS, MAX_X,
 };
 use crate::model::quantity::{BoundQuantity, QuantityStage};
 use crate::model::sym::Lifted;
-use crate::model::terms::{Plant, Recorded, TermsFn};
+pub use crate::model::terms::RecordFn;
+use crate::model::terms::{Plant, Recorded};
 use mujoco::Model;
 use serde::de::DeserializeOwned;
 
@@ -238,9 +240,6 @@ pub struct BoundStage<'a> {
     pub terms: Option<RecordFn<'a>>,
 }
 
-/// A bound stage's recorder ([`BoundStage::terms`]).
-pub type RecordFn<'a> = Box<dyn Fn(f64, &[f64], &[f64]) -> Result<Recorded, String> + Send + Sync + 'a>;
-
 /// The type-erased view of a [`System`] the harness works with.
 pub trait DynSystem: Send + Sync {
     fn id(&self) -> &'static str;
@@ -392,7 +391,7 @@ impl<S: System> BoundParams for Bound<'_, S> {
                             record: Box::new(move |t, y, u| r1(t, y, u)),
                             edit,
                             rec: Default::default(),
-                            closed: s.kind == StageKind::ClosedForm || matches!(s.form, crate::model::forms::Form::Closed(_)),
+                            closed: s.kind == StageKind::ClosedForm || matches!(s.form, Form::Closed(_)),
                         });
                         let terms: RecordFn<'_> = Box::new(move |t, y, u| r2(t, y, u).map(|r| r.planted(&e2)));
                         (f, Some(terms))

@@ -6,64 +6,17 @@
 //! the equations themselves: coupled and explicit second-order forms, the notes' state form,
 //! and the first-order forms.
 
-use crate::data::config::ParamTable;
-use crate::model::forms::{lagrange_accel, solve_pub, At, ClosedForm, Energy, EvalError, Part, StageFn};
-use crate::model::sym::{lift, trace, Fun, Leaf, Lifted, Node, Num, Sym, Tape};
-use crate::model::system::{BoundParams, DynSystem, Layout, Slot, MAX_DOF, MAX_X};
+use crate::math::{lagrange_accel, Part, Point};
+pub use crate::model::forms::trace_lifted;
+use crate::model::forms::{solve as solve_pub, At, ClosedForm, Energy, EvalError, StageFn, TermsFn, TermsKind};
+use crate::model::layout::{Slot, MAX_DOF, MAX_X};
+use crate::model::sym::{Fun, Leaf, Lifted, Node, Num, Sym, Tape};
 use num_dual::{Dual64, HyperDual64};
 use serde::Deserialize;
 use std::sync::Arc;
 
-/// What a stage's outputs are, and so how the harness turns them into y'.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TermsKind {
-    /// res(t, q, q', q'', u) = 0, linear in q''.
-    Coupled,
-    /// q'' = f(t, q, q', u).
-    Explicit,
-    /// x' = F(t, x, u) in the notes' state order.
-    State,
-    /// x' = F(t, x, u) of a first-order state.
-    FirstOrder,
-    /// res(t, x, x', u) = 0, linear in x'.
-    FirstOrderCoupled,
-    /// The energies: outputs T, V, then Q per coordinate; Lagrange's equations are formed from
-    /// the (edited) tape by hyper-dual sweeps ([`lagrange_accel`]).
-    Energy,
-    /// A closed form: outputs x(t) from leaves t and x(0); x'(t) by a dual sweep.
-    Closed,
-    /// A printed quantity's values from the engine's readings at a point (leaves `Ch`).
-    Quantity,
-}
-
-impl TermsKind {
-    /// Residual forms: an equation's overall sign is free (negating one summand is the same
-    /// edit as negating the rest of its equation).
-    pub fn residual(self) -> bool {
-        matches!(self, TermsKind::Coupled | TermsKind::FirstOrderCoupled)
-    }
-}
-
-/// The recording twin of a stage's form (object-safe; made by the [`Terms`] constructors).
-pub trait TermsFn<P>: Send + Sync {
-    fn kind(&self) -> TermsKind;
-    /// Records the form at canonical state `y` (`[q, q']`, or x), with q'' (or x') = 0.
-    fn trace(&self, l: &Lifted, n: usize, order: &[Slot], t: f64, y: &[f64], u: &[f64]) -> Result<Tape, String>;
-}
-
-/// Traces `f` on a fresh tape with the parameter set lifted to named leaves (`PV` is the
-/// system's `Params<Sym>`); a set that does not lift is an error, not a tape.
-pub fn trace_lifted<PV: for<'de> Deserialize<'de>>(l: &Lifted, f: impl FnOnce(PV) -> Vec<Sym>) -> Result<Tape, String> {
-    let mut err = None;
-    let tape = trace(|| match lift::<PV>(l) {
-        Ok(p) => f(p),
-        Err(e) => {
-            err = Some(e);
-            vec![]
-        }
-    });
-    err.map_or(Ok(tape), Err)
-}
+/// A bound stage's recorder ([`BoundStage::terms`]).
+pub type RecordFn<'a> = Box<dyn Fn(f64, &[f64], &[f64]) -> Result<Recorded, String> + Send + Sync + 'a>;
 
 /// Constructors of a stage's recording twin.
 pub struct Terms;
@@ -78,13 +31,6 @@ struct Tw<PV, F> {
 
 fn leaves(mk: impl Fn(usize) -> Leaf, v: &[f64]) -> Vec<Sym> {
     v.iter().enumerate().map(|(i, x)| Sym::leaf(mk(i), *x)).collect()
-}
-
-fn slot_index(n: usize, s: Slot) -> usize {
-    match s {
-        Slot::Pos(i) => i,
-        Slot::Vel(i) => n + i,
-    }
 }
 
 impl Terms {
@@ -200,7 +146,7 @@ twin!(fn(&PV, &Sy, &mut [Sym]), |s, p, n, _o, t, y, u| {
 twin!(fn(&PV, Sym, &[Sym], &[Sym], &mut [Sym]), |s, p, n, order, t, y, u| {
     // The state form in the notes' order; a first-order form in the state's own.
     let x: Vec<f64> = match s.kind {
-        TermsKind::State => order.iter().map(|sl| y[slot_index(n, *sl)]).collect(),
+        TermsKind::State => order.iter().map(|sl| y[Slot::index(n, *sl)]).collect(),
         _ => y[..n].to_vec(),
     };
     let x = leaves(Leaf::X, &x);
@@ -609,7 +555,7 @@ pub fn leaf_value(r: &Recorded, t: f64, y: &[f64], u: &[f64], trial: &[f64], l: 
         Leaf::Qd(i) => at(y, n + i),
         Leaf::Qdd(i) | Leaf::Dx(i) => at(trial, *i),
         Leaf::X(k) => match (r.kind, r.order.get(*k)) {
-            (TermsKind::State, Some(s)) => at(y, slot_index(n, *s)),
+            (TermsKind::State, Some(s)) => at(y, Slot::index(n, *s)),
             (TermsKind::State, None) => f64::NAN,
             _ => at(y, *k),
         },
@@ -655,7 +601,7 @@ impl Edited<'_> {
                 match r.kind {
                     TermsKind::State => {
                         for (k, s) in r.order.iter().enumerate() {
-                            dy[slot_index(n, *s)] = out[k];
+                            dy[Slot::index(n, *s)] = out[k];
                         }
                     }
                     TermsKind::FirstOrder => dy[..n].copy_from_slice(&out[..n]),
@@ -671,7 +617,7 @@ impl Edited<'_> {
                 self.outputs(&|l, own| leaf_value(r, t, y, u, &zero, l, own), buf, &mut out[..m]);
                 let (q, qd) = y[..2 * n].split_at(n);
                 dy[..n].copy_from_slice(qd);
-                let at = At { t, q, qd, u };
+                let at = Point { t, q, qd };
                 let mut hbuf = HBUF.with(|b| std::mem::take(&mut *b.borrow_mut()));
                 let edit = self.edit.as_ref();
                 let res = lagrange_accel(
@@ -685,7 +631,7 @@ impl Edited<'_> {
                     &mut dy[n..2 * n],
                 );
                 HBUF.with(|b| *b.borrow_mut() = hbuf);
-                res?;
+                res.map_err(EvalError::from)?;
             }
             TermsKind::Coupled | TermsKind::FirstOrderCoupled => {
                 let mut a = nalgebra::SMatrix::<f64, MAX_DOF, MAX_DOF>::zeros();
@@ -812,46 +758,6 @@ pub struct Plant {
     pub edit: Edit,
 }
 
-/// A system with edits planted into some of its stages: a test's stand-in for a wrong
-/// transcription. It is the system it wraps in every other respect; the edits are bound with the
-/// parameters ([`DynSystem::bind_with`]), so nothing outside the wrapper can see them and tests
-/// that plant may run beside tests that validate the same system unplanted.
-pub struct Planted<'s> {
-    pub inner: &'s dyn DynSystem,
-    pub plants: Vec<Plant>,
-}
-
-impl<'s> Planted<'s> {
-    pub fn new(inner: &'s dyn DynSystem, plants: Vec<Plant>) -> Planted<'s> {
-        Planted { inner, plants }
-    }
-}
-
-impl DynSystem for Planted<'_> {
-    fn id(&self) -> &'static str {
-        self.inner.id()
-    }
-    fn title(&self) -> &'static str {
-        self.inner.title()
-    }
-    fn layout(&self) -> &'static Layout {
-        self.inner.layout()
-    }
-    fn stage_names(&self) -> Vec<&'static str> {
-        self.inner.stage_names()
-    }
-    fn quantity_names(&self) -> Vec<&'static str> {
-        self.inner.quantity_names()
-    }
-    fn positive(&self) -> &'static [&'static str] {
-        self.inner.positive()
-    }
-    fn bind_with(&self, set: &str, table: &ParamTable, plants: &[Plant]) -> Result<Box<dyn BoundParams + '_>, String> {
-        let all: Vec<Plant> = self.plants.iter().chain(plants).cloned().collect();
-        self.inner.bind_with(set, table, &all)
-    }
-}
-
 /// The edit planted in `stage` among `plants`, if any.
 pub fn planted(plants: &[Plant], system: &str, stage: &str) -> Option<Edit> {
     plants.iter().find(|p| p.system == system && p.stage == stage).map(|p| p.edit.clone())
@@ -860,7 +766,7 @@ pub fn planted(plants: &[Plant], system: &str, stage: &str) -> Option<Edit> {
 /// A stage with a planted edit: recorded at its first evaluation, then evaluated from the
 /// planted recording (the planted stages are branch-free).
 pub struct PlantedStage<'a> {
-    pub record: crate::model::system::RecordFn<'a>,
+    pub record: RecordFn<'a>,
     pub edit: Edit,
     pub rec: std::sync::OnceLock<Option<Recorded>>,
     /// A closed form: recorded at t = 0 from the x(0) it is first asked about.
@@ -893,7 +799,7 @@ impl StageFn for PlantedStage<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::sym::{render, Num};
+    use crate::model::sym::{render, trace, Num};
 
     /// `-m (r'' - r th'^2) + g cos(th)` with m = 2: recorded as an explicit-kind tape.
     fn rec() -> Recorded {
@@ -979,7 +885,7 @@ mod tests {
     /// the tape), and an edit of V (its gravity term doubled) as the energy with g doubled.
     #[test]
     fn a_recorded_energy_gives_the_energy_forms_rates_and_edits_them() {
-        use crate::model::forms::Form;
+        use crate::model::bind::Form;
         let p = Cp { m: 0.7, l: 1.3, g: 9.81 };
         static ORDER: [Slot; 4] = [Slot::Pos(0), Slot::Pos(1), Slot::Vel(0), Slot::Vel(1)];
         let order = &ORDER;
