@@ -1,6 +1,7 @@
 //! The harness's layers import one way (`crates/harness/src/lib.rs` lists them): a module may
 //! use its own layer and those below it, never one above. This reads every source file of the
-//! harness and fails on any path that points up, naming the file, the line and both layers.
+//! harness and fails on any path that points up, naming the file, the line and both layers; and
+//! on any cycle among the modules of the harness or of the systems crate.
 
 use std::path::{Path, PathBuf};
 
@@ -82,4 +83,133 @@ fn an_upward_import_is_caught_and_comments_are_not() {
     assert!(violations("report", Path::new("report/x.rs"), text).is_empty());
     let root = violations("data", Path::new("data/x.rs"), "use crate::Summary;\n");
     assert_eq!(root.len(), 1, "{root:?}");
+}
+
+/// A source text without comments and without its test module (everything from the first
+/// `#[cfg(test)]`: a test may use what the module's users do).
+fn production_code(text: &str) -> String {
+    let code: Vec<&str> = text.lines().map(|l| l.split("//").next().unwrap_or("")).collect();
+    let code = code.join("\n");
+    match code.find("#[cfg(test)]") {
+        Some(k) => code[..k].to_string(),
+        None => code,
+    }
+}
+
+/// Whether `code` names `word` as a whole identifier followed by `::`.
+fn names_path(code: &str, word: &str) -> bool {
+    let pat = format!("{word}::");
+    code.match_indices(&pat).any(|(k, _)| code[..k].chars().next_back().is_none_or(|c| !(c.is_alphanumeric() || c == '_' || c == ':')))
+}
+
+/// The modules of a folder tree as a graph: a node per file module (`layer` for a folder's
+/// `mod.rs`, `layer::file` for a file in it, `file` at the top), an edge per path it names into
+/// another (`crate::a::b`, a child by name in a `mod.rs` or the crate root, `super::` to the parent).
+fn module_graph(root: &Path, crate_root: &str) -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>> {
+    let mut files = vec![];
+    rust_files(root, &mut files);
+    let node = |rel: &Path| -> String {
+        let parts: Vec<String> = rel.with_extension("").components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect();
+        match parts.as_slice() {
+            [one] => one.clone(),
+            [dir, m] if m == "mod" => dir.clone(),
+            [dir, m] => format!("{dir}::{m}"),
+            _ => parts.join("::"),
+        }
+    };
+    let nodes: std::collections::BTreeSet<String> = files.iter().map(|f| node(f.strip_prefix(root).unwrap())).collect();
+    let mut graph = std::collections::BTreeMap::new();
+    for f in &files {
+        let rel = f.strip_prefix(root).unwrap();
+        let me = node(rel);
+        let code = production_code(&std::fs::read_to_string(f).unwrap());
+        let mut out = std::collections::BTreeSet::new();
+        for (_, name) in references(&code) {
+            // `crate::a::b`: the file module `a::b` where there is one, else `a`.
+            let pat = format!("crate::{name}");
+            let after = code.split(&pat).skip(1).filter_map(|t| t.strip_prefix("::")).map(|t| {
+                let sub: String = t.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+                format!("{name}::{sub}")
+            });
+            let targets: Vec<String> = after.filter(|n| nodes.contains(n)).collect();
+            if targets.is_empty() {
+                out.insert(if nodes.contains(&name) { name.clone() } else { crate_root.to_string() });
+            }
+            out.extend(targets);
+        }
+        let is_root = me == crate_root || rel.file_name().is_some_and(|n| n == "mod.rs");
+        let prefix = if me == crate_root { String::new() } else { format!("{me}::") };
+        for n in &nodes {
+            if let Some(child) = n.strip_prefix(&prefix).filter(|c| is_root && !c.contains("::")) {
+                if names_path(&code, child) {
+                    out.insert(n.clone());
+                }
+            }
+        }
+        if names_path(&code, "super") {
+            out.insert(me.rsplit_once("::").map(|(p, _)| p.to_string()).unwrap_or_else(|| crate_root.to_string()));
+        }
+        out.remove(&me);
+        graph.insert(me, out);
+    }
+    graph
+}
+
+/// One cycle of the graph, if it has any, as the path that closes it.
+fn find_cycle(graph: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit<'g>(
+        g: &'g std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+        n: &'g str,
+        path: &mut Vec<&'g str>,
+        done: &mut std::collections::BTreeSet<&'g str>,
+    ) -> Option<Vec<String>> {
+        if let Some(k) = path.iter().position(|p| *p == n) {
+            return Some(path[k..].iter().chain(std::iter::once(&n)).map(|s| s.to_string()).collect());
+        }
+        if done.contains(n) {
+            return None;
+        }
+        path.push(n);
+        for m in g.get(n).into_iter().flatten() {
+            if let Some(c) = visit(g, m, path, done) {
+                return Some(c);
+            }
+        }
+        path.pop();
+        done.insert(n);
+        None
+    }
+    let mut done = std::collections::BTreeSet::new();
+    graph.keys().find_map(|n| visit(graph, n, &mut vec![], &mut done))
+}
+
+#[test]
+fn no_module_cycle_in_the_harness_or_among_the_systems() {
+    let base = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    for (dir, root) in [("crates/harness/src", "lib"), ("crates/systems/src", "lib")] {
+        let g = module_graph(&base.join(dir), root);
+        assert!(g.len() > 10, "{dir}: {} modules read", g.len());
+        if let Some(c) = find_cycle(&g) {
+            panic!("{dir}: modules that import each other: {}", c.join(" -> "));
+        }
+    }
+}
+
+#[test]
+fn a_cycle_is_found_through_a_layer_root_and_super() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(d.path().join("checks")).unwrap();
+    std::fs::write(d.path().join("lib.rs"), "pub mod checks;\n").unwrap();
+    std::fs::write(d.path().join("checks/mod.rs"), "pub mod l1;\npub struct Cx { s: l1::Cache }\n").unwrap();
+    std::fs::write(d.path().join("checks/l1.rs"), "use super::Cx;\npub struct Cache;\n").unwrap();
+    let g = module_graph(d.path(), "lib");
+    assert_eq!(find_cycle(&g).map(|c| c.len()), Some(3), "{g:?}");
+    std::fs::write(
+        d.path().join("checks/l1.rs"),
+        "// super::Cx in a comment\npub struct Cache;\n#[cfg(test)]\nmod tests { use super::*; }\n",
+    )
+    .unwrap();
+    assert_eq!(find_cycle(&module_graph(d.path(), "lib")), None);
+    std::fs::write(d.path().join("checks/l1.rs"), "use crate::checks::Cx;\npub struct Cache;\n").unwrap();
+    assert!(find_cycle(&module_graph(d.path(), "lib")).is_some(), "a path through the crate");
 }

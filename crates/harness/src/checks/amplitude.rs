@@ -36,8 +36,8 @@
 //! Both measures passing is the verdict `approximates`; else the stage `disagrees` at the
 //! level whose measure failed. The error at the run's own amplitude is reported beside it.
 
+use crate::checks::check::{Check, Figure, Finding, StageCx};
 use crate::checks::l1_residual::{level1_any, L1Run};
-use crate::checks::{Check, Figure, Finding, StageCx};
 use crate::data::config::Tolerances;
 use crate::data::metrics::fit_order;
 use crate::data::metrics::signal_scale;
@@ -89,17 +89,8 @@ impl Check for AmplitudeLadder {
                 (level1_any(&run, &*cx.stage.f), l2)
             } else {
                 let (r, s) = (&plan.rungs[k], &sims[k]);
-                let (samples, settled) = &c.amp_caches[k - 1];
-                let run = L1Run {
-                    engine: &s.engine,
-                    waves: &r.waves,
-                    sampling: &r.sampling,
-                    x0: &r.y0,
-                    settled,
-                    samples,
-                    offset,
-                    ..L1Run::of(c)
-                };
+                let run =
+                    L1Run { engine: &s.engine, waves: &r.waves, sampling: &r.sampling, x0: &r.y0, shared: &s.l1, offset, ..L1Run::of(c) };
                 let st = &s.stages[cx.index];
                 let h = hand(st, &r.waves, &r.y0, &window, c.run.timestep, &stop, false);
                 (level1_any(&run, &*st.f), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps, points))

@@ -18,9 +18,9 @@
 //! condition, on a state component or on a sub-expression of the failing equation, that holds
 //! exactly at the samples where the residual exceeds its tolerance.
 
+use crate::checks::check::{Check, StageCx};
 use crate::checks::l1_residual::{level1_any, shared_samples, L1Run, SampleRef};
 use crate::checks::l2_trajectory::level2;
-use crate::checks::{Check, StageCx};
 use crate::data::config::SystemConfig;
 use crate::data::results::{Candidate, Diagnosis, Level, Repair, RunDiag, SystemOutcome, Verdict};
 use crate::math::{lagrange_accel, Point};
@@ -82,7 +82,14 @@ impl Check for Diagnose {
         row.diag_run = Some(d);
         row.diagnosis_seconds += secs;
     }
-    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, opts: &crate::checks::Options, out: &mut SystemOutcome) {
+    fn system(
+        &self,
+        _sys: &dyn DynSystem,
+        _cfg: &SystemConfig,
+        _mjcf: &Path,
+        opts: &crate::checks::check::Options,
+        out: &mut SystemOutcome,
+    ) {
         if !opts.diagnosis {
             return;
         }
@@ -644,7 +651,7 @@ fn sse(samples: &[SampleRef], dy: &[[f64; MAX_X]], tol: &[f64], nx: usize) -> f6
 /// (else it comes with why it cannot be searched).
 fn record(
     st: &BoundStage,
-    c: &crate::checks::RunCx,
+    c: &crate::checks::check::RunCx,
     samples: &[SampleRef],
     base: &[[f64; MAX_X]],
 ) -> Result<(Recorded, Option<String>), String> {
@@ -1057,7 +1064,13 @@ fn l2_of(cx: &StageCx, rec: &Recorded, e: &Edit) -> Option<bool> {
 /// The region where the residual lives: sign conditions (on a state component, or on a
 /// sub-expression of the recording) that hold exactly at the failing samples, simplest first;
 /// else the best one with the fraction of samples it classifies rightly.
-fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::RunCx, rec: Option<&Recorded>, inputs: &[String]) -> Vec<(String, f64)> {
+fn regions(
+    samples: &[SampleRef],
+    bad: &[bool],
+    c: &crate::checks::check::RunCx,
+    rec: Option<&Recorded>,
+    inputs: &[String],
+) -> Vec<(String, f64)> {
     let m = samples.len();
     let nbad = bad.iter().filter(|b| **b).count();
     if nbad == m {

@@ -33,7 +33,7 @@
 //!   and, where they depend on the notes' state alone, on the hand reference mapped into the
 //!   engine; MuJoCo's energy as for every system.
 
-use crate::checks::{Check, Figure, Finding, RunCx, StageCx};
+use crate::checks::check::{Check, Figure, Finding, RunCx, StageCx};
 use crate::data::config::{Sampling, Tolerances, Waveform};
 use crate::data::metrics::{usage, ComponentError, ErrorAcc};
 use crate::data::results::{Level, ResultRow, L1};
@@ -43,6 +43,7 @@ use crate::model::layout::StateLayout;
 use crate::model::system::{Var, MAX_INPUTS, MAX_X};
 use crate::sim::engine::{engine_second_derivative, settle_state, Engine};
 use crate::sim::integrate::inputs_at;
+use crate::sim::samples::{L1Samples, Sample};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -71,43 +72,6 @@ impl Check for L1Residual {
     }
 }
 
-/// A sampled state with MuJoCo's y' and energies there. The run's seed draws the same states for
-/// every stage, so the engine is evaluated there once per run, for all its stages: in the same
-/// order on one `Data`, as each stage's own loop did (constraint warm starts included), so the
-/// figures are those of a loop per stage.
-pub struct Sample {
-    t: f64,
-    y: [f64; MAX_X],
-    eng: [f64; MAX_X],
-    /// `[potential, kinetic]` as `Data::energy` gives them.
-    energy: [f64; 2],
-}
-
-/// Filled by the first stage to reach L1; an engine failure is every stage's failure.
-pub type SampleCache = std::sync::OnceLock<Result<Vec<Sample>, Failure>>;
-
-/// The engine at the run's seeded L1 states (box `sampling.q`, `sampling.qd`, time in the horizon).
-fn engine_samples(c: &L1Run) -> Result<Vec<Sample>, Failure> {
-    let nx = c.layout.len();
-    let n = c.layout.n();
-    let s = c.sampling;
-    let failure = |time: f64, message: String| Failure { side: Side::Engine, time, message };
-    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
-    let mut data = c.engine.data(c.waves).map_err(|e| failure(0.0, e.to_string()))?;
-    (0..s.samples)
-        .map(|_| {
-            let t = rng.random_range(0.0..c.horizon);
-            let mut y = [0.0; MAX_X];
-            c.layout.draw(&mut rng, s, &mut y[..nx]);
-            c.engine.forward_at(&mut data, t, &y[..nx]).map_err(|e| failure(t, e.to_string()))?;
-            let mut eng = [0.0; MAX_X];
-            eng[..n].copy_from_slice(&y[n..nx]);
-            c.engine.read_acc(&data, &mut eng[n..nx]);
-            Ok(Sample { t, y, eng, energy: data.energy() })
-        })
-        .collect()
-}
-
 /// One shared L1 sample: time, state, and the engine's rate there.
 pub struct SampleRef<'c> {
     pub t: f64,
@@ -115,13 +79,13 @@ pub struct SampleRef<'c> {
     pub eng: &'c [f64],
 }
 
-/// The run's shared L1 samples (as [`level1_any`] draws them for a stage that samples the state
-/// space), filling the run's cache if no stage has yet; `None` for a first-order stage that is
-/// a closed form or second order (its samples are its own).
+/// The run's shared L1 samples (as [`level1_any`] reads them for a stage that samples the state
+/// space), measured by the simulation ([`crate::sim::samples`]); `None` for a first-order stage
+/// that is a closed form or second order (its samples are its own).
 pub fn shared_samples<'c>(c: &'c L1Run, f: &dyn StageFn) -> Option<Result<Vec<SampleRef<'c>>, Failure>> {
     let nx = c.layout.len();
     if !c.layout.is_first_order() {
-        return Some(match c.samples.get_or_init(|| engine_samples(c)) {
+        return Some(match c.shared.samples.as_ref().expect("measured for every [q, q'] run") {
             Ok(v) => Ok(v.iter().map(|s| SampleRef { t: s.t, y: &s.y[..nx], eng: &s.eng[..nx] }).collect()),
             Err(e) => Err(e.clone()),
         });
@@ -133,7 +97,7 @@ pub fn shared_samples<'c>(c: &'c L1Run, f: &dyn StageFn) -> Option<Result<Vec<Sa
     if closed || second {
         return None;
     }
-    Some(match c.settled.get_or_init(|| settle_samples(c, c.sampling.settle.as_ref().map(|v| v.value))) {
+    Some(match c.shared.settled.as_ref().expect("measured where a stage samples the state") {
         Ok(v) => Ok(v.iter().map(|s| SampleRef { t: s.t, y: &s.y[..n], eng: &s.eng[..n] }).collect()),
         Err(e) => Err(e.clone()),
     })
@@ -152,7 +116,7 @@ fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
     let nx = c.layout.len();
     let s = c.sampling;
     let mut names = c.layout.derivative_names();
-    let samples = match c.samples.get_or_init(|| engine_samples(c)) {
+    let samples = match c.shared.samples.as_ref().expect("measured for every [q, q'] run") {
         Ok(v) => v,
         Err(e) => return L1::engine_failed(s.samples, e.clone()),
     };
@@ -199,8 +163,8 @@ fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
     L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None, deviation }
 }
 
-/// What L1 needs of a run: the engine, the inputs, the box and the state, and the caches its
-/// stages share (the run's own, or an amplitude rung's).
+/// What L1 needs of a run: the engine, the inputs, the box and the state, and the samples its
+/// stages share (the run's own, or an amplitude rung's), measured before any check runs.
 pub struct L1Run<'a> {
     pub layout: StateLayout,
     pub engine: &'a Engine<'a>,
@@ -210,10 +174,8 @@ pub struct L1Run<'a> {
     pub timestep: f64,
     pub tol: &'a Tolerances,
     pub x0: &'a [f64],
-    /// The run's settled samples, shared by its stages (see [`Settled`]).
-    pub settled: &'a SettledCache,
-    /// The engine side of a second-order run's samples, shared by its stages (see [`Sample`]).
-    pub samples: &'a SampleCache,
+    /// The engine at the run's shared samples (measured by the simulation, for every stage).
+    pub shared: &'a L1Samples,
     /// The state's component names.
     pub names: &'a [String],
     /// The engine's rate at the operating point, subtracted for [`L1::deviation`] (empty: 0).
@@ -232,50 +194,11 @@ impl<'a> L1Run<'a> {
             timestep: c.run.timestep,
             tol: c.tol,
             x0: c.y0,
-            settled: &c.settled,
-            samples: &c.samples,
+            shared: &c.sim.l1,
             names: &c.names,
             offset: &[],
         }
     }
-}
-
-/// A sampled state (after the engine has settled it, for a penalty run: `sampling.settle`), with
-/// the engine's x' there. The same seed draws the same states for every stage that samples the
-/// state space, so the run evaluates (and settles) them once, for all of them: on one `Data`, in
-/// the order each stage's own loop took (warm starts included), so the figures are the same.
-pub struct Settled {
-    t: f64,
-    y: [f64; MAX_X],
-    eng: [f64; MAX_X],
-}
-
-/// Filled by the first stage that needs it; an engine failure is every such stage's failure.
-pub type SettledCache = std::sync::OnceLock<Result<Vec<Settled>, Failure>>;
-
-/// The sampled states, each settled for `settle` s if given, in turn on one `Data`.
-fn settle_samples(c: &L1Run, settle: Option<f64>) -> Result<Vec<Settled>, Failure> {
-    let n = c.x0.len();
-    let s = c.sampling;
-    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
-    let failure = |time: f64, message: String| Failure { side: Side::Engine, time, message };
-    let mut data = c.engine.data(c.waves).map_err(|e| failure(0.0, e.to_string()))?;
-    (0..s.samples)
-        .map(|_| {
-            let t = rng.random_range(0.0..c.horizon);
-            let mut y = [0.0; MAX_X];
-            c.layout.draw(&mut rng, s, &mut y[..n]);
-            c.engine.forward_at(&mut data, t, &y[..n]).map_err(|e| failure(t, e.to_string()))?;
-            let mut t = t;
-            if let Some(settle) = settle {
-                settle_state(c.engine, &mut data, settle, &mut y[..n]).map_err(|e| failure(t, e.to_string()))?;
-                t = data.time();
-            }
-            let mut eng = [0.0; MAX_X];
-            c.engine.read_acc(&data, &mut eng[..n]);
-            Ok(Settled { t, y, eng })
-        })
-        .collect()
 }
 
 /// L1 for a stage of a first-order system (module doc comment: what is compared, per form).
@@ -302,7 +225,7 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
     // A stage that samples the state space (not a closed form, not a second-order form) is judged
     // at the run's shared samples.
     let shared = match !closed && !second {
-        true => match c.settled.get_or_init(|| settle_samples(c, s.settle.as_ref().map(|v| v.value))) {
+        true => match c.shared.settled.as_ref().expect("measured where a stage samples the state") {
             Ok(v) => Some(v),
             Err(e) => return L1::engine_failed(s.samples, e.clone()),
         },

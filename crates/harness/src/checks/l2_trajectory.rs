@@ -2,7 +2,7 @@
 //! MuJoCo holds it) beside MuJoCo's own run; per signal the largest error, the RMS and the time
 //! of first exceedance, the constraint violation, watched quantities and located events.
 
-use crate::checks::{Check, Figure, Finding, RunCx, StageCx};
+use crate::checks::check::{Check, Figure, Finding, RunCx, StageCx};
 use crate::data::metrics::usage;
 use crate::data::results::{Level, Monitor, ResultRow, Series, Violation, L2};
 use crate::data::traj::{compare, Trajectory};

@@ -2,7 +2,7 @@
 //! fitted order. Agreement that shrinks at the integrator's order means the derivation and the
 //! engine describe the same dynamics; a plateau means they do not.
 
-use crate::checks::{Check, Figure, Finding, RunCx, StageCx};
+use crate::checks::check::{Check, Figure, Finding, RunCx, StageCx};
 use crate::data::metrics::fit_order;
 use crate::data::results::{Level, ResultRow, Rung, L3};
 use crate::data::traj::{rung_distance, Trajectory};

@@ -2,7 +2,7 @@
 //! (each state mapped into the engine), and the system's declared invariants (angular momentum)
 //! on the engine run and on the stage's truth.
 
-use crate::checks::{Check, Figure, Finding, RunCx, StageCx};
+use crate::checks::check::{Check, Figure, Finding, RunCx, StageCx};
 use crate::data::config::Tolerances;
 use crate::data::metrics::{energy_drift, energy_scale};
 use crate::data::results::{InvariantDrift, Level, ResultRow, L4};

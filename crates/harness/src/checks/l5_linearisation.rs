@@ -23,14 +23,16 @@
 //! A stage is judged against the engine only. The eigenvalues the notes print are the
 //! printed-results check's ([`crate::checks::printed`]), each a result of its own.
 
-use crate::checks::{Check, Figure, Finding, StageCx};
+use crate::checks::check::{Check, Figure, Finding, StageCx};
+pub use crate::data::config::block_indices;
 use crate::data::config::Linearise;
 use crate::data::results::{Eig, EigMatch, EngineL5, Growth, Level, ResultRow, L5};
 use crate::data::traj::Trajectory;
+use crate::math::c;
+pub use crate::math::{eigenvalues, to_continuous};
 use crate::model::forms::StageFn;
 use crate::model::system::MAX_X;
-use crate::sim::engine::Engine;
-use nalgebra::{Complex, DMatrix};
+pub use crate::sim::linearise::engine_side;
 
 /// L5 (module doc): runs with a `linearise` section.
 pub struct L5Linearisation;
@@ -41,7 +43,7 @@ impl Check for L5Linearisation {
     }
     fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
         let c = cx.run;
-        let (Some(l), Some((x_op, engine))) = (&c.run.linearise, &c.l5) else { return Finding::Skipped };
+        let (Some(l), Some((x_op, engine))) = (&c.run.linearise, &c.sim.l5) else { return Finding::Skipped };
         let c5 = L5Inputs { cfg: l, names: &c.names, x_op, engine, eng_traj: c.engine_traj() };
         // With L5 parameters of its own, the stage bound to them.
         let f = c.sim.l5_stages.as_ref().map(|s| &*s[cx.index].f).unwrap_or(&*cx.stage.f);
@@ -66,39 +68,6 @@ impl Check for L5Linearisation {
             out.push(("l5_usage", Figure::Usage(u)));
         }
     }
-}
-
-fn c(e: Eig) -> Complex<f64> {
-    Complex::new(e[0], e[1])
-}
-
-/// Eigenvalues of a row-major n x n real matrix, sorted by real part (largest first), then
-/// imaginary part.
-pub fn eigenvalues(a: &[f64], n: usize) -> Vec<Eig> {
-    if n == 0 {
-        return vec![];
-    }
-    let m = DMatrix::from_row_slice(n, n, a);
-    let mut v: Vec<Eig> = m.complex_eigenvalues().iter().map(|z| [z.re, z.im]).collect();
-    sort(&mut v);
-    v
-}
-
-fn sort(v: &mut [Eig]) {
-    v.sort_by(|a, b| b[0].total_cmp(&a[0]).then(b[1].total_cmp(&a[1])));
-}
-
-/// lambda_c = ln(lambda_d) / h for each discrete eigenvalue.
-pub fn to_continuous(d: &[Eig], h: f64) -> Vec<Eig> {
-    let mut v: Vec<Eig> = d
-        .iter()
-        .map(|z| {
-            let l = c(*z).ln() / h;
-            [l.re, l.im]
-        })
-        .collect();
-    sort(&mut v);
-    v
 }
 
 /// One-to-one matching of `hand` to `engine` (module doc): pairs (index into hand, index into
@@ -147,22 +116,6 @@ pub fn growth_rate(t: &[f64], x: &[f64], t_from: f64) -> Option<f64> {
     let stt: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
     let sty: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
     (stt > 0.0).then(|| sty / stt)
-}
-
-/// The engine's eigenvalues at the operating point `x_op` (the notes' state).
-pub fn engine_side(engine: &Engine, x_op: &[f64], eps: f64) -> EngineL5 {
-    let h = engine.model.timestep();
-    let run = || -> Result<Vec<Eig>, String> {
-        let mut data = engine.data(&[]).map_err(|e| e.to_string())?;
-        engine.forward_at(&mut data, 0.0, x_op).map_err(|e| e.to_string())?;
-        let (a, _) = data.transition_fd(eps, true).map_err(|e| e.to_string())?;
-        let n = 2 * engine.model.nv() + engine.model.na();
-        Ok(to_continuous(&eigenvalues(&a, n), h))
-    };
-    match run() {
-        Ok(eigenvalues) => EngineL5 { timestep: h, eigenvalues, error: None },
-        Err(e) => EngineL5 { timestep: h, eigenvalues: vec![], error: Some(e) },
-    }
 }
 
 /// The stage's eigenvalues at `x_op` (module doc): None when the stage cannot be evaluated there.
@@ -226,16 +179,6 @@ pub fn hand_side_block(f: &dyn StageFn, x_op: &[f64], eps: f64, block: &[usize])
         }
     }
     Ok(eigenvalues(&j, nb))
-}
-
-/// Indices of a `block`'s components in the state's names.
-pub fn block_indices(block: &[String], names: &[String]) -> Result<Vec<usize>, String> {
-    block
-        .iter()
-        .map(|b| {
-            names.iter().position(|n| n == b).ok_or_else(|| format!("linearise.block names `{b}`, which is not a component of the state"))
-        })
-        .collect()
 }
 
 /// What the judgement of one stage needs.
@@ -338,27 +281,6 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
         pass,
         note: notes.join("; "),
     }
-}
-
-/// The operating point from the data file, in the state's order.
-pub fn operating_point(cfg: &Linearise, names: &[String]) -> Result<Vec<f64>, String> {
-    let x: Vec<f64> = names
-        .iter()
-        .map(|n| cfg.x_op.get(n).copied().ok_or_else(|| format!("linearise.x_op has no value for `{n}`")))
-        .collect::<Result<_, _>>()?;
-    if let Some(k) = cfg.x_op.keys().find(|k| !names.contains(k)) {
-        return Err(format!("linearise.x_op names `{k}`, which is not a component of the state"));
-    }
-    if let Some(b) = &cfg.block {
-        if b.is_empty() {
-            return Err("linearise.block is empty".into());
-        }
-        block_indices(b, names)?;
-    }
-    if !(cfg.eps.is_finite() && cfg.eps > 0.0) {
-        return Err("linearise.eps must be positive".into());
-    }
-    Ok(x)
 }
 
 #[cfg(test)]

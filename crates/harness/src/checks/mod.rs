@@ -12,6 +12,7 @@
 //! The baseline records and gates every check's figures ([`Check::figures`]).
 
 pub mod amplitude;
+pub mod check;
 pub mod diagnosis;
 pub mod l1_residual;
 pub mod l2_trajectory;
@@ -23,86 +24,7 @@ pub mod printed;
 pub mod quantities;
 pub mod sweeps;
 
-use crate::data::config::{RunConfig, Sampling, SystemConfig, Tolerances, Waveform};
-use crate::data::results::{EngineL5, Level, ResultRow, RunOutcome, SystemOutcome};
-use crate::data::traj::{Grid, Trajectory};
-use crate::model::layout::StateLayout;
-use crate::model::system::{BoundStage, DynSystem};
-use crate::sim::engine::Engine;
-use crate::sim::run::{Hand, Prepared, RunSim};
-use std::path::Path;
-
-/// What a check found on one stage.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Finding {
-    /// The check does not apply here (no such section in the run, or the engine run it needs
-    /// failed).
-    Skipped,
-    Pass,
-    /// The stage departs at `level`, in `component`.
-    Fail {
-        level: Level,
-        component: Option<String>,
-        reason: Option<String>,
-    },
-    /// Nothing to compare the stage with (the engine failed).
-    NotComparable(String),
-}
-
-impl Finding {
-    pub fn decides(&self) -> bool {
-        matches!(self, Finding::Fail { .. } | Finding::NotComparable(_))
-    }
-}
-
-/// A figure the baseline gates: `Usage` is an error over its tolerance (larger is worse),
-/// `Order` a fitted order (smaller is worse).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Figure {
-    Usage(Option<f64>),
-    Order(Option<f64>),
-}
-
-/// What the command line chose about the checks, passed to every check through [`RunCx`] and
-/// [`Check::system`] (never kept in a static: two validations in one process may differ).
-#[derive(Debug, Clone, Copy)]
-pub struct Options {
-    /// Search the terms of every disagreeing stage (`validate --no-diagnosis` turns it off, to
-    /// time the suite without it).
-    pub diagnosis: bool,
-}
-
-impl Default for Options {
-    fn default() -> Options {
-        Options { diagnosis: true }
-    }
-}
-
-/// One check (module doc).
-pub trait Check: Sync {
-    fn name(&self) -> &'static str;
-    /// Measures one stage on its run, records the figures in `row` and says what it found.
-    fn stage(&self, _cx: &StageCx, _row: &mut ResultRow) -> Finding {
-        Finding::Skipped
-    }
-    /// Adds a run's own rows and results (not a stage's).
-    fn run(&self, _cx: &RunCx, _out: &mut RunOutcome) -> Result<(), String> {
-        Ok(())
-    }
-    /// Adds a system's results once all its runs are in `out`.
-    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, _opts: &Options, _out: &mut SystemOutcome) {}
-    /// The figures of a row the baseline records (name, figure), none by default.
-    fn figures(&self, _row: &ResultRow, _out: &mut Vec<(&'static str, Figure)>) {}
-    /// Whether a declared approximation's failure here is its approximation's, judged by the
-    /// amplitude ladder instead ([`amplitude`]): the exact-dynamics tolerances of L1, L2, L3, L4
-    /// and the penalty ladder. Such a check still measures and records its figures.
-    fn exact_dynamics_only(&self) -> bool {
-        false
-    }
-    /// After the verdict: what this check explains of the result (the diagnosis of one that
-    /// disagrees), on the run's own data; [`Check::system`] may merge it over the runs.
-    fn explain(&self, _cx: &StageCx, _row: &mut ResultRow) {}
-}
+pub use check::{Check, EngineRan, Figure, Finding, Options, RunCx, StageCx};
 
 /// Every check, in the order that decides the verdict. The engine's own run comes first: a
 /// stage whose engine failed is not comparable, whatever else it shows.
@@ -120,99 +42,3 @@ pub static CHECKS: &[&dyn Check] = &[
     &printed::PrintedResults,
     &sweeps::Sweeps,
 ];
-
-/// The run's engine trajectory at its own timestep completed (else the stage is not
-/// comparable, and the checks that compare with it are skipped).
-pub struct EngineRan;
-
-impl Check for EngineRan {
-    fn name(&self) -> &'static str {
-        "engine"
-    }
-    fn stage(&self, cx: &StageCx, _row: &mut ResultRow) -> Finding {
-        match &cx.run.engine_traj().failure {
-            Some(f) => Finding::NotComparable(format!("engine failed at t = {:.6} s: {}", f.time, f.message)),
-            None => Finding::Pass,
-        }
-    }
-}
-
-/// What the checks see of one (system, run): the prepared run and everything it simulated,
-/// shared by its stages, with the caches the stages fill once for all of them.
-pub struct RunCx<'a> {
-    pub sys: &'a dyn DynSystem,
-    pub cfg: &'a SystemConfig,
-    pub name: &'a str,
-    pub run: &'a RunConfig,
-    pub layout: StateLayout,
-    /// The state's component names.
-    pub names: Vec<String>,
-    pub tol: &'a Tolerances,
-    pub sampling: &'a Sampling,
-    pub grid: Grid,
-    /// The L3 grid: a whole multiple of `grid`.
-    pub coarse: Grid,
-    pub waves: &'a [Waveform],
-    pub y0: &'a [f64],
-    /// The engine at the run's own timestep.
-    pub engine: &'a Engine<'a>,
-    pub prepared: &'a Prepared<'a>,
-    pub sim: &'a RunSim<'a>,
-    pub opts: Options,
-    /// L1's settled samples of a first-order penalty run, shared by its stages.
-    pub settled: l1_residual::SettledCache,
-    /// L1's engine side of a second-order run, shared by its stages.
-    pub samples: l1_residual::SampleCache,
-    /// L5's engine side at the operating point (runs with a `linearise` section).
-    pub l5: Option<(Vec<f64>, EngineL5)>,
-    /// L1's engine side at each amplitude rung below the run's own (eps = 1/2, 1/4, 1/8),
-    /// shared by the run's declared stages.
-    pub amp_caches: Vec<(l1_residual::SampleCache, l1_residual::SettledCache)>,
-}
-
-impl<'a> RunCx<'a> {
-    pub fn new(sys: &'a dyn DynSystem, cfg: &'a SystemConfig, p: &'a Prepared<'a>, sim: &'a RunSim<'a>, opts: Options) -> RunCx<'a> {
-        let layout = p.layout;
-        let names = layout.names();
-        let l5 = p.run.linearise.as_ref().map(|l| {
-            let x_op = l5_linearisation::operating_point(l, &names).expect("checked in prepare");
-            let e = l5_linearisation::engine_side(sim.l5_engine.as_ref().unwrap_or(sim.engine()), &x_op, l.eps);
-            (x_op, e)
-        });
-        RunCx {
-            sys,
-            cfg,
-            name: p.name,
-            run: p.run,
-            layout,
-            names,
-            tol: &p.tol,
-            sampling: p.sampling,
-            grid: p.grid,
-            coarse: p.coarse,
-            waves: &p.waves,
-            y0: &p.y0,
-            engine: sim.engine(),
-            prepared: p,
-            sim,
-            opts,
-            settled: Default::default(),
-            samples: Default::default(),
-            l5,
-            amp_caches: (1..crate::sim::run::AMP_EPS.len()).map(|_| Default::default()).collect(),
-        }
-    }
-    /// The engine's trajectory at the run's own timestep.
-    pub fn engine_traj(&self) -> &Trajectory {
-        self.sim.traj()
-    }
-}
-
-/// One stage of a run.
-pub struct StageCx<'a> {
-    pub run: &'a RunCx<'a>,
-    /// The stage's place in the system's stage list.
-    pub index: usize,
-    pub stage: &'a BoundStage<'a>,
-    pub hand: &'a Hand,
-}

@@ -11,7 +11,7 @@
 //! stage that describes the constrained dynamics shows the penalty's order; one that does not
 //! shows a plateau (p near 0) at its own error.
 
-use crate::checks::{Check, Figure, Finding, StageCx};
+use crate::checks::check::{Check, Figure, Finding, StageCx};
 use crate::data::config::PenaltyLadder as Ladder;
 use crate::data::metrics::fit_order;
 use crate::data::results::{Level, PenaltyL, PenaltyRung, ResultRow};

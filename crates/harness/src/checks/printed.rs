@@ -19,8 +19,8 @@
 //! number. A qualitative claim measured by a number (`amplitude`) is `measured`: the number is
 //! reported, no judgement is made.
 
+use crate::checks::check::{Check, RunCx};
 use crate::checks::l5_linearisation::match_eigenvalues;
-use crate::checks::{Check, RunCx};
 use crate::data::config::{Claim, Measure, Printed, Relation, SystemConfig};
 use crate::data::metrics::sign_changes;
 use crate::data::results::{HandValue, PrintedResult, ResultRow, RunOutcome, Status, SystemOutcome};
@@ -44,7 +44,7 @@ impl Check for PrintedResults {
         for (k, c) in cx.cfg.reference.iter().enumerate().filter(|(_, c)| c.run == cx.name) {
             out.printed.push(evaluate(cx.sys.id(), k, c, &cx.names, cx.sys.monitors(), cx.run.horizon, cx.engine_traj(), &hands));
         }
-        if let (Some(l), Some((_, engine))) = (&cx.run.linearise, &cx.l5) {
+        if let (Some(l), Some((_, engine))) = (&cx.run.linearise, &cx.sim.l5) {
             let printed = cx.prepared.l5_bound.as_ref().unwrap_or(&cx.prepared.bound).printed_eigenvalues();
             let values: Vec<[f64; 2]> = printed.iter().map(|p| p.value).collect();
             let eng = &engine.eigenvalues;
@@ -78,7 +78,14 @@ impl Check for PrintedResults {
         }
         Ok(())
     }
-    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, _opts: &crate::checks::Options, out: &mut SystemOutcome) {
+    fn system(
+        &self,
+        _sys: &dyn DynSystem,
+        _cfg: &SystemConfig,
+        _mjcf: &Path,
+        _opts: &crate::checks::check::Options,
+        out: &mut SystemOutcome,
+    ) {
         out.printed.sort_by_key(|r| r.order);
         fill_hand_peaks(&mut out.printed, &out.rows);
         fill_hand_eigenvalues(&mut out.printed, &out.rows);

@@ -2,7 +2,7 @@
 //! Each quantity stage is judged on the readings the run's own engine trajectory recorded at
 //! its output points (the one engine loop, [`crate::sim::engine::Engine::simulate`]).
 
-use crate::checks::{Check, Figure, RunCx};
+use crate::checks::check::{Check, Figure, RunCx};
 use crate::data::config::{QuantityTol, SystemConfig};
 use crate::data::metrics::{worst_failing, ComponentError, ErrorAcc};
 use crate::data::results::{ComparisonResult, Level, QuantityResult, ResultRow, RunOutcome, Series, Verdict};
@@ -88,7 +88,7 @@ fn row_for(system: &str, st: &BoundQuantity, run: &str, params: &str) -> ResultR
 
 /// Judges every quantity stage on one run's readings: one row per stage that has a comparison
 /// in this run.
-/// `diagnose`: a disagreeing recorded formula is searched ([`Options::diagnosis`](crate::checks::Options)).
+/// `diagnose`: a disagreeing recorded formula is searched ([`Options::diagnosis`](crate::checks::check::Options)).
 pub fn judge(
     system: &str,
     stages: &[BoundQuantity],

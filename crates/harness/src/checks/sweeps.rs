@@ -11,8 +11,8 @@
 //! the dynamics the notes linearise). Sweeps are reported (summary.json `sweeps`, summary.md
 //! "Threshold sweeps"); they decide no verdict of a stage.
 
+use crate::checks::check::Check;
 use crate::checks::l5_linearisation::{block_indices, engine_side, hand_side_block, match_eigenvalues};
-use crate::checks::Check;
 use crate::data::config::{override_params, ParamTable, SweepConfig, SystemConfig};
 use crate::data::results::{Eig, SweepPoint, SweepResult, SystemOutcome, Threshold};
 use crate::model::layout::StateLayout;
@@ -27,7 +27,7 @@ impl Check for Sweeps {
     fn name(&self) -> &'static str {
         "sweep"
     }
-    fn system(&self, sys: &dyn DynSystem, cfg: &SystemConfig, mjcf: &Path, _opts: &crate::checks::Options, out: &mut SystemOutcome) {
+    fn system(&self, sys: &dyn DynSystem, cfg: &SystemConfig, mjcf: &Path, _opts: &crate::checks::check::Options, out: &mut SystemOutcome) {
         out.sweeps = run_all(sys, cfg, mjcf);
     }
 }

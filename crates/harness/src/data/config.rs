@@ -746,6 +746,39 @@ pub struct SweepConfig {
     pub why: String,
 }
 
+impl Linearise {
+    /// The operating point from the data file, in the state's order.
+    pub fn operating_point(&self, names: &[String]) -> Result<Vec<f64>, String> {
+        let x: Vec<f64> = names
+            .iter()
+            .map(|n| self.x_op.get(n).copied().ok_or_else(|| format!("linearise.x_op has no value for `{n}`")))
+            .collect::<Result<_, _>>()?;
+        if let Some(k) = self.x_op.keys().find(|k| !names.contains(k)) {
+            return Err(format!("linearise.x_op names `{k}`, which is not a component of the state"));
+        }
+        if let Some(b) = &self.block {
+            if b.is_empty() {
+                return Err("linearise.block is empty".into());
+            }
+            block_indices(b, names)?;
+        }
+        if !(self.eps.is_finite() && self.eps > 0.0) {
+            return Err("linearise.eps must be positive".into());
+        }
+        Ok(x)
+    }
+}
+
+/// Indices of a `block`'s components in the state's names.
+pub fn block_indices(block: &[String], names: &[String]) -> Result<Vec<usize>, String> {
+    block
+        .iter()
+        .map(|b| {
+            names.iter().position(|n| n == b).ok_or_else(|| format!("linearise.block names `{b}`, which is not a component of the state"))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,8 +1,9 @@
 //! Layer 2: the numerical methods the forms and the diagnosis share, below the declarations
 //! that use them: the small dense solves (1x1 to 8x8, allocation-free) and Lagrange's
-//! equations by hyper-dual automatic differentiation. Nothing here knows a system or a stage.
+//! equations by hyper-dual automatic differentiation, and the eigenvalues of a linearisation.
+//! Nothing here knows a system or a stage.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 use num_dual::HyperDual64;
 
 /// The largest system solved: the harness's largest number of coordinates (`model::layout::MAX_DOF`
@@ -104,6 +105,41 @@ fn solve_sized<const N: usize>(a0: &Mat, b0: &Vector, what: &'static str, out: &
 }
 
 /// The unspecialised elimination on the padded matrix: [`solve`]'s reference in the tests.
+/// An eigenvalue `[re, im]`.
+/// An eigenvalue `[re, im]` as a complex number.
+pub fn c(e: [f64; 2]) -> Complex<f64> {
+    Complex::new(e[0], e[1])
+}
+
+/// Eigenvalues of a row-major n x n real matrix, sorted by real part (largest first), then
+/// imaginary part.
+pub fn eigenvalues(a: &[f64], n: usize) -> Vec<[f64; 2]> {
+    if n == 0 {
+        return vec![];
+    }
+    let m = DMatrix::from_row_slice(n, n, a);
+    let mut v: Vec<[f64; 2]> = m.complex_eigenvalues().iter().map(|z| [z.re, z.im]).collect();
+    sort(&mut v);
+    v
+}
+
+fn sort(v: &mut [[f64; 2]]) {
+    v.sort_by(|a, b| b[0].total_cmp(&a[0]).then(b[1].total_cmp(&a[1])));
+}
+
+/// lambda_c = ln(lambda_d) / h for each discrete eigenvalue.
+pub fn to_continuous(d: &[[f64; 2]], h: f64) -> Vec<[f64; 2]> {
+    let mut v: Vec<[f64; 2]> = d
+        .iter()
+        .map(|z| {
+            let l = c(*z).ln() / h;
+            [l.re, l.im]
+        })
+        .collect();
+    sort(&mut v);
+    v
+}
+
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)]
 fn solve_generic(mut a: Mat, mut b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), Singular> {

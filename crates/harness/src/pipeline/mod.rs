@@ -77,7 +77,7 @@ pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &'s 
     }
     let mut l5_bound = None;
     if let Some(l) = &run.linearise {
-        crate::checks::l5_linearisation::operating_point(l, &layout.names())?;
+        l.operating_point(&layout.names())?;
         // L5 with its own parameter values (`linearise.params`): stages bound to them.
         if let Some(over) = &l.params {
             let t = override_params(table, over.iter().map(|(k, v)| (k.as_str(), *v))).map_err(|e| format!("linearise.params: {e}"))?;
@@ -110,7 +110,7 @@ fn amp_plan<'s>(
 ) -> Result<AmpPlan<'s>, String> {
     let names = layout.names();
     let x_op = match &run.linearise {
-        Some(l) => crate::checks::l5_linearisation::operating_point(l, &names)?,
+        Some(l) => l.operating_point(&names)?,
         None => vec![0.0; names.len()],
     };
     let amp = run.amplitude.as_ref().or(cfg.amplitude.as_ref());

@@ -5,5 +5,7 @@
 pub mod engine;
 pub mod events;
 pub mod integrate;
+pub mod linearise;
 pub mod penalty;
 pub mod run;
+pub mod samples;

@@ -5,6 +5,7 @@
 //! run at once and the cores stay busy while the longest engine rung steps.
 
 use crate::data::config::{RunConfig, Sampling, SystemConfig, Tolerances, Waveform};
+use crate::data::results::EngineL5;
 use crate::data::traj::{Grid, Trajectory};
 use crate::data::HarnessError;
 use crate::model::events::EventSpec;
@@ -13,6 +14,7 @@ use crate::model::system::{BoundParams, BoundStage, DynSystem, MAX_INPUTS};
 use crate::sim::engine::Engine;
 use crate::sim::events::SystemStops;
 use crate::sim::integrate::{closed_trajectory, inputs_at, rk4, truth};
+use crate::sim::samples::{Draw, L1Samples};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -89,6 +91,9 @@ pub struct AmpSim<'p> {
     /// At the operating point (eps = 0) only: the engine's rate there, which L1's deviation is
     /// measured from (the operating points are steady motions, so their rate is constant).
     pub rate: Option<Result<Vec<f64>, String>>,
+    /// L1's engine side at the rung's samples (the rungs below the run's own; not the
+    /// operating motion, eps = 0).
+    pub l1: L1Samples,
 }
 
 /// A stage's own integrations: RK4 at the run's timestep and the DOP853 truth.
@@ -117,6 +122,11 @@ pub struct RunSim<'p> {
     pub l5_stages: Option<Vec<BoundStage<'p>>>,
     /// The amplitude ladder's rungs, as `Prepared::amp`'s (empty without one).
     pub amp: Vec<AmpSim<'p>>,
+    /// L1's engine side at the run's shared samples.
+    pub l1: L1Samples,
+    /// L5's engine side: the operating point and the engine's eigenvalues there (runs with a
+    /// `linearise` section), on L5's own model where it has one.
+    pub l5: Option<(Vec<f64>, EngineL5)>,
     /// Every MuJoCo step the run took: its timestep ladder, its penalty ladder and its
     /// amplitude ladder.
     pub engine_steps: u64,
@@ -146,7 +156,8 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
     let stop = p.stops(sys.events());
     let stages = p.bound.stages();
     let (y0, waves, grid) = (&p.y0, &p.waves[..], &p.grid);
-    let ((trajs, penalty_rungs), hands) = rayon::join(
+    let draw = Draw { engine: &engines[0], layout: p.layout, sampling: p.sampling, waves, horizon: p.run.horizon, x0: y0 };
+    let ((trajs, penalty_rungs), (hands, l1)) = rayon::join(
         || {
             rayon::join(
                 || {
@@ -164,7 +175,12 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
                 },
             )
         },
-        || stages.par_iter().map(|st| hand(st, waves, y0, grid, p.run.timestep, &stop, true)).collect::<Vec<_>>(),
+        || {
+            rayon::join(
+                || stages.par_iter().map(|st| hand(st, waves, y0, grid, p.run.timestep, &stop, true)).collect::<Vec<_>>(),
+                || crate::sim::samples::measure(&draw, &stages),
+            )
+        },
     );
     let trajs = trajs?;
     let penalty = penalty_rungs.transpose()?.map(|r| {
@@ -195,7 +211,22 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
                     Some(t) => t,
                     None => engine.simulate(&r.waves, &r.y0, &window, &stop)?,
                 };
-                Ok(AmpSim { engine, traj, stages: bound.stages(), rate })
+                let stages = bound.stages();
+                let l1 = match r.eps > 0.0 {
+                    true => {
+                        let d = Draw {
+                            engine: &engine,
+                            layout: p.layout,
+                            sampling: &r.sampling,
+                            waves: &r.waves,
+                            horizon: p.run.horizon,
+                            x0: &r.y0,
+                        };
+                        crate::sim::samples::measure(&d, &stages)
+                    }
+                    false => L1Samples::default(),
+                };
+                Ok(AmpSim { engine, traj, stages, rate, l1 })
             })
             .collect::<Result<Vec<_>, HarnessError>>()?,
         None => vec![],
@@ -204,7 +235,12 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
     let penalty_steps: u64 = penalty.iter().flat_map(|r| r.trajs.iter().zip(&r.reused)).filter(|(_, r)| !**r).map(|(t, _)| t.steps).sum();
     let amp_steps: u64 = amp.iter().map(|a| a.traj.steps).sum();
     let engine_steps = trajs.iter().map(|t| t.steps).sum::<u64>() + penalty_steps + amp_steps;
-    Ok(RunSim { engines, trajs, penalty, stages, hands, l5_engine, l5_stages, amp, engine_steps })
+    let l5 = p.run.linearise.as_ref().map(|l| {
+        let x_op = l.operating_point(&p.layout.names()).expect("checked in prepare");
+        let e = crate::sim::linearise::engine_side(l5_engine.as_ref().unwrap_or(&engines[0]), &x_op, l.eps);
+        (x_op, e)
+    });
+    Ok(RunSim { engines, trajs, penalty, stages, hands, l5_engine, l5_stages, amp, engine_steps, l1, l5 })
 }
 
 /// The engine's rate y' at state `y` and time `t` after `mj_forward` (`[q', q'']` for a `[q, q']`
