@@ -99,7 +99,7 @@ fn monitors(c: &RunCx, f: &dyn StageFn, hand: &Trajectory, eng: &Trajectory) -> 
         if f.eval(hand.t[k], hand.state(k), &u[..c.waves.len()], &mut dy[..nx]).is_err() {
             dy[..nx].fill(f64::NAN);
         }
-        c.engine.bound.monitor_hand(hand.state(k), &dy[n..nx], &mut out[..m]);
+        c.prepared.bound.monitor_hand(hand.state(k), &dy[n..nx], &mut out[..m]);
         vals.extend_from_slice(&out[..m]);
     }
     names.iter().enumerate().map(|(i, name)| Monitor::new(name, &hand.t[..points], &vals, &eng.monitors[..points * m], m, i)).collect()

@@ -7,8 +7,8 @@ use crate::data::config::Tolerances;
 use crate::data::metrics::{energy_drift, energy_scale};
 use crate::data::results::{InvariantDrift, Level, ResultRow, L4};
 use crate::data::traj::Trajectory;
-use crate::model::system::{invariant_width, DynSystem, Invariant, MAX_INVARIANT_WIDTH};
-use crate::sim::engine::Engine;
+use crate::model::system::{invariant_width, DynSystem, Invariant};
+use crate::sim::run::Along;
 
 /// L4 (module doc): conservative runs only.
 pub struct L4Invariants;
@@ -28,8 +28,9 @@ impl Check for L4Invariants {
             return Finding::Skipped;
         }
         let truth = &cx.hand.truth;
-        let mut l4 = level4(c, truth);
-        l4.invariants = invariant_drifts(c.sys, c.engine, c.tol, eng, truth);
+        let along = &c.sim.along[cx.index];
+        let mut l4 = level4(c, truth, along);
+        l4.invariants = invariant_drifts(c.sys, c.tol, eng, truth, along);
         let finding = if !l4.pass {
             Finding::Fail {
                 level: Level::L4,
@@ -60,21 +61,15 @@ impl Check for L4Invariants {
     }
 }
 
-/// L4: MuJoCo's own energy evaluated along the stage's reference trajectory.
-fn level4(c: &RunCx, refr: &Trajectory) -> L4 {
-    let mut data = match c.engine.data(&[]) {
-        Ok(d) => d,
-        Err(e) => return L4::failed(e.to_string()),
+/// L4: MuJoCo's own energy evaluated along the stage's reference trajectory (measured by the
+/// simulation, [`Along`]).
+fn level4(c: &RunCx, refr: &Trajectory, along: &Along) -> L4 {
+    let e = match &along.energy {
+        Ok(e) => e,
+        Err(err) => return L4::failed(err.clone()),
     };
-    let mut e = Vec::with_capacity(refr.len());
-    for k in 0..refr.len() {
-        if let Err(err) = c.engine.forward_at(&mut data, refr.t[k], refr.state(k)) {
-            return L4::failed(err.to_string());
-        }
-        e.push(data.energy());
-    }
-    let scale = energy_scale(&e);
-    let rel = energy_drift(&e);
+    let scale = energy_scale(e);
+    let rel = energy_drift(e);
     let pass = rel <= c.tol.l4_rel.value && refr.failure.is_none();
     L4 { points: e.len(), rel, scale, tolerance: c.tol.l4_rel.value, pass, error: None, invariants: vec![] }
 }
@@ -108,36 +103,18 @@ fn drifts(inv: &[Invariant], rows: &[f64], width: usize) -> Vec<f64> {
 /// L4 on the declared invariants: the engine run's own drift, and the hand reference's mapped
 /// into the engine (invariants `on_hand` only), each against the invariant's tolerance (a missing
 /// tolerance fails, as a missing `violation` tolerance does).
-pub fn invariant_drifts(
-    sys: &dyn DynSystem,
-    engine: &Engine,
-    tol: &Tolerances,
-    eng: &Trajectory,
-    hand: &Trajectory,
-) -> Vec<InvariantDrift> {
+pub fn invariant_drifts(sys: &dyn DynSystem, tol: &Tolerances, eng: &Trajectory, hand: &Trajectory, along: &Along) -> Vec<InvariantDrift> {
     let inv = sys.invariants();
     let width = invariant_width(inv);
     if width == 0 {
         return vec![];
     }
     let engine_rel = drifts(inv, &eng.invariants, width);
-    let mut hand_rows = Vec::with_capacity(hand.len() * width);
-    let mut hand_error = None;
-    match engine.data(&[]) {
-        Ok(mut data) => {
-            let mut out = [0.0; MAX_INVARIANT_WIDTH];
-            for k in 0..hand.len() {
-                if let Err(e) = engine.forward_at(&mut data, hand.t[k], hand.state(k)) {
-                    hand_error = Some(e.to_string());
-                    break;
-                }
-                engine.bound.invariant_values(&engine.model, &data, &mut out[..width]);
-                hand_rows.extend_from_slice(&out[..width]);
-            }
-        }
-        Err(e) => hand_error = Some(e.to_string()),
-    }
-    let hand_rel = drifts(inv, &hand_rows, width);
+    let (hand_rows, hand_error) = match &along.invariants {
+        Ok(rows) => (&rows[..], None),
+        Err(e) => (&[][..], Some(e.clone())),
+    };
+    let hand_rel = drifts(inv, hand_rows, width);
     let hand_failure = hand.failure.as_ref().map(|f| format!("the hand reference failed at t = {:.6} s: {}", f.time, f.message));
     inv.iter()
         .enumerate()

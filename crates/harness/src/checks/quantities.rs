@@ -17,7 +17,7 @@ impl Check for Quantities {
         "Q"
     }
     fn run(&self, cx: &RunCx, out: &mut RunOutcome) -> Result<(), String> {
-        let stages = cx.engine.bound.quantities();
+        let stages = cx.prepared.bound.quantities();
         if stages.is_empty() {
             return Ok(());
         }
@@ -31,7 +31,7 @@ impl Check for Quantities {
             channels: cx.sys.quantity_channels(),
             failure: traj.failure.as_ref().map(|f| (f.time, f.message.clone())),
         };
-        let steps = (rd.t.len().saturating_sub(1) * cx.grid.steps_per_point(cx.engine.model.timestep())) as u64;
+        let steps = (rd.t.len().saturating_sub(1) * cx.grid.steps_per_point(cx.run.timestep)) as u64;
         let mut rows = judge(cx.sys.id(), &stages, cx.cfg, cx.name, &cx.run.params, &rd, cx.opts.diagnosis);
         for r in &mut rows {
             r.engine_steps = steps;

@@ -10,7 +10,7 @@ use crate::data::traj::{Grid, Trajectory};
 use crate::data::HarnessError;
 use crate::model::events::EventSpec;
 use crate::model::layout::StateLayout;
-use crate::model::system::{BoundParams, BoundStage, DynSystem, MAX_INPUTS};
+use crate::model::system::{invariant_width, BoundParams, BoundStage, DynSystem, MAX_INPUTS, MAX_INVARIANT_WIDTH};
 use crate::sim::engine::Engine;
 use crate::sim::events::SystemStops;
 use crate::sim::integrate::{closed_trajectory, inputs_at, rk4, truth};
@@ -96,6 +96,50 @@ pub struct AmpSim<'p> {
     pub l1: L1Samples,
 }
 
+/// The engine's readings along a stage's hand reference (its truth), for L4: MuJoCo's energy
+/// `[potential, kinetic]` at each point, and the declared invariants' values there (flat rows;
+/// empty where the system declares none). An engine error ends the readings and says why.
+#[derive(Debug, Clone)]
+pub struct Along {
+    pub energy: Result<Vec<[f64; 2]>, String>,
+    pub invariants: Result<Vec<f64>, String>,
+}
+
+impl Default for Along {
+    fn default() -> Along {
+        Along { energy: Ok(vec![]), invariants: Ok(vec![]) }
+    }
+}
+
+/// The hand reference written into the engine point by point (after `mj_forward`): its energy
+/// and its invariants, each on a `Data` of its own, as L4 measured them.
+pub fn along(engine: &Engine, truth: &Trajectory, width: usize) -> Along {
+    let energy = (|| {
+        let mut data = engine.data(&[]).map_err(|e| e.to_string())?;
+        let mut e = Vec::with_capacity(truth.len());
+        for k in 0..truth.len() {
+            engine.forward_at(&mut data, truth.t[k], truth.state(k)).map_err(|e| e.to_string())?;
+            e.push(data.energy());
+        }
+        Ok(e)
+    })();
+    let invariants = match width {
+        0 => Ok(vec![]),
+        _ => (|| {
+            let mut data = engine.data(&[]).map_err(|e| e.to_string())?;
+            let mut out = [0.0; MAX_INVARIANT_WIDTH];
+            let mut rows = Vec::with_capacity(truth.len() * width);
+            for k in 0..truth.len() {
+                engine.forward_at(&mut data, truth.t[k], truth.state(k)).map_err(|e| e.to_string())?;
+                engine.bound.invariant_values(&engine.model, &data, &mut out[..width]);
+                rows.extend_from_slice(&out[..width]);
+            }
+            Ok(rows)
+        })(),
+    };
+    Along { energy, invariants }
+}
+
 /// A stage's own integrations: RK4 at the run's timestep and the DOP853 truth.
 pub struct Hand {
     pub rk4: Trajectory,
@@ -124,6 +168,8 @@ pub struct RunSim<'p> {
     pub amp: Vec<AmpSim<'p>>,
     /// L1's engine side at the run's shared samples.
     pub l1: L1Samples,
+    /// The engine's readings along each stage's hand reference (L4, conservative runs), by stage.
+    pub along: Vec<Along>,
     /// L5's engine side: the operating point and the engine's eigenvalues there (runs with a
     /// `linearise` section), on L5's own model where it has one.
     pub l5: Option<(Vec<f64>, EngineL5)>,
@@ -157,7 +203,7 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
     let stages = p.bound.stages();
     let (y0, waves, grid) = (&p.y0, &p.waves[..], &p.grid);
     let draw = Draw { engine: &engines[0], layout: p.layout, sampling: p.sampling, waves, horizon: p.run.horizon, x0: y0 };
-    let ((trajs, penalty_rungs), (hands, l1)) = rayon::join(
+    let ((trajs, penalty_rungs), ((hands, along), l1)) = rayon::join(
         || {
             rayon::join(
                 || {
@@ -177,7 +223,18 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
         },
         || {
             rayon::join(
-                || stages.par_iter().map(|st| hand(st, waves, y0, grid, p.run.timestep, &stop, true)).collect::<Vec<_>>(),
+                || {
+                    let width = invariant_width(sys.invariants());
+                    stages
+                        .par_iter()
+                        .map(|st| {
+                            let h = hand(st, waves, y0, grid, p.run.timestep, &stop, true);
+                            // L4 judges conservative runs only.
+                            let a = if p.run.conservative { along(&engines[0], &h.truth, width) } else { Along::default() };
+                            (h, a)
+                        })
+                        .unzip::<_, _, Vec<_>, Vec<_>>()
+                },
                 || crate::sim::samples::measure(&draw, &stages),
             )
         },
@@ -240,7 +297,7 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
         let e = crate::sim::linearise::engine_side(l5_engine.as_ref().unwrap_or(&engines[0]), &x_op, l.eps);
         (x_op, e)
     });
-    Ok(RunSim { engines, trajs, penalty, stages, hands, l5_engine, l5_stages, amp, engine_steps, l1, l5 })
+    Ok(RunSim { engines, trajs, penalty, stages, hands, l5_engine, l5_stages, amp, engine_steps, l1, l5, along })
 }
 
 /// The engine's rate y' at state `y` and time `t` after `mj_forward` (`[q', q'']` for a `[q, q']`
