@@ -132,3 +132,32 @@ fn examples_are_kept_out_of_the_course_systems() {
         assert!(!course.contains(&e.id()), "{} is listed in all()", e.id());
     }
 }
+
+/// CONTRIBUTING.md's sample output is what the binary prints for the teaching example now (the
+/// run's seconds aside): the block between its `sample-output` markers.
+#[test]
+fn contributing_shows_the_examples_real_output() {
+    let d = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_validate"))
+        .args(["example_pendulum", "--out", "reports", "--jobs", "1"])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The seconds on the count line are a measurement: shown as they were when the block was made.
+    let seconds = |t: &str| -> String {
+        t.lines()
+            .map(|l| match l.rfind("; ").filter(|_| l.ends_with(" s") && l.contains("input errors")) {
+                Some(k) => format!("{}; N.N s", &l[..k]),
+                None => l.trim_end().to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let printed = seconds(&String::from_utf8(o.stdout).unwrap());
+    let doc = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("CONTRIBUTING.md")).unwrap();
+    let (a, b) = (doc.find("<!-- sample-output:begin -->").unwrap(), doc.find("<!-- sample-output:end -->").unwrap());
+    let block = &doc[a..b];
+    let inner = block.split("```text\n").nth(1).and_then(|t| t.split("\n```").next()).unwrap_or_default();
+    assert_eq!(seconds(inner), printed, "CONTRIBUTING.md's sample output is stale; the binary prints:\n{printed}");
+}
