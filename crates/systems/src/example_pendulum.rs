@@ -16,14 +16,14 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{Approx, ApproxKind, At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, Approx, ApproxKind, At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct ExamplePendulum;
 pub static SYSTEM: ExamplePendulum = ExamplePendulum;
 
 /// One parameter set, by its TOML names (`deny_unknown_fields`: a misspelt name is an error).
 /// Generic over the number type (`Params` alone is `Params<f64>`), so that the forms can also be
-/// traced with every parameter a named leaf (`Terms`, beside each stage's `Form`).
+/// traced with every parameter a named leaf (`form!` makes each stage's form and its twin).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
@@ -60,31 +60,27 @@ impl System for ExamplePendulum {
                 "printed.explicit",
                 "example (not from the notes)",
                 "th'' = -(g/L) sin th, as a printed explicit form would give it",
-                Form::Explicit(printed_explicit),
-            )
-            .terms(Terms::explicit(printed_explicit)),
+                form!(Explicit, printed_explicit),
+            ),
             Stage::printed(
                 "planted.sign_error",
                 "example (not from the notes)",
                 "the same equation with a deliberately planted sign error",
-                Form::Explicit(planted_sign_error),
-            )
-            .terms(Terms::explicit(planted_sign_error)),
+                form!(Explicit, planted_sign_error),
+            ),
             Stage::printed(
                 "printed.small_angle",
                 "example (not from the notes)",
                 "th'' = -(g/L) th: sin th ~ th, as a printed small-angle form would give it",
-                Form::Explicit(printed_small_angle),
+                form!(Explicit, printed_small_angle),
             )
-            .terms(Terms::explicit(printed_small_angle))
             .approximates(SMALL_ANGLE),
             Stage::printed(
                 "planted.small_angle_coefficient",
                 "example (not from the notes)",
                 "the small-angle equation with a coefficient 5 % off",
-                Form::Explicit(planted_small_angle_coefficient),
+                form!(Explicit, planted_small_angle_coefficient),
             )
-            .terms(Terms::explicit(planted_small_angle_coefficient))
             .approximates(SMALL_ANGLE),
             Stage::project(
                 "project.energy",

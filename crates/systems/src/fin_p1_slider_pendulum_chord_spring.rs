@@ -29,7 +29,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct FinP1;
 pub static SYSTEM: FinP1 = FinP1;
@@ -74,58 +74,50 @@ impl System for FinP1 {
                 "newton.coupled",
                 "884-887, 1055-1118 (1-5), 1124-1183",
                 "the balances (1)-(3) with alpha from (4), (5) and delta = 2 L sin(th/2); T solved from (1)",
-                Form::Coupled(newton_coupled),
-            )
-            .terms(Terms::coupled(newton_coupled)),
+                form!(Coupled, newton_coupled),
+            ),
             Stage::printed(
                 "newton.coupled_a",
                 "1139-1145 (1A), 1164-1170 (2A), 1185 (3A), 1192-1214, 1236-1240",
                 "(1A)-(3A) without alpha; T = 1192-1198 put into (3A) as printed at 1202-1214",
-                Form::Coupled(newton_coupled_a),
-            )
-            .terms(Terms::coupled(newton_coupled_a)),
+                form!(Coupled, newton_coupled_a),
+            ),
             Stage::printed(
                 "newton.eliminated.expanded",
                 "1216, 1241",
                 "the x equation with T eliminated, expanded (1216); m L th'' from (2A) (1241)",
-                Form::Coupled(newton_eliminated_expanded),
-            )
-            .terms(Terms::coupled(newton_eliminated_expanded)),
+                form!(Coupled, newton_eliminated_expanded),
+            ),
             Stage::printed(
                 "newton.eliminated.collected",
                 "1218, 1243-1246",
                 "the x equation with x'' terms moved right (1218); th'' = (...)/(m L) (1243-1246)",
-                Form::Coupled(newton_eliminated_collected),
-            )
-            .terms(Terms::coupled(newton_eliminated_collected)),
+                form!(Coupled, newton_eliminated_collected),
+            ),
             Stage::printed(
                 "newton.eliminated.final",
                 "1220-1224, 1249-1259 (7)",
                 "x'' (M + m sin^2 th) = ... (1220-1224) with th'' = -(k/m) sin th - (x''/L) cos th (7)",
-                Form::Coupled(newton_eliminated_final),
-            )
-            .terms(Terms::coupled(newton_eliminated_final)),
+                form!(Coupled, newton_eliminated_final),
+            ),
             Stage::printed(
                 "newton.explicit",
                 "1228-1232 (6), 1249-1259 (7), 1270-1285 (B 1, 2)",
                 "x'' from (6), then th'' from (7) (restated as part B's (1), (2))",
-                Form::Explicit(newton_explicit),
-            )
-            .terms(Terms::explicit(newton_explicit)),
+                form!(Explicit, newton_explicit),
+            ),
             Stage::printed(
                 "newton.explicit.decoupled",
                 "1270-1274 (B 1), 1289-1303",
                 "part B: x'' from (1) and th'' with (1) substituted into (2)",
-                Form::Explicit(newton_explicit_decoupled),
-            )
-            .terms(Terms::explicit(newton_explicit_decoupled)),
+                form!(Explicit, newton_explicit_decoupled),
+            ),
             Stage::printed(
                 "newton.state",
                 "1304-1374",
                 "the first-order form in x1..x4 (in the original symbols 1327-1348 and the state variables 1349-1374)",
-                Form::State(newton_state),
-            )
-            .terms(Terms::state(newton_state)),
+                form!(State, newton_state),
+            ),
             Stage::printed(
                 "lagrange.energy",
                 "1411-1426, 1444-1450, 1579-1580, 1714-1723",
@@ -142,86 +134,74 @@ impl System for FinP1 {
                 "lagrange.coupled",
                 "1496-1615, 1697-1762",
                 "Lagrange's equations assembled from the printed partial derivatives (1595-1615, 1757-1762)",
-                Form::Coupled(lagrange_coupled),
-            )
-            .terms(Terms::coupled(lagrange_coupled)),
+                form!(Coupled, lagrange_coupled),
+            ),
             Stage::printed(
                 "lagrange.coupled.expanded",
                 "1617-1626, 1766",
                 "the th equation expanded (1617-1626); x'' (m + M) = ... (1766)",
-                Form::Coupled(lagrange_coupled_expanded),
-            )
-            .terms(Terms::coupled(lagrange_coupled_expanded)),
+                form!(Coupled, lagrange_coupled_expanded),
+            ),
             Stage::printed(
                 "lagrange.coupled.reduced",
                 "1628-1637, 1768-1772 (2)",
                 "the th equation with the x' th' terms cancelled (1628-1637); x'' = (...)/(m + M) (2)",
-                Form::Coupled(lagrange_coupled_reduced),
-            )
-            .terms(Terms::coupled(lagrange_coupled_reduced)),
+                form!(Coupled, lagrange_coupled_reduced),
+            ),
             Stage::printed(
                 "lagrange.coupled.solved",
                 "1640-1651, 1768-1772 (2)",
                 "th'' = -m L x'' cos th/(m L^2) - 2 k L^2 sin(th/2) cos(th/2)/(m L^2) (1640-1651) with (2)",
-                Form::Coupled(lagrange_coupled_solved),
-            )
-            .terms(Terms::coupled(lagrange_coupled_solved)),
+                form!(Coupled, lagrange_coupled_solved),
+            ),
             Stage::printed(
                 "lagrange.coupled.grouped",
                 "1653-1675, 1768-1772 (2)",
                 "th'' = -((x''/L) cos th + (k/m) 2 sin(th/2) cos(th/2)) (1653-1675) with (2)",
-                Form::Coupled(lagrange_coupled_grouped),
-            )
-            .terms(Terms::coupled(lagrange_coupled_grouped)),
+                form!(Coupled, lagrange_coupled_grouped),
+            ),
             Stage::printed(
                 "lagrange.coupled.final",
                 "1676-1691 (1), 1768-1772 (2)",
                 "\"the equations of motion as given above in Eqs. (1,2)\": (1) th'' = -(x''/L) cos th - (k/m) sin th, (2)",
-                Form::Coupled(lagrange_coupled_final),
-            )
-            .terms(Terms::coupled(lagrange_coupled_final)),
+                form!(Coupled, lagrange_coupled_final),
+            ),
             Stage::printed(
                 "lagrange.x_subst.bracket",
                 "1777-1796, 1682-1691 (1)",
                 "(1) substituted into the right side of (2), th'' still bracketed (1777-1796)",
-                Form::Coupled(lagrange_x_subst_bracket),
-            )
-            .terms(Terms::coupled(lagrange_x_subst_bracket)),
+                form!(Coupled, lagrange_x_subst_bracket),
+            ),
             Stage::printed(
                 "lagrange.x_subst.expanded",
                 "1800-1803, 1682-1691 (1)",
                 "x'' = (F + m L th'^2 sin th + m x'' cos^2 th + L k sin th cos th)/(m + M) (1800-1803)",
-                Form::Coupled(lagrange_x_subst_expanded),
-            )
-            .terms(Terms::coupled(lagrange_x_subst_expanded)),
+                form!(Coupled, lagrange_x_subst_expanded),
+            ),
             Stage::printed(
                 "lagrange.x_subst.collected",
                 "1805, 1682-1691 (1)",
                 "x'' (m + M) - m x'' cos^2 th = F + m L th'^2 sin th + L k sin th cos th (1805)",
-                Form::Coupled(lagrange_x_subst_collected),
-            )
-            .terms(Terms::coupled(lagrange_x_subst_collected)),
+                form!(Coupled, lagrange_x_subst_collected),
+            ),
             Stage::printed(
                 "lagrange.x_subst.factored",
                 "1807-1812, 1682-1691 (1)",
                 "x'' (m + M - m cos^2 th) = F + m L th'^2 sin th + L k sin th cos th (1807-1812)",
-                Form::Coupled(lagrange_x_subst_factored),
-            )
-            .terms(Terms::coupled(lagrange_x_subst_factored)),
+                form!(Coupled, lagrange_x_subst_factored),
+            ),
             Stage::printed(
                 "lagrange.explicit.cos2",
                 "1814-1817, 1682-1691 (1)",
                 "x'' = (...)/(m + M - m cos^2 th) (1814-1817), then th'' from (1)",
-                Form::Explicit(lagrange_explicit_cos2),
-            )
-            .terms(Terms::explicit(lagrange_explicit_cos2)),
+                form!(Explicit, lagrange_explicit_cos2),
+            ),
             Stage::printed(
                 "lagrange.explicit",
                 "1819-1838 (3), 1682-1691 (1)",
                 "\"Eqs. (1,3) above are the equations of motion\": x'' from (3), then th'' from (1)",
-                Form::Explicit(lagrange_explicit),
-            )
-            .terms(Terms::explicit(lagrange_explicit)),
+                form!(Explicit, lagrange_explicit),
+            ),
             Stage::project(
                 "project",
                 "880-939, 964-973, 1010-1047 (geometry and figure labels)",

@@ -48,8 +48,8 @@
 
 use serde::Deserialize;
 use xval::EngineJoint;
-use xval::{edit, EngineMap, PrintedEigenvalue};
-use xval::{Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
+use xval::{edit, form, EngineMap, PrintedEigenvalue};
+use xval::{Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Var};
 
 pub struct ShoppingCartReverse;
 pub static SYSTEM: ShoppingCartReverse = ShoppingCartReverse;
@@ -175,23 +175,18 @@ impl System for ShoppingCartReverse {
                 "coupled.1_2_4",
                 "2004-2011 (1), 2189-2191 (2), 2226-2229 (4)",
                 "Yr = m(V' + r U0), b Yr = I3 r', V = -b r: solved as a linear system in V', r', Yr",
-                Form::FirstOrder(coupled_1_2_4),
+                form!(FirstOrder, coupled_1_2_4),
             )
-            .terms(Terms::first_order(coupled_1_2_4))
             .as_kind(StageKind::Coupled),
             Stage::printed(
                 "coupled.3_4",
                 "2193-2200 (3), 2228-2229 (4)",
                 "b m (V' + r U0) = I3 r' with V' = -b r' from (4)",
-                Form::FirstOrderCoupled(coupled_3_4),
-            )
-            .terms(Terms::first_order_coupled(coupled_3_4)),
-            Stage::printed("eom.2232", "2232", "b m (-b r' + r U0) = I3 r'", Form::FirstOrderCoupled(eom_2232))
-                .terms(Terms::first_order_coupled(eom_2232)),
-            Stage::printed("eom.2234", "2234", "-m b^2 r' + r b m U0 = I3 r'", Form::FirstOrderCoupled(eom_2234))
-                .terms(Terms::first_order_coupled(eom_2234)),
-            Stage::printed("eom.5", "2236-2242 (5)", "r' (I3 + m b^2) - (b m U0) r = 0", Form::FirstOrderCoupled(eom_5))
-                .terms(Terms::first_order_coupled(eom_5)),
+                form!(FirstOrderCoupled, coupled_3_4),
+            ),
+            Stage::printed("eom.2232", "2232", "b m (-b r' + r U0) = I3 r'", form!(FirstOrderCoupled, eom_2232)),
+            Stage::printed("eom.2234", "2234", "-m b^2 r' + r b m U0 = I3 r'", form!(FirstOrderCoupled, eom_2234)),
+            Stage::printed("eom.5", "2236-2242 (5)", "r' (I3 + m b^2) - (b m U0) r = 0", form!(FirstOrderCoupled, eom_5)),
             Stage::printed(
                 "characteristic.closed_form",
                 "2244 (r = r̄ e^(st)), 2264-2269 (s)",

@@ -9,7 +9,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct HwP1;
 pub static SYSTEM: HwP1 = HwP1;
@@ -57,13 +57,10 @@ impl System for HwP1 {
                 "newton.coupled",
                 "3447-3577 (final EQM 4, 5 at 3565-3577)",
                 "Newton's laws on cart and mass, H and V eliminated: the final EQM (4), (5)",
-                Form::Coupled(newton_coupled),
-            )
-            .terms(Terms::coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "3578-3642 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit))
-                .terms(Terms::explicit(newton_explicit)),
-            Stage::printed("newton.state", "3719-3745", "the state-space form in the state variables x1..x4", Form::State(newton_state))
-                .terms(Terms::state(newton_state)),
+                form!(Coupled, newton_coupled),
+            ),
+            Stage::printed("newton.explicit", "3578-3642 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", form!(Explicit, newton_explicit)),
+            Stage::printed("newton.state", "3719-3745", "the state-space form in the state variables x1..x4", form!(State, newton_state)),
             Stage::printed(
                 "set1_lagrange.energy",
                 "3746-3904",
@@ -74,26 +71,22 @@ impl System for HwP1 {
                 "set1_lagrange.coupled",
                 "3906-4006 (4C, 5C)",
                 "Lagrange's equations as printed, (4C) and (5C)",
-                Form::Coupled(set1_lagrange_coupled),
-            )
-            .terms(Terms::coupled(set1_lagrange_coupled)),
+                form!(Coupled, set1_lagrange_coupled),
+            ),
             Stage::printed("lagrange.energy", "6383-6519", "T, V and Qx = F, Qth = 0 of the second HW set", Form::energy(LagrangeEnergy)),
             Stage::printed(
                 "lagrange.coupled",
                 "6519-6621 (1, 2)",
                 "Lagrange's equations as printed, (1) and (2)",
-                Form::Coupled(lagrange_coupled),
-            )
-            .terms(Terms::coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "6622-6686 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit))
-                .terms(Terms::explicit(lagrange_explicit)),
+                form!(Coupled, lagrange_coupled),
+            ),
+            Stage::printed("lagrange.explicit", "6622-6686 (3, 4)", "\"Decouple the ODE's\": (3), (4)", form!(Explicit, lagrange_explicit)),
             Stage::printed(
                 "lagrange.state",
                 "6762-6788",
                 "the first-order form in the state variables x1..x4",
-                Form::State(lagrange_state),
-            )
-            .terms(Terms::state(lagrange_state)),
+                form!(State, lagrange_state),
+            ),
             Stage::project(
                 "project",
                 "3357-3400, 6239-6253 (geometry and figure labels)",

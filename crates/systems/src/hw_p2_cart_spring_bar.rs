@@ -16,7 +16,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct HwP2;
 pub static SYSTEM: HwP2 = HwP2;
@@ -79,18 +79,15 @@ impl System for HwP2 {
                 "newton.coupled",
                 "4090-4267 (final EQM 4, 5 at 4255-4267)",
                 "Newton's laws on cart and bar, H and V eliminated: the final EQM (4), (5)",
-                Form::Coupled(newton_coupled),
-            )
-            .terms(Terms::coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "4269-4364 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", Form::Explicit(newton_explicit))
-                .terms(Terms::explicit(newton_explicit)),
+                form!(Coupled, newton_coupled),
+            ),
+            Stage::printed("newton.explicit", "4269-4364 (4A, 5A)", "\"Decouple the ODE's\": (4A), (5A)", form!(Explicit, newton_explicit)),
             Stage::printed(
                 "newton.state",
                 "4366-4467 (rows at 4457-4465)",
                 "the state-space form in the state variables x1..x4",
-                Form::State(newton_state),
-            )
-            .terms(Terms::state(newton_state)),
+                form!(State, newton_state),
+            ),
             Stage::printed(
                 "set1_lagrange.energy",
                 "4468-4580",
@@ -101,26 +98,22 @@ impl System for HwP2 {
                 "set1_lagrange.coupled",
                 "4582-4701 (4C, 5C)",
                 "Lagrange's equations as printed, (4C) and (5C)",
-                Form::Coupled(set1_lagrange_coupled),
-            )
-            .terms(Terms::coupled(set1_lagrange_coupled)),
+                form!(Coupled, set1_lagrange_coupled),
+            ),
             Stage::printed("lagrange.energy", "6844-6951", "T, V and Q = (F, 0) of the second HW set", Form::energy(LagrangeEnergy)),
             Stage::printed(
                 "lagrange.coupled",
                 "6953-7073 (1, 2)",
                 "Lagrange's equations as printed, (1) and (2)",
-                Form::Coupled(lagrange_coupled),
-            )
-            .terms(Terms::coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "7074-7165 (3, 4)", "\"Decouple the ODE's\": (3), (4)", Form::Explicit(lagrange_explicit))
-                .terms(Terms::explicit(lagrange_explicit)),
+                form!(Coupled, lagrange_coupled),
+            ),
+            Stage::printed("lagrange.explicit", "7074-7165 (3, 4)", "\"Decouple the ODE's\": (3), (4)", form!(Explicit, lagrange_explicit)),
             Stage::printed(
                 "lagrange.state",
                 "7167-7268 (rows at 7258-7266)",
                 "the first-order form in the state variables x1..x4",
-                Form::State(lagrange_state),
-            )
-            .terms(Terms::state(lagrange_state)),
+                form!(State, lagrange_state),
+            ),
             Stage::project(
                 "project",
                 "4010-4064, 6255-6267 (geometry and figure labels)",

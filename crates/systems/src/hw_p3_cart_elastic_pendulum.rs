@@ -18,7 +18,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct HwP3;
 pub static SYSTEM: HwP3 = HwP3;
@@ -71,23 +71,20 @@ impl System for HwP3 {
                 "newton.coupled",
                 "4799-4879 (1, 2, 3 at 4808-4835)",
                 "Newton's laws on the cart and on the mass (radial and th directions), eqs. (1)-(3)",
-                Form::Coupled(newton_coupled),
-            )
-            .terms(Terms::coupled(newton_coupled)),
+                form!(Coupled, newton_coupled),
+            ),
             Stage::printed(
                 "newton.explicit",
                 "4880-5058 (final EQM at 4993-5058)",
                 "\"Decouple the ODE's\": (1A) substituted into (2A), (3A)",
-                Form::Explicit(newton_explicit),
-            )
-            .terms(Terms::explicit(newton_explicit)),
+                form!(Explicit, newton_explicit),
+            ),
             Stage::printed(
                 "newton.state",
                 "5060-5246 (rows at 5208-5244)",
                 "the state-space form in the state variables x1..x6",
-                Form::State(newton_state),
-            )
-            .terms(Terms::state(newton_state)),
+                form!(State, newton_state),
+            ),
             Stage::printed(
                 "lagrange.energy",
                 "7347-7437, 7467-7471, 7526, 7572",
@@ -98,23 +95,20 @@ impl System for HwP3 {
                 "lagrange.coupled",
                 "7439-7588 (1, 2, 3)",
                 "Lagrange's equations as printed, (1), (2) and (3)",
-                Form::Coupled(lagrange_coupled),
-            )
-            .terms(Terms::coupled(lagrange_coupled)),
+                form!(Coupled, lagrange_coupled),
+            ),
             Stage::printed(
                 "lagrange.explicit",
                 "7590-7654",
                 "the decoupled equations printed after \"we need to decouple the above equations\"",
-                Form::Explicit(lagrange_explicit),
-            )
-            .terms(Terms::explicit(lagrange_explicit)),
+                form!(Explicit, lagrange_explicit),
+            ),
             Stage::printed(
                 "lagrange.state",
                 "7656-7842 (rows at 7804-7840)",
                 "the first-order form in the state variables x1..x6",
-                Form::State(lagrange_state),
-            )
-            .terms(Terms::state(lagrange_state)),
+                form!(State, lagrange_state),
+            ),
             Stage::project(
                 "project",
                 "4709-4797, 6269-6281 (coordinates and figure labels)",

@@ -17,7 +17,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct HwP4;
 pub static SYSTEM: HwP4 = HwP4;
@@ -63,23 +63,20 @@ impl System for HwP4 {
                 "newton.coupled",
                 "5313-5480 (EQM 5, 4 at 5464-5480)",
                 "Newton's laws on block and mass, R eliminated: \"Therefore, the EQM are\" (5), (4)",
-                Form::Coupled(newton_coupled),
-            )
-            .terms(Terms::coupled(newton_coupled)),
+                form!(Coupled, newton_coupled),
+            ),
             Stage::printed(
                 "newton.explicit",
                 "5482-5541 (final EQM at 5526-5541)",
                 "\"Decouple the ODE's\": (5) substituted into (4)",
-                Form::Explicit(newton_explicit),
-            )
-            .terms(Terms::explicit(newton_explicit)),
+                form!(Explicit, newton_explicit),
+            ),
             Stage::printed(
                 "newton.state",
                 "5542-5638 (rows at 5625-5636)",
                 "the state-space form in the state variables x1..x4",
-                Form::State(newton_state),
-            )
-            .terms(Terms::state(newton_state)),
+                form!(State, newton_state),
+            ),
             Stage::printed(
                 "lagrange.energy",
                 "7899-7939, 7958-7962, 7998",
@@ -90,18 +87,15 @@ impl System for HwP4 {
                 "lagrange.coupled",
                 "7941-8024 (1, 2)",
                 "Lagrange's equations as printed, (1) and (2)",
-                Form::Coupled(lagrange_coupled),
-            )
-            .terms(Terms::coupled(lagrange_coupled)),
-            Stage::printed("lagrange.explicit", "8026-8042", "(1) and (2) decoupled, as printed", Form::Explicit(lagrange_explicit))
-                .terms(Terms::explicit(lagrange_explicit)),
+                form!(Coupled, lagrange_coupled),
+            ),
+            Stage::printed("lagrange.explicit", "8026-8042", "(1) and (2) decoupled, as printed", form!(Explicit, lagrange_explicit)),
             Stage::printed(
                 "lagrange.state",
                 "8044-8147 (rows at 8131-8145)",
                 "the first-order form in the state variables x1..x4",
-                Form::State(lagrange_state),
-            )
-            .terms(Terms::state(lagrange_state)),
+                form!(State, lagrange_state),
+            ),
             Stage::project(
                 "project",
                 "5247-5312, 6282-6293 (coordinates and figure labels)",

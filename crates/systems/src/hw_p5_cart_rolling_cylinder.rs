@@ -70,8 +70,8 @@
 
 use serde::Deserialize;
 use xval::EngineJoint;
-use xval::{edit, EngineMap};
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{edit, form, EngineMap};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct HwP5;
 pub static SYSTEM: HwP5 = HwP5;
@@ -165,23 +165,20 @@ impl System for HwP5 {
                 "newton.coupled",
                 "5728-5813 (final EQM 4, 5 at 5801-5813)",
                 "Newton's laws on cart and cylinder, H eliminated: the final EQM (4), (5)",
-                Form::Coupled(newton_coupled),
-            )
-            .terms(Terms::coupled(newton_coupled)),
+                form!(Coupled, newton_coupled),
+            ),
             Stage::printed(
                 "newton.explicit",
                 "5814-5898 (final EQM at 5885-5898)",
                 "\"Decouple the ODE's\": the final EQM",
-                Form::Explicit(newton_explicit),
-            )
-            .terms(Terms::explicit(newton_explicit)),
+                form!(Explicit, newton_explicit),
+            ),
             Stage::printed(
                 "newton.state",
                 "5900-5988 (rows in x1..x4 at 5975-5986)",
                 "the state-space form in the state variables x1..x4",
-                Form::State(newton_state),
-            )
-            .terms(Terms::state(newton_state)),
+                form!(State, newton_state),
+            ),
             Stage::printed(
                 "set1_lagrange.energy",
                 "5989-6068, 6094-6107, 6171-6179",
@@ -192,9 +189,8 @@ impl System for HwP5 {
                 "set1_lagrange.coupled",
                 "6069-6198 (x'' at 6113-6116, th'' at 6190-6198)",
                 "Lagrange's equations as printed, solved for x'' and th''",
-                Form::Coupled(set1_lagrange_coupled),
-            )
-            .terms(Terms::coupled(set1_lagrange_coupled)),
+                form!(Coupled, set1_lagrange_coupled),
+            ),
             Stage::printed(
                 "lagrange.energy",
                 "8238-8317, 8342-8355, 8419-8427",
@@ -205,23 +201,20 @@ impl System for HwP5 {
                 "lagrange.coupled",
                 "8319-8446 (x'' at 8361-8364, th'' at 8438-8446)",
                 "Lagrange's equations as printed, solved for x'' and th''",
-                Form::Coupled(lagrange_coupled),
-            )
-            .terms(Terms::coupled(lagrange_coupled)),
+                form!(Coupled, lagrange_coupled),
+            ),
             Stage::printed(
                 "lagrange.explicit",
                 "8448-8461",
                 "\"By decoupling the 2 equations of motion we obtain\"",
-                Form::Explicit(lagrange_explicit),
-            )
-            .terms(Terms::explicit(lagrange_explicit)),
+                form!(Explicit, lagrange_explicit),
+            ),
             Stage::printed(
                 "lagrange.state",
                 "8463-8551 (rows in x1..x4 at 8538-8549)",
                 "the first-order form in the state variables x1..x4",
-                Form::State(lagrange_state),
-            )
-            .terms(Terms::state(lagrange_state)),
+                form!(State, lagrange_state),
+            ),
             Stage::project(
                 "project",
                 "3352-3356, 6297-6316 (caption and figure labels), 5728-5761 (free-body forces)",

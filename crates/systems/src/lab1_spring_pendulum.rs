@@ -8,7 +8,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct Lab1;
 pub static SYSTEM: Lab1 = Lab1;
@@ -70,26 +70,21 @@ impl System for Lab1 {
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
-            Stage::printed("coupled", "8939-8953", "F = ma along and across the spring, with T = k (r - l0)", Form::Coupled(coupled))
-                .terms(Terms::coupled(coupled)),
-            Stage::printed("explicit", "8943-8964 (eqs. 1, 2)", "eqs. (1) and (2) solved for r'' and th''", Form::Explicit(explicit))
-                .terms(Terms::explicit(explicit)),
-            Stage::printed("state.components", "8969-9006", "the component list x1'..x4'", Form::State(state_components))
-                .terms(Terms::state(state_components)),
+            Stage::printed("coupled", "8939-8953", "F = ma along and across the spring, with T = k (r - l0)", form!(Coupled, coupled)),
+            Stage::printed("explicit", "8943-8964 (eqs. 1, 2)", "eqs. (1) and (2) solved for r'' and th''", form!(Explicit, explicit)),
+            Stage::printed("state.components", "8969-9006", "the component list x1'..x4'", form!(State, state_components)),
             Stage::printed(
                 "state.matrix",
                 "9009-9045 (eq. 3)",
                 "the state-space matrix form, eq. (3), rows as printed",
-                Form::State(state_matrix),
-            )
-            .terms(Terms::state(state_matrix)),
+                form!(State, state_matrix),
+            ),
             Stage::code(
                 "code",
                 "9615-9637 (rhs), 9336, 9452",
                 "the Matlab right-hand side `rhs` of process_eme_121_lab1",
-                Form::State(code),
-            )
-            .terms(Terms::state(code)),
+                form!(State, code),
+            ),
             Stage::project(
                 "project",
                 "8887-8888, 8943 (coordinates, T = k (r - l0))",

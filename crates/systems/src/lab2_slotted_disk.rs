@@ -21,7 +21,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 use xval::{EventAction, EventSpec};
 
 pub struct Lab2;
@@ -117,39 +117,33 @@ impl System for Lab2 {
                 "coupled",
                 "10134-10176 (eqs. 1, 3 and the slot equation)",
                 "F = ma along a (N, eq. 1) and along the slot, and the disk's moment equation (3), N eliminated by (1)",
-                Form::Coupled(coupled),
-            )
-            .terms(Terms::coupled(coupled)),
+                form!(Coupled, coupled),
+            ),
             Stage::printed(
                 "coupled.substituted",
                 "10178-10201, 10151-10165",
                 "eq. (1) substituted into eq. (3), expanded as printed, with the slot equation",
-                Form::Coupled(coupled_substituted),
-            )
-            .terms(Terms::coupled(coupled_substituted)),
+                form!(Coupled, coupled_substituted),
+            ),
             Stage::printed(
                 "explicit",
                 "10203-10215 (eqs. 4, 5)",
                 "the final EQM: th'' from (5), then y'' from (4) with that th''",
-                Form::Explicit(explicit),
-            )
-            .terms(Terms::explicit(explicit)),
+                form!(Explicit, explicit),
+            ),
             Stage::printed(
                 "explicit.decoupled",
                 "10218-10229",
                 "eq. (5) substituted into eq. (4): y'' without th''",
-                Form::Explicit(explicit_decoupled),
-            )
-            .terms(Terms::explicit(explicit_decoupled)),
+                form!(Explicit, explicit_decoupled),
+            ),
             Stage::printed(
                 "state.original",
                 "10281-10323",
                 "the state form's first display, in th, y and their rates",
-                Form::State(state_original),
-            )
-            .terms(Terms::state(state_original)),
-            Stage::printed("state", "10324-10401", "the state form's second display, in x1..x4", Form::State(state))
-                .terms(Terms::state(state)),
+                form!(State, state_original),
+            ),
+            Stage::printed("state", "10324-10401", "the state form's second display, in x1..x4", form!(State, state)),
             Stage::project(
                 "project",
                 "10054-10055 (announced Lagrangian, not printed); 10079-10087 (r = a e1 + y e2)",

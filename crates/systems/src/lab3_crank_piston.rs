@@ -32,8 +32,8 @@
 
 use serde::Deserialize;
 use xval::EngineJoint;
-use xval::{edit, EngineMap};
-use xval::{At, CodeValue, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{edit, form, EngineMap};
+use xval::{At, CodeValue, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 use xval::{EventAction, EventSpec};
 
 pub struct Lab3;
@@ -328,39 +328,33 @@ impl System for Lab3 {
                 "coupled",
                 "10836-10875 (eq. 4 with 5, 6), 10995-11025 (eq. 8 with f, f')",
                 "the EQM for th and x with f and df/dth substituted",
-                Form::Coupled(coupled),
-            )
-            .terms(Terms::coupled(coupled)),
+                form!(Coupled, coupled),
+            ),
             Stage::printed(
                 "explicit",
                 "10876-10926 (eq. 7), 11026-11058 (eq. 9)",
                 "the final EQM (7) and (9) as printed",
-                Form::Explicit(explicit),
-            )
-            .terms(Terms::explicit(explicit)),
-            Stage::printed("state.original", "11112-11182", "the state form's first display, in th and x", Form::State(state_original))
-                .terms(Terms::state(state_original)),
+                form!(Explicit, explicit),
+            ),
+            Stage::printed("state.original", "11112-11182", "the state form's first display, in th and x", form!(State, state_original)),
             Stage::printed(
                 "state",
                 "11184-11249",
                 "the state form's second display, in x1..x4 (b R / I read as in eq. 7)",
-                Form::State(state),
-            )
-            .terms(Terms::state(state)),
+                form!(State, state),
+            ),
             Stage::code(
                 "code",
                 "11991-12022 (rhs), 12332-12337 (f), 11596-11628 (data)",
                 "the listing's `rhs`, with `tao` the run's torque",
-                Form::State(code),
-            )
-            .terms(Terms::state(code)),
+                form!(State, code),
+            ),
             Stage::project(
                 "project",
                 "10790-10796 (eq. 4), 10798-10834 (eqs. 5, 6); 11026-11058 (eq. 9)",
                 "eq. (7) re-derived from eq. (4): the spring factor is x - R sin th - sqrt(L^2 - R^2 cos^2 th)",
-                Form::Explicit(project),
-            )
-            .terms(Terms::explicit(project)),
+                form!(Explicit, project),
+            ),
         ]
     }
 }

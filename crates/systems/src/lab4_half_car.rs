@@ -52,8 +52,8 @@
 use serde::Deserialize;
 use std::f64::consts::PI;
 use xval::EngineJoint;
-use xval::{edit, EngineMap};
-use xval::{Approx, ApproxKind, CodeValue, Form, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Terms, Var};
+use xval::{edit, form, EngineMap};
+use xval::{Approx, ApproxKind, CodeValue, HarnessError, JointKind, Layout, Lit, Num, Stage, StageKind, System, Var};
 
 pub struct HalfCar;
 pub static SYSTEM: HalfCar = HalfCar;
@@ -465,54 +465,47 @@ impl System for HalfCar {
                 "coupled",
                 "12689-12708 (slip angles, Yf, Yr), 12737-12745 (F = ma, moment); 12770-12773 (th', X', Y')",
                 "m (V' + r U) = Yr + Yf cos(delta), Iz r' = Yf cos(delta) - b Yr (as printed, no a), atan slip angles",
-                Form::FirstOrderCoupled(coupled),
-            )
-            .terms(Terms::first_order_coupled(coupled)),
+                form!(FirstOrderCoupled, coupled),
+            ),
             Stage::printed(
                 "explicit",
                 "12747-12773, with 12787 (delta), 12805-12828 (Cr, Iz)",
                 "V' = Yf cos(delta)/m + Yr/m - r U, r' = Yf cos(delta)/Iz - b Yr/Iz (as printed, no a)",
-                Form::FirstOrder(explicit),
+                form!(FirstOrder, explicit),
             )
-            .terms(Terms::first_order(explicit))
             .as_kind(StageKind::Explicit),
             Stage::printed(
                 "state_linear",
                 "12830-12870",
                 "linear model: small-angle slip angles, no cos(delta); judged on small-amplitude runs",
-                Form::FirstOrder(state_linear),
+                form!(FirstOrder, state_linear),
             )
-            .terms(Terms::first_order(state_linear))
             .approximates(LINEAR),
             Stage::printed(
                 "state_nonlinear",
                 "12872-12921",
                 "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz",
-                Form::FirstOrder(state_nonlinear),
-            )
-            .terms(Terms::first_order(state_nonlinear)),
+                form!(FirstOrder, state_nonlinear),
+            ),
             Stage::code(
                 "code.rhsNONLINEAR",
                 "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)",
                 "lab4Main.m rhsNONLINEAR with the data fields of runTag_Callback",
-                Form::FirstOrder(rhs_nonlinear),
-            )
-            .terms(Terms::first_order(rhs_nonlinear)),
+                form!(FirstOrder, rhs_nonlinear),
+            ),
             Stage::code(
                 "code.rhsLINEAR",
                 "14239-14262 (rhsLINEAR), 13472-13522 (runTag_Callback)",
                 "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs",
-                Form::FirstOrder(rhs_linear),
+                form!(FirstOrder, rhs_linear),
             )
-            .terms(Terms::first_order(rhs_linear))
             .approximates(LINEAR),
             Stage::project(
                 "project",
                 "derived (module doc comment); physical description 12706-12715",
                 "Newton-Euler from the force vectors: moment a Yf cos(delta) - b Yr, atan2 slip angles",
-                Form::FirstOrder(project),
-            )
-            .terms(Terms::first_order(project)),
+                form!(FirstOrder, project),
+            ),
         ]
     }
 }

@@ -56,7 +56,7 @@
 
 use crate::lab5_common::{axle_qfrc, axle_velocity, configure, engine_state, lagrange_acc, Data, Params, JOINTS};
 use xval::EngineMap;
-use xval::{Approx, ApproxKind, CodeValue, Form, HarnessError, Layout, Lit, Num, Stage, System, Terms, Var};
+use xval::{form, Approx, ApproxKind, CodeValue, HarnessError, Layout, Lit, Num, Stage, System, Var};
 
 pub struct TrailerSlip;
 pub static SYSTEM: TrailerSlip = TrailerSlip;
@@ -154,49 +154,43 @@ impl System for TrailerSlip {
                 "coupled",
                 "15096-15115 (1)-(5), 15159 (U' = 0), 15160-15167 (Ft = Ct atan)",
                 "the numbered set with cos th, sin th and Fh (from (2) with U' = 0); trailer forward speed U",
-                Form::FirstOrderCoupled(coupled),
+                form!(FirstOrderCoupled, coupled),
             )
-            .terms(Terms::first_order_coupled(coupled))
             .approximates(FORWARD_SPEED_U),
             Stage::printed(
                 "coupled.small_th",
                 "15117-15135, 15159-15167",
                 "th small: Fh th and k delta_s th kept, Fh from (2)",
-                Form::FirstOrderCoupled(coupled_small_th),
+                form!(FirstOrderCoupled, coupled_small_th),
             )
-            .terms(Terms::first_order_coupled(coupled_small_th))
             .approximates(SMALL_TH),
             Stage::printed(
                 "coupled.products_dropped",
                 "15137-15157, 15160-15167",
                 "Fh th and delta_s th dropped; Ft = Ct atan((b r - V)/U)",
-                Form::FirstOrderCoupled(coupled_products_dropped),
+                form!(FirstOrderCoupled, coupled_products_dropped),
             )
-            .terms(Terms::first_order_coupled(coupled_products_dropped))
             .approximates(PRODUCTS_DROPPED),
             Stage::printed(
                 "state_slip",
                 "15180-15208 (1A)-(5A)",
                 "the final linear equations; judged where the linearisation holds",
-                Form::FirstOrder(state_slip),
+                form!(FirstOrder, state_slip),
             )
-            .terms(Terms::first_order(state_slip))
             .approximates(LINEAR_TIRE),
             Stage::code(
                 "code.process",
                 "15437-15461 (process, noslip == False), 15383-15431 (controls)",
                 "Mathematica slip branch with process's b = 1./(1 + abRatio)",
-                Form::FirstOrder(code_process),
+                form!(FirstOrder, code_process),
             )
-            .terms(Terms::first_order(code_process))
             .approximates(LINEAR_TIRE),
             Stage::project(
                 "project",
                 "derived (module doc comment); physical description 14964-15051",
                 "Lagrange in (y, th) with the exact kinematics and atan2 slip angle, mapped to (V, r, th, delta_s)",
-                Form::FirstOrder(project),
-            )
-            .terms(Terms::first_order(project)),
+                form!(FirstOrder, project),
+            ),
         ]
     }
 }

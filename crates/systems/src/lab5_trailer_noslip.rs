@@ -34,7 +34,7 @@
 
 use crate::lab5_common::{axle_qfrc, axle_velocity, configure, engine_state, Data, Params, JOINTS};
 use xval::EngineMap;
-use xval::{Approx, ApproxKind, CodeValue, Form, HarnessError, Layout, Lit, Num, Stage, System, Terms, Var};
+use xval::{form, Approx, ApproxKind, CodeValue, HarnessError, Layout, Lit, Num, Stage, System, Var};
 
 pub struct TrailerNoSlip;
 pub static SYSTEM: TrailerNoSlip = TrailerNoSlip;
@@ -122,49 +122,43 @@ impl System for TrailerNoSlip {
                 "coupled.15228",
                 "15215-15246, 15255 (V' = b r'), 15272 (3B)",
                 "r' = -(m (V' + r U) - k delta_s) b/Ig + k delta_s a/Ig with V = b r",
-                Form::FirstOrderCoupled(coupled_15228),
+                form!(FirstOrderCoupled, coupled_15228),
             )
-            .terms(Terms::first_order_coupled(coupled_15228))
             .approximates(LINEAR),
             Stage::printed(
                 "coupled.15248",
                 "15248-15255, 15272 (3B)",
                 "r' Ig = -m b (V' + r U) - b k delta_s + k delta_s a (as printed: - b k delta_s)",
-                Form::FirstOrderCoupled(coupled_15248),
+                form!(FirstOrderCoupled, coupled_15248),
             )
-            .terms(Terms::first_order_coupled(coupled_15248))
             .approximates(LINEAR),
             Stage::printed(
                 "coupled.15257",
                 "15255-15262, 15272 (3B)",
                 "r' (Ig + m b^2) + r (m b U) - (b + a) k delta_s = 0",
-                Form::FirstOrderCoupled(coupled_15257),
+                form!(FirstOrderCoupled, coupled_15257),
             )
-            .terms(Terms::first_order_coupled(coupled_15257))
             .approximates(LINEAR),
             Stage::printed(
                 "state_noslip",
                 "15264-15272 (1B)-(3B), 15216 (V = b r)",
                 "the 3 no-slip equations; judged where the linearisation holds",
-                Form::FirstOrder(state_noslip),
+                form!(FirstOrder, state_noslip),
             )
-            .terms(Terms::first_order(state_noslip))
             .approximates(LINEAR),
             Stage::code(
                 "code.process",
                 "15437-15450 (process), 15462-15474 (noslip == True branch)",
                 "Mathematica no-slip branch with process's b = 1./(1 + abRatio)",
-                Form::FirstOrder(code_process),
+                form!(FirstOrder, code_process),
             )
-            .terms(Terms::first_order(code_process))
             .approximates(LINEAR),
             Stage::project(
                 "project",
                 "derived (module doc comment); no side slip 14888, 15216",
                 "constrained Lagrange (multiplier eliminated), exact kinematics, in (r, th, delta_s)",
-                Form::FirstOrder(project),
-            )
-            .terms(Terms::first_order(project)),
+                form!(FirstOrder, project),
+            ),
         ]
     }
 }

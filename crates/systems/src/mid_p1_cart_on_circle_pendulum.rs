@@ -26,7 +26,7 @@
 
 use serde::Deserialize;
 use xval::edit;
-use xval::{At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{form, At, Coord, Energy, Form, HarnessError, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct MidP1;
 pub static SYSTEM: MidP1 = MidP1;
@@ -88,65 +88,56 @@ impl System for MidP1 {
                 "coupled",
                 "258-268, 284-294, 314 (3), 318 (4)",
                 "the balances as first printed: (1) and (2) before solving, with (3), (4); T from (1)",
-                Form::Coupled(coupled),
-            )
-            .terms(Terms::coupled(coupled)),
+                form!(Coupled, coupled),
+            ),
             Stage::printed(
                 "coupled.1_solved",
                 "269-281 (1), 284-294, 314 (3), 318 (4)",
                 "(1) solved for T as numbered, (2) before solving, (3), (4)",
-                Form::Coupled(coupled_1_solved),
-            )
-            .terms(Terms::coupled(coupled_1_solved)),
+                form!(Coupled, coupled_1_solved),
+            ),
             Stage::printed(
                 "coupled.2_solved",
                 "258-268, 295-310 (2), 314 (3), 318 (4)",
                 "(1) before solving, (2) solved for ph'' as numbered, (3), (4)",
-                Form::Coupled(coupled_2_solved),
-            )
-            .terms(Terms::coupled(coupled_2_solved)),
+                form!(Coupled, coupled_2_solved),
+            ),
             Stage::printed(
                 "coupled.numbered",
                 "269-281 (1), 295-310 (2), 314 (3), 318 (4)",
                 "the four numbered equations (1)-(4) the notes hand to Mathematica (320)",
-                Form::Coupled(coupled_numbered),
-            )
-            .terms(Terms::coupled(coupled_numbered)),
+                form!(Coupled, coupled_numbered),
+            ),
             Stage::printed(
                 "state",
                 "322-366 with 258-268, 284-294, 318",
                 "x' = (x3, x4, th'', ph'') with th'', ph'' from the `coupled` variant",
-                Form::State(state),
-            )
-            .terms(Terms::state(state)),
+                form!(State, state),
+            ),
             Stage::printed(
                 "state.1_solved",
                 "322-366 with 269-281, 284-294, 318",
                 "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.1_solved`",
-                Form::State(state_1_solved),
-            )
-            .terms(Terms::state(state_1_solved)),
+                form!(State, state_1_solved),
+            ),
             Stage::printed(
                 "state.2_solved",
                 "322-366 with 258-268, 295-310, 318",
                 "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.2_solved`",
-                Form::State(state_2_solved),
-            )
-            .terms(Terms::state(state_2_solved)),
+                form!(State, state_2_solved),
+            ),
             Stage::printed(
                 "state.numbered",
                 "322-366 with 269-281, 295-310, 318",
                 "x' = (x3, x4, th'', ph'') with th'', ph'' from `coupled.numbered`",
-                Form::State(state_numbered),
-            )
-            .terms(Terms::state(state_numbered)),
+                form!(State, state_numbered),
+            ),
             Stage::project(
                 "project",
                 "258-318 (balances (1)-(4)), 320",
                 "the suite's explicit solution of (1), (4) and (2) as first printed (284) for th'', ph''",
-                Form::Explicit(project_explicit),
-            )
-            .terms(Terms::explicit(project_explicit)),
+                form!(Explicit, project_explicit),
+            ),
             Stage::project(
                 "project.energy",
                 "95-111 (geometry), 174-250 (figure labels)",

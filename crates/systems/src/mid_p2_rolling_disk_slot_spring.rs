@@ -82,8 +82,8 @@
 
 use serde::Deserialize;
 use xval::EngineJoint;
-use xval::{edit, EngineMap};
-use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System, Terms};
+use xval::{edit, form, EngineMap};
+use xval::{At, Coord, Energy, Form, HarnessError, Input, JointKind, Layout, Lit, Num, Slot, Stage, System};
 
 pub struct MidP2;
 pub static SYSTEM: MidP2 = MidP2;
@@ -153,20 +153,16 @@ impl System for MidP2 {
                 "newton.coupled",
                 "419-456 (balances 1-5 at 425-456)",
                 "Newton's balances (1)-(5) in th'', x'', T, N, Ff: T from (2), Ff from (3) into (5), with (1)",
-                Form::Coupled(newton_coupled),
-            )
-            .terms(Terms::coupled(newton_coupled)),
-            Stage::printed("newton.explicit", "458-485", "\"Solving for th'', x'' gives\"", Form::Explicit(newton_explicit))
-                .terms(Terms::explicit(newton_explicit)),
+                form!(Coupled, newton_coupled),
+            ),
+            Stage::printed("newton.explicit", "458-485", "\"Solving for th'', x'' gives\"", form!(Explicit, newton_explicit)),
             Stage::printed(
                 "newton.state",
                 "486-574 (rows in the original symbols at 534-574)",
                 "the first form in the original symbols",
-                Form::State(newton_state),
-            )
-            .terms(Terms::state(newton_state)),
-            Stage::printed("newton.state.vars", "575-598", "the first form in the state variables x1..x4", Form::State(newton_state_vars))
-                .terms(Terms::state(newton_state_vars)),
+                form!(State, newton_state),
+            ),
+            Stage::printed("newton.state.vars", "575-598", "the first form in the state variables x1..x4", form!(State, newton_state_vars)),
             Stage::printed(
                 "lagrange.energy",
                 "601-630, 681-686, 756-760, 825",
@@ -189,72 +185,62 @@ impl System for MidP2 {
                 "lagrange.coupled.derivatives",
                 "723-756 (x), 773-801, 806-823 (th)",
                 "d/dt dLag/dq' - dLag/dq = Q from the printed derivatives (729-741; 783-801, 806-809)",
-                Form::Coupled(lagrange_derivatives),
-            )
-            .terms(Terms::coupled(lagrange_derivatives)),
+                form!(Coupled, lagrange_derivatives),
+            ),
             Stage::printed(
                 "lagrange.coupled.x_eom",
                 "758 (x), 783-801, 806-823 (th)",
                 "the x equation of motion as printed at 758, with the th equation from its derivatives",
-                Form::Coupled(lagrange_x_eom),
-            )
-            .terms(Terms::coupled(lagrange_x_eom)),
+                form!(Coupled, lagrange_x_eom),
+            ),
             Stage::printed(
                 "lagrange.coupled.x_solved",
                 "760-766 (x), 783-801, 806-823 (th)",
                 "x'' solved, first form (762-766), with the th equation from its derivatives",
-                Form::Coupled(lagrange_x_solved),
-            )
-            .terms(Terms::coupled(lagrange_x_solved)),
+                form!(Coupled, lagrange_x_solved),
+            ),
             Stage::printed(
                 "lagrange.coupled.x_numbered",
                 "768-772 (x), 783-801, 806-823 (th)",
                 "x'' as numbered, (1) (768-772), with the th equation from its derivatives",
-                Form::Coupled(lagrange_x_numbered),
-            )
-            .terms(Terms::coupled(lagrange_x_numbered)),
+                form!(Coupled, lagrange_x_numbered),
+            ),
             Stage::printed(
                 "lagrange.coupled.th_expanded",
                 "768-772 (x), 802, 806-823 (th)",
                 "d/dt dLag/dth' expanded (802) minus dLag/dth (806-809) = tau, with (1)",
-                Form::Coupled(lagrange_th_expanded),
-            )
-            .terms(Terms::coupled(lagrange_th_expanded)),
+                form!(Coupled, lagrange_th_expanded),
+            ),
             Stage::printed(
                 "lagrange.coupled.th_collected",
                 "768-772 (x), 804, 806-823 (th)",
                 "d/dt dLag/dth' collected (804) minus dLag/dth (806-809) = tau, with (1)",
-                Form::Coupled(lagrange_th_collected),
-            )
-            .terms(Terms::coupled(lagrange_th_collected)),
+                form!(Coupled, lagrange_th_collected),
+            ),
             Stage::printed(
                 "lagrange.coupled.th_eom",
                 "768-772 (x), 825-827 (th)",
                 "the th equation of motion as printed at 827, with (1)",
-                Form::Coupled(lagrange_th_eom),
-            )
-            .terms(Terms::coupled(lagrange_th_eom)),
+                form!(Coupled, lagrange_th_eom),
+            ),
             Stage::printed(
                 "lagrange.coupled.th_solved",
                 "768-772 (x), 829-835 (th)",
                 "th''(I + 2 x m R cos th + M R^2) = ... as printed at 830-835, with (1)",
-                Form::Coupled(lagrange_th_solved),
-            )
-            .terms(Terms::coupled(lagrange_th_solved)),
+                form!(Coupled, lagrange_th_solved),
+            ),
             Stage::printed(
                 "lagrange.coupled.numbered",
                 "768-772 (1), 837-841 (2)",
                 "(1) and (2) as numbered, the pair the notes decouple",
-                Form::Coupled(lagrange_numbered),
-            )
-            .terms(Terms::coupled(lagrange_numbered)),
+                form!(Coupled, lagrange_numbered),
+            ),
             Stage::printed(
                 "lagrange.explicit",
                 "843-870",
                 "\"substitute (1) into (2), and then (2) into (1) to obtain\"",
-                Form::Explicit(lagrange_explicit),
-            )
-            .terms(Terms::explicit(lagrange_explicit)),
+                form!(Explicit, lagrange_explicit),
+            ),
             Stage::project(
                 "project",
                 "369-371 (caption), 373-417 (figure labels), 419-456 (free-body forces)",

@@ -48,8 +48,8 @@
 use serde::Deserialize;
 use xval::ClosedForm;
 use xval::EngineJoint;
-use xval::{edit, EngineMap};
-use xval::{Approx, ApproxKind, At, Form, HarnessError, Invariant, JointKind, Layout, Lit, Num, Stage, System, Terms, Var};
+use xval::{edit, form, EngineMap};
+use xval::{Approx, ApproxKind, At, Form, HarnessError, Invariant, JointKind, Layout, Lit, Num, Stage, System, Var};
 
 pub struct TorqueFreeSpin;
 pub static SYSTEM: TorqueFreeSpin = TorqueFreeSpin;
@@ -183,17 +183,15 @@ impl System for TorqueFreeSpin {
                 "coupled",
                 "8699-8711 (eqs. 1, 2)",
                 "eqs. (1) and (2), first order in (q, r), axis-1 rate held at Omega",
-                Form::FirstOrderCoupled(coupled),
+                form!(FirstOrderCoupled, coupled),
             )
-            .terms(Terms::first_order_coupled(coupled))
             .approximates(SMALL_RATES),
             Stage::printed(
                 "explicit",
                 "8713-8721 (eqs. 3, 4 and k), 8761-8815 (q'(0), r'(0))",
                 "q'' + k q = 0, r'' + k r = 0 with the printed k = (I1-I3)(I2-I2)/(I2 I3) Omega^2",
-                Form::SecondOrder { f: explicit_printed, rates0: initial_rates },
+                form!(SecondOrder, explicit_printed, initial_rates),
             )
-            .terms(Terms::explicit(explicit_printed))
             .approximates(SMALL_RATES),
             Stage::printed(
                 "closed_form",
@@ -206,9 +204,8 @@ impl System for TorqueFreeSpin {
                 "project.explicit",
                 "8713 (the notes' step: differentiate (1), substitute (2)); 8761-8815",
                 "eqs. (3), (4) with k derived anew: k = (I1-I3)(I1-I2) Omega^2/(I2 I3)",
-                Form::SecondOrder { f: explicit_project, rates0: initial_rates },
+                form!(SecondOrder, explicit_project, initial_rates),
             )
-            .terms(Terms::explicit(explicit_project))
             .approximates(SMALL_RATES),
             Stage::project(
                 "project.closed_form",

@@ -84,9 +84,12 @@ impl<P> Form<P> {
             Form::Closed(_) => StageKind::ClosedForm,
         }
     }
+    /// The form with the recording twin of its generic function ([`crate::form!`] makes both).
+    pub fn with_twin(self, twin: Box<dyn TermsFn<P>>) -> Twinned<P> {
+        Twinned { form: self, twin: Some(twin) }
+    }
     /// The recording twin a form brings itself (an energy form's T, V and Q, a closed form's
-    /// x(t)); other forms are
-    /// given theirs with [`crate::model::system::Stage::terms`].
+    /// x(t)); the equation forms get theirs from [`crate::form!`].
     pub fn twin(&self) -> Option<Box<dyn TermsFn<P>>> {
         match self {
             Form::Energy(l) => Some(l.twin()),
@@ -94,6 +97,48 @@ impl<P> Form<P> {
             _ => None,
         }
     }
+}
+
+/// A form and its recording twin, as a stage takes them ([`crate::model::system::Stage::printed`]):
+/// from [`crate::form!`], which names the generic function once for both, or from a form that
+/// brings its own twin (energy, closed form) or has none (a form not written over `Num`).
+pub struct Twinned<P> {
+    pub form: Form<P>,
+    pub twin: Option<Box<dyn TermsFn<P>>>,
+}
+
+impl<P> From<Form<P>> for Twinned<P> {
+    fn from(form: Form<P>) -> Twinned<P> {
+        let twin = form.twin();
+        Twinned { form, twin }
+    }
+}
+
+/// An equation form and its recording twin from one function written over `Num`, named once:
+/// `form!(Coupled, f)` is `Form::Coupled(f)` (f at `f64`) with `Terms::coupled(f)` (f at `Sym`,
+/// the diagnosis's recording) as its twin. The kinds: `Coupled`, `Explicit`, `State`,
+/// `FirstOrder`, `FirstOrderCoupled`, and `SecondOrder` (with its rule for x'(0): its twin records
+/// x'' as an explicit form).
+#[macro_export]
+macro_rules! form {
+    (Coupled, $f:expr) => {
+        $crate::Form::Coupled($f).with_twin($crate::Terms::coupled($f))
+    };
+    (Explicit, $f:expr) => {
+        $crate::Form::Explicit($f).with_twin($crate::Terms::explicit($f))
+    };
+    (State, $f:expr) => {
+        $crate::Form::State($f).with_twin($crate::Terms::state($f))
+    };
+    (FirstOrder, $f:expr) => {
+        $crate::Form::FirstOrder($f).with_twin($crate::Terms::first_order($f))
+    };
+    (FirstOrderCoupled, $f:expr) => {
+        $crate::Form::FirstOrderCoupled($f).with_twin($crate::Terms::first_order_coupled($f))
+    };
+    (SecondOrder, $f:expr, $rates0:expr) => {
+        $crate::Form::SecondOrder { f: $f, rates0: $rates0 }.with_twin($crate::Terms::explicit($f))
+    };
 }
 
 impl<P: Send + Sync + 'static> Form<P> {

@@ -6,7 +6,7 @@
 use crate::data::config::ParamTable;
 use crate::data::results::StageKind;
 use crate::data::HarnessError;
-use crate::model::bind::Form;
+use crate::model::bind::{Form, Twinned};
 use crate::model::engine_map::EngineMap;
 use crate::model::events::EventSpec;
 use crate::model::forms::{StageFn, TermsFn};
@@ -64,23 +64,26 @@ pub struct Stage<P> {
     pub form: Form<P>,
     /// The approximation the stage makes on purpose, if it makes one.
     pub approx: Option<Approx>,
-    /// The form's recording twin, where the form is written over `Num`: given with
-    /// [`Stage::terms`], or brought by the form itself (an energy form's, [`Form::twin`]).
+    /// The form's recording twin, where the form is written over `Num` ([`crate::form!`], or
+    /// brought by the form itself: an energy form's, [`Form::twin`]).
     pub terms: Option<Box<dyn TermsFn<P>>>,
 }
 
 impl<P> Stage<P> {
     /// A stage the notes print as equations; its kind is the form's ([`Form::kind`]).
-    pub fn printed(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: form.kind(), seed_lines, note, terms: form.twin(), form, approx: None }
+    pub fn printed(name: &'static str, seed_lines: &'static str, note: &'static str, form: impl Into<Twinned<P>>) -> Self {
+        let Twinned { form, twin } = form.into();
+        Stage { name, kind: form.kind(), seed_lines, note, terms: twin, form, approx: None }
     }
     /// The notes' Matlab/Mathematica right-hand side, transcribed.
-    pub fn code(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: StageKind::Code, seed_lines, note, terms: form.twin(), form, approx: None }
+    pub fn code(name: &'static str, seed_lines: &'static str, note: &'static str, form: impl Into<Twinned<P>>) -> Self {
+        let Twinned { form, twin } = form.into();
+        Stage { name, kind: StageKind::Code, seed_lines, note, terms: twin, form, approx: None }
     }
     /// The suite's own derivation (its module doc says how it was derived).
-    pub fn project(name: &'static str, seed_lines: &'static str, note: &'static str, form: Form<P>) -> Self {
-        Stage { name, kind: StageKind::Project, seed_lines, note, terms: form.twin(), form, approx: None }
+    pub fn project(name: &'static str, seed_lines: &'static str, note: &'static str, form: impl Into<Twinned<P>>) -> Self {
+        let Twinned { form, twin } = form.into();
+        Stage { name, kind: StageKind::Project, seed_lines, note, terms: twin, form, approx: None }
     }
     /// A printed stage whose printed kind differs from its form's: equations the notes print
     /// coupled but that the transcription solves in the order printed (`Form::FirstOrder`).
@@ -92,12 +95,6 @@ impl<P> Stage<P> {
     /// exact-dynamics tolerances of L1, L2, L3, L4 and the penalty ladder.
     pub fn approximates(mut self, approx: Approx) -> Self {
         self.approx = Some(approx);
-        self
-    }
-    /// The form's recording twin (`Terms::state(f)` for `Form::State(f)`, the same generic
-    /// function): the diagnosis sees the stage's terms through it ([`crate::model::terms`]).
-    pub fn terms(mut self, t: Box<dyn TermsFn<P>>) -> Self {
-        self.terms = Some(t);
         self
     }
 }
