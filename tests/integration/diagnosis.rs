@@ -19,7 +19,7 @@ use xval::checks::diagnosis::eq_name;
 use xval::model::forms::TermsKind;
 use xval::model::plant::Planted;
 use xval::model::sym::{Fun, Leaf, Node};
-use xval::model::terms::{Edit, EditOp, Plant, Recorded};
+use xval::model::terms::{Edit, EditKind, EditOp, Plant, Recorded};
 use xval::{DynSystem, Sources, Verdict};
 
 /// The systems planted into, with the run used (its parameters must have no coincidences with
@@ -213,12 +213,12 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
                             );
                         }
                         assert!(it.l1_after < it.l1_before, "{what}");
-                        kinds.insert(case.edit_kind());
+                        kinds.insert(case.edit.op.kind().name());
                     }
                     None => {
                         assert!(d.repairs.is_empty() || d.repairs.iter().all(|r| r.removes > 0.999), "{what}: {d:#?}");
                         assert!(d.repairs.len() + usize::from(d.partial.is_some()) > 0, "{what}: neither a repair nor a partial: {d:#?}");
-                        kinds.insert(case.edit_kind());
+                        kinds.insert(case.edit.op.kind().name());
                     }
                 }
                 checked += 1;
@@ -229,29 +229,7 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
             assert!(planted.contains(k), "{id}: no agreeing {k:?} stage to plant into");
         }
     }
-    for k in ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"]
-    {
+    for k in EditKind::ALL.map(EditKind::name) {
         assert!(kinds.contains(k), "no plant of kind {k} was checked ({checked} plants)");
-    }
-}
-
-trait Kind {
-    fn edit_kind(&self) -> &'static str;
-}
-
-impl Kind for Case {
-    fn edit_kind(&self) -> &'static str {
-        match &self.edit.op {
-            EditOp::Negate => "negate",
-            EditOp::Delete => "delete",
-            EditOp::Scale(_) => "scale",
-            EditOp::Param(true, ..) => "multiply_param",
-            EditOp::Param(false, ..) => "divide_param",
-            EditOp::ReplaceLeaf(..) => "replace_leaf",
-            EditOp::SwapFun(..) => "swap_function",
-            EditOp::Power(..) => "power",
-            EditOp::MulFun(..) => "multiply_function",
-            EditOp::Global(..) => "global",
-        }
     }
 }

@@ -884,21 +884,8 @@ mod tests {
         let href = 2.5e-4 / 16.0;
         let mut x = x0;
         let n = (t_end / href).round() as usize;
-        let rhs = |t: f64, x: &[f64; 5]| {
-            let mut d = [0.0; 5];
-            f.eval(t, x, &[], &mut d).unwrap();
-            d
-        };
         for k in 0..n {
-            let t = k as f64 * href;
-            let k1 = rhs(t, &x);
-            let a = |k: &[f64; 5], c: f64| std::array::from_fn::<f64, 5, _>(|i| x[i] + c * k[i]);
-            let k2 = rhs(t + href / 2.0, &a(&k1, href / 2.0));
-            let k3 = rhs(t + href / 2.0, &a(&k2, href / 2.0));
-            let k4 = rhs(t + href, &a(&k3, href));
-            for i in 0..5 {
-                x[i] += href / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
+            xval::sim::integrate::rk4_step(|t, x, d| f.eval(t, x, &[], d), k as f64 * href, href, &mut x, &mut [0.0; 5]).unwrap();
         }
         let reference = x;
         let err = |y: &[f64]| (0..5).map(|i| (y[i] - reference[i]).abs()).fold(0.0, f64::max);

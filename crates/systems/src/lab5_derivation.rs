@@ -13,25 +13,13 @@ use xval::System;
 
 type Rhs<'a> = dyn Fn(&[f64], &mut [f64]) + 'a;
 
+/// One step of the harness's RK4 on an autonomous right-hand side.
 fn rk4(f: &Rhs, x: &mut [f64], h: f64) {
-    let n = x.len();
-    let (mut k1, mut k2, mut k3, mut k4, mut y) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    f(x, &mut k1);
-    for i in 0..n {
-        y[i] = x[i] + 0.5 * h * k1[i];
-    }
-    f(&y, &mut k2);
-    for i in 0..n {
-        y[i] = x[i] + 0.5 * h * k2[i];
-    }
-    f(&y, &mut k3);
-    for i in 0..n {
-        y[i] = x[i] + h * k3[i];
-    }
-    f(&y, &mut k4);
-    for i in 0..n {
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
+    let step = |_: f64, y: &[f64], d: &mut [f64]| -> Result<(), ()> {
+        f(y, d);
+        Ok(())
+    };
+    xval::sim::integrate::rk4_step(step, 0.0, h, x, &mut vec![0.0; x.len()]).unwrap();
 }
 
 /// Output points every `dt` of an RK4 run at `h`.

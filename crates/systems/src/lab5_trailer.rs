@@ -546,21 +546,13 @@ mod once_per_step {
         let t_end: f64 = 2.0;
         let hs = [4.0e-3, 2.0e-3, 1.0e-3, 5.0e-4];
         let href = hs[hs.len() - 1] / 16.0;
-        let rhs = |x: &[f64; 4]| {
-            let mut d = [0.0; 4];
-            project(&p, 0.0, x, &[], &mut d);
-            d
-        };
         let mut x = x0;
         for _ in 0..(t_end / href).round() as usize {
-            let k1 = rhs(&x);
-            let a = |k: &[f64; 4], c: f64| std::array::from_fn::<f64, 4, _>(|i| x[i] + c * k[i]);
-            let k2 = rhs(&a(&k1, href / 2.0));
-            let k3 = rhs(&a(&k2, href / 2.0));
-            let k4 = rhs(&a(&k3, href));
-            for i in 0..4 {
-                x[i] += href / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
+            let rhs = |_: f64, x: &[f64], d: &mut [f64]| -> Result<(), ()> {
+                project(&p, 0.0, x, &[], d);
+                Ok(())
+            };
+            xval::sim::integrate::rk4_step(rhs, 0.0, href, &mut x, &mut [0.0; 4]).unwrap();
         }
         let reference = x;
         let err = |y: &[f64]| (0..4).map(|i| (y[i] - reference[i]).abs()).fold(0.0, f64::max);

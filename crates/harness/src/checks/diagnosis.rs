@@ -46,10 +46,6 @@ pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     (out, t.elapsed().as_secs_f64())
 }
 
-/// Edit kinds, simplest first (the order the issue lists them in).
-const KINDS: [&str; 9] =
-    ["negate", "delete", "scale", "multiply_param", "divide_param", "replace_leaf", "swap_function", "power", "multiply_function"];
-
 /// A recording reproduces the stage where every rate agrees to this relative size: both are the
 /// same operations on the same numbers (the tape sweeps them in the recorded order), so they
 /// agree to rounding; 1e-9 leaves room for the sums of a coupled form's solve.
@@ -531,7 +527,8 @@ fn candidates(
         for &(s, sign) in summands {
             let term = signed(sign, &render(&rec.tape.nodes, s, name));
             let size = rec.tape.size(s);
-            for (op, kind, repl) in edits(rec, s, name, nu, fit, eq, sign, uses.as_deref()) {
+            for (op, repl) in edits(rec, s, name, nu, fit, eq, sign, uses.as_deref()) {
+                let kind = op.kind();
                 let e = Edit { eq, summand: s, sign, op };
                 let (passes, sse_after, l1_after) = judge(&e);
                 // The key names the edit by its operand path too (two occurrences of a leaf are
@@ -540,7 +537,7 @@ fn candidates(
                     EditOp::Global(_, d) => format!("{:?}@{d}", e.op.path().unwrap_or(&[])),
                     op => op.path().map(|p| format!("{p:?}")).unwrap_or_default(),
                 };
-                let key = format!("{component}|{}|{term}|{repl}|{path}", KINDS[kind]);
+                let key = format!("{component}|{}|{term}|{repl}|{path}", kind.name());
                 cands.push((
                     e,
                     Candidate {
@@ -548,7 +545,7 @@ fn candidates(
                         rank: (kind as u8, size),
                         repair: Repair {
                             component: component.clone(),
-                            edit: KINDS[kind].into(),
+                            edit: kind.name().into(),
                             term: term.clone(),
                             replacement: repl,
                             seed_lines: scope.seed_lines.into(),
@@ -907,22 +904,22 @@ fn edits(
     eq: usize,
     sign: f64,
     uses: Option<&[u32]>,
-) -> Vec<(EditOp, usize, String)> {
+) -> Vec<(EditOp, String)> {
     let nodes = &rec.tape.nodes;
     let term = render(nodes, s, name);
-    let mut out = vec![(EditOp::Negate, 0, signed(-sign, &term)), (EditOp::Delete, 1, "0".into())];
+    let mut out = vec![(EditOp::Negate, signed(-sign, &term)), (EditOp::Delete, "0".into())];
     if let Some(c) = fit(eq, s, sign) {
         if let Some((p, q)) = simple_fraction(c) {
             let f = p as f64 / q as f64;
             if f != 1.0 && f != -1.0 {
                 let txt = if q == 1 { format!("{p}") } else { format!("{p}/{q}") };
-                out.push((EditOp::Scale(f), 2, format!("{txt} ({term})")));
+                out.push((EditOp::Scale(f), format!("{txt} ({term})")));
             }
         }
     }
     for (pname, pv) in &rec.params {
-        out.push((EditOp::Param(true, pname.clone(), *pv), 3, format!("{pname} ({term})")));
-        out.push((EditOp::Param(false, pname.clone(), *pv), 4, format!("({term})/{pname}")));
+        out.push((EditOp::Param(true, pname.clone(), *pv), format!("{pname} ({term})")));
+        out.push((EditOp::Param(false, pname.clone(), *pv), format!("({term})/{pname}")));
     }
     // Inside the summand: leaves, functions and powers, each by its operand path.
     let n = rec.n;
@@ -959,10 +956,10 @@ fn edits(
                     Leaf::T => vec![],
                 };
                 for o in others.into_iter().filter(|o| o != l) {
-                    out.push((EditOp::ReplaceLeaf(path.clone(), o.clone()), 5, format!("{} -> {}", name(l), name(&o))));
+                    out.push((EditOp::ReplaceLeaf(path.clone(), o.clone()), format!("{} -> {}", name(l), name(&o))));
                 }
                 if !matches!(l, Leaf::Param(_) | Leaf::T | Leaf::X0(_)) {
-                    out.push((EditOp::Power(path.clone(), 2), 7, format!("{} -> {}^2", name(l), name(l))));
+                    out.push((EditOp::Power(path.clone(), 2), format!("{} -> {}^2", name(l), name(l))));
                 }
             }
             Node::Fun(f, _) => {
@@ -975,7 +972,7 @@ fn edits(
                 let here = render(nodes, i, name);
                 for t in to {
                     let arg = here.strip_prefix(f.name()).unwrap_or(&here);
-                    out.push((EditOp::SwapFun(path.clone(), *t), 6, format!("{here} -> {}{arg}", t.name())));
+                    out.push((EditOp::SwapFun(path.clone(), *t), format!("{here} -> {}{arg}", t.name())));
                 }
             }
             Node::Powi(_, k) => {
@@ -984,7 +981,7 @@ fn edits(
                     if to != 0 {
                         let base = render(nodes, node.args()[0], name);
                         let txt = if to == 1 { base } else { format!("{}^{to}", base) };
-                        out.push((EditOp::Power(path.clone(), to), 7, format!("{here} -> {txt}")));
+                        out.push((EditOp::Power(path.clone(), to), format!("{here} -> {txt}")));
                     }
                 }
             }
@@ -998,7 +995,7 @@ fn edits(
     }
     if let Some(uses) = uses {
         let mut global = vec![];
-        for (op, kind, txt) in &out {
+        for (op, txt) in &out {
             let Some(path) = op.path() else { continue };
             // The deepest node above the edit's target that is used more than once.
             let mut at = s;
@@ -1012,7 +1009,7 @@ fn edits(
             if let Some((d, node)) = deepest {
                 let here = render(nodes, node, name);
                 let what = if here.len() <= 40 { format!("`{here}`") } else { "the shared sub-expression".into() };
-                global.push((EditOp::Global(Box::new(op.clone()), d as u8), *kind, format!("{txt}, at every use of {what}")));
+                global.push((EditOp::Global(Box::new(op.clone()), d as u8), format!("{txt}, at every use of {what}")));
             }
         }
         out.extend(global);
@@ -1029,7 +1026,7 @@ fn edits(
     };
     for l in coords {
         for f in [Fun::Sin, Fun::Cos] {
-            out.push((EditOp::MulFun(f, l.clone()), 8, format!("({term}) {}({})", f.name(), name(&l))));
+            out.push((EditOp::MulFun(f, l.clone()), format!("({term}) {}({})", f.name(), name(&l))));
         }
     }
     out

@@ -122,22 +122,22 @@ impl<P> From<Form<P>> for Twinned<P> {
 #[macro_export]
 macro_rules! form {
     (Coupled, $f:expr) => {
-        $crate::Form::Coupled($f).with_twin($crate::Terms::coupled($f))
+        $crate::model::bind::Form::Coupled($f).with_twin($crate::model::terms::Terms::coupled($f))
     };
     (Explicit, $f:expr) => {
-        $crate::Form::Explicit($f).with_twin($crate::Terms::explicit($f))
+        $crate::model::bind::Form::Explicit($f).with_twin($crate::model::terms::Terms::explicit($f))
     };
     (State, $f:expr) => {
-        $crate::Form::State($f).with_twin($crate::Terms::state($f))
+        $crate::model::bind::Form::State($f).with_twin($crate::model::terms::Terms::state($f))
     };
     (FirstOrder, $f:expr) => {
-        $crate::Form::FirstOrder($f).with_twin($crate::Terms::first_order($f))
+        $crate::model::bind::Form::FirstOrder($f).with_twin($crate::model::terms::Terms::first_order($f))
     };
     (FirstOrderCoupled, $f:expr) => {
-        $crate::Form::FirstOrderCoupled($f).with_twin($crate::Terms::first_order_coupled($f))
+        $crate::model::bind::Form::FirstOrderCoupled($f).with_twin($crate::model::terms::Terms::first_order_coupled($f))
     };
     (SecondOrder, $f:expr, $rates0:expr) => {
-        $crate::Form::SecondOrder { f: $f, rates0: $rates0 }.with_twin($crate::Terms::explicit($f))
+        $crate::model::bind::Form::SecondOrder { f: $f, rates0: $rates0 }.with_twin($crate::model::terms::Terms::explicit($f))
     };
 }
 

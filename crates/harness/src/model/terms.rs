@@ -284,7 +284,64 @@ pub enum EditOp {
     Global(Box<EditOp>, u8),
 }
 
+/// The edit vocabulary's kinds, simplest first: the one table of their names (`summary.json`'s
+/// `edit`) and their rank (a repair of an earlier kind is listed first).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum EditKind {
+    Negate,
+    Delete,
+    Scale,
+    MultiplyParam,
+    DivideParam,
+    ReplaceLeaf,
+    SwapFunction,
+    Power,
+    MultiplyFunction,
+}
+
+impl EditKind {
+    pub const ALL: [EditKind; 9] = [
+        EditKind::Negate,
+        EditKind::Delete,
+        EditKind::Scale,
+        EditKind::MultiplyParam,
+        EditKind::DivideParam,
+        EditKind::ReplaceLeaf,
+        EditKind::SwapFunction,
+        EditKind::Power,
+        EditKind::MultiplyFunction,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            EditKind::Negate => "negate",
+            EditKind::Delete => "delete",
+            EditKind::Scale => "scale",
+            EditKind::MultiplyParam => "multiply_param",
+            EditKind::DivideParam => "divide_param",
+            EditKind::ReplaceLeaf => "replace_leaf",
+            EditKind::SwapFunction => "swap_function",
+            EditKind::Power => "power",
+            EditKind::MultiplyFunction => "multiply_function",
+        }
+    }
+}
+
 impl EditOp {
+    /// The edit's kind (an edit at every use of a shared node is of its inner edit's kind).
+    pub fn kind(&self) -> EditKind {
+        match self {
+            EditOp::Negate => EditKind::Negate,
+            EditOp::Delete => EditKind::Delete,
+            EditOp::Scale(_) => EditKind::Scale,
+            EditOp::Param(true, ..) => EditKind::MultiplyParam,
+            EditOp::Param(false, ..) => EditKind::DivideParam,
+            EditOp::ReplaceLeaf(..) => EditKind::ReplaceLeaf,
+            EditOp::SwapFun(..) => EditKind::SwapFunction,
+            EditOp::Power(..) => EditKind::Power,
+            EditOp::MulFun(..) => EditKind::MultiplyFunction,
+            EditOp::Global(inner, _) => inner.kind(),
+        }
+    }
     /// The operand path of an edit inside its summand, where it has one.
     pub fn path(&self) -> Option<&[u8]> {
         match self {

@@ -21,6 +21,37 @@ pub fn inputs_at(w: &[Waveform], t: f64, y: &[f64], u: &mut [f64]) {
 /// closure `|y: &[f64]| -> Option<&'static str>` is one with no located events).
 pub type StopFn<'a> = &'a dyn StopCheck;
 
+/// One classical RK4 step of y' = f(t, y) from (t, y) over h, in place (y is left as it was if
+/// an evaluation fails), leaving the derivative at the step's start in `k1`: the one RK4 of the
+/// suite, which [`rk4`] steps every stage with and the tests' own references use.
+pub fn rk4_step<E>(
+    mut f: impl FnMut(f64, &[f64], &mut [f64]) -> Result<(), E>,
+    t: f64,
+    h: f64,
+    y: &mut [f64],
+    k1: &mut [f64],
+) -> Result<(), E> {
+    let nx = y.len();
+    let (mut k2, mut k3, mut k4, mut tmp) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
+    f(t, y, &mut k1[..nx])?;
+    for i in 0..nx {
+        tmp[i] = y[i] + 0.5 * h * k1[i];
+    }
+    f(t + 0.5 * h, &tmp[..nx], &mut k2[..nx])?;
+    for i in 0..nx {
+        tmp[i] = y[i] + 0.5 * h * k2[i];
+    }
+    f(t + 0.5 * h, &tmp[..nx], &mut k3[..nx])?;
+    for i in 0..nx {
+        tmp[i] = y[i] + h * k3[i];
+    }
+    f(t + h, &tmp[..nx], &mut k4[..nx])?;
+    for i in 0..nx {
+        y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+    Ok(())
+}
+
 /// Classical RK4 at step h, recording on `grid`; the input is evaluated at each stage time, as
 /// MuJoCo's control callback is.
 pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, stop: StopFn) -> Trajectory {
@@ -28,7 +59,7 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
     let mut traj = Trajectory::with_capacity(nx, grid.len());
     let mut y = [0.0; MAX_X];
     y[..nx].copy_from_slice(y0);
-    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
+    let (mut k1, mut k4) = ([0.0; MAX_X], [0.0; MAX_X]);
     let mut u = [0.0; MAX_INPUTS];
     let u = &mut u[..w.len()];
     traj.push(0.0, &y[..nx]);
@@ -50,30 +81,12 @@ pub fn rk4(f: &dyn StageFn, w: &[Waveform], y0: &[f64], grid: &Grid, h: f64, sto
             inputs_at(laws, ts, ys, u);
             f.eval(ts, ys, u, k)
         };
-        let r = (|| {
-            stage(t, &y[..nx], &mut k1[..nx])?;
-            for i in 0..nx {
-                tmp[i] = y[i] + 0.5 * h * k1[i];
-            }
-            stage(t + 0.5 * h, &tmp[..nx], &mut k2[..nx])?;
-            for i in 0..nx {
-                tmp[i] = y[i] + 0.5 * h * k2[i];
-            }
-            stage(t + 0.5 * h, &tmp[..nx], &mut k3[..nx])?;
-            for i in 0..nx {
-                tmp[i] = y[i] + h * k3[i];
-            }
-            stage(t + h, &tmp[..nx], &mut k4[..nx])
-        })();
-        if let Err(e) = r {
-            traj.failure = Some(fail(t, e));
-            return traj;
-        }
         if located {
             y_prev[..nx].copy_from_slice(&y[..nx]);
         }
-        for i in 0..nx {
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        if let Err(e) = rk4_step(&mut stage, t, h, &mut y[..nx], &mut k1[..nx]) {
+            traj.failure = Some(fail(t, e));
+            return traj;
         }
         let tn = (step + 1) as f64 * h;
         traj.steps += 1;
