@@ -430,7 +430,7 @@ fn write_reports(out: &std::path::Path, s: &Summary, opts: &xval::report::Option
     Ok(())
 }
 
-/// For the fault-injection test only (tests/bad_input.rs): with `XVAL_TEST_WRITE_DELAY_MS` set,
+/// For the fault-injection test only (tests/integration/bad_input.rs): with `XVAL_TEST_WRITE_DELAY_MS` set,
 /// each file written says so on stderr and the writer sleeps that long, so the test can
 /// interrupt at a known point of the write phase. Unset, it does nothing.
 fn test_hook() -> impl Fn(&str) + Sync {

@@ -2,7 +2,7 @@
 //! `example_pendulum` under the new id (CONTRIBUTING.md).
 //!
 //! The template is the example system's own files, embedded at build time, so what it writes is
-//! known to compile and to validate (`tests/example_system.rs`) until the newcomer edits it. It
+//! known to compile and to validate (`tests/integration/example_system.rs`) until the newcomer edits it. It
 //! never overwrites: if any of the three files exists it writes none and exits 2.
 
 use clap::Parser;

@@ -3,7 +3,7 @@
 //! A system (crate `xval-systems`) declares its state, parameters and stages; this crate loads
 //! its data file and MJCF, runs the checks and renders the reports. It is built in layers whose
 //! imports point one way, each module importing only from its own layer or those below
-//! (`tests/layers.rs` fails on an import that points up):
+//! (`tests/integration/layers.rs` fails on an import that points up, and on any cycle):
 //!
 //! 1. [`data`]: plain data: the data file's configuration, trajectories, metrics, and the
 //!    verdict and finding types every check fills and every renderer reads;
