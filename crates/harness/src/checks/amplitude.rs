@@ -44,7 +44,7 @@ use crate::data::metrics::signal_scale;
 use crate::data::results::{AmpRungResult, AmplitudeL, Level, ResultRow};
 use crate::data::traj::Trajectory;
 use crate::model::system::ApproxKind;
-use crate::sim::run::{amp_window, hand, AMP_EPS};
+use crate::sim::run::{amp_window, AMP_EPS};
 
 /// The margin on the predicted order. The error C eps^p (1 + c eps) has the local slope
 /// p + log2((1 + c eps)/(1 + c eps/2)) between eps and eps/2; over the rungs 1..1/8 the
@@ -76,7 +76,6 @@ impl Check for AmplitudeLadder {
             None => &[][..],
         };
         let op = &sims[0].traj;
-        let stop = c.prepared.stops(c.sys.events());
         let window = amp_window(&c.grid);
         let points = window.n + 1;
         let mut rungs = vec![];
@@ -92,7 +91,7 @@ impl Check for AmplitudeLadder {
                 let run =
                     L1Run { engine: &s.engine, waves: &r.waves, sampling: &r.sampling, x0: &r.y0, shared: &s.l1, offset, ..L1Run::of(c) };
                 let st = &s.stages[cx.index];
-                let h = hand(st, &r.waves, &r.y0, &window, c.run.timestep, &stop, false);
+                let h = s.hands[cx.index].as_ref().expect("integrated by the simulation for every declared stage");
                 (level1_any(&run, &*st.f), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps, points))
             };
             if let Some(f) = &l1.engine_error {

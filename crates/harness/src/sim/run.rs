@@ -94,6 +94,9 @@ pub struct AmpSim<'p> {
     /// L1's engine side at the rung's samples (the rungs below the run's own; not the
     /// operating motion, eps = 0).
     pub l1: L1Samples,
+    /// The declared stages' RK4 on the rung's window, by stage (the same rungs; `None` for a
+    /// stage that declares no approximation).
+    pub hands: Vec<Option<Hand>>,
 }
 
 /// The engine's readings along a stage's hand reference (its truth), for L4: MuJoCo's energy
@@ -269,7 +272,7 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
                     None => engine.simulate(&r.waves, &r.y0, &window, &stop)?,
                 };
                 let stages = bound.stages();
-                let l1 = match r.eps > 0.0 {
+                let (l1, hands) = match r.eps > 0.0 {
                     true => {
                         let d = Draw {
                             engine: &engine,
@@ -279,11 +282,15 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
                             horizon: p.run.horizon,
                             x0: &r.y0,
                         };
-                        crate::sim::samples::measure(&d, &stages)
+                        let hands = stages
+                            .iter()
+                            .map(|st| st.approx.is_some().then(|| hand(st, &r.waves, &r.y0, &window, p.run.timestep, &stop, false)))
+                            .collect();
+                        (crate::sim::samples::measure(&d, &stages), hands)
                     }
-                    false => L1Samples::default(),
+                    false => (L1Samples::default(), vec![]),
                 };
-                Ok(AmpSim { engine, traj, stages, rate, l1 })
+                Ok(AmpSim { engine, traj, stages, rate, l1, hands })
             })
             .collect::<Result<Vec<_>, HarnessError>>()?,
         None => vec![],
