@@ -63,7 +63,9 @@ impl Check for AmplitudeLadder {
     fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
         let Some(approx) = cx.stage.approx else { return Finding::Skipped };
         let c = cx.run;
-        let (Some(plan), sims) = (c.prepared.amp.as_ref(), &c.sim.amp) else { return Finding::Skipped };
+        let (Some(plan), sims) = (c.prepared.amp.as_ref(), &c.sim.amp) else {
+            return Finding::Unjudged("a declared approximation without an amplitude ladder".into());
+        };
         if c.engine_traj().failure.is_some() {
             return Finding::Skipped;
         }
@@ -138,7 +140,7 @@ impl Check for AmplitudeLadder {
             None => note.clone(),
         };
         let finding = match (l1.pass, l2.pass) {
-            (true, true) => Finding::Pass,
+            (true, true) => Finding::Approximates,
             (false, _) => Finding::Fail { level: Level::L1, component: last.l1_component.clone(), reason: Some(reason) },
             (true, false) => Finding::Fail { level: Level::L2, component: last.l2_component.clone(), reason: Some(reason) },
         };

@@ -26,11 +26,36 @@ pub enum Finding {
     },
     /// Nothing to compare the stage with (the engine failed).
     NotComparable(String),
+    /// A declared approximation as accurate as its order promises (the amplitude ladder).
+    Approximates,
+    /// A failure of an exact-dynamics tolerance by a declared approximation: what it neglects,
+    /// which the amplitude ladder judges instead ([`Check::exact_dynamics_only`]).
+    Excused,
+    /// A declared approximation that no ladder could judge, and why.
+    Unjudged(String),
 }
 
 impl Finding {
+    /// Whether the finding decides the verdict, in `CHECKS`' order: a failure, or nothing to
+    /// compare with. The others let the checks after it speak.
     pub fn decides(&self) -> bool {
         matches!(self, Finding::Fail { .. } | Finding::NotComparable(_))
+    }
+}
+
+/// The verdict of a stage from its findings in `CHECKS`' order: the first that decides; else a
+/// declared approximation that could not be judged is not comparable; else it approximates
+/// where a check found so; else it agrees.
+pub fn verdict(findings: &[Finding]) -> Finding {
+    if let Some(f) = findings.iter().find(|f| f.decides()) {
+        return f.clone();
+    }
+    if let Some(Finding::Unjudged(why)) = findings.iter().find(|f| matches!(f, Finding::Unjudged(_))) {
+        return Finding::NotComparable(why.clone());
+    }
+    match findings.iter().any(|f| *f == Finding::Approximates) {
+        true => Finding::Approximates,
+        false => Finding::Pass,
     }
 }
 
@@ -77,6 +102,14 @@ pub trait Check: Sync {
     /// and the penalty ladder. Such a check still measures and records its figures.
     fn exact_dynamics_only(&self) -> bool {
         false
+    }
+    /// [`Check::stage`] as the verdict reads it: an exact-dynamics failure of a declared
+    /// approximation is [`Finding::Excused`] (a failure to compare still decides).
+    fn judge(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
+        match self.stage(cx, row) {
+            Finding::Fail { .. } if self.exact_dynamics_only() && cx.stage.approx.is_some() => Finding::Excused,
+            f => f,
+        }
     }
     /// After the verdict: what this check explains of the result (the diagnosis of one that
     /// disagrees), on the run's own data; [`Check::system`] may merge it over the runs.
@@ -159,4 +192,19 @@ pub struct StageCx<'a> {
     pub index: usize,
     pub stage: &'a BoundStage<'a>,
     pub hand: &'a Hand,
+}
+
+#[cfg(test)]
+mod verdict_tests {
+    use super::*;
+
+    #[test]
+    fn the_first_deciding_finding_wins_and_approximates_only_where_nothing_decides() {
+        let fail = Finding::Fail { level: Level::L5, component: None, reason: None };
+        assert_eq!(verdict(&[Finding::Pass, Finding::Excused, Finding::Approximates, fail.clone()]), fail, "a later failure still decides");
+        assert_eq!(verdict(&[Finding::Pass, Finding::Excused, Finding::Approximates, Finding::Skipped]), Finding::Approximates);
+        assert_eq!(verdict(&[Finding::Pass, Finding::Skipped]), Finding::Pass);
+        assert_eq!(verdict(&[Finding::Unjudged("no ladder".into()), Finding::Pass]), Finding::NotComparable("no ladder".into()));
+        assert_eq!(verdict(&[Finding::NotComparable("engine".into()), fail]), Finding::NotComparable("engine".into()));
+    }
 }

@@ -4,7 +4,7 @@
 //! facts, printed results and sweeps into the system's outcome. Systems run in parallel and are
 //! merged in the given order, so the summary never depends on the thread count.
 
-use crate::checks::{Finding, Options, RunCx, StageCx, CHECKS};
+use crate::checks::{check, Finding, Options, RunCx, StageCx, CHECKS};
 use crate::data::config::{override_params, RunConfig, SystemConfig, Waveform};
 use crate::data::facts::ModelFacts;
 use crate::data::metrics::energy_drift;
@@ -159,29 +159,14 @@ fn amp_plan<'s>(
 fn judge(cx: &StageCx) -> ResultRow {
     let st = cx.stage;
     let mut row = ResultRow::blank(cx.run.sys.id(), st.name, st.kind, st.form_name, st.seed_lines);
-    let mut first = None;
-    for check in CHECKS {
-        let finding = check.stage(cx, &mut row);
-        // A declared approximation fails the exact-dynamics checks by what it neglects: the
-        // amplitude ladder judges it there (a failure to compare still decides).
-        let excused = st.approx.is_some() && check.exact_dynamics_only() && matches!(finding, Finding::Fail { .. });
-        if first.is_none() && finding.decides() && !excused {
-            first = Some(finding);
-        }
-    }
-    match first {
-        Some(Finding::Fail { level, component, reason }) => row.fail(level, component, reason),
-        Some(Finding::NotComparable(reason)) => {
+    let findings: Vec<Finding> = CHECKS.iter().map(|check| check.judge(cx, &mut row)).collect();
+    match check::verdict(&findings) {
+        Finding::Fail { level, component, reason } => row.fail(level, component, reason),
+        Finding::NotComparable(reason) => {
             row.verdict = Verdict::NotComparable;
             row.reason = Some(reason);
         }
-        _ if st.approx.is_some() => match row.amplitude.as_ref().is_some_and(|a| a.pass) {
-            true => row.verdict = Verdict::Approximates,
-            false => {
-                row.verdict = Verdict::NotComparable;
-                row.reason = Some("a declared approximation without an amplitude ladder".into());
-            }
-        },
+        Finding::Approximates => row.verdict = Verdict::Approximates,
         _ => row.verdict = Verdict::Agrees,
     }
     for check in CHECKS {
