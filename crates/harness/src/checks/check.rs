@@ -53,7 +53,7 @@ pub fn verdict(findings: &[Finding]) -> Finding {
     if let Some(Finding::Unjudged(why)) = findings.iter().find(|f| matches!(f, Finding::Unjudged(_))) {
         return Finding::NotComparable(why.clone());
     }
-    match findings.iter().any(|f| *f == Finding::Approximates) {
+    match findings.contains(&Finding::Approximates) {
         true => Finding::Approximates,
         false => Finding::Pass,
     }
