@@ -129,12 +129,12 @@ impl Params {
     pub fn code_values(&self) -> Vec<CodeValue> {
         let (d, e) = (self.derived(), self.physical());
         vec![
-            CodeValue { name: "R (data.R)", seed_lines: "11602-11604", unit: "m", code: d.R, spec: e.R },
-            CodeValue { name: "L (data.L)", seed_lines: "11605", unit: "m", code: d.L, spec: e.L },
-            CodeValue { name: "I (data.I)", seed_lines: "11606", unit: "kg m^2", code: d.I, spec: e.I },
-            CodeValue { name: "m (data.m)", seed_lines: "11609", unit: "kg", code: d.m, spec: e.m },
-            CodeValue { name: "k (data.k)", seed_lines: "11620", unit: "N/m", code: d.k, spec: e.k },
-            CodeValue { name: "b (data.b)", seed_lines: "11623", unit: "N s/m", code: d.b, spec: e.b },
+            CodeValue { name: "R (data.R)", seed_lines: "11602-11604", unit: "m", code: d.R, spec: e.R, against: None },
+            CodeValue { name: "L (data.L)", seed_lines: "11605", unit: "m", code: d.L, spec: e.L, against: None },
+            CodeValue { name: "I (data.I)", seed_lines: "11606", unit: "kg m^2", code: d.I, spec: e.I, against: None },
+            CodeValue { name: "m (data.m)", seed_lines: "11609", unit: "kg", code: d.m, spec: e.m, against: None },
+            CodeValue { name: "k (data.k)", seed_lines: "11620", unit: "N/m", code: d.k, spec: e.k, against: None },
+            CodeValue { name: "b (data.b)", seed_lines: "11623", unit: "N s/m", code: d.b, spec: e.b, against: None },
         ]
     }
 }

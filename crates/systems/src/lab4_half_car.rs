@@ -299,18 +299,27 @@ fn critical_speed(m: f64, a: f64, b: f64, cf: f64, cr: f64) -> f64 {
 }
 
 /// The code's derived values beside the engine's (the notes' runTag_Callback against the spec).
-pub fn code_values(d: &CodeData, e: &Physical) -> Vec<CodeValue> {
+pub fn code_values(d: &CodeData, e: &Physical, gui: bool) -> Vec<CodeValue> {
+    // The set's own units: SI, or the code's feet and pounds for the GUI's entries.
+    let (m, kg_m2, n_rad, m_s) = if gui { ("ft", "ft^2 x the mass as entered", "lb/rad", "ft/s") } else { ("m", "kg m^2", "N/rad", "m/s") };
     let mut v = vec![
-        CodeValue { name: "b (data.b)", seed_lines: "13480", unit: "m or ft", code: d.b, spec: e.b },
-        CodeValue { name: "a (data.a)", seed_lines: "13481", unit: "m or ft", code: d.a, spec: e.a },
-        CodeValue { name: "Iz (data.Ic)", seed_lines: "13482", unit: "kg m^2 or slug ft^2", code: d.ic, spec: e.iz },
-        CodeValue { name: "Cf (data.Cf)", seed_lines: "13476", unit: "N/rad or lb/rad", code: d.cf, spec: e.cf },
-        CodeValue { name: "Cr (data.Cr)", seed_lines: "13496, 13500", unit: "N/rad or lb/rad", code: d.cr, spec: e.cr },
-        CodeValue { name: "U (data.U)", seed_lines: "13493-13495, 13504", unit: "m/s or ft/s", code: d.u, spec: e.u },
-        CodeValue { name: "deltaZero (data.deltaZero)", seed_lines: "13511-13520", unit: "rad", code: d.delta_zero, spec: e.delta_zero },
+        CodeValue { name: "b (data.b)", seed_lines: "13480", unit: m, code: d.b, spec: e.b, against: None },
+        CodeValue { name: "a (data.a)", seed_lines: "13481", unit: m, code: d.a, spec: e.a, against: None },
+        CodeValue { name: "Iz (data.Ic)", seed_lines: "13482", unit: kg_m2, code: d.ic, spec: e.iz, against: None },
+        CodeValue { name: "Cf (data.Cf)", seed_lines: "13476", unit: n_rad, code: d.cf, spec: e.cf, against: None },
+        CodeValue { name: "Cr (data.Cr)", seed_lines: "13496, 13500", unit: n_rad, code: d.cr, spec: e.cr, against: None },
+        CodeValue { name: "U (data.U)", seed_lines: "13493-13495, 13504", unit: m_s, code: d.u, spec: e.u, against: None },
+        CodeValue {
+            name: "deltaZero (data.deltaZero)",
+            seed_lines: "13511-13520",
+            unit: "rad",
+            code: d.delta_zero,
+            spec: e.delta_zero,
+            against: None,
+        },
     ];
     if let (Some(c), Some(s)) = (d.ucrit, e.ucrit) {
-        v.push(CodeValue { name: "Ucrit (data.Ucrit)", seed_lines: "13501-13503", unit: "m/s or ft/s", code: c, spec: s });
+        v.push(CodeValue { name: "Ucrit (data.Ucrit)", seed_lines: "13501-13503", unit: m_s, code: c, spec: s, against: None });
     }
     v
 }
@@ -457,7 +466,7 @@ impl System for HalfCar {
         }
     }
     fn code_values(&self, p: &Params) -> Vec<CodeValue> {
-        code_values(&p.data(), &p.physical())
+        code_values(&p.data(), &p.physical(), p.units == Units::Gui)
     }
     fn stages(&self) -> Vec<Stage<Params>> {
         vec![
@@ -768,7 +777,7 @@ mod tests {
         let cfg = xval::data::config::SystemConfig::load(&crate::data_dir().join("lab4_half_car.toml")).unwrap();
         for (name, table) in &cfg.params {
             let p: Params = table.clone().try_into().unwrap();
-            for v in code_values(&p.data(), &p.physical()) {
+            for v in code_values(&p.data(), &p.physical(), p.units == Units::Gui) {
                 assert!((v.code - v.spec).abs() <= 1e-12 * v.spec.abs(), "{name}: {v:?}");
             }
         }
@@ -779,7 +788,7 @@ mod tests {
         // Planted into the cache the stages and the hooks read: the hooks read the engine side.
         p.cache.set(planted).unwrap();
         assert_eq!(p.physical(), engine, "the engine's values do not move with the code's");
-        let off: Vec<&str> = code_values(&p.data(), &p.physical())
+        let off: Vec<&str> = code_values(&p.data(), &p.physical(), p.units == Units::Gui)
             .iter()
             .filter(|v| (v.code - v.spec).abs() > 1e-12 * v.spec.abs())
             .map(|v| v.name)

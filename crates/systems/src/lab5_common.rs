@@ -124,6 +124,10 @@ impl Params {
     }
 }
 
+/// What an a/b code value is compared with: the ratio the set gives, not a model value.
+const AB_GIVEN: &str =
+    "the a/b ratio the parameter set gives (`ab`, the panel's `abRatio`): the ratio the spec says the code takes as input";
+
 impl Params {
     /// The engine side's values, from the spec's description of the set, computed apart from the
     /// notes' code (`handout`, `process`) in expressions of its own, so an error in that code shows
@@ -157,18 +161,26 @@ impl Params {
             Set::Code => "15437-15450",
         };
         vec![
-            CodeValue { name: "b", seed_lines: own, unit: "m", code: d.b, spec: e.b },
-            CodeValue { name: "a", seed_lines: own, unit: "m", code: d.a, spec: e.a },
-            CodeValue { name: "Ig", seed_lines: own, unit: "kg m^2", code: d.ig, spec: e.ig },
-            CodeValue { name: "k", seed_lines: own, unit: "N/m", code: d.k, spec: e.k },
-            CodeValue { name: "U", seed_lines: own, unit: "m/s", code: d.u, spec: e.u },
-            CodeValue { name: "a/b of the set's geometry (against ab)", seed_lines: own, unit: "-", code: d.a / d.b, spec: self.ab },
+            CodeValue { name: "b", seed_lines: own, unit: "m", code: d.b, spec: e.b, against: None },
+            CodeValue { name: "a", seed_lines: own, unit: "m", code: d.a, spec: e.a, against: None },
+            CodeValue { name: "Ig", seed_lines: own, unit: "kg m^2", code: d.ig, spec: e.ig, against: None },
+            CodeValue { name: "k", seed_lines: own, unit: "N/m", code: d.k, spec: e.k, against: None },
+            CodeValue { name: "U", seed_lines: own, unit: "m/s", code: d.u, spec: e.u, against: None },
+            CodeValue {
+                name: "a/b of the set's geometry (against ab)",
+                seed_lines: own,
+                unit: "-",
+                code: d.a / d.b,
+                spec: self.ab,
+                against: Some(AB_GIVEN),
+            },
             CodeValue {
                 name: "a/b of process's geometry, the code.process stage's (against abRatio)",
                 seed_lines: "15440, 15448",
                 unit: "-",
                 code: pr.a / pr.b,
                 spec: self.ab,
+                against: Some(AB_GIVEN),
             },
         ]
     }

@@ -43,7 +43,7 @@ use crate::model::layout::StateLayout;
 use crate::model::system::{Var, MAX_INPUTS, MAX_X};
 use crate::sim::engine::{engine_second_derivative, settle_state, Engine};
 use crate::sim::integrate::inputs_at;
-use crate::sim::samples::{L1Samples, Sample};
+use crate::sim::samples::{samples_the_state, L1Samples, Sample};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -91,10 +91,7 @@ pub fn shared_samples<'c>(c: &'c L1Run, f: &dyn StageFn) -> Option<Result<Vec<Sa
         });
     }
     let n = c.x0.len();
-    let mut probe = [0.0; MAX_X];
-    let closed = f.closed_form(0.0, c.x0, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some();
-    let second = f.augmented_initial(0.0, c.x0, &[0.0; MAX_INPUTS][..c.waves.len()]).is_some();
-    if closed || second {
+    if !samples_the_state(f, c.x0, c.waves.len()) {
         return None;
     }
     Some(match c.shared.settled.as_ref().expect("measured where a stage samples the state") {

@@ -111,7 +111,10 @@ fn code_values(cx: &RunCx, out: &mut RunOutcome) {
             run: cx.name.into(),
             unit: v.unit.into(),
             printed: Printed::Number(v.code),
-            estimator: "the engine's value of the same quantity, computed on the engine side from the spec's physical parameters (the model never takes the code's)".into(),
+            estimator: v
+                .against
+                .unwrap_or("the engine's value of the same quantity, computed on the engine side from the spec's physical parameters (the model never takes the code's)")
+                .into(),
             suite: Some(v.spec),
             rel_diff: Some((v.code - v.spec) / v.spec.abs()),
             tolerance: Some(CODE_VALUE_REL),

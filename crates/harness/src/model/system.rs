@@ -124,8 +124,11 @@ pub struct CodeValue {
     pub unit: &'static str,
     /// The notes' code's value.
     pub code: f64,
-    /// The engine's value, from the spec.
+    /// The value it is compared with: the engine's, from the spec (or what `against` says).
     pub spec: f64,
+    /// What `spec` is where it is not the engine's value of the same quantity (a ratio the
+    /// parameter set gives); `None`: the engine's value.
+    pub against: Option<&'static str>,
 }
 
 /// A system, written once per course problem in `xval-systems`, typed by its parameters.

@@ -9,6 +9,7 @@
 
 use crate::data::config::{Sampling, Waveform};
 use crate::data::traj::{Failure, Side};
+use crate::model::forms::StageFn;
 use crate::model::layout::{StateLayout, MAX_INPUTS, MAX_X};
 use crate::model::system::BoundStage;
 use crate::sim::engine::{settle_state, Engine};
@@ -53,11 +54,11 @@ pub struct Draw<'a> {
 
 /// Whether a bound stage of a first-order state samples the state space: not a closed form and
 /// not a second-order form (those have samples of their own).
-pub fn samples_the_state(st: &BoundStage, x0: &[f64], n_inputs: usize) -> bool {
+pub fn samples_the_state(f: &dyn StageFn, x0: &[f64], n_inputs: usize) -> bool {
     let n = x0.len();
     let mut probe = [0.0; MAX_X];
-    let closed = st.f.closed_form(0.0, x0, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some();
-    let second = st.f.augmented_initial(0.0, x0, &[0.0; MAX_INPUTS][..n_inputs]).is_some();
+    let closed = f.closed_form(0.0, x0, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some();
+    let second = f.augmented_initial(0.0, x0, &[0.0; MAX_INPUTS][..n_inputs]).is_some();
     !closed && !second
 }
 
@@ -66,7 +67,7 @@ pub fn measure(d: &Draw, stages: &[BoundStage]) -> L1Samples {
     match d.layout.is_first_order() {
         false => L1Samples { samples: Some(engine_samples(d)), settled: None },
         true => {
-            let needed = stages.iter().any(|st| samples_the_state(st, d.x0, d.waves.len()));
+            let needed = stages.iter().any(|st| samples_the_state(&*st.f, d.x0, d.waves.len()));
             L1Samples { samples: None, settled: needed.then(|| settle_samples(d, d.sampling.settle.as_ref().map(|v| v.value))) }
         }
     }
