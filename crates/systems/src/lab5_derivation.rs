@@ -229,10 +229,10 @@ fn lab5_derivation_runs() {
             // Eigenvalue shift of the penalty model at N = 1000 (engine coordinates) against the
             // constrained linear model.
             let ej = jacobian(&penalty_rhs(&pn), 4);
-            let ee = xval::checks::l5_linearisation::eigenvalues(&ej, 4);
+            let ee = xval::math::eigenvalues(&ej, 4);
             let cj = jacobian(&fl, 3);
-            let ce = xval::checks::l5_linearisation::eigenvalues(&cj, 3);
-            let m = xval::checks::l5_linearisation::match_eigenvalues(&ce, &ee);
+            let ce = xval::math::eigenvalues(&cj, 3);
+            let m = xval::math::match_eigenvalues(&ce, &ee);
             let rel = m.iter().map(|(i, j)| ((ce[*i][0] - ee[*j][0]).hypot(ce[*i][1] - ee[*j][1])) / ce[*i][0].hypot(ce[*i][1])).fold(0.0, f64::max);
             let abs = m.iter().map(|(i, j)| (ce[*i][0] - ee[*j][0]).hypot(ce[*i][1] - ee[*j][1])).fold(0.0, f64::max);
             let thmax = tp.iter().map(|x| x[1].abs()).fold(0.0, f64::max);

@@ -511,8 +511,8 @@ mod derivation {
                     },
                     3,
                 );
-                let es = xval::checks::l5_linearisation::eigenvalues(&slip, 4);
-                let en = xval::checks::l5_linearisation::eigenvalues(&ns, 3);
+                let es = xval::math::eigenvalues(&slip, 4);
+                let en = xval::math::eigenvalues(&ns, 3);
                 let d = p.data();
                 let meff = d.m * d.ig / (d.ig + d.m * d.b * d.b);
                 eprintln!("{name} g={g}: slip {es:.5?}\n      noslip {en:.5?}  fast/N = {:.4}", d.ct / d.u / meff);

@@ -87,14 +87,13 @@ impl Check for AmplitudeLadder {
             let (l1, l2) = if k == 0 {
                 let run = L1Run { offset, ..L1Run::of(c) };
                 let l2 = l2_rung(&c.names, &cx.hand.rk4, c.engine_traj(), op, c.tol, *eps, points);
-                (level1_any(&run, &*cx.stage.f), l2)
+                (level1_any(&run, &*cx.stage.f, c.sim.l1.curve(cx.index)), l2)
             } else {
                 let (r, s) = (&plan.rungs[k], &sims[k]);
-                let run =
-                    L1Run { engine: &s.engine, waves: &r.waves, sampling: &r.sampling, x0: &r.y0, shared: &s.l1, offset, ..L1Run::of(c) };
+                let run = L1Run { waves: &r.waves, sampling: &r.sampling, x0: &r.y0, shared: &s.l1, offset, ..L1Run::of(c) };
                 let st = &s.stages[cx.index];
                 let h = s.hands[cx.index].as_ref().expect("integrated by the simulation for every declared stage");
-                (level1_any(&run, &*st.f), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps, points))
+                (level1_any(&run, &*st.f, s.l1.curve(cx.index)), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps, points))
             };
             if let Some(f) = &l1.engine_error {
                 return Finding::NotComparable(format!("amplitude rung eps = {eps}: engine failed at t = {:.6} s: {}", f.time, f.message));

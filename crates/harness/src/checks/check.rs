@@ -7,9 +7,9 @@ use crate::data::results::{Level, ResultRow, RunOutcome, SystemOutcome};
 use crate::data::traj::{Grid, Trajectory};
 use crate::model::layout::StateLayout;
 use crate::model::system::{BoundStage, DynSystem};
-use crate::sim::engine::Engine;
 use crate::sim::run::{Hand, Prepared, RunSim};
-use std::path::Path;
+use crate::sim::samples::Draw;
+use crate::sim::sweeps::SystemSim;
 
 /// What a check found on one stage.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,8 +93,9 @@ pub trait Check: Sync {
     fn run(&self, _cx: &RunCx, _out: &mut RunOutcome) -> Result<(), String> {
         Ok(())
     }
-    /// Adds a system's results once all its runs are in `out`.
-    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _mjcf: &Path, _opts: &Options, _out: &mut SystemOutcome) {}
+    /// Adds a system's results once all its runs are in `out`, from what the simulation
+    /// measured of the system as a whole.
+    fn system(&self, _sys: &dyn DynSystem, _cfg: &SystemConfig, _sim: &SystemSim, _opts: &Options, _out: &mut SystemOutcome) {}
     /// The figures of a row the baseline records (name, figure), none by default.
     fn figures(&self, _row: &ResultRow, _out: &mut Vec<(&'static str, Figure)>) {}
     /// Whether a declared approximation's failure here is its approximation's, judged by the
@@ -149,8 +150,9 @@ pub struct RunCx<'a> {
     pub coarse: Grid,
     pub waves: &'a [Waveform],
     pub y0: &'a [f64],
-    /// The engine at the run's own timestep.
-    pub engine: &'a Engine<'a>,
+    /// The engine's readings along a curve known only during the checks (the diagnosis's
+    /// edited closed forms): asked of the simulation, which holds the engine.
+    pub probe: Draw<'a>,
     pub prepared: &'a Prepared<'a>,
     pub sim: &'a RunSim<'a>,
     pub opts: Options,
@@ -173,7 +175,7 @@ impl<'a> RunCx<'a> {
             coarse: p.coarse,
             waves: &p.waves,
             y0: &p.y0,
-            engine: sim.engine(),
+            probe: p.draw(sim.engine()),
             prepared: p,
             sim,
             opts,

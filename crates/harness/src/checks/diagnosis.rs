@@ -30,9 +30,9 @@ use crate::model::sym::{render, without_factor, Fun, Leaf, Node};
 use crate::model::system::{BoundStage, DynSystem, Slot, MAX_DOF, MAX_INPUTS, MAX_X};
 use crate::model::terms::{energy_part, leaf_hd, leaf_value, sweep_own, Edit, EditOp, Edited, Recorded};
 use crate::sim::integrate::inputs_at;
+use crate::sim::samples::{first_order_kind, CurveProbe, FirstOrderKind};
 use num_dual::HyperDual64;
 use std::collections::BTreeMap;
-use std::path::Path;
 
 /// The diagnosis (module doc).
 pub struct Diagnose;
@@ -82,7 +82,7 @@ impl Check for Diagnose {
         &self,
         _sys: &dyn DynSystem,
         _cfg: &SystemConfig,
-        _mjcf: &Path,
+        _sim: &crate::sim::sweeps::SystemSim,
         opts: &crate::checks::check::Options,
         out: &mut SystemOutcome,
     ) {
@@ -237,7 +237,7 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
         Err(e) => return RunDiag { search: Some(e), ..out },
     };
     // The recording must give the stage's own L1, component by component.
-    let own = level1_any(l1run, &Edited::new(&rec, None).like(&*st.f));
+    let own = l1_of(cx, l1run, &Edited::new(&rec, None).like(&*st.f));
     let same = |a: f64, b: f64| a == b || (a - b).abs() <= REPRODUCES * (1.0 + a.abs().max(b.abs())) || (a.is_nan() && b.is_nan());
     if own.components.len() != l1.components.len() || !own.components.iter().zip(&l1.components).all(|(a, b)| same(a.max_abs, b.max_abs)) {
         return RunDiag {
@@ -247,7 +247,7 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
             ..out
         };
     }
-    let judge_l1 = |e: &Edit| level1_any(l1run, &Edited::new(&rec, Some(e.clone())).like(&*st.f));
+    let judge_l1 = |e: &Edit| l1_of(cx, l1run, &Edited::new(&rec, Some(e.clone())).like(&*st.f));
     // A closed form must also start where the run starts: L1 follows the form's own curve, on
     // which x = 0 (a term deleted) satisfies the dynamics too, but is no solution of this run.
     let starts = |e: &Edit| {
@@ -458,6 +458,15 @@ fn stage_scope<'a>(
     }
 }
 
+/// L1 of an edited stage. A closed form is judged along its own curve, which an edit moves: the
+/// simulation reads the engine along the edited curve on request ([`crate::sim::samples::CurveProbe`]).
+fn l1_of(cx: &StageCx, l1run: &L1Run, g: &dyn StageFn) -> crate::data::results::L1 {
+    let c = cx.run;
+    let closed = c.layout.is_first_order() && first_order_kind(g, c.y0, c.waves.len()) == FirstOrderKind::Closed;
+    let curve = closed.then(|| c.probe.curve(g));
+    level1_any(l1run, g, curve.as_ref())
+}
+
 /// The candidates of one run from a stage, with `judge` and `fit` (see [`candidates`]);
 /// `confirm`: the judge was a screen, and repairs are confirmed by L1 itself.
 #[allow(clippy::too_many_arguments)]
@@ -478,7 +487,7 @@ fn stage_candidates(
     let deriv = c.layout.derivative_names();
     let component = stage_scope(cx, rec, failing, &name, &deriv);
     let conf = |e: &Edit| {
-        let l1e = level1_any(l1run, &Edited::new(rec, Some(e.clone())).like(&*st.f));
+        let l1e = l1_of(cx, l1run, &Edited::new(rec, Some(e.clone())).like(&*st.f));
         (l1e.pass, worst_rel(&l1e))
     };
     let l2 = |e: &Edit| l2_of(cx, rec, e);

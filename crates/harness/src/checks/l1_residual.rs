@@ -37,15 +37,12 @@ use crate::checks::check::{Check, Figure, Finding, RunCx, StageCx};
 use crate::data::config::{Sampling, Tolerances, Waveform};
 use crate::data::metrics::{usage, ComponentError, ErrorAcc};
 use crate::data::results::{Level, ResultRow, L1};
-use crate::data::traj::{Failure, Side};
+use crate::data::traj::Failure;
 use crate::model::forms::{EvalError, StageFn};
 use crate::model::layout::StateLayout;
 use crate::model::system::{Var, MAX_INPUTS, MAX_X};
-use crate::sim::engine::{engine_second_derivative, settle_state, Engine};
 use crate::sim::integrate::inputs_at;
-use crate::sim::samples::{samples_the_state, L1Samples, Sample};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use crate::sim::samples::{first_order_kind, samples_the_state, Curve, FirstOrderKind, L1Samples, Sample};
 
 /// L1 (module doc).
 pub struct L1Residual;
@@ -58,7 +55,7 @@ impl Check for L1Residual {
         "L1"
     }
     fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
-        let l1 = level1_any(&L1Run::of(cx.run), &*cx.stage.f);
+        let l1 = level1_any(&L1Run::of(cx.run), &*cx.stage.f, cx.run.sim.l1.curve(cx.index));
         let finding = match &l1.engine_error {
             Some(f) => Finding::NotComparable(format!("engine failed at t = {:.6} s: {}", f.time, f.message)),
             None if !l1.pass => Finding::Fail { level: Level::L1, component: l1.failing_component(), reason: l1.reason() },
@@ -100,10 +97,11 @@ pub fn shared_samples<'c>(c: &'c L1Run, f: &dyn StageFn) -> Option<Result<Vec<Sa
     })
 }
 
-/// L1 of either layout.
-pub fn level1_any(c: &L1Run, f: &dyn StageFn) -> L1 {
+/// L1 of either layout; `curve` is the engine along a closed form's own curve (none for any
+/// other stage).
+pub fn level1_any(c: &L1Run, f: &dyn StageFn, curve: Option<&Curve>) -> L1 {
     match c.layout.is_first_order() {
-        true => level1_first_order(c, f),
+        true => level1_first_order(c, f, curve),
         false => level1(c, f),
     }
 }
@@ -117,7 +115,7 @@ fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
         Ok(v) => v,
         Err(e) => return L1::engine_failed(s.samples, e.clone()),
     };
-    let with_energy = c.engine.model.energy_enabled() && f.energy(0.0, c.x0).is_some();
+    let with_energy = c.shared.energy && f.energy(0.0, c.x0).is_some();
     if with_energy {
         names.push("T".into());
         names.push("V".into());
@@ -160,18 +158,17 @@ fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
     L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None, deviation }
 }
 
-/// What L1 needs of a run: the engine, the inputs, the box and the state, and the samples its
-/// stages share (the run's own, or an amplitude rung's), measured before any check runs.
+/// What L1 needs of a run: the inputs, the box and the state, and the engine's readings at its
+/// samples (the run's own, or an amplitude rung's), measured before any check runs.
 pub struct L1Run<'a> {
     pub layout: StateLayout,
-    pub engine: &'a Engine<'a>,
     pub waves: &'a [Waveform],
     pub sampling: &'a Sampling,
     pub horizon: f64,
     pub timestep: f64,
     pub tol: &'a Tolerances,
     pub x0: &'a [f64],
-    /// The engine at the run's shared samples (measured by the simulation, for every stage).
+    /// The engine at the run's samples (measured by the simulation, for every stage).
     pub shared: &'a L1Samples,
     /// The state's component names.
     pub names: &'a [String],
@@ -184,7 +181,6 @@ impl<'a> L1Run<'a> {
     pub fn of(c: &'a RunCx<'a>) -> L1Run<'a> {
         L1Run {
             layout: c.layout,
-            engine: c.engine,
             waves: c.waves,
             sampling: c.sampling,
             horizon: c.run.horizon,
@@ -198,48 +194,46 @@ impl<'a> L1Run<'a> {
     }
 }
 
-/// L1 for a stage of a first-order system (module doc comment: what is compared, per form).
-pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
+/// L1 for a stage of a first-order system (module doc comment: what is compared, per form), at
+/// the engine readings the simulation made: the shared settled samples, the second-order
+/// samples, or (a closed form) `curve`, the engine along the stage's own curve.
+pub fn level1_first_order(c: &L1Run, f: &dyn StageFn, curve: Option<&Curve>) -> L1 {
     let n = c.x0.len();
     let s = c.sampling;
     let StateLayout::FirstOrder(vars) = c.layout else { unreachable!("a first-order state") };
-    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
-    let mut probe = [0.0; MAX_X];
-    let closed = f.closed_form(0.0, c.x0, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some();
-    let second = f.augmented_initial(0.0, c.x0, &[0.0; MAX_INPUTS][..c.waves.len()]).is_some();
-    let suffix = if second { "''" } else { "'" };
+    let kind = first_order_kind(f, c.x0, c.waves.len());
+    let suffix = if kind == FirstOrderKind::Second { "''" } else { "'" };
     let names: Vec<String> = vars.iter().map(|v| format!("{}{suffix}", v.name)).collect();
     let mut acc: Vec<ErrorAcc> = names.iter().map(|_| ErrorAcc::default()).collect();
     let mut scale = vec![0.0f64; n];
     let mut deviation = vec![0.0f64; n];
     // A second-order stage's x'' is compared: the operating points are steady motions, x'' = 0.
-    let offset = if second { &[][..] } else { c.offset };
+    let offset = if kind == FirstOrderKind::Second { &[][..] } else { c.offset };
     let (mut y, mut dy, mut eng) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
     let mut u = [0.0; MAX_INPUTS];
     let u = &mut u[..c.waves.len()];
-    let eps = c.timestep / 100.0;
     let mut error = None;
-    // A stage that samples the state space (not a closed form, not a second-order form) is judged
-    // at the run's shared samples.
-    let shared = match !closed && !second {
-        true => match c.shared.settled.as_ref().expect("measured where a stage samples the state") {
-            Ok(v) => Some(v),
-            Err(e) => return L1::engine_failed(s.samples, e.clone()),
+    let measured = "measured by the simulation for every stage of its kind";
+    // The engine side, by kind; an engine failure there is this stage's.
+    let fail = |e: &Failure| L1::engine_failed(s.samples, e.clone());
+    let (settled, second, curve) = match kind {
+        FirstOrderKind::SamplesTheState => match c.shared.settled.as_ref().expect(measured) {
+            Ok(v) => (Some(v), None, None),
+            Err(e) => return fail(e),
         },
-        false => None,
-    };
-    // Shared samples need no engine of the stage's own.
-    let mut data = match shared {
-        Some(_) => None,
-        None => match c.engine.data(c.waves) {
-            Ok(d) => Some(d),
-            Err(e) => return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: 0.0, message: e.to_string() }),
+        FirstOrderKind::Second => match c.shared.second.as_ref().expect(measured) {
+            Ok(v) => (None, Some(v), None),
+            Err(e) => return fail(e),
+        },
+        FirstOrderKind::Closed => match curve.expect(measured) {
+            Ok(v) => (None, None, Some(v)),
+            Err(e) => return fail(e),
         },
     };
     for k in 0..s.samples {
-        let mut t;
+        let t;
         let mut stage_err = None;
-        if let Some(v) = shared {
+        if let Some(v) = settled {
             let smp = &v[k];
             t = smp.t;
             y[..n].copy_from_slice(&smp.y[..n]);
@@ -248,55 +242,41 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
             if let Err(e) = f.eval(t, &y[..n], u, &mut dy[..n]) {
                 stage_err = Some(name_component(&e, vars));
             }
-        } else {
-            let data = data.as_mut().expect("made where the samples are not shared");
-            t = rng.random_range(0.0..c.horizon);
-            if closed {
-                // Along the closed form's own curve: x(t), and its x'(t) as the stage's value.
-                if let Some(Err(e)) = f.closed_form(t, c.x0, &mut y[..n], &mut dy[..n]) {
-                    stage_err = Some(name_component(&e, vars));
-                }
-            } else {
-                c.layout.draw(&mut rng, s, &mut y[..n]);
+        } else if let Some(v) = second {
+            // The stage's x'' at (x, x'_engine); the engine's x'' along its flow.
+            let smp = &v[k];
+            t = smp.t;
+            y[..n].copy_from_slice(&smp.y[..n]);
+            y[n..2 * n].copy_from_slice(&smp.rate[..n]);
+            eng[..n].copy_from_slice(&smp.eng[..n]);
+            inputs_at(c.waves, t, &y[..n], u);
+            if let Err(e) = f.eval(t, &y[..2 * n], u, &mut dy[..2 * n]) {
+                stage_err = Some(name_component(&e, vars));
             }
-            if stage_err.is_some() {
-                // The closed form has no finite state here: nothing to write into the engine.
-                dy[..n].fill(f64::NAN);
-                eng[..n].fill(0.0);
-            } else {
-                if let Err(e) = c.engine.forward_at(data, t, &y[..n]) {
-                    return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
+            dy.copy_within(n..2 * n, 0);
+        } else {
+            // Along the closed form's own curve: x(t), and its x'(t) as the stage's value.
+            let smp = &curve.expect("one kind")[k];
+            if let Some(Err(e)) = f.closed_form(smp.t0, c.x0, &mut y[..n], &mut dy[..n]) {
+                stage_err = Some(name_component(&e, vars));
+            }
+            match &smp.reading {
+                // The closed form has no finite state here: nothing was written into the engine.
+                None => {
+                    t = smp.t0;
+                    stage_err.get_or_insert_with(|| "no finite state where the simulation read the engine".into());
+                    eng[..n].fill(0.0);
                 }
-                if let Some(settle) = &s.settle {
-                    // A penalty model: let the fast mode decay, then judge at the settled state.
-                    if let Err(e) = settle_state(c.engine, data, settle.value, &mut y[..n]) {
-                        return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
-                    }
-                    t = data.time();
-                    if closed {
+                Some(r) => {
+                    t = r.t;
+                    eng[..n].copy_from_slice(&r.eng[..n]);
+                    if s.settle.is_some() {
                         // The closed form's rate at the settled state: its x'(0) from x(0) = that state.
+                        y[..n].copy_from_slice(&r.y[..n]);
                         let mut x = [0.0; MAX_X];
                         if let Some(Err(e)) = f.closed_form(0.0, &y[..n], &mut x[..n], &mut dy[..n]) {
                             stage_err = Some(name_component(&e, vars));
                         }
-                    }
-                }
-                // The engine's x' at x.
-                c.engine.read_acc(data, &mut eng[..n]);
-                inputs_at(c.waves, t, &y[..n], u);
-                if second {
-                    // The stage's x'' at (x, x'_engine); the engine's x'' along its flow.
-                    y[n..2 * n].copy_from_slice(&eng[..n]);
-                    if let Err(e) = f.eval(t, &y[..2 * n], u, &mut dy[..2 * n]) {
-                        stage_err = Some(name_component(&e, vars));
-                    }
-                    dy.copy_within(n..2 * n, 0);
-                    if let Err(e) = engine_second_derivative(c.engine, data, t, eps, n, &mut eng[..n]) {
-                        return L1::engine_failed(s.samples, Failure { side: Side::Engine, time: t, message: e.to_string() });
-                    }
-                } else if !closed {
-                    if let Err(e) = f.eval(t, &y[..n], u, &mut dy[..n]) {
-                        stage_err = Some(name_component(&e, vars));
                     }
                 }
             }
@@ -304,7 +284,7 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn) -> L1 {
         if let Some(e) = stage_err {
             if error.is_none() {
                 let at: Vec<String> = vars.iter().zip(&y[..n]).map(|(v, x)| format!("{} = {x:.6}", v.name)).collect();
-                let at = if closed { String::new() } else { format!(", {}", at.join(", ")) };
+                let at = if kind == FirstOrderKind::Closed { String::new() } else { format!(", {}", at.join(", ")) };
                 error = Some(format!("stage cannot be evaluated at t = {t:.6}{at}: {e}"));
             }
             dy[..n].fill(f64::NAN);

@@ -24,15 +24,12 @@
 //! printed-results check's ([`crate::checks::printed`]), each a result of its own.
 
 use crate::checks::check::{Check, Figure, Finding, StageCx};
-pub use crate::data::config::block_indices;
-use crate::data::config::Linearise;
+use crate::data::config::{block_indices, Linearise};
 use crate::data::results::{Eig, EigMatch, EngineL5, Growth, Level, ResultRow, L5};
 use crate::data::traj::Trajectory;
-use crate::math::c;
-pub use crate::math::{eigenvalues, to_continuous};
+use crate::math::{c, match_eigenvalues};
 use crate::model::forms::StageFn;
-use crate::model::system::MAX_X;
-pub use crate::sim::linearise::engine_side;
+use crate::sim::linearise::{hand_side, hand_side_block};
 
 /// L5 (module doc): runs with a `linearise` section.
 pub struct L5Linearisation;
@@ -70,29 +67,6 @@ impl Check for L5Linearisation {
     }
 }
 
-/// One-to-one matching of `hand` to `engine` (module doc): pairs (index into hand, index into
-/// engine), in hand order. Unmatched hand eigenvalues (more hand than engine) are left out.
-pub fn match_eigenvalues(hand: &[Eig], engine: &[Eig]) -> Vec<(usize, usize)> {
-    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(hand.len() * engine.len());
-    for (i, h) in hand.iter().enumerate() {
-        for (j, e) in engine.iter().enumerate() {
-            pairs.push(((c(*h) - c(*e)).norm(), i, j));
-        }
-    }
-    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let (mut hu, mut eu) = (vec![false; hand.len()], vec![false; engine.len()]);
-    let mut out = vec![];
-    for (_, i, j) in pairs {
-        if !hu[i] && !eu[j] {
-            hu[i] = true;
-            eu[j] = true;
-            out.push((i, j));
-        }
-    }
-    out.sort();
-    out
-}
-
 fn rel(a: Eig, b: Eig) -> f64 {
     let d = (c(a) - c(b)).norm();
     let s = c(a).norm();
@@ -116,69 +90,6 @@ pub fn growth_rate(t: &[f64], x: &[f64], t_from: f64) -> Option<f64> {
     let stt: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
     let sty: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
     (stt > 0.0).then(|| sty / stt)
-}
-
-/// The stage's eigenvalues at `x_op` (module doc): None when the stage cannot be evaluated there.
-pub fn hand_side(f: &dyn StageFn, x_op: &[f64], eps: f64, h: f64) -> Result<Vec<Eig>, String> {
-    let n = x_op.len();
-    let mut probe = [0.0; MAX_X];
-    if f.closed_form(0.0, x_op, &mut probe[..n], &mut [0.0; MAX_X][..n]).is_some() {
-        // The flow map over one step, differentiated in x(0).
-        let mut j = vec![0.0; n * n];
-        for k in 0..n {
-            let (mut xp, mut xm) = (x_op.to_vec(), x_op.to_vec());
-            xp[k] += eps;
-            xm[k] -= eps;
-            let (mut a, mut b, mut d) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
-            f.closed_form(h, &xp, &mut a[..n], &mut d[..n]).expect("closed form").map_err(|e| e.to_string())?;
-            f.closed_form(h, &xm, &mut b[..n], &mut d[..n]).expect("closed form").map_err(|e| e.to_string())?;
-            for i in 0..n {
-                j[i * n + k] = (a[i] - b[i]) / (2.0 * eps);
-            }
-        }
-        return Ok(to_continuous(&eigenvalues(&j, n), h));
-    }
-    let y = f.augmented_initial(0.0, x_op, &[]).unwrap_or_else(|| x_op.to_vec());
-    let m = y.len();
-    let mut j = vec![0.0; m * m];
-    for k in 0..m {
-        let (mut yp, mut ym) = (y.clone(), y.clone());
-        yp[k] += eps;
-        ym[k] -= eps;
-        let (mut a, mut b) = ([0.0; MAX_X], [0.0; MAX_X]);
-        f.eval(0.0, &yp, &[], &mut a[..m]).map_err(|e| e.to_string())?;
-        f.eval(0.0, &ym, &[], &mut b[..m]).map_err(|e| e.to_string())?;
-        for i in 0..m {
-            j[i * m + k] = (a[i] - b[i]) / (2.0 * eps);
-        }
-    }
-    Ok(eigenvalues(&j, m))
-}
-
-/// The stage's eigenvalues at `x_op` on the block of state components `block` (indices into the
-/// state; a first- or second-order form's state): the Jacobian's rows and columns of the block
-/// only, the other components held at `x_op`. None of `hand_side`'s closed-form handling: a
-/// closed form is linearised whole.
-pub fn hand_side_block(f: &dyn StageFn, x_op: &[f64], eps: f64, block: &[usize]) -> Result<Vec<Eig>, String> {
-    let y = f.augmented_initial(0.0, x_op, &[]).unwrap_or_else(|| x_op.to_vec());
-    let m = y.len();
-    let nb = block.len();
-    if let Some(k) = block.iter().find(|k| **k >= m) {
-        return Err(format!("block component {k} is outside the state ({m} components)"));
-    }
-    let mut j = vec![0.0; nb * nb];
-    for (col, &k) in block.iter().enumerate() {
-        let (mut yp, mut ym) = (y.clone(), y.clone());
-        yp[k] += eps;
-        ym[k] -= eps;
-        let (mut a, mut b) = ([0.0; MAX_X], [0.0; MAX_X]);
-        f.eval(0.0, &yp, &[], &mut a[..m]).map_err(|e| e.to_string())?;
-        f.eval(0.0, &ym, &[], &mut b[..m]).map_err(|e| e.to_string())?;
-        for (row, &i) in block.iter().enumerate() {
-            j[row * nb + col] = (a[i] - b[i]) / (2.0 * eps);
-        }
-    }
-    Ok(eigenvalues(&j, nb))
 }
 
 /// What the judgement of one stage needs.
@@ -286,6 +197,7 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::{eigenvalues, to_continuous};
 
     #[test]
     fn eigenvalues_of_a_rotation_and_a_growth() {

@@ -20,13 +20,12 @@
 //! reported, no judgement is made.
 
 use crate::checks::check::{Check, RunCx};
-use crate::checks::l5_linearisation::match_eigenvalues;
 use crate::data::config::{Claim, Measure, Printed, Relation, SystemConfig};
 use crate::data::metrics::sign_changes;
 use crate::data::results::{HandValue, PrintedResult, ResultRow, RunOutcome, Status, SystemOutcome};
 use crate::data::traj::Trajectory;
+use crate::math::match_eigenvalues;
 use crate::model::system::DynSystem;
-use std::path::Path;
 
 /// The notes' printed results (module doc), and the eigenvalues a system prints
 /// ([`crate::System::printed_eigenvalues`]): each printed eigenvalue is a result of its own,
@@ -82,7 +81,7 @@ impl Check for PrintedResults {
         &self,
         _sys: &dyn DynSystem,
         _cfg: &SystemConfig,
-        _mjcf: &Path,
+        _sim: &crate::sim::sweeps::SystemSim,
         _opts: &crate::checks::check::Options,
         out: &mut SystemOutcome,
     ) {

@@ -1,6 +1,6 @@
 //! Quantity comparisons (level Q): see [`crate::model::quantity`] for what a system declares.
 //! Each quantity stage is judged on the readings the run's own engine trajectory recorded at
-//! its output points (the one engine loop, [`crate::sim::engine::Engine::simulate`]).
+//! its output points (the one engine loop of the simulation, `Engine::simulate`).
 
 use crate::checks::check::{Check, Figure, RunCx};
 use crate::data::config::{QuantityTol, SystemConfig};

@@ -309,8 +309,9 @@ fn validate_system(sys: &dyn DynSystem, src: &Sources, opts: &Options) -> System
             Err(e) => out.errors.push(err(&mjcf, e.to_string())),
         }
     }
+    let whole = crate::sim::sweeps::measure_all(sys, &cfg, &mjcf);
     for check in CHECKS {
-        check.system(sys, &cfg, &mjcf, opts, &mut out);
+        check.system(sys, &cfg, &whole, opts, &mut out);
     }
     // A broken model fails every run the same way: say it once.
     let mut seen = std::collections::BTreeSet::new();

@@ -9,3 +9,4 @@ pub mod linearise;
 pub mod penalty;
 pub mod run;
 pub mod samples;
+pub mod sweeps;

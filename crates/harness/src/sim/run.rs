@@ -192,6 +192,18 @@ impl RunSim<'_> {
 }
 
 impl<'s> Prepared<'s> {
+    /// Where the run's L1 samples are drawn, on `engine`.
+    pub fn draw<'a>(&'a self, engine: &'a Engine<'a>) -> Draw<'a> {
+        Draw {
+            engine,
+            layout: self.layout,
+            sampling: self.sampling,
+            waves: &self.waves,
+            horizon: self.run.horizon,
+            timestep: self.run.timestep,
+            x0: &self.y0,
+        }
+    }
     /// The stop checks both sides run after every step. A second-order stage of a first-order
     /// state integrates [x, x']: the events see x.
     pub fn stops(&self, events: &'static [EventSpec]) -> SystemStops<'_> {
@@ -205,7 +217,7 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
     let stop = p.stops(sys.events());
     let stages = p.bound.stages();
     let (y0, waves, grid) = (&p.y0, &p.waves[..], &p.grid);
-    let draw = Draw { engine: &engines[0], layout: p.layout, sampling: p.sampling, waves, horizon: p.run.horizon, x0: y0 };
+    let draw = p.draw(&engines[0]);
     let ((trajs, penalty_rungs), ((hands, along), l1)) = rayon::join(
         || {
             rayon::join(
@@ -238,7 +250,7 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
                         })
                         .unzip::<_, _, Vec<_>, Vec<_>>()
                 },
-                || crate::sim::samples::measure(&draw, &stages),
+                || crate::sim::samples::measure(&draw, &stages, |_| true),
             )
         },
     );
@@ -274,19 +286,12 @@ pub fn simulate<'p>(sys: &dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<'_>
                 let stages = bound.stages();
                 let (l1, hands) = match r.eps > 0.0 {
                     true => {
-                        let d = Draw {
-                            engine: &engine,
-                            layout: p.layout,
-                            sampling: &r.sampling,
-                            waves: &r.waves,
-                            horizon: p.run.horizon,
-                            x0: &r.y0,
-                        };
+                        let d = Draw { sampling: &r.sampling, waves: &r.waves, x0: &r.y0, ..p.draw(&engine) };
                         let hands = stages
                             .iter()
                             .map(|st| st.approx.is_some().then(|| hand(st, &r.waves, &r.y0, &window, p.run.timestep, &stop, false)))
                             .collect();
-                        (crate::sim::samples::measure(&d, &stages), hands)
+                        (crate::sim::samples::measure(&d, &stages, |i| stages[i].approx.is_some()), hands)
                     }
                     false => (L1Samples::default(), vec![]),
                 };
