@@ -1,5 +1,5 @@
 //! The diagnosis finds planted errors. Edits of every kind are planted into stages that
-//! agree, in several systems: here, in the test, never in the transcriptions (`xval::model::terms::Planted`, a wrapping system,
+//! agree, in several systems: here, in the test, never in the transcriptions (`xval::checks::diagnosis::plant::Planted`, a wrapping system,
 //! writes the edit into the stage's recorded terms, as a wrong transcription would have it). The
 //! search knows nothing of the plant; it must report the planted edit's inverse as a repair, first
 //! or tied first, in the planted equation. `delete` and `multiply_function` have no inverse in the
@@ -15,11 +15,12 @@
 //! temporary folder): the search reads only L1's samples, and the repair's L2 runs on that run.
 
 use std::path::Path;
+use xval::checks::diagnosis::edit::{Edit, EditKind, EditOp};
 use xval::checks::diagnosis::eq_name;
+use xval::checks::diagnosis::plant::{Plant, Planted};
 use xval::model::forms::TermsKind;
-use xval::model::plant::Planted;
 use xval::model::sym::{Fun, Leaf, Node};
-use xval::model::terms::{Edit, EditKind, EditOp, Plant, Recorded};
+use xval::model::terms::Recorded;
 use xval::{DynSystem, Sources, Verdict};
 
 /// The systems planted into, with the run used (its parameters must have no coincidences with

@@ -213,3 +213,33 @@ fn a_cycle_is_found_through_a_layer_root_and_super() {
     std::fs::write(d.path().join("checks/l1.rs"), "use crate::checks::Cx;\npub struct Cache;\n").unwrap();
     assert!(find_cycle(&module_graph(d.path(), "lib")).is_some(), "a path through the crate");
 }
+
+/// Whether `code` names `word` as a whole identifier.
+fn names_word(code: &str, word: &str) -> bool {
+    code.match_indices(word).any(|(k, _)| {
+        let before = code[..k].chars().next_back();
+        let after = code[k + word.len()..].chars().next();
+        before.is_none_or(|c| !(c.is_alphanumeric() || c == '_')) && after.is_none_or(|c| !(c.is_alphanumeric() || c == '_'))
+    })
+}
+
+/// The checks only judge: the simulation measures every engine figure a run needs before any
+/// check runs, so no file under `checks/` names the engine module or its `Engine` (comments and
+/// test modules aside). The diagnosis's readings along an edited closed form go through the
+/// simulation's `CurveProbe`.
+#[test]
+fn no_check_holds_the_engine() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("crates/harness/src/checks");
+    let mut files = vec![];
+    rust_files(&dir, &mut files);
+    let bad: Vec<String> = files
+        .iter()
+        .filter(|f| {
+            let code = production_code(&std::fs::read_to_string(f).unwrap());
+            names_word(&code, "Engine") || code.contains("sim::engine") || code.contains("mujoco::")
+        })
+        .map(|f| f.display().to_string())
+        .collect();
+    assert!(bad.is_empty(), "checks that name the engine:\n{}", bad.join("\n"));
+    assert!(names_word("let e: &Engine = x;", "Engine") && !names_word("EngineL5 engine_side", "Engine"));
+}

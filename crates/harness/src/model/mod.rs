@@ -7,7 +7,6 @@ pub mod engine_map;
 pub mod events;
 pub mod forms;
 pub mod layout;
-pub mod plant;
 pub mod quantity;
 pub mod sym;
 pub mod system;

@@ -17,7 +17,7 @@ pub use crate::model::layout::{
 use crate::model::quantity::{BoundQuantity, QuantityStage};
 use crate::model::sym::Lifted;
 pub use crate::model::terms::RecordFn;
-use crate::model::terms::{Plant, Recorded};
+use crate::model::terms::Recorded;
 use mujoco::Model;
 use serde::de::DeserializeOwned;
 
@@ -131,100 +131,161 @@ pub struct CodeValue {
     pub against: Option<&'static str>,
 }
 
-/// A system, written once per course problem in `xval-systems`, typed by its parameters.
-///
-/// It says what it is in constants (id, title, layout, the parameters that must be positive)
-/// and its stages, one line each; the engine-side hooks below have defaults that fit a system
-/// whose coordinates are its MJCF joints.
-pub trait System: Send + Sync + 'static {
-    type Params: DeserializeOwned + Send + Sync + 'static;
-    /// The id, which is also the module name and the MJCF/TOML file stem.
-    const ID: &'static str;
-    const TITLE: &'static str;
-    /// The state and its map onto the engine (see [`Layout`]).
-    const LAYOUT: Layout;
-    /// Parameters (by their TOML names) that must be positive; the harness checks them, and
-    /// that every number of a parameter set is finite, before [`System::check_params`].
-    const POSITIVE: &'static [&'static str] = &[];
-    /// Checks a parameter set for what the common checks do not cover (a ratio, a triangle
-    /// inequality): values that would make a stage singular or the model unphysical.
-    fn check_params(&self, _p: &Self::Params) -> Result<(), String> {
-        Ok(())
-    }
-    /// Writes a parameter set into the compiled model (masses, stiffnesses, lengths, gravity).
-    fn configure_model(&self, p: &Self::Params, model: &mut Model) -> Result<(), HarnessError>;
-    /// The stages in derivation order.
-    fn stages(&self) -> Vec<Stage<Self::Params>>;
+/// The hooks a system may override, declared once: from this one list the macro makes
+/// [`System`]'s methods (each taking the system's parameter set, with its default),
+/// [`BoundParams`]' (the set bound) and the forwarding from one to the other, in [`Bound`] and
+/// in [`Restaged`]. A new hook is one entry here.
+macro_rules! hooks {
+    ($( $(#[$doc:meta])* fn $name:ident(&self, $p:ident $(, $arg:ident: $ty:ty)*) $(-> $ret:ty)? $body:block )*) => {
+        /// A system, written once per course problem in `xval-systems`, typed by its parameters.
+        ///
+        /// It says what it is in constants (id, title, layout, the parameters that must be positive)
+        /// and its stages, one line each; the engine-side hooks below have defaults that fit a system
+        /// whose coordinates are its MJCF joints.
+        pub trait System: Send + Sync + 'static {
+        type Params: DeserializeOwned + Send + Sync + 'static;
+        /// The id, which is also the module name and the MJCF/TOML file stem.
+        const ID: &'static str;
+        const TITLE: &'static str;
+        /// The state and its map onto the engine (see [`Layout`]).
+        const LAYOUT: Layout;
+        /// Parameters (by their TOML names) that must be positive; the harness checks them, and
+        /// that every number of a parameter set is finite, before [`System::check_params`].
+        const POSITIVE: &'static [&'static str] = &[];
+        /// Checks a parameter set for what the common checks do not cover (a ratio, a triangle
+        /// inequality): values that would make a stage singular or the model unphysical.
+        fn check_params(&self, _p: &Self::Params) -> Result<(), String> {
+            Ok(())
+        }
+        /// Writes a parameter set into the compiled model (masses, stiffnesses, lengths, gravity).
+        fn configure_model(&self, p: &Self::Params, model: &mut Model) -> Result<(), HarnessError>;
+        /// The stages in derivation order.
+        fn stages(&self) -> Vec<Stage<Self::Params>>;
+        /// Whether the system adds state-dependent engine forces through [`System::passive`]
+        /// (penalty constraints, tire forces). When true, the engine's `Data` installs a passive
+        /// callback that calls `passive` at every force evaluation (each RK4 stage).
+        fn has_passive(&self) -> bool {
+            false
+        }
+        /// Printed quantities compared with the engine's readings, in derivation order (after the
+        /// dynamics stages in the stage chain).
+        fn quantities(&self) -> Vec<QuantityStage<Self::Params>> {
+            vec![]
+        }
+            $( $(#[$doc])* fn $name(&self, $p: &Self::Params $(, $arg: $ty)*) $(-> $ret)? $body )*
+        }
+
+        /// A system with one parameter set bound.
+        pub trait BoundParams: Send + Sync {
+            fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError>;
+            fn stages(&self) -> Vec<BoundStage<'_>>;
+            fn quantities(&self) -> Vec<BoundQuantity<'_>>;
+            fn has_passive(&self) -> bool;
+            $( $(#[$doc])* fn $name(&self $(, $arg: $ty)*) $(-> $ret)?; )*
+        }
+
+        impl<S: System> BoundParams for Bound<'_, S> {
+            fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError> {
+                self.sys.configure_model(&self.p, model)
+            }
+            fn stages(&self) -> Vec<BoundStage<'_>> {
+                self.bound_stages()
+            }
+            fn quantities(&self) -> Vec<BoundQuantity<'_>> {
+                self.sys.quantities().into_iter().map(|q| q.bind(&self.p, &self.lifted)).collect()
+            }
+            fn has_passive(&self) -> bool {
+                self.sys.has_passive()
+            }
+            $( fn $name(&self $(, $arg: $ty)*) $(-> $ret)? { self.sys.$name(&self.p $(, $arg)*) } )*
+        }
+
+        impl BoundParams for Restaged<'_> {
+            fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError> {
+                self.inner.configure_model(model)
+            }
+            fn stages(&self) -> Vec<BoundStage<'_>> {
+                (self.restage)(self.inner.stages())
+            }
+            fn quantities(&self) -> Vec<BoundQuantity<'_>> {
+                self.inner.quantities()
+            }
+            fn has_passive(&self) -> bool {
+                self.inner.has_passive()
+            }
+            $( fn $name(&self $(, $arg: $ty)*) $(-> $ret)? { self.inner.$name($($arg),*) } )*
+        }
+    };
+}
+
+hooks! {
     /// A stop event checked after every step on both sides (the notes' own run termination).
     /// For a first-order system `q` is empty and `qd` is x.
-    fn stop_event(&self, _p: &Self::Params, _q: &[f64], _qd: &[f64]) -> Option<&'static str> {
+    fn stop_event(&self, _p, _q: &[f64], _qd: &[f64]) -> Option<&'static str> {
         None
     }
     /// g of located event `i` at the notes' state (negative before the event).
-    fn event_value(&self, _p: &Self::Params, _i: usize, _q: &[f64], _qd: &[f64]) -> f64 {
+    fn event_value(&self, _p, _i: usize, _q: &[f64], _qd: &[f64]) -> f64 {
         f64::NAN
     }
     /// The invariants' values at an engine state after `mj_forward` (flat, in declared order).
     /// Must not call MuJoCo functions that can fail.
-    fn invariant_values(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
+    fn invariant_values(&self, _p, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
     /// Writes the notes' state `[q, q']` into `qpos`/`qvel`. By default each coordinate goes to
     /// its joint; a system with extra joints sets them consistently with its constraints, at
     /// position and velocity level.
-    fn to_engine(&self, _p: &Self::Params, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
+    fn to_engine(&self, _p, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
         map.write_coords(y, qpos, qvel);
     }
     /// Reads the notes' state back from `qpos`/`qvel`.
-    #[allow(clippy::wrong_self_convention)] // "from the engine", not a constructor
-    fn from_engine(&self, _p: &Self::Params, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]) {
+    #[allow(clippy::wrong_self_convention)]
+    fn from_engine(&self, _p, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]) {
         map.read_coords(qpos, qvel, y);
     }
     /// Reads the notes' accelerations q'' from MuJoCo's `qacc`.
-    fn acc_from_engine(&self, _p: &Self::Params, map: &EngineMap, _qpos: &[f64], _qvel: &[f64], qacc: &[f64], qdd: &mut [f64]) {
+    fn acc_from_engine(&self, _p, map: &EngineMap, _qpos: &[f64], _qvel: &[f64], qacc: &[f64], qdd: &mut [f64]) {
         map.read_coords_acc(qacc, qdd);
     }
     /// The constraint violation of an engine state, for models with constraints (reported as a
     /// signal of its own, with the `violation` tolerance).
-    fn violation(&self, _p: &Self::Params, _map: &EngineMap, _qpos: &[f64], _qvel: &[f64]) -> Option<f64> {
+    fn violation(&self, _p, _map: &EngineMap, _qpos: &[f64], _qvel: &[f64]) -> Option<f64> {
         None
     }
     /// The monitors on the hand side, from the notes' state and a stage's accelerations q''.
-    fn monitor_hand(&self, _p: &Self::Params, _y: &[f64], _qdd: &[f64], _out: &mut [f64]) {}
+    fn monitor_hand(&self, _p, _y: &[f64], _qdd: &[f64], _out: &mut [f64]) {}
     /// The monitors on the engine side, read after `mj_forward` at a recorded state (sensors,
     /// constraint forces). Must not call MuJoCo functions that can fail.
-    fn monitor_engine(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
-    /// Whether the system adds state-dependent engine forces through [`System::passive`]
-    /// (penalty constraints, tire forces). When true, the engine's `Data` installs a passive
-    /// callback that calls `passive` at every force evaluation (each RK4 stage).
-    fn has_passive(&self) -> bool {
-        false
-    }
+    fn monitor_engine(&self, _p, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
     /// State-dependent generalized forces the MJCF cannot express (a no-side-slip penalty, tire
     /// slip forces), computed from the callback's stage state (`hook`: `qpos`, `qvel`, time,
     /// body poses and velocities) and written into `qfrc` (nv entries, zeroed before the call),
     /// which the harness adds to `qfrc_passive`. Runs inside `mjcb_passive` at every RK4 stage,
     /// so it must not allocate, and must not call MuJoCo functions that can fail; a panic is
     /// caught and fails the step.
-    fn passive(&self, _p: &Self::Params, _map: &EngineMap, _hook: &mujoco::Hook<'_>, _qfrc: &mut [f64]) {}
+    fn passive(&self, _p, _map: &EngineMap, _hook: &mujoco::Hook<'_>, _qfrc: &mut [f64]) {}
     /// Eigenvalues the notes print for this parameter set, each with its seed lines in its
     /// name: judged by the printed-results check against the engine's linearisation (runs
     /// with a `linearise` section), never as part of a stage.
-    fn printed_eigenvalues(&self, _p: &Self::Params) -> Vec<PrintedEigenvalue> {
+    fn printed_eigenvalues(&self, _p) -> Vec<PrintedEigenvalue> {
         vec![]
     }
     /// The values the notes' code derives for this parameter set, each beside the engine's value
     /// for the same quantity (see [`CodeValue`]): a system whose runs are defined through the
     /// notes' code lists them; the printed-results check reports each.
-    fn code_values(&self, _p: &Self::Params) -> Vec<CodeValue> {
+    fn code_values(&self, _p) -> Vec<CodeValue> {
         vec![]
     }
     /// The raw readings after `mj_forward` at a state of the engine's run (sensors, energies,
     /// `mj_fullM`, `mj_jac`, `qfrc_bias`). Must not call MuJoCo functions that can fail.
-    fn quantity_reading(&self, _p: &Self::Params, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
-    /// Printed quantities compared with the engine's readings, in derivation order (after the
-    /// dynamics stages in the stage chain).
-    fn quantities(&self) -> Vec<QuantityStage<Self::Params>> {
-        vec![]
-    }
+    fn quantity_reading(&self, _p, _model: &Model, _data: &mujoco::Data, _out: &mut [f64]) {}
+}
+
+/// A bound parameter set whose stages are rewritten on the way out (the diagnosis's tests plant
+/// an edit this way: [`crate::model::system::DynSystem`] wrappers bind the inner system and
+/// restage it); every other hook is the inner set's.
+pub struct Restaged<'a> {
+    pub inner: Box<dyn BoundParams + 'a>,
+    pub restage: Box<dyn for<'b> Fn(Vec<BoundStage<'b>>) -> Vec<BoundStage<'b>> + Send + Sync + 'a>,
 }
 
 /// A stage with its parameters bound, ready to evaluate `y' = f(t, y, u)` on `y = [q, q']`.
@@ -251,12 +312,7 @@ pub trait DynSystem: Send + Sync {
     /// The parameters the common checks require positive.
     fn positive(&self) -> &'static [&'static str];
     /// Parses and checks one parameter set, returning a handle the other calls take.
-    fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String> {
-        self.bind_with(set, table, &[])
-    }
-    /// [`DynSystem::bind`] with edits planted into stages (tests only: see
-    /// [`crate::model::terms::Planted`]; the suite itself never plants one).
-    fn bind_with(&self, set: &str, table: &ParamTable, plants: &[Plant]) -> Result<Box<dyn BoundParams + '_>, String>;
+    fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String>;
     fn coords(&self) -> &'static [Coord] {
         self.layout().coords
     }
@@ -286,87 +342,17 @@ pub trait DynSystem: Send + Sync {
     }
 }
 
-/// A system with one parameter set bound.
-pub trait BoundParams: Send + Sync {
-    fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError>;
-    fn to_engine(&self, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]);
-    #[allow(clippy::wrong_self_convention)]
-    fn from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]);
-    fn acc_from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], qacc: &[f64], qdd: &mut [f64]);
-    fn violation(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64>;
-    fn monitor_hand(&self, y: &[f64], qdd: &[f64], out: &mut [f64]);
-    fn monitor_engine(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
-    fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str>;
-    fn event_value(&self, i: usize, q: &[f64], qd: &[f64]) -> f64;
-    fn stages(&self) -> Vec<BoundStage<'_>>;
-    fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
-    fn quantity_reading(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]);
-    fn quantities(&self) -> Vec<BoundQuantity<'_>>;
-    fn has_passive(&self) -> bool;
-    fn passive(&self, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]);
-    fn printed_eigenvalues(&self) -> Vec<PrintedEigenvalue>;
-    fn code_values(&self) -> Vec<CodeValue>;
-}
-
 struct Bound<'s, S: System> {
     sys: &'s S,
     p: S::Params,
     /// The set's numbers as named leaves, for the stages' recording twins.
     lifted: Lifted,
-    /// Edits planted into stages (tests only).
-    plants: Vec<Plant>,
 }
 
-impl<S: System> BoundParams for Bound<'_, S> {
-    fn configure_model(&self, model: &mut Model) -> Result<(), HarnessError> {
-        self.sys.configure_model(&self.p, model)
-    }
-    fn to_engine(&self, map: &EngineMap, y: &[f64], qpos: &mut [f64], qvel: &mut [f64]) {
-        self.sys.to_engine(&self.p, map, y, qpos, qvel)
-    }
-    fn from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], y: &mut [f64]) {
-        self.sys.from_engine(&self.p, map, qpos, qvel, y)
-    }
-    fn acc_from_engine(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64], qacc: &[f64], qdd: &mut [f64]) {
-        self.sys.acc_from_engine(&self.p, map, qpos, qvel, qacc, qdd)
-    }
-    fn violation(&self, map: &EngineMap, qpos: &[f64], qvel: &[f64]) -> Option<f64> {
-        self.sys.violation(&self.p, map, qpos, qvel)
-    }
-    fn monitor_hand(&self, y: &[f64], qdd: &[f64], out: &mut [f64]) {
-        self.sys.monitor_hand(&self.p, y, qdd, out)
-    }
-    fn monitor_engine(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
-        self.sys.monitor_engine(&self.p, model, data, out)
-    }
-    fn stop_event(&self, q: &[f64], qd: &[f64]) -> Option<&'static str> {
-        self.sys.stop_event(&self.p, q, qd)
-    }
-    fn invariant_values(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
-        self.sys.invariant_values(&self.p, model, data, out)
-    }
-    fn quantity_reading(&self, model: &Model, data: &mujoco::Data, out: &mut [f64]) {
-        self.sys.quantity_reading(&self.p, model, data, out)
-    }
-    fn quantities(&self) -> Vec<BoundQuantity<'_>> {
-        self.sys.quantities().into_iter().map(|q| q.bind(&self.p, &self.lifted)).collect()
-    }
-    fn event_value(&self, i: usize, q: &[f64], qd: &[f64]) -> f64 {
-        self.sys.event_value(&self.p, i, q, qd)
-    }
-    fn has_passive(&self) -> bool {
-        self.sys.has_passive()
-    }
-    fn passive(&self, map: &EngineMap, hook: &mujoco::Hook<'_>, qfrc: &mut [f64]) {
-        self.sys.passive(&self.p, map, hook, qfrc)
-    }
-    fn printed_eigenvalues(&self) -> Vec<PrintedEigenvalue> {
-        self.sys.printed_eigenvalues(&self.p)
-    }
-    fn code_values(&self) -> Vec<CodeValue> {
-        self.sys.code_values(&self.p)
-    }
-    fn stages(&self) -> Vec<BoundStage<'_>> {
+impl<S: System> Bound<'_, S> {
+    /// The system's stages bound to the set: each form with its parameters, and its recording
+    /// twin's tape recorder.
+    fn bound_stages(&self) -> Vec<BoundStage<'_>> {
         // A first-order state of n components is bound as n "coordinates" of its own forms.
         let n = S::LAYOUT.coords.len().max(S::LAYOUT.first_order.len());
         let order = S::LAYOUT.state_order;
@@ -382,23 +368,17 @@ impl<S: System> BoundParams for Bound<'_, S> {
                     })
                 });
                 let form_name = s.form.name();
-                // A test's planted edit (never set by the suite): the stage and its terms carry it.
-                let (f, terms) = match (crate::model::terms::planted(&self.plants, S::ID, s.name), record) {
-                    (Some(edit), Some(rec)) => {
-                        let rec: std::sync::Arc<RecordFn<'_>> = std::sync::Arc::new(rec);
-                        let (r1, r2, e2) = (rec.clone(), rec, edit.clone());
-                        let f: Box<dyn StageFn + '_> = Box::new(crate::model::terms::PlantedStage {
-                            record: Box::new(move |t, y, u| r1(t, y, u)),
-                            edit,
-                            rec: Default::default(),
-                            closed: s.kind == StageKind::ClosedForm || matches!(s.form, Form::Closed(_)),
-                        });
-                        let terms: RecordFn<'_> = Box::new(move |t, y, u| r2(t, y, u).map(|r| r.planted(&e2)));
-                        (f, Some(terms))
-                    }
-                    (_, record) => (s.form.bind(&self.p, n, order), record),
-                };
-                BoundStage { name: s.name, kind: s.kind, seed_lines: s.seed_lines, note: s.note, form_name, approx: s.approx, f, terms }
+                let f = s.form.bind(&self.p, n, order);
+                BoundStage {
+                    name: s.name,
+                    kind: s.kind,
+                    seed_lines: s.seed_lines,
+                    note: s.note,
+                    form_name,
+                    approx: s.approx,
+                    f,
+                    terms: record,
+                }
             })
             .collect()
     }
@@ -423,12 +403,12 @@ impl<S: System> DynSystem for S {
     fn positive(&self) -> &'static [&'static str] {
         S::POSITIVE
     }
-    fn bind_with(&self, set: &str, table: &ParamTable, plants: &[Plant]) -> Result<Box<dyn BoundParams + '_>, String> {
+    fn bind(&self, set: &str, table: &ParamTable) -> Result<Box<dyn BoundParams + '_>, String> {
         let p: S::Params = table.clone().try_into().map_err(|e| format!("parameter set `{set}`: {}", one_line(&e.to_string())))?;
         common_checks(table, S::POSITIVE).map_err(|e| format!("parameter set `{set}`: {e}"))?;
         self.check_params(&p).map_err(|e| format!("parameter set `{set}`: {e}"))?;
         let lifted = Lifted::of(table)?;
-        Ok(Box::new(Bound { sys: self, p, lifted, plants: plants.to_vec() }))
+        Ok(Box::new(Bound { sys: self, p, lifted }))
     }
 }
 

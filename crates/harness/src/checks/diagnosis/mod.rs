@@ -28,7 +28,11 @@ use crate::model::forms::StageFn;
 use crate::model::forms::TermsKind;
 use crate::model::sym::{render, without_factor, Fun, Leaf, Node};
 use crate::model::system::{BoundStage, DynSystem, Slot, MAX_DOF, MAX_INPUTS, MAX_X};
-use crate::model::terms::{energy_part, leaf_hd, leaf_value, sweep_own, Edit, EditOp, Edited, Recorded};
+pub mod edit;
+pub mod plant;
+
+use crate::checks::diagnosis::edit::{energy_part, leaf_hd, leaf_value, sweep_own, Edit, EditOp, Edited};
+use crate::model::terms::Recorded;
 use crate::sim::integrate::inputs_at;
 use crate::sim::samples::{first_order_kind, CurveProbe, FirstOrderKind};
 use num_dual::HyperDual64;
