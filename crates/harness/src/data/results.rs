@@ -150,7 +150,7 @@ pub struct Diagnosis {
     /// Set when the stage passes L1 (its residual is within tolerance) and departs later: the
     /// departure that failed instead; nothing else is searched then.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub after_l1: Option<String>,
+    pub after_l1: Option<AfterL1>,
     /// Whether the terms were searched, or why not.
     pub search: String,
     /// The failing runs searched, and the candidate edits tried on each.
@@ -161,14 +161,73 @@ pub struct Diagnosis {
     /// When no single edit repairs: the one that removes the most residual.
     pub partial: Option<Repair>,
     /// Where the residual lives: a sign condition found from the samples.
-    pub residual_region: Option<String>,
+    pub residual_region: Option<Region>,
     /// What the list cannot tell apart (equivalent repairs, a residual form's free sign).
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub ambiguity: Vec<String>,
+    pub ambiguity: Vec<Ambiguity>,
     /// What the repairs' `l1_before`/`l1_after` measure where it is not L1's figure: `"Q usage"`
     /// for a printed quantity (largest |printed - engine| over its tolerance). Absent: L1's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub figure: Option<String>,
+}
+
+/// Where a stage that passes L1 departs: the level, component and reason of its verdict. The
+/// types below hold what the diagnosis found as data; `report::text` says it (and serializes it
+/// as its sentence, so `summary.json` reads as the reports do).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AfterL1 {
+    pub level: Option<Level>,
+    pub component: Option<String>,
+    pub reason: Option<String>,
+}
+
+/// Where a stage's residual exceeds its tolerance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Region {
+    pub cond: Cond,
+    /// The fraction of samples it classifies rightly (1: every one).
+    pub fraction: f64,
+    /// The run it was found on, where it does not hold on every failing run.
+    pub on_run: Option<String>,
+}
+
+/// A region's condition.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cond {
+    /// A sign condition on a sub-expression of the recorded terms (with the notes' names):
+    /// `expr > 0` where `positive`, else `expr < 0`.
+    Sign { expr: String, positive: bool },
+    /// At every sample.
+    EverySample,
+    /// At every point of the run (a printed quantity's residual, compared at each point).
+    EveryPoint,
+}
+
+impl Region {
+    pub fn new(cond: Cond, fraction: f64) -> Region {
+        Region { cond, fraction, on_run: None }
+    }
+    /// Holds at every sample.
+    pub fn exact(&self) -> bool {
+        self.fraction == 1.0
+    }
+    /// The same condition, read as the reports show it (a partial one to the whole percent).
+    pub fn same(&self, o: &Region) -> bool {
+        self.cond == o.cond
+            && self.exact() == o.exact()
+            && (self.exact() || (self.fraction * 100.0).round() == (o.fraction * 100.0).round())
+    }
+}
+
+/// What a diagnosis cannot tell apart.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ambiguity {
+    /// Repairs (term, replacement, edit) that leave the same residual: one edit of the dynamics.
+    SameDynamics(Vec<(String, String, String)>),
+    /// This many distinct repairs.
+    Distinct(usize),
+    /// A residual form's overall sign is free.
+    ResidualSign,
 }
 
 /// One single edit of a stage.
@@ -207,8 +266,8 @@ pub struct RunDiag {
     pub sse_before: f64,
     pub candidates: Vec<Candidate>,
     /// Sign conditions that hold exactly where the residual exceeds its tolerance, simplest
-    /// first; else the best one, with the fraction of samples it classifies rightly.
-    pub regions: Vec<(String, f64)>,
+    /// first; else the best one.
+    pub regions: Vec<Region>,
     /// L2 of this run's simplest repair: (its key, passed).
     pub l2: Option<(String, bool)>,
     /// The stage's equations are residuals (= 0), whose overall sign is free.

@@ -711,10 +711,10 @@ fn diagnosis_block(o: &mut String, d: &crate::data::results::Diagnosis) {
         o.push_str("</table>\n");
     }
     for a in &d.ambiguity {
-        let _ = writeln!(o, "<p class=\"meta\">{}</p>", code_spans(a));
+        let _ = writeln!(o, "<p class=\"meta\">{}</p>", code_spans(&crate::report::text::ambiguity(a)));
     }
     if let (Some(r), false) = (&d.residual_region, d.repairs.is_empty()) {
-        let _ = writeln!(o, "<p class=\"meta\">The residual lives {}.</p>", esc(r));
+        let _ = writeln!(o, "<p class=\"meta\">The residual lives {}.</p>", esc(&crate::report::text::region(r)));
     }
 }
 

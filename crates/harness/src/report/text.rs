@@ -2,14 +2,17 @@
 //! the amplitude ladder's accuracy, a departure, the console's lines and the counts. The
 //! renderers (terminal, markdown, HTML, JUnit, JSON) call these, so each reads the same.
 
-use crate::data::results::{AmplitudeL, Counts, Departure, Diagnosis, Level, Repair, ResultRow, Summary, Verdict};
+use crate::data::results::{
+    AfterL1, Ambiguity, AmplitudeL, Cond, Counts, Departure, Diagnosis, Level, Region, Repair, ResultRow, Summary, Verdict,
+};
+use serde::{Serialize, Serializer};
 use std::fmt::Write as _;
 
 /// The diagnosis in one sentence, as the reports show it beside the stage chain:
 /// "`th''` at 9009-9045: `+ g/x1 sin(x3)` -> `- g/x1 sin(x3)` (negate): L1 1.8e0 -> 1.9e-9; L2 agrees".
 pub fn sentence(d: &Diagnosis) -> String {
     if let Some(a) = &d.after_l1 {
-        return a.clone();
+        return after_l1(a);
     }
     let edit = |r: &Repair| {
         let l2 = match &r.l2 {
@@ -27,7 +30,7 @@ pub fn sentence(d: &Diagnosis) -> String {
             r.l1_before
         )
     };
-    let region = d.residual_region.as_ref().map(|r| format!("; the residual lives {r}")).unwrap_or_default();
+    let region = d.residual_region.as_ref().map(|r| format!("; the residual lives {}", region(r))).unwrap_or_default();
     match (d.repairs.first(), &d.partial) {
         (Some(r), _) => {
             let more = match d.repairs.len() {
@@ -47,6 +50,63 @@ pub fn sentence(d: &Diagnosis) -> String {
         (None, None) => format!("{}{region}", d.search),
     }
 }
+
+/// Where a stage that holds L1 departs instead.
+pub fn after_l1(a: &AfterL1) -> String {
+    match a.level {
+        Some(l) => format!(
+            "the L1 residual is within tolerance at every sample; the stage departs at {l:?}{}{}",
+            a.component.as_ref().map(|c| format!(" in {c}")).unwrap_or_default(),
+            a.reason.as_ref().map(|r| format!(": {r}")).unwrap_or_default()
+        ),
+        None => "departs after L1".into(),
+    }
+}
+
+/// A residual's region: "only where th > 0", "mostly where x - l < 0 (85 % of samples)".
+pub fn region(r: &Region) -> String {
+    let t = match &r.cond {
+        Cond::EverySample => "everywhere (every sample)".to_string(),
+        Cond::EveryPoint => "everywhere (every point of the run)".to_string(),
+        Cond::Sign { expr, positive } => {
+            let op = if *positive { "> 0" } else { "< 0" };
+            match r.exact() {
+                true => format!("only where {expr} {op}"),
+                false => format!("mostly where {expr} {op} ({:.0} % of samples)", r.fraction * 100.0),
+            }
+        }
+    };
+    match &r.on_run {
+        Some(run) => format!("{t} (on run {run})"),
+        None => t,
+    }
+}
+
+/// What a diagnosis cannot tell apart, in a sentence (with `code` spans).
+pub fn ambiguity(a: &Ambiguity) -> String {
+    match a {
+        Ambiguity::SameDynamics(v) => {
+            let what: Vec<String> = v.iter().map(|(t, r, e)| format!("`{t}` -> `{r}` ({e})")).collect();
+            format!("these repairs leave the same residual and are one edit of the dynamics written differently: {}", what.join("; "))
+        }
+        Ambiguity::Distinct(n) => format!("{n} distinct repairs: the samples do not single out one culprit"),
+        Ambiguity::ResidualSign => {
+            "the equations are residuals (= 0): negating one summand is the same edit as negating all the others of its equation".into()
+        }
+    }
+}
+
+/// `summary.json` holds each of these as the sentence the reports show.
+macro_rules! as_sentence {
+    ($($t:ty => $f:path),*) => {$(
+        impl Serialize for $t {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(&$f(self))
+            }
+        }
+    )*};
+}
+as_sentence!(AfterL1 => after_l1, Region => region, Ambiguity => ambiguity);
 
 /// A long term and its replacement as the sentence shows them: what differs, with a little of
 /// what is common around it (`...sin(x1)/(M...` -> `...sin(x2)/(M...`); `summary.json` has both whole.

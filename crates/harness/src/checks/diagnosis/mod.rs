@@ -22,7 +22,7 @@ use crate::checks::check::{Check, StageCx};
 use crate::checks::l1_residual::{level1_any, shared_samples, L1Run, SampleRef};
 use crate::checks::l2_trajectory::level2;
 use crate::data::config::SystemConfig;
-use crate::data::results::{Candidate, Diagnosis, Level, Repair, RunDiag, SystemOutcome, Verdict};
+use crate::data::results::{AfterL1, Ambiguity, Candidate, Cond, Diagnosis, Level, Region, Repair, RunDiag, SystemOutcome, Verdict};
 use crate::math::{lagrange_accel, Point};
 use crate::model::forms::StageFn;
 use crate::model::forms::TermsKind;
@@ -67,14 +67,7 @@ impl Check for Diagnose {
             return;
         }
         if row.level != Some(Level::L1) {
-            let what = match (&row.level, &row.component, &row.reason) {
-                (Some(l), c, r) => format!(
-                    "the L1 residual is within tolerance at every sample; the stage departs at {l:?}{}{}",
-                    c.as_ref().map(|c| format!(" in {c}")).unwrap_or_default(),
-                    r.as_ref().map(|r| format!(": {r}")).unwrap_or_default()
-                ),
-                _ => "departs after L1".into(),
-            };
+            let what = AfterL1 { level: row.level, component: row.component.clone(), reason: row.reason.clone() };
             row.diagnosis = Some(Diagnosis { after_l1: Some(what), search: "not searched: L1 holds".into(), ..Default::default() });
             return;
         }
@@ -349,7 +342,7 @@ pub fn quantity_diag(
     }
     let mut out = RunDiag { search: None, l1_before, sse_before, figure: Some("Q usage".into()), ..Default::default() };
     if bad_points == m {
-        out.regions = vec![("everywhere (every point of the run)".into(), 1.0)];
+        out.regions = vec![Region::new(Cond::EveryPoint, 1.0)];
     }
     let rec = match record(&Window { t, rows, n, k: 0 }) {
         Ok(r) => r,
@@ -1074,17 +1067,11 @@ fn l2_of(cx: &StageCx, rec: &Recorded, e: &Edit) -> Option<bool> {
 /// The region where the residual lives: sign conditions (on a state component, or on a
 /// sub-expression of the recording) that hold exactly at the failing samples, simplest first;
 /// else the best one with the fraction of samples it classifies rightly.
-fn regions(
-    samples: &[SampleRef],
-    bad: &[bool],
-    c: &crate::checks::check::RunCx,
-    rec: Option<&Recorded>,
-    inputs: &[String],
-) -> Vec<(String, f64)> {
+fn regions(samples: &[SampleRef], bad: &[bool], c: &crate::checks::check::RunCx, rec: Option<&Recorded>, inputs: &[String]) -> Vec<Region> {
     let m = samples.len();
     let nbad = bad.iter().filter(|b| **b).count();
     if nbad == m {
-        return vec![("everywhere (every sample)".into(), 1.0)];
+        return vec![Region::new(Cond::EverySample, 1.0)];
     }
     if nbad == 0 {
         return vec![];
@@ -1129,22 +1116,27 @@ fn regions(
         }
     }
     let mut exact = vec![];
-    let mut best: Option<(String, f64)> = None;
+    let mut best: Option<Region> = None;
     for (txt, size, vals) in &feats {
-        for (op, pos) in [("> 0", true), ("< 0", false)] {
+        for pos in [true, false] {
             let right = vals.iter().zip(bad).filter(|(v, b)| ((**v > 0.0) == pos && **v != 0.0) == **b).count();
             let frac = right as f64 / m as f64;
             if right == m {
-                exact.push((*size, format!("only where {txt} {op}")));
-            } else if best.as_ref().is_none_or(|b| frac > b.1) {
-                best = Some((format!("mostly where {txt} {op}"), frac));
+                exact.push((*size, Region::new(Cond::Sign { expr: txt.clone(), positive: pos }, 1.0)));
+            } else if best.as_ref().is_none_or(|b| frac > b.fraction) {
+                best = Some(Region::new(Cond::Sign { expr: txt.clone(), positive: pos }, frac));
             }
         }
     }
-    exact.sort();
+    // Simplest first, then in the order of the conditions as written (`x < 0` before `x > 0`).
+    let key = |r: &Region| match &r.cond {
+        Cond::Sign { expr, positive } => format!("{expr} {}", if *positive { ">" } else { "<" }),
+        _ => String::new(),
+    };
+    exact.sort_by(|a, b| a.0.cmp(&b.0).then_with(|| key(&a.1).cmp(&key(&b.1))));
     match exact.is_empty() {
-        false => exact.into_iter().take(3).map(|(_, t)| (t, 1.0)).collect(),
-        true => best.into_iter().filter(|b| b.1 >= 0.8).map(|(t, f)| (format!("{t} ({:.0} % of samples)", f * 100.0), f)).collect(),
+        false => exact.into_iter().take(3).map(|(_, r)| r).collect(),
+        true => best.into_iter().filter(|b| b.fraction >= 0.8).collect(),
     }
 }
 
@@ -1227,15 +1219,12 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
         }
     }
     for g in groups.iter().filter(|g| g.len() > 1) {
-        let what: Vec<String> =
-            g.iter().map(|i| format!("`{}` -> `{}` ({})", repairs[*i].1.term, repairs[*i].1.replacement, repairs[*i].1.edit)).collect();
-        d.ambiguity.push(format!(
-            "these repairs leave the same residual and are one edit of the dynamics written differently: {}",
-            what.join("; ")
-        ));
+        let what: Vec<(String, String, String)> =
+            g.iter().map(|i| (repairs[*i].1.term.clone(), repairs[*i].1.replacement.clone(), repairs[*i].1.edit.clone())).collect();
+        d.ambiguity.push(Ambiguity::SameDynamics(what));
     }
     if repairs.len() > 1 && groups.len() > 1 {
-        d.ambiguity.push(format!("{} distinct repairs: the samples do not single out one culprit", groups.len()));
+        d.ambiguity.push(Ambiguity::Distinct(groups.len()));
     }
     // Two edits that read the same (`x^2^2 -> x^2` from either power) are listed once.
     let mut seen = std::collections::BTreeSet::new();
@@ -1253,20 +1242,16 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
             .max_by(|a, b| a.removes.total_cmp(&b.removes));
     }
     if runs.iter().any(|r| r.residual_form) && d.repairs.iter().any(|r| r.edit == "negate") {
-        d.ambiguity.push(
-            "the equations are residuals (= 0): negating one summand is the same edit as negating all the others of its equation".into(),
-        );
+        d.ambiguity.push(Ambiguity::ResidualSign);
     }
     // The region: a condition that holds on every failing run, else the first run's best.
-    let first: Vec<&(String, f64)> = runs.first().map(|r| r.regions.iter().collect()).unwrap_or_default();
-    d.residual_region =
-        first.iter().find(|(t, f)| *f == 1.0 && runs.iter().all(|r| r.regions.iter().any(|(u, _)| u == t))).or(first.first()).map(
-            |(t, _)| match runs.len() {
-                1 => t.clone(),
-                _ if runs.iter().all(|r| r.regions.iter().any(|(u, _)| u == t)) => t.clone(),
-                _ => format!("{t} (on run {})", names[0]),
-            },
-        );
+    let first: Vec<&Region> = runs.first().map(|r| r.regions.iter().collect()).unwrap_or_default();
+    let everywhere = |t: &Region| runs.iter().all(|r| r.regions.iter().any(|u| u.same(t)));
+    d.residual_region = first.iter().find(|t| t.exact() && everywhere(t)).or(first.first()).map(|t| match runs.len() {
+        1 => (*t).clone(),
+        _ if everywhere(t) => (*t).clone(),
+        _ => Region { on_run: Some(names[0].clone()), ..(*t).clone() },
+    });
     d
 }
 
