@@ -29,11 +29,12 @@ const PATH_MAX: usize = 4096;
 const NAME_MAX: usize = 255;
 
 /// A line to stdout. A closed or broken stdout (`validate ... | head`) loses the line, never the
-/// run: `println!` would panic there, before the baseline gate, and exit 101.
+/// run: `println!` would panic there, before the baseline gate, and exit 101. Control
+/// characters are shown escaped ([`printable`]).
 macro_rules! out {
     ($($t:tt)*) => {{
         use std::io::Write as _;
-        let _ = writeln!(std::io::stdout().lock(), $($t)*);
+        let _ = writeln!(std::io::stdout().lock(), "{}", printable(&format!($($t)*)));
     }};
 }
 
@@ -41,8 +42,21 @@ macro_rules! out {
 macro_rules! err {
     ($($t:tt)*) => {{
         use std::io::Write as _;
-        let _ = writeln!(std::io::stderr().lock(), $($t)*);
+        let _ = writeln!(std::io::stderr().lock(), "{}", printable(&format!($($t)*)));
     }};
+}
+
+/// A line as it may reach a terminal: every control character but a newline or tab is written
+/// as its escape (`\u{1b}`), so a name or a file's text can never move the cursor, recolour the
+/// terminal or hide what follows.
+fn printable(s: &str) -> std::borrow::Cow<'_, str> {
+    match s.chars().any(|c| c.is_control() && c != '\n' && c != '\t') {
+        false => std::borrow::Cow::Borrowed(s),
+        true => s
+            .chars()
+            .map(|c| if c.is_control() && c != '\n' && c != '\t' { c.escape_unicode().to_string() } else { c.to_string() })
+            .collect(),
+    }
 }
 
 #[derive(Parser, Debug)]
@@ -80,10 +94,11 @@ struct Cli {
     /// those that disagree, are not comparable or changed against the baseline) or `all`.
     #[arg(long, value_name = "WHICH", default_value = "failing", value_parser = ["failing", "all"])]
     csv: String,
-    /// Folder of the MJCF models (default: the workspace's `mjcf/`).
+    /// Folder of the MJCF models (default: the models built into the binary, the workspace's
+    /// `mjcf/` when it was built).
     #[arg(long)]
     mjcf_dir: Option<PathBuf>,
-    /// Folder of the systems' data files (default: the systems crate's sources).
+    /// Folder of the systems' data files (default: the data files built into the binary).
     #[arg(long)]
     data_dir: Option<PathBuf>,
     /// Also write `docs/FINDINGS.md`-style findings of this run to FILE (outside the report set;
@@ -161,25 +176,33 @@ fn run() -> Result<i32> {
         return Ok(EXIT_OK);
     }
 
+    // The handler first: an interrupt while a large baseline is read says so and exits 130.
+    on_interrupt(&cli.out)?;
     mujoco::check_version().context("MuJoCo")?;
-    prepare_out(&cli.out)?;
-    // Everything that can fail is checked before the first step: the baseline is read now.
+    // Everything that can fail is checked before the first step: the baseline is read now, and
+    // before --out is made, so a refused baseline leaves no folder behind.
     let baseline = early_baseline(&cli)?;
-    on_interrupt(&cli.out, baseline_path(&cli))?;
     if let Some(j) = cli.jobs {
         rayon::ThreadPoolBuilder::new().num_threads(j).build_global().context("thread pool")?;
     }
     let (systems, unknown) = select(&cli.systems);
+    // The built-in inputs where no folder is given: the binary carries them, so an installed
+    // copy needs no source tree.
+    let builtin = match (&cli.data_dir, &cli.mjcf_dir) {
+        (Some(_), Some(_)) => None,
+        _ => Some(builtin_inputs().context("writing the built-in data files and models")?),
+    };
     let src = Sources {
-        mjcf_dir: cli.mjcf_dir.clone().unwrap_or_else(xval_systems::mjcf_dir),
-        data_dir: cli.data_dir.clone().unwrap_or_else(xval_systems::data_dir),
+        mjcf_dir: cli.mjcf_dir.clone().or_else(|| builtin.as_ref().map(|b| b.mjcf.clone())).expect("one or the other"),
+        data_dir: cli.data_dir.clone().or_else(|| builtin.as_ref().map(|b| b.data.clone())).expect("one or the other"),
     };
     check_path_lengths(&cli.out, &systems, &src)?;
+    prepare_out(&cli.out)?;
     let start = Instant::now();
     let pb = ProgressBar::new(systems.len() as u64);
-    // The bar is drawn on a terminal only; off one (a CI log, a pipe) each (system, stage, run)
-    // is a plain line on stdout, as the README says.
-    let bar = !cli.quiet && std::io::stderr().is_terminal();
+    // The bar is drawn where indicatif draws (a terminal that is not `TERM=dumb`); anywhere else
+    // (a CI log, a pipe, a dumb terminal) each (system, stage, run) is a plain line on stdout.
+    let bar = !cli.quiet && std::io::stderr().is_terminal() && !pb.is_hidden();
     if !bar {
         pb.set_draw_target(ProgressDrawTarget::hidden());
     }
@@ -190,7 +213,7 @@ fn run() -> Result<i32> {
             let lines: Vec<String> = o.rows.iter().map(|r| xval::report::text::progress_line(s.id(), r)).collect();
             if bar {
                 for l in lines {
-                    pb.println(l);
+                    pb.println(printable(&l));
                 }
             } else {
                 let mut o = std::io::stdout().lock();
@@ -245,6 +268,35 @@ fn run() -> Result<i32> {
     Ok(if !summary.errors.is_empty() { EXIT_INPUT } else { gate })
 }
 
+/// The embedded data files and models, written for this run into a private folder of the
+/// system's temporary directory (`xval-inputs-<pid>-<random>`, mode 0700), removed when the run
+/// ends; one that a killed run left is removed by the next run (its process is gone).
+struct Builtin {
+    _dir: tempfile::TempDir,
+    data: PathBuf,
+    mjcf: PathBuf,
+}
+
+/// The folder of this run's built-in inputs, for the interrupt handler.
+static BUILTIN: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+fn builtin_inputs() -> std::io::Result<Builtin> {
+    let tmp = std::env::temp_dir();
+    for e in std::fs::read_dir(&tmp).into_iter().flatten().flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        let pid = n.strip_prefix("xval-inputs-").and_then(|r| r.split_once('-')).and_then(|(p, _)| p.parse::<u32>().ok());
+        if let Some(pid) = pid {
+            if !Path::new(&format!("/proc/{pid}")).exists() {
+                let _ = std::fs::remove_dir_all(e.path());
+            }
+        }
+    }
+    let dir = tempfile::Builder::new().prefix(&format!("xval-inputs-{}-", std::process::id())).tempdir()?;
+    let (data, mjcf) = xval_systems::write_embedded(dir.path())?;
+    let _ = BUILTIN.set(dir.path().to_path_buf());
+    Ok(Builtin { _dir: dir, data, mjcf })
+}
+
 fn unknown_id(u: &str) -> String {
     let well_formed = u.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_');
     match u {
@@ -252,7 +304,11 @@ fn unknown_id(u: &str) -> String {
         _ if !well_formed => {
             format!("`{}` is not a system id: ids are lowercase letters, digits and `_` (see `validate list`)", u.escape_debug())
         }
-        _ => format!("no system id starts with `{u}` (see `validate list`)"),
+        _ => match xval_systems::examples().iter().find(|s| s.id().starts_with(u)) {
+            // Examples are selected by their exact id only (they are not course systems).
+            Some(e) => format!("no course system id starts with `{u}`; the teaching example `{}` is selected by its whole id", e.id()),
+            None => format!("no system id starts with `{u}` (see `validate list`)"),
+        },
     }
 }
 
@@ -265,11 +321,14 @@ fn baseline_path(cli: &Cli) -> PathBuf {
 /// it exists) and a writable folder for it.
 fn early_baseline(cli: &Cli) -> Result<Option<Baseline>> {
     let path = baseline_path(cli);
-    let read = |p: &Path| -> Result<Baseline> {
-        let text = xval::data::input::read_text(p, xval::data::input::MAX_BASELINE_BYTES)
-            .map_err(|e| anyhow::anyhow!("baseline {}: file {e}", p.display()))?;
-        Baseline::from_json(&text).map_err(|e| anyhow::anyhow!("baseline {}: {e}", p.display()))
-    };
+    let read = read_baseline;
+    if let Ok(target) = xval::report::write::resolve(&path) {
+        // What a crashed run's write of this baseline left (its pid no longer runs).
+        if let (Some(dir), Some(name)) = (target.parent(), target.file_name()) {
+            let dir = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
+            xval::report::write::remove_stale_temps(dir, &name.to_string_lossy());
+        }
+    }
     if cli.update_baseline {
         let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         if !dir.is_dir() {
@@ -282,6 +341,13 @@ fn early_baseline(cli: &Cli) -> Result<Option<Baseline>> {
         };
     }
     cli.baseline.as_deref().map(read).transpose()
+}
+
+/// A baseline file, read and checked.
+fn read_baseline(p: &Path) -> Result<Baseline> {
+    let text = xval::data::input::read_text(p, xval::data::input::MAX_BASELINE_BYTES)
+        .map_err(|e| anyhow::anyhow!("baseline {}: file {e}", p.display()))?;
+    Baseline::from_json(&text).map_err(|e| anyhow::anyhow!("baseline {}: {e}", p.display()))
 }
 
 /// The deepest file a run writes, `<out>/.reports.<stamp>/csv/<system>/<stage>__<run>.csv.gz`,
@@ -315,10 +381,31 @@ fn check_path_lengths(out: &Path, systems: &[&'static dyn DynSystem], src: &Sour
 fn gate(cli: &Cli, baseline: Option<Baseline>, changes: Option<Vec<String>>, s: &Summary) -> Result<i32> {
     let path = baseline_path(cli);
     if cli.update_baseline {
-        let b = Baseline::merged(baseline, s);
+        // Read, merged and written under the lock of the baseline's folder, so two runs that
+        // update one baseline keep both's entries: the file is read again under the lock (the
+        // copy read before the work was only checked).
+        let _ = baseline;
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
+        let lock = std::fs::File::open(&dir).with_context(|| format!("--update-baseline: opening {}", dir.display()))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                err!("validate: waiting for another run to finish updating {}", path.display());
+                lock.lock().with_context(|| format!("--update-baseline: locking {}", dir.display()))?;
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(e).with_context(|| format!("--update-baseline: locking {}", dir.display())),
+        }
+        let current = match std::fs::symlink_metadata(&path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            _ => Some(read_baseline(&path)?),
+        };
+        let (b, kept) = Baseline::merged(current, s);
         write_atomic(&path, b.to_json().as_bytes()).with_context(|| format!("writing {}", path.display()))?;
         if !cli.quiet {
             out!("baseline {} updated ({} comparisons)", path.display(), b.entries.len());
+        }
+        if !kept.is_empty() {
+            err!("validate: the baseline keeps the entries of what this run did not carry out: {}", kept.join(", "));
         }
         return Ok(EXIT_OK);
     }
@@ -358,15 +445,21 @@ fn check_flags(cli: &Cli) -> Result<()> {
 
 /// SIGINT/SIGTERM: the report set is swapped in whole (`xval::report::folder`), so the folder
 /// holds the previous set or the new one, never a mix. The handler removes this run's staging
-/// folder and any temporary baseline file, says which set the folder holds, and exits with
-/// EXIT_INTERRUPTED.
-fn on_interrupt(out: &std::path::Path, baseline: PathBuf) -> Result<()> {
+/// folder and its temporary files (a baseline being written), says which set the folder holds,
+/// and exits with EXIT_INTERRUPTED. SIGXFSZ (a file-size limit) is ignored, so a write past
+/// the limit fails with EFBIG and says so instead of killing the process without a word.
+fn on_interrupt(out: &std::path::Path) -> Result<()> {
     let out = out.to_path_buf();
+    // SAFETY: setting a signal's disposition to SIG_IGN before any thread uses it.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     ctrlc::set_handler(move || {
         let swapped = xval::report::folder::on_interrupt();
-        let name = baseline.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let dir = baseline.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let _ = std::fs::remove_file(dir.join(format!(".{name}.tmp{}", std::process::id())));
+        xval::report::write::remove_live_temps();
+        if let Some(d) = BUILTIN.get() {
+            let _ = std::fs::remove_dir_all(d);
+        }
         if swapped {
             err!("validate: interrupted after the new reports were written to {}; the baseline gate did not finish", out.display());
         } else {
@@ -377,22 +470,14 @@ fn on_interrupt(out: &std::path::Path, baseline: PathBuf) -> Result<()> {
     .context("installing the interrupt handler")
 }
 
-/// The output folder must exist (or be creatable) and be writable before any work starts.
-fn prepare_out(out: &PathBuf) -> Result<()> {
-    if out.exists() && !out.is_dir() {
-        bail!("--out {}: not a directory", out.display());
-    }
-    std::fs::create_dir_all(out).with_context(|| format!("--out {}: cannot create", out.display()))?;
+/// The output folder must be the suite's own (missing, empty, or marked by an earlier run:
+/// `xval::report::folder::claim`) and writable before any work starts.
+fn prepare_out(out: &Path) -> Result<()> {
+    xval::report::folder::claim(out).map_err(|e| anyhow::anyhow!("--out {}: {e}", out.display()))?;
     writable(out).with_context(|| format!("--out {}: not writable", out.display()))
 }
 
-/// Whether a file can be created in `dir` (a probe file, removed at once).
-fn writable(dir: &Path) -> std::io::Result<()> {
-    let probe = dir.join(format!(".validate-probe{}", std::process::id()));
-    std::fs::write(&probe, b"")?;
-    let _ = std::fs::remove_file(probe);
-    Ok(())
-}
+use xval::report::write::writable;
 
 /// Writes the report set into a staging folder and swaps it in whole
 /// (`xval::report::folder`), holding the folder's lock meanwhile (a second run on the same

@@ -82,9 +82,10 @@ fn walk(dir: &Path) -> Vec<String> {
     v
 }
 
-/// A stray file: MuJoCo's log, or a temporary/probe file of the binary (all start with a dot).
+/// A stray file: MuJoCo's log, or a temporary file of the binary (all start with a dot; the
+/// report folder's mark `.xval-reports` is no stray).
 fn is_stray(name: &str) -> bool {
-    name == "MUJOCO_LOG.TXT" || name.starts_with('.') || name.contains(".tmp")
+    name != ".xval-reports" && (name == "MUJOCO_LOG.TXT" || name.starts_with('.') || name.contains(".tmp"))
 }
 
 /// The names of a report set, each a link into `.reports/` (`xval::report::folder`).
@@ -131,7 +132,7 @@ fn assert_repo_clean(pid: u32) {
     let r = repo();
     for dir in [r.clone(), r.join("mjcf"), r.join("crates/systems/src"), r.join("reports")] {
         for n in names(&dir) {
-            let ours = n.starts_with('.') && n.ends_with(&pid.to_string()) && (n.contains(".tmp") || n.contains("probe"));
+            let ours = n.starts_with('.') && n.contains(&format!(".tmp{pid}."));
             assert!(n != "MUJOCO_LOG.TXT" && !ours, "stray file {} in the repository", dir.join(&n).display());
         }
     }
@@ -725,11 +726,12 @@ fn out_cannot_be_created_or_written() {
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
         if std::fs::write(ro.join("probe"), "").is_err() {
-            targets.push((ro.clone(), "not writable"));
+            targets.push((ro.clone(), "cannot mark it as a report folder"));
         }
     }
     if cfg!(target_os = "linux") {
-        targets.push((PathBuf::from("/proc/self"), "not writable"));
+        // Not empty and not marked: refused as a folder that is not the suite's own.
+        targets.push((PathBuf::from("/proc/self"), "not a report folder of this suite"));
     }
     for (out, why) in &targets {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
@@ -902,6 +904,12 @@ fn closed_stdout_still_updates_the_baseline_and_keeps_the_gate() {
     e["verdict"] = "agrees".into();
     e["level"] = Value::Null;
     e["component"] = Value::Null;
+    // As a record of an agreeing stage reads: within its tolerances (the baseline is refused otherwise).
+    for k in ["l1_usage", "l2_usage", "l4_usage"] {
+        if e.get(k).is_some_and(|v| v.is_number()) {
+            e[k] = 0.5.into();
+        }
+    }
     std::fs::write(&b, serde_json::to_string(&altered).unwrap()).unwrap();
     let r = run(&["hw_p1"], true);
     assert_eq!(r.code, Some(1), "a changed verdict with stdout and stderr closed");
@@ -1169,7 +1177,7 @@ fn stale_reports_and_temporaries_are_removed() {
     // What a kill -9 leaves: a half-written set and a temporary file of a process long gone.
     std::fs::create_dir(c.out.join(".reports.1-4294967295")).unwrap();
     std::fs::write(c.out.join(".reports.1-4294967295/summary.json"), "half").unwrap();
-    std::fs::write(c.out.join(".baseline.json.tmp4294967295"), "half").unwrap();
+    std::fs::write(c.out.join(".baseline.json.tmp4294967295.AAAAAAAA"), "half").unwrap();
     let r = c.run(&["hw_p4", "--quiet"]);
     assert_eq!(r.code, Some(0));
     let csv = names(&c.out.join("csv"));
@@ -1183,7 +1191,7 @@ fn stale_reports_and_temporaries_are_removed() {
         );
         assert!(files.contains(&format!("csv/{HW4}/{f}").as_str()), "{f} is not listed in summary.json");
     }
-    assert!(!c.out.join(".reports.1-4294967295").exists() && !c.out.join(".baseline.json.tmp4294967295").exists());
+    assert!(!c.out.join(".reports.1-4294967295").exists() && !c.out.join(".baseline.json.tmp4294967295.AAAAAAAA").exists());
     println!("exit {:?}; after hw_p1 then hw_p4: csv/ holds {csv:?}; the stale set and temporary are gone", r.code);
 }
 
@@ -1301,4 +1309,365 @@ fn write_phase_interrupted_anywhere_leaves_one_whole_set() {
     assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));
     let hidden: Vec<String> = names(&c.out).into_iter().filter(|n| n.starts_with(".reports.")).collect();
     assert_eq!(hidden.len(), 1, "one set folder after a clean run: {hidden:?}");
+}
+
+// ---- Issue 27: an installed tool that never touches what is not its own. ----
+
+/// Runs the binary on `c`'s inputs with `--out out` and the environment given, with none of
+/// [`Case::run`]'s checks of the folder (these cases leave it in states of their own).
+fn raw(c: &Case, args: &[&str], out: &Path, env: &[(&str, &str)]) -> Run {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+    cmd.args(args).arg("--out").arg(out).arg("--mjcf-dir").arg(&c.mjcf).arg("--data-dir").arg(&c.data).current_dir(&c.cwd);
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let t0 = Instant::now();
+    let o = cmd.output().expect("validate runs");
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(!stderr.contains("panicked") && o.status.code() != Some(101), "the binary panicked:\n{stderr}");
+    assert_ne!(o.status.code(), None, "killed by a signal:\n{stderr}");
+    Run {
+        code: o.status.code(),
+        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+        stderr,
+        summary: std::fs::read(out.join("summary.json")).ok().and_then(|b| serde_json::from_slice(&b).ok()),
+        wall: t0.elapsed(),
+    }
+}
+
+/// Every file and link under `dir` with its content (a link as its target), to compare a
+/// folder before and after.
+fn snapshot(dir: &Path) -> Vec<(String, String)> {
+    walk(dir)
+        .into_iter()
+        .map(|n| {
+            let p = dir.join(&n);
+            let what = match std::fs::read_link(&p) {
+                Ok(t) => format!("-> {}", t.display()),
+                Err(_) => String::from_utf8_lossy(&std::fs::read(&p).unwrap_or_default()).into_owned(),
+            };
+            (n, what)
+        })
+        .collect()
+}
+
+// 27.1: a folder of the user's own as --out is refused before any work, and left whole.
+#[test]
+fn a_user_folder_as_out_is_refused_and_left_whole() {
+    let c = Case::new();
+    for files in [
+        vec!["systems/hw_p4.rs", "csv/data.csv", "index.html", "details.md", ".reports.mine/notes", "summary.json"],
+        vec!["notes.txt"],
+        vec![".hidden"],
+    ] {
+        let mine = c.cwd.parent().unwrap().join("mine");
+        let _ = std::fs::remove_dir_all(&mine);
+        for f in &files {
+            let p = mine.join(f);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(&p, format!("my {f}")).unwrap();
+        }
+        let before = snapshot(&mine);
+        let r = raw(&c, &["hw_p4", "--quiet"], &mine, &[]);
+        assert_eq!(r.code, Some(2), "{files:?}: {}", r.stderr);
+        assert!(r.stderr.contains("not a report folder of this suite") && r.stderr.contains("choose another --out"), "{}", r.stderr);
+        assert!(r.wall < Duration::from_secs(5), "refused before any work");
+        assert_eq!(snapshot(&mine), before, "{files:?}: nothing added, changed or removed");
+        println!("exit 2; {}", r.stderr.trim_end());
+    }
+    // A folder the suite wrote is its own: a second run there is fine.
+    let r = c.run(&["hw_p4", "--quiet"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(c.out.join(".xval-reports").is_file(), "the folder is marked");
+    assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));
+}
+
+/// The pids the next few processes are likely to get (Linux hands them out in order).
+fn next_pids(n: u32) -> std::ops::Range<u32> {
+    let p = Command::new("true").spawn().unwrap();
+    let id = p.id();
+    let _ = p.wait_with_output();
+    id + 1..id + 1 + n
+}
+
+// 27.2: links planted at temporary names are never followed; a baseline that is a link is
+// updated at its target, keeping its mode.
+#[test]
+fn planted_links_are_not_followed_and_a_linked_baseline_keeps_its_target() {
+    use std::os::unix::fs::PermissionsExt;
+    let c = Case::new();
+    assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));
+    let victim = c.cwd.parent().unwrap().join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let bdir = c.cwd.parent().unwrap().join("b");
+    std::fs::create_dir(&bdir).unwrap();
+    for pid in next_pids(300) {
+        for (dir, n) in [
+            (&c.out, format!(".validate-probe{pid}")),
+            (&c.out, format!(".summary.json.tmp{pid}")),
+            (&bdir, format!(".baseline.json.tmp{pid}")),
+        ] {
+            std::os::unix::fs::symlink(&victim, dir.join(n)).unwrap();
+        }
+    }
+    // The baseline itself a link to a file of mode 0600.
+    let real = bdir.join("real.json");
+    std::fs::write(&real, "{\"schema_version\": 1, \"entries\": []}").unwrap();
+    std::fs::set_permissions(&real, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let link = bdir.join("baseline.json");
+    std::os::unix::fs::symlink("real.json", &link).unwrap();
+    let r = raw(&c, &["hw_p4", "--quiet", "--update-baseline", "--baseline", link.to_str().unwrap()], &c.out, &[]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious", "the victim is untouched");
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the baseline link stays a link");
+    assert!(std::fs::read_to_string(&real).unwrap().contains(HW4), "the update went to the link's target");
+    assert_eq!(std::fs::metadata(&real).unwrap().permissions().mode() & 0o777, 0o600, "the target keeps its mode");
+    println!("exit 0; 900 planted links not followed; the linked baseline updated at its target, mode 0600 kept");
+}
+
+// 27.3: names from a data file are checked before they become paths or terminal text.
+#[test]
+fn unsafe_run_names_are_input_errors() {
+    for (name, shown) in
+        [("\"x/../../elsewhere/pwn\"", "x/../../elsewhere/pwn"), ("\"a\\u001b[31mred\"", "a\\u{1b}[31mred"), ("\"..\"", "..")]
+    {
+        let c = Case::new();
+        let f = c.toml(HW);
+        c.edit(&f, "[runs.run_a]", &format!("[runs.{name}]"));
+        let r = c.run(&["hw_p1", "hw_p4"]);
+        let msg = r.input_error(HW, &f, &["run name", "letters, digits"]);
+        assert!(msg.contains(shown), "{msg}");
+        assert!(!r.stderr.contains('\u{1b}') && !r.stdout.contains('\u{1b}'), "an escape reached the terminal");
+        assert!(!c.cwd.parent().unwrap().join("elsewhere").exists(), "nothing written outside --out");
+        r.survived(&[HW4]);
+    }
+}
+
+// 27.4 and 27.5: concurrent updates keep both; what a run did not carry out is kept.
+#[test]
+fn baseline_updates_keep_what_they_did_not_measure() {
+    let c = Case::new();
+    let b = c.cwd.parent().unwrap().join("baseline.json");
+    let bs = b.to_str().unwrap();
+    let count = |system: &str| -> usize {
+        let v: Value = serde_json::from_slice(&std::fs::read(&b).unwrap()).unwrap();
+        v["entries"].as_array().unwrap().iter().filter(|e| e["system"] == system).count()
+    };
+    for round in 0..2 {
+        let _ = std::fs::remove_file(&b);
+        let spawn = |id: &str, out: &str| {
+            let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+            cmd.args([id, "--quiet", "--update-baseline", "--baseline", bs, "--out"]).arg(c.cwd.parent().unwrap().join(out));
+            cmd.arg("--mjcf-dir").arg(&c.mjcf).arg("--data-dir").arg(&c.data).current_dir(&c.cwd);
+            cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+        };
+        let (x, y) = (spawn("hw_p1", "o1"), spawn("hw_p4", "o2"));
+        let (x, y) = (x.wait_with_output().unwrap(), y.wait_with_output().unwrap());
+        assert_eq!((x.status.code(), y.status.code()), (Some(0), Some(0)));
+        assert!(count(HW) > 0 && count(HW4) > 0, "round {round}: both updates kept ({} and {})", count(HW), count(HW4));
+    }
+    let (n1, n4) = (count(HW), count(HW4));
+    // hw_p1 broken: its entries stay, and the run says so.
+    let f = c.toml(HW);
+    c.edit(&f, "M = 1.5", "M = -1.5");
+    let r = raw(&c, &["hw_p1", "hw_p4", "--quiet", "--update-baseline", "--baseline", bs], &c.out, &[]);
+    assert_eq!(r.code, Some(2));
+    assert_eq!((count(HW), count(HW4)), (n1, n4), "an input error erases nothing");
+    assert!(r.stderr.contains("keeps the entries of what this run did not carry out") && r.stderr.contains(HW), "{}", r.stderr);
+    // One bad run of hw_p1: that run's entries stay, the others are the new run's.
+    c.edit(&f, "M = -1.5", "M = 1.5");
+    c.edit(&f, "horizon = 3.0", "horizon = -3.0");
+    let r = raw(&c, &["hw_p1", "--quiet", "--update-baseline", "--baseline", bs], &c.out, &[]);
+    assert_eq!(r.code, Some(2));
+    assert_eq!(count(HW), n1, "the bad run's entries are kept");
+    println!("exit 2; {}", r.stderr.lines().last().unwrap_or_default());
+}
+
+// 27.8: states a copy or a user leaves the folder in are recovered.
+#[test]
+fn a_copied_or_damaged_report_folder_is_recovered() {
+    let c = Case::new();
+    assert_eq!(c.run(&["hw_p4", "--quiet"]).code, Some(0));
+    let copy = c.cwd.parent().unwrap().join("copy");
+    assert!(Command::new("cp").arg("-rL").arg(&c.out).arg(&copy).status().unwrap().success());
+    let r = raw(&c, &["hw_p4", "--quiet"], &copy, &[]);
+    assert_eq!(r.code, Some(0), "after cp -rL: {}", r.stderr);
+    one_set(&copy).expect("one whole set");
+    let set = std::fs::read_link(copy.join(".reports")).unwrap();
+    std::fs::remove_dir_all(copy.join(set)).unwrap();
+    let r = raw(&c, &["hw_p4", "--quiet"], &copy, &[]);
+    assert_eq!(r.code, Some(0), "after the set folder was deleted: {}", r.stderr);
+    one_set(&copy).expect("one whole set");
+    println!("exit 0 after cp -rL, and after the current set folder was deleted by hand");
+}
+
+// 27.11: results are shown whatever TERM says.
+#[test]
+fn results_show_on_a_dumb_terminal() {
+    let c = Case::new();
+    let cmd = format!(
+        "{} hw_p4 --out {} --mjcf-dir {} --data-dir {}",
+        env!("CARGO_BIN_EXE_validate"),
+        c.out.display(),
+        c.mjcf.display(),
+        c.data.display()
+    );
+    // `script` gives the binary a terminal on stdout and stderr.
+    let o = Command::new("script").args(["-qec", &cmd, "/dev/null"]).env("TERM", "dumb").current_dir(&c.cwd).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines = text.lines().filter(|l| l.starts_with(&format!("{HW4} "))).count();
+    assert!(lines > 0, "no result line under TERM=dumb:\n{text}");
+    println!("TERM=dumb on a terminal: {lines} result lines");
+}
+
+// 27.12: a baseline whose figures could not come from a run is refused; a missing figure is a change.
+#[test]
+fn baseline_figures_are_checked() {
+    let c = Case::new();
+    let b = c.cwd.parent().unwrap().join("baseline.json");
+    let bs = b.to_str().unwrap();
+    assert_eq!(raw(&c, &["hw_p4", "--quiet", "--update-baseline", "--baseline", bs], &c.out, &[]).code, Some(0));
+    let mut v: Value = serde_json::from_slice(&std::fs::read(&b).unwrap()).unwrap();
+    let original = v.clone();
+    for e in v["entries"].as_array_mut().unwrap() {
+        for k in ["l1_usage", "l2_usage"] {
+            if e.get(k).is_some_and(|x| x.is_number()) {
+                e[k] = 1e308.into();
+            }
+        }
+    }
+    std::fs::write(&b, serde_json::to_string(&v).unwrap()).unwrap();
+    let r = raw(&c, &["hw_p4", "--quiet", "--baseline", bs], &c.out, &[]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("an agreeing comparison is within its tolerance there"), "{}", r.stderr);
+    println!("exit 2; {}", r.stderr.trim_end());
+    let mut v = original;
+    for e in v["entries"].as_array_mut().unwrap() {
+        for k in ["l1_usage", "l2_usage", "l4_usage"] {
+            if e.get(k).is_some() {
+                e[k] = Value::Null;
+            }
+        }
+    }
+    std::fs::write(&b, serde_json::to_string(&v).unwrap()).unwrap();
+    let r = raw(&c, &["hw_p4", "--quiet", "--baseline", bs], &c.out, &[]);
+    assert_eq!(r.code, Some(1), "a figure the baseline lacks is a change: {}", r.stderr);
+    assert!(r.stderr.contains("null in the baseline"), "{}", r.stderr);
+}
+
+// 27.13 and 27.14: a signal while a large baseline is read; a crashed run's temporary file.
+#[test]
+fn early_signals_and_old_temporaries() {
+    let c = Case::new();
+    let b = c.cwd.parent().unwrap().join("baseline.json");
+    let bs = b.to_str().unwrap();
+    // 60 MB of valid JSON: reading and checking it takes a while.
+    let entry = r#"{"system":"zz","stage":"s","run":"r","verdict":"agrees","level":null,"component":null}"#;
+    let mut text = String::from("{\"schema_version\": 1, \"entries\": [");
+    for i in 0..600_000 {
+        text.push_str(&entry.replace("\"r\"", &format!("\"r{i}\"")));
+        text.push(',');
+    }
+    text.pop();
+    text.push_str("]}");
+    std::fs::write(&b, &text).unwrap();
+    let stale = c.cwd.parent().unwrap().join(".baseline.json.tmp4294967295.AAAAAAAA");
+    std::fs::write(&stale, "half").unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_validate"));
+    cmd.args(["hw_p4", "--quiet", "--baseline", bs, "--out"]).arg(&c.out).current_dir(&c.cwd);
+    let child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(30));
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("interrupted"));
+    assert!(!stale.exists(), "a dead process's temporary file beside the baseline is removed");
+    println!("SIGINT 30 ms in: exit 130; the stale temporary file is gone");
+}
+
+// 27.15: the small ones.
+#[test]
+fn small_ones_say_what_is_wrong() {
+    let c = Case::new();
+    // A symbolic link loop as --out.
+    let a = c.cwd.parent().unwrap().join("loop_a");
+    let bb = c.cwd.parent().unwrap().join("loop_b");
+    std::os::unix::fs::symlink(&bb, &a).unwrap();
+    std::os::unix::fs::symlink(&a, &bb).unwrap();
+    let r = raw(&c, &["hw_p4"], &a, &[]);
+    assert_eq!(r.code, Some(2));
+    assert!(r.stderr.contains("a loop of symbolic links"), "{}", r.stderr);
+    // A prefix of a teaching example's id.
+    let r = c.run(&["example"]);
+    assert_eq!(r.code, Some(2));
+    assert!(r.stderr.contains("example_pendulum") && r.stderr.contains("whole id"), "{}", r.stderr);
+    // A refused --baseline leaves no --out behind.
+    let fresh = c.cwd.parent().unwrap().join("never");
+    let r = raw(&c, &["hw_p4", "--baseline", "/nonexistent/baseline.json"], &fresh, &[]);
+    assert_eq!(r.code, Some(2));
+    assert!(!fresh.exists(), "--out created although the run was refused");
+    // A sampling key naming no coordinate.
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "qd = { x = [-2.0, 2.0], th = [-6.0, 6.0] }", "qd = { x = [-2.0, 2.0], th = [-6.0, 6.0], thetaa = [0.0, 1.0] }");
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    r.input_error(HW, &f, &["sampling.qd names `thetaa`"]);
+    r.survived(&[HW4]);
+    // A 200 KB line of a broken data file is not echoed whole.
+    let c = Case::new();
+    let f = c.toml(HW);
+    c.edit(&f, "[sampling]", &format!("junk = {}\n[sampling]", "x".repeat(200_000)));
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    let msg = r.input_error(HW, &f, &[]);
+    assert!(msg.len() < 2000 && r.stderr.lines().all(|l| l.len() < 2000), "{} bytes", msg.len());
+    assert!(msg.contains("more characters"), "{msg}");
+}
+
+// 27.6: every file a model loads goes through the guards.
+#[test]
+fn files_a_model_loads_are_guarded() {
+    // A named pipe as an include: refused at once, not a hang.
+    let msg = broken_mjcf(
+        |c, f| {
+            assert!(Command::new("mkfifo").arg(c.mjcf.join("pipe.xml")).status().unwrap().success());
+            c.edit(f, "</mujoco>", "<include file=\"pipe.xml\"/></mujoco>");
+        },
+        &["<include file=\"pipe.xml\">", "not a regular file"],
+    );
+    println!("{msg}");
+    // A 2 MB include: over the model's limit.
+    broken_mjcf(
+        |c, f| {
+            std::fs::write(c.mjcf.join("big.xml"), format!("<mujoco>{}</mujoco>", " ".repeat(2 << 20))).unwrap();
+            c.edit(f, "</mujoco>", "<include file=\"big.xml\"/></mujoco>");
+        },
+        &["<include file=\"big.xml\">", "more than the 1048576 bytes"],
+    );
+    // A mesh outside the models folder.
+    broken_mjcf(
+        |c, f| {
+            std::fs::write(c.cwd.parent().unwrap().join("outside.stl"), "solid x\nendsolid x\n").unwrap();
+            c.edit(f, "</mujoco>", "<asset><mesh name=\"m\" file=\"../outside.stl\"/></asset></mujoco>");
+        },
+        &["<mesh file=\"../outside.stl\">", "outside the models folder"],
+    );
+}
+
+// 27.9: dynamics settings the system does not declare are refused, on the element or in a default.
+#[test]
+fn undeclared_dynamics_settings_are_refused() {
+    broken_mjcf(
+        |c, f| c.edit(f, "stiffness=\"12\"", "stiffness=\"12\" damping=\"0.3\""),
+        &["<joint name=\"x\" damping=\"0.3\">", "remove it"],
+    );
+    broken_mjcf(
+        |c, f| c.edit(f, "stiffness=\"12\"", "stiffness=\"12\" frictionloss=\"0.2\""),
+        &["<joint name=\"x\" frictionloss=\"0.2\">"],
+    );
+    let msg = broken_mjcf(
+        |c, f| c.edit(f, "<worldbody>", "<default><joint armature=\"0.1\"/></default><worldbody>"),
+        &["armature=\"0.1\"", "default class"],
+    );
+    println!("{msg}");
+    broken_mjcf(|c, f| c.edit(f, "<option ", "<option density=\"1.2\" "), &["density=\"1.2\"", "fluid forces"]);
 }

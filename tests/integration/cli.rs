@@ -60,10 +60,11 @@ fn prefix_selects_a_system_and_writes_the_summary() {
     let mut names: Vec<String> =
         std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     names.sort();
-    let mut want: Vec<String> = ["csv", "details.md", "index.html", "junit.xml", "summary.json", "summary.md", "systems", ".reports", &set]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut want: Vec<String> =
+        ["csv", "details.md", "index.html", "junit.xml", "summary.json", "summary.md", "systems", ".reports", ".xval-reports", &set]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
     want.sort();
     assert_eq!(names, want);
 }
@@ -159,6 +160,12 @@ fn baseline_gate_fails_on_an_altered_baseline() {
     e["verdict"] = "agrees".into();
     e["level"] = serde_json::Value::Null;
     e["component"] = serde_json::Value::Null;
+    // As a record of an agreeing stage reads: within its tolerances (the baseline is refused otherwise).
+    for k in ["l1_usage", "l2_usage", "l4_usage"] {
+        if e.get(k).is_some_and(|v| v.is_number()) {
+            e[k] = 0.5.into();
+        }
+    }
     let altered = d.path().join("altered.json");
     std::fs::write(&altered, serde_json::to_string(&b).unwrap()).unwrap();
     let o = validate(&["hw_p1", "--quiet", "--out", out.to_str().unwrap(), "--baseline", altered.to_str().unwrap()]);
@@ -178,6 +185,8 @@ fn baseline_gate_fails_on_an_altered_baseline() {
 fn interrupted_run_leaves_previous_reports_whole() {
     for sig in ["-INT", "-TERM"] {
         let d = tempfile::tempdir().unwrap();
+        // A report folder an earlier run wrote (marked as the suite's own), with its summary.
+        std::fs::write(d.path().join(".xval-reports"), "").unwrap();
         std::fs::write(d.path().join("summary.json"), "previous").unwrap();
         let mut child =
             Command::new(env!("CARGO_BIN_EXE_validate")).args(["all", "--quiet", "--out", d.path().to_str().unwrap()]).spawn().unwrap();
@@ -187,8 +196,9 @@ fn interrupted_run_leaves_previous_reports_whole() {
         let status = child.wait().unwrap();
         assert_eq!(status.code(), Some(130), "{sig}");
         assert_eq!(read(&d.path().join("summary.json")), "previous", "{sig}");
-        let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
-        assert_eq!(left, vec!["summary.json".to_string()], "{sig}");
+        let mut left: Vec<_> = std::fs::read_dir(d.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+        left.sort();
+        assert_eq!(left, vec![".xval-reports".to_string(), "summary.json".to_string()], "{sig}");
     }
 }
 
@@ -238,6 +248,12 @@ fn junit_tells_known_disagreements_from_changes() {
     e["verdict"] = "agrees".into();
     e["level"] = serde_json::Value::Null;
     e["component"] = serde_json::Value::Null;
+    // As a record of an agreeing stage reads: within its tolerances (the baseline is refused otherwise).
+    for k in ["l1_usage", "l2_usage", "l4_usage"] {
+        if e.get(k).is_some_and(|v| v.is_number()) {
+            e[k] = 0.5.into();
+        }
+    }
     let altered = d.path().join("altered.json");
     std::fs::write(&altered, serde_json::to_string(&b).unwrap()).unwrap();
     let (code, changed) = junit(&["--baseline", altered.to_str().unwrap()]);

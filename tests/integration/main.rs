@@ -16,6 +16,7 @@ mod full_run;
 mod fuzz_inputs;
 mod generic_runs;
 mod html;
+mod install;
 mod layers;
 mod registry;
 mod scaffold;

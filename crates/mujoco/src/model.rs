@@ -254,6 +254,12 @@ impl Model {
         self.raw_mut().opt.gravity = g;
     }
 
+    /// The medium's `<option density viscosity wind>`: nonzero, MuJoCo adds fluid forces.
+    pub fn fluid(&self) -> (f64, f64, [f64; 3]) {
+        let o = &self.raw().opt;
+        (o.density, o.viscosity, o.wind)
+    }
+
     /// `<flag energy="enable"/>`: MuJoCo fills `d->energy`.
     pub fn energy_enabled(&self) -> bool {
         self.raw().opt.enableflags & sys::mjENBL_ENERGY as c_int != 0
@@ -431,5 +437,9 @@ impl Model {
         tendon_lengthspring, tendon_lengthspring_mut, tendon_lengthspring: f64, ntendon;
         /// Tendon damping (ntendon).
         tendon_damping, tendon_damping_mut, tendon_damping: f64, ntendon;
+        /// Dry friction per dof (nv).
+        dof_frictionloss, dof_frictionloss_mut, dof_frictionloss: f64, nv;
+        /// Tendon dry friction (ntendon).
+        tendon_frictionloss, tendon_frictionloss_mut, tendon_frictionloss: f64, ntendon;
     }
 }

@@ -30,6 +30,26 @@ pub mod text_p7_2e_torque_free_spin;
 
 use xval::DynSystem;
 
+/// The data files and models the binary carries (`build.rs`): the defaults of an installed
+/// `validate`, written to a private folder at start ([`write_embedded`]).
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
+}
+pub use embedded::{DATA_FILES, MJCF_FILES};
+
+/// Writes the embedded files into `dir` (which must exist): the data files into `dir/data`, the
+/// models into `dir/mjcf`; returns the two folders.
+pub fn write_embedded(dir: &std::path::Path) -> std::io::Result<(std::path::PathBuf, std::path::PathBuf)> {
+    let (data, mjcf) = (dir.join("data"), dir.join("mjcf"));
+    for (sub, files) in [(&data, DATA_FILES), (&mjcf, MJCF_FILES)] {
+        std::fs::create_dir(sub)?;
+        for (name, bytes) in files {
+            std::fs::write(sub.join(name), bytes)?;
+        }
+    }
+    Ok((data, mjcf))
+}
+
 /// Every registered system, in report order.
 pub fn all() -> Vec<&'static dyn DynSystem> {
     vec![
@@ -59,12 +79,13 @@ pub fn examples() -> Vec<&'static dyn DynSystem> {
     vec![&example_pendulum::SYSTEM]
 }
 
-/// The folder holding the systems' data files.
+/// The folder holding the systems' data files in the source tree (tests and tools; the binary
+/// uses the embedded copies).
 pub fn data_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
 }
 
-/// The folder holding the MJCF models.
+/// The folder holding the MJCF models in the source tree (tests and tools).
 pub fn mjcf_dir() -> std::path::PathBuf {
     std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../mjcf")).canonicalize().unwrap_or_else(|_| "mjcf".into())
 }

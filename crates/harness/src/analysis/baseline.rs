@@ -20,6 +20,10 @@ pub const FIGURE_SLACK: f64 = 0.1;
 /// How far a fitted order may fall (L3's tolerance's reason: within 0.5 of 4; the penalty
 /// ladder's least order sits as far below its predicted order).
 pub const ORDER_SLACK: f64 = 0.5;
+/// The usages whose check passes only within its tolerance (largest error over tolerance at
+/// most 1): L1's, L2's and L4's components and a quantity's values. L5's usage also counts
+/// eigenvalues it does not judge, so it is not bounded by an agreeing verdict.
+pub const WITHIN_TOLERANCE: [&str; 4] = ["l1_usage", "l2_usage", "l4_usage", "q_usage"];
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Entry {
@@ -129,20 +133,38 @@ impl Baseline {
     }
 
     /// Keeps the other systems' entries and replaces those of the systems just validated.
-    pub fn merged(old: Option<Baseline>, s: &Summary) -> Baseline {
-        let validated: Vec<&str> = s.systems.iter().map(|x| x.system.as_str()).collect();
-        let mine = |system: &str| validated.contains(&system);
+    /// The baseline rewritten from a run. The entries of each run the summary carried out are
+    /// the run's (a stage that is gone leaves with them); the entries of systems and runs it did
+    /// not carry out (not selected, an input error, a run that could not start) are kept as they
+    /// were, and named in the second value, so an update never erases what it did not measure.
+    /// A system whose every run was carried out is the run's whole, sweeps included.
+    pub fn merged(old: Option<Baseline>, s: &Summary) -> (Baseline, Vec<String>) {
+        let carried: std::collections::BTreeSet<(&str, &str)> = s.runs.iter().map(|r| (r.system.as_str(), r.run.as_str())).collect();
+        let failed: std::collections::BTreeSet<&str> = s.errors.iter().map(|e| e.system.as_str()).collect();
+        let whole = |system: &str| s.systems.iter().any(|x| x.system == system) && !failed.contains(system);
+        let ours = |system: &str, run: &str| whole(system) || carried.contains(&(system, run));
         let mut b = Baseline::of(s);
+        let mut kept = std::collections::BTreeSet::new();
         if let Some(old) = old {
-            let mut entries: Vec<Entry> = old.entries.into_iter().filter(|e| !mine(&e.system)).collect();
+            let mut entries: Vec<Entry> = old.entries.into_iter().filter(|e| !ours(&e.system, &e.run)).collect();
+            let mut printed: Vec<PrintedEntry> = old.printed.into_iter().filter(|e| !ours(&e.system, &e.run)).collect();
+            // A sweep belongs to its system: kept unless the system was carried out whole, or
+            // the run measured it again.
+            let measured = |e: &SweepEntry| b.sweeps.iter().any(|w| (&w.system, &w.name) == (&e.system, &e.name));
+            let mut sweeps: Vec<SweepEntry> = old.sweeps.into_iter().filter(|e| !whole(&e.system) && !measured(e)).collect();
+            kept.extend(entries.iter().map(|e| format!("{} {}", e.system, e.run)));
+            kept.extend(printed.iter().map(|e| format!("{} {}", e.system, e.run)));
+            kept.extend(sweeps.iter().map(|e| format!("{} sweep {}", e.system, e.name)));
             entries.append(&mut b.entries);
-            let mut printed: Vec<PrintedEntry> = old.printed.into_iter().filter(|e| !mine(&e.system)).collect();
             printed.append(&mut b.printed);
-            let mut sweeps: Vec<SweepEntry> = old.sweeps.into_iter().filter(|e| !mine(&e.system)).collect();
             sweeps.append(&mut b.sweeps);
             b = Baseline { schema_version: BASELINE_SCHEMA, entries, printed, sweeps };
         }
-        b
+        // Only what concerns the systems the run selected is worth saying.
+        let selected = |k: &String| {
+            s.systems.iter().any(|x| k.starts_with(&format!("{} ", x.system))) || failed.iter().any(|f| k.starts_with(&format!("{f} ")))
+        };
+        (b, kept.into_iter().filter(selected).collect())
     }
 
     /// Reads a baseline. Two entries for one comparison (system, stage, run) are refused unless
@@ -189,7 +211,39 @@ impl Baseline {
         conflict(&b.entries, Entry::key, "comparison")?;
         conflict(&b.printed, PrintedEntry::key, "printed-result")?;
         conflict(&b.sweeps, |e: &SweepEntry| (e.system.as_str(), e.name.as_str()), "sweep")?;
+        b.check_figures()?;
         Ok(b)
+    }
+
+    /// A figure the gate compares with must be one a run can produce: a usage is at least 0, and
+    /// for an agreeing comparison the usages of the checks that decide by it ([`WITHIN_TOLERANCE`])
+    /// are at most 1 (that is what agreeing means). A baseline with inflated figures would let
+    /// any drift pass, so it is refused, naming the entry.
+    fn check_figures(&self) -> Result<(), String> {
+        for e in &self.entries {
+            for (k, v) in &e.figures {
+                let Some(v) = *v else { continue };
+                let bad =
+                    |why: &str| Err(format!("{} {} {}: {k} = {v:e}: {why} (--update-baseline rewrites it)", e.system, e.stage, e.run));
+                if k.ends_with("_usage") && !(v >= 0.0) {
+                    return bad("a usage is an error over its tolerance, never negative");
+                }
+                if e.verdict == Verdict::Agrees && WITHIN_TOLERANCE.contains(&k.as_str()) && v > 1.0 {
+                    return bad("an agreeing comparison is within its tolerance there, so its usage is at most 1");
+                }
+            }
+        }
+        for e in &self.printed {
+            if e.usage.is_some_and(|u| !(u >= 0.0)) {
+                return Err(format!("{} printed \"{}\" ({}): usage {:?} is negative", e.system, e.quantity, e.run, e.usage));
+            }
+        }
+        for e in &self.sweeps {
+            if let Some((side, _, w)) = e.thresholds.iter().find(|(_, _, w)| !(*w >= 0.0)) {
+                return Err(format!("{} sweep {}: {side} threshold's bracket width {w} is negative", e.system, e.name));
+            }
+        }
+        Ok(())
     }
 
     pub fn to_json(&self) -> String {
@@ -247,6 +301,10 @@ impl Baseline {
                     continue;
                 };
                 match (f, *recorded) {
+                    // A usage the run measures is gated: the baseline must have it too.
+                    (Figure::Usage(Some(b)), None) => {
+                        out.push((Target::Result(i), format!("{name}: {what} is {b:.3} of its tolerance, but null in the baseline")));
+                    }
                     (Figure::Usage(Some(b)), Some(a)) if b > a + FIGURE_SLACK => {
                         out.push((Target::Result(i), format!("{name}: {what} worsened from {a:.3} to {b:.3} of its tolerance")));
                     }

@@ -391,8 +391,8 @@ impl SystemConfig {
     /// plain table (to walk every number); a data file is 63 KB at most, so that costs
     /// microseconds.
     pub fn parse(text: &str) -> Result<SystemConfig, String> {
-        let cfg: SystemConfig = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string().trim_end().to_string())?;
+        let cfg: SystemConfig = toml::from_str(text).map_err(|e| clip_lines(e.to_string().trim_end()))?;
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| clip_lines(e.to_string().trim_end()))?;
         if let Some((key, v)) = non_finite(&toml::Value::Table(table), String::new()) {
             return Err(format!("`{key}` is {v}: every number of a data file must be finite"));
         }
@@ -403,6 +403,22 @@ impl SystemConfig {
     fn check(&self) -> Result<(), String> {
         if self.runs.is_empty() {
             return Err("no runs".into());
+        }
+        if self.runs.len() > MAX_RUNS {
+            return Err(format!(
+                "{} runs: at most {MAX_RUNS} are supported in one data file (each run's comparisons are held until the reports are \
+                 written; split the runs over systems' data files or runs of their own)",
+                self.runs.len()
+            ));
+        }
+        for name in self.runs.keys() {
+            safe_name("run", name)?;
+        }
+        for name in self.params.keys() {
+            safe_name("parameter set", name)?;
+        }
+        for name in self.sweeps.keys() {
+            safe_name("sweep", name)?;
         }
         for (name, r) in &self.runs {
             if !self.params.contains_key(&r.params) {
@@ -777,6 +793,49 @@ pub fn block_indices(block: &[String], names: &[String]) -> Result<Vec<usize>, S
             names.iter().position(|n| n == b).ok_or_else(|| format!("linearise.block names `{b}`, which is not a component of the state"))
         })
         .collect()
+}
+
+/// Most runs in one data file. The course's largest has 70; each run's comparisons, with their
+/// series, are held until the reports are written (issue 27 measured 3.6 GB for 1,000 short
+/// runs, about 3.6 MB a run), so 256 runs stay under a gigabyte while leaving room for more
+/// than three times the largest course file.
+pub const MAX_RUNS: usize = 256;
+
+/// Longest name of a run, parameter set or sweep: it becomes part of a file name
+/// (`<stage>__<run>.csv.gz`, within `NAME_MAX` with the longest stage name).
+pub const MAX_NAME: usize = 64;
+
+/// A name from a data file that becomes part of a path or a terminal line: letters, digits,
+/// `_`, `-` and `.`, not first a `.` (no `/`, no `..`, no control characters), at most
+/// [`MAX_NAME`] bytes.
+pub fn safe_name(what: &str, name: &str) -> Result<(), String> {
+    let ok = !name.is_empty()
+        && name.len() <= MAX_NAME
+        && !name.starts_with('.')
+        && name.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-' || b == b'.');
+    match ok {
+        true => Ok(()),
+        false => Err(format!(
+            "{what} name `{}`: names are 1 to {MAX_NAME} letters, digits, `_`, `-` or `.` (not first), since they become file names",
+            name.chars().take(80).collect::<String>().escape_debug()
+        )),
+    }
+}
+
+/// A parser's message with each over-long line cut (a data file's 200 KB line is echoed whole
+/// by the TOML parser): the first 160 characters and how many were left out.
+pub fn clip_lines(msg: &str) -> String {
+    const KEEP: usize = 160;
+    msg.lines()
+        .map(|l| {
+            let n = l.chars().count();
+            match n > KEEP + 40 {
+                true => format!("{}... ({} more characters)", l.chars().take(KEEP).collect::<String>(), n - KEEP),
+                false => l.to_string(),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[cfg(test)]

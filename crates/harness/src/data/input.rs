@@ -67,6 +67,87 @@ fn kind(ft: &std::fs::FileType) -> &'static str {
     }
 }
 
+/// Largest file an MJCF model may load besides itself (a mesh, texture, height field or skin):
+/// the course models load none; 16 MiB holds a detailed mesh of a course part.
+pub const MAX_ASSET_BYTES: u64 = 16 << 20;
+/// Deepest chain of `<include>`s followed (MuJoCo refuses a cycle; this bounds the scan).
+const MAX_INCLUDE_DEPTH: usize = 16;
+
+/// The MJCF elements whose `file` attribute MuJoCo opens, with the limit for that kind of file
+/// and the `<compiler>` attribute that names their folder (`None`: the model's own folder).
+const FILE_ELEMENTS: [(&str, u64, Option<&str>); 5] = [
+    ("include", MAX_MJCF_BYTES, None),
+    ("mesh", MAX_ASSET_BYTES, Some("meshdir")),
+    ("skin", MAX_ASSET_BYTES, Some("meshdir")),
+    ("texture", MAX_ASSET_BYTES, Some("texturedir")),
+    ("hfield", MAX_ASSET_BYTES, Some("assetdir")),
+];
+
+/// Checks every file an MJCF model would make MuJoCo open (its `<include>`s, followed, and its
+/// meshes, skins, textures and height fields) through the same guards as the model itself
+/// ([`read`]: a regular file within its kind's limit, so a named pipe cannot hang the run), and
+/// that each lies inside `models` (the models folder): a model that reaches outside it would be
+/// checked against files the suite does not ship. The message names the element and the path.
+pub fn check_mjcf_files(model: &Path, models: &Path) -> Result<(), String> {
+    let root = std::fs::canonicalize(models).map_err(|e| format!("the models folder {}: {e}", models.display()))?;
+    scan(model, &root, 0)
+}
+
+fn scan(file: &Path, root: &Path, depth: usize) -> Result<(), String> {
+    use quick_xml::events::Event;
+    let text = read_text(file, MAX_MJCF_BYTES).map_err(|e| format!("{}: {e}", file.display()))?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let mut reader = quick_xml::Reader::from_str(&text);
+    let mut dirs: std::collections::BTreeMap<&str, String> = std::collections::BTreeMap::new();
+    let mut found: Vec<(String, String)> = vec![];
+    loop {
+        match reader.read_event() {
+            Ok(Event::Start(e) | Event::Empty(e)) => {
+                let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                for a in e.attributes().flatten() {
+                    let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
+                    let value = a.normalized_value(quick_xml::XmlVersion::Implicit1_0).map(|v| v.into_owned()).unwrap_or_default();
+                    if name == "compiler" {
+                        for d in ["meshdir", "texturedir", "assetdir"] {
+                            if key == d {
+                                dirs.insert(d, value.clone());
+                            }
+                        }
+                    } else if key == "file" && FILE_ELEMENTS.iter().any(|(el, _, _)| *el == name) {
+                        found.push((name.clone(), value));
+                    }
+                }
+            }
+            Ok(Event::Eof) => break,
+            // A model that is not well-formed XML is MuJoCo's to report, with its line.
+            Err(_) => return Ok(()),
+            Ok(_) => {}
+        }
+    }
+    for (element, value) in found {
+        let (_, limit, dir_attr) = FILE_ELEMENTS.iter().find(|(el, _, _)| *el == element).expect("listed");
+        let base = match dir_attr.and_then(|d| dirs.get(d)) {
+            Some(sub) => dir.join(sub),
+            None => dir.to_path_buf(),
+        };
+        let path = base.join(&value);
+        let what = format!("<{element} file=\"{}\"> ({})", value.escape_debug(), path.display());
+        let bytes_ok = read(&path, *limit).map(|_| ()).map_err(|e| format!("{what}: the file {e}"));
+        bytes_ok?;
+        let real = std::fs::canonicalize(&path).map_err(|e| format!("{what}: {e}"))?;
+        if !real.starts_with(root) {
+            return Err(format!("{what} is outside the models folder {}: a model loads only files shipped beside it", root.display()));
+        }
+        if element == "include" {
+            if depth >= MAX_INCLUDE_DEPTH {
+                return Err(format!("{what}: includes nest deeper than {MAX_INCLUDE_DEPTH}"));
+            }
+            scan(&path, root, depth + 1)?;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -140,6 +140,29 @@ pub fn to_continuous(d: &[[f64; 2]], h: f64) -> Vec<[f64; 2]> {
     v
 }
 
+/// One-to-one matching of `hand` to `engine` (L5's module doc: greedy on the global nearest pair): pairs (index into hand, index into
+/// engine), in hand order. Unmatched hand eigenvalues (more hand than engine) are left out.
+pub fn match_eigenvalues(hand: &[[f64; 2]], engine: &[[f64; 2]]) -> Vec<(usize, usize)> {
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(hand.len() * engine.len());
+    for (i, h) in hand.iter().enumerate() {
+        for (j, e) in engine.iter().enumerate() {
+            pairs.push(((c(*h) - c(*e)).norm(), i, j));
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let (mut hu, mut eu) = (vec![false; hand.len()], vec![false; engine.len()]);
+    let mut out = vec![];
+    for (_, i, j) in pairs {
+        if !hu[i] && !eu[j] {
+            hu[i] = true;
+            eu[j] = true;
+            out.push((i, j));
+        }
+    }
+    out.sort();
+    out
+}
+
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)]
 fn solve_generic(mut a: Mat, mut b: Vector, n: usize, what: &'static str, out: &mut [f64]) -> Result<(), Singular> {
@@ -320,27 +343,4 @@ mod tests {
             }
         }
     }
-}
-
-/// One-to-one matching of `hand` to `engine` (L5's module doc: greedy on the global nearest pair): pairs (index into hand, index into
-/// engine), in hand order. Unmatched hand eigenvalues (more hand than engine) are left out.
-pub fn match_eigenvalues(hand: &[[f64; 2]], engine: &[[f64; 2]]) -> Vec<(usize, usize)> {
-    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(hand.len() * engine.len());
-    for (i, h) in hand.iter().enumerate() {
-        for (j, e) in engine.iter().enumerate() {
-            pairs.push(((c(*h) - c(*e)).norm(), i, j));
-        }
-    }
-    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let (mut hu, mut eu) = (vec![false; hand.len()], vec![false; engine.len()]);
-    let mut out = vec![];
-    for (_, i, j) in pairs {
-        if !hu[i] && !eu[j] {
-            hu[i] = true;
-            eu[j] = true;
-            out.push((i, j));
-        }
-    }
-    out.sort();
-    out
 }

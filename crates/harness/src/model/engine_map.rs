@@ -67,6 +67,13 @@ const HARMLESS_FLAGS: &[(&str, &str)] =
 /// - no input's actuator clamps its control (`ctrllimited`): the notes' inputs are applied as
 ///   printed, and a clamp would cut them off unseen.
 pub fn check_settings(sys: &Layout, model: &Model) -> Result<(), String> {
+    let (density, viscosity, wind) = model.fluid();
+    if density != 0.0 || viscosity != 0.0 || wind != [0.0; 3] {
+        return Err(format!(
+            "<option density=\"{density}\" viscosity=\"{viscosity}\" wind=\"{} {} {}\">: MuJoCo would add fluid forces the notes do not have; the course systems move in vacuum",
+            wind[0], wind[1], wind[2]
+        ));
+    }
     if model.integrator() != mujoco::Integrator::RK4 {
         return Err(format!(
             "<option integrator=\"{:?}\">: the harness compares against MuJoCo's RK4 (L3 expects order 4 and the inputs are set at every RK4 stage); set integrator=\"RK4\"",
@@ -181,6 +188,64 @@ impl EngineMap {
     pub fn read_coords_acc(&self, qacc: &[f64], qdd: &mut [f64]) {
         for (i, d) in self.dof.iter().enumerate() {
             qdd[i] = qacc[*d];
+        }
+    }
+}
+
+/// The per-element dynamics settings a system may set from its parameters in
+/// `configure_model` (a spring's stiffness, a damper's coefficient), and nothing else may:
+/// (what MJCF calls it, the element kind, the model array).
+type Setting = (&'static str, &'static str, fn(&mut Model) -> &mut [f64]);
+const SETTINGS: [Setting; 7] = [
+    ("stiffness", "joint", Model::jnt_stiffness_mut),
+    ("damping", "joint", Model::dof_damping_mut),
+    ("armature", "joint", Model::dof_armature_mut),
+    ("frictionloss", "joint", Model::dof_frictionloss_mut),
+    ("stiffness", "tendon", Model::tendon_stiffness_mut),
+    ("damping", "tendon", Model::tendon_damping_mut),
+    ("frictionloss", "tendon", Model::tendon_frictionloss_mut),
+];
+
+/// Runs the system's `configure_model` so that every dynamics setting of [`SETTINGS`] is either
+/// the system's (set from the parameter set, as the spec defines it) or zero: each is poisoned
+/// (NaN) first, and one the configuration leaves poisoned takes back the MJCF's value, which
+/// must be zero. A damper, armature or friction written into the MJCF, on the element or
+/// through a default class (the compiled model holds either), is an input error naming the
+/// element, instead of a force the notes are blamed for. A system that means such a force
+/// sets it from its parameters (hw_p5's damper, lab3's link).
+pub fn configure_checked(model: &mut Model, configure: impl FnOnce(&mut Model) -> Result<(), String>) -> Result<(), String> {
+    let saved: Vec<Vec<f64>> = SETTINGS.iter().map(|(_, _, f)| f(model).to_vec()).collect();
+    for (_, _, f) in SETTINGS {
+        f(model).fill(f64::NAN);
+    }
+    let res = configure(model);
+    let mut bad = None;
+    for ((attr, kind, f), old) in SETTINGS.iter().zip(&saved) {
+        for (i, v) in f(model).iter_mut().enumerate() {
+            if v.is_nan() {
+                *v = old[i];
+                if old[i] != 0.0 && bad.is_none() {
+                    bad = Some((*attr, *kind, i, old[i]));
+                }
+            }
+        }
+    }
+    res?;
+    match bad {
+        None => Ok(()),
+        Some((attr, kind, i, v)) => {
+            let name = match kind {
+                "joint" => {
+                    // Dof i's joint (the course models have one dof per joint that carries these).
+                    (0..model.njnt()).rev().find(|j| model.jnt_dofadr(*j) <= i).map(|j| model.joint_name(j).to_string()).unwrap_or_default()
+                }
+                _ => model.tendon_name(i).to_string(),
+            };
+            Err(format!(
+                "<{kind} name=\"{name}\" {attr}=\"{v}\">: the system does not set this {kind}'s {attr} from its parameters (the \
+                 spec's physical description has none), so the engine would carry a force the notes do not have; remove it from \
+                 the model (on the element or its default class)"
+            ))
         }
     }
 }

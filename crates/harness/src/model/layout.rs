@@ -304,8 +304,22 @@ impl StateLayout {
         }
         Ok(y)
     }
-    /// The sampling box must give a finite range for every component.
+    /// The sampling box must give a finite range for every component, and name no other (a
+    /// misspelt component would otherwise leave its range unused without a word, as `q0`
+    /// refuses it).
     pub fn check_sampling(self, s: &Sampling) -> Result<(), String> {
+        let names: Vec<&str> = match self {
+            StateLayout::SecondOrder(coords) => coords.iter().map(|c| c.name).collect(),
+            StateLayout::FirstOrder(vars) => vars.iter().map(|v| v.name).collect(),
+        };
+        let parts: [(&str, &std::collections::BTreeMap<String, [f64; 2]>); 3] = [("q", &s.q), ("qd", &s.qd), ("x", &s.x)];
+        for (part, map) in parts {
+            let own = matches!((self, part), (StateLayout::SecondOrder(_), "q" | "qd") | (StateLayout::FirstOrder(_), "x"));
+            if let Some(k) = map.keys().find(|k| !own || !names.contains(&k.as_str())) {
+                let what = if own { "is not a component of this system's state" } else { "is not part of this system's sampling box" };
+                return Err(format!("sampling.{part} names `{}`, which {what} ({})", k.escape_debug(), names.join(", ")));
+            }
+        }
         let range = |part: &str, name: &str, r: Option<&[f64; 2]>| -> Result<(), String> {
             let r = r.ok_or_else(|| format!("sampling.{part} has no range for `{name}`"))?;
             if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]) {

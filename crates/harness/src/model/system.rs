@@ -285,8 +285,11 @@ hooks! {
 /// restage it); every other hook is the inner set's.
 pub struct Restaged<'a> {
     pub inner: Box<dyn BoundParams + 'a>,
-    pub restage: Box<dyn for<'b> Fn(Vec<BoundStage<'b>>) -> Vec<BoundStage<'b>> + Send + Sync + 'a>,
+    pub restage: RestageFn<'a>,
 }
+
+/// How [`Restaged`] rewrites the stages of its inner set.
+pub type RestageFn<'a> = Box<dyn for<'b> Fn(Vec<BoundStage<'b>>) -> Vec<BoundStage<'b>> + Send + Sync + 'a>;
 
 /// A stage with its parameters bound, ready to evaluate `y' = f(t, y, u)` on `y = [q, q']`.
 pub struct BoundStage<'a> {

@@ -296,6 +296,12 @@ fn validate_system(sys: &dyn DynSystem, src: &Sources, opts: &Options) -> System
         out.errors.push(err(&mjcf, format!("MJCF file {e}")));
         return out;
     }
+    // The files the model would make MuJoCo open, through the same guards (a FIFO include would
+    // hang every system).
+    if let Err(e) = crate::data::input::check_mjcf_files(&mjcf, mjcf.parent().unwrap_or(Path::new("."))) {
+        out.errors.push(err(&mjcf, format!("MJCF file: {e}")));
+        return out;
+    }
     let names: Vec<&String> = cfg.runs.keys().collect();
     let runs: Vec<Result<RunOutcome, HarnessError>> = names.par_iter().map(|r| validate_run(sys, &cfg, &toml, &mjcf, r, opts)).collect();
     for r in runs {

@@ -11,12 +11,12 @@ pub mod junit;
 pub mod markdown;
 pub mod render;
 pub mod text;
+pub mod write;
 
 pub use render::{Options, Renderer, Sink};
+pub use write::write_atomic;
 
 use crate::data::results::Summary;
-use std::io::Write;
-use std::path::Path;
 
 /// Every renderer of the report set, in the order they are listed in the README. The baseline
 /// (`analysis::baseline`) is a record the gate reads, written only on `--update-baseline`.
@@ -27,29 +27,8 @@ pub fn files(s: &Summary, o: &Options) -> Vec<String> {
     RENDERERS.iter().flat_map(|r| r.files(s, o)).collect()
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so an
-/// interrupted run leaves the previous file whole. No fsync: the rename alone is what keeps an
-/// interrupted run (Ctrl-C, a kill, an error) from leaving a partial file; fsync would add
-/// durability across a power loss, which reports that a rerun regenerates do not need, and it
-/// cost 0.45 s per 120 MB of CSV here (measured), about 1 % of a suite run.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("report");
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let res = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        std::fs::rename(&tmp, path)
-    })();
-    if res.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    res
-}
-
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::data::results::Series;
 
     #[test]
@@ -81,15 +60,5 @@ mod tests {
             );
             assert_eq!(row.len(), 4, "t, hand, engine, error: the constant tolerance is in the header");
         }
-    }
-
-    #[test]
-    fn atomic_write_replaces_whole_file_and_leaves_no_temp() {
-        let d = tempfile::tempdir().unwrap();
-        let p = d.path().join("summary.json");
-        write_atomic(&p, b"old").unwrap();
-        write_atomic(&p, b"new").unwrap();
-        assert_eq!(std::fs::read(&p).unwrap(), b"new");
-        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
     }
 }

@@ -60,7 +60,7 @@ impl<'b> Engine<'b> {
         let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message };
         let mut model = parsed(mjcf).map_err(bad)?;
         let map = EngineMap::new(sys.layout(), &model).map_err(bad)?;
-        bound.configure_model(&mut model).map_err(|e| bad(e.to_string()))?;
+        crate::model::engine_map::configure_checked(&mut model, |m| bound.configure_model(m).map_err(|e| e.to_string())).map_err(bad)?;
         model.set_timestep(h);
         model.set_const().map_err(|e| bad(e.to_string()))?;
         check_layout(sys).map_err(bad)?;
