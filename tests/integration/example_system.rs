@@ -91,7 +91,11 @@ fn the_amplitude_ladder_tells_a_small_angle_form_from_a_wrong_coefficient() {
     let a = sound.amplitude.as_ref().unwrap();
     for (what, order) in [("L1", a.l1_order), ("L2", a.l2_order)] {
         let order = order.unwrap_or_else(|| panic!("{what}: no order fitted: {a:?}"));
-        assert!((order - 2.0).abs() < a.margin, "{what}: fitted order {order} against the predicted 2: {}", a.note);
+        assert!(
+            (order - 2.0).abs() < a.margin,
+            "{what}: fitted order {order} against the predicted 2: {}",
+            xval::report::text::reason(&a.note)
+        );
     }
     // The error at the run's amplitude (th up to 0.12 rad) is about th^2/6 of th'' (L1, at the
     // box's corner 0.13 rad: 2.8e-3), and the amplitude is reported beside it.
@@ -118,7 +122,7 @@ fn the_amplitude_ladder_tells_a_small_angle_form_from_a_wrong_coefficient() {
     let wrong = row("planted.small_angle_coefficient", "small_swing");
     assert_eq!(wrong.verdict, Verdict::Disagrees, "{:?}", wrong.reason);
     let a = wrong.amplitude.as_ref().unwrap();
-    assert!(!a.pass && a.l1_order.is_some_and(|o| o.abs() < 0.2), "order about 0: {}", a.note);
+    assert!(!a.pass && a.l1_order.is_some_and(|o| o.abs() < 0.2), "order about 0: {}", xval::report::text::reason(&a.note));
     // Still 5 % at an eighth of the amplitude.
     assert!((0.04..0.06).contains(&a.rungs[3].l1_rel), "{:?}", a.rungs[3]);
 }

@@ -218,7 +218,11 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
         assert_eq!((e.verdict, e.level), (Verdict::Disagrees, Some(Level::L1)), "{run}: (3), (4) with the printed k = 0");
         let c = row("text_p7", "closed_form", run);
         assert_eq!((c.verdict, c.level), (Verdict::Disagrees, Some(Level::L1)), "{run}: D = .../(I3 sqrt(0))");
-        assert!(c.reason.as_deref().unwrap_or("").contains("non-finite value of r"), "{run}: {:?}", c.reason);
+        assert!(
+            c.reason.as_ref().map(xval::report::text::reason).unwrap_or_default().contains("non-finite value of r"),
+            "{run}: {:?}",
+            c.reason
+        );
         // Linearised in the impulse (p held at Omega), and sound: their error shrinks as
         // (q0/Omega)^2, order 2 in the amplitude.
         for st in ["coupled", "project.explicit", "project.closed_form"] {
@@ -286,7 +290,7 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
             let r = row("lab4", st, run);
             assert_eq!(r.verdict, Verdict::Approximates, "lab4 {st} {run}: {:?}", r.reason);
             let a = r.amplitude.unwrap();
-            assert!((a.l1_order.unwrap() - 2.0).abs() < 0.1, "lab4 {st} {run}: {}", a.note);
+            assert!((a.l1_order.unwrap() - 2.0).abs() < 0.1, "lab4 {st} {run}: {}", xval::report::text::reason(&a.note));
         }
     }
     let e = row("lab4", "state_linear", "run_e");
@@ -321,7 +325,11 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     let approximates = |r: &xval::data::results::ResultRow, what: &str| {
         assert_eq!(r.verdict, Verdict::Approximates, "{what}: {:?}", r.reason);
         let a = r.amplitude.as_ref().unwrap();
-        assert!(a.l1_order.is_none_or(|o| (o - 2.0).abs() < 0.5) && a.l2_order.is_none_or(|o| (o - 2.0).abs() < 0.5), "{what}: {}", a.note);
+        assert!(
+            a.l1_order.is_none_or(|o| (o - 2.0).abs() < 0.5) && a.l2_order.is_none_or(|o| (o - 2.0).abs() < 0.5),
+            "{what}: {}",
+            xval::report::text::reason(&a.note)
+        );
     };
     let stays_wrong = |r: &xval::data::results::ResultRow, what: &str| {
         assert_eq!((r.verdict, r.level, r.component.as_deref()), (Verdict::Disagrees, Some(Level::L1), Some("r'")), "{what}");

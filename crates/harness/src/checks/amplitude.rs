@@ -41,7 +41,7 @@ use crate::checks::l1_residual::{level1_any, L1Run};
 use crate::data::config::Tolerances;
 use crate::data::metrics::fit_order;
 use crate::data::metrics::signal_scale;
-use crate::data::results::{AmpRungResult, AmplitudeL, Level, ResultRow};
+use crate::data::results::{AmpRungResult, AmplitudeL, LadderWords, Level, Reason, ResultRow};
 use crate::data::traj::Trajectory;
 use crate::model::system::ApproxKind;
 use crate::sim::run::{amp_window, AMP_EPS};
@@ -64,17 +64,17 @@ impl Check for AmplitudeLadder {
         let Some(approx) = cx.stage.approx else { return Finding::Skipped };
         let c = cx.run;
         let (Some(plan), sims) = (c.prepared.amp.as_ref(), &c.sim.amp) else {
-            return Finding::Unjudged("a declared approximation without an amplitude ladder".into());
+            return Finding::Unjudged(Reason::NoLadder);
         };
         if c.engine_traj().failure.is_some() {
             return Finding::Skipped;
         }
         if let Some((r, f)) = plan.rungs.iter().zip(sims).find_map(|(r, s)| s.traj.failure.as_ref().map(|f| (r, f))) {
-            return Finding::NotComparable(format!("amplitude rung eps = {}: engine failed at t = {:.6} s: {}", r.eps, f.time, f.message));
+            return Finding::NotComparable(Reason::RungEngineFailed { eps: r.eps, time: f.time, message: f.message.clone() });
         }
         let offset = match &sims[0].rate {
             Some(Ok(o)) => &o[..],
-            Some(Err(e)) => return Finding::NotComparable(format!("amplitude ladder: the engine at the operating point: {e}")),
+            Some(Err(e)) => return Finding::NotComparable(Reason::OperatingPoint(e.clone())),
             None => &[][..],
         };
         let op = &sims[0].traj;
@@ -96,7 +96,7 @@ impl Check for AmplitudeLadder {
                 (level1_any(&run, &*st.f, s.l1.curve(cx.index)), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps, points))
             };
             if let Some(f) = &l1.engine_error {
-                return Finding::NotComparable(format!("amplitude rung eps = {eps}: engine failed at t = {:.6} s: {}", f.time, f.message));
+                return Finding::NotComparable(Reason::RungEngineFailed { eps: *eps, time: f.time, message: f.message.clone() });
             }
             let shrink = (1.0 - eps) * c.tol.l1_abs.value;
             let (l1_rel, l1_component, l1_within) = worst(
@@ -126,17 +126,28 @@ impl Check for AmplitudeLadder {
             amplitude.sort_by_key(|(n, _, _)| !names.contains(&n.as_str()));
         }
         let pass = l1.pass && l2.pass;
-        let note = format!(
-            "amplitude ladder ({approximation}, predicted order {p} - {MARGIN}): L1 {}; L2 {}: {}",
-            l1.words,
-            l2.words,
-            if pass { "approximates" } else { "does not shrink as its order predicts" }
-        );
+        let note = Reason::Amplitude {
+            error: None,
+            approximation: approximation.clone(),
+            order: p,
+            margin: MARGIN,
+            l1: l1.words.clone(),
+            l2: l2.words.clone(),
+            pass,
+        };
         let last = rungs.last().expect("four rungs");
         // A stage that cannot be evaluated says so first: that is no approximation's doing.
-        let reason = match row.l1.as_ref().and_then(|l| l.error.as_ref()) {
-            Some(e) => format!("{e}; {note}"),
-            None => note.clone(),
+        let reason = match (&note, row.l1.as_ref().and_then(|l| l.error.as_ref())) {
+            (Reason::Amplitude { approximation, order, margin, l1, l2, pass, .. }, Some(e)) => Reason::Amplitude {
+                error: Some(Box::new(e.clone())),
+                approximation: approximation.clone(),
+                order: *order,
+                margin: *margin,
+                l1: l1.clone(),
+                l2: l2.clone(),
+                pass: *pass,
+            },
+            _ => note.clone(),
         };
         let finding = match (l1.pass, l2.pass) {
             (true, true) => Finding::Approximates,
@@ -228,7 +239,7 @@ fn l2_rung(names: &[String], hand: &Trajectory, eng: &Trajectory, op: &Trajector
 pub struct LadderJudgement {
     pub order: Option<f64>,
     pub pass: bool,
-    pub words: String,
+    pub words: LadderWords,
 }
 
 /// Judges one measure's rungs `(eps, relative error, within the exact tolerance)`, largest eps
@@ -248,17 +259,12 @@ pub fn judge_ladder(rungs: &[(f64, f64, bool)], p: f64) -> LadderJudgement {
     let (first, last) = (rungs.first().copied().unwrap_or((1.0, 0.0, true)), rungs.last().copied().unwrap_or((1.0, 0.0, true)));
     let allowed = first.1 * (last.0 / first.0).powf(p - MARGIN);
     let smallest_ok = last.2 || last.1 <= allowed;
-    let figures: Vec<String> = rungs.iter().map(|r| format!("{:.2e}{}", r.1, if r.2 { "*" } else { "" })).collect();
-    let order_words = match order {
-        Some(o) => format!("order {o:.2}"),
-        None if outside.len() < 2 => "within the exact tolerance (*) from the second rung on".to_string(),
-        None => "no order".to_string(),
+    let words = LadderWords {
+        figures: rungs.iter().map(|r| (r.1, r.2)).collect(),
+        order,
+        within: outside.len() < 2,
+        smallest: (!smallest_ok).then_some((last.1, allowed)),
     };
-    let words = format!(
-        "{} at eps 1..1/8, {order_words}{}",
-        figures.join(" "),
-        if !smallest_ok { format!(", smallest rung {:.2e} > {allowed:.2e} allowed", last.1) } else { String::new() }
-    );
     LadderJudgement { order, pass: finite && order_ok && smallest_ok, words }
 }
 

@@ -3,7 +3,7 @@
 //! from the layer's root (which lists the checks), so no check imports a module that imports it.
 
 use crate::data::config::{RunConfig, Sampling, SystemConfig, Tolerances, Waveform};
-use crate::data::results::{Level, ResultRow, RunOutcome, SystemOutcome};
+use crate::data::results::{Level, Reason, ResultRow, RunOutcome, SystemOutcome};
 use crate::data::traj::{Grid, Trajectory};
 use crate::model::layout::StateLayout;
 use crate::model::system::{BoundStage, DynSystem};
@@ -22,17 +22,17 @@ pub enum Finding {
     Fail {
         level: Level,
         component: Option<String>,
-        reason: Option<String>,
+        reason: Option<Reason>,
     },
     /// Nothing to compare the stage with (the engine failed).
-    NotComparable(String),
+    NotComparable(Reason),
     /// A declared approximation as accurate as its order promises (the amplitude ladder).
     Approximates,
     /// A failure of an exact-dynamics tolerance by a declared approximation: what it neglects,
     /// which the amplitude ladder judges instead ([`Check::exact_dynamics_only`]).
     Excused,
     /// A declared approximation that no ladder could judge, and why.
-    Unjudged(String),
+    Unjudged(Reason),
 }
 
 impl Finding {
@@ -127,7 +127,7 @@ impl Check for EngineRan {
     }
     fn stage(&self, cx: &StageCx, _row: &mut ResultRow) -> Finding {
         match &cx.run.engine_traj().failure {
-            Some(f) => Finding::NotComparable(format!("engine failed at t = {:.6} s: {}", f.time, f.message)),
+            Some(f) => Finding::NotComparable(Reason::EngineFailed { time: f.time, message: f.message.clone() }),
             None => Finding::Pass,
         }
     }
@@ -206,7 +206,8 @@ mod verdict_tests {
         assert_eq!(verdict(&[Finding::Pass, Finding::Excused, Finding::Approximates, fail.clone()]), fail, "a later failure still decides");
         assert_eq!(verdict(&[Finding::Pass, Finding::Excused, Finding::Approximates, Finding::Skipped]), Finding::Approximates);
         assert_eq!(verdict(&[Finding::Pass, Finding::Skipped]), Finding::Pass);
-        assert_eq!(verdict(&[Finding::Unjudged("no ladder".into()), Finding::Pass]), Finding::NotComparable("no ladder".into()));
-        assert_eq!(verdict(&[Finding::NotComparable("engine".into()), fail]), Finding::NotComparable("engine".into()));
+        let why = |s: &str| Reason::Message(s.into());
+        assert_eq!(verdict(&[Finding::Unjudged(why("no ladder")), Finding::Pass]), Finding::NotComparable(why("no ladder")));
+        assert_eq!(verdict(&[Finding::NotComparable(why("engine")), fail]), Finding::NotComparable(why("engine")));
     }
 }

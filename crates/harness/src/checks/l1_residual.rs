@@ -36,7 +36,7 @@
 use crate::checks::check::{Check, Figure, Finding, RunCx, StageCx};
 use crate::data::config::{Sampling, Tolerances, Waveform};
 use crate::data::metrics::{usage, ComponentError, ErrorAcc};
-use crate::data::results::{Level, ResultRow, L1};
+use crate::data::results::{Level, Reason, ResultRow, L1};
 use crate::data::traj::Failure;
 use crate::model::forms::{EvalError, StageFn};
 use crate::model::layout::StateLayout;
@@ -57,7 +57,7 @@ impl Check for L1Residual {
     fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
         let l1 = level1_any(&L1Run::of(cx.run), &*cx.stage.f, cx.run.sim.l1.curve(cx.index));
         let finding = match &l1.engine_error {
-            Some(f) => Finding::NotComparable(format!("engine failed at t = {:.6} s: {}", f.time, f.message)),
+            Some(f) => Finding::NotComparable(Reason::EngineFailed { time: f.time, message: f.message.clone() }),
             None if !l1.pass => Finding::Fail { level: Level::L1, component: l1.failing_component(), reason: l1.reason() },
             None => Finding::Pass,
         };
@@ -131,8 +131,8 @@ fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
         let t = *t;
         inputs_at(c.waves, t, &y[..nx], &mut u[..c.waves.len()]);
         if let Err(e) = f.eval(t, &y[..nx], &u[..c.waves.len()], &mut dy[..nx]) {
-            let at: Vec<String> = c.names.iter().zip(&y[..nx]).map(|(k, v)| format!("{k} = {v:.6}")).collect();
-            error = Some(format!("stage cannot be evaluated at t = {t:.6}, {}: {e}", at.join(", ")));
+            let at = c.names.iter().cloned().zip(y[..nx].iter().copied()).collect();
+            error = Some(Reason::Unevaluable { time: t, at, problem: e.to_string() });
             dy[..nx].fill(f64::NAN);
         }
         for i in 0..nx {
@@ -283,9 +283,12 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn, curve: Option<&Curve>) -> 
         }
         if let Some(e) = stage_err {
             if error.is_none() {
-                let at: Vec<String> = vars.iter().zip(&y[..n]).map(|(v, x)| format!("{} = {x:.6}", v.name)).collect();
-                let at = if kind == FirstOrderKind::Closed { String::new() } else { format!(", {}", at.join(", ")) };
-                error = Some(format!("stage cannot be evaluated at t = {t:.6}{at}: {e}"));
+                // Along a closed form's curve the state is the stage's own: not shown.
+                let at = match kind {
+                    FirstOrderKind::Closed => vec![],
+                    _ => vars.iter().map(|v| v.name.to_string()).zip(y[..n].iter().copied()).collect(),
+                };
+                error = Some(Reason::Unevaluable { time: t, at, problem: e });
             }
             dy[..n].fill(f64::NAN);
         }

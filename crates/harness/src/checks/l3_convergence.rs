@@ -4,7 +4,7 @@
 
 use crate::checks::check::{Check, Figure, Finding, RunCx, StageCx};
 use crate::data::metrics::fit_order;
-use crate::data::results::{Level, ResultRow, Rung, L3};
+use crate::data::results::{Level, Reason, ResultRow, Rung, L3};
 use crate::data::traj::{rung_distance, Trajectory};
 
 /// L3 (module doc).
@@ -64,24 +64,15 @@ fn level3(c: &RunCx, refr: &Trajectory, ladder: &[f64], hs: &[f64], trajs: &[Tra
     let order = fit_order(&above.iter().map(|r| r.h).collect::<Vec<_>>(), &above.iter().map(|r| r.max_rel_error).collect::<Vec<_>>());
     let finest_component = rungs.last().and_then(|r| r.component.clone());
     let (pass, note) = if let Some(f) = &refr.failure {
-        (false, format!("the reference could not be integrated: {} at t = {:.6} s", f.message, f.time))
+        (false, Reason::ReferenceFailed { message: f.message.clone(), time: f.time })
     } else if rungs.iter().any(|r| r.max_rel_error.is_infinite()) {
-        (false, "a rung did not complete".to_string())
+        (false, Reason::RungIncomplete)
     } else if above.len() < 2 {
-        (
-            true,
-            format!("errors at the round-off floor ({floor:e}) on {} of {} rungs; no order fitted", rungs.len() - above.len(), rungs.len()),
-        )
+        (true, Reason::RoundOffFloor { floor, floored: rungs.len() - above.len(), rungs: rungs.len() })
     } else {
         let p = order.unwrap_or(0.0);
         let ok = p >= min_order;
-        let what = if ok { "converges" } else { "plateau: the engine does not converge to this stage" };
-        // A plateau fitted a hair below zero reads 0.00, as the plot's title does.
-        let shown = match format!("{p:.2}") {
-            z if z == "-0.00" => "0.00".to_string(),
-            x => x,
-        };
-        (ok, format!("fitted order {shown} (least {min_order}): {what}"))
+        (ok, Reason::Order { order: p, least: min_order, converges: ok })
     };
     L3 { rungs, order, min_order, floor, pass, component: if pass { None } else { finest_component }, note }
 }

@@ -5,7 +5,7 @@
 use crate::checks::check::{Check, Figure, Finding, RunCx, StageCx};
 use crate::data::config::Tolerances;
 use crate::data::metrics::{energy_drift, energy_scale};
-use crate::data::results::{InvariantDrift, Level, ResultRow, L4};
+use crate::data::results::{InvariantDrift, Level, Reason, ResultRow, L4};
 use crate::data::traj::Trajectory;
 use crate::model::system::{invariant_width, DynSystem, Invariant};
 use crate::sim::run::Along;
@@ -32,21 +32,14 @@ impl Check for L4Invariants {
         let mut l4 = level4(c, truth, along);
         l4.invariants = invariant_drifts(c.sys, c.tol, eng, truth, along);
         let finding = if !l4.pass {
-            Finding::Fail {
-                level: Level::L4,
-                component: Some("energy".into()),
-                reason: Some(format!("energy drift {:.3e} of its scale", l4.rel)),
-            }
+            Finding::Fail { level: Level::L4, component: Some("energy".into()), reason: Some(Reason::EnergyDrift { rel: l4.rel }) }
         } else if let Some(i) = l4.invariants.iter().find(|i| !i.pass) {
             let reason = match (&i.error, i.tolerance) {
-                (Some(e), _) => e.clone(),
-                (None, None) => format!("the data file gives no tolerance for invariant `{}`", i.name),
-                (None, Some(t)) => format!(
-                    "{} drift: engine {:.3e}, hand {} of its size > tolerance {t:.3e}",
-                    i.name,
-                    i.engine_rel,
-                    i.hand_rel.map(|h| format!("{h:.3e}")).unwrap_or_else(|| "n/a".into())
-                ),
+                (Some(e), _) => Reason::Message(e.clone()),
+                (None, None) => Reason::NoInvariantTolerance { name: i.name.clone() },
+                (None, Some(t)) => {
+                    Reason::InvariantDrift { name: i.name.clone(), engine_rel: i.engine_rel, hand_rel: i.hand_rel, tolerance: t }
+                }
             };
             Finding::Fail { level: Level::L4, component: Some(i.name.clone()), reason: Some(reason) }
         } else {

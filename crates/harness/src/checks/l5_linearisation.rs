@@ -25,7 +25,7 @@
 
 use crate::checks::check::{Check, Figure, Finding, StageCx};
 use crate::data::config::{block_indices, Linearise};
-use crate::data::results::{Eig, EigMatch, EngineL5, Growth, Level, ResultRow, L5};
+use crate::data::results::{Eig, EigMatch, EngineL5, Growth, L5Note, Level, Reason, ResultRow, L5};
 use crate::data::traj::Trajectory;
 use crate::math::{c, match_eigenvalues};
 use crate::model::forms::StageFn;
@@ -113,7 +113,7 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
     let hand = match hand {
         Ok(h) => h,
         Err(e) => {
-            notes.push(format!("the stage cannot be linearised at the operating point: {e}"));
+            notes.push(L5Note::NotLinearised(e));
             vec![]
         }
     };
@@ -154,30 +154,26 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
         })
     });
     if let Some(e) = &c5.engine.error {
-        notes.push(format!("mjd_transitionFD failed: {e}"));
+        notes.push(L5Note::TransitionFailed(e.clone()));
     }
     if let Some(m) = matches.iter().find(|m| !m.pass) {
-        notes.push(format!(
-            "eigenvalue {:.6}{:+.6}i of the stage against the engine's {:.6}{:+.6}i: {:.3e} > {tol:.1e}",
-            m.hand[0], m.hand[1], m.engine[0], m.engine[1], m.rel_error
-        ));
+        notes.push(L5Note::Eigenvalue { hand: m.hand, engine: m.engine, rel: m.rel_error, tolerance: tol });
     }
     if !sign_agrees {
-        notes.push("the largest real part has the other sign in the engine".into());
+        notes.push(L5Note::OtherSign);
     }
     if let Some(g) = growth.as_ref().filter(|g| !g.pass) {
-        notes.push(format!(
-            "growth rate of {} on the engine run {:.6} against {:.6}: {:.3e} > {:.1e}",
-            g.component, g.engine_rate, g.expected, g.rel_error, g.tolerance
-        ));
+        notes.push(L5Note::Growth {
+            component: g.component.clone(),
+            engine_rate: g.engine_rate,
+            expected: g.expected,
+            rel: g.rel_error,
+            tolerance: g.tolerance,
+        });
     }
     let pass = notes.is_empty();
     if pass {
-        notes.push(format!(
-            "{} eigenvalue(s) matched, largest real part {}",
-            matches.len(),
-            hand_max_re.map(|x| format!("{x:.6}")).unwrap_or_else(|| "-".into())
-        ));
+        notes.push(L5Note::Matched { n: matches.len(), max_re: hand_max_re });
     }
     L5 {
         x_op: c5.names.iter().cloned().zip(c5.x_op.iter().copied()).collect(),
@@ -190,7 +186,7 @@ pub fn judge(c5: &L5Inputs, f: &dyn StageFn, refr: &Trajectory) -> L5 {
         sign_agrees,
         growth,
         pass,
-        note: notes.join("; "),
+        note: Reason::L5(notes),
     }
 }
 

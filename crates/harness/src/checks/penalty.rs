@@ -14,7 +14,7 @@
 use crate::checks::check::{Check, Figure, Finding, StageCx};
 use crate::data::config::PenaltyLadder as Ladder;
 use crate::data::metrics::fit_order;
-use crate::data::results::{Level, PenaltyL, PenaltyRung, ResultRow};
+use crate::data::results::{Level, PenaltyL, PenaltyRung, Reason, ResultRow};
 use crate::data::traj::{rung_distance, Grid, Trajectory};
 
 /// The penalty ladder (module doc): runs with a `penalty` section. It fails at level L3, the
@@ -80,20 +80,14 @@ pub fn judge(l: &Ladder, names: &[String], refr: &Trajectory, trajs: &[Trajector
     let order = fit_order(&inv, &errs);
     let min_order = l.min_order.value;
     let (pass, note) = if rungs.iter().any(|r| !r.max_rel_error.is_finite()) {
-        (false, "a penalty rung did not complete".to_string())
+        (false, Reason::PenaltyIncomplete)
     } else {
         match order {
-            None => (false, "no order could be fitted (fewer than two nonzero distances)".to_string()),
-            Some(p) if p >= min_order => {
-                (true, format!("distance to the stage shrinks at order {p:.3} in 1/{} (least {min_order})", l.params.join(",")))
+            None => (false, Reason::PenaltyNoOrder),
+            Some(p) => {
+                let pass = p >= min_order;
+                (pass, Reason::PenaltyOrder { order: p, params: l.params.clone(), least: min_order, pass })
             }
-            Some(p) => (
-                false,
-                format!(
-                    "penalty plateau: order {p:.3} in 1/{} (least {min_order}): the penalty limit is not this stage",
-                    l.params.join(",")
-                ),
-            ),
         }
     };
     let component = if pass { None } else { rungs.last().and_then(|r| r.component.clone()) };

@@ -5,7 +5,7 @@
 use crate::checks::check::{Check, Figure, RunCx};
 use crate::data::config::{QuantityTol, SystemConfig};
 use crate::data::metrics::{worst_failing, ComponentError, ErrorAcc};
-use crate::data::results::{ComparisonResult, Level, QuantityResult, ResultRow, RunOutcome, Series, Verdict};
+use crate::data::results::{ComparisonResult, Level, QuantityResult, Reason, ResultRow, RunOutcome, Series, Verdict};
 use crate::model::quantity::{BoundQuantity, Comparison, Window, MAX_CHANNELS, MAX_VALUES};
 
 /// Printed quantities against the engine's readings (module doc): rows of their own, one per
@@ -108,7 +108,7 @@ pub fn judge(
         }
         let mut row = row_for(system, st, run, params);
         if let Some((t, m)) = &rd.failure {
-            row.reason = Some(format!("engine failed at t = {t:.6} s: {m}"));
+            row.reason = Some(Reason::EngineFailed { time: *t, message: m.clone() });
             rows.push(row);
             continue;
         }
@@ -170,10 +170,14 @@ pub fn judge(
             row.fail(
                 Level::Q,
                 Some(w.component.clone()),
-                Some(format!(
-                    "{}: printed minus engine {:.3e} ({:.2e} of the engine's {:.3e}) > tolerance {:.3e} over {m} points",
-                    w.component, w.max_abs, w.max_rel, w.scale, w.tolerance
-                )),
+                Some(Reason::Quantity {
+                    component: w.component.clone(),
+                    max_abs: w.max_abs,
+                    max_rel: w.max_rel,
+                    scale: w.scale,
+                    tolerance: w.tolerance,
+                    points: m,
+                }),
             );
         }
         // The diagnosis of a disagreeing formula that is recorded (it says so where not).
@@ -336,7 +340,7 @@ abs = {{ value = 1e-9, why = "t" }}
         let rd = Readings { failure: Some((0.5, "boom".into())), ..readings() };
         let rows = judge("s", &st, &cfg, "a", "p", &rd, true);
         assert_eq!(rows[0].verdict, Verdict::NotComparable);
-        assert!(rows[0].reason.as_deref().unwrap().contains("boom"));
+        assert!(matches!(&rows[0].reason, Some(Reason::EngineFailed { message, .. }) if message.contains("boom")));
     }
 
     /// A printed value twice the reading it should equal, written over `Num`.

@@ -100,7 +100,7 @@ pub struct ResultRow {
     pub level: Option<Level>,
     /// The state component (or signal) that fails first.
     pub component: Option<String>,
-    pub reason: Option<String>,
+    pub reason: Option<Reason>,
     /// MuJoCo steps taken for this run (all timesteps together; shared by the run's stages).
     pub engine_steps: u64,
     pub l1: Option<L1>,
@@ -152,7 +152,7 @@ pub struct Diagnosis {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub after_l1: Option<AfterL1>,
     /// Whether the terms were searched, or why not.
-    pub search: String,
+    pub search: Searched,
     /// The failing runs searched, and the candidate edits tried on each.
     pub runs: Vec<String>,
     pub candidates: usize,
@@ -171,6 +171,88 @@ pub struct Diagnosis {
     pub figure: Option<String>,
 }
 
+/// Why a comparison departs, could not be compared, or what a check found, as data: the names
+/// and figures its sentence needs. `report::text::reason` says it, and `summary.json` holds that
+/// sentence, so every sentence a report shows is written in one place.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reason {
+    /// A message raised below the checks (an evaluation error, an engine error), as raised.
+    Message(String),
+    /// The engine failed at `time`.
+    EngineFailed { time: f64, message: String },
+    /// An amplitude rung's engine failed.
+    RungEngineFailed { eps: f64, time: f64, message: String },
+    /// The engine could not be read at the amplitude ladder's operating point.
+    OperatingPoint(String),
+    /// A declared approximation on a run with no amplitude ladder.
+    NoLadder,
+    /// The stage cannot be evaluated at a sample (`at`: the state there, empty along a closed
+    /// form's curve).
+    Unevaluable { time: f64, at: Vec<(String, f64)>, problem: String },
+    /// L1: the first failing component's residual at the sampled states.
+    Residual { component: String, max_abs: f64, max_rel: f64, scale: f64, tolerance: f64, samples: usize },
+    /// L2: the hand side went non-finite.
+    HandBlewUp { time: f64, message: String },
+    /// L2: the engine's constraint violation (`None`: the data file gives no tolerance).
+    Violation { max_abs: f64, tolerance: Option<f64> },
+    /// L2: a located event's times.
+    EventTime { name: String, hand: Option<f64>, engine: Option<f64>, difference: Option<f64>, tolerance: Option<f64> },
+    /// L2: the worst failing component's error along the run.
+    Trajectory { component: String, max_abs: f64, tolerance: f64, first: Option<f64> },
+    /// L2: the two sides ended at different stop events.
+    StopsDiffer { hand: Option<(f64, String)>, engine: Option<(f64, String)> },
+    /// L4: the energy drift relative to its scale.
+    EnergyDrift { rel: f64 },
+    /// L4: an invariant without a tolerance in the data file.
+    NoInvariantTolerance { name: String },
+    /// L4: an invariant's drift on each side.
+    InvariantDrift { name: String, engine_rel: f64, hand_rel: Option<f64>, tolerance: f64 },
+    /// Q: a printed quantity's worst component against the engine's readings.
+    Quantity { component: String, max_abs: f64, max_rel: f64, scale: f64, tolerance: f64, points: usize },
+    /// L3: the reference could not be integrated.
+    ReferenceFailed { message: String, time: f64 },
+    /// L3: a rung did not complete.
+    RungIncomplete,
+    /// L3: errors at the round-off floor on `floored` of `rungs` rungs.
+    RoundOffFloor { floor: f64, floored: usize, rungs: usize },
+    /// L3: the fitted order against the least.
+    Order { order: f64, least: f64, converges: bool },
+    /// The penalty ladder: a rung did not complete.
+    PenaltyIncomplete,
+    /// The penalty ladder: no order could be fitted.
+    PenaltyNoOrder,
+    /// The penalty ladder's fitted order in 1/`params`.
+    PenaltyOrder { order: f64, params: Vec<String>, least: f64, pass: bool },
+    /// L5's findings, in order.
+    L5(Vec<L5Note>),
+    /// The amplitude ladder: the two measures' rungs against the predicted order, after the
+    /// stage's evaluation error where it has one.
+    Amplitude { error: Option<Box<Reason>>, approximation: String, order: f64, margin: f64, l1: LadderWords, l2: LadderWords, pass: bool },
+}
+
+/// One finding of L5.
+#[derive(Debug, Clone, PartialEq)]
+pub enum L5Note {
+    NotLinearised(String),
+    TransitionFailed(String),
+    Eigenvalue { hand: Eig, engine: Eig, rel: f64, tolerance: f64 },
+    OtherSign,
+    Growth { component: String, engine_rate: f64, expected: f64, rel: f64, tolerance: f64 },
+    Matched { n: usize, max_re: Option<f64> },
+}
+
+/// One amplitude-ladder measure's rungs as the sentence shows them: each rung's relative error
+/// and whether it is within the exact tolerance, the fitted order, and the smallest rung's
+/// error against what the order allows there where it exceeds it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LadderWords {
+    pub figures: Vec<(f64, bool)>,
+    pub order: Option<f64>,
+    /// Fewer than two rungs outside the exact tolerance: no order to fit.
+    pub within: bool,
+    pub smallest: Option<(f64, f64)>,
+}
+
 /// Where a stage that passes L1 departs: the level, component and reason of its verdict. The
 /// types below hold what the diagnosis found as data; `report::text` says it (and serializes it
 /// as its sentence, so `summary.json` reads as the reports do).
@@ -178,7 +260,7 @@ pub struct Diagnosis {
 pub struct AfterL1 {
     pub level: Option<Level>,
     pub component: Option<String>,
-    pub reason: Option<String>,
+    pub reason: Option<Reason>,
 }
 
 /// Where a stage's residual exceeds its tolerance.
@@ -230,6 +312,42 @@ pub enum Ambiguity {
     ResidualSign,
 }
 
+/// Whether the diagnosis searched a stage's terms, or why not.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Searched {
+    Searched,
+    /// The stage holds L1 and departs later: nothing to search.
+    L1Holds,
+    NoL1,
+    NoSamples,
+    /// The engine failed at the L1 samples.
+    EngineFailed(String),
+    /// The stage's form (by name) is not written over `Num`.
+    FormNotRecorded(String),
+    /// A printed quantity's formula (its kind) is not written over `Num`.
+    StageNotRecorded(String),
+    /// The recording does not give the stage's own L1 (a code branch goes the other way).
+    DoesNotReproduce,
+    /// The recording differs from the stage at `differ` of `of` samples.
+    DiffersAtSamples {
+        differ: usize,
+        of: usize,
+    },
+    /// The recording differs from a quantity's formula at `differ` of `of` points.
+    DiffersAtPoints {
+        differ: usize,
+        of: usize,
+    },
+    /// A message of the recorder, as raised.
+    Message(String),
+}
+
+impl Default for Searched {
+    fn default() -> Searched {
+        Searched::Message(String::new())
+    }
+}
+
 /// One single edit of a stage.
 #[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct Repair {
@@ -259,7 +377,7 @@ pub struct Repair {
 #[derive(Debug, Clone, Default)]
 pub struct RunDiag {
     /// Why the terms were not searched (`None`: searched).
-    pub search: Option<String>,
+    pub search: Option<Searched>,
     /// Worst relative L1 residual of the stage on this run.
     pub l1_before: f64,
     /// Sum over samples and failing components of (residual / tolerance)^2.
@@ -364,7 +482,7 @@ impl ResultRow {
     pub fn changed(&self) -> bool {
         self.baseline.as_ref().is_some_and(|b| !b.changes.is_empty())
     }
-    pub fn fail(&mut self, level: Level, component: Option<String>, reason: Option<String>) {
+    pub fn fail(&mut self, level: Level, component: Option<String>, reason: Option<Reason>) {
         self.verdict = Verdict::Disagrees;
         self.level = Some(level);
         self.component = component;
@@ -379,7 +497,7 @@ pub struct L1 {
     pub seed: u64,
     pub components: Vec<ComponentError>,
     pub pass: bool,
-    pub error: Option<String>,
+    pub error: Option<Reason>,
     #[serde(skip)]
     pub engine_error: Option<Failure>,
     /// Per component, the engine's largest deviation from the operating point's rate over the
@@ -390,7 +508,15 @@ pub struct L1 {
 
 impl L1 {
     pub fn engine_failed(samples: usize, f: Failure) -> L1 {
-        L1 { samples, seed: 0, components: vec![], pass: false, error: Some(f.message.clone()), engine_error: Some(f), deviation: vec![] }
+        L1 {
+            samples,
+            seed: 0,
+            components: vec![],
+            pass: false,
+            error: Some(Reason::Message(f.message.clone())),
+            engine_error: Some(f),
+            deviation: vec![],
+        }
     }
     /// The failing component; a failing energy (T, V) comes first, since a kinematic defect is
     /// the cause of the acceleration errors that follow from it.
@@ -404,13 +530,15 @@ impl L1 {
     pub fn failing_component(&self) -> Option<String> {
         self.first_failing().map(|c| c.component.clone())
     }
-    pub fn reason(&self) -> Option<String> {
+    pub fn reason(&self) -> Option<Reason> {
         self.error.clone().or_else(|| {
-            self.first_failing().map(|c| {
-                format!(
-                    "{}: residual {:.3e} ({:.2e} of the engine's {:.3e}) > tolerance {:.3e} at {} sampled states",
-                    c.component, c.max_abs, c.max_rel, c.scale, c.tolerance, self.samples
-                )
+            self.first_failing().map(|c| Reason::Residual {
+                component: c.component.clone(),
+                max_abs: c.max_abs,
+                max_rel: c.max_rel,
+                scale: c.scale,
+                tolerance: c.tolerance,
+                samples: self.samples,
             })
         })
     }
@@ -493,34 +621,33 @@ impl L2 {
         }
         worst_failing(&self.components).map(|c| c.component.clone())
     }
-    pub fn reason(&self) -> Option<String> {
+    pub fn reason(&self) -> Option<Reason> {
         if let Some(f) = &self.hand_failure {
-            return Some(format!("hand side blew up at t = {:.6} s: {}", f.time, f.message));
+            return Some(Reason::HandBlewUp { time: f.time, message: f.message.clone() });
         }
         if let Some(v) = self.violation.as_ref().filter(|v| !v.pass) {
-            return Some(match v.tolerance {
-                Some(t) => format!("constraint violation {:.3e} > tolerance {t:.3e}", v.max_abs),
-                None => "the model reports a constraint violation but the data file gives no `violation` tolerance".into(),
-            });
+            return Some(Reason::Violation { max_abs: v.max_abs, tolerance: v.tolerance });
         }
         if let Some(e) =
             self.event.as_ref().filter(|e| !e.pass && self.hand_stop.as_ref().map(|s| &s.1) == self.engine_stop.as_ref().map(|s| &s.1))
         {
-            return Some(format!(
-                "event \"{}\": hand t = {:?}, engine t = {:?}, difference {:?} s > tolerance {:?} s",
-                e.name, e.hand, e.engine, e.difference, e.tolerance
-            ));
+            return Some(Reason::EventTime {
+                name: e.name.clone(),
+                hand: e.hand,
+                engine: e.engine,
+                difference: e.difference,
+                tolerance: e.tolerance,
+            });
         }
         if let Some(c) = worst_failing(&self.components) {
-            return Some(format!(
-                "{}: max error {:.3e} > tolerance {:.3e}, first exceeded at t = {:.6} s",
-                c.component,
-                c.max_abs,
-                c.tolerance,
-                c.first_exceedance.unwrap_or(f64::NAN)
-            ));
+            return Some(Reason::Trajectory {
+                component: c.component.clone(),
+                max_abs: c.max_abs,
+                tolerance: c.tolerance,
+                first: c.first_exceedance,
+            });
         }
-        Some(format!("stop events differ: hand {:?}, engine {:?}", self.hand_stop, self.engine_stop))
+        Some(Reason::StopsDiffer { hand: self.hand_stop.clone(), engine: self.engine_stop.clone() })
     }
 }
 
@@ -565,7 +692,7 @@ pub struct AmplitudeL {
     /// The run's own amplitude: each state component's largest deviation from the operating
     /// motion over the engine's run (name, value, unit).
     pub amplitude: Vec<(String, f64, String)>,
-    pub note: String,
+    pub note: Reason,
 }
 
 /// One rung of the L3 ladder.
@@ -586,7 +713,7 @@ pub struct L3 {
     pub floor: f64,
     pub pass: bool,
     pub component: Option<String>,
-    pub note: String,
+    pub note: Reason,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -671,7 +798,7 @@ pub struct L5 {
     pub sign_agrees: bool,
     pub growth: Option<Growth>,
     pub pass: bool,
-    pub note: String,
+    pub note: Reason,
 }
 
 /// One rung: the penalty value, its timestep, and its distance to the stage.
@@ -697,7 +824,7 @@ pub struct PenaltyL {
     pub prediction: String,
     pub pass: bool,
     pub component: Option<String>,
-    pub note: String,
+    pub note: Reason,
 }
 
 /// One comparison of a stage on one run.

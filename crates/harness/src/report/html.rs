@@ -556,7 +556,7 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
         );
     }
     if let Some(reason) = &r.reason {
-        let _ = writeln!(o, "<p class=\"reason\">{}</p>", esc(reason));
+        let _ = writeln!(o, "<p class=\"reason\">{}</p>", esc(&crate::report::text::reason(reason)));
     }
     if let Some(a) = &r.amplitude {
         amplitude_table(o, a);
@@ -609,9 +609,9 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
     if full && has_l3_plot(r) {
         let l3 = r.l3.as_ref().expect("checked");
         let rungs: Vec<String> = l3.rungs.iter().map(|g| format!("h = {}: {}", g.h, sci(g.max_rel_error))).collect();
-        figure(o, "l3", l3_svg(l3), &format!("L3: {}. Rungs: {}.", l3.note, rungs.join(", ")));
+        figure(o, "l3", l3_svg(l3), &format!("L3: {}. Rungs: {}.", crate::report::text::reason(&l3.note), rungs.join(", ")));
     } else if let Some(l3) = &r.l3 {
-        let _ = writeln!(o, "<p class=\"meta\"><b>L3</b>: {} (nothing to plot).</p>", esc(&l3.note));
+        let _ = writeln!(o, "<p class=\"meta\"><b>L3</b>: {} (nothing to plot).</p>", esc(&crate::report::text::reason(&l3.note)));
     }
     if let Some(l5) = r.l5.as_ref().filter(|_| full) {
         let caption = format!(
@@ -619,7 +619,7 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
             if l5.pass { "passes" } else { "fails" },
             l5.hand.iter().map(|e| format!("{:.7}{:+.4}i", e[0], e[1])).collect::<Vec<_>>().join(", "),
             l5.engine.eigenvalues.iter().map(|e| format!("{:.7}{:+.4}i", e[0], e[1])).collect::<Vec<_>>().join(", "),
-            l5.note
+            crate::report::text::reason(&l5.note)
         );
         figure(o, "l5", l5_svg(l5), &caption);
     }
@@ -629,7 +629,7 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
             o,
             "<p class=\"meta\"><b>Penalty ladder</b> in {}: {}. Distance per rung: {}. Least order {}: {}</p>",
             esc(&p.params.join(", ")),
-            esc(&p.note),
+            esc(&crate::report::text::reason(&p.note)),
             esc(&rungs.join(", ")),
             p.min_order,
             esc(&p.prediction)
@@ -764,7 +764,7 @@ fn l1_table(o: &mut String, l1: &L1) {
         if l1.pass { "passes" } else { "fails" },
         l1.samples,
         l1.seed,
-        l1.error.as_deref().map(|e| format!("; {}", esc(e))).unwrap_or_default()
+        l1.error.as_ref().map(|e| format!("; {}", esc(&crate::report::text::reason(e)))).unwrap_or_default()
     );
     if l1.components.is_empty() {
         return;
@@ -1279,7 +1279,7 @@ mod tests {
             sign_agrees: true,
             growth: None,
             pass: true,
-            note: String::new(),
+            note: crate::data::results::Reason::L5(vec![]),
         };
         let svg = l5_svg(&l5).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("L5 eigenvalues: largest real part 0.839000"));

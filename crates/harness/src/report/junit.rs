@@ -3,7 +3,7 @@
 
 use crate::data::results::{ResultRow, Status, Summary, Verdict};
 use crate::report::render::{Options, Renderer, Sink};
-use crate::report::text::{accuracy, anchor, plain, sentence, system_page};
+use crate::report::text::{accuracy, anchor, plain, reason as reason_text, sentence, system_page};
 
 pub struct Junit;
 
@@ -26,10 +26,10 @@ fn parts_at(r: &ResultRow) -> Option<(f64, String)> {
 fn body(r: &ResultRow) -> String {
     let mut b = String::new();
     if let Some(reason) = &r.reason {
-        b.push_str(&format!("reason: {}\n", plain(reason)));
+        b.push_str(&format!("reason: {}\n", plain(&reason_text(reason))));
     }
     if let Some(a) = &r.amplitude {
-        b.push_str(&format!("{}\n", plain(&format!("{}; {}", a.note, accuracy(a)))));
+        b.push_str(&format!("{}\n", plain(&format!("{}; {}", reason_text(&a.note), accuracy(a)))));
     }
     if let Some(d) = &r.diagnosis {
         b.push_str(&format!("diagnosis: {}\n", plain(&sentence(d))));
@@ -89,7 +89,7 @@ pub fn to_junit(s: &Summary) -> String {
                     }
                     Verdict::NotComparable => {
                         let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
-                        st.set_message(plain(r.reason.as_deref().unwrap_or_default()));
+                        st.set_message(plain(&r.reason.as_ref().map(reason_text).unwrap_or_default()));
                         st.set_description(body(r));
                         st
                     }
@@ -106,7 +106,7 @@ pub fn to_junit(s: &Summary) -> String {
                 case.add_property(Property::new("first_failing", what(r)));
             }
             if let Some(a) = &r.amplitude {
-                case.add_property(Property::new("amplitude_ladder", plain(&format!("{}; {}", a.note, accuracy(a)))));
+                case.add_property(Property::new("amplitude_ladder", plain(&format!("{}; {}", reason_text(&a.note), accuracy(a)))));
             }
             suite.add_test_case(case);
         }

@@ -264,7 +264,17 @@ pub fn details(s: &Summary) -> String {
     if !reasons.is_empty() {
         let _ = writeln!(o, "\nReasons:\n");
         for r in reasons {
-            o.push_str(&wrap(&format!("{} `{}` {}: {}", r.system, r.stage, r.run, r.reason.as_deref().unwrap_or_default()), "- ", "  "));
+            o.push_str(&wrap(
+                &format!(
+                    "{} `{}` {}: {}",
+                    r.system,
+                    r.stage,
+                    r.run,
+                    r.reason.as_ref().map(crate::report::text::reason).unwrap_or_default()
+                ),
+                "- ",
+                "  ",
+            ));
         }
     }
     let watched: Vec<&ResultRow> = s.results.iter().filter(|r| r.l2.as_ref().is_some_and(|l| !l.monitors.is_empty())).collect();
@@ -351,7 +361,11 @@ pub fn details(s: &Summary) -> String {
         for r in s.results.iter().filter(|r| r.penalty.is_some()) {
             if seen.insert((r.system.as_str(), r.run.as_str())) {
                 let p = r.penalty.as_ref().expect("filtered");
-                o.push_str(&wrap(&format!("{} {}: {} ({})", r.system, r.run, p.prediction, p.note), "- ", "  "));
+                o.push_str(&wrap(
+                    &format!("{} {}: {} ({})", r.system, r.run, p.prediction, crate::report::text::reason(&p.note)),
+                    "- ",
+                    "  ",
+                ));
             }
         }
     }

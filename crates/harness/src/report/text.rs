@@ -1,9 +1,11 @@
 //! Every sentence a report shows, written here from plain data: the diagnosis in one sentence,
-//! the amplitude ladder's accuracy, a departure, the console's lines and the counts. The
+//! every check's reason and note ([`reason`]), the amplitude ladder's accuracy, a departure, the
+//! console's lines and the counts. The
 //! renderers (terminal, markdown, HTML, JUnit, JSON) call these, so each reads the same.
 
 use crate::data::results::{
-    AfterL1, Ambiguity, AmplitudeL, Cond, Counts, Departure, Diagnosis, Level, Region, Repair, ResultRow, Summary, Verdict,
+    AfterL1, Ambiguity, AmplitudeL, Cond, Counts, Departure, Diagnosis, L5Note, LadderWords, Level, Reason, Region, Repair, ResultRow,
+    Searched, Summary, Verdict,
 };
 use serde::{Serialize, Serializer};
 use std::fmt::Write as _;
@@ -46,8 +48,8 @@ pub fn sentence(d: &Diagnosis) -> String {
             edit(p),
             100.0 * p.removes
         ),
-        (None, None) if d.search == "searched" => format!("no single edit repairs it ({} tried){region}", d.candidates),
-        (None, None) => format!("{}{region}", d.search),
+        (None, None) if d.search == Searched::Searched => format!("no single edit repairs it ({} tried){region}", d.candidates),
+        (None, None) => format!("{}{region}", searched(&d.search)),
     }
 }
 
@@ -57,7 +59,7 @@ pub fn after_l1(a: &AfterL1) -> String {
         Some(l) => format!(
             "the L1 residual is within tolerance at every sample; the stage departs at {l:?}{}{}",
             a.component.as_ref().map(|c| format!(" in {c}")).unwrap_or_default(),
-            a.reason.as_ref().map(|r| format!(": {r}")).unwrap_or_default()
+            a.reason.as_ref().map(|r| format!(": {}", reason(r))).unwrap_or_default()
         ),
         None => "departs after L1".into(),
     }
@@ -106,7 +108,136 @@ macro_rules! as_sentence {
         }
     )*};
 }
-as_sentence!(AfterL1 => after_l1, Region => region, Ambiguity => ambiguity);
+as_sentence!(AfterL1 => after_l1, Region => region, Ambiguity => ambiguity, Reason => reason, Searched => searched);
+
+/// Whether the diagnosis searched, or why not.
+pub fn searched(s: &Searched) -> String {
+    match s {
+        Searched::Searched => "searched".into(),
+        Searched::L1Holds => "not searched: L1 holds".into(),
+        Searched::NoL1 => "no L1 figures".into(),
+        Searched::NoSamples => "no samples".into(),
+        Searched::EngineFailed(m) => format!("engine failed at the samples: {m}"),
+        Searched::FormNotRecorded(form) => format!("the {form} form is not recorded (not written over Num)"),
+        Searched::StageNotRecorded(kind) => format!("the {kind} stage is not recorded (its formula is not written over Num): not searched"),
+        Searched::DoesNotReproduce => {
+            "the recorded terms do not reproduce the stage's L1 (a code branch goes the other way along the run): not searched".into()
+        }
+        Searched::DiffersAtSamples { differ, of } => {
+            format!("the recorded terms differ from the stage at {differ} of {of} samples (a code branch goes the other way there): not searched")
+        }
+        Searched::DiffersAtPoints { differ, of } => {
+            format!("the recorded terms differ from the formula at {differ} of {of} points (a code branch goes the other way there): not searched")
+        }
+        Searched::Message(m) => m.clone(),
+    }
+}
+
+/// Why a comparison departs, could not be compared, or what a check found, in a sentence.
+pub fn reason(r: &Reason) -> String {
+    match r {
+        Reason::Message(m) => m.clone(),
+        Reason::EngineFailed { time, message } => format!("engine failed at t = {time:.6} s: {message}"),
+        Reason::RungEngineFailed { eps, time, message } => format!("amplitude rung eps = {eps}: engine failed at t = {time:.6} s: {message}"),
+        Reason::OperatingPoint(e) => format!("amplitude ladder: the engine at the operating point: {e}"),
+        Reason::NoLadder => "a declared approximation without an amplitude ladder".into(),
+        Reason::Unevaluable { time, at, problem } => {
+            let at: Vec<String> = at.iter().map(|(k, v)| format!(", {k} = {v:.6}")).collect();
+            format!("stage cannot be evaluated at t = {time:.6}{}: {problem}", at.concat())
+        }
+        Reason::Residual { component, max_abs, max_rel, scale, tolerance, samples } => format!(
+            "{component}: residual {max_abs:.3e} ({max_rel:.2e} of the engine's {scale:.3e}) > tolerance {tolerance:.3e} at {samples} sampled states"
+        ),
+        Reason::HandBlewUp { time, message } => format!("hand side blew up at t = {time:.6} s: {message}"),
+        Reason::Violation { max_abs, tolerance: Some(t) } => format!("constraint violation {max_abs:.3e} > tolerance {t:.3e}"),
+        Reason::Violation { tolerance: None, .. } => {
+            "the model reports a constraint violation but the data file gives no `violation` tolerance".into()
+        }
+        Reason::EventTime { name, hand, engine, difference, tolerance } => {
+            format!("event \"{name}\": hand t = {hand:?}, engine t = {engine:?}, difference {difference:?} s > tolerance {tolerance:?} s")
+        }
+        Reason::Trajectory { component, max_abs, tolerance, first } => format!(
+            "{component}: max error {max_abs:.3e} > tolerance {tolerance:.3e}, first exceeded at t = {:.6} s",
+            first.unwrap_or(f64::NAN)
+        ),
+        Reason::StopsDiffer { hand, engine } => format!("stop events differ: hand {hand:?}, engine {engine:?}"),
+        Reason::EnergyDrift { rel } => format!("energy drift {rel:.3e} of its scale"),
+        Reason::NoInvariantTolerance { name } => format!("the data file gives no tolerance for invariant `{name}`"),
+        Reason::InvariantDrift { name, engine_rel, hand_rel, tolerance } => format!(
+            "{name} drift: engine {engine_rel:.3e}, hand {} of its size > tolerance {tolerance:.3e}",
+            hand_rel.map(|h| format!("{h:.3e}")).unwrap_or_else(|| "n/a".into())
+        ),
+        Reason::Quantity { component, max_abs, max_rel, scale, tolerance, points } => format!(
+            "{component}: printed minus engine {max_abs:.3e} ({max_rel:.2e} of the engine's {scale:.3e}) > tolerance {tolerance:.3e} over {points} points"
+        ),
+        Reason::ReferenceFailed { message, time } => format!("the reference could not be integrated: {message} at t = {time:.6} s"),
+        Reason::RungIncomplete => "a rung did not complete".into(),
+        Reason::RoundOffFloor { floor, floored, rungs } => {
+            format!("errors at the round-off floor ({floor:e}) on {floored} of {rungs} rungs; no order fitted")
+        }
+        Reason::Order { order, least, converges } => {
+            let what = if *converges { "converges" } else { "plateau: the engine does not converge to this stage" };
+            // A plateau fitted a hair below zero reads 0.00, as the plot's title does.
+            let shown = match format!("{order:.2}") {
+                z if z == "-0.00" => "0.00".to_string(),
+                x => x,
+            };
+            format!("fitted order {shown} (least {least}): {what}")
+        }
+        Reason::PenaltyIncomplete => "a penalty rung did not complete".into(),
+        Reason::PenaltyNoOrder => "no order could be fitted (fewer than two nonzero distances)".into(),
+        Reason::PenaltyOrder { order, params, least, pass: true } => {
+            format!("distance to the stage shrinks at order {order:.3} in 1/{} (least {least})", params.join(","))
+        }
+        Reason::PenaltyOrder { order, params, least, pass: false } => {
+            format!("penalty plateau: order {order:.3} in 1/{} (least {least}): the penalty limit is not this stage", params.join(","))
+        }
+        Reason::L5(notes) => notes.iter().map(l5_note).collect::<Vec<_>>().join("; "),
+        Reason::Amplitude { error, approximation, order, margin, l1, l2, pass } => {
+            let note = format!(
+                "amplitude ladder ({approximation}, predicted order {order} - {margin}): L1 {}; L2 {}: {}",
+                ladder_words(l1),
+                ladder_words(l2),
+                if *pass { "approximates" } else { "does not shrink as its order predicts" }
+            );
+            // A stage that cannot be evaluated says so first: that is no approximation's doing.
+            match error {
+                Some(e) => format!("{}; {note}", reason(e)),
+                None => note,
+            }
+        }
+    }
+}
+
+fn l5_note(n: &L5Note) -> String {
+    match n {
+        L5Note::NotLinearised(e) => format!("the stage cannot be linearised at the operating point: {e}"),
+        L5Note::TransitionFailed(e) => format!("mjd_transitionFD failed: {e}"),
+        L5Note::Eigenvalue { hand, engine, rel, tolerance } => format!(
+            "eigenvalue {:.6}{:+.6}i of the stage against the engine's {:.6}{:+.6}i: {rel:.3e} > {tolerance:.1e}",
+            hand[0], hand[1], engine[0], engine[1]
+        ),
+        L5Note::OtherSign => "the largest real part has the other sign in the engine".into(),
+        L5Note::Growth { component, engine_rate, expected, rel, tolerance } => {
+            format!("growth rate of {component} on the engine run {engine_rate:.6} against {expected:.6}: {rel:.3e} > {tolerance:.1e}")
+        }
+        L5Note::Matched { n, max_re } => {
+            format!("{n} eigenvalue(s) matched, largest real part {}", max_re.map(|x| format!("{x:.6}")).unwrap_or_else(|| "-".into()))
+        }
+    }
+}
+
+/// One amplitude-ladder measure's rungs: "2.1e-1 5.4e-2 ... at eps 1..1/8, order 2.01".
+fn ladder_words(l: &LadderWords) -> String {
+    let figures: Vec<String> = l.figures.iter().map(|(v, within)| format!("{v:.2e}{}", if *within { "*" } else { "" })).collect();
+    let order_words = match l.order {
+        Some(o) => format!("order {o:.2}"),
+        None if l.within => "within the exact tolerance (*) from the second rung on".to_string(),
+        None => "no order".to_string(),
+    };
+    let smallest = l.smallest.map(|(v, allowed)| format!(", smallest rung {v:.2e} > {allowed:.2e} allowed")).unwrap_or_default();
+    format!("{} at eps 1..1/8, {order_words}{smallest}", figures.join(" "))
+}
 
 /// A long term and its replacement as the sentence shows them: what differs, with a little of
 /// what is common around it (`...sin(x1)/(M...` -> `...sin(x2)/(M...`); `summary.json` has both whole.

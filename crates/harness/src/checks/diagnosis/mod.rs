@@ -22,7 +22,9 @@ use crate::checks::check::{Check, StageCx};
 use crate::checks::l1_residual::{level1_any, shared_samples, L1Run, SampleRef};
 use crate::checks::l2_trajectory::level2;
 use crate::data::config::SystemConfig;
-use crate::data::results::{AfterL1, Ambiguity, Candidate, Cond, Diagnosis, Level, Region, Repair, RunDiag, SystemOutcome, Verdict};
+use crate::data::results::{
+    AfterL1, Ambiguity, Candidate, Cond, Diagnosis, Level, Region, Repair, RunDiag, Searched, SystemOutcome, Verdict,
+};
 use crate::math::{lagrange_accel, Point};
 use crate::model::forms::StageFn;
 use crate::model::forms::TermsKind;
@@ -68,7 +70,7 @@ impl Check for Diagnose {
         }
         if row.level != Some(Level::L1) {
             let what = AfterL1 { level: row.level, component: row.component.clone(), reason: row.reason.clone() };
-            row.diagnosis = Some(Diagnosis { after_l1: Some(what), search: "not searched: L1 holds".into(), ..Default::default() });
+            row.diagnosis = Some(Diagnosis { after_l1: Some(what), search: Searched::L1Holds, ..Default::default() });
             return;
         }
         let (d, secs) = timed(|| run_diag(cx, row));
@@ -92,10 +94,7 @@ impl Check for Diagnose {
         // recorded, and the diagnosis says so instead of staying silent.
         for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none()) {
             r.diagnosis = Some(Diagnosis {
-                search: format!(
-                    "the {} stage is not recorded (its formula is not written over Num): not searched",
-                    format!("{:?}", r.kind).to_lowercase()
-                ),
+                search: Searched::StageNotRecorded(format!("{:?}", r.kind).to_lowercase()),
                 runs: vec![r.run.clone()],
                 ..Default::default()
             });
@@ -151,15 +150,13 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let c = cx.run;
     let st = cx.stage;
     let l1run = L1Run::of(c);
-    let Some(l1) = row.l1.as_ref() else { return RunDiag { search: Some("no L1 figures".into()), ..Default::default() } };
+    let Some(l1) = row.l1.as_ref() else { return RunDiag { search: Some(Searched::NoL1), ..Default::default() } };
     let nx = c.layout.len();
     let tol: Vec<f64> = l1.components.iter().take(nx).map(|k| k.tolerance).collect();
     let l1_before = worst_rel(l1);
     let samples = match shared_samples(&l1run, &*st.f) {
         Some(Ok(s)) => s,
-        Some(Err(e)) => {
-            return RunDiag { search: Some(format!("engine failed at the samples: {}", e.message)), l1_before, ..Default::default() }
-        }
+        Some(Err(e)) => return RunDiag { search: Some(Searched::EngineFailed(e.message.clone())), l1_before, ..Default::default() },
         None => return run_diag_direct(cx, &l1run, l1),
     };
     let nu = c.waves.len();
@@ -222,7 +219,7 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
     };
     let out = RunDiag { search: None, l1_before: worst_rel(l1), sse_before: sse_of(l1), ..Default::default() };
     let Some(rec_fn) = &st.terms else {
-        return RunDiag { search: Some(format!("the {} form is not recorded (not written over Num)", st.form_name)), ..out };
+        return RunDiag { search: Some(Searched::FormNotRecorded(st.form_name.into())), ..out };
     };
     // Recorded at t = 0: a closed form from x(0), a second-order stage at [x(0), x'(0)].
     let nu = c.waves.len();
@@ -231,18 +228,13 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
     let y = st.f.augmented_initial(0.0, c.y0, &u[..nu]).unwrap_or_else(|| c.y0.to_vec());
     let rec = match rec_fn(0.0, &y, &u[..nu]) {
         Ok(r) => r,
-        Err(e) => return RunDiag { search: Some(e), ..out },
+        Err(e) => return RunDiag { search: Some(Searched::Message(e)), ..out },
     };
     // The recording must give the stage's own L1, component by component.
     let own = l1_of(cx, l1run, &Edited::new(&rec, None).like(&*st.f));
     let same = |a: f64, b: f64| a == b || (a - b).abs() <= REPRODUCES * (1.0 + a.abs().max(b.abs())) || (a.is_nan() && b.is_nan());
     if own.components.len() != l1.components.len() || !own.components.iter().zip(&l1.components).all(|(a, b)| same(a.max_abs, b.max_abs)) {
-        return RunDiag {
-            search: Some(
-                "the recorded terms do not reproduce the stage's L1 (a code branch goes the other way along the run): not searched".into(),
-            ),
-            ..out
-        };
+        return RunDiag { search: Some(Searched::DoesNotReproduce), ..out };
     }
     let judge_l1 = |e: &Edit| l1_of(cx, l1run, &Edited::new(&rec, Some(e.clone())).like(&*st.f));
     // A closed form must also start where the run starts: L1 follows the form's own curve, on
@@ -346,7 +338,7 @@ pub fn quantity_diag(
     }
     let rec = match record(&Window { t, rows, n, k: 0 }) {
         Ok(r) => r,
-        Err(e) => return RunDiag { search: Some(e), ..out },
+        Err(e) => return RunDiag { search: Some(Searched::Message(e)), ..out },
     };
     let leaf = |k: usize| {
         let rec = &rec;
@@ -373,7 +365,7 @@ pub fn quantity_diag(
         })
         .count();
     if differ > 0 {
-        return RunDiag { search: Some(format!("the recorded terms differ from the formula at {differ} of {m} points (a code branch goes the other way there): not searched")), ..out };
+        return RunDiag { search: Some(Searched::DiffersAtPoints { differ, of: m }), ..out };
     }
     let judge = |e: &Edit| -> (bool, f64, f64) {
         let (mut pass, mut sse) = (true, 0.0);
@@ -657,15 +649,15 @@ fn record(
     c: &crate::checks::check::RunCx,
     samples: &[SampleRef],
     base: &[[f64; MAX_X]],
-) -> Result<(Recorded, Option<String>), String> {
+) -> Result<(Recorded, Option<Searched>), Searched> {
     let Some(rec_fn) = &st.terms else {
-        return Err(format!("the {} form is not recorded (not written over Num)", st.form_name));
+        return Err(Searched::FormNotRecorded(st.form_name.into()));
     };
-    let s0 = samples.first().ok_or("no samples")?;
+    let s0 = samples.first().ok_or(Searched::NoSamples)?;
     let nu = c.waves.len();
     let mut u = [0.0; MAX_INPUTS];
     inputs_at(c.waves, s0.t, s0.y, &mut u[..nu]);
-    let rec = rec_fn(s0.t, s0.y, &u[..nu])?;
+    let rec = rec_fn(s0.t, s0.y, &u[..nu]).map_err(Searched::Message)?;
     let ed = Edited::new(&rec, None);
     let nx = c.layout.len();
     let mut dy = [0.0; MAX_X];
@@ -680,13 +672,7 @@ fn record(
     }
     match differ {
         0 => Ok((rec, None)),
-        d => Ok((
-            rec,
-            Some(format!(
-                "the recorded terms differ from the stage at {d} of {} samples (a code branch goes the other way there): not searched",
-                samples.len()
-            )),
-        )),
+        d => Ok((rec, Some(Searched::DiffersAtSamples { differ: d, of: samples.len() }))),
     }
 }
 
@@ -1164,7 +1150,7 @@ fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
     if let Some(Some(e)) = runs.iter().map(|r| &r.search).find(|s| s.is_some()) {
         d.search = e.clone();
     } else {
-        d.search = "searched".into();
+        d.search = Searched::Searched;
     }
     d.candidates = runs.iter().map(|r| r.candidates.len()).max().unwrap_or(0);
     // Candidates by key, over the runs.
