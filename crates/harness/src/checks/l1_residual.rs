@@ -132,7 +132,7 @@ fn level1(c: &L1Run, f: &dyn StageFn) -> L1 {
         inputs_at(c.waves, t, &y[..nx], &mut u[..c.waves.len()]);
         if let Err(e) = f.eval(t, &y[..nx], &u[..c.waves.len()], &mut dy[..nx]) {
             let at = c.names.iter().cloned().zip(y[..nx].iter().copied()).collect();
-            error = Some(Reason::Unevaluable { time: t, at, problem: e.to_string() });
+            error = Some(Reason::Unevaluable { time: t, at, non_finite: None, message: e.to_string() });
             dy[..nx].fill(f64::NAN);
         }
         for i in 0..nx {
@@ -264,7 +264,7 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn, curve: Option<&Curve>) -> 
                 // The closed form has no finite state here: nothing was written into the engine.
                 None => {
                     t = smp.t0;
-                    stage_err.get_or_insert_with(|| "no finite state where the simulation read the engine".into());
+                    stage_err.get_or_insert_with(|| (None, "no finite state where the simulation read the engine".into()));
                     eng[..n].fill(0.0);
                 }
                 Some(r) => {
@@ -288,7 +288,8 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn, curve: Option<&Curve>) -> 
                     FirstOrderKind::Closed => vec![],
                     _ => vars.iter().map(|v| v.name.to_string()).zip(y[..n].iter().copied()).collect(),
                 };
-                error = Some(Reason::Unevaluable { time: t, at, problem: e });
+                let (non_finite, message) = e;
+                error = Some(Reason::Unevaluable { time: t, at, non_finite, message });
             }
             dy[..n].fill(f64::NAN);
         }
@@ -304,9 +305,9 @@ pub fn level1_first_order(c: &L1Run, f: &dyn StageFn, curve: Option<&Curve>) -> 
     L1 { samples: s.samples, seed: s.seed, components, pass, error, engine_error: None, deviation }
 }
 
-/// An evaluation error in the notes' names (component k of x, or of x' for a second-order
-/// stage's `[x, x']`).
-fn name_component(e: &EvalError, vars: &[Var]) -> String {
+/// An evaluation error in the notes' names: the component it makes non-finite (component k of
+/// x, or of x' for a second-order stage's `[x, x']`), else the error's own message.
+fn name_component(e: &EvalError, vars: &[Var]) -> (Option<String>, String) {
     match e {
         EvalError::NonFinite { component } => {
             let n = vars.len();
@@ -315,8 +316,8 @@ fn name_component(e: &EvalError, vars: &[Var]) -> String {
                 Some(v) => v.name.to_string(),
                 None => format!("component {component}"),
             };
-            format!("non-finite value of {name}")
+            (Some(name), e.to_string())
         }
-        other => other.to_string(),
+        other => (None, other.to_string()),
     }
 }

@@ -35,7 +35,7 @@ impl Check for L4Invariants {
             Finding::Fail { level: Level::L4, component: Some("energy".into()), reason: Some(Reason::EnergyDrift { rel: l4.rel }) }
         } else if let Some(i) = l4.invariants.iter().find(|i| !i.pass) {
             let reason = match (&i.error, i.tolerance) {
-                (Some(e), _) => Reason::Message(e.clone()),
+                (Some(e), _) => e.clone(),
                 (None, None) => Reason::NoInvariantTolerance { name: i.name.clone() },
                 (None, Some(t)) => {
                     Reason::InvariantDrift { name: i.name.clone(), engine_rel: i.engine_rel, hand_rel: i.hand_rel, tolerance: t }
@@ -105,10 +105,10 @@ pub fn invariant_drifts(sys: &dyn DynSystem, tol: &Tolerances, eng: &Trajectory,
     let engine_rel = drifts(inv, &eng.invariants, width);
     let (hand_rows, hand_error) = match &along.invariants {
         Ok(rows) => (&rows[..], None),
-        Err(e) => (&[][..], Some(e.clone())),
+        Err(e) => (&[][..], Some(Reason::Message(e.clone()))),
     };
     let hand_rel = drifts(inv, hand_rows, width);
-    let hand_failure = hand.failure.as_ref().map(|f| format!("the hand reference failed at t = {:.6} s: {}", f.time, f.message));
+    let hand_failure = hand.failure.as_ref().map(|f| Reason::HandReferenceFailed { time: f.time, message: f.message.clone() });
     inv.iter()
         .enumerate()
         .map(|(i, v)| {

@@ -187,8 +187,11 @@ pub enum Reason {
     /// A declared approximation on a run with no amplitude ladder.
     NoLadder,
     /// The stage cannot be evaluated at a sample (`at`: the state there, empty along a closed
-    /// form's curve).
-    Unevaluable { time: f64, at: Vec<(String, f64)>, problem: String },
+    /// form's curve): a component it makes non-finite (by the notes' name), or the evaluation's
+    /// own message.
+    Unevaluable { time: f64, at: Vec<(String, f64)>, non_finite: Option<String>, message: String },
+    /// L4: the hand reference (the DOP853 truth) failed.
+    HandReferenceFailed { time: f64, message: String },
     /// L1: the first failing component's residual at the sampled states.
     Residual { component: String, max_abs: f64, max_rel: f64, scale: f64, tolerance: f64, samples: usize },
     /// L2: the hand side went non-finite.
@@ -741,7 +744,7 @@ pub struct InvariantDrift {
     /// None when the data file gives no tolerance for it (which fails the level).
     pub tolerance: Option<f64>,
     pub pass: bool,
-    pub error: Option<String>,
+    pub error: Option<Reason>,
 }
 
 impl L4 {

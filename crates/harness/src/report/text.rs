@@ -141,10 +141,15 @@ pub fn reason(r: &Reason) -> String {
         Reason::RungEngineFailed { eps, time, message } => format!("amplitude rung eps = {eps}: engine failed at t = {time:.6} s: {message}"),
         Reason::OperatingPoint(e) => format!("amplitude ladder: the engine at the operating point: {e}"),
         Reason::NoLadder => "a declared approximation without an amplitude ladder".into(),
-        Reason::Unevaluable { time, at, problem } => {
+        Reason::Unevaluable { time, at, non_finite, message } => {
             let at: Vec<String> = at.iter().map(|(k, v)| format!(", {k} = {v:.6}")).collect();
+            let problem = match non_finite {
+                Some(name) => format!("non-finite value of {name}"),
+                None => message.clone(),
+            };
             format!("stage cannot be evaluated at t = {time:.6}{}: {problem}", at.concat())
         }
+        Reason::HandReferenceFailed { time, message } => format!("the hand reference failed at t = {time:.6} s: {message}"),
         Reason::Residual { component, max_abs, max_rel, scale, tolerance, samples } => format!(
             "{component}: residual {max_abs:.3e} ({max_rel:.2e} of the engine's {scale:.3e}) > tolerance {tolerance:.3e} at {samples} sampled states"
         ),
