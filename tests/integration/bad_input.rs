@@ -1671,3 +1671,20 @@ fn undeclared_dynamics_settings_are_refused() {
     println!("{msg}");
     broken_mjcf(|c, f| c.edit(f, "<option ", "<option density=\"1.2\" "), &["density=\"1.2\"", "fluid forces"]);
 }
+
+// 27.7: a data file with more runs than the cap is refused before any run starts.
+#[test]
+fn too_many_runs_are_refused() {
+    let c = Case::new();
+    let f = c.toml(HW);
+    let text = std::fs::read_to_string(&f).unwrap();
+    let (a, b) = (text.find("[runs.run_a]").unwrap(), text.find("[runs.run_b]").unwrap());
+    let block = &text[a..b];
+    let extra: String = (0..300).map(|i| block.replace("[runs.run_a]", &format!("[runs.r{i}]"))).collect();
+    c.write(&f, &format!("{}{extra}{}", &text[..b], &text[b..]));
+    let r = c.run(&["hw_p1", "hw_p4"]);
+    let msg = r.input_error(HW, &f, &["runs: at most 256 are supported in one data file"]);
+    assert!(msg.starts_with("303 runs") || msg.contains("303 runs"), "{msg}");
+    r.not_validated(HW);
+    r.survived(&[HW4]);
+}

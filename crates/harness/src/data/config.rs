@@ -406,8 +406,8 @@ impl SystemConfig {
         }
         if self.runs.len() > MAX_RUNS {
             return Err(format!(
-                "{} runs: at most {MAX_RUNS} are supported in one data file (each run's comparisons are held until the reports are \
-                 written; split the runs over systems' data files or runs of their own)",
+                "{} runs: at most {MAX_RUNS} are supported in one data file (each run's results stay in memory until the reports are \
+                 written); put the others in a copy of the data folder and validate it with --data-dir",
                 self.runs.len()
             ));
         }
@@ -796,9 +796,9 @@ pub fn block_indices(block: &[String], names: &[String]) -> Result<Vec<usize>, S
 }
 
 /// Most runs in one data file. The course's largest has 70; each run's comparisons, with their
-/// series, are held until the reports are written (issue 27 measured 3.6 GB for 1,000 short
-/// runs, about 3.6 MB a run), so 256 runs stay under a gigabyte while leaving room for more
-/// than three times the largest course file.
+/// series, are held until the reports are written (252 runs of hw_p4 peaked at 631 MB, about
+/// 2.5 MB a run; issue 27 saw 3.6 GB for 1,000), so 256 runs stay under a gigabyte while leaving
+/// room for more than three times the largest course file.
 pub const MAX_RUNS: usize = 256;
 
 /// Longest name of a run, parameter set or sweep: it becomes part of a file name
