@@ -1670,6 +1670,22 @@ fn undeclared_dynamics_settings_are_refused() {
     );
     println!("{msg}");
     broken_mjcf(|c, f| c.edit(f, "<option ", "<option density=\"1.2\" "), &["density=\"1.2\"", "fluid forces"]);
+    // The input's actuator as a servo (a spring at zero control), with a gear, or one no input drives.
+    broken_mjcf(
+        |c, f| {
+            c.edit(
+                f,
+                "<motor name=\"F\" joint=\"x\" gear=\"1\" ctrllimited=\"false\"/>",
+                "<position name=\"F\" joint=\"x\" kp=\"50\" ctrllimited=\"false\"/>",
+            )
+        },
+        &["<actuator name=\"F\">", "must be applied as a force"],
+    );
+    broken_mjcf(|c, f| c.edit(f, "gear=\"1\" ctrllimited", "gear=\"2\" ctrllimited"), &["<actuator name=\"F\">", "gear [2.0"]);
+    broken_mjcf(
+        |c, f| c.edit(f, "</actuator>", "<position name=\"hold\" joint=\"th\" kp=\"5\"/></actuator>"),
+        &["<actuator name=\"hold\">", "no input of the system drives it"],
+    );
 }
 
 // 27.7: a data file with more runs than the cap is refused before any run starts.

@@ -388,6 +388,21 @@ impl Model {
         r[i] != 0
     }
 
+    /// Whether actuator `i` applies its control as a plain force: no activation dynamics
+    /// (`dyntype` none), a fixed gain and no bias (`gaintype` fixed, `biastype` none), as a
+    /// `<motor>` is. Its force along its transmission is then `gainprm[0] * ctrl`.
+    pub fn actuator_is_plain(&self, i: usize) -> bool {
+        self.int_at(self.raw().actuator_dyntype, self.nu(), i) == sys::mjDYN_NONE as usize
+            && self.int_at(self.raw().actuator_gaintype, self.nu(), i) == sys::mjGAIN_FIXED as usize
+            && self.int_at(self.raw().actuator_biastype, self.nu(), i) == sys::mjBIAS_NONE as usize
+    }
+
+    /// Actuator `i`'s fixed gain (`gainprm[0]`).
+    pub fn actuator_gain(&self, i: usize) -> f64 {
+        let r: &[[f64; sys::mjNGAIN as usize]] = unsafe { rows(self.raw().actuator_gainprm, self.nu()) };
+        r[i][0]
+    }
+
     fn int_at(&self, p: *mut c_int, n: usize, i: usize) -> usize {
         let r: &[c_int] = unsafe { rows(p, n) };
         r[i] as usize

@@ -89,6 +89,41 @@ pub fn check_settings(sys: &Layout, model: &Model) -> Result<(), String> {
     if !flags.contains(&("energy", "enable")) {
         return Err("<flag energy=\"enable\"/> is missing: L1 and L4 compare the notes' energies with MuJoCo's, which it computes only when enabled".into());
     }
+    // Every actuator is an input's, and applies it as a force: gain 1 along a unit gear, no
+    // activation dynamics and no bias (a `<position>` or `<velocity>` servo is a spring or a
+    // damper the notes do not have, acting even at zero control).
+    // (A missing input's actuator is said below, by name: a renamed one is not "undriven".)
+    let inputs_present = sys.inputs.iter().all(|i| model.actuator_id(i.actuator).is_some());
+    for a in 0..model.nu() {
+        let name = model.actuator_name(a).to_string();
+        let Some(input) = sys.inputs.iter().find(|i| i.actuator == name) else {
+            if !inputs_present {
+                continue;
+            }
+            return Err(format!(
+                "<actuator name=\"{name}\">: no input of the system drives it, and an actuator adds forces (a servo's bias) the notes do not have; remove it"
+            ));
+        };
+        let gear = model.actuator_gear()[a];
+        let unit = gear[0].abs() == 1.0 && gear[1..].iter().all(|g| *g == 0.0);
+        let mut wrong = vec![];
+        if !model.actuator_is_plain(a) {
+            wrong.push("a bias or activation dynamics (it is not a <motor>)".to_string());
+        }
+        if model.actuator_gain(a) != 1.0 {
+            wrong.push(format!("gain {}", model.actuator_gain(a)));
+        }
+        if !unit {
+            wrong.push(format!("gear {gear:?}"));
+        }
+        if !wrong.is_empty() {
+            return Err(format!(
+                "<actuator name=\"{name}\">: the input `{}` must be applied as a force as the notes write it, by a <motor> with gear=\"1\" (or -1 for a sign convention); it has {}",
+                input.name,
+                wrong.join(", ")
+            ));
+        }
+    }
     for i in sys.inputs {
         if let Some(a) = model.actuator_id(i.actuator) {
             if model.actuator_ctrllimited(a) {
