@@ -1670,6 +1670,11 @@ fn undeclared_dynamics_settings_are_refused() {
     );
     println!("{msg}");
     broken_mjcf(|c, f| c.edit(f, "<option ", "<option density=\"1.2\" "), &["density=\"1.2\"", "fluid forces"]);
+    // A joint limit.
+    broken_mjcf(
+        |c, f| c.edit(f, "stiffness=\"12\"", "stiffness=\"12\" limited=\"true\" range=\"-1 1\""),
+        &["<joint name=\"x\" limited=\"true\">"],
+    );
     // The input's actuator as a servo (a spring at zero control), with a gear, or one no input drives.
     broken_mjcf(
         |c, f| {

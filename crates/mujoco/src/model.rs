@@ -397,6 +397,18 @@ impl Model {
             && self.int_at(self.raw().actuator_biastype, self.nu(), i) == sys::mjBIAS_NONE as usize
     }
 
+    /// Whether joint `i` has a range limit (`limited`), which adds constraint forces when reached.
+    pub fn jnt_limited(&self, i: usize) -> bool {
+        let r: &[u8] = unsafe { rows(self.raw().jnt_limited, self.njnt()) };
+        r[i] != 0
+    }
+
+    /// Whether tendon `i` has a length limit (`limited`).
+    pub fn tendon_limited(&self, i: usize) -> bool {
+        let r: &[u8] = unsafe { rows(self.raw().tendon_limited, self.ntendon()) };
+        r[i] != 0
+    }
+
     /// Actuator `i`'s fixed gain (`gainprm[0]`).
     pub fn actuator_gain(&self, i: usize) -> f64 {
         let r: &[[f64; sys::mjNGAIN as usize]] = unsafe { rows(self.raw().actuator_gainprm, self.nu()) };

@@ -92,6 +92,20 @@ pub fn check_settings(sys: &Layout, model: &Model) -> Result<(), String> {
     // Every actuator is an input's, and applies it as a force: gain 1 along a unit gear, no
     // activation dynamics and no bias (a `<position>` or `<velocity>` servo is a spring or a
     // damper the notes do not have, acting even at zero control).
+    // A limit acts only once reached, so a run inside it agrees and one past it is blamed on the
+    // notes: the notes' coordinates are unlimited.
+    if let Some(j) = (0..model.njnt()).find(|j| model.jnt_limited(*j)) {
+        return Err(format!(
+            "<joint name=\"{}\" limited=\"true\">: a joint limit adds constraint forces once reached, which the notes do not have; remove it",
+            model.joint_name(j)
+        ));
+    }
+    if let Some(t) = (0..model.ntendon()).find(|t| model.tendon_limited(*t)) {
+        return Err(format!(
+            "<tendon name=\"{}\" limited=\"true\">: a tendon limit adds constraint forces once reached, which the notes do not have; remove it",
+            model.tendon_name(t)
+        ));
+    }
     // (A missing input's actuator is said below, by name: a renamed one is not "undriven".)
     let inputs_present = sys.inputs.iter().all(|i| model.actuator_id(i.actuator).is_some());
     for a in 0..model.nu() {
