@@ -198,6 +198,14 @@ fn run() -> Result<i32> {
     };
     check_path_lengths(&cli.out, &systems, &src)?;
     prepare_out(&cli.out)?;
+    // A built-in input is named by the file it was built from, not by this run's private copy.
+    let builtin_dirs: Vec<(String, &str)> = builtin
+        .iter()
+        .flat_map(|b| [(b.data.display().to_string(), "crates/systems/src"), (b.mjcf.display().to_string(), "mjcf")])
+        .collect();
+    let named = |text: &str| -> String {
+        builtin_dirs.iter().fold(text.to_string(), |t, (dir, shipped)| t.replace(dir.as_str(), &format!("(built-in) {shipped}")))
+    };
     let start = Instant::now();
     let pb = ProgressBar::new(systems.len() as u64);
     // The bar is drawn where indicatif draws (a terminal that is not `TERM=dumb`); anywhere else
@@ -225,7 +233,7 @@ fn run() -> Result<i32> {
         // Errors go to stderr whether or not the bar is drawn (a hidden bar prints nothing).
         pb.suspend(|| {
             for e in &o.errors {
-                err!("validate: {}: {}: {}", e.system, e.file, e.message);
+                err!("validate: {}: {}: {}", e.system, named(&e.file), named(&e.message));
             }
         });
         pb.inc(1);
@@ -233,6 +241,9 @@ fn run() -> Result<i32> {
     let opts = xval::checks::Options { diagnosis: !cli.no_diagnosis };
     let mut summary = xval::validate(&systems, &src, &opts, &done);
     pb.finish_and_clear();
+    for e in &mut summary.errors {
+        (e.file, e.message) = (named(&e.file), named(&e.message));
+    }
     for u in &unknown {
         summary.errors.push(InputError { system: u.clone(), file: "(command line)".into(), message: unknown_id(u) });
         err!("validate: {}", unknown_id(u));
