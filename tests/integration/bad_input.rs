@@ -1709,3 +1709,22 @@ fn too_many_runs_are_refused() {
     r.not_validated(HW);
     r.survived(&[HW4]);
 }
+
+// 27.15: a file-size limit (SIGXFSZ) fails the write with a message, never a silent kill.
+#[test]
+fn a_file_size_limit_is_an_error_not_a_kill() {
+    let c = Case::new();
+    let cmd = format!(
+        "ulimit -f 40; exec {} hw_p4 --quiet --out {} --mjcf-dir {} --data-dir {}",
+        env!("CARGO_BIN_EXE_validate"),
+        c.out.display(),
+        c.mjcf.display(),
+        c.data.display()
+    );
+    let o = Command::new("bash").args(["-c", &cmd]).current_dir(&c.cwd).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "exit code (None: killed by a signal): {err}");
+    assert!(err.contains("File too large") && err.contains("writing the reports"), "{err}");
+    assert!(!c.out.join("summary.json").exists(), "no half-written set is swapped in");
+    println!("exit 2; {}", err.trim_end());
+}
