@@ -44,21 +44,9 @@ pub fn hand_side(f: &dyn StageFn, x_op: &[f64], eps: f64, h: f64) -> Result<Vec<
         }
         return Ok(to_continuous(&eigenvalues(&j, n), h));
     }
-    let y = f.augmented_initial(0.0, x_op, &[]).unwrap_or_else(|| x_op.to_vec());
-    let m = y.len();
-    let mut j = vec![0.0; m * m];
-    for k in 0..m {
-        let (mut yp, mut ym) = (y.clone(), y.clone());
-        yp[k] += eps;
-        ym[k] -= eps;
-        let (mut a, mut b) = ([0.0; MAX_X], [0.0; MAX_X]);
-        f.eval(0.0, &yp, &[], &mut a[..m]).map_err(|e| e.to_string())?;
-        f.eval(0.0, &ym, &[], &mut b[..m]).map_err(|e| e.to_string())?;
-        for i in 0..m {
-            j[i * m + k] = (a[i] - b[i]) / (2.0 * eps);
-        }
-    }
-    Ok(eigenvalues(&j, m))
+    // The whole state the stage integrates is one block.
+    let m = f.augmented_initial(0.0, x_op, &[]).map_or(x_op.len(), |y| y.len());
+    hand_side_block(f, x_op, eps, &(0..m).collect::<Vec<_>>())
 }
 
 /// The stage's eigenvalues at `x_op` on the block of state components `block` (indices into the

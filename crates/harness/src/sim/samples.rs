@@ -178,9 +178,26 @@ pub fn engine_samples(d: &Draw) -> Result<Vec<Sample>, Failure> {
         .collect()
 }
 
-/// The sampled states of a first-order run, each settled for `settle` s if given, in turn on
-/// one `Data`.
-pub fn settle_samples(d: &Draw, settle: Option<f64>) -> Result<Vec<Settled>, Failure> {
+/// Writes `y` at time `t` into the engine (`mj_forward`) and, with `settle`, lets the engine run
+/// that long from there (`y` becomes the settled state): the time the engine is then at.
+fn settled(d: &Draw, data: &mut mujoco::Data, t: f64, y: &mut [f64], settle: Option<f64>) -> Result<f64, Failure> {
+    d.engine.forward_at(data, t, y).map_err(|e| failure(t, e.to_string()))?;
+    match settle {
+        Some(settle) => {
+            settle_state(d.engine, data, settle, y).map_err(|e| failure(t, e.to_string()))?;
+            Ok(data.time())
+        }
+        None => Ok(t),
+    }
+}
+
+/// The seeded states of a first-order run (time in the horizon, x in the box), each
+/// [`settled`] in turn on one `Data`, with `read`'s readings of the engine there.
+fn each_state<T>(
+    d: &Draw,
+    settle: Option<f64>,
+    mut read: impl FnMut(&mut mujoco::Data, f64, [f64; MAX_X]) -> Result<T, Failure>,
+) -> Result<Vec<T>, Failure> {
     let n = d.x0.len();
     let s = d.sampling;
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
@@ -190,17 +207,21 @@ pub fn settle_samples(d: &Draw, settle: Option<f64>) -> Result<Vec<Settled>, Fai
             let t = rng.random_range(0.0..d.horizon);
             let mut y = [0.0; MAX_X];
             d.layout.draw(&mut rng, s, &mut y[..n]);
-            d.engine.forward_at(&mut data, t, &y[..n]).map_err(|e| failure(t, e.to_string()))?;
-            let mut t = t;
-            if let Some(settle) = settle {
-                settle_state(d.engine, &mut data, settle, &mut y[..n]).map_err(|e| failure(t, e.to_string()))?;
-                t = data.time();
-            }
-            let mut eng = [0.0; MAX_X];
-            d.engine.read_acc(&data, &mut eng[..n]);
-            Ok(Settled { t, y, eng })
+            let t = settled(d, &mut data, t, &mut y[..n], settle)?;
+            read(&mut data, t, y)
         })
         .collect()
+}
+
+/// The sampled states of a first-order run, each settled for `settle` s if given, with the
+/// engine's x' there.
+pub fn settle_samples(d: &Draw, settle: Option<f64>) -> Result<Vec<Settled>, Failure> {
+    let n = d.x0.len();
+    each_state(d, settle, |data, t, y| {
+        let mut eng = [0.0; MAX_X];
+        d.engine.read_acc(data, &mut eng[..n]);
+        Ok(Settled { t, y, eng })
+    })
 }
 
 /// The second-order stages' samples: the states [`settle_samples`] draws, with the engine's x''
@@ -208,26 +229,13 @@ pub fn settle_samples(d: &Draw, settle: Option<f64>) -> Result<Vec<Settled>, Fai
 /// doc: the truncation and rounding errors at that eps).
 pub fn second_samples(d: &Draw, settle: Option<f64>) -> Result<Vec<Second>, Failure> {
     let n = d.x0.len();
-    let s = d.sampling;
     let eps = d.timestep / 100.0;
-    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
-    let mut data = d.engine.data(d.waves).map_err(|e| failure(0.0, e.to_string()))?;
-    (0..s.samples)
-        .map(|_| {
-            let mut t = rng.random_range(0.0..d.horizon);
-            let mut y = [0.0; MAX_X];
-            d.layout.draw(&mut rng, s, &mut y[..n]);
-            d.engine.forward_at(&mut data, t, &y[..n]).map_err(|e| failure(t, e.to_string()))?;
-            if let Some(settle) = settle {
-                settle_state(d.engine, &mut data, settle, &mut y[..n]).map_err(|e| failure(t, e.to_string()))?;
-                t = data.time();
-            }
-            let (mut rate, mut eng) = ([0.0; MAX_X], [0.0; MAX_X]);
-            d.engine.read_acc(&data, &mut rate[..n]);
-            engine_second_derivative(d.engine, &mut data, t, eps, n, &mut eng[..n]).map_err(|e| failure(t, e.to_string()))?;
-            Ok(Second { t, y, rate, eng })
-        })
-        .collect()
+    each_state(d, settle, |data, t, y| {
+        let (mut rate, mut eng) = ([0.0; MAX_X], [0.0; MAX_X]);
+        d.engine.read_acc(data, &mut rate[..n]);
+        engine_second_derivative(d.engine, data, t, eps, n, &mut eng[..n]).map_err(|e| failure(t, e.to_string()))?;
+        Ok(Second { t, y, rate, eng })
+    })
 }
 
 /// The engine along a closed form's own curve: at seeded times t0 in the horizon, x(t0) written
@@ -245,12 +253,7 @@ pub fn closed_curve(d: &Draw, f: &dyn StageFn) -> Curve {
             if let Some(Err(_)) = f.closed_form(t0, d.x0, &mut y[..n], &mut [0.0; MAX_X][..n]) {
                 return Ok(OnCurve { t0, reading: None });
             }
-            d.engine.forward_at(&mut data, t0, &y[..n]).map_err(|e| failure(t0, e.to_string()))?;
-            let mut t = t0;
-            if let Some(settle) = &s.settle {
-                settle_state(d.engine, &mut data, settle.value, &mut y[..n]).map_err(|e| failure(t0, e.to_string()))?;
-                t = data.time();
-            }
+            let t = settled(d, &mut data, t0, &mut y[..n], s.settle.as_ref().map(|v| v.value))?;
             let mut eng = [0.0; MAX_X];
             d.engine.read_acc(&data, &mut eng[..n]);
             Ok(OnCurve { t0, reading: Some(Settled { t, y, eng }) })
