@@ -403,6 +403,7 @@ impl System for FinP4 {
             comparisons,
             eval,
             record: None,
+            derivation: Default::default(),
         };
         vec![
             st("inertia.cg", Q, "2311-2349", "[Icg] = diag(I1, I2, I3) \"from tables\"", &CMP_ICG, q_icg).terms(q_icg),

@@ -12,6 +12,7 @@
 //! The baseline records and gates every check's figures ([`Check::figures`]).
 
 pub mod amplitude;
+pub mod attribution;
 pub mod check;
 pub mod diagnosis;
 pub mod l1_residual;

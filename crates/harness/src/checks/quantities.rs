@@ -59,6 +59,7 @@ pub struct Readings<'a> {
 
 /// Checks that every comparison of the system names a tolerance of the data file.
 pub fn check_config(stages: &[BoundQuantity], channels: usize, cfg: &SystemConfig) -> Result<(), String> {
+    crate::model::derivation::parents(&stages.iter().map(|s| (s.name, s.kind, s.derivation)).collect::<Vec<_>>())?;
     if channels > MAX_CHANNELS {
         return Err(format!("{channels} quantity channels: at most {MAX_CHANNELS} are supported"));
     }
@@ -100,7 +101,12 @@ pub fn judge(
 ) -> Vec<ResultRow> {
     let applies = |t: &QuantityTol| t.runs.as_ref().is_none_or(|r| r.iter().any(|x| x == run));
     let mut rows = vec![];
-    for st in stages {
+    // Each stage's parent (checked by `check_config`), and each judged stage's row and printed
+    // values (by compared value's name) for the attribution of the stages derived from it.
+    let decl: Vec<_> = stages.iter().map(|s| (s.name, s.kind, s.derivation)).collect();
+    let parents = crate::model::derivation::parents(&decl).unwrap_or_else(|_| vec![None; stages.len()]);
+    let mut seen: Vec<Option<(usize, Vec<f64>, usize, Vec<(String, usize)>)>> = vec![None; stages.len()];
+    for (si, st) in stages.iter().enumerate() {
         let active: Vec<(usize, &Comparison, &QuantityTol)> =
             st.comparisons.iter().enumerate().map(|(i, c)| (i, c, &cfg.quantities[c.tolerance])).filter(|(_, _, t)| applies(t)).collect();
         if active.is_empty() {
@@ -180,8 +186,33 @@ pub fn judge(
                 }),
             );
         }
-        // The diagnosis of a disagreeing formula that is recorded (it says so where not).
-        if let (Verdict::Disagrees, Some(record), true) = (row.verdict, &st.record, diagnose) {
+        if row.verdict == Verdict::Disagrees {
+            let parent = parents[si].map(|p| match &seen[p] {
+                Some((r, pv, pnv, pcols)) => {
+                    let named: Vec<(usize, f64, f64, String, usize)> = cols
+                        .iter()
+                        .filter_map(|(c, tol, sc, name)| pcols.iter().find(|(n, _)| n == name).map(|(_, pc)| (*c, *tol, *sc, name.clone(), *pc)))
+                        .collect();
+                    (Some(&rows[*r]), hand_vs_hand(&named, &printed, nv, pv, *pnv, m))
+                }
+                None => (None, Err(String::new())),
+            });
+            row.attribution = Some(match parent {
+                None => crate::checks::attribution::classify(None),
+                Some((Some(pr), cmp)) => crate::checks::attribution::classify(Some((pr, cmp))),
+                // The parent compares nothing in this run: it has no verdict here.
+                Some((None, _)) => {
+                    let mut pr = row_for(system, &stages[parents[si].unwrap_or(0)], run, params);
+                    pr.verdict = Verdict::NotComparable;
+                    crate::checks::attribution::classify(Some((&pr, Err("its parent compares nothing in this run".into()))))
+                }
+            });
+        }
+        let carries = row.attribution.as_ref().is_some_and(|a| a.kind == crate::data::results::AttributionKind::Carries);
+        seen[si] = Some((rows.len(), printed.clone(), nv, cols.iter().map(|(c, _, _, n)| (n.clone(), *c)).collect()));
+        // The diagnosis of a disagreeing formula that is recorded (it says so where not), unless
+        // it only carries its parent's departure.
+        if let (Verdict::Disagrees, Some(record), true, false) = (row.verdict, &st.record, diagnose, carries) {
             let w = Window { t: rd.t, rows: rd.rows, n: rd.n, k: 0 };
             let (d, secs) = crate::checks::diagnosis::timed(|| {
                 crate::checks::diagnosis::quantity_diag(record, &w, &printed, &engine, nv, &cols, rd.channels, st.seed_lines)
@@ -201,6 +232,33 @@ pub fn judge(
         rows.push(row);
     }
     rows
+}
+
+/// A quantity stage's printed values against its parent's at the run's points, value by value
+/// where both compare one of that name (`named`: the stage's column, tolerance, scale, name and
+/// the parent's column), within the stage's tolerances.
+fn hand_vs_hand(
+    named: &[(usize, f64, f64, String, usize)],
+    printed: &[f64],
+    nv: usize,
+    parent: &[f64],
+    pnv: usize,
+    m: usize,
+) -> Result<crate::data::results::HandVsHand, String> {
+    let usage = |(c, tol, _, _, pc): &(usize, f64, f64, String, usize)| -> f64 {
+        let d = (0..m).map(|k| (printed[k * nv + c] - parent[k * pnv + pc]).abs()).fold(0.0, |a: f64, d| if d.is_nan() { f64::INFINITY } else { a.max(d) });
+        d / tol.max(f64::MIN_POSITIVE)
+    };
+    let worst = named.iter().max_by(|a, b| usage(a).total_cmp(&usage(b))).ok_or("it compares no value its parent compares")?;
+    let max_abs = usage(worst) * worst.1.max(f64::MIN_POSITIVE);
+    Ok(crate::data::results::HandVsHand {
+        component: worst.3.clone(),
+        max_abs,
+        max_rel: max_abs / worst.2.max(f64::MIN_POSITIVE),
+        tolerance: worst.1,
+        within: named.iter().all(|n| usage(n) <= 1.0),
+        samples: m,
+    })
 }
 
 #[cfg(test)]
@@ -276,7 +334,7 @@ abs = {{ value = 1e-9, why = "t" }}
         let p_ok = 1e-4;
         let p_bad = 1e-2;
         let st = |p: &'static f64, f: QuantityFn<f64>| {
-            QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: f, record: None }
+            QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: f, record: None, derivation: Default::default() }
                 .bind(p, &LIFTED)
         };
         let p_ok: &'static f64 = Box::leak(Box::new(p_ok));
@@ -304,6 +362,7 @@ abs = {{ value = 1e-9, why = "t" }}
             comparisons: &CMP,
             eval: printed_close,
             record: None,
+            derivation: Default::default(),
         }
         .bind(p, &LIFTED)];
         assert!(judge("s", &st, &cfg, "a", "p", &readings(), true).is_empty());
@@ -317,6 +376,7 @@ abs = {{ value = 1e-9, why = "t" }}
             comparisons: &OTHER,
             eval: printed_close,
             record: None,
+            derivation: Default::default(),
         }
         .bind(p, &LIFTED)];
         assert!(check_config(&st, 1, &cfg).unwrap_err().contains("[quantities.missing]"));
@@ -335,6 +395,7 @@ abs = {{ value = 1e-9, why = "t" }}
             comparisons: &CMP,
             eval: printed_close,
             record: None,
+            derivation: Default::default(),
         }
         .bind(p, &LIFTED)];
         let rd = Readings { failure: Some((0.5, "boom".into())), ..readings() };
@@ -366,6 +427,7 @@ abs = {{ value = 1e-9, why = "t" }}
             comparisons: &CMP,
             eval: doubled,
             record: None,
+            derivation: Default::default(),
         }
         .terms(doubled)
         .bind(p, l)];

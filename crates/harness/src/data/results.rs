@@ -10,7 +10,8 @@ use serde::Serialize;
 
 /// Bumped whenever a field of `summary.json` changes meaning or name.
 /// 4: the verdict `approximates`, `results[].amplitude` (the amplitude ladder).
-pub const SCHEMA_VERSION: u32 = 5;
+/// 6: `results[].attribution`; `first_departing` is the first stage that introduces.
+pub const SCHEMA_VERSION: u32 = 6;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -119,7 +120,11 @@ pub struct ResultRow {
     /// The amplitude ladder (stages that declare an approximation only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub amplitude: Option<AmplitudeL>,
-    /// What is wrong, for a result that disagrees ([`Diagnosis`]).
+    /// For a result that disagrees: whether it carries its parent stage's departure or
+    /// introduces one ([`Attribution`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attribution: Option<Attribution>,
+    /// What is wrong, for a result that disagrees ([`Diagnosis`]); none where it only carries.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diagnosis: Option<Diagnosis>,
     /// This run's part of the stage's diagnosis, merged over its failing runs into `diagnosis`.
@@ -139,6 +144,66 @@ pub struct ResultRow {
     /// JUnit's `time`; not in `summary.json`, which is the same bytes on every run).
     #[serde(skip)]
     pub seconds: f64,
+}
+
+/// Where a disagreeing result's departure comes from, along the derivation: a stage that agrees
+/// with its parent (hand against hand, within L1's tolerance) while the parent disagrees only
+/// carries the parent's departure, and is not searched; any other introduces one.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Attribution {
+    pub kind: AttributionKind,
+    /// The stage it is derived from; null for the first stage of its branch.
+    pub parent: Option<String>,
+    /// Where it carries: the stage up its derivation that introduces the departure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub origin: Option<String>,
+    pub because: Because,
+    /// The stage against its parent at the L1 samples; null where they cannot be compared.
+    pub figures: Option<HandVsHand>,
+    /// Why the stage cannot be compared with its parent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_comparable: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AttributionKind {
+    Carries,
+    Introduces,
+}
+
+/// Why a result carries or introduces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Because {
+    /// Carries: it agrees with its parent, which disagrees with the engine.
+    AgreesWithParent,
+    /// Introduces: it departs from its parent, which disagrees too.
+    DepartsFromParent,
+    /// Introduces: its parent agrees (or approximates) on this run.
+    ParentHolds,
+    /// Introduces as far as can be told: its parent could not be compared with the engine.
+    ParentNotComparable,
+    /// Introduces: the first stage of its branch.
+    NoParent,
+    /// Introduces as far as can be told: the two stages cannot be evaluated at one sample.
+    NotComparable,
+}
+
+/// A stage against its parent, hand against hand, at the L1 samples (or, for a quantity, the
+/// run's points), relative to the scales and within the tolerances L1 (or level Q) uses.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HandVsHand {
+    /// The component whose difference is largest over its tolerance.
+    pub component: String,
+    pub max_abs: f64,
+    /// `max_abs` over the component's L1 scale.
+    pub max_rel: f64,
+    pub tolerance: f64,
+    /// Every component within its tolerance.
+    pub within: bool,
+    /// Samples (or points) compared.
+    pub samples: usize,
 }
 
 /// What is wrong with a disagreeing stage: the single edits of its printed expressions that
@@ -469,6 +534,7 @@ impl ResultRow {
             penalty: None,
             l5: None,
             amplitude: None,
+            attribution: None,
             diagnosis: None,
             diag_run: None,
             diagnosis_seconds: 0.0,
@@ -1028,10 +1094,14 @@ pub struct ChainLink {
     /// `agrees` only when every run agrees.
     pub verdict: Verdict,
     pub runs: Vec<(String, Verdict)>,
-    /// The diagnosis of its first disagreeing result; `summary.json` shows it as one sentence
-    /// (`report::text::sentence`), the renderers as theirs.
+    /// The diagnosis of its first disagreeing result that introduces; `summary.json` shows it
+    /// as one sentence (`report::text::sentence`), the renderers as theirs.
     #[serde(skip)]
     pub diagnosis: Option<Diagnosis>,
+    /// The attribution of that result (else of its first disagreeing one), as a sentence in
+    /// `summary.json`.
+    #[serde(skip)]
+    pub attribution: Option<Attribution>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -1047,7 +1117,7 @@ pub struct SystemSummary {
     pub system: String,
     pub title: String,
     pub chain: Vec<ChainLink>,
-    /// The first stage in derivation order that departs from the engine.
+    /// The first stage in derivation order that introduces a departure from the engine.
     pub first_departing: Option<Departure>,
 }
 
@@ -1135,11 +1205,15 @@ pub fn chain(system: &str, title: &str, stages: &[&str], rows: &[ResultRow]) -> 
         } else {
             Verdict::NotComparable
         };
+        // A result without an attribution introduces (nothing shows it carries).
+        let disagreeing = || mine.iter().filter(|r| r.verdict == Verdict::Disagrees);
+        let introducing = disagreeing().find(|r| r.attribution.as_ref().is_none_or(|a| a.kind == AttributionKind::Introduces));
         if first.is_none() {
-            if let Some(r) = mine.iter().find(|r| r.verdict == Verdict::Disagrees) {
+            if let Some(r) = introducing {
                 first = Some(Departure { stage: st.to_string(), run: r.run.clone(), level: r.level, component: r.component.clone() });
             }
         }
+        let shown = introducing.or_else(|| disagreeing().next());
         let (kind, seed_lines) = match mine.first() {
             Some(r) => (Some(r.kind), r.seed_lines.clone()),
             None => (None, String::new()),
@@ -1150,7 +1224,11 @@ pub fn chain(system: &str, title: &str, stages: &[&str], rows: &[ResultRow]) -> 
             seed_lines,
             verdict,
             runs: mine.iter().map(|r| (r.run.clone(), r.verdict)).collect(),
-            diagnosis: mine.iter().filter(|r| r.verdict == Verdict::Disagrees).find_map(|r| r.diagnosis.clone()),
+            diagnosis: match introducing {
+                Some(r) => r.diagnosis.clone().or_else(|| disagreeing().find_map(|r| r.diagnosis.clone())),
+                None => None,
+            },
+            attribution: shown.and_then(|r| r.attribution.clone()),
         });
     }
     SystemSummary { system: system.into(), title: title.into(), chain: links, first_departing: first }

@@ -2,6 +2,7 @@
 //! forms, its events and printed quantities. Declarations only: nothing here steps a model.
 
 pub mod bind;
+pub mod derivation;
 pub mod edit;
 pub mod engine_map;
 pub mod events;

@@ -59,6 +59,8 @@ pub struct QuantityStage<P> {
     /// The printed side's recording twin, where the formula is written over `Num` (reading the
     /// engine's channels with [`Window::get`]): the diagnosis sees its terms.
     pub record: Option<Box<dyn QuantityTerms<P>>>,
+    /// The quantity stage it is derived from ([`crate::model::derivation::Derivation`]).
+    pub derivation: crate::model::derivation::Derivation,
 }
 
 /// The recording twin of a quantity formula (made by [`QuantityStage::terms`]).
@@ -105,6 +107,7 @@ impl<P: Send + Sync + 'static> QuantityStage<P> {
             comparisons: self.comparisons,
             eval: Box::new(move |w: &Window, a: &mut [f64], b: &mut [f64]| f(p, w, a, b)),
             record,
+            derivation: self.derivation,
         }
     }
     /// Number of compared values (components over the comparisons).
@@ -126,6 +129,7 @@ pub struct BoundQuantity<'a> {
     pub comparisons: &'static [Comparison],
     pub eval: BoundEval<'a>,
     pub record: Option<BoundRecord<'a>>,
+    pub derivation: crate::model::derivation::Derivation,
 }
 
 /// The raw readings of a run around one point: `rows` holds `n` channels per point at the

@@ -7,6 +7,7 @@ use crate::data::config::ParamTable;
 use crate::data::results::StageKind;
 use crate::data::HarnessError;
 use crate::model::bind::{Form, Twinned};
+pub use crate::model::derivation::Derivation;
 use crate::model::engine_map::EngineMap;
 use crate::model::events::EventSpec;
 use crate::model::forms::{StageFn, TermsFn};
@@ -67,23 +68,25 @@ pub struct Stage<P> {
     /// The form's recording twin, where the form is written over `Num` ([`crate::form!`], or
     /// brought by the form itself: an energy form's, [`Form::twin`]).
     pub terms: Option<Box<dyn TermsFn<P>>>,
+    /// The stage it is derived from ([`Derivation`]).
+    pub derivation: Derivation,
 }
 
 impl<P> Stage<P> {
     /// A stage the notes print as equations; its kind is the form's ([`Form::kind`]).
     pub fn printed(name: &'static str, seed_lines: &'static str, note: &'static str, form: impl Into<Twinned<P>>) -> Self {
         let Twinned { form, twin } = form.into();
-        Stage { name, kind: form.kind(), seed_lines, note, terms: twin, form, approx: None }
+        Stage { name, kind: form.kind(), seed_lines, note, terms: twin, form, approx: None, derivation: Derivation::Branch }
     }
     /// The notes' Matlab/Mathematica right-hand side, transcribed.
     pub fn code(name: &'static str, seed_lines: &'static str, note: &'static str, form: impl Into<Twinned<P>>) -> Self {
         let Twinned { form, twin } = form.into();
-        Stage { name, kind: StageKind::Code, seed_lines, note, terms: twin, form, approx: None }
+        Stage { name, kind: StageKind::Code, seed_lines, note, terms: twin, form, approx: None, derivation: Derivation::Branch }
     }
     /// The suite's own derivation (its module doc says how it was derived).
     pub fn project(name: &'static str, seed_lines: &'static str, note: &'static str, form: impl Into<Twinned<P>>) -> Self {
         let Twinned { form, twin } = form.into();
-        Stage { name, kind: StageKind::Project, seed_lines, note, terms: twin, form, approx: None }
+        Stage { name, kind: StageKind::Project, seed_lines, note, terms: twin, form, approx: None, derivation: Derivation::Branch }
     }
     /// A printed stage whose printed kind differs from its form's: equations the notes print
     /// coupled but that the transcription solves in the order printed (`Form::FirstOrder`).
@@ -95,6 +98,12 @@ impl<P> Stage<P> {
     /// exact-dynamics tolerances of L1, L2, L3, L4 and the penalty ladder.
     pub fn approximates(mut self, approx: Approx) -> Self {
         self.approx = Some(approx);
+        self
+    }
+    /// Derives the stage from the named earlier stage, where the one before it in its branch
+    /// is not its parent.
+    pub fn derived_from(mut self, parent: &'static str) -> Self {
+        self.derivation = Derivation::From(parent);
         self
     }
 }
@@ -302,6 +311,7 @@ pub struct BoundStage<'a> {
     pub approx: Option<Approx>,
     /// Records the stage at a canonical state (t, y, u), where it has a recording twin.
     pub terms: Option<RecordFn<'a>>,
+    pub derivation: Derivation,
 }
 
 /// The type-erased view of a [`System`] the harness works with.
@@ -381,6 +391,7 @@ impl<S: System> Bound<'_, S> {
                     approx: s.approx,
                     f,
                     terms: record,
+                    derivation: s.derivation,
                 }
             })
             .collect()

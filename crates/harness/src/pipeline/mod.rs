@@ -156,6 +156,7 @@ fn amp_plan<'s>(
 }
 
 /// One stage of a run through every check; the verdict is the first finding that decides.
+/// What the checks explain of it comes after the run's attribution ([`explain`]).
 fn judge(cx: &StageCx) -> ResultRow {
     let st = cx.stage;
     let mut row = ResultRow::blank(cx.run.sys.id(), st.name, st.kind, st.form_name, st.seed_lines);
@@ -169,10 +170,15 @@ fn judge(cx: &StageCx) -> ResultRow {
         Finding::Approximates => row.verdict = Verdict::Approximates,
         _ => row.verdict = Verdict::Agrees,
     }
-    for check in CHECKS {
-        check.explain(cx, &mut row);
-    }
     row
+}
+
+/// What every check explains of a judged row, once its attribution is known (a row that only
+/// carries its parent's departure is not searched).
+fn explain(cx: &StageCx, row: &mut ResultRow) {
+    for check in CHECKS {
+        check.explain(cx, row);
+    }
 }
 
 /// Runs every check of a system on one named run.
@@ -191,14 +197,12 @@ pub fn validate_run(
     let cx = RunCx::new(sys, cfg, &p, &sim, *opts);
     let share = t0.elapsed().as_secs_f64() / sim.stages.len().max(1) as f64;
     let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows: vec![], printed: vec![] };
-    out.rows = sim
-        .stages
-        .par_iter()
-        .zip(&sim.hands)
-        .enumerate()
-        .map(|(index, (stage, hand))| {
+    let stage_cx = |index: usize| StageCx { run: &cx, index, stage: &sim.stages[index], hand: &sim.hands[index] };
+    out.rows = (0..sim.stages.len())
+        .into_par_iter()
+        .map(|index| {
             let t = std::time::Instant::now();
-            let mut row = judge(&StageCx { run: &cx, index, stage, hand });
+            let mut row = judge(&stage_cx(index));
             row.seconds = share + t.elapsed().as_secs_f64();
             row.run = run_name.to_string();
             row.params = p.run.params.clone();
@@ -206,6 +210,14 @@ pub fn validate_run(
             row
         })
         .collect();
+    let decl: Vec<_> = sim.stages.iter().map(|s| (s.name, s.kind, s.derivation)).collect();
+    let parents = crate::model::derivation::parents(&decl).map_err(bad)?;
+    crate::checks::attribution::attribute_run(&cx, &parents, &mut out.rows);
+    out.rows.par_iter_mut().enumerate().for_each(|(index, row)| {
+        let t = std::time::Instant::now();
+        explain(&stage_cx(index), row);
+        row.seconds += t.elapsed().as_secs_f64();
+    });
     for check in CHECKS {
         check.run(&cx, &mut out).map_err(bad)?;
     }

@@ -57,9 +57,11 @@ pub fn generated(s: &Summary) -> String {
             let rows: Vec<&ResultRow> = s.results.iter().filter(|r| r.system == sys.system && r.stage == link.stage).collect();
             let _ = writeln!(o, "| `{}` | {} | {} | {} | {} |", link.stage, verdicts(&rows), levels(&rows), worst_l1(&rows), orders(&rows));
         }
-        for link in sys.chain.iter().filter(|l| l.diagnosis.is_some()) {
-            let _ = writeln!(o);
-            let _ = writeln!(o, "- `{}`: {}", link.stage, link.diagnosis.as_ref().map(text::sentence).unwrap_or_default());
+        for link in sys.chain.iter().filter(|l| l.verdict == Verdict::Disagrees) {
+            if let Some(n) = text::chain_note(link) {
+                let _ = writeln!(o);
+                let _ = writeln!(o, "- `{}`: {n}", link.stage);
+            }
         }
     }
     let _ = writeln!(o);

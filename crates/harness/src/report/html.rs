@@ -468,8 +468,8 @@ fn chains(o: &mut String, systems: &[SystemSummary], page: Option<&str>) {
             }
             o.push_str("</span></span>");
             // Beside the chain: what is wrong with the stage.
-            if let Some(d) = &c.diagnosis {
-                let _ = write!(o, "<div class=\"diag\">{}</div>", code_spans(&sentence(d)));
+            if let Some(n) = (c.verdict == Verdict::Disagrees).then(|| crate::report::text::chain_note(c)).flatten() {
+                let _ = write!(o, "<div class=\"diag\">{}</div>", code_spans(&n));
             }
             o.push_str("</li>\n");
         }
@@ -560,6 +560,9 @@ fn comparison(o: &mut String, r: &ResultRow, info: Option<&RunInfo>) {
     }
     if let Some(a) = &r.amplitude {
         amplitude_table(o, a);
+    }
+    if let Some(a) = &r.attribution {
+        let _ = writeln!(o, "<p class=\"diag\"><b>Along the derivation</b>: {}</p>", code_spans(&crate::report::text::attribution(a)));
     }
     if let Some(d) = &r.diagnosis {
         diagnosis_block(o, d);

@@ -55,6 +55,8 @@ struct LinkView<'a> {
     link: &'a ChainLink,
     #[serde(skip_serializing_if = "Option::is_none")]
     diagnosis: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    attribution: Option<String>,
 }
 
 fn view(s: &Summary) -> View<'_> {
@@ -86,7 +88,11 @@ fn view(s: &Summary) -> View<'_> {
                 SystemView {
                     system,
                     title,
-                    chain: chain.iter().map(|link| LinkView { link, diagnosis: link.diagnosis.as_ref().map(sentence) }).collect(),
+                    chain: chain.iter().map(|link| LinkView {
+                            link,
+                            diagnosis: link.diagnosis.as_ref().map(sentence),
+                            attribution: link.attribution.as_ref().map(crate::report::text::attribution),
+                        }).collect(),
                     first_departing,
                 }
             })

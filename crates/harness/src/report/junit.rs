@@ -31,6 +31,9 @@ fn body(r: &ResultRow) -> String {
     if let Some(a) = &r.amplitude {
         b.push_str(&format!("{}\n", plain(&format!("{}; {}", reason_text(&a.note), accuracy(a)))));
     }
+    if let Some(a) = &r.attribution {
+        b.push_str(&format!("along the derivation: {}\n", plain(&crate::report::text::attribution(a))));
+    }
     if let Some(d) = &r.diagnosis {
         b.push_str(&format!("diagnosis: {}\n", plain(&sentence(d))));
     }
@@ -81,7 +84,13 @@ pub fn to_junit(s: &Summary) -> String {
                         let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
                         let at = parts_at(r).map(|(t, _)| format!("; the trajectories part at t = {t:.4} s")).unwrap_or_default();
                         // The message carries the diagnosis too: a CI log shows what is wrong.
-                        let diag = r.diagnosis.as_ref().map(|d| format!("; diagnosis: {}", plain(&sentence(d)))).unwrap_or_default();
+                        let diag = match (&r.attribution, &r.diagnosis) {
+                            (Some(a), _) if a.kind == crate::data::results::AttributionKind::Carries => {
+                                format!("; {}", plain(&crate::report::text::attribution(a)))
+                            }
+                            (_, Some(d)) => format!("; diagnosis: {}", plain(&sentence(d))),
+                            _ => String::new(),
+                        };
                         st.set_message(format!("{}{at}{diag}", what(r)));
                         st.set_description(body(r));
                         st.set_type(r.level.map(|l| format!("{l:?}")).unwrap_or_default());

@@ -7,7 +7,6 @@
 use crate::data::config::{Printed, Relation};
 use crate::data::results::{PrintedResult, ResultRow, Status, Summary, SweepResult, Verdict};
 use crate::report::render::{Options, Renderer, Sink};
-use crate::report::text::sentence;
 
 /// Longest line either file has (a CI job summary and a terminal show it whole).
 pub const MAX_LINE: usize = 300;
@@ -138,8 +137,8 @@ pub fn to_markdown(s: &Summary) -> String {
         o.push_str(&wrap(&format!("**`{}`**: {}", sys.system, chain.join(" → ")), "- ", "  "));
         // Beside the chain, what is wrong with each stage that disagrees.
         for (k, c) in sys.chain.iter().enumerate() {
-            if let Some(d) = &c.diagnosis {
-                o.push_str(&wrap(&format!("({}) `{}`: {}", k + 1, c.stage, sentence(d)), "  - ", "    "));
+            if let Some(n) = (c.verdict == Verdict::Disagrees).then(|| crate::report::text::chain_note(c)).flatten() {
+                o.push_str(&wrap(&format!("({}) `{}`: {n}", k + 1, c.stage), "  - ", "    "));
             }
         }
     }
@@ -232,6 +231,19 @@ pub fn details(s: &Summary) -> String {
                     c.runs.len()
                 );
             }
+        }
+        // Where each disagreeing stage's departure comes from, along the derivation.
+        let notes: Vec<(&str, String)> = sys
+            .chain
+            .iter()
+            .filter(|c| c.verdict == Verdict::Disagrees)
+            .filter_map(|c| c.attribution.as_ref().map(|a| (c.stage.as_str(), crate::report::text::attribution(a))))
+            .collect();
+        if !notes.is_empty() {
+            let _ = writeln!(o);
+        }
+        for (stage, n) in notes {
+            o.push_str(&wrap(&format!("`{stage}`: {n}"), "- ", "  "));
         }
         let _ = writeln!(o);
     }

@@ -4,8 +4,8 @@
 //! renderers (terminal, markdown, HTML, JUnit, JSON) call these, so each reads the same.
 
 use crate::data::results::{
-    AfterL1, Ambiguity, AmplitudeL, Cond, Counts, Departure, Diagnosis, L5Note, LadderWords, Level, Reason, Region, Repair, ResultRow,
-    Searched, Summary, Verdict,
+    AfterL1, Ambiguity, AmplitudeL, Attribution, AttributionKind, Because, ChainLink, Cond, Counts, Departure, Diagnosis, L5Note,
+    LadderWords, Level, Reason, Region, Repair, ResultRow, Searched, Summary, Verdict,
 };
 use serde::{Serialize, Serializer};
 use std::fmt::Write as _;
@@ -50,6 +50,48 @@ pub fn sentence(d: &Diagnosis) -> String {
         ),
         (None, None) if d.search == Searched::Searched => format!("no single edit repairs it ({} tried){region}", d.candidates),
         (None, None) => format!("{}{region}", searched(&d.search)),
+    }
+}
+
+/// Where a disagreeing result's departure comes from along the derivation: "carries the
+/// departure of `newton.coupled` (through `newton.explicit`, which it agrees with to 3.1e-12 of
+/// the scale in `x''`)", or "introduces a departure: it departs from `lagrange.energy` by 2.0e0 of
+/// the scale in `th''`".
+pub fn attribution(a: &Attribution) -> String {
+    let parent = a.parent.as_deref().unwrap_or("-");
+    let by = |f: &crate::data::results::HandVsHand| format!("{:.1e} of the scale in `{}`", f.max_rel, f.component);
+    match (a.kind, a.because, &a.figures) {
+        (AttributionKind::Carries, _, f) => {
+            let origin = a.origin.as_deref().unwrap_or(parent);
+            let through = if origin == parent { String::new() } else { format!(" through `{parent}`") };
+            let agrees = f.as_ref().map(|f| format!(", which it agrees with to {}", by(f))).unwrap_or_default();
+            match through.is_empty() {
+                true => format!("carries the departure of `{origin}`{agrees}"),
+                false => format!("carries the departure of `{origin}`{through}{agrees}"),
+            }
+        }
+        (_, Because::NoParent, _) => "introduces a departure: the first stage of its branch".into(),
+        (_, Because::ParentHolds, _) => format!("introduces a departure: `{parent}`, which it is derived from, holds on this run"),
+        (_, Because::DepartsFromParent, Some(f)) => format!("introduces a departure: it departs from `{parent}` by {}", by(f)),
+        (_, Because::ParentNotComparable, _) => {
+            format!("introduces a departure, as far as can be told: `{parent}`, which it is derived from, could not be compared")
+        }
+        (_, _, _) => format!(
+            "introduces a departure, as far as can be told: it cannot be compared with `{parent}` ({})",
+            a.not_comparable.as_deref().unwrap_or("no sample both can be evaluated at")
+        ),
+    }
+}
+
+/// What a chain shows beside a disagreeing stage: the departure it carries, or that it
+/// introduces one, with its diagnosis.
+pub fn chain_note(c: &ChainLink) -> Option<String> {
+    match (&c.attribution, &c.diagnosis) {
+        (Some(a), _) if a.kind == AttributionKind::Carries => Some(attribution(a)),
+        (Some(a), Some(d)) => Some(format!("{}; {}", attribution(a), sentence(d))),
+        (Some(a), None) => Some(attribution(a)),
+        (None, Some(d)) => Some(sentence(d)),
+        (None, None) => None,
     }
 }
 
@@ -338,8 +380,9 @@ pub fn progress_line(system: &str, r: &ResultRow) -> String {
     )
 }
 
-/// The terminal's closing lines: each system's stage chain with its first departing stage and
-/// that stage's diagnosis, then the counts.
+/// The terminal's closing lines: each system's stage chain with its first departing stage (the
+/// first that introduces a departure) and that stage's diagnosis, each other disagreeing stage's
+/// attribution (and diagnosis where it introduces), then the counts.
 pub fn console(s: &Summary) -> Vec<String> {
     let mut out = vec![String::new()];
     for sys in &s.systems {
@@ -364,6 +407,13 @@ pub fn console(s: &Summary) -> Vec<String> {
                 ));
                 if let Some(d) = sys.chain.iter().find(|c| c.stage == dep.stage).and_then(|c| c.diagnosis.as_ref()) {
                     out.push(format!("  diagnosis: {}", plain(&sentence(d))));
+                }
+                // Every other disagreeing stage: the departure it carries, or the one it
+                // introduces with its diagnosis.
+                for c in sys.chain.iter().filter(|c| c.stage != dep.stage) {
+                    if let Some(n) = (c.verdict == Verdict::Disagrees).then(|| chain_note(c)).flatten() {
+                        out.push(format!("  {}: {}", c.stage, plain(&n)));
+                    }
                 }
             }
             None if sys.chain.iter().all(|c| c.verdict == Verdict::Agrees) => out.push("  every stage agrees".into()),

@@ -65,7 +65,7 @@ impl Check for Diagnose {
         "diagnosis"
     }
     fn explain(&self, cx: &StageCx, row: &mut crate::data::results::ResultRow) {
-        if row.verdict != Verdict::Disagrees || !cx.run.opts.diagnosis {
+        if row.verdict != Verdict::Disagrees || !cx.run.opts.diagnosis || carries(row) {
             return;
         }
         if row.level != Some(Level::L1) {
@@ -92,7 +92,7 @@ impl Check for Diagnose {
         out.diagnosis_seconds += secs;
         // A printed quantity whose formula is not written over Num: its terms are not
         // recorded, and the diagnosis says so instead of staying silent.
-        for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none()) {
+        for r in out.rows.iter_mut().filter(|r| r.verdict == Verdict::Disagrees && r.diagnosis.is_none() && !carries(r)) {
             r.diagnosis = Some(Diagnosis {
                 search: Searched::StageNotRecorded(format!("{:?}", r.kind).to_lowercase()),
                 runs: vec![r.run.clone()],
@@ -100,6 +100,12 @@ impl Check for Diagnose {
             });
         }
     }
+}
+
+/// Whether a row only carries its parent's departure ([`crate::checks::attribution`]): it has
+/// no diagnosis of its own.
+pub fn carries(row: &crate::data::results::ResultRow) -> bool {
+    row.attribution.as_ref().is_some_and(|a| a.kind == crate::data::results::AttributionKind::Carries)
 }
 
 /// The leaf names the reports use: coordinates by name (`th`, `th'`, `th''`), the notes' state
@@ -1043,6 +1049,7 @@ fn l2_of(cx: &StageCx, rec: &Recorded, e: &Edit) -> Option<bool> {
         f: Box::new(ed),
         approx: o.approx,
         terms: None,
+        derivation: o.derivation,
     };
     let p = c.prepared;
     let stops = p.stops(c.sys.events());
