@@ -495,7 +495,8 @@ impl System for HalfCar {
                 "12872-12921",
                 "non-linear model: atan slip angles, Yf cos(delta), r' = a Yf cos(delta)/Iz - Yr b/Iz",
                 form!(FirstOrder, state_nonlinear),
-            ),
+            )
+            .derived_from("explicit"),
             Stage::code(
                 "code.rhsNONLINEAR",
                 "14214-14232 (rhsNONLINEAR), 13472-13522 (runTag_Callback)",
@@ -508,7 +509,8 @@ impl System for HalfCar {
                 "lab4Main.m rhsLINEAR with the data fields of runTag_Callback; judged on small-amplitude runs",
                 form!(FirstOrder, rhs_linear),
             )
-            .approximates(LINEAR),
+            .approximates(LINEAR)
+            .derived_from("state_linear"),
             Stage::project(
                 "project",
                 "derived (module doc comment); physical description 12706-12715",

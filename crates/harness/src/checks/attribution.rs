@@ -24,7 +24,7 @@ pub fn attribute_run(c: &RunCx, parents: &[Option<usize>], rows: &mut [ResultRow
         let parent = parents.get(i).copied().flatten().map(|p| {
             let f = || -> Result<HandVsHand, String> {
                 let l1 = rows[i].l1.as_ref().ok_or("the stage has no L1 figures")?;
-                hand_vs_hand(c, (i, &*c.sim.stages[i].f), (p, &*c.sim.stages[p].f), l1)
+                hand_vs_hand(c, (i, &*c.sim.stages[i].f), (p, &*c.sim.stages[p].f), l1, rows[p].l1.as_ref())
             };
             (&rows[p], f())
         });
@@ -90,7 +90,7 @@ impl Diff {
     /// The figures against L1's per-component scales and tolerances.
     fn figures(&self, l1: &L1, n: usize) -> Result<HandVsHand, String> {
         if self.samples == 0 {
-            return Err("neither stage can be evaluated at any sample".into());
+            return Err("no sample where both stages can be evaluated".into());
         }
         let comps = l1.components.get(..n).ok_or("the stage's L1 has fewer components than its state")?;
         let usage = |i: usize| self.worst[i] / comps[i].tolerance.max(f64::MIN_POSITIVE);
@@ -106,12 +106,20 @@ impl Diff {
     }
 }
 
-/// The stage `child` (index, form) against `parent` at the samples both can be evaluated on:
-/// the run's shared L1 states; for a first-order state, its settled states, its second-order
-/// samples (two second-order stages) or a closed form's own curve (the closed form's state
-/// and rate there, against the other's rate at that state). A second-order stage and a
-/// first-order one give different equations (x'' and x'): not comparable.
-pub fn hand_vs_hand(c: &RunCx, child: (usize, &dyn StageFn), parent: (usize, &dyn StageFn), l1: &L1) -> Result<HandVsHand, String> {
+/// The stage `child` (index, form) against `parent` at the samples both can be evaluated on,
+/// relative to the child's L1 (`l1`): the run's shared L1 states; for a first-order state, its
+/// settled states, its second-order samples (two second-order stages) or a closed form's own
+/// curve (the closed form's state and rate there, against the other's rate at that state; a
+/// second-order stage's x'' against the closed form's by a central difference of its exact x',
+/// relative to the second-order stage's L1). A second-order stage and a first-order one that
+/// is no closed form give different equations (x'' and x'): not comparable.
+pub fn hand_vs_hand(
+    c: &RunCx,
+    child: (usize, &dyn StageFn),
+    parent: (usize, &dyn StageFn),
+    l1: &L1,
+    parent_l1: Option<&L1>,
+) -> Result<HandVsHand, String> {
     let n = c.layout.len();
     let nu = c.waves.len();
     let mut u = [0.0; MAX_INPUTS];
@@ -177,6 +185,32 @@ pub fn hand_vs_hand(c: &RunCx, child: (usize, &dyn StageFn), parent: (usize, &dy
                     false => d.add(rb, ra, n),
                 }
             }
+        }
+        (Closed, Second) | (Second, Closed) => {
+            let (on, other, on_is_child) = if kinds.0 == Closed { (child, parent, true) } else { (parent, child, false) };
+            let curve = c.sim.l1.curve(on.0).ok_or(measured)?.as_ref().map_err(|_| "the engine failed along the closed form's curve")?;
+            // L1's own difference step for x'' (a hundredth of the timestep: its module doc).
+            let dt = c.run.timestep / 100.0;
+            let (mut y, mut x, mut vp, mut vm) = ([0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X], [0.0; MAX_X]);
+            for s in curve {
+                let at = |t: f64, x: &mut [f64], v: &mut [f64]| matches!(on.1.closed_form(t, c.y0, &mut x[..n], &mut v[..n]), Some(Ok(())));
+                let (yx, yv) = y.split_at_mut(n);
+                let ok_on = at(s.t0, yx, yv) && at(s.t0 + dt, &mut x, &mut vp) && at(s.t0 - dt, &mut x, &mut vm);
+                for i in 0..n {
+                    a[i] = (vp[i] - vm[i]) / (2.0 * dt);
+                }
+                let ok_other = ok_on && rate(other.1, s.t0, &y[..2 * n], &mut b);
+                let (ra, rb) = (ok_on.then_some(&a[..n]), ok_other.then_some(&b[..n]));
+                match on_is_child {
+                    true => d.add(ra, rb, n),
+                    false => d.add(rb, ra, n),
+                }
+            }
+            // x'' is the second-order stage's L1 component.
+            return match on_is_child {
+                true => d.figures(parent_l1.ok_or("its parent has no L1 figures")?, n),
+                false => d.figures(l1, n),
+            };
         }
         _ => return Err("a second-order stage gives x'' and a first-order one x': different equations".into()),
     }
