@@ -273,9 +273,12 @@ fn run() -> Result<i32> {
         for line in xval::report::text::console(&summary) {
             out!("{line}");
         }
-        out!("reports: {}", cli.out.join("index.html").display());
     }
     let gate = gate(&cli, baseline, changes, &summary)?;
+    // The run ends with where its report is, after the gate's lines.
+    if !quiet {
+        out!("reports: {}", cli.out.join("index.html").display());
+    }
     Ok(if !summary.errors.is_empty() { EXIT_INPUT } else { gate })
 }
 

@@ -234,3 +234,82 @@ fn planted_edits_of_every_kind_are_found_by_their_inverse() {
         assert!(kinds.contains(k), "no plant of kind {k} was checked ({checked} plants)");
     }
 }
+
+/// hw_p3 on one short run, unplanted and with `plant` in `stage` (the largest state-dependent
+/// summand of its fullest equation, negated).
+fn hw_p3_with(dir: &Path, plant_in: Option<&str>) -> xval::data::results::SystemOutcome {
+    let id = "hw_p3_cart_elastic_pendulum";
+    let sys = xval_systems::all().into_iter().find(|s| s.id() == id).unwrap();
+    let (src, run) = sources(dir, sys, "");
+    let Some(stage) = plant_in else { return xval::validate_one(sys, &src) };
+    let cfg = xval::data::config::SystemConfig::load(&src.toml(id)).unwrap();
+    let set = &cfg.runs[&run].params;
+    let bound = sys.bind(set, &cfg.params[set]).unwrap();
+    let y0 = xval::pipeline::prepare(sys, &cfg, &run).unwrap().y0;
+    let params: Vec<(String, f64)> = xval::model::sym::Lifted::of(&cfg.params[set]).unwrap().params();
+    let st = bound.stages().into_iter().find(|s| s.name == stage).unwrap();
+    let rec = (st.terms.as_ref().unwrap())(0.0, &y0, &[0.0; 8][..sys.inputs().len()]).unwrap();
+    let edit = plants(&rec, &params).into_iter().find(|c| c.edit.op == EditOp::Negate).unwrap().edit;
+    let planted = Planted::new(sys, vec![Plant { system: id.into(), stage: stage.into(), edit }]);
+    xval::validate_one(&planted, &src)
+}
+
+fn row<'a>(out: &'a xval::data::results::SystemOutcome, stage: &str) -> &'a xval::data::results::ResultRow {
+    out.rows.iter().find(|r| r.stage == stage).unwrap_or_else(|| panic!("no row for {stage}"))
+}
+
+/// hw_p3's `newton.explicit` and `newton.state` are `newton.coupled` solved and rewritten: they
+/// carry its departure (the same L1 figures), so neither is searched, and the chain names
+/// `newton.coupled` first with its repair.
+#[test]
+fn a_stage_that_only_carries_its_parents_departure_is_not_searched() {
+    use xval::data::results::{AttributionKind, Because};
+    let dir = tempfile::tempdir().unwrap();
+    let out = hw_p3_with(dir.path(), None);
+    let coupled = row(&out, "newton.coupled");
+    assert_eq!(coupled.verdict, Verdict::Disagrees);
+    let a = coupled.attribution.as_ref().unwrap();
+    assert_eq!((a.kind, a.because, a.parent.as_deref()), (AttributionKind::Introduces, Because::NoParent, None));
+    assert!(!coupled.diagnosis.as_ref().expect("the stage that introduces is searched").repairs.is_empty());
+    for (stage, parent) in [("newton.explicit", "newton.coupled"), ("newton.state", "newton.explicit")] {
+        let r = row(&out, stage);
+        assert_eq!(r.verdict, Verdict::Disagrees, "{stage}");
+        let a = r.attribution.as_ref().unwrap_or_else(|| panic!("{stage}: no attribution"));
+        assert_eq!(a.kind, AttributionKind::Carries, "{stage}: {a:?}");
+        assert_eq!((a.parent.as_deref(), a.origin.as_deref()), (Some(parent), Some("newton.coupled")), "{stage}");
+        let f = a.figures.as_ref().unwrap();
+        assert!(f.within && f.max_abs <= f.tolerance && f.samples > 0, "{stage}: {f:?}");
+        assert!(r.diagnosis.is_none() && r.diag_run.is_none() && r.diagnosis_seconds == 0.0, "{stage}: searched although it carries");
+    }
+    let stages: Vec<&str> = xval_systems::all().into_iter().find(|s| s.id() == coupled.system).unwrap().stage_names();
+    let chain = xval::data::results::chain(&coupled.system, "", &stages, &out.rows);
+    assert_eq!(chain.first_departing.as_ref().unwrap().stage, "newton.coupled");
+    let link = chain.chain.iter().find(|l| l.stage == "newton.state").unwrap();
+    assert!(link.diagnosis.is_none());
+    let said = xval::report::text::chain_note(link).unwrap();
+    assert!(said.starts_with("carries the departure of `newton.coupled` through `newton.explicit`"), "{said}");
+}
+
+/// An error planted downstream introduces a departure of its own and is searched: in
+/// `lagrange.coupled` (its parent agrees), and in `newton.state`, whose parent disagrees too.
+#[test]
+fn a_planted_error_downstream_introduces_a_departure() {
+    use xval::data::results::{AttributionKind, Because, Searched};
+    let dir = tempfile::tempdir().unwrap();
+    for (stage, because) in [("lagrange.coupled", Because::ParentHolds), ("newton.state", Because::DepartsFromParent)] {
+        let out = hw_p3_with(dir.path(), Some(stage));
+        let r = row(&out, stage);
+        assert_eq!(r.verdict, Verdict::Disagrees, "{stage}: the plant is not seen");
+        let a = r.attribution.as_ref().unwrap();
+        assert_eq!((a.kind, a.because), (AttributionKind::Introduces, because), "{stage}: {a:?}");
+        assert!(!a.figures.as_ref().unwrap().within, "{stage}: {a:?}");
+        let d = r.diagnosis.as_ref().unwrap_or_else(|| panic!("{stage}: not searched"));
+        assert_eq!(d.search, Searched::Searched, "{stage}");
+        assert!(d.candidates > 0, "{stage}");
+        // Below it, `lagrange.explicit` now disagrees with a parent it no longer agrees with.
+        if stage == "lagrange.coupled" {
+            let below = row(&out, "lagrange.explicit").attribution.as_ref().unwrap();
+            assert_eq!(below.parent.as_deref(), Some("lagrange.coupled"));
+        }
+    }
+}

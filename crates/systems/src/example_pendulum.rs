@@ -67,7 +67,9 @@ impl System for ExamplePendulum {
                 "example (not from the notes)",
                 "the same equation with a deliberately planted sign error",
                 form!(Explicit, planted_sign_error),
-            ),
+            )
+            // Derived from `printed.explicit`, not from the stage before it in its branch.
+            .derived_from("printed.explicit"),
             Stage::printed(
                 "printed.small_angle",
                 "example (not from the notes)",
@@ -81,7 +83,8 @@ impl System for ExamplePendulum {
                 "the small-angle equation with a coefficient 5 % off",
                 form!(Explicit, planted_small_angle_coefficient),
             )
-            .approximates(SMALL_ANGLE),
+            .approximates(SMALL_ANGLE)
+            .derived_from("printed.small_angle"),
             Stage::project(
                 "project.energy",
                 "example (not from the notes)",
