@@ -241,7 +241,10 @@ mod tests {
         let ok = row("a", Verdict::Agrees);
         assert_eq!(classify(Some((&ok, Ok(fig(true))))).because, Because::ParentHolds, "a parent that agrees has nothing to carry");
         let a = classify(Some((&p, Err("x'' and x'".into()))));
-        assert_eq!((a.kind, a.because, a.not_comparable.as_deref()), (AttributionKind::Introduces, Because::NotComparable, Some("x'' and x'")));
+        assert_eq!(
+            (a.kind, a.because, a.not_comparable.as_deref()),
+            (AttributionKind::Introduces, Because::NotComparable, Some("x'' and x'"))
+        );
         assert_eq!(classify(None).because, Because::NoParent);
     }
 

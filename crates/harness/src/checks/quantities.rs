@@ -87,6 +87,10 @@ fn row_for(system: &str, st: &BoundQuantity, run: &str, params: &str) -> ResultR
     row
 }
 
+/// A judged quantity stage as the stages derived from it are compared with it: its row's index,
+/// its printed values (`nv` a point) and each compared value's name and column.
+type Judged = (usize, Vec<f64>, usize, Vec<(String, usize)>);
+
 /// Judges every quantity stage on one run's readings: one row per stage that has a comparison
 /// in this run.
 /// `diagnose`: a disagreeing recorded formula is searched ([`Options::diagnosis`](crate::checks::check::Options)).
@@ -105,7 +109,7 @@ pub fn judge(
     // values (by compared value's name) for the attribution of the stages derived from it.
     let decl: Vec<_> = stages.iter().map(|s| (s.name, s.kind, s.derivation)).collect();
     let parents = crate::model::derivation::parents(&decl).unwrap_or_else(|_| vec![None; stages.len()]);
-    let mut seen: Vec<Option<(usize, Vec<f64>, usize, Vec<(String, usize)>)>> = vec![None; stages.len()];
+    let mut seen: Vec<Option<Judged>> = vec![None; stages.len()];
     for (si, st) in stages.iter().enumerate() {
         let active: Vec<(usize, &Comparison, &QuantityTol)> =
             st.comparisons.iter().enumerate().map(|(i, c)| (i, c, &cfg.quantities[c.tolerance])).filter(|(_, _, t)| applies(t)).collect();
@@ -191,7 +195,9 @@ pub fn judge(
                 Some((r, pv, pnv, pcols)) => {
                     let named: Vec<(usize, f64, f64, String, usize)> = cols
                         .iter()
-                        .filter_map(|(c, tol, sc, name)| pcols.iter().find(|(n, _)| n == name).map(|(_, pc)| (*c, *tol, *sc, name.clone(), *pc)))
+                        .filter_map(|(c, tol, sc, name)| {
+                            pcols.iter().find(|(n, _)| n == name).map(|(_, pc)| (*c, *tol, *sc, name.clone(), *pc))
+                        })
                         .collect();
                     (Some(&rows[*r]), hand_vs_hand(&named, &printed, nv, pv, *pnv, m))
                 }
@@ -246,7 +252,10 @@ fn hand_vs_hand(
     m: usize,
 ) -> Result<crate::data::results::HandVsHand, String> {
     let usage = |(c, tol, _, _, pc): &(usize, f64, f64, String, usize)| -> f64 {
-        let d = (0..m).map(|k| (printed[k * nv + c] - parent[k * pnv + pc]).abs()).fold(0.0, |a: f64, d| if d.is_nan() { f64::INFINITY } else { a.max(d) });
+        let d =
+            (0..m)
+                .map(|k| (printed[k * nv + c] - parent[k * pnv + pc]).abs())
+                .fold(0.0, |a: f64, d| if d.is_nan() { f64::INFINITY } else { a.max(d) });
         d / tol.max(f64::MIN_POSITIVE)
     };
     let worst = named.iter().max_by(|a, b| usage(a).total_cmp(&usage(b))).ok_or("it compares no value its parent compares")?;
@@ -334,8 +343,17 @@ abs = {{ value = 1e-9, why = "t" }}
         let p_ok = 1e-4;
         let p_bad = 1e-2;
         let st = |p: &'static f64, f: QuantityFn<f64>| {
-            QuantityStage { name: "q", kind: StageKind::Quantity, seed_lines: "1", note: "", comparisons: &CMP, eval: f, record: None, derivation: Default::default() }
-                .bind(p, &LIFTED)
+            QuantityStage {
+                name: "q",
+                kind: StageKind::Quantity,
+                seed_lines: "1",
+                note: "",
+                comparisons: &CMP,
+                eval: f,
+                record: None,
+                derivation: Default::default(),
+            }
+            .bind(p, &LIFTED)
         };
         let p_ok: &'static f64 = Box::leak(Box::new(p_ok));
         let p_bad: &'static f64 = Box::leak(Box::new(p_bad));
@@ -411,6 +429,36 @@ abs = {{ value = 1e-9, why = "t" }}
     {
         a[0] = w.get::<N>(0) * 2.0;
         b[0] = w.cur()[0];
+    }
+
+    /// A quantity stage printed as its parent (the same values, disagreeing) only carries the
+    /// parent's departure, and its recorded formula is not searched; the parent is.
+    #[test]
+    fn a_quantity_that_repeats_its_parent_carries_its_departure() {
+        use crate::data::results::AttributionKind;
+        let p: &'static f64 = Box::leak(Box::new(0.7));
+        let l = Box::leak(Box::new(crate::model::sym::Lifted::of(p).unwrap()));
+        let stage = |name| {
+            QuantityStage {
+                name,
+                kind: StageKind::Quantity,
+                seed_lines: "1",
+                note: "",
+                comparisons: &CMP,
+                eval: doubled,
+                record: None,
+                derivation: Default::default(),
+            }
+            .terms(doubled)
+            .bind(p, l)
+        };
+        let st = vec![stage("q.first"), stage("q.again")];
+        let rows = judge("s", &st, &toml(""), "a", "p", &readings(), true);
+        assert!(rows.iter().all(|r| r.verdict == Verdict::Disagrees));
+        let (a0, a1) = (rows[0].attribution.as_ref().unwrap(), rows[1].attribution.as_ref().unwrap());
+        assert_eq!((a0.kind, a0.parent.as_deref()), (AttributionKind::Introduces, None));
+        assert_eq!((a1.kind, a1.parent.as_deref()), (AttributionKind::Carries, Some("q.first")), "{a1:?}");
+        assert!(rows[0].diag_run.is_some() && rows[1].diag_run.is_none(), "only the stage that introduces is searched");
     }
 
     /// A recorded quantity formula that disagrees is searched at the run's points: halving its

@@ -55,7 +55,6 @@ pub fn parents(stages: &[(&str, StageKind, Derivation)]) -> Result<Vec<Option<us
     Ok(out)
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -88,11 +88,14 @@ fn view(s: &Summary) -> View<'_> {
                 SystemView {
                     system,
                     title,
-                    chain: chain.iter().map(|link| LinkView {
+                    chain: chain
+                        .iter()
+                        .map(|link| LinkView {
                             link,
                             diagnosis: link.diagnosis.as_ref().map(sentence),
                             attribution: link.attribution.as_ref().map(crate::report::text::attribution),
-                        }).collect(),
+                        })
+                        .collect(),
                     first_departing,
                 }
             })
