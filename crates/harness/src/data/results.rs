@@ -234,6 +234,10 @@ pub struct Diagnosis {
     /// for a printed quantity (largest |printed - engine| over its tolerance). Absent: L1's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub figure: Option<String>,
+    /// For a stage that departs from a parent that departs too: the same search against the
+    /// parent's rates, the step of the derivation that went wrong (`figure` "against its parent").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step: Option<Box<Diagnosis>>,
 }
 
 /// Why a comparison departs, could not be compared, or what a check found, as data: the names
@@ -460,6 +464,8 @@ pub struct RunDiag {
     pub residual_form: bool,
     /// [`Diagnosis::figure`].
     pub figure: Option<String>,
+    /// [`Diagnosis::step`]: this run's search against the parent's rates.
+    pub step: Option<Box<RunDiag>>,
 }
 
 /// One candidate edit on one run.

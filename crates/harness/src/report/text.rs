@@ -13,6 +13,18 @@ use std::fmt::Write as _;
 /// The diagnosis in one sentence, as the reports show it beside the stage chain:
 /// "`th''` at 9009-9045: `+ g/x1 sin(x3)` -> `- g/x1 sin(x3)` (negate): L1 1.8e0 -> 1.9e-9; L2 agrees".
 pub fn sentence(d: &Diagnosis) -> String {
+    // The step from the parent is said where a single edit repairs it: a best partial there
+    // would be one more guess beside the stage's own.
+    match &d.step {
+        Some(step) if !step.repairs.is_empty() => {
+            format!("{}; the step from its parent: {}", searched_sentence(d), searched_sentence(step))
+        }
+        _ => searched_sentence(d),
+    }
+}
+
+/// [`sentence`] without the step from the parent.
+fn searched_sentence(d: &Diagnosis) -> String {
     if let Some(a) = &d.after_l1 {
         return after_l1(a);
     }

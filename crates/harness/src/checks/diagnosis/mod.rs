@@ -73,9 +73,18 @@ impl Check for Diagnose {
             row.diagnosis = Some(Diagnosis { after_l1: Some(what), search: Searched::L1Holds, ..Default::default() });
             return;
         }
-        let (d, secs) = timed(|| run_diag(cx, row));
-        row.diag_run = Some(d);
+        let (mut d, secs) = timed(|| run_diag(cx, row));
         row.diagnosis_seconds += secs;
+        // A stage that departs from a parent that departs too: also the step of the derivation
+        // that went wrong, the edit that maps the parent's equations to the stage's.
+        let departs = row.attribution.as_ref().filter(|a| a.because == crate::data::results::Because::DepartsFromParent);
+        let parent = departs.and_then(|a| a.parent.as_deref()).and_then(|p| cx.run.sim.stages.iter().find(|s| s.name == p));
+        if let Some(parent) = parent {
+            let (step, secs) = timed(|| step_diag(cx, row, &*parent.f));
+            d.step = step.map(Box::new);
+            row.diagnosis_seconds += secs;
+        }
+        row.diag_run = Some(d);
     }
     fn system(
         &self,
@@ -201,7 +210,64 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let sweeps = search.sweeps();
     let judge = |e: &Edit| search.judge(&sweeps, e);
     let fit = |eq: usize, s: u32, sign: f64| search.fit_scale(&sweeps, eq, s, sign);
-    stage_candidates(cx, &rec, &l1run, &failing, &judge, &fit, true, out)
+    stage_candidates(cx, &rec, &l1run, &failing, &judge, &fit, StageSearch::Engine, out)
+}
+
+/// The step from a stage's parent to the stage: the same search at the run's shared L1
+/// samples with the parent's rates in place of the engine's, within L1's tolerances. Neither
+/// confirmed by L1 nor integrated: both sides are hand. `None` where the stage's samples are
+/// its own (a closed or second-order stage) or the recording cannot be searched.
+fn step_diag(cx: &StageCx, row: &crate::data::results::ResultRow, parent: &dyn StageFn) -> Option<RunDiag> {
+    let c = cx.run;
+    let st = cx.stage;
+    let l1run = L1Run::of(c);
+    let l1 = row.l1.as_ref()?;
+    let nx = c.layout.len();
+    let samples = shared_samples(&l1run, &*st.f)?.ok()?;
+    let nu = c.waves.len();
+    if c.layout.is_first_order() && !crate::sim::samples::samples_the_state(parent, c.y0, nu) {
+        return None;
+    }
+    let tol: Vec<f64> = l1.components.iter().take(nx).map(|k| k.tolerance).collect();
+    let scale: Vec<f64> = l1.components.iter().take(nx).map(|k| k.scale).collect();
+    let (mut base, mut target) = (vec![[0.0; MAX_X]; samples.len()], vec![[0.0; MAX_X]; samples.len()]);
+    let mut u = [0.0; MAX_INPUTS];
+    for (k, s) in samples.iter().enumerate() {
+        inputs_at(c.waves, s.t, s.y, &mut u[..nu]);
+        if st.f.eval(s.t, s.y, &u[..nu], &mut base[k][..nx]).is_err() {
+            base[k][..nx].fill(f64::NAN);
+        }
+        if parent.eval(s.t, s.y, &u[..nu], &mut target[k][..nx]).is_err() {
+            target[k][..nx].fill(f64::NAN);
+        }
+    }
+    let to_parent: Vec<SampleRef> = samples.iter().zip(&target).map(|(s, p)| SampleRef { t: s.t, y: s.y, eng: &p[..nx] }).collect();
+    let worst = (0..nx)
+        .map(|i| to_parent.iter().zip(&base).map(|(s, b)| (b[i] - s.eng[i]).abs() / scale[i].max(f64::MIN_POSITIVE)).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let figure = Some("against its parent".to_string());
+    let out = RunDiag { search: None, l1_before: worst, sse_before: sse(&to_parent, &base, &tol, nx), figure, ..Default::default() };
+    let rec = match record(st, c, &to_parent, &base) {
+        Ok((rec, None)) => rec,
+        Ok((_, Some(e))) | Err(e) => return Some(RunDiag { search: Some(e), ..out }),
+    };
+    let failing: Vec<usize> = (0..nx).filter(|i| to_parent.iter().zip(&base).any(|(s, b)| !((b[*i] - s.eng[*i]).abs() <= tol[*i]))).collect();
+    let search = Search { rec: &rec, samples: &to_parent, c: cx, tol: &tol, scale: &scale, base: &base, nu };
+    let sweeps = search.sweeps();
+    let judge = |e: &Edit| search.judge(&sweeps, e);
+    let fit = |eq: usize, s: u32, sign: f64| search.fit_scale(&sweeps, eq, s, sign);
+    Some(stage_candidates(cx, &rec, &l1run, &failing, &judge, &fit, StageSearch::Step, RunDiag { residual_form: rec.kind.residual(), ..out }))
+}
+
+/// What a stage's search checks its candidates against besides its screen.
+#[derive(Clone, Copy, PartialEq)]
+enum StageSearch {
+    /// The engine at the shared samples: repairs confirmed by L1, the first integrated by L2.
+    Engine,
+    /// L1 itself judges each candidate (a direct search): no confirmation.
+    Direct,
+    /// The parent's rates ([`step_diag`]): no confirmation, no L2.
+    Step,
 }
 
 /// The search for a closed or second-order stage, whose L1 samples are its own (a closed form
@@ -281,7 +347,7 @@ fn run_diag_direct(cx: &StageCx, l1run: &L1Run, l1: &crate::data::results::L1) -
         parabola_fit(&|k: f64| raw(&at(k)).1)
     };
     let failing: Vec<usize> = (0..nx).filter(|i| !l1.components[*i].pass).collect();
-    stage_candidates(cx, &rec, l1run, &failing, &judge, &fit, false, out)
+    stage_candidates(cx, &rec, l1run, &failing, &judge, &fit, StageSearch::Direct, out)
 }
 
 /// The factor c minimising a squared residual `f(c)` that is quadratic in c (exactly, for a
@@ -472,9 +538,10 @@ fn stage_candidates(
     failing: &[usize],
     judge: &dyn Fn(&Edit) -> (bool, f64, f64),
     fit: &dyn Fn(usize, u32, f64) -> Option<f64>,
-    confirm: bool,
+    against: StageSearch,
     out: RunDiag,
 ) -> RunDiag {
+    let confirm = against == StageSearch::Engine;
     let c = cx.run;
     let st = cx.stage;
     let inputs: Vec<String> = c.sys.inputs().iter().map(|i| i.name.to_string()).collect();
@@ -492,8 +559,8 @@ fn stage_candidates(
         seed_lines: st.seed_lines,
         nu: c.waves.len(),
         confirm: confirm.then_some(&conf as &ConfirmFn),
-        l2: Some(&l2),
-        global: !confirm,
+        l2: (against != StageSearch::Step).then_some(&l2 as _),
+        global: against == StageSearch::Direct,
     };
     candidates(rec, &scope, judge, fit, out)
 }
@@ -1154,6 +1221,12 @@ fn merge(out: &mut SystemOutcome) {
 
 fn merge_stage(runs: &[&RunDiag], names: &[String]) -> Diagnosis {
     let mut d = Diagnosis { runs: names.to_vec(), figure: runs.first().and_then(|r| r.figure.clone()), ..Default::default() };
+    // The step from the parent, over the runs that searched one.
+    let (steps, with): (Vec<&RunDiag>, Vec<String>) =
+        runs.iter().zip(names).filter_map(|(r, n)| r.step.as_deref().map(|s| (s, n.clone()))).unzip();
+    if !steps.is_empty() {
+        d.step = Some(Box::new(merge_stage(&steps, &with)));
+    }
     if let Some(Some(e)) = runs.iter().map(|r| &r.search).find(|s| s.is_some()) {
         d.search = e.clone();
     } else {
