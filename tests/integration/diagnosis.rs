@@ -306,6 +306,16 @@ fn a_planted_error_downstream_introduces_a_departure() {
         let d = r.diagnosis.as_ref().unwrap_or_else(|| panic!("{stage}: not searched"));
         assert_eq!(d.search, Searched::Searched, "{stage}");
         assert!(d.candidates > 0, "{stage}");
+        // Where the parent departs too, the step from it is searched: undoing the plant (its
+        // inverse, a negation) makes the stage its parent again.
+        match because {
+            Because::DepartsFromParent => {
+                let step = d.step.as_ref().unwrap_or_else(|| panic!("{stage}: the step from its parent is not searched"));
+                assert!(step.repairs.iter().any(|r| r.edit == "negate" && r.l1_after < 1e-6), "{stage}: {step:#?}");
+                assert!(xval::report::text::sentence(d).contains("the step from its parent: "), "{stage}");
+            }
+            _ => assert!(d.step.is_none(), "{stage}: a step searched from a parent that holds"),
+        }
         // Below it, `lagrange.explicit` now disagrees with a parent it no longer agrees with.
         if stage == "lagrange.coupled" {
             let below = row(&out, "lagrange.explicit").attribution.as_ref().unwrap();

@@ -251,12 +251,22 @@ fn step_diag(cx: &StageCx, row: &crate::data::results::ResultRow, parent: &dyn S
         Ok((rec, None)) => rec,
         Ok((_, Some(e))) | Err(e) => return Some(RunDiag { search: Some(e), ..out }),
     };
-    let failing: Vec<usize> = (0..nx).filter(|i| to_parent.iter().zip(&base).any(|(s, b)| !((b[*i] - s.eng[*i]).abs() <= tol[*i]))).collect();
+    let failing: Vec<usize> =
+        (0..nx).filter(|i| to_parent.iter().zip(&base).any(|(s, b)| !((b[*i] - s.eng[*i]).abs() <= tol[*i]))).collect();
     let search = Search { rec: &rec, samples: &to_parent, c: cx, tol: &tol, scale: &scale, base: &base, nu };
     let sweeps = search.sweeps();
     let judge = |e: &Edit| search.judge(&sweeps, e);
     let fit = |eq: usize, s: u32, sign: f64| search.fit_scale(&sweeps, eq, s, sign);
-    Some(stage_candidates(cx, &rec, &l1run, &failing, &judge, &fit, StageSearch::Step, RunDiag { residual_form: rec.kind.residual(), ..out }))
+    Some(stage_candidates(
+        cx,
+        &rec,
+        &l1run,
+        &failing,
+        &judge,
+        &fit,
+        StageSearch::Step,
+        RunDiag { residual_form: rec.kind.residual(), ..out },
+    ))
 }
 
 /// What a stage's search checks its candidates against besides its screen.
