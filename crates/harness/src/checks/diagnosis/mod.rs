@@ -210,7 +210,7 @@ fn run_diag(cx: &StageCx, row: &crate::data::results::ResultRow) -> RunDiag {
     let sweeps = search.sweeps();
     let judge = |e: &Edit| search.judge(&sweeps, e);
     let fit = |eq: usize, s: u32, sign: f64| search.fit_scale(&sweeps, eq, s, sign);
-    stage_candidates(cx, &rec, &l1run, &failing, &judge, &fit, StageSearch::Engine, out)
+    stage_candidates(cx, &rec, &l1run, &failing, &judge, &fit, StageSearch::Confirmed, out)
 }
 
 /// The step from a stage's parent to the stage: the same search at the run's shared L1
@@ -272,8 +272,8 @@ fn step_diag(cx: &StageCx, row: &crate::data::results::ResultRow, parent: &dyn S
 /// What a stage's search checks its candidates against besides its screen.
 #[derive(Clone, Copy, PartialEq)]
 enum StageSearch {
-    /// The engine at the shared samples: repairs confirmed by L1, the first integrated by L2.
-    Engine,
+    /// The engine's rates at the shared samples: repairs confirmed by L1, the first integrated by L2.
+    Confirmed,
     /// L1 itself judges each candidate (a direct search): no confirmation.
     Direct,
     /// The parent's rates ([`step_diag`]): no confirmation, no L2.
@@ -551,7 +551,7 @@ fn stage_candidates(
     against: StageSearch,
     out: RunDiag,
 ) -> RunDiag {
-    let confirm = against == StageSearch::Engine;
+    let confirm = against == StageSearch::Confirmed;
     let c = cx.run;
     let st = cx.stage;
     let inputs: Vec<String> = c.sys.inputs().iter().map(|i| i.name.to_string()).collect();
