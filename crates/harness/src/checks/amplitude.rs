@@ -5,7 +5,7 @@
 //! neglects, so the exact-dynamics tolerances of L1, L2, L3 and the penalty ladder cannot tell
 //! it from a wrong equation. What can is the test L3 applies to the timestep, applied to the
 //! amplitude: the run is repeated with its deviation from the operating point scaled by
-//! eps = 1, 1/2, 1/4, 1/8 ([`crate::sim::run::AMP_EPS`]): the initial state, the L1 sampling
+//! eps = 1, 1/2, 1/4, 1/8 and finer ([`crate::sim::run::AMP_EPS`]): the initial state, the L1 sampling
 //! box, and the parameters and inputs that drive the deviation (`[amplitude]` in the data
 //! file). The operating point is the run's `linearise.x_op`, else the origin; each rung's
 //! deviation is measured from the operating motion (eps = 0; lab 4's X = U t is the motion, not
@@ -26,12 +26,17 @@
 //! would fall under an unscaled floor at the small rungs and pass for exact).
 //! A consistent approximation of predicted order p has relative error C eps^p (1 + O(eps));
 //! a wrong coefficient leaves an error that does not shrink (order about 0). Per measure:
-//! - the fitted order (least squares of ln error over ln eps on the rungs outside the exact
-//!   tolerance, where there are two or more) must reach p - [`MARGIN`];
+//! - the order (least squares of ln error over ln eps on the last three rungs outside the exact
+//!   tolerance, where there are two or more; [`crate::checks::ladder`]) must reach p - [`MARGIN`];
 //! - the smallest rung's error must be within the stage's tolerance there: within the exact
 //!   tolerance, or no more than the predicted order less the margin allows from the run's own
-//!   amplitude, rel(1/8) <= rel(1) (1/8)^(p - MARGIN) (a floor that does not shrink fails
-//!   here even where the steep upper rungs carry the fit).
+//!   amplitude, rel(eps) <= rel(1) eps^(p - MARGIN) (a floor that does not shrink fails here
+//!   even where the steep upper rungs carry the fit), except where the slopes still rise toward
+//!   the order: the top rungs are then outside the asymptotic range.
+//!
+//! The ladder takes the rungs 1..1/8 and adds finer ones, to 1/64, while either measure's
+//! slopes have not settled ([`crate::checks::ladder`]'s rule); one still climbing below the
+//! order at 1/64 leaves the stage `unresolved`.
 //!
 //! Both measures passing is the verdict `approximates`; else the stage `disagrees` at the
 //! level whose measure failed. The error at the run's own amplitude is reported beside it.
@@ -39,12 +44,12 @@
 use crate::checks::check::{Check, Figure, Finding, StageCx};
 use crate::checks::l1_residual::{level1_any, L1Run};
 use crate::data::config::Tolerances;
-use crate::data::metrics::fit_order;
+use crate::checks::ladder::{self, Outcome, Point, Shape};
 use crate::data::metrics::signal_scale;
 use crate::data::results::{AmpRungResult, AmplitudeL, LadderWords, Level, Reason, ResultRow};
 use crate::data::traj::Trajectory;
 use crate::model::system::ApproxKind;
-use crate::sim::run::{amp_window, AMP_EPS};
+use crate::sim::run::{amp_window, AMP_BASE, AMP_EPS};
 
 /// The margin on the predicted order. The error C eps^p (1 + c eps) has the local slope
 /// p + log2((1 + c eps)/(1 + c eps/2)) between eps and eps/2; over the rungs 1..1/8 the
@@ -63,35 +68,60 @@ impl Check for AmplitudeLadder {
     fn stage(&self, cx: &StageCx, row: &mut ResultRow) -> Finding {
         let Some(approx) = cx.stage.approx else { return Finding::Skipped };
         let c = cx.run;
-        let (Some(plan), sims) = (c.prepared.amp.as_ref(), &c.sim.amp) else {
+        let (Some(plan), Some(sims)) = (c.prepared.amp.as_ref(), c.sim.amp.as_ref()) else {
             return Finding::Unjudged(Reason::NoLadder);
         };
         if c.engine_traj().failure.is_some() {
             return Finding::Skipped;
         }
-        if let Some((r, f)) = plan.rungs.iter().zip(sims).find_map(|(r, s)| s.traj.failure.as_ref().map(|f| (r, f))) {
-            return Finding::NotComparable(Reason::RungEngineFailed { eps: r.eps, time: f.time, message: f.message.clone() });
+        let op_rung = match sims.get(0) {
+            Ok(s) => s,
+            Err(e) => return Finding::NotComparable(Reason::RungEngineFailed { eps: 0.0, time: 0.0, message: e.to_string() }),
+        };
+        if let Some(f) = &op_rung.traj.failure {
+            return Finding::NotComparable(Reason::RungEngineFailed { eps: 0.0, time: f.time, message: f.message.clone() });
         }
-        let offset = match &sims[0].rate {
+        let offset = match &op_rung.rate {
             Some(Ok(o)) => &o[..],
             Some(Err(e)) => return Finding::NotComparable(Reason::OperatingPoint(e.clone())),
             None => &[][..],
         };
-        let op = &sims[0].traj;
+        let op = &op_rung.traj;
         let window = amp_window(&c.grid);
         let points = window.n + 1;
-        let mut rungs = vec![];
+        let p = approx.order;
+        let least = p - MARGIN;
+        let mut rungs: Vec<AmpRungResult> = vec![];
         let mut amplitude = vec![];
-        for (k, eps) in AMP_EPS.iter().enumerate() {
+        // The first four rungs always; finer ones while either measure's order is still open
+        // (crate::checks::ladder), up to the plan's last.
+        for (k, eps) in AMP_EPS.iter().enumerate().take(sims.len()) {
+            if k >= AMP_BASE {
+                let open = |f: fn(&AmpRungResult) -> Point| ladder::wants_more(&rungs.iter().map(f).collect::<Vec<_>>(), least);
+                if !open(l1_point) && !open(l2_point) {
+                    break;
+                }
+            }
             // k = 0 is the run itself; rung k of the plan (0 is the operating motion) is eps k.
             let (l1, l2) = if k == 0 {
                 let run = L1Run { offset, ..L1Run::of(c) };
                 let l2 = l2_rung(&c.names, &cx.hand.rk4, c.engine_traj(), op, c.tol, *eps, points);
                 (level1_any(&run, &*cx.stage.f, c.sim.l1.curve(cx.index)), l2)
             } else {
-                let (r, s) = (&plan.rungs[k], &sims[k]);
+                let r = &plan.rungs[k];
+                let s = match sims.get(k) {
+                    Ok(s) => s,
+                    Err(e) => return Finding::NotComparable(Reason::RungEngineFailed { eps: *eps, time: 0.0, message: e.to_string() }),
+                };
+                if let Some(f) = &s.traj.failure {
+                    return Finding::NotComparable(Reason::RungEngineFailed { eps: *eps, time: f.time, message: f.message.clone() });
+                }
                 let run = L1Run { waves: &r.waves, sampling: &r.sampling, x0: &r.y0, shared: &s.l1, offset, ..L1Run::of(c) };
-                let st = &s.stages[cx.index];
+                let stages = r.bound.as_ref().map(|b| b.stages());
+                let st = match &stages {
+                    Some(v) => &v[cx.index],
+                    None => cx.stage,
+                };
                 let h = s.hands[cx.index].as_ref().expect("integrated by the simulation for every declared stage");
                 (level1_any(&run, &*st.f, s.l1.curve(cx.index)), l2_rung(&c.names, &h.rk4, &s.traj, op, c.tol, *eps, points))
             };
@@ -113,7 +143,6 @@ impl Check for AmplitudeLadder {
             let (l2_rel, l2_component, l2_within) = (l2.rel, l2.component, l2.within);
             rungs.push(AmpRungResult { eps: *eps, l1_rel, l1_component, l1_within, l2_rel, l2_component, l2_within });
         }
-        let p = approx.order;
         let l1 = judge_ladder(&rungs.iter().map(|r| (r.eps, r.l1_rel, r.l1_within)).collect::<Vec<_>>(), p);
         let l2 = judge_ladder(&rungs.iter().map(|r| (r.eps, r.l2_rel, r.l2_within)).collect::<Vec<_>>(), p);
         let approximation = match approx.kind {
@@ -149,10 +178,15 @@ impl Check for AmplitudeLadder {
             },
             _ => note.clone(),
         };
+        // A measure fails only where its order settled below the prediction (or its smallest
+        // rung stayed above what the order allows); one still climbing leaves the stage
+        // unresolved.
+        let failed = |j: &LadderJudgement| !j.pass && !j.unresolved;
         let finding = match (l1.pass, l2.pass) {
             (true, true) => Finding::Approximates,
-            (false, _) => Finding::Fail { level: Level::L1, component: last.l1_component.clone(), reason: Some(reason) },
-            (true, false) => Finding::Fail { level: Level::L2, component: last.l2_component.clone(), reason: Some(reason) },
+            _ if failed(&l1) => Finding::Fail { level: Level::L1, component: last.l1_component.clone(), reason: Some(reason) },
+            _ if failed(&l2) => Finding::Fail { level: Level::L2, component: last.l2_component.clone(), reason: Some(reason) },
+            _ => Finding::Unresolved(reason),
         };
         row.amplitude = Some(AmplitudeL {
             approximation,
@@ -239,33 +273,44 @@ fn l2_rung(names: &[String], hand: &Trajectory, eng: &Trajectory, op: &Trajector
 pub struct LadderJudgement {
     pub order: Option<f64>,
     pub pass: bool,
+    /// Still climbing at the ladder's last rung ([`crate::checks::ladder`]).
+    pub unresolved: bool,
     pub words: LadderWords,
 }
 
+/// A rung's L1 and L2 measures as ladder points.
+fn l1_point(r: &AmpRungResult) -> Point {
+    Point { x: r.eps, err: r.l1_rel, within: r.l1_within }
+}
+fn l2_point(r: &AmpRungResult) -> Point {
+    Point { x: r.eps, err: r.l2_rel, within: r.l2_within }
+}
+
 /// Judges one measure's rungs `(eps, relative error, within the exact tolerance)`, largest eps
-/// first, against the predicted order `p` (module doc: the two conditions).
+/// first, against the predicted order `p`: [`crate::checks::ladder`]'s rule with the least order
+/// p - [`MARGIN`], and the smallest rung within what that order allows from the run's own
+/// amplitude (module doc). A ladder still climbing at its last rung is unresolved, whatever its
+/// smallest rung shows.
 pub fn judge_ladder(rungs: &[(f64, f64, bool)], p: f64) -> LadderJudgement {
-    let outside: Vec<&(f64, f64, bool)> = rungs.iter().filter(|r| !r.2).collect();
-    let order = match outside.len() >= 2 {
-        true => fit_order(&outside.iter().map(|r| r.0).collect::<Vec<_>>(), &outside.iter().map(|r| r.1).collect::<Vec<_>>()),
-        false => None,
-    };
-    let finite = rungs.iter().all(|r| r.1.is_finite());
-    let order_ok = match (outside.len() >= 2, order) {
-        (false, _) => true,
-        (true, Some(o)) => o >= p - MARGIN,
-        (true, None) => false,
-    };
+    let pts: Vec<Point> = rungs.iter().map(|r| Point { x: r.0, err: r.1, within: r.2 }).collect();
+    let (outcome, order) = ladder::judge(&pts, p - MARGIN);
+    let outside = rungs.iter().filter(|r| !r.2).count();
     let (first, last) = (rungs.first().copied().unwrap_or((1.0, 0.0, true)), rungs.last().copied().unwrap_or((1.0, 0.0, true)));
     let allowed = first.1 * (last.0 / first.0).powf(p - MARGIN);
-    let smallest_ok = last.2 || last.1 <= allowed;
+    // Slopes still rising toward the order: the top rungs are outside the asymptotic range, and
+    // the run's own amplitude is no reference for the smallest.
+    let rising = ladder::shape(&pts) == Shape::Rising;
+    let smallest_ok = last.2 || last.1 <= allowed || rising;
+    let unresolved = outcome == Outcome::Unresolved;
     let words = LadderWords {
         figures: rungs.iter().map(|r| (r.1, r.2)).collect(),
         order,
-        within: outside.len() < 2,
-        smallest: (!smallest_ok).then_some((last.1, allowed)),
+        within: outside < 2,
+        smallest: (!smallest_ok && !unresolved).then_some((last.1, allowed)),
+        slopes: ladder::slopes(&pts),
+        unresolved,
     };
-    LadderJudgement { order, pass: finite && order_ok && smallest_ok, words }
+    LadderJudgement { order, pass: outcome == Outcome::Pass && smallest_ok, unresolved, words }
 }
 
 #[cfg(test)]
@@ -273,7 +318,7 @@ mod tests {
     use super::*;
 
     fn rungs(f: impl Fn(f64) -> f64) -> Vec<(f64, f64, bool)> {
-        AMP_EPS.iter().map(|e| (*e, f(*e), false)).collect()
+        AMP_EPS[..AMP_BASE].iter().map(|e| (*e, f(*e), false)).collect()
     }
 
     #[test]

@@ -33,6 +33,9 @@ pub enum Finding {
     Excused,
     /// A declared approximation that no ladder could judge, and why.
     Unjudged(Reason),
+    /// A ladder that did not reach its asymptotic range by its last rung, and what it showed:
+    /// a result of its own, never a departure ([`crate::checks::ladder`]).
+    Unresolved(Reason),
 }
 
 impl Finding {
@@ -44,7 +47,8 @@ impl Finding {
 }
 
 /// The verdict of a stage from its findings in `CHECKS`' order: the first that decides; else a
-/// declared approximation that could not be judged is not comparable; else it approximates
+/// declared approximation that could not be judged is not comparable; else a ladder that did
+/// not reach its asymptotic range leaves it unresolved; else it approximates
 /// where a check found so; else it agrees.
 pub fn verdict(findings: &[Finding]) -> Finding {
     if let Some(f) = findings.iter().find(|f| f.decides()) {
@@ -52,6 +56,9 @@ pub fn verdict(findings: &[Finding]) -> Finding {
     }
     if let Some(Finding::Unjudged(why)) = findings.iter().find(|f| matches!(f, Finding::Unjudged(_))) {
         return Finding::NotComparable(why.clone());
+    }
+    if let Some(f) = findings.iter().find(|f| matches!(f, Finding::Unresolved(_))) {
+        return f.clone();
     }
     match findings.contains(&Finding::Approximates) {
         true => Finding::Approximates,

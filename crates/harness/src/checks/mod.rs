@@ -15,6 +15,7 @@ pub mod amplitude;
 pub mod check;
 pub mod diagnosis;
 pub mod l1_residual;
+pub mod ladder;
 pub mod l2_trajectory;
 pub mod l3_convergence;
 pub mod l4_invariants;

@@ -21,6 +21,9 @@ pub enum Verdict {
     /// A declared approximation whose error shrinks at its predicted order in the amplitude
     /// (see [`AmplitudeL`]): a success, like `agrees`.
     Approximates,
+    /// A ladder that did not reach its asymptotic range by its last rung: neither a success nor
+    /// a departure ([`crate::checks::ladder`]).
+    Unresolved,
 }
 
 impl Verdict {
@@ -31,6 +34,7 @@ impl Verdict {
             Verdict::Disagrees => "disagrees",
             Verdict::NotComparable => "not_comparable",
             Verdict::Approximates => "approximates",
+            Verdict::Unresolved => "unresolved",
         }
     }
     /// Whether the verdict is a success (the exit code and JUnit treat both alike).
@@ -220,6 +224,9 @@ pub enum Reason {
     RoundOffFloor { floor: f64, floored: usize, rungs: usize },
     /// L3: the fitted order against the least.
     Order { order: f64, least: f64, converges: bool },
+    /// A ladder whose local slopes still climb below the least order at its last rung: not in
+    /// its asymptotic range.
+    NotAsymptotic { slopes: Vec<f64>, least: f64 },
     /// The penalty ladder: a rung did not complete.
     PenaltyIncomplete,
     /// The penalty ladder: no order could be fitted.
@@ -254,6 +261,10 @@ pub struct LadderWords {
     /// Fewer than two rungs outside the exact tolerance: no order to fit.
     pub within: bool,
     pub smallest: Option<(f64, f64)>,
+    /// The local slopes between the rungs outside the exact tolerance.
+    pub slopes: Vec<f64>,
+    /// Still climbing below the order at the ladder's last rung.
+    pub unresolved: bool,
 }
 
 /// Where a stage that passes L1 departs: the level, component and reason of its verdict. The
@@ -710,11 +721,17 @@ pub struct Rung {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct L3 {
+    /// The rungs the ladder took, coarsest first ([`crate::checks::ladder`]).
     pub rungs: Vec<Rung>,
     pub order: Option<f64>,
     pub min_order: f64,
     pub floor: f64,
     pub pass: bool,
+    /// The ladder's slopes were still climbing below the least order at its last rung.
+    pub unresolved: bool,
+    /// The engine's own change between its two finest rungs, on the same scales: Richardson's
+    /// measure of the engine's error there.
+    pub engine_difference: Option<f64>,
     pub component: Option<String>,
     pub note: Reason,
 }
@@ -982,13 +999,27 @@ pub struct SweepResult {
     pub error: Option<String>,
 }
 
-/// One engine run of a run's ladders: its timestep, the steps it took (fewer than the horizon
-/// needs where a stop event or a failure ended it), and the penalty value of a penalty rung.
+/// One engine run of a run: what it is for, its timestep, the steps it took (fewer than the
+/// horizon needs where a stop event or a failure ended it, none for a steady operating motion),
+/// and the penalty value of a penalty rung or the eps of an amplitude rung.
 #[derive(Debug, Clone, Serialize)]
 pub struct EngineRung {
+    pub kind: RungKind,
     pub timestep: f64,
     pub steps: u64,
-    pub penalty: Option<f64>,
+    pub value: Option<f64>,
+}
+
+/// What an engine run is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RungKind {
+    /// The run's own model at its own timestep.
+    Main,
+    /// An L3 timestep rung.
+    L3,
+    Penalty,
+    Amplitude,
 }
 
 /// Facts of one (system, run), shared by its stages.
@@ -1095,6 +1126,7 @@ pub struct Counts {
     pub approximates: usize,
     pub disagrees: usize,
     pub not_comparable: usize,
+    pub unresolved: usize,
     /// Systems stopped by an input error before any result: listed, never compared.
     pub not_validated: usize,
     /// Printed results the run does not reproduce.
@@ -1114,6 +1146,7 @@ impl Counts {
             approximates: n(Verdict::Approximates),
             disagrees: n(Verdict::Disagrees),
             not_comparable: n(Verdict::NotComparable),
+            unresolved: n(Verdict::Unresolved),
             not_validated,
             not_reproduced: s.printed.iter().filter(|p| p.status == Status::NotReproduced).count(),
         }

@@ -8,7 +8,7 @@ use crate::checks::{check, Finding, Options, RunCx, StageCx, CHECKS};
 use crate::data::config::{override_params, RunConfig, SystemConfig, Waveform};
 use crate::data::facts::ModelFacts;
 use crate::data::metrics::energy_drift;
-use crate::data::results::{self, EngineRung, InputError, ResultRow, RunInfo, RunOutcome, Summary, SystemOutcome, Verdict};
+use crate::data::results::{self, EngineRung, InputError, RungKind, ResultRow, RunInfo, RunOutcome, Summary, SystemOutcome, Verdict};
 use crate::data::traj::Grid;
 use crate::data::HarnessError;
 use crate::model::layout::StateLayout;
@@ -85,13 +85,11 @@ pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &'s 
         }
     }
     let switch = crate::sim::events::run_switch(sys, run, &waves)?;
-    let mut hs = vec![run.timestep];
-    hs.extend(ladder.iter().filter(|h| **h != run.timestep));
     let amp = match bound.stages().iter().any(|s| s.approx.is_some()) {
         true => Some(amp_plan(sys, cfg, run, layout, table, &y0, &waves, sampling)?),
         false => None,
     };
-    Ok(Prepared { name: run_name, run, layout, tol, bound, y0, waves, sampling, ladder, grid, coarse, hs, switch, l5_bound, amp })
+    Ok(Prepared { name: run_name, run, layout, tol, bound, y0, waves, sampling, ladder, grid, coarse, switch, l5_bound, amp })
 }
 
 /// The amplitude ladder of a run (see [`crate::checks::amplitude`]): about the operating point
@@ -166,6 +164,10 @@ fn judge(cx: &StageCx) -> ResultRow {
             row.verdict = Verdict::NotComparable;
             row.reason = Some(reason);
         }
+        Finding::Unresolved(reason) => {
+            row.verdict = Verdict::Unresolved;
+            row.reason = Some(reason);
+        }
         Finding::Approximates => row.verdict = Verdict::Approximates,
         _ => row.verdict = Verdict::Agrees,
     }
@@ -190,8 +192,7 @@ pub fn validate_run(
     let sim = simulate(sys, cfg, &p, mjcf)?;
     let cx = RunCx::new(sys, cfg, &p, &sim, *opts);
     let share = t0.elapsed().as_secs_f64() / sim.stages.len().max(1) as f64;
-    let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows: vec![], printed: vec![] };
-    out.rows = sim
+    let mut rows: Vec<ResultRow> = sim
         .stages
         .par_iter()
         .zip(&sim.hands)
@@ -202,10 +203,15 @@ pub fn validate_run(
             row.seconds = share + t.elapsed().as_secs_f64();
             row.run = run_name.to_string();
             row.params = p.run.params.clone();
-            row.engine_steps = sim.engine_steps;
             row
         })
         .collect();
+    // The ladders have stepped what their stages asked for: the run's steps are known now.
+    let steps = sim.engine_steps();
+    for row in &mut rows {
+        row.engine_steps = steps;
+    }
+    let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows, printed: vec![] };
     for check in CHECKS {
         check.run(&cx, &mut out).map_err(bad)?;
     }
@@ -215,14 +221,23 @@ pub fn validate_run(
 /// The facts of a run, shared by its stages.
 fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
     let run = p.run;
-    let energy_drift = p.hs.iter().zip(&sim.trajs).map(|(h, t)| (*h, energy_drift(&t.energy))).collect();
+    // The run's own timestep first, then the L3 rungs that were stepped.
+    let own = std::iter::once((run.timestep, sim.traj()));
+    let rungs: Vec<(f64, &crate::data::traj::Trajectory)> = own.chain(sim.l3.stepped()).collect();
+    let energy_drift = rungs.iter().map(|(h, t)| (*h, energy_drift(&t.energy))).collect();
     let penalty_rungs = run.penalty.iter().zip(&sim.penalty).flat_map(|(l, pr)| {
         l.values
             .iter()
             .zip(&l.timesteps)
             .zip(pr.trajs.iter().zip(&pr.reused))
             .filter(|(_, (_, reused))| !**reused)
-            .map(|((v, h), (t, _))| EngineRung { timestep: *h, steps: t.steps, penalty: Some(*v) })
+            .map(|((v, h), (t, _))| EngineRung { kind: RungKind::Penalty, timestep: *h, steps: t.steps, value: Some(*v) })
+    });
+    let amp_rungs = sim.amp.iter().flat_map(|a| a.stepped()).filter(|a| a.traj.steps > 0).map(|a| EngineRung {
+        kind: RungKind::Amplitude,
+        timestep: run.timestep,
+        steps: a.traj.steps,
+        value: Some(a.eps),
     });
     RunInfo {
         system: sys.id().to_string(),
@@ -236,18 +251,18 @@ fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
         ladder_grid_dt: p.coarse.dt,
         conservative: run.conservative,
         inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(p.waves.iter().cloned()).collect(),
-        engine_steps: sim.engine_steps,
-        engine_rungs: p
-            .hs
+        engine_steps: sim.engine_steps(),
+        engine_rungs: rungs
             .iter()
-            .zip(&sim.trajs)
-            .map(|(h, t)| EngineRung { timestep: *h, steps: t.steps, penalty: None })
+            .enumerate()
+            .map(|(i, (h, t))| EngineRung { kind: if i == 0 { RungKind::Main } else { RungKind::L3 }, timestep: *h, steps: t.steps, value: None })
             .chain(penalty_rungs)
+            .chain(amp_rungs)
             .collect(),
         facts: ModelFacts::read(&sim.engine().model),
         engine_energy_drift: if run.conservative { energy_drift } else { vec![] },
         engine_stop: sim.traj().stop.map(|(t, e)| (t, e.to_string())),
-        engine_failure: sim.trajs.iter().find_map(|t| t.failure.clone()),
+        engine_failure: rungs.iter().find_map(|(_, t)| t.failure.clone()),
         tolerances: p.tol.clone(),
     }
 }

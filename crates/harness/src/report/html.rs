@@ -91,6 +91,7 @@ fn verdict_class(v: Verdict) -> &'static str {
         Verdict::Disagrees => "disagrees",
         Verdict::NotComparable => "nc",
         Verdict::Approximates => "approx",
+        Verdict::Unresolved => "unresolved",
     }
 }
 
@@ -116,19 +117,19 @@ a{color:#1f5ab4}
 table{border-collapse:collapse;margin:.4em 0;font-size:.9em}
 th,td{border:1px solid #ccc;padding:2px 7px;text-align:left;vertical-align:top}
 th{background:#eee}td.num{text-align:right;font-family:monospace}
-tr.disagrees td{background:#fdecec}tr.nc td{background:#fff6dd}
+tr.disagrees td{background:#fdecec}tr.nc td{background:#fff6dd}tr.unresolved td{background:#eeeeee}
 .v{display:inline-block;padding:0 6px;border-radius:4px;font-weight:bold;font-size:.9em}
-.v.agrees{background:#d8f0d8;color:#185c18}.v.disagrees{background:#f8d0d0;color:#8b1010}.v.nc{background:#f5e3b0;color:#6b4b00}.v.approx{background:#d6e6f8;color:#17457a}
+.v.agrees{background:#d8f0d8;color:#185c18}.v.disagrees{background:#f8d0d0;color:#8b1010}.v.nc{background:#f5e3b0;color:#6b4b00}.v.approx{background:#d6e6f8;color:#17457a}.v.unresolved{background:#e4e4e4;color:#444}
 ol.chain{list-style:none;padding:0;margin:.4em 0;display:flex;flex-wrap:wrap;align-items:center;gap:4px}
 ol.chain li{display:flex;align-items:center}
 ol.chain li+li::before{content:"\2192";margin:0 6px;color:#888;font-weight:bold}
 .chip{border:2px solid #bbb;border-radius:6px;padding:3px 8px;background:#fafafa}
-.chip.agrees{border-color:#6ab56a}.chip.disagrees{border-color:#d66}.chip.nc{border-color:#d9b44a}.chip.approx{border-color:#5a8fd0}
+.chip.agrees{border-color:#6ab56a}.chip.disagrees{border-color:#d66}.chip.nc{border-color:#d9b44a}.chip.approx{border-color:#5a8fd0}.chip.unresolved{border-color:#999}
 .chip.first{border-width:3px;border-color:#b00;background:#fff0f0}
 ol.chain .kind{color:#666;font-size:.8em;margin-left:4px}ol.chain .runs{font-size:.8em;margin-left:4px}
 .mark{color:#b00;font-weight:bold;font-size:.85em;margin-left:4px}
 section.cmp{border:1px solid #ddd;border-radius:6px;padding:8px 14px;margin:14px 0}
-section.cmp.disagrees{border-left:6px solid #d66}section.cmp.agrees{border-left:6px solid #6ab56a}section.cmp.nc{border-left:6px solid #d9b44a}section.cmp.approx{border-left:6px solid #5a8fd0}
+section.cmp.disagrees{border-left:6px solid #d66}section.cmp.agrees{border-left:6px solid #6ab56a}section.cmp.nc{border-left:6px solid #d9b44a}section.cmp.approx{border-left:6px solid #5a8fd0}section.cmp.unresolved{border-left:6px solid #999}
 .meta{color:#555;font-size:.88em;margin:.2em 0}.reason{font-family:monospace;font-size:.88em;background:#f6f6f6;padding:3px 6px}
 .diag{font-size:.85em;color:#7a2e00;margin-left:10px}
 figure{margin:6px 0}figcaption{font-size:.85em;color:#555}
@@ -137,7 +138,7 @@ svg text{font-family:sans-serif}svg line.m{stroke:#E1E1E1;stroke-width:1}
 .figs{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
 .top{font-size:.8em;float:right}
 details.cmp{border:1px solid #ddd;border-radius:6px;padding:4px 14px;margin:8px 0}
-details.cmp.disagrees{border-left:6px solid #d66}details.cmp.agrees{border-left:6px solid #6ab56a}details.cmp.nc{border-left:6px solid #d9b44a}details.cmp.approx{border-left:6px solid #5a8fd0}
+details.cmp.disagrees{border-left:6px solid #d66}details.cmp.agrees{border-left:6px solid #6ab56a}details.cmp.nc{border-left:6px solid #d9b44a}details.cmp.approx{border-left:6px solid #5a8fd0}details.cmp.unresolved{border-left:6px solid #999}
 details.cmp>summary{cursor:pointer;padding:4px 0}
 svg.thumb{display:inline-block;vertical-align:middle;border:1px solid #ddd;margin-left:8px}
 .changed{color:#b00;font-weight:bold}
@@ -182,7 +183,7 @@ fn head(o: &mut String, title: &str) {
 /// The filter bar: one box per verdict, and "changed against the baseline" under `--baseline`.
 fn filters(o: &mut String, s: &Summary) {
     o.push_str("<form class=\"filters\" onchange=\"xvalFilter()\">Show: ");
-    for v in [Verdict::Agrees, Verdict::Approximates, Verdict::Disagrees, Verdict::NotComparable] {
+    for v in [Verdict::Agrees, Verdict::Approximates, Verdict::Disagrees, Verdict::NotComparable, Verdict::Unresolved] {
         let _ = write!(o, "<label><input type=\"checkbox\" data-v=\"{}\" checked> {}</label> ", verdict_class(v), v.word());
     }
     if s.baseline.is_some() {
@@ -203,8 +204,12 @@ pub fn index_html(s: &Summary) -> String {
     let _ = writeln!(o, "<h1>eme121-xval: course equations of motion against MuJoCo {}.{}.{}</h1>", v / 100, v / 10 % 10, v % 10);
     let _ = writeln!(
         o,
-        "<p>{} comparisons (system, stage, run): <span class=\"v agrees\">{na} agree</span> <span class=\"v approx\">{nx} approximate</span> <span class=\"v disagrees\">{nd} disagree</span> <span class=\"v nc\">{nn} not comparable</span>; {} input(s) could not be validated. Schema {}.</p>",
+        "<p>{} comparisons (system, stage, run): <span class=\"v agrees\">{na} agree</span> <span class=\"v approx\">{nx} approximate</span> <span class=\"v disagrees\">{nd} disagree</span> <span class=\"v nc\">{nn} not comparable</span>{}; {} input(s) could not be validated. Schema {}.</p>",
         s.results.len(),
+        match c.unresolved {
+            0 => String::new(),
+            n => format!(" <span class=\"v unresolved\">{n} unresolved</span>"),
+        },
         s.errors.len(),
         s.schema_version
     );
@@ -456,6 +461,7 @@ fn chains(o: &mut String, systems: &[SystemSummary], page: Option<&str>) {
                     Verdict::Disagrees => "&#10007;",
                     Verdict::NotComparable => "?",
                     Verdict::Approximates => "&#8776;",
+                    Verdict::Unresolved => "~",
                 };
                 let _ = write!(
                     o,

@@ -87,6 +87,12 @@ pub fn to_junit(s: &Summary) -> String {
                         st.set_type(r.level.map(|l| format!("{l:?}")).unwrap_or_default());
                         st
                     }
+                    // A ladder that did not reach its asymptotic range says nothing either way.
+                    Verdict::Unresolved => {
+                        let mut st = TestCaseStatus::skipped();
+                        st.set_message(plain(&r.reason.as_ref().map(reason_text).unwrap_or_default()));
+                        st
+                    }
                     Verdict::NotComparable => {
                         let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
                         st.set_message(plain(&r.reason.as_ref().map(reason_text).unwrap_or_default()));

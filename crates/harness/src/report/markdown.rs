@@ -73,11 +73,12 @@ pub fn to_markdown(s: &Summary) -> String {
     let _ = writeln!(o, "# eme121-xval summary\n");
     let _ = writeln!(
         o,
-        "**{} agree, {} approximate, {} disagree, {} not comparable** of {} comparisons (system, stage, run); {} input error(s); {} of {} printed results not reproduced. MuJoCo {}.{}.{}, schema {}.\n",
+        "**{} agree, {} approximate, {} disagree, {} not comparable{}** of {} comparisons (system, stage, run); {} input error(s); {} of {} printed results not reproduced. MuJoCo {}.{}.{}, schema {}.\n",
         c.agrees,
         c.approximates,
         c.disagrees,
         c.not_comparable,
+        crate::report::text::unresolved(c),
         s.results.len(),
         s.errors.len(),
         c.not_reproduced,

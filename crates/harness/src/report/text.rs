@@ -189,6 +189,10 @@ pub fn reason(r: &Reason) -> String {
             };
             format!("fitted order {shown} (least {least}): {what}")
         }
+        Reason::NotAsymptotic { slopes, least } => format!(
+            "local slopes {} still climb below the least order {least} at the ladder's last rung: not yet in its asymptotic range",
+            slopes.iter().map(|s| format!("{s:.2}")).collect::<Vec<_>>().join(" ")
+        ),
         Reason::PenaltyIncomplete => "a penalty rung did not complete".into(),
         Reason::PenaltyNoOrder => "no order could be fitted (fewer than two nonzero distances)".into(),
         Reason::PenaltyOrder { order, params, least, pass: true } => {
@@ -203,7 +207,11 @@ pub fn reason(r: &Reason) -> String {
                 "amplitude ladder ({approximation}, predicted order {order} - {margin}): L1 {}; L2 {}: {}",
                 ladder_words(l1),
                 ladder_words(l2),
-                if *pass { "approximates" } else { "does not shrink as its order predicts" }
+                match (*pass, l1.unresolved || l2.unresolved) {
+                    (true, _) => "approximates",
+                    (false, true) => "not yet in its asymptotic range at the ladder's last rung: its local slopes still climb",
+                    (false, false) => "does not shrink as its order predicts",
+                }
             );
             // A stage that cannot be evaluated says so first: that is no approximation's doing.
             match error {
@@ -241,7 +249,12 @@ fn ladder_words(l: &LadderWords) -> String {
         None => "no order".to_string(),
     };
     let smallest = l.smallest.map(|(v, allowed)| format!(", smallest rung {v:.2e} > {allowed:.2e} allowed")).unwrap_or_default();
-    format!("{} at eps 1..1/8, {order_words}{smallest}", figures.join(" "))
+    let slopes = match l.slopes.len() >= 2 {
+        true => format!(", local slopes {}", l.slopes.iter().map(|s| format!("{s:.2}")).collect::<Vec<_>>().join(" ")),
+        false => String::new(),
+    };
+    let last = 1u64 << l.figures.len().saturating_sub(1);
+    format!("{} at eps 1..1/{last}, {order_words}{slopes}{smallest}", figures.join(" "))
 }
 
 /// A long term and its replacement as the sentence shows them: what differs, with a little of
@@ -317,7 +330,15 @@ pub fn departure_at(d: &Departure) -> String {
 
 /// The count line: "12 agree, 3 approximate, 5 disagree, 0 not comparable".
 pub fn counts(c: &Counts) -> String {
-    format!("{} agree, {} approximate, {} disagree, {} not comparable", c.agrees, c.approximates, c.disagrees, c.not_comparable)
+    format!("{} agree, {} approximate, {} disagree, {} not comparable{}", c.agrees, c.approximates, c.disagrees, c.not_comparable, unresolved(c))
+}
+
+/// ", 2 unresolved" where a ladder left results unresolved; nothing otherwise.
+pub fn unresolved(c: &Counts) -> String {
+    match c.unresolved {
+        0 => String::new(),
+        n => format!(", {n} unresolved"),
+    }
 }
 
 /// A sentence without its markdown: code spans' backticks dropped (JUnit messages and

@@ -1046,7 +1046,7 @@ fn l2_of(cx: &StageCx, rec: &Recorded, e: &Edit) -> Option<bool> {
     };
     let p = c.prepared;
     let stops = p.stops(c.sys.events());
-    let h = crate::sim::run::hand(&st, c.waves, c.y0, &c.grid, c.run.timestep, &stops, false);
+    let h = crate::sim::run::hand_rk4(&st, c.waves, c.y0, &c.grid, c.run.timestep, &stops);
     Some(level2(c, &h.rk4, eng).pass)
 }
 
