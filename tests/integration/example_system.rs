@@ -165,3 +165,35 @@ fn contributing_shows_the_examples_real_output() {
     let inner = block.split("```text\n").nth(1).and_then(|t| t.split("\n```").next()).unwrap_or_default();
     assert_eq!(seconds(inner), printed, "CONTRIBUTING.md's sample output is stale; the binary prints:\n{printed}");
 }
+
+/// The ladder rule (xval::checks::ladder) on the large swing, whose asymptotic range starts
+/// below the first rungs: sin th ~ th is off by more than the deviation at the run's amplitude
+/// (2.08 rad), and its relative error has local slopes far from 2 at the top rungs (L1 falls
+/// toward 2 from above, L2 climbs toward it from below). The ladder must add rungs past 1/8
+/// until the slopes settle, and judge the order there; the planted 5 % coefficient must still
+/// disagree, with an order about 0, on the same rungs.
+#[test]
+fn the_amplitude_ladder_climbs_to_its_asymptotic_range_before_judging() {
+    let summary = validate_examples();
+    let row = |stage: &str| {
+        summary.results.iter().find(|r| r.system == "example_pendulum" && r.stage == stage && r.run == "large_swing").unwrap()
+    };
+    let sound = row("printed.small_angle");
+    let a = sound.amplitude.as_ref().unwrap();
+    let words = xval::report::text::reason(&a.note);
+    assert_eq!(sound.verdict, Verdict::Approximates, "{words}");
+    assert!(a.rungs.len() > 4, "the ladder went past eps = 1/8: {words}");
+    // On the first four rungs alone the slopes had not settled.
+    let first: Vec<xval::checks::ladder::Point> =
+        a.rungs[..4].iter().map(|r| xval::checks::ladder::Point { x: r.eps, err: r.l1_rel, within: r.l1_within }).collect();
+    assert_ne!(xval::checks::ladder::shape(&first), xval::checks::ladder::Shape::Settled, "{words}");
+    for (what, order) in [("L1", a.l1_order), ("L2", a.l2_order)] {
+        assert!(order.is_some_and(|o| (o - 2.0).abs() < 0.1), "{what}: {words}");
+    }
+
+    let wrong = row("planted.small_angle_coefficient");
+    let a = wrong.amplitude.as_ref().unwrap();
+    let words = xval::report::text::reason(&a.note);
+    assert_eq!(wrong.verdict, Verdict::Disagrees, "{words}");
+    assert!(a.l1_order.is_some_and(|o| o.abs() < 0.2) && a.l2_order.is_some_and(|o| o.abs() < 0.2), "order about 0: {words}");
+}

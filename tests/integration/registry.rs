@@ -281,8 +281,7 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     }
     // The linear stages are declared approximations: on the stable runs (and notes_ku09_m11, whose
     // growth is slow) their error shrinks at order 2 in the amplitude (the car is odd about
-    // straight running); run_e's box (a spinning car, |r| up to 33 rad/s) is beyond what the
-    // ladder's eighth of it brings into the linear range.
+    // straight running).
     for run in
         ["run_a", "run_b", "run_c", "run_d", "notes_ku09_m09", "notes_ku09_m10", "notes_ku09_m11", "notes_ku10_60mph", "notes_ku11_60mph"]
     {
@@ -293,8 +292,15 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
             assert!((a.l1_order.unwrap() - 2.0).abs() < 0.1, "lab4 {st} {run}: {}", xval::report::text::reason(&a.note));
         }
     }
+    // run_e's L1 box is a spinning car's (th over 52 rad, |r| up to 33 rad/s): at eps 1..1/8 the
+    // box still spans turns, and L1's local slopes fall and rise (1.30 0.98 0.60 0.83) while L2,
+    // on the run's first quarter (th < 0.5 rad), shows 2.00 on every rung. The ladder climbs on
+    // (th within 0.8 rad at 1/64) until L1's slopes rise toward 2 as well: the linear stages
+    // approximate, and the former `disagrees` was a ladder stopped outside its asymptotic range.
     let e = row("lab4", "state_linear", "run_e");
-    assert_eq!((e.verdict, e.component.as_deref()), (Verdict::Disagrees, Some("r'")), "run_e grows out of the linear model's range");
+    assert_eq!(e.verdict, Verdict::Approximates, "{:?}", e.reason);
+    let a = e.amplitude.as_ref().unwrap();
+    assert!(a.rungs.len() > 4 && a.l2_order.is_some_and(|o| (o - 2.0).abs() < 0.05), "{}", xval::report::text::reason(&a.note));
     let l5 = e.l5.unwrap();
     assert!(
         l5.pass && l5.hand_max_re.unwrap() > 0.0 && l5.engine_matched_max_re.unwrap() > 0.0,
@@ -307,7 +313,8 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     // towing), the small-th set (15117-15135) included, except the code's process on the handout
     // set (b = 1./(1 + abRatio), 15440: another trailer, order about 0). On the no-slip side the
     // printed 15248 (- b k delta_s) does not shrink either. run_b (th0 = 0.15 rad) is the large
-    // amplitude: the slip stages still reach their order, the no-slip ones do not by eps = 1/8.
+    // amplitude: the slip stages reach their order by eps = 1/8, the no-slip ones only below it
+    // (L1's slopes 0.74 1.43 1.87 still rising at 1/8; within the exact tolerance at 1/16).
     let gain_runs = [
         "code_g080",
         "code_g090",
@@ -356,7 +363,12 @@ fn every_stage_and_run_gets_a_verdict_and_project_stages_agree() {
     for st in ["coupled", "state_slip", "code.process"] {
         approximates(&row5("lab5_trailer", st, "run_b"), &format!("run_b {st}"));
     }
-    assert_eq!(row5("lab5_trailer_noslip", "state_noslip", "run_b").verdict, Verdict::Disagrees, "no slip at th up to 0.84 rad");
+    for st in ["coupled.15228", "coupled.15257", "state_noslip"] {
+        let r = row5("lab5_trailer_noslip", st, "run_b");
+        approximates(&r, &format!("noslip {st} run_b"));
+        assert!(r.amplitude.as_ref().unwrap().rungs.len() > 4, "noslip {st} run_b: the ladder went past 1/8");
+    }
+    stays_wrong(&row5("lab5_trailer_noslip", "coupled.15248", "run_b"), "run_b: 15248's - b k delta_s");
     assert_eq!(row5("lab5_trailer", "project", "run_b").verdict, Verdict::Agrees);
     for (run, unstable) in [("handout_g090", false), ("handout_g110", true), ("code_g130", true)] {
         let l5 = row5("lab5_trailer", "state_slip", run).l5.unwrap();

@@ -43,8 +43,8 @@
 
 use crate::checks::check::{Check, Figure, Finding, StageCx};
 use crate::checks::l1_residual::{level1_any, L1Run};
-use crate::data::config::Tolerances;
 use crate::checks::ladder::{self, Outcome, Point, Shape};
+use crate::data::config::Tolerances;
 use crate::data::metrics::signal_scale;
 use crate::data::results::{AmpRungResult, AmplitudeL, LadderWords, Level, Reason, ResultRow};
 use crate::data::traj::Trajectory;

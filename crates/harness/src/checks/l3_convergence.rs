@@ -56,57 +56,81 @@ fn level3(c: &RunCx, refr: &Trajectory, scales: &[f64]) -> L3 {
     let rungs_sim = &c.sim.l3;
     let every = (c.coarse.dt / c.grid.dt).round() as usize;
     let refr = refr.subsample(every);
-    let mut taken: Vec<usize> = vec![];
-    let mut engine_difference = None;
-    let points = |taken: &[usize]| -> Vec<(usize, Rung)> {
-        let mut v: Vec<(usize, Rung)> = taken
-            .iter()
-            .map(|i| {
-                let t = rungs_sim.get(*i);
-                let (max_rel_error, component) = rung_distance(&c.names, t, &refr, scales);
-                (*i, Rung { h: rungs_sim.hs[*i], max_rel_error, component, engine_steps: t.steps })
-            })
-            .collect();
-        v.sort_by(|a, b| b.1.h.total_cmp(&a.1.h));
-        v
-    };
-    let as_points = |r: &[(usize, Rung)]| -> Vec<Point> {
-        r.iter().map(|(_, r)| Point { x: r.h, err: r.max_rel_error, within: r.max_rel_error <= floor }).collect()
-    };
-    let mut rungs = vec![];
-    for i in rungs_sim.by_cost() {
-        taken.push(i);
-        if taken.len() < 2 {
-            continue;
+    let ladder = Ladder { by_cost: rungs_sim.by_cost(), declared: rungs_sim.declared, floor, min_order };
+    let (rungs, engine_difference) = ladder.climb(
+        |i| {
+            let t = rungs_sim.get(i);
+            let (max_rel_error, component) = rung_distance(&c.names, t, &refr, scales);
+            Rung { h: rungs_sim.hs[i], max_rel_error, component, engine_steps: t.steps }
+        },
+        |fine, coarse| rung_distance(&c.names, rungs_sim.get(fine), rungs_sim.get(coarse), scales).0,
+    );
+    judge(rungs, engine_difference, refr.failure.as_ref(), floor, min_order)
+}
+
+/// L3's ladder of one run: the order a ladder takes them in, how many the data
+/// file names, and the floor and least order it is judged by.
+struct Ladder {
+    by_cost: Vec<usize>,
+    declared: usize,
+    floor: f64,
+    min_order: f64,
+}
+
+impl Ladder {
+    /// Takes rungs cheapest first until they decide (the doc of `level3`): `rung(i)` measures
+    /// the stage against rung `i`, `engine(fine, coarse)` the engine's own change between two.
+    /// Returns the rungs taken, coarsest first, and the engine's change between the two finest.
+    fn climb(&self, rung: impl Fn(usize) -> Rung, engine: impl Fn(usize, usize) -> f64) -> (Vec<Rung>, Option<f64>) {
+        let (floor, least) = (self.floor, self.min_order);
+        let as_points = |r: &[(usize, Rung)]| -> Vec<Point> {
+            r.iter().map(|(_, r)| Point { x: r.h, err: r.max_rel_error, within: r.max_rel_error <= floor }).collect()
+        };
+        let mut rungs: Vec<(usize, Rung)> = vec![];
+        let mut engine_difference = None;
+        for &i in &self.by_cost {
+            // The finer rung is stepped only where the declared ones leave the order open.
+            if i >= self.declared && !ladder::wants_more(&as_points(&rungs), least) {
+                break;
+            }
+            rungs.push((i, rung(i)));
+            rungs.sort_by(|a, b| b.1.h.total_cmp(&a.1.h));
+            if rungs.len() < 2 {
+                continue;
+            }
+            let pts = as_points(&rungs);
+            if pts.iter().any(|p| !p.err.is_finite()) || ladder::shape(&pts) == Shape::Floor {
+                break;
+            }
+            let (fine, coarse) = (&rungs[rungs.len() - 1], &rungs[rungs.len() - 2]);
+            let d = engine(fine.0, coarse.0);
+            engine_difference = Some(d);
+            let limit = d * fine.1.h / (coarse.1.h - fine.1.h);
+            let below = ladder::order(&pts).is_none_or(|o| o < least);
+            if fine.1.max_rel_error > floor && fine.1.max_rel_error > 2.0 * limit && below {
+                break;
+            }
+            if rungs.len() >= 3 && !ladder::wants_more(&pts, least) {
+                break;
+            }
         }
-        // The finer rung is stepped only where the declared ones leave the order open.
-        if i >= rungs_sim.declared && !ladder::wants_more(&as_points(&rungs), min_order) {
-            taken.pop();
-            break;
-        }
-        rungs = points(&taken);
-        let pts = as_points(&rungs);
-        if pts.iter().any(|p| !p.err.is_finite()) || ladder::shape(&pts) == Shape::Floor {
-            break;
-        }
-        let (fine, coarse) = (&rungs[rungs.len() - 1], &rungs[rungs.len() - 2]);
-        let (d, _) = rung_distance(&c.names, rungs_sim.get(fine.0), rungs_sim.get(coarse.0), scales);
-        engine_difference = Some(d);
-        let limit = d * fine.1.h / (coarse.1.h - fine.1.h);
-        let below = ladder::order(&pts).is_none_or(|o| o < min_order);
-        if fine.1.max_rel_error > floor && fine.1.max_rel_error > 2.0 * limit && below {
-            break;
-        }
-        if taken.len() >= 3 && !ladder::wants_more(&pts, min_order) {
-            break;
-        }
+        (rungs.into_iter().map(|(_, r)| r).collect(), engine_difference)
     }
-    let rungs: Vec<Rung> = rungs.into_iter().map(|(_, r)| r).collect();
+}
+
+/// L3's verdict on the rungs a ladder took.
+fn judge(
+    rungs: Vec<Rung>,
+    engine_difference: Option<f64>,
+    reference: Option<&crate::data::traj::Failure>,
+    floor: f64,
+    min_order: f64,
+) -> L3 {
     let pts: Vec<Point> = rungs.iter().map(|r| Point { x: r.h, err: r.max_rel_error, within: r.max_rel_error <= floor }).collect();
     let (outcome, order) = ladder::judge(&pts, min_order);
     let above = pts.iter().filter(|p| !p.within).count();
     let finest_component = rungs.last().and_then(|r| r.component.clone());
-    let (pass, unresolved, note) = if let Some(f) = &refr.failure {
+    let (pass, unresolved, note) = if let Some(f) = reference {
         (false, false, Reason::ReferenceFailed { message: f.message.clone(), time: f.time })
     } else if rungs.iter().any(|r| r.max_rel_error.is_infinite()) {
         (false, false, Reason::RungIncomplete)
@@ -119,15 +143,57 @@ fn level3(c: &RunCx, refr: &Trajectory, scales: &[f64]) -> L3 {
         let ok = outcome == Outcome::Pass;
         (ok, false, Reason::Order { order: p, least: min_order, converges: ok })
     };
-    L3 {
-        rungs,
-        order,
-        min_order,
-        floor,
-        pass,
-        unresolved,
-        engine_difference,
-        component: if pass { None } else { finest_component },
-        note,
+    L3 { rungs, order, min_order, floor, pass, unresolved, engine_difference, component: if pass { None } else { finest_component }, note }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run's ladder as `L3Rungs` gives it: the data file's [4h, 2h, h] with h = 1 the run's
+    /// own (taken first), then 4h, 2h; no finer rung.
+    fn ladder(min_order: f64) -> (Vec<f64>, Ladder) {
+        (vec![4.0, 2.0, 1.0], Ladder { by_cost: vec![2, 0, 1], declared: 3, floor: 1e-9, min_order })
+    }
+
+    /// The rungs an engine of error `engine(h)` gives against a stage whose truth is `gap` from
+    /// the engine's limit, and L3's verdict on them.
+    fn run(engine: impl Fn(f64) -> f64, gap: f64, min_order: f64) -> (L3, usize) {
+        let (hs, l) = ladder(min_order);
+        let taken = std::cell::Cell::new(0);
+        let (rungs, d) = l.climb(
+            |i| {
+                taken.set(taken.get() + 1);
+                Rung { h: hs[i], max_rel_error: engine(hs[i]) + gap, component: Some("x".into()), engine_steps: 0 }
+            },
+            |f, c| (engine(hs[c]) - engine(hs[f])).abs(),
+        );
+        (judge(rungs, d, None, 1e-9, min_order), taken.get())
+    }
+
+    #[test]
+    fn a_sound_engine_converges_at_rk4s_order() {
+        let (l3, taken) = run(|h| 1e-5 * h.powi(4), 0.0, 3.5);
+        assert!(l3.pass && (l3.order.unwrap() - 4.0).abs() < 0.01, "{l3:?}");
+        assert_eq!(taken, 3);
+    }
+
+    #[test]
+    fn a_stage_beyond_the_engines_remaining_error_is_a_plateau_after_two_rungs() {
+        let (l3, taken) = run(|h| 1e-5 * h.powi(4), 0.3, 3.5);
+        assert!(!l3.pass && !l3.unresolved && l3.order.unwrap().abs() < 0.01, "{l3:?}");
+        assert_eq!(taken, 2, "the third rung is not stepped");
+        assert!(matches!(l3.note, Reason::Order { converges: false, order, .. } if order.abs() < 0.01));
+    }
+
+    /// An engine-side error of order (an Euler step in place of RK4: error C h) is caught, and
+    /// said to be the engine's, not a plateau.
+    #[test]
+    fn an_engine_of_the_wrong_order_is_caught_and_named() {
+        let (l3, taken) = run(|h| 1e-3 * h, 0.0, 3.5);
+        assert!(!l3.pass && !l3.unresolved, "{l3:?}");
+        assert!((l3.order.unwrap() - 1.0).abs() < 0.01, "{l3:?}");
+        assert_eq!(taken, 3);
+        assert!(matches!(l3.note, Reason::Order { converges: false, .. }));
     }
 }

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 /// Bumped whenever a field of `summary.json` changes meaning or name.
 /// 4: the verdict `approximates`, `results[].amplitude` (the amplitude ladder).
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -694,7 +694,7 @@ pub struct AmplitudeL {
     pub margin: f64,
     /// What the ladder scales (the state about the operating point, parameters, inputs).
     pub scaled: String,
-    /// eps = 1 (the run itself), 1/2, 1/4, 1/8.
+    /// eps = 1 (the run itself), 1/2, 1/4, 1/8, and the finer rungs the ladder added.
     pub rungs: Vec<AmpRungResult>,
     /// Least-squares slope of ln(error) over ln(eps) on the rungs outside the exact tolerance
     /// (null: fewer than two such rungs).

@@ -8,7 +8,7 @@ use crate::checks::{check, Finding, Options, RunCx, StageCx, CHECKS};
 use crate::data::config::{override_params, RunConfig, SystemConfig, Waveform};
 use crate::data::facts::ModelFacts;
 use crate::data::metrics::energy_drift;
-use crate::data::results::{self, EngineRung, InputError, RungKind, ResultRow, RunInfo, RunOutcome, Summary, SystemOutcome, Verdict};
+use crate::data::results::{self, EngineRung, InputError, ResultRow, RunInfo, RunOutcome, RungKind, Summary, SystemOutcome, Verdict};
 use crate::data::traj::Grid;
 use crate::data::HarnessError;
 use crate::model::layout::StateLayout;
@@ -255,7 +255,12 @@ fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
         engine_rungs: rungs
             .iter()
             .enumerate()
-            .map(|(i, (h, t))| EngineRung { kind: if i == 0 { RungKind::Main } else { RungKind::L3 }, timestep: *h, steps: t.steps, value: None })
+            .map(|(i, (h, t))| EngineRung {
+                kind: if i == 0 { RungKind::Main } else { RungKind::L3 },
+                timestep: *h,
+                steps: t.steps,
+                value: None,
+            })
             .chain(penalty_rungs)
             .chain(amp_rungs)
             .collect(),

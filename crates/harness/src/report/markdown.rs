@@ -171,7 +171,7 @@ fn approximations(s: &Summary) -> String {
     }
     let margin = s.results.iter().find_map(|r| r.amplitude.as_ref()).map(|a| a.margin).unwrap_or_default();
     let _ = writeln!(o, "\n## Approximations (amplitude ladder)\n");
-    o.push_str(&wrap(&format!("Each declared approximation repeated at 1, 1/2, 1/4, 1/8 of the run's deviation from its operating point: `approximates` where its error relative to the deviation shrinks at the predicted order (less {margin}); the L2 error at the runs' own amplitude (over the ladder's window, the run's first quarter) beside it."), "", ""));
+    o.push_str(&wrap(&format!("Each declared approximation repeated at 1, 1/2, 1/4, 1/8 (and finer, to 1/64, while its local slopes still move) of the run's deviation from its operating point: `approximates` where its error relative to the deviation shrinks at the predicted order (less {margin}); the L2 error at the runs' own amplitude (over the ladder's window, the run's first quarter) beside it."), "", ""));
     o.push('\n');
     let _ = writeln!(o, "| system | stage | approximation | predicted | approximates | L1 order | L2 order | L2 error at the run's amplitude |\n|---|---|---|---|---|---|---|---|");
     let range = |v: Vec<f64>, f: &dyn Fn(f64) -> String| -> String {
@@ -303,7 +303,7 @@ pub fn details(s: &Summary) -> String {
     }
     let laddered: Vec<&ResultRow> = s.results.iter().filter(|r| r.amplitude.is_some()).collect();
     if !laddered.is_empty() {
-        let _ = writeln!(o, "\n## Amplitude ladders\n\nEach declared approximation at 1, 1/2, 1/4, 1/8 of the run's deviation from its operating point: the worst component's error relative to the deviation (L1 over the sampling box, L2 over the run's first quarter; * within the exact tolerance), the fitted orders and the run's amplitude.\n");
+        let _ = writeln!(o, "\n## Amplitude ladders\n\nEach declared approximation at 1, 1/2, 1/4, 1/8 (and finer while its local slopes still move) of the run's deviation from its operating point: the worst component's error relative to the deviation (L1 over the sampling box, L2 over the run's first quarter; * within the exact tolerance), the fitted orders and the run's amplitude.\n");
         let _ = writeln!(o, "| system | stage | run | verdict | predicted | L1 per rung | L1 order | L2 per rung | L2 order | amplitude |\n|---|---|---|---|---|---|---|---|---|---|");
         let order = |v: Option<f64>| v.map(|v| format!("{v:.2}")).unwrap_or_else(|| "-".into());
         for r in laddered {

@@ -181,7 +181,14 @@ pub fn reason(r: &Reason) -> String {
             format!("errors at the round-off floor ({floor:e}) on {floored} of {rungs} rungs; no order fitted")
         }
         Reason::Order { order, least, converges } => {
-            let what = if *converges { "converges" } else { "plateau: the engine does not converge to this stage" };
+            // Settled slopes of a plateau lie within the ladder's SETTLE of 0; an order clearly
+            // above that, below the least, is the engine converging slowly (its integrator, a
+            // constraint's softness), not a stage it misses.
+            let what = match (*converges, *order >= 2.0 * crate::checks::ladder::SETTLE) {
+                (true, _) => "converges",
+                (false, true) => "the engine converges to this stage, but slower than its integrator's order: an engine-side error of order (its integrator, a constraint's softness)",
+                (false, false) => "plateau: the engine does not converge to this stage",
+            };
             // A plateau fitted a hair below zero reads 0.00, as the plot's title does.
             let shown = match format!("{order:.2}") {
                 z if z == "-0.00" => "0.00".to_string(),
@@ -330,7 +337,14 @@ pub fn departure_at(d: &Departure) -> String {
 
 /// The count line: "12 agree, 3 approximate, 5 disagree, 0 not comparable".
 pub fn counts(c: &Counts) -> String {
-    format!("{} agree, {} approximate, {} disagree, {} not comparable{}", c.agrees, c.approximates, c.disagrees, c.not_comparable, unresolved(c))
+    format!(
+        "{} agree, {} approximate, {} disagree, {} not comparable{}",
+        c.agrees,
+        c.approximates,
+        c.disagrees,
+        c.not_comparable,
+        unresolved(c)
+    )
 }
 
 /// ", 2 unresolved" where a ladder left results unresolved; nothing otherwise.
@@ -443,5 +457,19 @@ pub fn l3_order(r: &ResultRow) -> String {
         None => "-".into(),
         Some(_) if r.amplitude.is_some() => "n/a (approximation)".into(),
         Some(l) => l.order.map(order).unwrap_or_else(|| "floor".into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_order_below_the_least_is_a_plateau_near_zero_and_the_engines_above_it() {
+        let r = |order: f64| reason(&Reason::Order { order, least: 3.5, converges: false });
+        assert!(r(-0.001).contains("plateau") && r(-0.001).contains("0.00"), "{}", r(-0.001));
+        assert!(r(1.0).contains("engine-side error of order") && !r(1.0).contains("plateau"), "{}", r(1.0));
+        let s = reason(&Reason::NotAsymptotic { slopes: vec![0.7, 1.4], least: 1.5 });
+        assert!(s.contains("0.70 1.40") && s.contains("not yet in its asymptotic range"), "{s}");
     }
 }

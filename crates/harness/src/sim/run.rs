@@ -413,7 +413,13 @@ pub fn simulate<'p>(sys: &'p dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<
 /// ladder's window; the operating motion (eps = 0) only where it is not steady. `parallel` false
 /// keeps the work on the calling thread: a rung stepped on demand runs inside a once-cell,
 /// where a thread that stole other work could come back to the same cell.
-fn amp_rung<'p>(sys: &'p dyn DynSystem, p: &'p Prepared<'p>, mjcf: &Path, r: &'p AmpRung<'p>, parallel: bool) -> Result<AmpSim, HarnessError> {
+fn amp_rung<'p>(
+    sys: &'p dyn DynSystem,
+    p: &'p Prepared<'p>,
+    mjcf: &Path,
+    r: &'p AmpRung<'p>,
+    parallel: bool,
+) -> Result<AmpSim, HarnessError> {
     let window = amp_window(&p.grid);
     let stop = p.stops(sys.events());
     let bound = r.bound(&*p.bound);
@@ -498,20 +504,25 @@ fn steady_motion(
     Some(t)
 }
 
-/// Where a stage's integration from `y0` starts: a closed form is exact on the grid and is
-/// both of its integrations (`Err`); else the state it integrates (a second-order stage of a
-/// first-order state integrates [x, x']).
-fn start(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, stop: &SystemStops) -> Result<Vec<f64>, Hand> {
+/// Where a stage's integration from `y0` starts.
+enum Start {
+    /// A closed form: exact on the grid, both of its integrations.
+    Exact(Box<Hand>),
+    /// The state it integrates (a second-order stage of a first-order state integrates [x, x']).
+    From(Vec<f64>),
+}
+
+fn start(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, stop: &SystemStops) -> Start {
     let nx0 = y0.len();
     let mut probe = [0.0; crate::model::system::MAX_X];
     let mut probe_d = [0.0; crate::model::system::MAX_X];
     if st.f.closed_form(0.0, y0, &mut probe[..nx0], &mut probe_d[..nx0]).is_some() {
         let exact = closed_trajectory(&*st.f, y0, grid, stop);
-        return Err(Hand { rk4: exact.clone(), truth: exact });
+        return Start::Exact(Box::new(Hand { rk4: exact.clone(), truth: exact }));
     }
     let mut u0 = [0.0; MAX_INPUTS];
     inputs_at(waves, 0.0, y0, &mut u0[..waves.len()]);
-    Ok(st.f.augmented_initial(0.0, y0, &u0[..waves.len()]).unwrap_or_else(|| y0.to_vec()))
+    Start::From(st.f.augmented_initial(0.0, y0, &u0[..waves.len()]).unwrap_or_else(|| y0.to_vec()))
 }
 
 /// A stage's own integrations from `y0` on `grid`: RK4 at `h` (the input held as MuJoCo holds
@@ -519,8 +530,8 @@ fn start(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, stop: &Sy
 /// [x, x']).
 pub fn hand(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, h: f64, stop: &SystemStops) -> Hand {
     let ys = match start(st, waves, y0, grid, stop) {
-        Ok(ys) => ys,
-        Err(exact) => return exact,
+        Start::From(ys) => ys,
+        Start::Exact(exact) => return *exact,
     };
     let nx0 = y0.len();
     let (rk, exact) = rayon::join(|| rk4(&*st.f, waves, &ys, grid, h, stop), || truth(&*st.f, waves, &ys, grid, h, stop));
@@ -531,8 +542,8 @@ pub fn hand(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, h: f64
 /// empty.
 pub fn hand_rk4(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, h: f64, stop: &SystemStops) -> Hand {
     let ys = match start(st, waves, y0, grid, stop) {
-        Ok(ys) => ys,
-        Err(exact) => return exact,
+        Start::From(ys) => ys,
+        Start::Exact(exact) => return *exact,
     };
     let nx0 = y0.len();
     Hand { rk4: rk4(&*st.f, waves, &ys, grid, h, stop).head(nx0), truth: Trajectory { nx: nx0, ..Default::default() } }
