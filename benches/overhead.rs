@@ -56,7 +56,7 @@ fn settle(dir: &std::path::Path) {
 }
 
 /// The engine's own stepping of the suite's runs: for every engine run the suite made (each
-/// timestep rung and penalty rung of `runs[].engine_rungs`), the same model at the same
+/// entry of `runs[].engine_rungs`: the run's own, L3, penalty and amplitude rungs), the same model at the same
 /// timestep, from the run's initial state, with the run's inputs and the system's force
 /// callbacks installed (they are the model's physics: lab 4's tire forces), stepped exactly as
 /// many steps with plain `mj_step` under one error guard (`Data::step_n`): no recording, no
@@ -73,17 +73,31 @@ fn bare(src: &Sources, summary: &serde_json::Value) -> f64 {
         let table = &cfg.params[&p.run.params];
         for rung in r["engine_rungs"].as_array().expect("engine_rungs[]") {
             let (h, n) = (rung["timestep"].as_f64().unwrap(), rung["steps"].as_u64().unwrap());
-            let bound = match rung["penalty"].as_f64() {
-                None => sys.bind(&p.run.params, table).expect("params"),
-                Some(v) => {
+            let (kind, value) = (rung["kind"].as_str().unwrap(), rung["value"].as_f64());
+            // An amplitude rung is its own run: its scaled state, inputs and (where scaled) parameters.
+            let amp = (kind == "amplitude").then(|| {
+                let plan = p.amp.as_ref().expect("an amplitude rung has a plan");
+                plan.rungs.iter().find(|a| Some(a.eps) == value).expect("the rung's eps is in the plan")
+            });
+            let bound = match (kind, value) {
+                ("penalty", Some(v)) => {
                     let l = p.run.penalty.as_ref().expect("a penalty rung has a ladder");
                     let t = xval::data::config::override_params(table, l.params.iter().map(|p| (p.as_str(), v))).expect("rung params");
                     sys.bind(&p.run.params, &t).expect("rung params")
                 }
+                _ => sys.bind(&p.run.params, table).expect("params"),
             };
-            let engine = Engine::load(sys, &*bound, &src.mjcf(id), h).expect("model");
-            let mut data = engine.data(&p.waves).expect("data");
-            engine.forward_at(&mut data, 0.0, &p.y0).expect("initial state");
+            let bound: &dyn xval::model::system::BoundParams = match amp {
+                Some(a) => a.bound(&*bound),
+                None => &*bound,
+            };
+            let (waves, y0) = match amp {
+                Some(a) => (&a.waves[..], &a.y0[..]),
+                None => (&p.waves[..], &p.y0[..]),
+            };
+            let engine = Engine::load(sys, bound, &src.mjcf(id), h).expect("model");
+            let mut data = engine.data(waves).expect("data");
+            engine.forward_at(&mut data, 0.0, y0).expect("initial state");
             let t = Instant::now();
             // A blow-up ends the suite's run at the same step, so none happens within n steps.
             data.step_n(n).expect("the suite stepped this run as far without error");
@@ -226,4 +240,42 @@ fn main() {
     );
     println!("parallel speed-up (validate all --jobs 1 / --jobs 2): {:.2}", t1b / t2b);
     report_diagnosis(&t2, &t2_nodiag, &inside);
+    breakdown(summaries.iter().flatten());
+}
+
+/// Where the steps and the thread time went, from the per-system runs' summaries (one
+/// repetition): engine steps per rung kind; thread seconds per part of the simulation, per
+/// check and for the sweeps; and the hand side's share of the simulation's thread time.
+fn breakdown<'a>(summaries: impl Iterator<Item = &'a serde_json::Value>) {
+    use std::collections::BTreeMap;
+    let (mut steps, mut parts, mut checks, mut sweeps) =
+        (BTreeMap::<String, u64>::new(), BTreeMap::<String, f64>::new(), BTreeMap::<String, f64>::new(), 0.0);
+    for s in summaries {
+        for r in s["runs"].as_array().unwrap() {
+            for g in r["engine_rungs"].as_array().unwrap() {
+                *steps.entry(g["kind"].as_str().unwrap().to_string()).or_default() += g["steps"].as_u64().unwrap();
+            }
+            for (field, into) in [("seconds", &mut parts), ("check_seconds", &mut checks)] {
+                for kv in r[field].as_array().unwrap() {
+                    *into.entry(kv[0].as_str().unwrap().to_string()).or_default() += kv[1].as_f64().unwrap();
+                }
+            }
+        }
+        sweeps += s["sweeps"].as_array().unwrap().iter().map(|w| w["seconds"].as_f64().unwrap()).sum::<f64>();
+    }
+    let total: u64 = steps.values().sum();
+    println!("engine steps by rung kind (total {total}):");
+    for (k, v) in &steps {
+        println!("  {k:10} {v:10} ({:.1} %)", 100.0 * *v as f64 / total as f64);
+    }
+    let sim: f64 = parts.values().sum::<f64>() + sweeps;
+    println!("thread seconds of the simulation by part (total {sim:.2}):");
+    for (k, v) in parts.iter().map(|(k, v)| (k.as_str(), *v)).chain([("sweeps", sweeps)]) {
+        println!("  {k:10} {v:8.2} ({:.1} %)", 100.0 * v / sim);
+    }
+    println!("hand side's share of the simulation's thread time: {:.1} %", 100.0 * parts.get("hand").copied().unwrap_or(0.0) / sim);
+    println!("thread seconds per check (judging and explaining; L3 and the amplitude ladder include the rungs they stepped on demand):");
+    for (k, v) in &checks {
+        println!("  {k:12} {v:8.2}");
+    }
 }

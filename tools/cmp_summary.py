@@ -1,4 +1,4 @@
-"""Compares two summary.json files field by field, all fields but wall_seconds, and lists what differs.
+"""Compares two summary.json files field by field, all fields but the measured seconds (any key ending in `seconds`), and lists what differs.
 Usage: python3 cmp_summary.py BEFORE AFTER"""
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
@@ -6,7 +6,7 @@ diffs = []
 def walk(x, y, path):
     if isinstance(x, dict) and isinstance(y, dict):
         for k in sorted(set(x) | set(y)):
-            if path == "" and k == "wall_seconds":
+            if k.endswith("seconds"):
                 continue
             if k not in x: diffs.append(("added", path + "/" + k)); continue
             if k not in y: diffs.append(("removed", path + "/" + k)); continue

@@ -102,8 +102,8 @@ fn read(p: &std::path::Path) -> String {
     std::fs::read_to_string(p).unwrap()
 }
 
-/// Same inputs, same bytes, whatever the thread count (the wall time and the diagnosis's thread
-/// time, measurements, are the fields excluded).
+/// Same inputs, same bytes, whatever the thread count (the measured seconds, wall and thread,
+/// are the fields excluded).
 #[test]
 fn reports_are_identical_across_job_counts() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
@@ -111,10 +111,20 @@ fn reports_are_identical_across_job_counts() {
         let o = validate(&["hw_p1", "--quiet", "--out", d.path().to_str().unwrap(), "--jobs", j]);
         assert_eq!(o.status.code(), Some(0));
     }
+    // Every `*seconds` field at any depth (the run's parts, its checks, the sweeps).
+    fn untimed_json(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                m.retain(|k, _| !k.ends_with("seconds"));
+                m.values_mut().for_each(untimed_json);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(untimed_json),
+            _ => {}
+        }
+    }
     let strip = |s: String| {
         let mut v: serde_json::Value = serde_json::from_str(&s).unwrap();
-        v.as_object_mut().unwrap().remove("wall_seconds");
-        v.as_object_mut().unwrap().remove("diagnosis_seconds");
+        untimed_json(&mut v);
         v.to_string()
     };
     assert_eq!(strip(read(&a.path().join("summary.json"))), strip(read(&b.path().join("summary.json"))));

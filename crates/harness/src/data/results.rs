@@ -997,6 +997,8 @@ pub struct SweepResult {
     /// Every point's hand and engine signs agree, and every threshold matches the printed value.
     pub pass: bool,
     pub error: Option<String>,
+    /// Thread seconds of measuring it (both sides' points and bisections).
+    pub seconds: f64,
 }
 
 /// One engine run of a run: what it is for, its timestep, the steps it took (fewer than the
@@ -1047,6 +1049,12 @@ pub struct RunInfo {
     pub engine_stop: Option<(f64, String)>,
     pub engine_failure: Option<Failure>,
     pub tolerances: Tolerances,
+    /// Thread seconds of the run's simulation by part (`sim::tally::Part`: main, l3, penalty,
+    /// amplitude, l1_samples, l5, along, hand), as `[part, seconds]`.
+    pub seconds: Vec<(String, f64)>,
+    /// Thread seconds per check over the run's stages (a ladder's rungs stepped on demand
+    /// included), as `[check, seconds]`.
+    pub check_seconds: Vec<(String, f64)>,
 }
 
 /// A stage's verdicts over the runs, in derivation order.

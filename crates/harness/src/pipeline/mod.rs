@@ -89,7 +89,23 @@ pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &'s 
         true => Some(amp_plan(sys, cfg, run, layout, table, &y0, &waves, sampling)?),
         false => None,
     };
-    Ok(Prepared { name: run_name, run, layout, tol, bound, y0, waves, sampling, ladder, grid, coarse, switch, l5_bound, amp })
+    Ok(Prepared {
+        name: run_name,
+        run,
+        layout,
+        tol,
+        bound,
+        y0,
+        waves,
+        sampling,
+        ladder,
+        grid,
+        coarse,
+        switch,
+        l5_bound,
+        amp,
+        tally: Default::default(),
+    })
 }
 
 /// The amplitude ladder of a run (see [`crate::checks::amplitude`]): about the operating point
@@ -154,10 +170,10 @@ fn amp_plan<'s>(
 }
 
 /// One stage of a run through every check; the verdict is the first finding that decides.
-fn judge(cx: &StageCx) -> ResultRow {
+fn judge(cx: &StageCx, clock: &CheckClock) -> ResultRow {
     let st = cx.stage;
     let mut row = ResultRow::blank(cx.run.sys.id(), st.name, st.kind, st.form_name, st.seed_lines);
-    let findings: Vec<Finding> = CHECKS.iter().map(|check| check.judge(cx, &mut row)).collect();
+    let findings: Vec<Finding> = CHECKS.iter().enumerate().map(|(i, check)| clock.timed(i, || check.judge(cx, &mut row))).collect();
     match check::verdict(&findings) {
         Finding::Fail { level, component, reason } => row.fail(level, component, reason),
         Finding::NotComparable(reason) => {
@@ -171,10 +187,33 @@ fn judge(cx: &StageCx) -> ResultRow {
         Finding::Approximates => row.verdict = Verdict::Approximates,
         _ => row.verdict = Verdict::Agrees,
     }
-    for check in CHECKS {
-        check.explain(cx, &mut row);
+    for (i, check) in CHECKS.iter().enumerate() {
+        clock.timed(i, || check.explain(cx, &mut row));
     }
     row
+}
+
+/// Thread time per check of [`CHECKS`] over a run's stages (`runs[].check_seconds`): a check's
+/// judging and explaining, the ladder rungs it stepped on demand included.
+struct CheckClock(Vec<std::sync::atomic::AtomicU64>);
+
+impl CheckClock {
+    fn new() -> CheckClock {
+        CheckClock(CHECKS.iter().map(|_| Default::default()).collect())
+    }
+    fn timed<T>(&self, i: usize, f: impl FnOnce() -> T) -> T {
+        let t = std::time::Instant::now();
+        let out = f();
+        self.0[i].fetch_add(t.elapsed().as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
+        out
+    }
+    fn seconds(&self) -> Vec<(String, f64)> {
+        CHECKS
+            .iter()
+            .zip(&self.0)
+            .map(|(c, n)| (c.name().to_string(), n.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9))
+            .collect()
+    }
 }
 
 /// Runs every check of a system on one named run.
@@ -192,6 +231,7 @@ pub fn validate_run(
     let sim = simulate(sys, cfg, &p, mjcf)?;
     let cx = RunCx::new(sys, cfg, &p, &sim, *opts);
     let share = t0.elapsed().as_secs_f64() / sim.stages.len().max(1) as f64;
+    let clock = CheckClock::new();
     let mut rows: Vec<ResultRow> = sim
         .stages
         .par_iter()
@@ -199,7 +239,7 @@ pub fn validate_run(
         .enumerate()
         .map(|(index, (stage, hand))| {
             let t = std::time::Instant::now();
-            let mut row = judge(&StageCx { run: &cx, index, stage, hand });
+            let mut row = judge(&StageCx { run: &cx, index, stage, hand }, &clock);
             row.seconds = share + t.elapsed().as_secs_f64();
             row.run = run_name.to_string();
             row.params = p.run.params.clone();
@@ -212,6 +252,7 @@ pub fn validate_run(
         row.engine_steps = steps;
     }
     let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows, printed: vec![] };
+    out.info.check_seconds = clock.seconds();
     for check in CHECKS {
         check.run(&cx, &mut out).map_err(bad)?;
     }
@@ -269,6 +310,8 @@ fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
         engine_stop: sim.traj().stop.map(|(t, e)| (t, e.to_string())),
         engine_failure: rungs.iter().find_map(|(_, t)| t.failure.clone()),
         tolerances: p.tol.clone(),
+        seconds: p.tally.seconds().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
+        check_seconds: vec![],
     }
 }
 

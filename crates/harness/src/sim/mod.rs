@@ -10,3 +10,4 @@ pub mod penalty;
 pub mod run;
 pub mod samples;
 pub mod sweeps;
+pub mod tally;

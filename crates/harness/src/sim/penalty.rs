@@ -6,6 +6,7 @@ use crate::data::HarnessError;
 use crate::model::system::DynSystem;
 use crate::sim::engine::Engine;
 use crate::sim::integrate::StopFn;
+use crate::sim::tally::{Part, Tally};
 use std::path::Path;
 
 /// Simulates the engine at every rung (one model per rung, loaded with the rung's parameters).
@@ -25,6 +26,7 @@ pub fn simulate(
     y0: &[f64],
     grid: &Grid,
     stop: StopFn,
+    tally: &Tally,
 ) -> Result<Vec<Option<Trajectory>>, HarnessError> {
     use rayon::prelude::*;
     let bad = |message: String| HarnessError::Input { file: mjcf.to_path_buf(), message: format!("run penalty ladder: {message}") };
@@ -38,7 +40,7 @@ pub fn simulate(
             }
             let bound = sys.bind(&run.params, &t).map_err(bad)?;
             let e = Engine::load(sys, &*bound, mjcf, *h)?;
-            Ok(Some(e.simulate(waves, y0, grid, stop)?))
+            Ok(Some(tally.timed(Part::Penalty, || e.simulate(waves, y0, grid, stop))?))
         })
         .collect()
 }

@@ -15,6 +15,7 @@ use crate::sim::engine::Engine;
 use crate::sim::events::SystemStops;
 use crate::sim::integrate::{closed_trajectory, inputs_at, rk4, truth};
 use crate::sim::samples::{Draw, L1Samples};
+use crate::sim::tally::{Part, Tally};
 use rayon::prelude::*;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -41,6 +42,8 @@ pub struct Prepared<'s> {
     pub l5_bound: Option<Box<dyn BoundParams + 's>>,
     /// The amplitude ladder's rungs (runs of a system with an approximate stage).
     pub amp: Option<AmpPlan<'s>>,
+    /// Where the run's simulation spends its thread time (`runs[].seconds`).
+    pub tally: Tally,
 }
 
 /// The amplitude ladder's scale factors: the run itself, then halving. The first four (over a
@@ -245,7 +248,7 @@ impl<'p> L3Rungs<'p> {
     /// Rung `i`'s run on L3's grid, stepped now if no stage asked for it before. An engine that
     /// cannot be made at that timestep ends the run at t = 0 and says why.
     pub fn get(&self, i: usize) -> &Trajectory {
-        self.cells[i].get_or_init(|| self.step(i))
+        self.cells[i].get_or_init(|| self.p.tally.timed(Part::L3, || self.step(i)))
     }
     fn step(&self, i: usize) -> Trajectory {
         let p = self.p;
@@ -345,12 +348,11 @@ pub fn simulate<'p>(sys: &'p dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<
     let (((main_traj, _), penalty_rungs), ((hands, along), l1)) = rayon::join(
         || {
             rayon::join(
-                || rayon::join(|| main.simulate(waves, y0, grid, &stop), || second.map(|i| l3.get(i))),
+                || rayon::join(|| p.tally.timed(Part::Main, || main.simulate(waves, y0, grid, &stop)), || second.map(|i| l3.get(i))),
                 || {
-                    p.run
-                        .penalty
-                        .as_ref()
-                        .map(|l| crate::sim::penalty::simulate(sys, p.run, &cfg.params[&p.run.params], l, mjcf, waves, y0, grid, &stop))
+                    p.run.penalty.as_ref().map(|l| {
+                        crate::sim::penalty::simulate(sys, p.run, &cfg.params[&p.run.params], l, mjcf, waves, y0, grid, &stop, &p.tally)
+                    })
                 },
             )
         },
@@ -361,14 +363,17 @@ pub fn simulate<'p>(sys: &'p dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<
                     stages
                         .par_iter()
                         .map(|st| {
-                            let h = hand(st, waves, y0, grid, p.run.timestep, &stop);
+                            let h = hand(st, waves, y0, grid, p.run.timestep, &stop, &p.tally);
                             // L4 judges conservative runs only.
-                            let a = if p.run.conservative { along(&main, &h.truth, width) } else { Along::default() };
+                            let a = match p.run.conservative {
+                                true => p.tally.timed(Part::Along, || along(&main, &h.truth, width)),
+                                false => Along::default(),
+                            };
                             (h, a)
                         })
                         .unzip::<_, _, Vec<_>, Vec<_>>()
                 },
-                || crate::sim::samples::measure(&draw, &stages, |_| true),
+                || p.tally.timed(Part::L1Samples, || crate::sim::samples::measure(&draw, &stages, |_| true)),
             )
         },
     );
@@ -403,7 +408,7 @@ pub fn simulate<'p>(sys: &'p dyn DynSystem, cfg: &SystemConfig, p: &'p Prepared<
     let fixed_steps = main_traj.steps + penalty_steps;
     let l5 = p.run.linearise.as_ref().map(|l| {
         let x_op = l.operating_point(&p.layout.names()).expect("checked in prepare");
-        let e = crate::sim::linearise::engine_side(l5_engine.as_ref().unwrap_or(&main), &x_op, l.eps);
+        let e = p.tally.timed(Part::L5, || crate::sim::linearise::engine_side(l5_engine.as_ref().unwrap_or(&main), &x_op, l.eps));
         (x_op, e)
     });
     Ok(RunSim { main, main_traj, l3, penalty, stages, hands, l5_engine, l5_stages, amp, fixed_steps, l1, l5, along })
@@ -431,18 +436,21 @@ fn amp_rung<'p>(
     };
     let traj = match steady {
         Some(t) => t,
-        None => engine.simulate(&r.waves, &r.y0, &window, &stop)?,
+        None => p.tally.timed(Part::Amplitude, || engine.simulate(&r.waves, &r.y0, &window, &stop))?,
     };
     let stages = bound.stages();
     let (l1, hands) = match r.eps > 0.0 {
         true => {
             let d = Draw { sampling: &r.sampling, waves: &r.waves, x0: &r.y0, ..p.draw(&engine) };
-            let one = |st: &BoundStage| st.approx.is_some().then(|| hand_rk4(st, &r.waves, &r.y0, &window, p.run.timestep, &stop));
+            let one = |st: &BoundStage| {
+                st.approx.is_some().then(|| p.tally.timed(Part::Hand, || hand_rk4(st, &r.waves, &r.y0, &window, p.run.timestep, &stop)))
+            };
             let hands = match parallel {
                 true => stages.par_iter().map(one).collect(),
                 false => stages.iter().map(one).collect(),
             };
-            (crate::sim::samples::measure(&d, &stages, |i| stages[i].approx.is_some()), hands)
+            let l1 = p.tally.timed(Part::L1Samples, || crate::sim::samples::measure(&d, &stages, |i| stages[i].approx.is_some()));
+            (l1, hands)
         }
         false => (L1Samples::default(), vec![]),
     };
@@ -528,13 +536,16 @@ fn start(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, stop: &Sy
 /// A stage's own integrations from `y0` on `grid`: RK4 at `h` (the input held as MuJoCo holds
 /// it) and the DOP853 truth, compared on the system's state (x of a second-order stage's
 /// [x, x']).
-pub fn hand(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, h: f64, stop: &SystemStops) -> Hand {
+pub fn hand(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, h: f64, stop: &SystemStops, tally: &Tally) -> Hand {
     let ys = match start(st, waves, y0, grid, stop) {
         Start::From(ys) => ys,
         Start::Exact(exact) => return *exact,
     };
     let nx0 = y0.len();
-    let (rk, exact) = rayon::join(|| rk4(&*st.f, waves, &ys, grid, h, stop), || truth(&*st.f, waves, &ys, grid, h, stop));
+    let (rk, exact) = rayon::join(
+        || tally.timed(Part::Hand, || rk4(&*st.f, waves, &ys, grid, h, stop)),
+        || tally.timed(Part::Hand, || truth(&*st.f, waves, &ys, grid, h, stop)),
+    );
     Hand { rk4: rk.head(nx0), truth: exact.head(nx0) }
 }
 

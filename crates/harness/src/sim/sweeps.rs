@@ -22,7 +22,13 @@ pub struct SystemSim {
 
 /// The system's sweeps, measured.
 pub fn measure_all(sys: &dyn DynSystem, sc: &SystemConfig, mjcf: &Path) -> SystemSim {
-    SystemSim { sweeps: sc.sweeps.iter().map(|(n, c)| measure(sys, sc, n, c, mjcf)).collect() }
+    let timed = |(n, c): (&String, &SweepConfig)| {
+        let t = std::time::Instant::now();
+        let mut s = measure(sys, sc, n, c, mjcf);
+        s.seconds = t.elapsed().as_secs_f64();
+        s
+    };
+    SystemSim { sweeps: sc.sweeps.iter().map(timed).collect() }
 }
 
 /// Bisection of a predicate's switch on [lo, hi] (f(lo) != f(hi)) down to width `tol`:
@@ -104,6 +110,7 @@ pub fn measure(sys: &dyn DynSystem, sc: &SystemConfig, name: &str, cfg: &SweepCo
         claim: cfg.claim.clone(),
         pass: false,
         error: None,
+        seconds: 0.0,
     };
     let res = (|| -> Result<(), String> {
         if cfg.values.len() < 2 || cfg.values.windows(2).any(|w| !(w[1] > w[0])) {
