@@ -273,7 +273,8 @@ fn breakdown<'a>(summaries: impl Iterator<Item = &'a serde_json::Value>) {
     for (k, v) in parts.iter().map(|(k, v)| (k.as_str(), *v)).chain([("sweeps", sweeps)]) {
         println!("  {k:10} {v:8.2} ({:.1} %)", 100.0 * v / sim);
     }
-    println!("hand side's share of the simulation's thread time: {:.1} %", 100.0 * parts.get("hand").copied().unwrap_or(0.0) / sim);
+    let hand = parts.get("hand").copied().unwrap_or(0.0) + parts.get("truth").copied().unwrap_or(0.0);
+    println!("hand side's share (RK4 and DOP853 references) of the simulation's thread time: {:.1} %", 100.0 * hand / sim);
     println!("thread seconds per check (judging and explaining; L3 and the amplitude ladder include the rungs they stepped on demand):");
     for (k, v) in &checks {
         println!("  {k:12} {v:8.2}");

@@ -1050,7 +1050,7 @@ pub struct RunInfo {
     pub engine_failure: Option<Failure>,
     pub tolerances: Tolerances,
     /// Thread seconds of the run's simulation by part (`sim::tally::Part`: main, l3, penalty,
-    /// amplitude, l1_samples, l5, along, hand), as `[part, seconds]`.
+    /// amplitude, l1_samples, l5, along, hand, truth), as `[part, seconds]`.
     pub seconds: Vec<(String, f64)>,
     /// Thread seconds per check over the run's stages (a ladder's rungs stepped on demand
     /// included), as `[check, seconds]`.

@@ -544,7 +544,7 @@ pub fn hand(st: &BoundStage, waves: &[Waveform], y0: &[f64], grid: &Grid, h: f64
     let nx0 = y0.len();
     let (rk, exact) = rayon::join(
         || tally.timed(Part::Hand, || rk4(&*st.f, waves, &ys, grid, h, stop)),
-        || tally.timed(Part::Hand, || truth(&*st.f, waves, &ys, grid, h, stop)),
+        || tally.timed(Part::Truth, || truth(&*st.f, waves, &ys, grid, h, stop)),
     );
     Hand { rk4: rk.head(nx0), truth: exact.head(nx0) }
 }

@@ -20,12 +20,15 @@ pub enum Part {
     L5,
     /// The engine along each stage's reference (L4).
     Along,
-    /// The stages' own integrations (RK4 and the DOP853 truth; the amplitude rungs' RK4).
+    /// The stages' own RK4 at the run's timestep (the amplitude rungs' included).
     Hand,
+    /// The stages' DOP853 references.
+    Truth,
 }
 
 impl Part {
-    pub const ALL: [Part; 8] = [Part::Main, Part::L3, Part::Penalty, Part::Amplitude, Part::L1Samples, Part::L5, Part::Along, Part::Hand];
+    pub const ALL: [Part; 9] =
+        [Part::Main, Part::L3, Part::Penalty, Part::Amplitude, Part::L1Samples, Part::L5, Part::Along, Part::Hand, Part::Truth];
     pub fn name(self) -> &'static str {
         match self {
             Part::Main => "main",
@@ -36,13 +39,14 @@ impl Part {
             Part::L5 => "l5",
             Part::Along => "along",
             Part::Hand => "hand",
+            Part::Truth => "truth",
         }
     }
 }
 
 /// Thread nanoseconds per [`Part`].
 #[derive(Debug, Default)]
-pub struct Tally([AtomicU64; 8]);
+pub struct Tally([AtomicU64; 9]);
 
 impl Tally {
     /// Runs `f`, adding its time to `part`.
