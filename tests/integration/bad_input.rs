@@ -1056,6 +1056,13 @@ fn model_settings_the_comparison_depends_on() {
             r#"<joint name="th" axis="0 -1 0">: the system's coordinate `th` is along axis="0 1 0""#,
         ),
         (r#"name="x" type="slide" axis="1 0 0""#, r#"name="x" type="slide" axis="0 0 1""#, r#"<joint name="x" axis="0 0 1">"#),
+        // Masses and inertias from the geoms instead of the spec's <inertial>.
+        (
+            r#"<inertial pos="0 0 0.6" mass="0.4" diaginertia="1e-10 1e-10 1e-10"/>"#,
+            "",
+            r#"<body name="pendulum"> has no <inertial> and its geom 2 no mass"#,
+        ),
+        (r#"<compiler angle="radian"/>"#, r#"<compiler angle="radian" inertiafromgeom="true"/>"#, r#"<compiler inertiafromgeom="true">"#),
     ] {
         let msg = broken_mjcf(|c, f| c.edit(f, from, to), &[needle]);
         assert!(!msg.contains("disagree"), "{msg}");

@@ -88,6 +88,10 @@ const FILE_ELEMENTS: [(&str, u64, Option<&str>); 5] = [
 /// ([`read`]: a regular file within its kind's limit, so a named pipe cannot hang the run), and
 /// that each lies inside `models` (the models folder): a model that reaches outside it would be
 /// checked against files the suite does not ship. The message names the element and the path.
+/// Also that every body's mass is stated, by an `<inertial>` or by its geoms' own `mass` (fin_p4's
+/// disk: the inertia of the spec's shape), and that the compiler does not override an
+/// `<inertial>` from the geoms: the spec's masses are the physics, and a geom's default density
+/// would put another in their place without a word.
 pub fn check_mjcf_files(model: &Path, models: &Path) -> Result<(), String> {
     let root = std::fs::canonicalize(models).map_err(|e| format!("the models folder {}: {e}", models.display()))?;
     scan(model, &root, 0)
@@ -100,13 +104,55 @@ fn scan(file: &Path, root: &Path, depth: usize) -> Result<(), String> {
     let mut reader = quick_xml::Reader::from_str(&text);
     let mut dirs: std::collections::BTreeMap<&str, String> = std::collections::BTreeMap::new();
     let mut found: Vec<(String, String)> = vec![];
+    // The open <body> elements: each one's name, whether it states an <inertial>, and its own
+    // geoms that state no mass (MuJoCo gives those 1000 kg/m^3 of their volume).
+    let mut bodies: Vec<(String, bool, usize, Vec<String>)> = vec![];
     loop {
-        match reader.read_event() {
+        let event = reader.read_event();
+        let attr = |e: &quick_xml::events::BytesStart, k: &[u8]| {
+            e.attributes().flatten().find(|a| a.key.as_ref() == k).map(|a| String::from_utf8_lossy(&a.value).into_owned())
+        };
+        match &event {
+            Ok(Event::Start(e)) if e.name().as_ref() == b"body" => bodies.push((attr(e, b"name").unwrap_or_default(), false, 0, vec![])),
+            Ok(Event::Start(e) | Event::Empty(e)) if e.name().as_ref() == b"geom" => {
+                if let Some(b) = bodies.last_mut() {
+                    b.2 += 1;
+                    if attr(e, b"mass").is_none() {
+                        // An unnamed geom by its place among the body's own.
+                        b.3.push(
+                            attr(e, b"name")
+                                .map(|n| format!("<geom name=\"{}\">", n.escape_debug()))
+                                .unwrap_or_else(|| format!("geom {}", b.2)),
+                        );
+                    }
+                }
+            }
+            Ok(Event::End(e)) if e.name().as_ref() == b"body" => {
+                if let Some((name, false, _, unmassed)) = bodies.pop() {
+                    if let Some(g) = unmassed.first() {
+                        return Err(format!(
+                            "<body name=\"{}\"> has no <inertial> and its {g} no mass: MuJoCo would give the body the geom's volume at 1000 kg/m^3 (or its density), not the spec's mass; give the geom the spec's mass=\"...\" or the body an <inertial>",
+                            name.escape_debug()
+                        ));
+                    }
+                }
+            }
+            _ => {}
+        }
+        match event {
             Ok(Event::Start(e) | Event::Empty(e)) => {
                 let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                if name == "inertial" {
+                    if let Some(b) = bodies.last_mut() {
+                        b.1 = true;
+                    }
+                }
                 for a in e.attributes().flatten() {
                     let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
                     let value = a.normalized_value(quick_xml::XmlVersion::Implicit1_0).map(|v| v.into_owned()).unwrap_or_default();
+                    if name == "compiler" && key == "inertiafromgeom" && value == "true" {
+                        return Err("<compiler inertiafromgeom=\"true\">: MuJoCo would replace every body's <inertial> by its geoms' mass and inertia, not the spec's; leave it at \"auto\"".into());
+                    }
                     if name == "compiler" {
                         for d in ["meshdir", "texturedir", "assetdir"] {
                             if key == d {
