@@ -48,7 +48,7 @@ pub fn classify(parent: Option<(&ResultRow, Result<HandVsHand, String>)>) -> Att
     let figures = cmp.as_ref().ok().cloned();
     match (p.verdict, cmp) {
         (v, _) if v.holds() => introduces(Some(p), Because::ParentHolds, figures),
-        (Verdict::NotComparable, _) => introduces(Some(p), Because::ParentNotComparable, figures),
+        (v, _) if v != Verdict::Disagrees => introduces(Some(p), Because::ParentNotComparable, figures),
         (_, Err(why)) => Attribution { not_comparable: Some(why), ..introduces(Some(p), Because::NotComparable, None) },
         (_, Ok(f)) if f.within => Attribution {
             kind: AttributionKind::Carries,

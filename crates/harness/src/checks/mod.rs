@@ -20,6 +20,7 @@ pub mod l2_trajectory;
 pub mod l3_convergence;
 pub mod l4_invariants;
 pub mod l5_linearisation;
+pub mod ladder;
 pub mod penalty;
 pub mod printed;
 pub mod quantities;

@@ -10,8 +10,8 @@ use serde::Serialize;
 
 /// Bumped whenever a field of `summary.json` changes meaning or name.
 /// 4: the verdict `approximates`, `results[].amplitude` (the amplitude ladder).
-/// 6: `results[].attribution`; `first_departing` is the first stage that introduces.
-pub const SCHEMA_VERSION: u32 = 6;
+/// 7: `results[].attribution`; `first_departing` is the first stage that introduces.
+pub const SCHEMA_VERSION: u32 = 7;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -22,6 +22,9 @@ pub enum Verdict {
     /// A declared approximation whose error shrinks at its predicted order in the amplitude
     /// (see [`AmplitudeL`]): a success, like `agrees`.
     Approximates,
+    /// A ladder that did not reach its asymptotic range by its last rung: neither a success nor
+    /// a departure ([`crate::checks::ladder`]).
+    Unresolved,
 }
 
 impl Verdict {
@@ -32,6 +35,7 @@ impl Verdict {
             Verdict::Disagrees => "disagrees",
             Verdict::NotComparable => "not_comparable",
             Verdict::Approximates => "approximates",
+            Verdict::Unresolved => "unresolved",
         }
     }
     /// Whether the verdict is a success (the exit code and JUnit treat both alike).
@@ -289,6 +293,9 @@ pub enum Reason {
     RoundOffFloor { floor: f64, floored: usize, rungs: usize },
     /// L3: the fitted order against the least.
     Order { order: f64, least: f64, converges: bool },
+    /// A ladder whose local slopes still climb below the least order at its last rung: not in
+    /// its asymptotic range.
+    NotAsymptotic { slopes: Vec<f64>, least: f64 },
     /// The penalty ladder: a rung did not complete.
     PenaltyIncomplete,
     /// The penalty ladder: no order could be fitted.
@@ -323,6 +330,10 @@ pub struct LadderWords {
     /// Fewer than two rungs outside the exact tolerance: no order to fit.
     pub within: bool,
     pub smallest: Option<(f64, f64)>,
+    /// The local slopes between the rungs outside the exact tolerance.
+    pub slopes: Vec<f64>,
+    /// Still climbing below the order at the ladder's last rung.
+    pub unresolved: bool,
 }
 
 /// Where a stage that passes L1 departs: the level, component and reason of its verdict. The
@@ -755,7 +766,7 @@ pub struct AmplitudeL {
     pub margin: f64,
     /// What the ladder scales (the state about the operating point, parameters, inputs).
     pub scaled: String,
-    /// eps = 1 (the run itself), 1/2, 1/4, 1/8.
+    /// eps = 1 (the run itself), 1/2, 1/4, 1/8, and the finer rungs the ladder added.
     pub rungs: Vec<AmpRungResult>,
     /// Least-squares slope of ln(error) over ln(eps) on the rungs outside the exact tolerance
     /// (null: fewer than two such rungs).
@@ -782,11 +793,17 @@ pub struct Rung {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct L3 {
+    /// The rungs the ladder took, coarsest first ([`crate::checks::ladder`]).
     pub rungs: Vec<Rung>,
     pub order: Option<f64>,
     pub min_order: f64,
     pub floor: f64,
     pub pass: bool,
+    /// The ladder's slopes were still climbing below the least order at its last rung.
+    pub unresolved: bool,
+    /// The engine's own change between its two finest rungs, on the same scales: Richardson's
+    /// measure of the engine's error there.
+    pub engine_difference: Option<f64>,
     pub component: Option<String>,
     pub note: Reason,
 }
@@ -1052,15 +1069,31 @@ pub struct SweepResult {
     /// Every point's hand and engine signs agree, and every threshold matches the printed value.
     pub pass: bool,
     pub error: Option<String>,
+    /// Thread seconds of measuring it (both sides' points and bisections).
+    pub seconds: f64,
 }
 
-/// One engine run of a run's ladders: its timestep, the steps it took (fewer than the horizon
-/// needs where a stop event or a failure ended it), and the penalty value of a penalty rung.
+/// One engine run of a run: what it is for, its timestep, the steps it took (fewer than the
+/// horizon needs where a stop event or a failure ended it, none for a steady operating motion),
+/// and the penalty value of a penalty rung or the eps of an amplitude rung.
 #[derive(Debug, Clone, Serialize)]
 pub struct EngineRung {
+    pub kind: RungKind,
     pub timestep: f64,
     pub steps: u64,
-    pub penalty: Option<f64>,
+    pub value: Option<f64>,
+}
+
+/// What an engine run is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RungKind {
+    /// The run's own model at its own timestep.
+    Main,
+    /// An L3 timestep rung.
+    L3,
+    Penalty,
+    Amplitude,
 }
 
 /// Facts of one (system, run), shared by its stages.
@@ -1088,6 +1121,12 @@ pub struct RunInfo {
     pub engine_stop: Option<(f64, String)>,
     pub engine_failure: Option<Failure>,
     pub tolerances: Tolerances,
+    /// Thread seconds of the run's simulation by part (`sim::tally::Part`: main, l3, penalty,
+    /// amplitude, l1_samples, l5, along, hand, truth), as `[part, seconds]`.
+    pub seconds: Vec<(String, f64)>,
+    /// Thread seconds per check over the run's stages (a ladder's rungs stepped on demand
+    /// included), as `[check, seconds]`.
+    pub check_seconds: Vec<(String, f64)>,
 }
 
 /// A stage's verdicts over the runs, in derivation order.
@@ -1171,6 +1210,7 @@ pub struct Counts {
     pub approximates: usize,
     pub disagrees: usize,
     pub not_comparable: usize,
+    pub unresolved: usize,
     /// Systems stopped by an input error before any result: listed, never compared.
     pub not_validated: usize,
     /// Printed results the run does not reproduce.
@@ -1190,6 +1230,7 @@ impl Counts {
             approximates: n(Verdict::Approximates),
             disagrees: n(Verdict::Disagrees),
             not_comparable: n(Verdict::NotComparable),
+            unresolved: n(Verdict::Unresolved),
             not_validated,
             not_reproduced: s.printed.iter().filter(|p| p.status == Status::NotReproduced).count(),
         }

@@ -8,7 +8,7 @@ use crate::checks::{check, Finding, Options, RunCx, StageCx, CHECKS};
 use crate::data::config::{override_params, RunConfig, SystemConfig, Waveform};
 use crate::data::facts::ModelFacts;
 use crate::data::metrics::energy_drift;
-use crate::data::results::{self, EngineRung, InputError, ResultRow, RunInfo, RunOutcome, Summary, SystemOutcome, Verdict};
+use crate::data::results::{self, EngineRung, InputError, ResultRow, RunInfo, RunOutcome, RungKind, Summary, SystemOutcome, Verdict};
 use crate::data::traj::Grid;
 use crate::data::HarnessError;
 use crate::model::layout::StateLayout;
@@ -85,13 +85,27 @@ pub fn prepare<'s>(sys: &'s dyn DynSystem, cfg: &'s SystemConfig, run_name: &'s 
         }
     }
     let switch = crate::sim::events::run_switch(sys, run, &waves)?;
-    let mut hs = vec![run.timestep];
-    hs.extend(ladder.iter().filter(|h| **h != run.timestep));
     let amp = match bound.stages().iter().any(|s| s.approx.is_some()) {
         true => Some(amp_plan(sys, cfg, run, layout, table, &y0, &waves, sampling)?),
         false => None,
     };
-    Ok(Prepared { name: run_name, run, layout, tol, bound, y0, waves, sampling, ladder, grid, coarse, hs, switch, l5_bound, amp })
+    Ok(Prepared {
+        name: run_name,
+        run,
+        layout,
+        tol,
+        bound,
+        y0,
+        waves,
+        sampling,
+        ladder,
+        grid,
+        coarse,
+        switch,
+        l5_bound,
+        amp,
+        tally: Default::default(),
+    })
 }
 
 /// The amplitude ladder of a run (see [`crate::checks::amplitude`]): about the operating point
@@ -157,14 +171,18 @@ fn amp_plan<'s>(
 
 /// One stage of a run through every check; the verdict is the first finding that decides.
 /// What the checks explain of it comes after the run's attribution ([`explain`]).
-fn judge(cx: &StageCx) -> ResultRow {
+fn judge(cx: &StageCx, clock: &CheckClock) -> ResultRow {
     let st = cx.stage;
     let mut row = ResultRow::blank(cx.run.sys.id(), st.name, st.kind, st.form_name, st.seed_lines);
-    let findings: Vec<Finding> = CHECKS.iter().map(|check| check.judge(cx, &mut row)).collect();
+    let findings: Vec<Finding> = CHECKS.iter().enumerate().map(|(i, check)| clock.timed(i, || check.judge(cx, &mut row))).collect();
     match check::verdict(&findings) {
         Finding::Fail { level, component, reason } => row.fail(level, component, reason),
         Finding::NotComparable(reason) => {
             row.verdict = Verdict::NotComparable;
+            row.reason = Some(reason);
+        }
+        Finding::Unresolved(reason) => {
+            row.verdict = Verdict::Unresolved;
             row.reason = Some(reason);
         }
         Finding::Approximates => row.verdict = Verdict::Approximates,
@@ -175,9 +193,32 @@ fn judge(cx: &StageCx) -> ResultRow {
 
 /// What every check explains of a judged row, once its attribution is known (a row that only
 /// carries its parent's departure is not searched).
-fn explain(cx: &StageCx, row: &mut ResultRow) {
-    for check in CHECKS {
-        check.explain(cx, row);
+fn explain(cx: &StageCx, row: &mut ResultRow, clock: &CheckClock) {
+    for (i, check) in CHECKS.iter().enumerate() {
+        clock.timed(i, || check.explain(cx, row));
+    }
+}
+
+/// Thread time per check of [`CHECKS`] over a run's stages (`runs[].check_seconds`): a check's
+/// judging and explaining, the ladder rungs it stepped on demand included.
+struct CheckClock(Vec<std::sync::atomic::AtomicU64>);
+
+impl CheckClock {
+    fn new() -> CheckClock {
+        CheckClock(CHECKS.iter().map(|_| Default::default()).collect())
+    }
+    fn timed<T>(&self, i: usize, f: impl FnOnce() -> T) -> T {
+        let t = std::time::Instant::now();
+        let out = f();
+        self.0[i].fetch_add(t.elapsed().as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
+        out
+    }
+    fn seconds(&self) -> Vec<(String, f64)> {
+        CHECKS
+            .iter()
+            .zip(&self.0)
+            .map(|(c, n)| (c.name().to_string(), n.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9))
+            .collect()
     }
 }
 
@@ -196,28 +237,34 @@ pub fn validate_run(
     let sim = simulate(sys, cfg, &p, mjcf)?;
     let cx = RunCx::new(sys, cfg, &p, &sim, *opts);
     let share = t0.elapsed().as_secs_f64() / sim.stages.len().max(1) as f64;
-    let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows: vec![], printed: vec![] };
+    let clock = CheckClock::new();
     let stage_cx = |index: usize| StageCx { run: &cx, index, stage: &sim.stages[index], hand: &sim.hands[index] };
-    out.rows = (0..sim.stages.len())
+    let mut rows: Vec<ResultRow> = (0..sim.stages.len())
         .into_par_iter()
         .map(|index| {
             let t = std::time::Instant::now();
-            let mut row = judge(&stage_cx(index));
+            let mut row = judge(&stage_cx(index), &clock);
             row.seconds = share + t.elapsed().as_secs_f64();
             row.run = run_name.to_string();
             row.params = p.run.params.clone();
-            row.engine_steps = sim.engine_steps;
             row
         })
         .collect();
     let decl: Vec<_> = sim.stages.iter().map(|s| (s.name, s.kind, s.derivation)).collect();
     let parents = crate::model::derivation::parents(&decl).map_err(bad)?;
-    crate::checks::attribution::attribute_run(&cx, &parents, &mut out.rows);
-    out.rows.par_iter_mut().enumerate().for_each(|(index, row)| {
+    crate::checks::attribution::attribute_run(&cx, &parents, &mut rows);
+    rows.par_iter_mut().enumerate().for_each(|(index, row)| {
         let t = std::time::Instant::now();
-        explain(&stage_cx(index), row);
+        explain(&stage_cx(index), row, &clock);
         row.seconds += t.elapsed().as_secs_f64();
     });
+    // The ladders have stepped what their stages asked for: the run's steps are known now.
+    let steps = sim.engine_steps();
+    for row in &mut rows {
+        row.engine_steps = steps;
+    }
+    let mut out = RunOutcome { info: run_info(sys, &p, &sim), rows, printed: vec![] };
+    out.info.check_seconds = clock.seconds();
     for check in CHECKS {
         check.run(&cx, &mut out).map_err(bad)?;
     }
@@ -227,14 +274,23 @@ pub fn validate_run(
 /// The facts of a run, shared by its stages.
 fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
     let run = p.run;
-    let energy_drift = p.hs.iter().zip(&sim.trajs).map(|(h, t)| (*h, energy_drift(&t.energy))).collect();
+    // The run's own timestep first, then the L3 rungs that were stepped.
+    let own = std::iter::once((run.timestep, sim.traj()));
+    let rungs: Vec<(f64, &crate::data::traj::Trajectory)> = own.chain(sim.l3.stepped()).collect();
+    let energy_drift = rungs.iter().map(|(h, t)| (*h, energy_drift(&t.energy))).collect();
     let penalty_rungs = run.penalty.iter().zip(&sim.penalty).flat_map(|(l, pr)| {
         l.values
             .iter()
             .zip(&l.timesteps)
             .zip(pr.trajs.iter().zip(&pr.reused))
             .filter(|(_, (_, reused))| !**reused)
-            .map(|((v, h), (t, _))| EngineRung { timestep: *h, steps: t.steps, penalty: Some(*v) })
+            .map(|((v, h), (t, _))| EngineRung { kind: RungKind::Penalty, timestep: *h, steps: t.steps, value: Some(*v) })
+    });
+    let amp_rungs = sim.amp.iter().flat_map(|a| a.stepped()).filter(|a| a.traj.steps > 0).map(|a| EngineRung {
+        kind: RungKind::Amplitude,
+        timestep: run.timestep,
+        steps: a.traj.steps,
+        value: Some(a.eps),
     });
     RunInfo {
         system: sys.id().to_string(),
@@ -248,19 +304,26 @@ fn run_info(sys: &dyn DynSystem, p: &Prepared, sim: &RunSim) -> RunInfo {
         ladder_grid_dt: p.coarse.dt,
         conservative: run.conservative,
         inputs: sys.inputs().iter().map(|i| i.name.to_string()).zip(p.waves.iter().cloned()).collect(),
-        engine_steps: sim.engine_steps,
-        engine_rungs: p
-            .hs
+        engine_steps: sim.engine_steps(),
+        engine_rungs: rungs
             .iter()
-            .zip(&sim.trajs)
-            .map(|(h, t)| EngineRung { timestep: *h, steps: t.steps, penalty: None })
+            .enumerate()
+            .map(|(i, (h, t))| EngineRung {
+                kind: if i == 0 { RungKind::Main } else { RungKind::L3 },
+                timestep: *h,
+                steps: t.steps,
+                value: None,
+            })
             .chain(penalty_rungs)
+            .chain(amp_rungs)
             .collect(),
         facts: ModelFacts::read(&sim.engine().model),
         engine_energy_drift: if run.conservative { energy_drift } else { vec![] },
         engine_stop: sim.traj().stop.map(|(t, e)| (t, e.to_string())),
-        engine_failure: sim.trajs.iter().find_map(|t| t.failure.clone()),
+        engine_failure: rungs.iter().find_map(|(_, t)| t.failure.clone()),
         tolerances: p.tol.clone(),
+        seconds: p.tally.seconds().into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
+        check_seconds: vec![],
     }
 }
 
