@@ -739,7 +739,12 @@ fn amplitude_table(o: &mut String, a: &AmplitudeL) {
     let _ = writeln!(
         o,
         "<p class=\"meta\"><b>Amplitude ladder</b> {}: {} (seed lines {}), predicted order {} (fitted orders must reach {}): L1 order {}, L2 order {}; {}. Scaled: {}. <i>{}</i></p>",
-        if a.pass { "passes" } else { "fails" },
+        match (a.pass, &a.note) {
+            (true, _) => "passes",
+            // Still climbing at its last rung: neither a pass nor a failure.
+            (false, crate::data::results::Reason::Amplitude { l1, l2, .. }) if l1.unresolved || l2.unresolved => "is unresolved",
+            _ => "fails",
+        },
         esc(&a.approximation),
         esc(&a.seed_lines),
         a.predicted_order,
