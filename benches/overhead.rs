@@ -250,18 +250,20 @@ fn breakdown<'a>(summaries: impl Iterator<Item = &'a serde_json::Value>) {
     use std::collections::BTreeMap;
     let (mut steps, mut parts, mut checks, mut sweeps) =
         (BTreeMap::<String, u64>::new(), BTreeMap::<String, f64>::new(), BTreeMap::<String, f64>::new(), 0.0);
+    // A summary leaves out an empty list (a system with no sweeps has no `sweeps`).
+    let list = |v: &'a serde_json::Value| v.as_array().map(|a| a.as_slice()).unwrap_or(&[]);
     for s in summaries {
-        for r in s["runs"].as_array().unwrap() {
-            for g in r["engine_rungs"].as_array().unwrap() {
-                *steps.entry(g["kind"].as_str().unwrap().to_string()).or_default() += g["steps"].as_u64().unwrap();
+        for r in list(&s["runs"]) {
+            for g in list(&r["engine_rungs"]) {
+                *steps.entry(g["kind"].as_str().unwrap_or("?").to_string()).or_default() += g["steps"].as_u64().unwrap_or(0);
             }
             for (field, into) in [("seconds", &mut parts), ("check_seconds", &mut checks)] {
-                for kv in r[field].as_array().unwrap() {
-                    *into.entry(kv[0].as_str().unwrap().to_string()).or_default() += kv[1].as_f64().unwrap();
+                for kv in list(&r[field]) {
+                    *into.entry(kv[0].as_str().unwrap_or("?").to_string()).or_default() += kv[1].as_f64().unwrap_or(0.0);
                 }
             }
         }
-        sweeps += s["sweeps"].as_array().unwrap().iter().map(|w| w["seconds"].as_f64().unwrap()).sum::<f64>();
+        sweeps += list(&s["sweeps"]).iter().map(|w| w["seconds"].as_f64().unwrap_or(0.0)).sum::<f64>();
     }
     let total: u64 = steps.values().sum();
     println!("engine steps by rung kind (total {total}):");
