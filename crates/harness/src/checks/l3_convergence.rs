@@ -83,9 +83,7 @@ impl Ladder {
     /// Returns the rungs taken, coarsest first, and the engine's change between the two finest.
     fn climb(&self, rung: impl Fn(usize) -> Rung, engine: impl Fn(usize, usize) -> f64) -> (Vec<Rung>, Option<f64>) {
         let (floor, least) = (self.floor, self.min_order);
-        let as_points = |r: &[(usize, Rung)]| -> Vec<Point> {
-            r.iter().map(|(_, r)| Point { x: r.h, err: r.max_rel_error, within: r.max_rel_error <= floor }).collect()
-        };
+        let as_points = |r: &[(usize, Rung)]| -> Vec<Point> { r.iter().map(|(_, r)| point(r, floor)).collect() };
         let mut rungs: Vec<(usize, Rung)> = vec![];
         let mut engine_difference = None;
         for &i in &self.by_cost {
@@ -118,6 +116,11 @@ impl Ladder {
     }
 }
 
+/// A rung as a ladder point: at the floor where its error is within it.
+fn point(r: &Rung, floor: f64) -> Point {
+    Point { x: r.h, err: r.max_rel_error, within: r.max_rel_error <= floor }
+}
+
 /// L3's verdict on the rungs a ladder took.
 fn judge(
     rungs: Vec<Rung>,
@@ -126,7 +129,7 @@ fn judge(
     floor: f64,
     min_order: f64,
 ) -> L3 {
-    let pts: Vec<Point> = rungs.iter().map(|r| Point { x: r.h, err: r.max_rel_error, within: r.max_rel_error <= floor }).collect();
+    let pts: Vec<Point> = rungs.iter().map(|r| point(r, floor)).collect();
     let (outcome, order) = ladder::judge(&pts, min_order);
     let above = pts.iter().filter(|p| !p.within).count();
     let finest_component = rungs.last().and_then(|r| r.component.clone());

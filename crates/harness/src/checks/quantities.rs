@@ -433,26 +433,29 @@ abs = {{ value = 1e-9, why = "t" }}
 
     /// A quantity stage printed as its parent (the same values, disagreeing) only carries the
     /// parent's departure, and its recorded formula is not searched; the parent is.
+    /// A recorded quantity stage named `name` whose formula doubles the printed value, bound to
+    /// a parameter of 0.7.
+    fn doubled_stage(name: &'static str) -> crate::model::quantity::BoundQuantity<'static> {
+        let p: &'static f64 = Box::leak(Box::new(0.7));
+        let l = Box::leak(Box::new(crate::model::sym::Lifted::of(p).unwrap()));
+        QuantityStage {
+            name,
+            kind: StageKind::Quantity,
+            seed_lines: "1",
+            note: "",
+            comparisons: &CMP,
+            eval: doubled,
+            record: None,
+            derivation: Default::default(),
+        }
+        .terms(doubled)
+        .bind(p, l)
+    }
+
     #[test]
     fn a_quantity_that_repeats_its_parent_carries_its_departure() {
         use crate::data::results::AttributionKind;
-        let p: &'static f64 = Box::leak(Box::new(0.7));
-        let l = Box::leak(Box::new(crate::model::sym::Lifted::of(p).unwrap()));
-        let stage = |name| {
-            QuantityStage {
-                name,
-                kind: StageKind::Quantity,
-                seed_lines: "1",
-                note: "",
-                comparisons: &CMP,
-                eval: doubled,
-                record: None,
-                derivation: Default::default(),
-            }
-            .terms(doubled)
-            .bind(p, l)
-        };
-        let st = vec![stage("q.first"), stage("q.again")];
+        let st = vec![doubled_stage("q.first"), doubled_stage("q.again")];
         let rows = judge("s", &st, &toml(""), "a", "p", &readings(), true);
         assert!(rows.iter().all(|r| r.verdict == Verdict::Disagrees));
         let (a0, a1) = (rows[0].attribution.as_ref().unwrap(), rows[1].attribution.as_ref().unwrap());
@@ -465,20 +468,7 @@ abs = {{ value = 1e-9, why = "t" }}
     /// term repairs it, and the search says so (the other edits do not).
     #[test]
     fn a_recorded_quantity_formula_is_searched_for_its_repair() {
-        let p: &'static f64 = Box::leak(Box::new(0.7));
-        let l = Box::leak(Box::new(crate::model::sym::Lifted::of(p).unwrap()));
-        let st = vec![QuantityStage {
-            name: "q",
-            kind: StageKind::Quantity,
-            seed_lines: "1",
-            note: "",
-            comparisons: &CMP,
-            eval: doubled,
-            record: None,
-            derivation: Default::default(),
-        }
-        .terms(doubled)
-        .bind(p, l)];
+        let st = vec![doubled_stage("q")];
         let rows = judge("s", &st, &toml(""), "a", "p", &readings(), true);
         assert_eq!(rows[0].verdict, Verdict::Disagrees);
         let d = rows[0].diag_run.as_ref().expect("a recorded formula that disagrees is searched");
